@@ -1,0 +1,153 @@
+"""The one source of every robot number: geometry, inertia, drives, limits and the S path.
+
+Everything else (the MJCF plant in ``models/trimule.xml``, the URDF, the analytic model and
+the path) is built from :data:`TRIMULE`; ``tests/test_model_file.py`` fails if the bundled
+MJCF drifts from it. Values are SI (m, kg, kg m^2, s, rad, N m) and come from
+``shared/DESIGN.md`` sections 2-4 (Tables 1-3 of Zhao et al. 2024 plus the quantities the
+paper leaves out).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class Part:
+    """A rigid part: mass (kg) and principal inertia about its own centre of mass (kg m^2).
+
+    The inertia axes are the part's body frame, z' along the link (Table 2 of the paper).
+    """
+
+    mass: float
+    inertia: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class TriMuleParameters:
+    """Geometry (m), inertia (kg, kg m^2), drives and limits of the TriMule robot.
+
+    Attributes:
+        b: distance from B4 to each B_i (m).
+        a: platform radius, distance from A to each A_i (m).
+        l4: A to P along z_A (m).
+        l5: P to E along the tool axis (m).
+        l6: E to the tool tip C along the tool axis (m).
+        q4_min, q4_max: stroke of the passive limb (m).
+        d_osc: B_i to the centre of mass D'_i of the oscillating link, along w_i (m).
+        d_rod: A_i to the centre of mass D_i of the stretchable link, towards B_i (m).
+        d4: A to the centre of mass D4 of the passive link, towards B4 (m).
+        a_axis_com: P to the A-axis body's centre of mass, along the tool axis t (m).
+        c_axis_com: P to the C-axis body's centre of mass, towards A on z_A (m).
+        pitch: ball-screw pitch p (m per motor revolution).
+        rotor_inertia: rotor + screw inertia I_m about the screw axis (kg m^2).
+        motor_torque_limit: active-limb motor torque limit (N m).
+        wrist_armature: reflected rotor inertia of each wrist hinge (kg m^2).
+        wrist_torque_limit: wrist motor torque limit (N m).
+        hooke_limit: |angle| limit of every Hooke-joint hinge (rad).
+        limb_min, limb_max: active limb length range q_i (m).
+        theta_c_limit: |theta_C| limit (rad).
+        theta_a_min, theta_a_max: theta_A range (rad).
+        gravity: magnitude of g (m/s^2); g = (0, -gravity, 0) in B4-xyz.
+    """
+
+    b: float = 0.334
+    a: float = 0.075
+    l4: float = 0.2835
+    l5: float = 0.147
+    l6: float = 0.099
+    q4_min: float = 0.50
+    q4_max: float = 0.70
+    osc: Part = Part(4.8411, (0.1366, 0.1366, 0.0021))
+    rod: Part = Part(1.2675, (0.0181, 0.0181, 0.0005))
+    passive: Part = Part(11.3264, (0.5234, 0.5234, 0.0242))
+    platform: Part = Part(5.7433, (0.0332, 0.0332, 0.0368))
+    a_axis: Part = Part(5.5657, (0.0448, 0.0103, 0.0423))
+    c_axis: Part = Part(9.8016, (0.3937, 0.3937, 0.0498))
+    d_osc: float = 0.15
+    d_rod: float = 0.207
+    d4: float = 0.3725
+    a_axis_com: float = 0.08
+    c_axis_com: float = 0.05
+    pitch: float = 0.01
+    rotor_inertia: float = 1.5e-4
+    motor_torque_limit: float = 20.0
+    wrist_armature: float = 0.05
+    wrist_torque_limit: float = 50.0
+    hooke_limit: float = math.radians(35.0)
+    limb_min: float = 0.45
+    limb_max: float = 0.85
+    theta_c_limit: float = math.pi
+    theta_a_min: float = 0.0
+    theta_a_max: float = math.radians(135.0)
+    gravity: float = 9.81
+
+    @property
+    def q4_mid(self) -> float:
+        """Middle of the passive-limb stroke (m)."""
+        return 0.5 * (self.q4_min + self.q4_max)
+
+    @property
+    def tool_length(self) -> float:
+        """P to the tool tip C, l5 + l6 (m)."""
+        return self.l5 + self.l6
+
+    @property
+    def screw_ratio(self) -> float:
+        """Motor angle per limb length, 2 pi / p (rad/m); theta_i = screw_ratio * q_i."""
+        return 2.0 * math.pi / self.pitch
+
+    @property
+    def reflected_rotor_mass(self) -> float:
+        """(2 pi / p)^2 I_m: the rotor inertia seen on the limb's slide (kg), eq. (38)'s M_m."""
+        return self.screw_ratio**2 * self.rotor_inertia
+
+    @property
+    def base_points(self) -> tuple[tuple[float, float, float], ...]:
+        """b_1, b_2, b_3 in B4-xyz (m)."""
+        b = self.b
+        return ((0.0, b, 0.0), (b, 0.0, 0.0), (-b, 0.0, 0.0))
+
+    @property
+    def platform_points(self) -> tuple[tuple[float, float, float], ...]:
+        """a_1, a_2, a_3 in the platform frame A-x_A y_A z_A (m)."""
+        a = self.a
+        return ((0.0, a, 0.0), (a, 0.0, 0.0), (-a, 0.0, 0.0))
+
+
+@dataclass(frozen=True)
+class SPathParameters:
+    """The paper's S path (Table 3, eq. 58) and its timing (Section 5).
+
+    Attributes:
+        key_points_mm: (x', z') of Ps, P2, P3, P4, Pe in the path frame P3-x'z' (mm).
+        gamma: machining angle, rotation of the path frame about x' (rad).
+        t1: motion time of arcs PsP2 and P4Pe (s).
+        t2: motion time of arcs P2P3 and P3P4 (s).
+        spline_degree: degree of the B-spline motion law s(t).
+    """
+
+    key_points_mm: tuple[tuple[float, float], ...] = (
+        (116.5, 62.9),
+        (132.8, -56.1),
+        (0.0, 0.0),
+        (-132.8, 56.1),
+        (-116.5, -62.9),
+    )
+    gamma: float = math.radians(-9.18)
+    t1: float = 4.23
+    t2: float = 3.77
+    spline_degree: int = 7
+    key_times: tuple[float, ...] = field(init=False)
+
+    def __post_init__(self) -> None:
+        t1, t2 = self.t1, self.t2
+        object.__setattr__(self, "key_times", (0.0, t1, t1 + t2, t1 + 2 * t2, 2 * t1 + 2 * t2))
+
+
+TRIMULE = TriMuleParameters()
+"""The robot of DESIGN.md: the parameters every model in the package is built from."""
+
+S_PATH = SPathParameters()
+"""The paper's S path and timing."""

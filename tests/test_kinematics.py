@@ -1,0 +1,235 @@
+"""Kinematics: IK/FK round trip, plant state against MuJoCo, Jacobians against finite differences."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import random_platform_states, random_tool_poses
+
+import trimule_mj as tm
+from trimule_mj import kinematics as kin
+from trimule_mj.plant import PlantProbe
+
+H = 1e-6
+"""Finite-difference step along a velocity of ~0.1 m/s (s): the truncation error h^2 f'''/6 is
+~1e-13 relative, the round-off eps/h ~1e-10, so central differences resolve 1e-6 with margin."""
+
+
+def test_limb_lengths_at_workspace_centre() -> None:
+    q = kin.limb_lengths([0.0, 0.0, 0.60])
+    # sqrt((b - a)^2 + 0.6^2) = 0.653514 m, the value DESIGN.md quotes to five digits.
+    np.testing.assert_allclose(q, 0.65351, atol=5e-6)
+
+
+def test_ik_fk_round_trip(robot: tm.Robot) -> None:
+    worst_pos = worst_ang = 0.0
+    for tip, axis in random_tool_poses(1000, seed=1):
+        joints = robot.inverse_kinematics(tip, axis)
+        pose = robot.forward_kinematics(joints[:3])
+        frames = kin.wrist_frames(pose, joints[3], joints[4])
+        worst_pos = max(worst_pos, float(np.max(np.abs(frames.tool_tip - tip))))
+        worst_ang = max(worst_ang, float(np.max(np.abs(frames.tool_axis - axis))))
+        # The limb lengths of the FK solution reproduce the motor angles.
+        q = kin.limb_lengths(pose.r_A)
+        worst_pos = max(worst_pos, float(np.max(np.abs(q * tm.TRIMULE.screw_ratio - joints[:3])))
+        / tm.TRIMULE.screw_ratio)
+    assert worst_pos < 1e-10 and worst_ang < 1e-10, (worst_pos, worst_ang)
+
+
+def test_forward_kinematics_converges_in_few_iterations_from_warm_start() -> None:
+    r = np.array([0.03, -0.02, 0.61])
+    q = kin.limb_lengths(r)
+    r_next = r + np.array([1e-4, -2e-4, 1e-4])  # one control period of motion or more
+    sol = kin.forward_module(kin.limb_lengths(r_next), guess=r, max_iterations=3)
+    assert np.max(np.abs(sol - r_next)) < 1e-12
+    with pytest.raises(tm.ConvergenceError, match="did not converge"):
+        kin.forward_module(q + 0.5, max_iterations=2)
+
+
+def test_plant_state_sites_match_analytic_kinematics(robot: tm.Robot) -> None:
+    probe = PlantProbe(robot)
+    rng = np.random.default_rng(2)
+    for tip, axis in random_tool_poses(100, seed=3):
+        joints = robot.inverse_kinematics(tip, axis)
+        qpos, qvel = robot.plant_state(joints, rng.normal(size=5) * [30, 30, 30, 0.5, 0.5])
+        probe.set_state(qpos, qvel)
+        d = probe.data
+        pose = robot.forward_kinematics(joints[:3])
+        frames = kin.wrist_frames(pose, joints[3], joints[4])
+        a_g = np.array(tm.TRIMULE.platform_points) @ pose.R.T
+        for i in range(3):
+            np.testing.assert_allclose(d.site(f"A{i + 1}_limb").xpos, pose.r_A + a_g[i], atol=1e-10)
+            np.testing.assert_allclose(
+                d.site(f"A{i + 1}_platform").xpos, pose.r_A + a_g[i], atol=1e-10
+            )
+        np.testing.assert_allclose(d.site("P").xpos, frames.P, atol=1e-10)
+        np.testing.assert_allclose(d.site("tool_tip").xpos, tip, atol=1e-10)
+        assert probe.loop_closure() < 1e-10
+        # The velocities close the loops too: J_eq qvel = 0.
+        J_eq, _ = probe.equality_jacobian()
+        assert np.max(np.abs(J_eq @ qvel)) < 1e-10
+        np.testing.assert_allclose(robot.joints_from_qpos(qpos), joints, rtol=0, atol=1e-9)
+
+
+def _rel(analytic: np.ndarray, fd: np.ndarray) -> float:
+    return float(np.max(np.abs(analytic - fd)) / np.max(np.abs(analytic)))
+
+
+def _rotation_rate(R_plus: np.ndarray, R_minus: np.ndarray, R: np.ndarray) -> np.ndarray:
+    W = (R_plus - R_minus) / (2 * H) @ R.T
+    return np.array([W[2, 1], W[0, 2], W[1, 0]])
+
+
+def _limb_rotation(w: np.ndarray) -> np.ndarray:
+    a, b = kin.hooke_angles(w)
+    return kin.rot_x(a) @ kin.rot_y(b)
+
+
+def test_jacobians_match_finite_differences_of_positions_and_rotations() -> None:
+    p = tm.TRIMULE
+    b = np.array(p.base_points)
+    for r, v in random_platform_states(50, seed=4):
+        mk = kin.module_kinematics(r, v)
+        plus = kin.module_kinematics(r + H * v)
+        minus = kin.module_kinematics(r - H * v)
+        assert _rel(mk.J @ v, (plus.q - minus.q) / (2 * H)) < 1e-6
+        # The platform turns with the passive limb's Hooke joint, spin included.
+        omega_fd = _rotation_rate(plus.R, minus.R, mk.R)
+        assert _rel(mk.J_w4 @ v, omega_fd) < 1e-6
+        for i in range(3):
+            omega_i = _rotation_rate(
+                _limb_rotation(plus.w[i]), _limb_rotation(minus.w[i]), _limb_rotation(mk.w[i])
+            )
+            assert _rel(mk.J_wi[i] @ v, omega_i) < 1e-6
+            d_rod = lambda k, i=i: b[i] + (k.q[i] - p.d_rod) * k.w[i]  # noqa: E731
+            d_osc = lambda k, i=i: b[i] + p.d_osc * k.w[i]  # noqa: E731
+            assert _rel(mk.J_vi[i] @ v, (d_rod(plus) - d_rod(minus)) / (2 * H)) < 1e-6
+            assert _rel(mk.J_vosc[i] @ v, (d_osc(plus) - d_osc(minus)) / (2 * H)) < 1e-6
+        d4 = lambda k: (k.q4 - p.d4) * k.w4  # noqa: E731
+        assert _rel(mk.J_v4 @ v, (d4(plus) - d4(minus)) / (2 * H)) < 1e-6
+
+
+JACOBIANS = ("J", "J_w4", "J_wi", "J_vi", "J_vosc", "J_v4")
+
+
+@pytest.mark.parametrize("name", JACOBIANS)
+def test_jacobian_time_derivatives_match_finite_differences(name: str) -> None:
+    for r, v in random_platform_states(50, seed=5):
+        analytic = getattr(kin.module_kinematics(r, v), name + "_dot")
+        fd = (
+            getattr(kin.module_kinematics(r + H * v), name)
+            - getattr(kin.module_kinematics(r - H * v), name)
+        ) / (2 * H)
+        assert _rel(analytic, fd) < 1e-6, name
+
+
+def test_platform_point_jacobian_matches_finite_differences() -> None:
+    c_local = np.array([0.01, -0.03, 0.2])
+    for r, v in random_platform_states(20, seed=6):
+        mk = kin.module_kinematics(r, v)
+        Jc, Jc_dot = mk.platform_point_jacobian(mk.R @ c_local)
+        pos = lambda k: k.r_A + k.R @ c_local  # noqa: E731
+        plus, minus = kin.module_kinematics(r + H * v), kin.module_kinematics(r - H * v)
+        assert _rel(Jc @ v, (pos(plus) - pos(minus)) / (2 * H)) < 1e-6
+        Jp = plus.platform_point_jacobian(plus.R @ c_local)[0]
+        Jm = minus.platform_point_jacobian(minus.R @ c_local)[0]
+        assert _rel(Jc_dot, (Jp - Jm) / (2 * H)) < 1e-6
+
+
+def test_paper_eq6_drops_the_hooke_spin_exactly() -> None:
+    # A tilted pose: alpha = 8 deg, beta = 12 deg of the passive Hooke joint.
+    alpha, beta = math.radians(8.0), math.radians(12.0)
+    w4 = kin.rot_x(alpha) @ kin.rot_y(beta) @ np.array([0.0, 0.0, 1.0])
+    r = 0.62 * w4
+    v = np.array([0.05, -0.08, 0.03])
+    exact = kin.module_kinematics(r, v, "exact")
+    paper = kin.module_kinematics(r, v, "paper")
+    a_dot, _ = kin.hooke_rates(exact.w4, exact.w4_dot)
+    # Eq. (6) keeps only the part of omega_A perpendicular to w4 ...
+    np.testing.assert_allclose(paper.omega_A @ w4, 0.0, atol=1e-15)
+    np.testing.assert_allclose(paper.omega_A, exact.omega_A - (exact.omega_A @ w4) * w4, atol=1e-15)
+    # ... and the part it drops is alpha_dot sin(beta) along w4 (DESIGN.md section 2).
+    np.testing.assert_allclose(exact.omega_A @ w4, a_dot * math.sin(beta), rtol=1e-12)
+    spin_share = abs(exact.omega_A @ w4) / np.linalg.norm(exact.omega_A)
+    assert 0.05 < spin_share < 0.5, spin_share  # about sin(beta) of the alpha_dot share
+    # The drive Jacobian J of eq. (8) differs by (a_i x w_i).w4 times the spin row
+    # k(w4x) e_x^T [w4 x] / q4: zero for limbs 2 and 3 (a_i on x_A), 3.5e-4 for limb 1 here.
+    k = w4[0] / (1 - w4[0] ** 2)
+    spin_row = k * (kin.skew(w4) / exact.q4)[0]
+    for i in range(3):
+        lever = np.cross(exact.a_g[i], exact.w[i]) @ w4
+        np.testing.assert_allclose(exact.J[i] - paper.J[i], lever * spin_row, atol=1e-15)
+    gap = np.abs(exact.J - paper.J)
+    assert 3e-4 < gap[0].max() < 4e-4 and gap[1:].max() < 1e-15, gap
+    # Untilted, both relations coincide.
+    up = kin.module_kinematics([0.0, 0.0, 0.6], v, "paper")
+    np.testing.assert_allclose(up.J, kin.module_kinematics([0.0, 0.0, 0.6], v).J, atol=1e-15)
+
+
+def test_paper_variant_derivatives_are_the_printed_ones_not_the_true_ones() -> None:
+    # The printed J_dot of eq. (12) uses omega_A of eq. (6); with the spin dropped it is not
+    # the time derivative of the printed J along a real motion. Pin the size of that gap.
+    r, v = random_platform_states(1, seed=8)[0]
+    mk = kin.module_kinematics(r, v, "paper")
+    fd = (kin.module_kinematics(r + H * v, None, "paper").J_wi
+          - kin.module_kinematics(r - H * v, None, "paper").J_wi) / (2 * H)  # fmt: skip
+    gap = _rel(mk.J_wi_dot, fd)
+    assert 1e-4 < gap < 1e-1, gap
+
+
+def test_joint_motion_rates_match_finite_differences() -> None:
+    # A smooth tool motion: circle of 30 mm at 1 Hz with a fixed axis.
+    t = np.array([0.3])
+    axis = np.array([0.0, -np.cos(0.2), np.sin(0.2)])
+    c = np.array([0.0, -0.22, 0.85])
+
+    def tip(t: np.ndarray, k: int = 0) -> np.ndarray:
+        w = 2 * np.pi
+        ph = w * t[:, None]
+        e1, e2 = np.array([1.0, 0, 0]), np.array([0, np.sin(0.2), np.cos(0.2)])
+        if k == 0:
+            return c + 0.03 * (np.cos(ph) * e1 + np.sin(ph) * e2)
+        if k == 1:
+            return 0.03 * w * (-np.sin(ph) * e1 + np.cos(ph) * e2)
+        return -0.03 * w**2 * (np.cos(ph) * e1 + np.sin(ph) * e2)
+
+    th, th_d, th_dd = kin.joint_motion(tip(t), tip(t, 1), tip(t, 2), axis)
+    h = 1e-5
+    tp, td, _ = kin.joint_motion(tip(t + h), tip(t + h, 1), tip(t + h, 2), axis)
+    tm_, tdm, _ = kin.joint_motion(tip(t - h), tip(t - h, 1), tip(t - h, 2), axis)
+    assert _rel(th_d, (tp - tm_) / (2 * h)) < 1e-6
+    assert _rel(th_dd, (td - tdm) / (2 * h)) < 1e-6
+    np.testing.assert_allclose(th[0], kin.inverse_kinematics(tip(t)[0], axis), atol=1e-9)
+
+
+def test_bad_tool_poses_are_rejected_with_the_limit_and_value(robot: tm.Robot) -> None:
+    down = np.array([0.0, -1.0, 0.0])
+    centre = np.array([0.0, -tm.TRIMULE.tool_length, 0.8835])
+    with pytest.raises(tm.WorkspaceError, match=r"q4 = 0\.75\d* m is outside the stroke"):
+        robot.inverse_kinematics(centre + [0, 0, 0.15], down)
+    with pytest.raises(tm.WorkspaceError, match=r"passive limb Hooke joint first angle .* deg"):
+        robot.inverse_kinematics([0.0, 0.6, 0.5], [0.0, -0.7, 0.7])
+    with pytest.raises(tm.SingularityError, match=r"wrist singularity: theta_A = 0\.0000 deg"):
+        robot.inverse_kinematics([0.0, 0.0, 0.6 + tm.TRIMULE.l4 + 0.246], [0, 0, 1.0])
+    with pytest.raises(tm.WorkspaceError, match=r"theta_A = 1[5-9]\d\.\d+ deg is outside"):
+        robot.inverse_kinematics([0.0, 0.0, 0.6 + tm.TRIMULE.l4 - 0.246], [0.0, 0.05, -1.0])
+    with pytest.raises(tm.WorkspaceError, match=r"not finite"):
+        robot.inverse_kinematics([np.nan, 0, 0.8], down)
+
+
+def test_near_singular_jacobian_is_rejected() -> None:
+    # The platform in the base plane is a type-II singularity: every limb force lies in the
+    # plane and none resists motion along z (cond(J) ~ b / z). Relax the stroke, length and
+    # Hooke limits so that the pose check reaches the condition-number bound.
+    relaxed = tm.TriMuleParameters(
+        hooke_limit=math.pi / 2, limb_min=0.0, limb_max=5.0, q4_min=0.0, q4_max=5.0
+    )
+    r = np.array([0.0, 0.0, 2e-4])
+    cond = np.linalg.cond(kin.module_kinematics(r, None, "exact", relaxed).J)
+    assert cond > kin.JACOBIAN_CONDITION_LIMIT
+    with pytest.raises(tm.SingularityError, match=r"condition number .* exceeds 1e\+03"):
+        kin.check_module_pose(r, relaxed)
+    kin.check_module_pose([0.0, 0.0, 0.05], relaxed)  # well conditioned further out
+    kin.check_module_pose([0.0, 0.0, 0.6])  # and the real workspace centre
