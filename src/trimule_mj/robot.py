@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
+from trimule_mj import dynamics as dyn
 from trimule_mj import kinematics as kin
 from trimule_mj.errors import InputError
 from trimule_mj.mjcf import build_mjcf
@@ -108,6 +109,31 @@ class Robot:
         joints5 = np.asarray(joints5, dtype=float)
         pose = self.forward_kinematics(joints5[:3])
         return kin.wrist_frames(pose, joints5[3], joints5[4], self.params).tool_tip
+
+    def joint_space_terms(
+        self,
+        joints5: npt.ArrayLike,
+        joint_velocities5: npt.ArrayLike,
+        variant: str = "exact",
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M_J (3, 3), C_J (3, 3), G_J (3,)) of eq. (40) from encoder values.
+
+        Forward kinematics turns the motor angles into the platform position; the wrist
+        angles fix the lumped wrist. tau = M_J theta_ddot + C_J theta_dot + G_J (N m) for the
+        three motors, in motor-angle coordinates (rad, rad/s, rad/s^2).
+
+        Args:
+            joints5: theta_1..3 (rad), theta_C, theta_A (rad).
+            joint_velocities5: their rates (rad/s); the wrist rates are not used (assumption 4).
+            variant: "exact" (default) or "paper".
+        """
+        joints5 = np.asarray(joints5, dtype=float).reshape(5)
+        rates5 = np.asarray(joint_velocities5, dtype=float).reshape(5)
+        pose = self.forward_kinematics(joints5[:3])
+        terms = dyn.joint_space_terms_at(
+            pose.r_A, rates5[:3], joints5[3], joints5[4], variant, self.params
+        )
+        return terms.M_J, terms.C_J, terms.G_J
 
     def plant_state(
         self, joints5: npt.ArrayLike, joint_velocities5: npt.ArrayLike
