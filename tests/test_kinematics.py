@@ -233,3 +233,17 @@ def test_near_singular_jacobian_is_rejected() -> None:
         kin.check_module_pose(r, relaxed)
     kin.check_module_pose([0.0, 0.0, 0.05], relaxed)  # well conditioned further out
     kin.check_module_pose([0.0, 0.0, 0.6])  # and the real workspace centre
+
+
+def test_batched_pose_screen_agrees_with_the_per_pose_check() -> None:
+    rng = np.random.default_rng(9)
+    r = np.array([0.0, 0.0, 0.6]) + rng.uniform(-0.25, 0.25, size=(400, 3))
+    screen = kin._module_poses_ok(r, tm.TRIMULE)
+    for k in range(len(r)):
+        try:
+            kin.check_module_pose(r[k])
+            ok = True
+        except tm.TriMuleError:
+            ok = False
+        assert ok == screen[k], r[k]
+    assert 0.1 < screen.mean() < 0.9  # both outcomes are exercised

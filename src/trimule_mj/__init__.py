@@ -11,6 +11,7 @@ from trimule_mj.errors import (
     WorkspaceError,
 )
 from trimule_mj.parameters import S_PATH, TRIMULE, SPathParameters, TriMuleParameters
+from trimule_mj.path import Trajectory, load_path, s_path
 from trimule_mj.robot import Robot, load_robot
 
 __version__ = "0.1.0"
@@ -25,7 +26,10 @@ __all__ = [
     "SimulationError",
     "SingularityError",
     "TriMuleError",
+    "Trajectory",
     "TriMuleParameters",
     "WorkspaceError",
+    "load_path",
     "load_robot",
+    "s_path",
 ]

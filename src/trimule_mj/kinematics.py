@@ -447,6 +447,25 @@ def inverse_kinematics(
     return np.concatenate([params.screw_ratio * q, [theta_c, theta_a]])
 
 
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("...i,...i->...", a, b)
+
+
+def _spin(w: np.ndarray, n: np.ndarray, n_dot: np.ndarray, w_dot: np.ndarray):
+    """omega = K(w) n and its derivative for n = w x w_dot, batched over leading axes."""
+    x = w[..., 0]
+    k = x / (1.0 - x * x)
+    dk = (1.0 + x * x) / (1.0 - x * x) ** 2
+    nx, nx_dot = n[..., 0], n_dot[..., 0]
+    omega = n + (k * nx)[..., None] * w
+    omega_dot = (
+        n_dot
+        + (dk * w_dot[..., 0] * nx + k * nx_dot)[..., None] * w
+        + (k * nx)[..., None] * w_dot
+    )
+    return omega, omega_dot
+
+
 def joint_motion(
     tip: npt.ArrayLike,
     tip_vel: npt.ArrayLike,
@@ -457,67 +476,142 @@ def joint_motion(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Joint positions, velocities and accelerations for a tool-tip motion with a fixed axis.
 
-    Velocities and accelerations come from the Jacobians (eqs. 8, 12, 14), not from finite
-    differences.
+    Exact kinematics (Hooke-joint spins included), vectorised over samples. Rates come from
+    differentiating the closed-form position analysis (the relations behind eqs. 5-14), not
+    from finite differences; ``tests/test_kinematics.py`` checks them against both.
 
     Args:
         tip, tip_vel, tip_acc: (N, 3) tool-tip position (m), velocity (m/s), acceleration (m/s^2).
         axis: (3,) constant tool-axis direction.
         params: robot parameters.
         check: raise for samples beyond a limit or near a singularity (the message names the
-            sample index).
+            sample index and the tool tip).
 
     Returns:
         (theta, theta_dot, theta_ddot), each (N, 5): rad, rad/s, rad/s^2.
     """
-    tip = np.atleast_2d(np.asarray(tip, dtype=float))
-    tip_vel = np.atleast_2d(np.asarray(tip_vel, dtype=float))
-    tip_acc = np.atleast_2d(np.asarray(tip_acc, dtype=float))
-    n = tip.shape[0]
-    out = [np.empty((n, 5)) for _ in range(3)]
+    C = np.atleast_2d(np.asarray(tip, dtype=float))
+    C_dot = np.atleast_2d(np.asarray(tip_vel, dtype=float))
+    C_ddot = np.atleast_2d(np.asarray(tip_acc, dtype=float))
+    t = np.asarray(axis, dtype=float).reshape(3)
+    t = t / np.linalg.norm(t)
+    if not (np.all(np.isfinite(C)) and np.all(np.isfinite(C_dot)) and np.all(np.isfinite(C_ddot))):
+        raise WorkspaceError("tool-tip motion is not finite")
+    # P = C - L t; r_A = (rho - l4) w4 with rho = |P|, w4 = P / rho (eq. 2).
+    P = C - params.tool_length * t
+    rho = np.linalg.norm(P, axis=1)
+    w4 = P / rho[:, None]
+    rho_dot = _dot(w4, C_dot)
+    w4_dot = (C_dot - rho_dot[:, None] * w4) / rho[:, None]
+    rho_ddot = _dot(w4_dot, C_dot) + _dot(w4, C_ddot)
+    w4_ddot = (C_ddot - rho_ddot[:, None] * w4 - 2.0 * rho_dot[:, None] * w4_dot) / rho[:, None]
+    q4 = rho - params.l4
+    r_A = q4[:, None] * w4
+    if check:
+        bad = np.flatnonzero(~_module_poses_ok(r_A, params))
+        if bad.size:
+            check_module_pose(r_A[bad[0]], params, _sample_where(int(bad[0]), C[bad[0]]))
+    v_A = rho_dot[:, None] * w4 + q4[:, None] * w4_dot
+    a_A = rho_ddot[:, None] * w4 + 2.0 * rho_dot[:, None] * w4_dot + q4[:, None] * w4_ddot
+    # Platform orientation and its rates through the passive Hooke joint.
+    alpha = np.arctan2(-w4[:, 1], w4[:, 2])
+    beta = np.arcsin(np.clip(w4[:, 0], -1.0, 1.0))
+    R = np.einsum("nij,njk->nik", _rot_x_batch(alpha), _rot_y_batch(beta))
+    n = np.cross(w4, w4_dot)
+    omega, omega_dot = _spin(w4, n, np.cross(w4, w4_ddot), w4_dot)
+    # Active limbs: u_i = r_A + R a_i - b_i, q_i = |u_i|.
+    a_loc = np.array(params.platform_points)
+    b = np.array(params.base_points)
+    a_g = np.einsum("nij,kj->nki", R, a_loc)  # (N, 3 limbs, 3)
+    u = r_A[:, None, :] + a_g - b[None]
+    q = np.linalg.norm(u, axis=2)
+    w = u / q[..., None]
+    om = omega[:, None, :]
+    om_dot = omega_dot[:, None, :]
+    a_g_dot = np.cross(om, a_g)
+    v_Ai = v_A[:, None, :] + a_g_dot
+    a_Ai = a_A[:, None, :] + np.cross(om_dot, a_g) + np.cross(om, a_g_dot)
+    q_dot = _dot(w, v_Ai)
+    w_dot = (v_Ai - q_dot[..., None] * w) / q[..., None]
+    q_ddot = _dot(w_dot, v_Ai) + _dot(w, a_Ai)
+    # Tool axis in the platform frame, y = R^T t with t constant.
+    z = -np.cross(omega, t)
+    y = np.einsum("nji,j->ni", R, t)
+    y_dot = np.einsum("nji,nj->ni", R, z)
+    y_ddot = np.einsum("nji,nj->ni", R, -np.cross(omega_dot, t) - np.cross(omega, z))
+    theta_a = np.arccos(np.clip(y[:, 2], -1.0, 1.0))
+    theta_c = np.arctan2(y[:, 0], -y[:, 1])
+    if check:
+        bad = np.flatnonzero(
+            (np.abs(np.sin(theta_a)) < WRIST_SINGULARITY_SIN)
+            | (theta_a < params.theta_a_min) | (theta_a > params.theta_a_max)
+            | (np.abs(theta_c) > params.theta_c_limit)
+        )  # fmt: skip
+        if bad.size:
+            k = int(bad[0])
+            check_wrist(float(theta_c[k]), float(theta_a[k]), params, _sample_where(k, C[k]))
+    sa = np.sin(theta_a)
+    ta_dot = -y_dot[:, 2] / sa
+    ta_ddot = -(y_ddot[:, 2] + np.cos(theta_a) * ta_dot**2) / sa
+    X, Y = -y[:, 1], y[:, 0]
+    Xd, Yd = -y_dot[:, 1], y_dot[:, 0]
+    Xdd, Ydd = -y_ddot[:, 1], y_ddot[:, 0]
+    nrm = X * X + Y * Y
+    num = X * Yd - Y * Xd
+    tc_dot = num / nrm
+    tc_ddot = (X * Ydd - Y * Xdd) / nrm - num * 2.0 * (X * Xd + Y * Yd) / nrm**2
     s = params.screw_ratio
-    for k in range(n):
-        r_A, t = tool_to_platform(tip[k], axis, params)
-        P = tip[k] - params.tool_length * t
-        # r_A = (rho - l4) w4 with rho = |P|, w4 = P / rho.
-        rho = float(np.linalg.norm(P))
-        w4 = P / rho
-        P_dot, P_ddot = tip_vel[k], tip_acc[k]
-        rho_dot = float(w4 @ P_dot)
-        w4_dot = (P_dot - rho_dot * w4) / rho
-        rho_ddot = float(w4_dot @ P_dot + w4 @ P_ddot)
-        w4_ddot = (P_ddot - rho_ddot * w4 - 2.0 * rho_dot * w4_dot) / rho
-        v_A = rho_dot * w4 + (rho - params.l4) * w4_dot
-        a_A = rho_ddot * w4 + 2.0 * rho_dot * w4_dot + (rho - params.l4) * w4_ddot
-        where = f"sample {k} (tool tip {np.round(tip[k] * 1e3, 4).tolist()} mm)"
-        if check:
-            check_module_pose(r_A, params, where)
-        mk = module_kinematics(r_A, v_A, "exact", params)
-        q_ddot = mk.J @ a_A + mk.J_dot @ v_A
-        omega = mk.omega_A
-        omega_dot = mk.J_w4 @ a_A + mk.J_w4_dot @ v_A
-        # Tool axis in the platform frame y = R^T t, with t constant.
-        y = mk.R.T @ t
-        z = -np.cross(omega, t)
-        y_dot = mk.R.T @ z
-        y_ddot = mk.R.T @ (-np.cross(omega_dot, t) - np.cross(omega, z))
-        theta_c, theta_a = _wrist_from_local_axis(y)
-        if check:
-            check_wrist(theta_c, theta_a, params, where)
-        sa = math.sin(theta_a)
-        ta_dot = -y_dot[2] / sa
-        ta_ddot = -(y_ddot[2] + math.cos(theta_a) * ta_dot**2) / sa
-        X, Y = -y[1], y[0]
-        Xd, Yd = -y_dot[1], y_dot[0]
-        Xdd, Ydd = -y_ddot[1], y_ddot[0]
-        nrm = X * X + Y * Y
-        num = X * Yd - Y * Xd
-        tc_dot = num / nrm
-        tc_ddot = (X * Ydd - Y * Xdd) / nrm - num * 2.0 * (X * Xd + Y * Yd) / nrm**2
-        out[0][k] = [*(s * mk.q), theta_c, theta_a]
-        out[1][k] = [*(s * mk.q_dot), tc_dot, ta_dot]
-        out[2][k] = [*(s * q_ddot), tc_ddot, ta_ddot]
-    return out[0], out[1], out[2]
+    theta = np.column_stack([s * q, theta_c, theta_a])
+    theta_dot = np.column_stack([s * q_dot, tc_dot, ta_dot])
+    theta_ddot = np.column_stack([s * q_ddot, tc_ddot, ta_ddot])
+    return theta, theta_dot, theta_ddot
+
+
+def _sample_where(k: int, tip: np.ndarray) -> str:
+    return f"sample {k} (tool tip {np.round(tip * 1e3, 4).tolist()} mm)"
+
+
+def _module_poses_ok(r_A: np.ndarray, params: TriMuleParameters) -> np.ndarray:
+    """Batched form of :func:`check_module_pose`: True where every check passes.
+
+    Uses J_i = w_i + [(c_i x w4) + k(w4x) (c_i . w4) (e_x x w4)] / q4 with c_i = a_i x w_i, the
+    exact J of eq. (8) written out row by row.
+    """
+    q4 = np.linalg.norm(r_A, axis=1)
+    w4 = r_A / q4[:, None]
+    alpha = np.arctan2(-w4[:, 1], w4[:, 2])
+    beta = np.arcsin(np.clip(w4[:, 0], -1.0, 1.0))
+    R = np.einsum("nij,njk->nik", _rot_x_batch(alpha), _rot_y_batch(beta))
+    a_g = np.einsum("nij,kj->nki", R, np.array(params.platform_points))
+    u = r_A[:, None, :] + a_g - np.array(params.base_points)[None]
+    q = np.linalg.norm(u, axis=2)
+    w = u / q[..., None]
+    lim = params.hooke_limit
+    ok = (q4 >= params.q4_min) & (q4 <= params.q4_max)
+    ok &= (np.abs(alpha) <= lim) & (np.abs(beta) <= lim)
+    ok &= np.all(np.abs(np.arctan2(-w[..., 1], w[..., 2])) <= lim, axis=1)
+    ok &= np.all(np.abs(np.arcsin(np.clip(w[..., 0], -1.0, 1.0))) <= lim, axis=1)
+    ok &= np.all((q >= params.limb_min) & (q <= params.limb_max), axis=1)
+    c = np.cross(a_g, w)
+    x = w4[:, 0]
+    k = (x / (1.0 - x * x))[:, None, None]
+    w4b = w4[:, None, :]
+    ex_w4 = np.cross(np.array([1.0, 0.0, 0.0]), w4)[:, None, :]
+    J = w + (np.cross(c, w4b) + k * _dot(c, w4b)[..., None] * ex_w4) / q4[:, None, None]
+    ok &= np.linalg.cond(J) < JACOBIAN_CONDITION_LIMIT
+    return ok
+
+
+def _rot_x_batch(angle: np.ndarray) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    o, z = np.ones_like(angle), np.zeros_like(angle)
+    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], 1)
+
+
+def _rot_y_batch(angle: np.ndarray) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    o, z = np.ones_like(angle), np.zeros_like(angle)
+    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], 1)
 
 
 @dataclass(frozen=True)
