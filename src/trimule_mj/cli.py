@@ -7,6 +7,8 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+import numpy as np
+
 from trimule_mj.errors import InputError, TriMuleError
 
 
@@ -23,6 +25,72 @@ def _cmd_path(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_torques(args: argparse.Namespace) -> int:
+    from trimule_mj import load_robot, s_path
+    from trimule_mj.figures import torque_figure
+    from trimule_mj.outputs import staged_output, write_json
+    from trimule_mj.torque_check import torque_check
+
+    variants = (args.variant,) if args.variant else ("exact", "paper")
+    check = torque_check(load_robot(), s_path(), variants)
+    summary = check.summary()
+    with staged_output(Path(args.out)) as tmp:
+        write_json(tmp / "torques.json", summary)
+        arrays = {f"plant_{p}": v for p, v in check.plant.items()}
+        arrays.update({f"analytic_{p}_{v}": a for (p, v), a in check.analytic.items()})
+        np.savez(tmp / "torques.npz", t=check.t, **arrays)
+        for (plant, variant), tau in check.analytic.items():
+            torque_figure(check.t, check.plant[plant], tau,
+                          f"S path driving torque: {plant} plant, {variant} model",
+                          tmp / f"torques_{plant}_{variant}.png")  # fmt: skip
+    for plant, by_variant in summary.items():
+        for variant, m in by_variant.items():
+            rel = ", ".join(f"{x:.3g}" for x in m["rel_rms"])
+            print(f"{plant:>12} / {variant:<5}: rms diff / peak = [{rel}]")
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from trimule_mj import load_robot, s_path
+    from trimule_mj.controllers import load_gains
+    from trimule_mj.run_outputs import write_run_outputs
+    from trimule_mj.simulation import RunSpec, run_closed_loop, validate_spec
+
+    gains = load_gains(args.gains, args.controller) if args.gains else None
+    spec = RunSpec(args.controller, args.disturbance, args.seed, args.variant, args.duration,
+                   gains)  # fmt: skip
+    trajectory = s_path()
+    validate_spec(spec, trajectory)
+    result = run_closed_loop(load_robot(), trajectory, spec)
+    write_run_outputs(result, Path(args.out))
+    m = result.metrics
+    print(f"{spec.label()}: rmse_rad_all {m['rmse_rad_all']:.5f} rad, max |e| "
+          f"{max(m['max_abs_err_rad']):.5f} rad, realtime x{m['realtime_factor']:.1f}")
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (value > 0 and np.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be non-negative, got {value}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``trimule`` and its subcommands."""
     parser = argparse.ArgumentParser(
@@ -33,6 +101,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/path", help="output directory (default out/path)")
     p.add_argument("--file", default=None, help="a TOML path file instead of the paper's S path")
     p.set_defaults(func=_cmd_path)
+
+    p = sub.add_parser("torques", help="Fig. 6: analytic against plant driving torque (S path)")
+    p.add_argument("--out", default="out/torques", help="output directory (default out/torques)")
+    p.add_argument("--variant", choices=("exact", "paper"), default=None,
+                   help="model variant (default: both)")  # fmt: skip
+    p.set_defaults(func=_cmd_torques)
+
+    p = sub.add_parser("run", help="one closed-loop S-path run: metrics.json, traces.npz")
+    p.add_argument("--controller", choices=("pid", "smc", "msmc"), default="msmc")
+    p.add_argument("--disturbance", choices=("dis0", "dis1", "dis2"), default="dis1")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of every random draw")
+    p.add_argument("--gains", default=None, help="gain file (default controllers/<controller>.toml)")
+    p.add_argument("--variant", choices=("exact", "paper"), default="exact",
+                   help="analytic model variant the controller uses")  # fmt: skip
+    p.add_argument("--duration", type=_positive_float, default=None,
+                   help="simulated time in s (default: the whole path, 16 s)")  # fmt: skip
+    p.add_argument("--out", default="out/run", help="output directory (default out/run)")
+    p.set_defaults(func=_cmd_run)
     return parser
 
 

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import csv
 import os
-import shutil
-import tempfile
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -17,6 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from trimule_mj.outputs import staged_output
 from trimule_mj.path import JOINT_NAMES, Trajectory, limit_margins
 
 CSV_NAME = "trajectory.csv"
@@ -73,10 +72,8 @@ def write_path_outputs(
     margins = limit_margins(theta, traj.params)
 
     out = FsPath(out_dir)
-    created = not out.exists()
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = FsPath(tempfile.mkdtemp(prefix=".path-outputs-", dir=out))
-    try:
+    names = (CSV_NAME, *PLOT_NAMES)
+    with staged_output(out) as tmp:
         table = np.column_stack(
             [t, tip, np.broadcast_to(traj.tool_axis, (t.size, 3)), theta, theta_dot, theta_ddot]
         )
@@ -87,15 +84,6 @@ def write_path_outputs(
         _plot_path(traj, tmp / PLOT_NAMES[0])
         _plot_speed(traj, t, speed, tmp / PLOT_NAMES[1])
         _plot_joints(t, theta, theta_dot, tmp / PLOT_NAMES[2])
-        names = (CSV_NAME, *PLOT_NAMES)
-        for name in names:
-            os.replace(tmp / name, out / name)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if created:
-            shutil.rmtree(out, ignore_errors=True)
-        raise
-    tmp.rmdir()
     return {
         "length_mm": 1e3 * traj.length,
         "duration_s": traj.duration,

@@ -151,7 +151,8 @@ class Robot:
         joints5 = np.asarray(joints5, dtype=float).reshape(5)
         rates5 = np.asarray(joint_velocities5, dtype=float).reshape(5)
         s = self.params.screw_ratio
-        pose = self.forward_kinematics(joints5[:3])
+        # A cold start: the state depends on the joints only, never on earlier calls.
+        pose = kin.platform_pose(kin.forward_module(joints5[:3] / s, None, self.params))
         mk0 = kin.module_kinematics(pose.r_A, None, "exact", self.params)
         v_A = np.linalg.solve(mk0.J, rates5[:3] / s)
         mk = kin.module_kinematics(pose.r_A, v_A, "exact", self.params)

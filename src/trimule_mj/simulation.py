@@ -1,0 +1,270 @@
+"""Closed-loop runs: the controller in MuJoCo's control callback, tracking a trajectory.
+
+The controller sees only what the drives' encoders see: the angles and rates of the five
+actuated joints (motor angles theta_i = 2 pi q_i / p, wrist angles). Anything else it needs
+(platform pose, M_J, C_J, G_J) comes from the analytic model. It runs at the control rate with
+a zero-order hold over physics steps; torques saturate at the drive limits. Disturbances act
+on the plant only.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from trimule_mj.controllers import GainSet, bundled_gains_path, load_gains
+from trimule_mj.disturbance import make_disturbance
+from trimule_mj.errors import InputError, SimulationError
+from trimule_mj.fastmodel import FastModel
+from trimule_mj.kinematics import VARIANTS
+from trimule_mj.path import Trajectory
+from trimule_mj.plant import CONNECT_SITES, loop_closure_residual
+from trimule_mj.robot import Robot
+
+CONTROL_DT = 0.001
+"""Control period (s): 1 kHz."""
+DIVERGENCE_LIMIT = 50.0
+"""A run whose |e| on any motor exceeds this (rad of motor angle, 8 mm of limb) has diverged."""
+CLOSURE_LIMIT = 1.0e-3
+"""A run whose loops open by more than this (m) has diverged."""
+CHATTER_SKIP = 0.5
+"""The chattering index ignores the first CHATTER_SKIP seconds (s) of the run."""
+CHECK_EVERY = 100
+"""Physics steps between divergence checks."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What to run.
+
+    Attributes:
+        controller: "pid", "smc" or "msmc".
+        disturbance: "dis0", "dis1" or "dis2".
+        seed: seed of every random draw of the run.
+        variant: analytic model variant for the controller, "exact" or "paper".
+        duration: simulated time (s); None runs the whole trajectory.
+        gains: validated gains; None takes the bundled file of the controller.
+        name: a label for messages and outputs.
+    """
+
+    controller: str = "msmc"
+    disturbance: str = "dis1"
+    seed: int = 0
+    variant: str = "exact"
+    duration: float | None = None
+    gains: GainSet | None = None
+    name: str = ""
+
+    def label(self) -> str:
+        """The run's name, or controller/disturbance/seed."""
+        return self.name or f"{self.controller}-{self.disturbance}-seed{self.seed}"
+
+
+@dataclass
+class RunResult:
+    """Traces (one row per control tick) and metrics of a finished run."""
+
+    spec: RunSpec
+    traces: dict[str, np.ndarray]
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
+def resolve_gains(spec: RunSpec) -> GainSet:
+    """The spec's gains, or the bundled ones of its controller, checked against the controller."""
+    if spec.gains is None:
+        return load_gains(bundled_gains_path(spec.controller), spec.controller)
+    if spec.gains.controller != spec.controller:
+        raise InputError(
+            f"gains from {spec.gains.source} are for {spec.gains.controller!r}, "
+            f"not {spec.controller!r}"
+        )
+    return spec.gains
+
+
+def validate_spec(spec: RunSpec, trajectory: Trajectory) -> tuple[GainSet, float]:
+    """Check a spec before any work: returns (gains, duration). Raises InputError."""
+    if spec.variant not in VARIANTS:
+        raise InputError(f"unknown model variant {spec.variant!r}; expected one of {VARIANTS}")
+    gains = resolve_gains(spec)
+    make_disturbance(spec.disturbance, 0, spec.seed)
+    duration = trajectory.duration if spec.duration is None else float(spec.duration)
+    if not (np.isfinite(duration) and duration > 0):
+        raise InputError(f"duration must be a positive number of seconds, got {spec.duration!r}")
+    if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or spec.seed < 0:
+        raise InputError(f"seed must be a non-negative integer, got {spec.seed!r}")
+    return gains, duration
+
+
+def run_closed_loop(
+    robot: Robot,
+    trajectory: Trajectory,
+    spec: RunSpec,
+    plant_model: mujoco.MjModel | None = None,
+) -> RunResult:
+    """Simulate the plant under ``spec``'s controller along ``trajectory``.
+
+    Args:
+        robot: the robot; its analytic model feeds the controller.
+        trajectory: the reference (starts at its t = 0 point, at rest).
+        spec: controller, disturbance, seed, variant, duration, gains.
+        plant_model: the plant to simulate (default: a copy of ``robot.model``); the
+            disturbance's damping is added to a copy, never to the caller's model.
+
+    Returns:
+        The run's traces and metrics.
+
+    Raises:
+        InputError: a bad spec (before anything runs).
+        SimulationError: the run diverged (the message names the run, time and reason).
+    """
+    gains, duration = validate_spec(spec, trajectory)
+    wall0 = time.perf_counter()
+    model = copy.copy(robot.model if plant_model is None else plant_model)
+    dt = CONTROL_DT
+    steps_per_tick = max(1, round(dt / model.opt.timestep))
+    if abs(steps_per_tick * model.opt.timestep - dt) > 1e-12:
+        raise InputError(f"control period {dt} s is not a multiple of timestep {model.opt.timestep}")
+    n_ticks = int(round(duration / dt))
+    disturbance = make_disturbance(spec.disturbance, n_ticks, spec.seed)
+    disturbance.apply_to_model(model, robot)
+    t = np.arange(n_ticks) * dt
+    ref, ref_dot, ref_ddot = trajectory.sample(t)
+    law, wrist = gains.build()
+    law.reset()
+    wrist.reset()
+
+    data = mujoco.MjData(model)
+    qpos0, qvel0 = robot.plant_state(ref[0], np.zeros(5))
+    data.qpos[:] = qpos0
+    data.qvel[:] = qvel0
+
+    p = robot.params
+    s = p.screw_ratio
+    scale = np.array([s, s, s, 1.0, 1.0])
+    limits = np.array([p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2)
+    aq, ad = robot.actuated_qpos, robot.actuated_dof
+    nan3 = np.full(3, np.nan)
+    tr = {
+        "theta": np.zeros((n_ticks, 5)), "theta_dot": np.zeros((n_ticks, 5)),
+        "s": np.full((n_ticks, 3), np.nan), "epsilon": np.full((n_ticks, 3), np.nan),
+        "tau": np.zeros((n_ticks, 5)), "qpos": np.zeros((n_ticks, model.nq)),
+    }  # fmt: skip
+    state = {"tick": -1, "diverged": ""}
+    model_terms = _model_terms(robot, spec.variant) if law.uses_model else None
+
+    def control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if d is not data:
+            return
+        k = int(round(d.time / dt))
+        if k == state["tick"] or k >= n_ticks:
+            return
+        state["tick"] = k
+        theta = d.qpos[aq] * scale
+        theta_dot = d.qvel[ad] * scale
+        e = theta - ref[k]
+        e_dot = theta_dot - ref_dot[k]
+        if not (np.all(np.isfinite(e)) and np.max(np.abs(e[:3])) < DIVERGENCE_LIMIT):
+            state["diverged"] = f"|e| = {np.max(np.abs(e[:3])):.4g} rad at t = {d.time:.3f} s"
+            return
+        terms = model_terms(theta, theta_dot) if model_terms is not None else None
+        out = law.compute(e[:3], e_dot[:3], theta_dot[:3], ref_ddot[k, :3], terms, dt)
+        tau = np.concatenate([out.tau, wrist.torque(e[3:], e_dot[3:], dt)])
+        np.clip(tau, -limits, limits, out=tau)
+        d.ctrl[:] = tau
+        d.qfrc_applied[ad[:3]] = s * disturbance.motor_torque[k]
+        tr["theta"][k], tr["theta_dot"][k], tr["tau"][k] = theta, theta_dot, tau
+        tr["s"][k] = out.s if out.s is not None else nan3
+        tr["epsilon"][k] = out.epsilon
+        tr["qpos"][k] = d.qpos
+
+    n_steps = n_ticks * steps_per_tick
+    mujoco.set_mjcb_control(control)
+    try:
+        done = 0
+        while done < n_steps:
+            chunk = min(CHECK_EVERY, n_steps - done)
+            mujoco.mj_step(model, data, chunk)
+            done += chunk
+            reason = state["diverged"] or _plant_failure(data)
+            if reason:
+                raise SimulationError(f"run {spec.label()} diverged: {reason}")
+    finally:
+        mujoco.set_mjcb_control(None)
+    sim_wall = time.perf_counter() - wall0
+
+    traces = {
+        "t": t, "theta_r": ref, "theta_r_dot": ref_dot, "theta_r_ddot": ref_ddot,
+        **tr, "e": tr["theta"] - ref, "e_dot": tr["theta_dot"] - ref_dot,
+        "disturbance": disturbance.motor_torque,
+        "loop_closure": _closure_trace(model, tr["qpos"]),
+    }  # fmt: skip
+    if np.max(traces["loop_closure"]) > CLOSURE_LIMIT:
+        raise SimulationError(
+            f"run {spec.label()} diverged: loops opened by {np.max(traces['loop_closure']):.3e} m"
+        )
+    metrics = compute_metrics(traces, spec, sim_wall)
+    return RunResult(spec, traces, metrics)
+
+
+def _model_terms(robot: Robot, variant: str):
+    """M_J, C_J, G_J from encoder values (compiled model, forward kinematics warm-started)."""
+    model = FastModel(robot.params, variant)
+    return model.terms
+
+
+def _plant_failure(data: mujoco.MjData) -> str:
+    if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+        return f"MuJoCo reported a bad acceleration at t = {data.time:.3f} s"
+    if not np.all(np.isfinite(data.qpos)):
+        return f"non-finite state at t = {data.time:.3f} s"
+    return ""
+
+
+def _closure_trace(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
+    d = mujoco.MjData(model)
+    ids = np.array([[model.site(a).id, model.site(b).id] for a, b in CONNECT_SITES])
+    out = np.empty(len(qpos))
+    for k, q in enumerate(qpos):
+        d.qpos[:] = q
+        mujoco.mj_kinematics(model, d)
+        out[k] = loop_closure_residual(d, ids)
+    return out
+
+
+def chattering_index(tau: np.ndarray, t: np.ndarray, skip: float = CHATTER_SKIP) -> np.ndarray:
+    """Total variation of each motor torque per second after ``skip`` seconds (N m/s).
+
+    .. math:: \\chi_i = \\frac{1}{t_{end} - t_0}\\sum_k |\\tau_{i,k+1} - \\tau_{i,k}|
+    """
+    keep = t >= skip
+    if keep.sum() < 2:
+        return np.zeros(tau.shape[1])
+    span = t[keep][-1] - t[keep][0]
+    return np.sum(np.abs(np.diff(tau[keep], axis=0)), axis=0) / span
+
+
+def compute_metrics(traces: dict[str, np.ndarray], spec: RunSpec, wall: float) -> dict[str, Any]:
+    """The metrics of metrics.json from a run's traces (rad, N m/s, m, s)."""
+    e = traces["e"]
+    t = traces["t"]
+    sim_time = float(len(t) * CONTROL_DT)
+    return {
+        "controller": spec.controller,
+        "disturbance": spec.disturbance,
+        "seed": spec.seed,
+        "variant": spec.variant,
+        "rmse_rad": np.sqrt(np.mean(e[:, :3] ** 2, axis=0)).tolist(),
+        "rmse_rad_all": float(np.sqrt(np.mean(e[:, :3] ** 2))),
+        "max_abs_err_rad": np.max(np.abs(e[:, :3]), axis=0).tolist(),
+        "wrist_rmse_rad": np.sqrt(np.mean(e[:, 3:] ** 2, axis=0)).tolist(),
+        "chattering": chattering_index(traces["tau"][:, :3], t).tolist(),
+        "loop_closure_max_m": float(np.max(traces["loop_closure"])),
+        "sim_time_s": sim_time,
+        "wall_time_s": float(wall),
+        "realtime_factor": float(sim_time / wall),
+    }

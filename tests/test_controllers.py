@@ -1,0 +1,136 @@
+"""Control laws against hand-worked examples, eq. (52)'s limits, and gain-file validation."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import trimule_mj as tm
+from trimule_mj.controllers import MSMC, PID, SMC, bundled_gains_path, load_gains
+from trimule_mj.controllers.pid import PIDLaw
+
+TERMS = (np.diag([2.0, 3.0, 4.0]), 0.5 * np.eye(3), np.array([0.1, 0.2, 0.3]))
+E = np.array([0.1, -0.2, 0.0])
+E_DOT = np.array([0.05, 0.1, -0.3])
+THETA_DOT = np.array([1.0, 2.0, 3.0])
+REF_DDOT = np.array([1.0, 0.0, 0.0])
+
+
+def test_smc_law_by_hand() -> None:
+    law = SMC(C=[2.0] * 3, k=[3.0] * 3, epsilon=[1.0] * 3)
+    out = law.compute(E, E_DOT, THETA_DOT, REF_DDOT, TERMS, 1e-3)
+    # s = 2 e + e_dot = (0.25, -0.3, -0.3); sgn(s) = (1, -1, -1)
+    # accel = ref_ddot - eps sgn(s) - k s - C e_dot = (-0.85, 1.7, 2.5)
+    # tau = diag(2, 3, 4) accel + 0.5 theta_dot + G = (-1.1, 6.3, 11.8)
+    np.testing.assert_allclose(out.s, [0.25, -0.3, -0.3], rtol=1e-15)
+    np.testing.assert_allclose(out.tau, [-1.1, 6.3, 11.8], rtol=1e-14)
+    np.testing.assert_allclose(out.epsilon, [1.0, 1.0, 1.0])
+
+
+def test_msmc_law_by_hand() -> None:
+    law = MSMC(C=[2.0] * 3, k=[3.0] * 3, h=[10.0] * 3, delta=[2.0] * 3)
+    out = law.compute(E, E_DOT, THETA_DOT, REF_DDOT, TERMS, 1e-3)
+    # eps_i = 10 |e_i| / (1 + |e_i|) exp(-2 |s_i|)
+    eps = [10 * 0.1 / 1.1 * math.exp(-0.5), 10 * 0.2 / 1.2 * math.exp(-0.6), 0.0]
+    np.testing.assert_allclose(out.epsilon, eps, rtol=1e-14)
+    accel = REF_DDOT - np.array(eps) * [1, -1, -1] - 3 * out.s - 2 * E_DOT
+    np.testing.assert_allclose(out.tau, TERMS[0] @ accel + 0.5 * THETA_DOT + TERMS[2], rtol=1e-14)
+
+
+def test_msmc_epsilon_limits_of_eq52() -> None:
+    law = MSMC(C=[1.0] * 3, k=[1.0] * 3, h=[7.0, 8.0, 9.0], delta=[0.5, 1.0, 2.0])
+    e = np.array([0.3, -0.02, 1.5])
+    far = law.epsilon(e, np.full(3, 1e3))
+    assert np.all(far < 1e-200)  # |s| -> infinity: epsilon -> 0, reaching is exponential
+    near = law.epsilon(e, np.full(3, 1e-12))
+    np.testing.assert_allclose(near, np.array([7.0, 8.0, 9.0]) * np.abs(e) / (1 + np.abs(e)),
+                               rtol=1e-11)  # fmt: skip
+    assert np.all(np.diff([law.epsilon(e, np.full(3, s))[0] for s in (0, 0.1, 1, 10)]) < 0)
+    np.testing.assert_array_equal(law.epsilon(np.zeros(3), np.zeros(3)), 0.0)
+
+
+def test_pid_law_by_hand_with_clamped_integrator() -> None:
+    law = PID(PIDLaw(kp=[2.0] * 3, ki=[10.0] * 3, kd=[0.5] * 3, integral_limit=1.0))
+    out = law.compute(E, E_DOT, THETA_DOT, REF_DDOT, None, 0.01)
+    # integral = e dt = (0.001, -0.002, 0); tau = -(2 e + 10 integral + 0.5 e_dot)
+    np.testing.assert_allclose(out.tau, -(2 * E + 10 * E * 0.01 + 0.5 * E_DOT), rtol=1e-14)
+    assert np.all(np.isnan(out.s)) and np.all(np.isnan(out.epsilon))
+    for _ in range(10000):
+        law.compute(E, np.zeros(3), THETA_DOT, REF_DDOT, None, 0.01)
+    np.testing.assert_allclose(law.law.ki * law.law.integral, [1.0, -1.0, 0.0], rtol=1e-14)
+    law.reset()
+    assert np.all(law.law.integral == 0)
+
+
+def test_bundled_gain_files_load_and_share_c_and_k() -> None:
+    sets = {c: load_gains(bundled_gains_path(c), c) for c in ("pid", "smc", "msmc")}
+    np.testing.assert_array_equal(sets["smc"].active["C"], sets["msmc"].active["C"])
+    np.testing.assert_array_equal(sets["smc"].active["k"], sets["msmc"].active["k"])
+    for c in ("smc", "msmc"):  # the wrist's PID is the same under every controller
+        for key in ("kp", "ki", "kd"):
+            np.testing.assert_array_equal(sets[c].wrist[key], sets["pid"].wrist[key])
+
+
+GOOD = """version = 1
+controller = "smc"
+[active]
+C = [1.0, 1.0, 1.0]
+k = [2.0, 2.0, 2.0]
+epsilon = [3.0, 3.0, 3.0]
+[wrist]
+kp = [1.0, 1.0]
+ki = [0.0, 0.0]
+kd = [1.0, 1.0]
+integral_limit_Nm = 5.0
+"""
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (("k = [2.0, 2.0, 2.0]\n", ""), r"missing key active\.k"),
+        (("k = [2.0, 2.0, 2.0]", "k = [2.0, -2.0, 2.0]"), r"active\.k must be positive, got \[2\.0, -2\.0, 2\.0\]"),
+        (("C = [1.0, 1.0, 1.0]", "C = [1.0, 0.0, 1.0]"), r"active\.C must be positive, got \[1\.0, 0\.0, 1\.0\]"),
+        (("epsilon = [3.0, 3.0, 3.0]", "epsilon = [3.0, 3.0]"), r"active\.epsilon must be a list of 3 numbers, got \[3\.0, 3\.0\]"),
+        (("ki = [0.0, 0.0]", "ki = [0.0, -1.0]"), r"wrist\.ki must be non-negative, got \[0\.0, -1\.0\]"),
+        (("kd = [1.0, 1.0]", "kd = [1.0, \"x\"]"), r"wrist\.kd must hold finite numbers"),
+        (("epsilon", "epsilom"), r"unknown key active\.epsilom"),
+        (("version = 1", "version = 2"), r"version = 2 is not supported"),
+        (("controller = \"smc\"", "controller = \"lqr\""), r"controller = 'lqr' is not one of"),
+        (("[active]", "[active"), r"not valid TOML"),
+    ],
+)  # fmt: skip
+def test_bad_gain_files_name_the_key_and_value(tmp_path: Path, edit, message: str) -> None:
+    path = tmp_path / "gains.toml"
+    path.write_text(GOOD.replace(*edit, 1))
+    with pytest.raises(tm.InputError, match=message):
+        load_gains(path)
+
+
+def test_gain_file_for_another_controller_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "gains.toml"
+    path.write_text(GOOD)
+    assert load_gains(path, "smc").controller == "smc"
+    with pytest.raises(tm.InputError, match=r"controller = 'smc' but 'msmc' was asked for"):
+        load_gains(path, "msmc")
+    with pytest.raises(tm.InputError, match="gain file not found"):
+        load_gains(tmp_path / "missing.toml")
+
+
+def test_bundled_gain_files_are_the_documented_design(robot: tm.Robot) -> None:
+    from trimule_mj.controllers.design import BANDWIDTH, gain_files, identified_inertias
+    from trimule_mj.controllers.gains import repo_gains_dir
+
+    for name, text in gain_files(robot).items():
+        assert (repo_gains_dir() / f"{name}.toml").read_text() == text, (
+            f"controllers/{name}.toml drifted; run python -m trimule_mj.controllers.design"
+        )
+    # The PID's triple pole: I s^3 + kd s^2 + kp s + ki = I (s + w)^3 on each drive.
+    pid = load_gains(bundled_gains_path("pid"))
+    inertia = identified_inertias(robot)
+    for i in range(3):
+        poly = [inertia[i], pid.active["kd"][i], pid.active["kp"][i], pid.active["ki"][i]]
+        np.testing.assert_allclose(np.roots(poly), -BANDWIDTH, rtol=1e-4)

@@ -1,0 +1,114 @@
+"""Closed-loop runs in MuJoCo's control callback: tracking, determinism, failures, CLI."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+import trimule_mj as tm
+from trimule_mj.controllers import bundled_gains_path, load_gains
+from trimule_mj.simulation import RunSpec, run_closed_loop
+
+SHORT = 2.0
+
+
+@pytest.fixture(scope="module")
+def s_path() -> tm.Trajectory:
+    return tm.s_path()
+
+
+@pytest.mark.parametrize("controller", ["pid", "smc", "msmc"])
+def test_two_second_run_tracks_the_path_start(robot, s_path, controller: str) -> None:
+    result = run_closed_loop(robot, s_path, RunSpec(controller, "dis1", 3, duration=SHORT))
+    tr, m = result.traces, result.metrics
+    assert tr["t"].shape == (2000,) and tr["e"].shape == (2000, 5)
+    # Bounded: model-based laws within 0.02 rad of motor angle (3 um of limb), PID within 0.2.
+    bound = 0.2 if controller == "pid" else 0.02
+    assert max(m["max_abs_err_rad"]) < bound, m["max_abs_err_rad"]
+    assert max(m["wrist_rmse_rad"]) < 1e-3
+    assert m["loop_closure_max_m"] < 1e-6
+    assert np.all(np.abs(tr["tau"][:, :3]) <= robot.params.motor_torque_limit)
+    assert mujoco.get_mjcb_control() is None
+
+
+def test_same_seed_same_bits_other_seed_differs(robot, s_path) -> None:
+    a = run_closed_loop(robot, s_path, RunSpec("msmc", "dis1", 5, duration=0.3)).traces
+    b = run_closed_loop(robot, s_path, RunSpec("msmc", "dis1", 5, duration=0.3)).traces
+    c = run_closed_loop(robot, s_path, RunSpec("msmc", "dis1", 6, duration=0.3)).traces
+    for key in ("theta", "tau", "e", "disturbance", "qpos"):
+        assert np.array_equal(a[key], b[key]), key
+    assert not np.array_equal(a["disturbance"], c["disturbance"])
+    assert not np.array_equal(a["theta"], c["theta"])
+
+
+def test_dis2_damping_goes_into_a_copy_of_the_plant(robot, s_path) -> None:
+    before = robot.model.dof_damping.copy()
+    run_closed_loop(robot, s_path, RunSpec("msmc", "dis2", 0, duration=0.1))
+    assert np.array_equal(robot.model.dof_damping, before)
+
+
+def test_diverging_gains_fail_cleanly_and_remove_the_callback(robot, s_path) -> None:
+    # A limp PID cannot hold the platform: it falls under gravity until the error passes the
+    # divergence bound (torque saturation keeps every stiff gain set bounded on this plant).
+    gains = load_gains(bundled_gains_path("pid")).with_active(kp=[1e-6] * 3, ki=[0.0] * 3,
+                                                              kd=[1e-6] * 3)  # fmt: skip
+    spec = RunSpec("pid", "dis0", 0, duration=1.0, gains=gains, name="limp")
+    with pytest.raises(tm.SimulationError, match=r"run limp diverged: \|e\| = .* rad at t = "):
+        run_closed_loop(robot, s_path, spec)
+    assert mujoco.get_mjcb_control() is None
+
+
+def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "trimule_mj.cli", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+
+
+def test_cli_run_writes_metrics_and_traces(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    proc = _cli("run", "--controller", "smc", "--disturbance", "dis2", "--seed", "4",
+                "--duration", "0.2", "--out", str(out), cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    keys = {"controller", "disturbance", "seed", "rmse_rad", "rmse_rad_all", "max_abs_err_rad",
+            "wrist_rmse_rad", "chattering", "loop_closure_max_m", "sim_time_s", "wall_time_s",
+            "realtime_factor"}  # fmt: skip
+    assert keys <= set(metrics)
+    assert (metrics["controller"], metrics["disturbance"], metrics["seed"]) == ("smc", "dis2", 4)
+    traces = np.load(out / "traces.npz")
+    assert traces["t"].shape == (200,)
+    np.testing.assert_allclose(
+        np.sqrt(np.mean(traces["e"][:, :3] ** 2)), metrics["rmse_rad_all"], rtol=1e-12
+    )
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--controller", "lqr"], "invalid choice: 'lqr'"),
+        (["--seed", "-1"], "must be non-negative, got -1"),
+        (["--duration", "0"], "must be a positive number of seconds, got 0"),
+        (["--gains", "missing.toml"], "gain file not found: missing.toml"),
+    ],
+)
+def test_cli_run_bad_arguments_exit_2_and_leave_nothing(tmp_path: Path, args, message) -> None:
+    out = tmp_path / "run"
+    proc = _cli("run", *args, "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 2
+    assert message in proc.stderr and "Traceback" not in proc.stderr
+    assert not out.exists()
+
+
+def test_cli_run_bad_gain_file_names_the_key(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text(bundled_gains_path("msmc").read_text().replace("delta = [0.1,", "delta = [-0.1,"))
+    out = tmp_path / "run"
+    proc = _cli("run", "--gains", str(bad), "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "active.delta must be positive, got [-0.1, 0.1, 0.1]" in proc.stderr
+    assert not out.exists()
