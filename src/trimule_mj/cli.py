@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from trimule_mj.errors import InputError, TriMuleError
+from trimule_mj.torque_check import TORQUE_DT
 
 
 def _cmd_path(args: argparse.Namespace) -> int:
@@ -32,7 +33,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     from trimule_mj.torque_check import torque_check
 
     variants = (args.variant,) if args.variant else ("exact", "paper")
-    check = torque_check(load_robot(), s_path(), variants)
+    check = torque_check(load_robot(), s_path(), variants, dt=args.dt)
     summary = check.summary()
     with staged_output(Path(args.out)) as tmp:
         write_json(tmp / "torques.json", summary)
@@ -106,6 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/torques", help="output directory (default out/torques)")
     p.add_argument("--variant", choices=("exact", "paper"), default=None,
                    help="model variant (default: both)")  # fmt: skip
+    p.add_argument("--dt", type=_positive_float, default=TORQUE_DT,
+                   help=f"sampling step along the path in s (default {TORQUE_DT})")  # fmt: skip
     p.set_defaults(func=_cmd_torques)
 
     p = sub.add_parser("run", help="one closed-loop S-path run: metrics.json, traces.npz")

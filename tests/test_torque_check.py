@@ -1,0 +1,56 @@
+"""The Fig. 6 check: `trimule torques` along the S path, both plants, both variants."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import trimule_mj as tm
+from trimule_mj.torque_check import torque_check
+
+DT = 0.1  # 161 samples along the 16 s path
+
+
+@pytest.fixture(scope="module")
+def check():
+    return torque_check(tm.load_robot(), tm.s_path(), dt=DT)
+
+
+def test_locked_wrist_exact_model_is_the_plant(check) -> None:
+    s = check.summary()["locked_wrist"]["exact"]
+    # Forward kinematics converges to 1e-12 m, the only error left: torques to ~1e-13.
+    assert max(s["rel_rms"]) < 1e-10 and max(s["max_abs_diff_Nm"]) < 1e-10
+    assert min(s["peak_torque_Nm"]) > 0.5  # gravity alone holds ~0.6-1.3 N m on each motor
+
+
+def test_paper_variant_and_full_plant_differ_by_measured_amounts(check) -> None:
+    s = check.summary()
+    paper = max(s["locked_wrist"]["paper"]["rel_rms"])
+    full = max(s["full"]["exact"]["rel_rms"])
+    # Measured on the S path: the dropped Hooke spin costs ~7e-5 of the peak torque; the
+    # wrist's own motion (not in the lumped model) ~1e-5, as the wrist barely moves here.
+    assert 3e-5 < paper < 2e-4, paper
+    assert 3e-6 < full < 5e-5, full
+    assert max(s["full"]["paper"]["rel_rms"]) > full
+
+
+def test_cli_torques_writes_the_numbers_the_check_computes(tmp_path: Path, check) -> None:
+    out = tmp_path / "tq"
+    proc = subprocess.run([sys.executable, "-m", "trimule_mj.cli", "torques", "--dt", str(DT),
+                           "--out", str(out)], capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    written = json.loads((out / "torques.json").read_text())
+    expected = check.summary()
+    for plant in ("locked_wrist", "full"):
+        for variant in ("exact", "paper"):
+            for key in ("rms_diff_Nm", "max_abs_diff_Nm", "peak_torque_Nm", "rel_rms"):
+                np.testing.assert_allclose(written[plant][variant][key],
+                                           expected[plant][variant][key], rtol=1e-9, atol=1e-15)  # fmt: skip
+    for png in out.glob("*.png"):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+    assert len(list(out.glob("torques_*.png"))) == 4
