@@ -59,7 +59,7 @@ def test_diverging_gains_fail_cleanly_and_remove_the_callback(robot, s_path) -> 
     gains = load_gains(bundled_gains_path("pid")).with_active(kp=[1e-6] * 3, ki=[0.0] * 3,
                                                               kd=[1e-6] * 3)  # fmt: skip
     spec = RunSpec("pid", "dis0", 0, duration=1.0, gains=gains, name="limp")
-    with pytest.raises(tm.SimulationError, match=r"run limp diverged: \|e\| = .* rad at t = "):
+    with pytest.raises(tm.SimulationError, match=r"run limp diverged: \|e\| beyond 50.0 rad .* at t = "):
         run_closed_loop(robot, s_path, spec)
     assert mujoco.get_mjcb_control() is None
 

@@ -17,6 +17,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from trimule_mj import control_tick as tick
 from trimule_mj.controllers import GainSet, bundled_gains_path, load_gains
 from trimule_mj.disturbance import make_disturbance
 from trimule_mj.errors import InputError, SimulationError
@@ -147,15 +148,18 @@ def run_closed_loop(
     s = p.screw_ratio
     scale = np.array([s, s, s, 1.0, 1.0])
     limits = np.array([p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2)
-    aq, ad = robot.actuated_qpos, robot.actuated_dof
-    nan3 = np.full(3, np.nan)
-    tr = {
-        "theta": np.zeros((n_ticks, 5)), "theta_dot": np.zeros((n_ticks, 5)),
-        "s": np.full((n_ticks, 3), np.nan), "epsilon": np.full((n_ticks, 3), np.nan),
-        "tau": np.zeros((n_ticks, 5)), "qpos": np.zeros((n_ticks, model.nq)),
-    }  # fmt: skip
-    state = {"tick": -1, "diverged": ""}
-    model_terms = _model_terms(robot, spec.variant) if law.uses_model else None
+    adr = np.r_[robot.actuated_qpos, robot.actuated_dof].astype(np.int64)
+    rows = np.zeros((n_ticks, tick.COL_QPOS + model.nq))
+    integral = np.zeros(5)
+    fast = FastModel(p, spec.variant)
+    pvec, r_state = fast.parameter_vector, fast.r_A.copy()
+    M_J, C_J, G_J = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3)
+    gain_vec = law.kernel_gains()
+    wrist_vec = wrist.kernel_gains()
+    exact = spec.variant == "exact"
+    dist = np.ascontiguousarray(disturbance.motor_torque)
+    state = {"tick": -1, "status": tick.OK, "time": 0.0}
+    run = tick.control_tick
 
     def control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
         if d is not data:
@@ -164,23 +168,11 @@ def run_closed_loop(
         if k == state["tick"] or k >= n_ticks:
             return
         state["tick"] = k
-        theta = d.qpos[aq] * scale
-        theta_dot = d.qvel[ad] * scale
-        e = theta - ref[k]
-        e_dot = theta_dot - ref_dot[k]
-        if not (np.all(np.isfinite(e)) and np.max(np.abs(e[:3])) < DIVERGENCE_LIMIT):
-            state["diverged"] = f"|e| = {np.max(np.abs(e[:3])):.4g} rad at t = {d.time:.3f} s"
-            return
-        terms = model_terms(theta, theta_dot) if model_terms is not None else None
-        out = law.compute(e[:3], e_dot[:3], theta_dot[:3], ref_ddot[k, :3], terms, dt)
-        tau = np.concatenate([out.tau, wrist.torque(e[3:], e_dot[3:], dt)])
-        np.clip(tau, -limits, limits, out=tau)
-        d.ctrl[:] = tau
-        d.qfrc_applied[ad[:3]] = s * disturbance.motor_torque[k]
-        tr["theta"][k], tr["theta_dot"][k], tr["tau"][k] = theta, theta_dot, tau
-        tr["s"][k] = out.s if out.s is not None else nan3
-        tr["epsilon"][k] = out.epsilon
-        tr["qpos"][k] = d.qpos
+        status = run(k, d.qpos, d.qvel, d.ctrl, d.qfrc_applied, adr, scale, ref, ref_dot,
+                     ref_ddot, dist, law.law_id, gain_vec, wrist_vec, integral, limits, exact,
+                     pvec, r_state, DIVERGENCE_LIMIT, M_J, C_J, G_J, rows, dt)  # fmt: skip
+        if status != tick.OK and state["status"] == tick.OK:
+            state["status"], state["time"] = status, d.time
 
     n_steps = n_ticks * steps_per_tick
     mujoco.set_mjcb_control(control)
@@ -190,13 +182,21 @@ def run_closed_loop(
             chunk = min(CHECK_EVERY, n_steps - done)
             mujoco.mj_step(model, data, chunk)
             done += chunk
-            reason = state["diverged"] or _plant_failure(data)
+            reason = _tick_failure(state, rows) or _plant_failure(data)
             if reason:
                 raise SimulationError(f"run {spec.label()} diverged: {reason}")
     finally:
         mujoco.set_mjcb_control(None)
     sim_wall = time.perf_counter() - wall0
 
+    tr = {
+        "theta": rows[:, tick.COL_THETA : tick.COL_THETA + 5],
+        "theta_dot": rows[:, tick.COL_THETA_DOT : tick.COL_THETA_DOT + 5],
+        "s": rows[:, tick.COL_S : tick.COL_S + 3],
+        "epsilon": rows[:, tick.COL_EPS : tick.COL_EPS + 3],
+        "tau": rows[:, tick.COL_TAU : tick.COL_TAU + 5],
+        "qpos": rows[:, tick.COL_QPOS :],
+    }
     traces = {
         "t": t, "theta_r": ref, "theta_r_dot": ref_dot, "theta_r_ddot": ref_ddot,
         **tr, "e": tr["theta"] - ref, "e_dot": tr["theta_dot"] - ref_dot,
@@ -211,10 +211,15 @@ def run_closed_loop(
     return RunResult(spec, traces, metrics)
 
 
-def _model_terms(robot: Robot, variant: str):
-    """M_J, C_J, G_J from encoder values (compiled model, forward kinematics warm-started)."""
-    model = FastModel(robot.params, variant)
-    return model.terms
+def _tick_failure(state: dict[str, Any], rows: np.ndarray) -> str:
+    if state["status"] == tick.DIVERGED:
+        k = int(round(state["time"] / CONTROL_DT))
+        last = rows[max(k - 1, 0), tick.COL_THETA : tick.COL_THETA + 3]
+        return (f"|e| beyond {DIVERGENCE_LIMIT} rad (or non-finite torque) at t = "
+                f"{state['time']:.3f} s; last motor angles {np.round(last, 3).tolist()} rad")
+    if state["status"] == tick.FK_FAILED:
+        return f"forward kinematics of the encoder angles failed at t = {state['time']:.3f} s"
+    return ""
 
 
 def _plant_failure(data: mujoco.MjData) -> str:

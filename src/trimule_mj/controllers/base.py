@@ -30,8 +30,14 @@ class ActiveController(ABC):
     """
 
     name: str = ""
+    law_id: int = -1
+    """Which compiled law the control tick runs (trimule_mj.control_tick)."""
     uses_model: bool = False
     """Whether the law needs M_J, C_J, G_J from the analytic model at every tick."""
+
+    @abstractmethod
+    def kernel_gains(self) -> np.ndarray:
+        """The law's gains as one flat vector, in the order its compiled function reads them."""
 
     def reset(self) -> None:
         """Forget any internal state (integrators) before a new run."""

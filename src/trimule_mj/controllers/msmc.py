@@ -2,10 +2,23 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 
 from trimule_mj.controllers.smc import SMC
+
+LAW_ID = 2
+
+
+@njit(cache=True, error_model="numpy")
+def msmc_epsilon(e, s, h, delta, eps_out):
+    """Eq. (52): eps_i = h_i |e_i| / (1 + |e_i|) exp(-delta_i |s_i|) (rad/s^2)."""
+    for i in range(e.shape[0]):
+        ae = abs(e[i])
+        eps_out[i] = h[i] * ae / (1.0 + ae) * math.exp(-delta[i] * abs(s[i]))
 
 
 class MSMC(SMC):
@@ -23,6 +36,7 @@ class MSMC(SMC):
     """
 
     name = "msmc"
+    law_id = LAW_ID
 
     def __init__(
         self, C: npt.ArrayLike, k: npt.ArrayLike, h: npt.ArrayLike, delta: npt.ArrayLike
@@ -32,5 +46,9 @@ class MSMC(SMC):
 
     def epsilon(self, e: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Eq. (52) (rad/s^2) for errors e (rad) and sliding variable s (rad/s)."""
-        ae = np.abs(e)
-        return self.h * ae / (1.0 + ae) * np.exp(-self.delta * np.abs(s))
+        out = np.empty(len(self.h))
+        msmc_epsilon(np.asarray(e, float), np.asarray(s, float), self.h, self.delta, out)
+        return out
+
+    def kernel_gains(self) -> np.ndarray:  # noqa: D102
+        return np.r_[self.C, self.k, self.h, self.delta]

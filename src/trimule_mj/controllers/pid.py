@@ -4,16 +4,30 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 
 from trimule_mj.controllers.base import ActiveController, ControlOutput
 
+LAW_ID = 0
 
-class PIDLaw:
+
+@njit(cache=True, error_model="numpy")
+def pid_torque(e, e_dot, integral, kp, ki, kd, integral_limit, dt, tau_out):
     """tau = -(K_p e + K_i integral(e) + K_d e_dot), e = theta - theta_r (N m, rad).
 
-    The integrator is clamped so that |K_i integral(e)| never exceeds ``integral_limit`` (N m):
-    with drives that saturate, an unclamped integrator winds up.
+    ``integral`` (rad s) is updated in place and clamped so that |K_i integral| never exceeds
+    ``integral_limit`` (N m): with drives that saturate, an unclamped integrator winds up.
     """
+    for i in range(e.shape[0]):
+        integral[i] += e[i] * dt
+        if ki[i] > 0.0:
+            bound = integral_limit / ki[i]
+            integral[i] = min(max(integral[i], -bound), bound)
+        tau_out[i] = -(kp[i] * e[i] + ki[i] * integral[i] + kd[i] * e_dot[i])
+
+
+class PIDLaw:
+    """A PID on n axes with its integrator state (gains N m/rad, N m/(rad s), N m s/rad)."""
 
     def __init__(
         self, kp: npt.ArrayLike, ki: npt.ArrayLike, kd: npt.ArrayLike, integral_limit: float
@@ -26,17 +40,21 @@ class PIDLaw:
         self.integral[:] = 0.0
 
     def torque(self, e: np.ndarray, e_dot: np.ndarray, dt: float) -> np.ndarray:
-        self.integral += e * dt
-        with np.errstate(divide="ignore"):
-            bound = np.where(self.ki > 0, self.integral_limit / self.ki, np.inf)
-        np.clip(self.integral, -bound, bound, out=self.integral)
-        return -(self.kp * e + self.ki * self.integral + self.kd * e_dot)
+        out = np.empty_like(self.kp)
+        pid_torque(np.asarray(e, float), np.asarray(e_dot, float), self.integral, self.kp,
+                   self.ki, self.kd, self.integral_limit, dt, out)  # fmt: skip
+        return out
+
+    def kernel_gains(self) -> np.ndarray:
+        """(kp, ki, kd, integral_limit) flattened, as the compiled control tick reads them."""
+        return np.r_[self.kp, self.ki, self.kd, self.integral_limit]
 
 
 class PID(ActiveController):
     """PID on each active motor: no model, the paper's baseline."""
 
     name = "pid"
+    law_id = LAW_ID
     uses_model = False
 
     def __init__(self, law: PIDLaw) -> None:
@@ -48,6 +66,9 @@ class PID(ActiveController):
     def compute(self, e, e_dot, theta_dot, theta_r_ddot, terms, dt) -> ControlOutput:  # noqa: D102
         nan = np.full(3, np.nan)
         return ControlOutput(self.law.torque(e, e_dot, dt), nan, nan)
+
+    def kernel_gains(self) -> np.ndarray:  # noqa: D102
+        return self.law.kernel_gains()
 
 
 class WristPID(PIDLaw):

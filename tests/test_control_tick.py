@@ -1,0 +1,76 @@
+"""The compiled control tick equals the readable laws and the numpy model, tick by tick."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import random_tool_poses
+
+import trimule_mj as tm
+from trimule_mj import control_tick as tick
+from trimule_mj import dynamics as dyn
+from trimule_mj import kinematics as kin
+from trimule_mj.controllers import bundled_gains_path, load_gains
+from trimule_mj.fastmodel import FastModel
+
+
+@pytest.mark.parametrize("controller", ["pid", "smc", "msmc"])
+@pytest.mark.parametrize("variant", ["exact", "paper"])
+def test_compiled_tick_equals_reference(robot, controller: str, variant: str) -> None:
+    p = tm.TRIMULE
+    s = p.screw_ratio
+    scale = np.array([s, s, s, 1.0, 1.0])
+    limits = np.array([p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2)
+    adr = np.r_[robot.actuated_qpos, robot.actuated_dof].astype(np.int64)
+    gains = load_gains(bundled_gains_path(controller))
+    rng = np.random.default_rng(31)
+    poses = random_tool_poses(40, seed=32)
+    n = len(poses)
+    ref = np.array([robot.inverse_kinematics(tip, axis) for tip, axis in poses])
+    ref_dot = rng.normal(scale=[20, 20, 20, 0.2, 0.2], size=(n, 5))
+    ref_ddot = rng.normal(scale=[500, 500, 500, 2, 2], size=(n, 5))
+    dist = rng.normal(scale=0.14, size=(n, 3))
+    law, wrist = gains.build()
+    fast_law, fast_wrist = gains.build()
+    integral = np.zeros(5)
+    fast = FastModel(p, variant)
+    r_state = fast.r_A.copy()
+    rows = np.zeros((n, tick.COL_QPOS + robot.model.nq))
+    M, C, G = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3)
+    worst = 0.0
+    for k in range(n):
+        # The plant a little off the reference: errors of ~1e-3 rad, rates off by ~0.1 rad/s.
+        joints = ref[k] + rng.normal(scale=[2e-3, 2e-3, 2e-3, 1e-4, 1e-4])
+        rates = ref_dot[k] + rng.normal(scale=[0.1, 0.1, 0.1, 1e-3, 1e-3])
+        qpos, qvel = robot.plant_state(joints, rates)
+        ctrl, qfrc = np.zeros(5), np.zeros(robot.model.nv)
+        warm = r_state.copy()  # both FK solves start from the same warm start
+        status = tick.control_tick(
+            k, qpos, qvel, ctrl, qfrc, adr, scale, ref, ref_dot, ref_ddot, dist,
+            fast_law.law_id, fast_law.kernel_gains(), fast_wrist.kernel_gains(), integral,
+            limits, variant == "exact", fast.parameter_vector, r_state, 50.0, M, C, G, rows,
+            1e-3,
+        )  # fmt: skip
+        assert status == tick.OK
+        # Reference: encoders -> numpy FK and model -> the law class -> wrist PID -> saturation.
+        theta = robot.joints_from_qpos(qpos)
+        theta_dot = robot.joint_velocities_from_qvel(qvel)
+        e, e_dot = theta - ref[k], theta_dot - ref_dot[k]
+        terms = None
+        if law.uses_model:
+            r_A = kin.forward_module(theta[:3] / s, guess=warm)
+            t = dyn.joint_space_terms_at(r_A, theta_dot[:3], theta[3], theta[4], variant)
+            terms = (t.M_J, t.C_J, t.G_J)
+        out = law.compute(e[:3], e_dot[:3], theta_dot[:3], ref_ddot[k, :3], terms, 1e-3)
+        tau = np.clip(np.r_[out.tau, wrist.torque(e[3:], e_dot[3:], 1e-3)], -limits, limits)
+        scale_tau = np.max(np.abs(tau))
+        worst = max(worst, float(np.max(np.abs(ctrl - tau)) / scale_tau))
+        np.testing.assert_array_equal(qfrc[robot.actuated_dof[:3]], s * dist[k])
+        np.testing.assert_allclose(rows[k, tick.COL_TAU : tick.COL_TAU + 5], ctrl, rtol=0)
+        np.testing.assert_allclose(rows[k, tick.COL_THETA : tick.COL_THETA + 5], theta, rtol=1e-15)
+        if controller != "pid":
+            np.testing.assert_allclose(rows[k, tick.COL_S : tick.COL_S + 3], out.s, rtol=1e-12,
+                                       atol=1e-12)  # fmt: skip
+            np.testing.assert_allclose(rows[k, tick.COL_EPS : tick.COL_EPS + 3], out.epsilon,
+                                       rtol=1e-12)  # fmt: skip
+    assert worst < 1e-12, worst
