@@ -19,13 +19,13 @@ from trimule_mj.robot import Robot
 BANDWIDTH = 100.0
 """Closed-loop pole (rad/s) of every law: time constant 10 ms, ten control periods."""
 
-SMC_EPSILON = 1000.0
+SMC_EPSILON = 2000.0
 """SMC's fixed switching gain (rad/s^2): the best RMSE of the grid search in docs/tuning.md."""
 
-MSMC_H = 1.0e6
+MSMC_H = 4.0e5
 """MSMC's h of eq. (52) (rad/s^2): the best RMSE of the grid search in docs/tuning.md."""
 
-MSMC_DELTA = 0.1
+MSMC_DELTA = 0.03
 """MSMC's delta of eq. (52) (s/rad): the best RMSE of the grid search in docs/tuning.md."""
 
 HOME_WRIST = (0.0, np.pi / 2)

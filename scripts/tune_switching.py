@@ -1,0 +1,80 @@
+"""Grid search of the switching parameters: SMC's epsilon and MSMC's (h, delta) of eq. (52).
+
+Demonstrates how the bundled gains were chosen (docs/tuning.md). C = k are fixed by the
+fairness rule of trimule_mj.controllers.design (one closed-loop bandwidth for every law);
+each law's switching parameters are then chosen once for every disturbance case: they
+minimise the worst RMSE of the three motor errors (rad) over dis0, dis1 and dis2 (full S path,
+a tuning seed, 100, that differs from the seed the report uses, 0), among the points with a 2x gain margin: doubling the switching gain
+(epsilon, or h) keeps the run bounded and its RMSE at most doubles. The grids step by 2x in
+the switching gain so that each point's margin test is the next point up. Prints one line per
+grid point and the chosen point per law.
+
+    .venv/bin/python scripts/tune_switching.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+
+import trimule_mj as tm
+from trimule_mj.controllers import bundled_gains_path, load_gains
+from trimule_mj.errors import SimulationError
+from trimule_mj.simulation import RunSpec, run_closed_loop
+
+TUNING_SEED = 100
+GAIN_MARGIN = 2.0
+CASES = ("dis0", "dis1", "dis2")
+SMC_GRID = {"epsilon": [125.0 * 2**i for i in range(8)]}
+MSMC_GRID = {"h": [1e5 * 2**i for i in range(7)], "delta": [0.03, 0.1, 0.3]}
+
+
+def search(controller: str, grid: dict[str, list[float]], duration: float | None) -> dict:
+    """Evaluate the grid; return the best point with a GAIN_MARGIN margin (first key = gain)."""
+    robot, path = tm.load_robot(), tm.s_path()
+    base = load_gains(bundled_gains_path(controller))
+    rmse: dict[tuple[float, ...], float] = {}
+    for values in itertools.product(*grid.values()):
+        point = dict(zip(grid, values, strict=True))
+        gains = base.with_active(**{k: [v] * 3 for k, v in point.items()})
+        worst = 0.0
+        for case in CASES:
+            spec = RunSpec(controller, case, TUNING_SEED, duration=duration, gains=gains)
+            try:
+                m = run_closed_loop(robot, path, spec).metrics
+            except SimulationError as exc:
+                worst = float("inf")
+                print(f"{controller} {point} {case}: diverged ({exc})", flush=True)
+                break
+            worst = max(worst, m["rmse_rad_all"])
+            chat = sum(m["chattering"]) / 3
+            print(f"{controller} {point} {case}: rmse_rad_all {m['rmse_rad_all']:.6f} rad, "
+                  f"max|e| {max(m['max_abs_err_rad']):.5f} rad, chattering {chat:.1f} N m/s",
+                  flush=True)  # fmt: skip
+        rmse[values] = worst
+    gain_values = list(grid.values())[0]
+    qualified = {}
+    for values, r in rmse.items():
+        i = gain_values.index(values[0])
+        if i + 1 < len(gain_values):
+            doubled = (gain_values[i + 1], *values[1:])
+            if rmse[doubled] <= GAIN_MARGIN * r:
+                qualified[values] = r
+    best = min(qualified, key=qualified.get)
+    point = dict(zip(grid, best, strict=True))
+    print(f"chosen {controller}: {point} (worst rmse_rad_all {qualified[best]:.6f} rad; without "
+          f"the margin rule {min(rmse.values()):.6f} rad)")  # fmt: skip
+    return point
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="2 s horizon instead of 16 s")
+    args = parser.parse_args()
+    duration = 2.0 if args.quick else None
+    search("smc", SMC_GRID, duration)
+    search("msmc", MSMC_GRID, duration)
+
+
+if __name__ == "__main__":
+    main()
