@@ -12,6 +12,7 @@ from trimule_mj import dynamics as dyn
 from trimule_mj import kinematics as kin
 from trimule_mj.controllers import bundled_gains_path, load_gains
 from trimule_mj.fastmodel import FastModel
+from trimule_mj.plant import CONNECT_SITES, PlantProbe
 
 
 @pytest.mark.parametrize("controller", ["pid", "smc", "msmc"])
@@ -37,6 +38,9 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
     r_state = fast.r_A.copy()
     rows = np.zeros((n, tick.COL_QPOS + robot.model.nq))
     M, C, G = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3)
+    probe = PlantProbe(robot)
+    site_pairs = np.array([[robot.model.site(a).id, robot.model.site(b).id]
+                           for a, b in CONNECT_SITES])  # fmt: skip
     worst = 0.0
     for k in range(n):
         # The plant a little off the reference: errors of ~1e-3 rad, rates off by ~0.1 rad/s.
@@ -45,11 +49,12 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         qpos, qvel = robot.plant_state(joints, rates)
         ctrl, qfrc = np.zeros(5), np.zeros(robot.model.nv)
         warm = r_state.copy()  # both FK solves start from the same warm start
+        probe.set_state(qpos, qvel)
         status = tick.control_tick(
             k, qpos, qvel, ctrl, qfrc, adr, scale, ref, ref_dot, ref_ddot, dist,
             fast_law.law_id, fast_law.kernel_gains(), fast_wrist.kernel_gains(), integral,
             limits, variant == "exact", fast.parameter_vector, r_state, 50.0, M, C, G, rows,
-            1e-3,
+            1e-3, probe.data.site_xpos, site_pairs,
         )  # fmt: skip
         assert status == tick.OK
         # Reference: encoders -> numpy FK and model -> the law class -> wrist PID -> saturation.
@@ -67,6 +72,7 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         worst = max(worst, float(np.max(np.abs(ctrl - tau)) / scale_tau))
         np.testing.assert_array_equal(qfrc[robot.actuated_dof[:3]], s * dist[k])
         np.testing.assert_allclose(rows[k, tick.COL_TAU : tick.COL_TAU + 5], ctrl, rtol=0)
+        assert rows[k, tick.COL_CLOSURE] == probe.loop_closure() < 1e-10
         np.testing.assert_allclose(rows[k, tick.COL_THETA : tick.COL_THETA + 5], theta, rtol=1e-15)
         if controller != "pid":
             np.testing.assert_allclose(rows[k, tick.COL_S : tick.COL_S + 3], out.s, rtol=1e-12,

@@ -106,9 +106,10 @@ def test_cli_run_bad_arguments_exit_2_and_leave_nothing(tmp_path: Path, args, me
 
 def test_cli_run_bad_gain_file_names_the_key(tmp_path: Path) -> None:
     bad = tmp_path / "bad.toml"
-    bad.write_text(bundled_gains_path("msmc").read_text().replace("delta = [0.1,", "delta = [-0.1,"))
+    bad.write_text(bundled_gains_path("msmc").read_text().replace("delta = [", "delta = [-"))
+    delta = load_gains(bundled_gains_path("msmc")).active["delta"]
     out = tmp_path / "run"
     proc = _cli("run", "--gains", str(bad), "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 2
-    assert "active.delta must be positive, got [-0.1, 0.1, 0.1]" in proc.stderr
+    assert f"active.delta must be positive, got [{-delta[0]}, {delta[1]}, {delta[2]}]" in proc.stderr
     assert not out.exists()

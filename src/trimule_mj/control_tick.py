@@ -27,8 +27,10 @@ COL_THETA_DOT = 5
 COL_S = 10
 COL_EPS = 13
 COL_TAU = 16
-COL_QPOS = 21
-"""qpos of the plant (nq columns): recorded for the viewer and the loop-closure trace only."""
+COL_CLOSURE = 21
+"""Loop-closure residual (m): the largest distance between the paired A_i sites."""
+COL_QPOS = 22
+"""qpos of the plant (nq columns): recorded for the viewer only."""
 
 OK = 0
 DIVERGED = 1
@@ -39,7 +41,7 @@ FK_FAILED = 2
 def control_tick(
     k, qpos, qvel, ctrl, qfrc_applied, adr, scale, ref, ref_dot, ref_ddot, disturbance,
     law_id, gains, wrist_gains, integral, limits, exact, pvec, r_state, divergence_limit,
-    M_J, C_J, G_J, rows, dt,
+    M_J, C_J, G_J, rows, dt, site_xpos, site_pairs,
 ):  # fmt: skip
     """Run control tick k; returns OK, DIVERGED or FK_FAILED.
 
@@ -56,6 +58,9 @@ def control_tick(
         divergence_limit: |e| (rad) beyond which the run has diverged.
         M_J, C_J, G_J: scratch for the model terms. rows: (n, COL_QPOS + nq) trace buffer.
         dt: control period (s), for the integrators.
+        site_xpos, site_pairs: the plant's site positions and the (3, 2) site ids of the
+            connects, for the loop-closure trace (a plant reading for the record only; the
+            controller never sees it).
     """
     theta = np.empty(5)
     theta_dot = np.empty(5)
@@ -103,6 +108,14 @@ def control_tick(
         rows[k, COL_EPS + j] = eps[j]
     for j in range(qpos.shape[0]):
         rows[k, COL_QPOS + j] = qpos[j]
+    worst = 0.0
+    for c in range(site_pairs.shape[0]):
+        a, b = site_pairs[c, 0], site_pairs[c, 1]
+        dx = site_xpos[a, 0] - site_xpos[b, 0]
+        dy = site_xpos[a, 1] - site_xpos[b, 1]
+        dz = site_xpos[a, 2] - site_xpos[b, 2]
+        worst = max(worst, math.sqrt(dx * dx + dy * dy + dz * dz))
+    rows[k, COL_CLOSURE] = worst
     if not math.isfinite(tau[0] + tau[1] + tau[2]):
         return DIVERGED
     return OK

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import time
+import weakref
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -24,7 +25,7 @@ from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.fastmodel import FastModel
 from trimule_mj.kinematics import VARIANTS
 from trimule_mj.path import Trajectory
-from trimule_mj.plant import CONNECT_SITES, loop_closure_residual
+from trimule_mj.plant import CONNECT_SITES
 from trimule_mj.robot import Robot
 
 CONTROL_DT = 0.001
@@ -134,7 +135,7 @@ def run_closed_loop(
     disturbance = make_disturbance(spec.disturbance, n_ticks, spec.seed)
     disturbance.apply_to_model(model, robot)
     t = np.arange(n_ticks) * dt
-    ref, ref_dot, ref_ddot = trajectory.sample(t)
+    ref, ref_dot, ref_ddot = _reference(trajectory, n_ticks, dt)
     law, wrist = gains.build()
     law.reset()
     wrist.reset()
@@ -160,6 +161,7 @@ def run_closed_loop(
     dist = np.ascontiguousarray(disturbance.motor_torque)
     state = {"tick": -1, "status": tick.OK, "time": 0.0}
     run = tick.control_tick
+    site_pairs = np.array([[model.site(a).id, model.site(b).id] for a, b in CONNECT_SITES])
 
     def control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
         if d is not data:
@@ -170,7 +172,8 @@ def run_closed_loop(
         state["tick"] = k
         status = run(k, d.qpos, d.qvel, d.ctrl, d.qfrc_applied, adr, scale, ref, ref_dot,
                      ref_ddot, dist, law.law_id, gain_vec, wrist_vec, integral, limits, exact,
-                     pvec, r_state, DIVERGENCE_LIMIT, M_J, C_J, G_J, rows, dt)  # fmt: skip
+                     pvec, r_state, DIVERGENCE_LIMIT, M_J, C_J, G_J, rows, dt, d.site_xpos,
+                     site_pairs)  # fmt: skip
         if status != tick.OK and state["status"] == tick.OK:
             state["status"], state["time"] = status, d.time
 
@@ -196,12 +199,12 @@ def run_closed_loop(
         "epsilon": rows[:, tick.COL_EPS : tick.COL_EPS + 3],
         "tau": rows[:, tick.COL_TAU : tick.COL_TAU + 5],
         "qpos": rows[:, tick.COL_QPOS :],
+        "loop_closure": rows[:, tick.COL_CLOSURE],
     }
     traces = {
         "t": t, "theta_r": ref, "theta_r_dot": ref_dot, "theta_r_ddot": ref_ddot,
         **tr, "e": tr["theta"] - ref, "e_dot": tr["theta_dot"] - ref_dot,
         "disturbance": disturbance.motor_torque,
-        "loop_closure": _closure_trace(model, tr["qpos"]),
     }  # fmt: skip
     if np.max(traces["loop_closure"]) > CLOSURE_LIMIT:
         raise SimulationError(
@@ -209,6 +212,20 @@ def run_closed_loop(
         )
     metrics = compute_metrics(traces, spec, sim_wall)
     return RunResult(spec, traces, metrics)
+
+
+_REFERENCES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _reference(trajectory: Trajectory, n_ticks: int, dt: float):
+    """theta_r and its rates at the ticks, sampled once per trajectory and tick grid."""
+    cache = _REFERENCES.setdefault(trajectory, {})
+    if (n_ticks, dt) not in cache:
+        arrays = trajectory.sample(np.arange(n_ticks) * dt)
+        for a in arrays:
+            a.setflags(write=False)
+        cache[(n_ticks, dt)] = arrays
+    return cache[(n_ticks, dt)]
 
 
 def _tick_failure(state: dict[str, Any], rows: np.ndarray) -> str:
@@ -228,17 +245,6 @@ def _plant_failure(data: mujoco.MjData) -> str:
     if not np.all(np.isfinite(data.qpos)):
         return f"non-finite state at t = {data.time:.3f} s"
     return ""
-
-
-def _closure_trace(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
-    d = mujoco.MjData(model)
-    ids = np.array([[model.site(a).id, model.site(b).id] for a, b in CONNECT_SITES])
-    out = np.empty(len(qpos))
-    for k, q in enumerate(qpos):
-        d.qpos[:] = q
-        mujoco.mj_kinematics(model, d)
-        out[k] = loop_closure_residual(d, ids)
-    return out
 
 
 def chattering_index(tau: np.ndarray, t: np.ndarray, skip: float = CHATTER_SKIP) -> np.ndarray:
