@@ -72,6 +72,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    import json
+
+    from trimule_mj.bench import run_benchmarks
+
+    result = run_benchmarks(quick=args.quick, reproduce=not args.no_reproduce)
+    text = json.dumps(result, indent=2)
+    print(text)
+    if args.json:
+        Path(args.json).write_text(text + "\n")
+    return 0
+
+
 def _positive_float(text: str) -> float:
     try:
         value = float(text)
@@ -122,6 +135,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated time in s (default: the whole path, 16 s)")  # fmt: skip
     p.add_argument("--out", default="out/run", help="output directory (default out/run)")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("bench", help="measure floor, closed loop, model and reproduce costs")
+    p.add_argument("--quick", action="store_true", help="short horizons (CI); asserts nothing")
+    p.add_argument("--json", default=None, help="also write the JSON to this file")
+    p.add_argument("--no-reproduce", action="store_true", help="skip timing trimule reproduce")
+    p.set_defaults(func=_cmd_bench)
     return parser
 
 

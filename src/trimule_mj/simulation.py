@@ -178,6 +178,7 @@ def run_closed_loop(
             state["status"], state["time"] = status, d.time
 
     n_steps = n_ticks * steps_per_tick
+    step0 = time.perf_counter()
     mujoco.set_mjcb_control(control)
     try:
         done = 0
@@ -190,6 +191,7 @@ def run_closed_loop(
                 raise SimulationError(f"run {spec.label()} diverged: {reason}")
     finally:
         mujoco.set_mjcb_control(None)
+    stepping_wall = time.perf_counter() - step0
     sim_wall = time.perf_counter() - wall0
 
     tr = {
@@ -211,10 +213,16 @@ def run_closed_loop(
             f"run {spec.label()} diverged: loops opened by {np.max(traces['loop_closure']):.3e} m"
         )
     metrics = compute_metrics(traces, spec, sim_wall)
+    metrics["stepping_wall_s"] = float(stepping_wall)
     return RunResult(spec, traces, metrics)
 
 
 _REFERENCES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def clear_reference_cache() -> None:
+    """Forget every cached reference (benchmarks measure a run that samples its own)."""
+    _REFERENCES.clear()
 
 
 def _reference(trajectory: Trajectory, n_ticks: int, dt: float):

@@ -1,0 +1,16 @@
+"""The benchmark runs and reports every key (it asserts nothing about time)."""
+
+from __future__ import annotations
+
+import math
+
+from trimule_mj.bench import run_benchmarks
+
+
+def test_quick_benchmark_reports_every_measurement() -> None:
+    out = run_benchmarks(quick=True, reproduce=False)
+    for key in ("floor_us_per_step", "closed_loop_us_per_step", "step_cost_ratio",
+                "realtime_factor", "model_eval_us", "batched_samples_per_s"):  # fmt: skip
+        assert math.isfinite(out[key]) and out[key] > 0, key
+    assert out["step_cost_ratio"] == out["closed_loop_us_per_step"] / out["floor_us_per_step"]
+    assert set(out["versions"]) >= {"trimule_mj", "mujoco", "numpy", "python"}
