@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 from conftest import random_tool_poses
@@ -31,6 +32,8 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
     ref_dot = rng.normal(scale=[20, 20, 20, 0.2, 0.2], size=(n, 5))
     ref_ddot = rng.normal(scale=[500, 500, 500, 2, 2], size=(n, 5))
     dist = rng.normal(scale=0.14, size=(n, 3))
+    tool_force = rng.normal(scale=50.0, size=(n, 3))
+    tool_site, tool_body = robot.model.site("tool_tip").id, robot.model.body("a_axis").id
     law, wrist = gains.build()
     fast_law, fast_wrist = gains.build()
     integral = np.zeros(5)
@@ -48,14 +51,26 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         rates = ref_dot[k] + rng.normal(scale=[0.1, 0.1, 0.1, 1e-3, 1e-3])
         qpos, qvel = robot.plant_state(joints, rates)
         ctrl, qfrc = np.zeros(5), np.zeros(robot.model.nv)
+        xfrc = np.zeros((robot.model.nbody, 6))
         warm = r_state.copy()  # both FK solves start from the same warm start
         probe.set_state(qpos, qvel)
         status = tick.control_tick(
             k, qpos, qvel, ctrl, qfrc, adr, scale, ref, ref_dot, ref_ddot, dist,
             fast_law.law_id, fast_law.kernel_gains(), fast_wrist.kernel_gains(), integral,
             limits, variant == "exact", fast.parameter_vector, r_state, 50.0, M, C, G, rows,
-            1e-3, probe.data.site_xpos, site_pairs,
+            1e-3, probe.data.site_xpos, site_pairs, tool_force, xfrc, probe.data.xipos,
+            tool_site, tool_body,
         )  # fmt: skip
+        # The tool force acts at the tool tip: the same generalized force as mj_applyFT.
+        qfrc_ft = np.zeros(robot.model.nv)
+        mujoco.mj_applyFT(robot.model, probe.data, tool_force[k], np.zeros(3),
+                          probe.data.site("tool_tip").xpos, tool_body, qfrc_ft)  # fmt: skip
+        J = np.zeros((3, robot.model.nv))
+        mujoco.mj_jacBody(robot.model, probe.data, J, None, tool_body)
+        Jr = np.zeros((3, robot.model.nv))
+        mujoco.mj_jacBodyCom(robot.model, probe.data, J, Jr, tool_body)
+        generalized = J.T @ xfrc[tool_body, :3] + Jr.T @ xfrc[tool_body, 3:]
+        np.testing.assert_allclose(generalized, qfrc_ft, rtol=1e-12, atol=1e-12)
         assert status == tick.OK
         # Reference: encoders -> numpy FK and model -> the law class -> wrist PID -> saturation.
         theta = robot.joints_from_qpos(qpos)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trimule_mj.disturbance import DISTURBANCES
 from trimule_mj.errors import InputError, TriMuleError
 from trimule_mj.torque_check import TORQUE_DT
 
@@ -126,7 +127,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="one closed-loop S-path run: metrics.json, traces.npz")
     p.add_argument("--controller", choices=("pid", "smc", "msmc"), default="msmc")
-    p.add_argument("--disturbance", choices=("dis0", "dis1", "dis2"), default="dis1")
+    p.add_argument("--disturbance", choices=DISTURBANCES, default="dis1",
+                   help="dis0 none, dis1 motor noise, dis2 dis1 + unmodelled damping, "
+                   "cut dis1 + milling force (default dis1)")  # fmt: skip
     p.add_argument("--seed", type=_seed, default=0, help="seed of every random draw")
     p.add_argument("--gains", default=None, help="gain file (default controllers/<controller>.toml)")
     p.add_argument("--variant", choices=("exact", "paper"), default="exact",
@@ -135,6 +138,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated time in s (default: the whole path, 16 s)")  # fmt: skip
     p.add_argument("--out", default="out/run", help="output directory (default out/run)")
     p.set_defaults(func=_cmd_run)
+
+    from trimule_mj import reproduce
+
+    p = sub.add_parser("reproduce", help="the paper's case study: report, figures, table")
+    reproduce.add_arguments(p)
+    p.set_defaults(func=reproduce.main_reproduce)
 
     p = sub.add_parser("bench", help="measure floor, closed loop, model and reproduce costs")
     p.add_argument("--quick", action="store_true", help="short horizons (CI); asserts nothing")

@@ -41,7 +41,8 @@ FK_FAILED = 2
 def control_tick(
     k, qpos, qvel, ctrl, qfrc_applied, adr, scale, ref, ref_dot, ref_ddot, disturbance,
     law_id, gains, wrist_gains, integral, limits, exact, pvec, r_state, divergence_limit,
-    M_J, C_J, G_J, rows, dt, site_xpos, site_pairs,
+    M_J, C_J, G_J, rows, dt, site_xpos, site_pairs, tool_force, xfrc_applied, xipos,
+    tool_site, tool_body,
 ):  # fmt: skip
     """Run control tick k; returns OK, DIVERGED or FK_FAILED.
 
@@ -61,6 +62,9 @@ def control_tick(
         site_xpos, site_pairs: the plant's site positions and the (3, 2) site ids of the
             connects, for the loop-closure trace (a plant reading for the record only; the
             controller never sees it).
+        tool_force: (n, 3) force on the tool tip (N, B4-xyz), applied to ``tool_body`` through
+            ``xfrc_applied`` (force at its centre of mass plus the moment of the offset to the
+            ``tool_site`` position read from site_xpos, centre of mass from xipos).
     """
     theta = np.empty(5)
     theta_dot = np.empty(5)
@@ -102,6 +106,16 @@ def control_tick(
         rows[k, COL_THETA + j] = theta[j]
         rows[k, COL_THETA_DOT + j] = theta_dot[j]
         rows[k, COL_TAU + j] = tau[j]
+    fx, fy, fz = tool_force[k, 0], tool_force[k, 1], tool_force[k, 2]
+    rx = site_xpos[tool_site, 0] - xipos[tool_body, 0]
+    ry = site_xpos[tool_site, 1] - xipos[tool_body, 1]
+    rz = site_xpos[tool_site, 2] - xipos[tool_body, 2]
+    xfrc_applied[tool_body, 0] = fx
+    xfrc_applied[tool_body, 1] = fy
+    xfrc_applied[tool_body, 2] = fz
+    xfrc_applied[tool_body, 3] = ry * fz - rz * fy
+    xfrc_applied[tool_body, 4] = rz * fx - rx * fz
+    xfrc_applied[tool_body, 5] = rx * fy - ry * fx
     for j in range(3):
         qfrc_applied[adr[5 + j]] = scale[j] * disturbance[k, j]
         rows[k, COL_S + j] = s[j]

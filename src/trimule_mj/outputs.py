@@ -6,32 +6,38 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 
 @contextmanager
-def staged_output(out_dir: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary directory beside ``out_dir``; on success its files replace those in
-    ``out_dir`` (created if missing); on any failure nothing is left behind."""
+def staged_output(out_dir: str | os.PathLike[str], last: Sequence[str] = ()) -> Iterator[Path]:
+    """Yield a temporary directory beside ``out_dir`` to write everything into.
+
+    On success: if ``out_dir`` did not exist, the temporary directory is renamed to it in one
+    atomic step; otherwise its entries replace those of the same names in ``out_dir``, the
+    names in ``last`` (e.g. the report) moved after everything else. On any failure the
+    temporary directory is removed and ``out_dir`` is left as it was.
+    """
     out = Path(out_dir)
-    created = not out.exists()
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-partial-", dir=out))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-partial-", dir=out.parent))
     try:
         yield tmp
-        for item in sorted(tmp.iterdir()):
-            target = out / item.name
-            if target.is_dir():
-                shutil.rmtree(target)
-            os.replace(item, target)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
-        if created:
-            shutil.rmtree(out, ignore_errors=True)
         raise
+    if not out.exists():
+        os.replace(tmp, out)
+        return
+    items = sorted(tmp.iterdir(), key=lambda p: (p.name in last, p.name))
+    for item in items:
+        target = out / item.name
+        if target.is_dir():
+            shutil.rmtree(target)
+        os.replace(item, target)
     tmp.rmdir()
 
 

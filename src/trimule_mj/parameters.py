@@ -151,3 +151,63 @@ TRIMULE = TriMuleParameters()
 
 S_PATH = SPathParameters()
 """The paper's S path and timing."""
+
+
+PART_NAMES = ("osc", "rod", "passive", "platform", "a_axis", "c_axis")
+"""The rigid parts of TriMuleParameters, as uncertainty studies name them."""
+
+_COM_FIELDS = {"osc": "d_osc", "rod": "d_rod", "passive": "d4", "a_axis": "a_axis_com",
+               "c_axis": "c_axis_com"}  # fmt: skip
+
+
+def perturb_parameters(
+    params: TriMuleParameters,
+    *,
+    mass_scale: dict[str, float] | None = None,
+    inertia_scale: dict[str, float] | None = None,
+    com_offset: dict[str, float] | None = None,
+    pitch_scale: float = 1.0,
+) -> TriMuleParameters:
+    """A plant that differs from ``params``: what an uncertainty study simulates.
+
+    Args:
+        params: the nominal parameters.
+        mass_scale: factor on each named part's mass.
+        inertia_scale: factor on each named part's three principal inertias.
+        com_offset: shift (m) of each named part's centre of mass along its link (not the
+            platform, whose centre of mass is A by definition).
+        pitch_scale: factor on the ball-screw pitch (pitch error of the plant's screws).
+
+    Raises:
+        InputError: an unknown part, or a mass, inertia or pitch that is not positive.
+    """
+    from dataclasses import replace
+
+    from trimule_mj.errors import InputError
+
+    changes: dict[str, object] = {}
+    parts = {name: getattr(params, name) for name in PART_NAMES}
+    for label, table in (("mass_scale", mass_scale), ("inertia_scale", inertia_scale),
+                         ("com_offset", com_offset)):  # fmt: skip
+        for name in table or {}:
+            if name not in PART_NAMES or (label == "com_offset" and name not in _COM_FIELDS):
+                allowed = PART_NAMES if label != "com_offset" else tuple(_COM_FIELDS)
+                raise InputError(f"{label}: unknown part {name!r}; expected one of {allowed}")
+    for name, factor in (mass_scale or {}).items():
+        part = parts[name]
+        parts[name] = Part(part.mass * factor, part.inertia)
+        if not parts[name].mass > 0:
+            raise InputError(f"mass_scale.{name} = {factor!r} makes the mass {parts[name].mass!r} kg")
+    for name, factor in (inertia_scale or {}).items():
+        part = parts[name]
+        parts[name] = Part(part.mass, tuple(i * factor for i in part.inertia))  # type: ignore[arg-type]
+        if not min(parts[name].inertia) > 0:
+            raise InputError(f"inertia_scale.{name} = {factor!r} makes an inertia non-positive")
+    changes.update(parts)
+    for name, offset in (com_offset or {}).items():
+        field_name = _COM_FIELDS[name]
+        changes[field_name] = getattr(params, field_name) + offset
+    if not pitch_scale > 0:
+        raise InputError(f"pitch_scale = {pitch_scale!r} must be positive")
+    changes["pitch"] = params.pitch * pitch_scale
+    return replace(params, **changes)

@@ -11,7 +11,7 @@ from trimule_mj.simulation import RunResult
 
 TRACE_KEYS = (
     "t", "theta_r", "theta_r_dot", "theta_r_ddot", "theta", "theta_dot", "e", "e_dot", "s",
-    "epsilon", "tau", "disturbance", "loop_closure", "qpos",
+    "epsilon", "tau", "disturbance", "tool_force", "loop_closure", "qpos",
 )  # fmt: skip
 """Arrays of traces.npz, one row per control tick (SI units; see docs/metrics.md)."""
 

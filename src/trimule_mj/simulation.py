@@ -20,12 +20,14 @@ import numpy as np
 
 from trimule_mj import control_tick as tick
 from trimule_mj.controllers import GainSet, bundled_gains_path, load_gains
-from trimule_mj.disturbance import make_disturbance
+from trimule_mj.disturbance import check_disturbance, make_disturbance
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.fastmodel import FastModel
 from trimule_mj.kinematics import VARIANTS
 from trimule_mj.path import Trajectory
 from trimule_mj.plant import CONNECT_SITES
+from trimule_mj.mjcf import build_mjcf
+from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.robot import Robot
 
 CONTROL_DT = 0.001
@@ -93,7 +95,7 @@ def validate_spec(spec: RunSpec, trajectory: Trajectory) -> tuple[GainSet, float
     if spec.variant not in VARIANTS:
         raise InputError(f"unknown model variant {spec.variant!r}; expected one of {VARIANTS}")
     gains = resolve_gains(spec)
-    make_disturbance(spec.disturbance, 0, spec.seed)
+    check_disturbance(spec.disturbance)
     duration = trajectory.duration if spec.duration is None else float(spec.duration)
     if not (np.isfinite(duration) and duration > 0):
         raise InputError(f"duration must be a positive number of seconds, got {spec.duration!r}")
@@ -106,7 +108,7 @@ def run_closed_loop(
     robot: Robot,
     trajectory: Trajectory,
     spec: RunSpec,
-    plant_model: mujoco.MjModel | None = None,
+    plant_params: TriMuleParameters | None = None,
 ) -> RunResult:
     """Simulate the plant under ``spec``'s controller along ``trajectory``.
 
@@ -114,8 +116,10 @@ def run_closed_loop(
         robot: the robot; its analytic model feeds the controller.
         trajectory: the reference (starts at its t = 0 point, at rest).
         spec: controller, disturbance, seed, variant, duration, gains.
-        plant_model: the plant to simulate (default: a copy of ``robot.model``); the
-            disturbance's damping is added to a copy, never to the caller's model.
+        plant_params: parameters of the simulated plant (default: the robot's own). The
+            controller's analytic model keeps ``robot.params``: it does not know the
+            difference (uncertainty studies). The disturbance's damping goes into a copy of
+            the plant model, never into the robot's.
 
     Returns:
         The run's traces and metrics.
@@ -126,30 +130,36 @@ def run_closed_loop(
     """
     gains, duration = validate_spec(spec, trajectory)
     wall0 = time.perf_counter()
-    model = copy.copy(robot.model if plant_model is None else plant_model)
+    if plant_params is None or plant_params == robot.params:
+        plant = robot
+        model = copy.copy(robot.model)
+    else:
+        model = mujoco.MjModel.from_xml_string(build_mjcf(plant_params))
+        plant = Robot(model, plant_params)
     dt = CONTROL_DT
     steps_per_tick = max(1, round(dt / model.opt.timestep))
     if abs(steps_per_tick * model.opt.timestep - dt) > 1e-12:
         raise InputError(f"control period {dt} s is not a multiple of timestep {model.opt.timestep}")
     n_ticks = int(round(duration / dt))
-    disturbance = make_disturbance(spec.disturbance, n_ticks, spec.seed)
-    disturbance.apply_to_model(model, robot)
     t = np.arange(n_ticks) * dt
     ref, ref_dot, ref_ddot = _reference(trajectory, n_ticks, dt)
+    tip_vel = trajectory.cartesian(t)[1] if spec.disturbance == "cut" else None
+    disturbance = make_disturbance(spec.disturbance, t, spec.seed, tip_vel, trajectory.tool_axis)
+    disturbance.apply_to_model(model, plant)
     law, wrist = gains.build()
     law.reset()
     wrist.reset()
 
     data = mujoco.MjData(model)
-    qpos0, qvel0 = robot.plant_state(ref[0], np.zeros(5))
+    qpos0, qvel0 = plant.plant_state(ref[0], np.zeros(5))
     data.qpos[:] = qpos0
     data.qvel[:] = qvel0
 
     p = robot.params
-    s = p.screw_ratio
+    s = plant.params.screw_ratio  # the encoders and drives belong to the plant
     scale = np.array([s, s, s, 1.0, 1.0])
     limits = np.array([p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2)
-    adr = np.r_[robot.actuated_qpos, robot.actuated_dof].astype(np.int64)
+    adr = np.r_[plant.actuated_qpos, plant.actuated_dof].astype(np.int64)
     rows = np.zeros((n_ticks, tick.COL_QPOS + model.nq))
     integral = np.zeros(5)
     fast = FastModel(p, spec.variant)
@@ -159,6 +169,8 @@ def run_closed_loop(
     wrist_vec = wrist.kernel_gains()
     exact = spec.variant == "exact"
     dist = np.ascontiguousarray(disturbance.motor_torque)
+    tool_force = np.ascontiguousarray(disturbance.tool_force)
+    tool_site, tool_body = model.site("tool_tip").id, model.body("a_axis").id
     state = {"tick": -1, "status": tick.OK, "time": 0.0}
     run = tick.control_tick
     site_pairs = np.array([[model.site(a).id, model.site(b).id] for a, b in CONNECT_SITES])
@@ -173,7 +185,8 @@ def run_closed_loop(
         status = run(k, d.qpos, d.qvel, d.ctrl, d.qfrc_applied, adr, scale, ref, ref_dot,
                      ref_ddot, dist, law.law_id, gain_vec, wrist_vec, integral, limits, exact,
                      pvec, r_state, DIVERGENCE_LIMIT, M_J, C_J, G_J, rows, dt, d.site_xpos,
-                     site_pairs)  # fmt: skip
+                     site_pairs, tool_force, d.xfrc_applied, d.xipos, tool_site,
+                     tool_body)  # fmt: skip
         if status != tick.OK and state["status"] == tick.OK:
             state["status"], state["time"] = status, d.time
 
@@ -206,7 +219,7 @@ def run_closed_loop(
     traces = {
         "t": t, "theta_r": ref, "theta_r_dot": ref_dot, "theta_r_ddot": ref_ddot,
         **tr, "e": tr["theta"] - ref, "e_dot": tr["theta_dot"] - ref_dot,
-        "disturbance": disturbance.motor_torque,
+        "disturbance": disturbance.motor_torque, "tool_force": disturbance.tool_force,
     }  # fmt: skip
     if np.max(traces["loop_closure"]) > CLOSURE_LIMIT:
         raise SimulationError(

@@ -1,0 +1,170 @@
+"""``trimule reproduce``: the whole report in quick mode, clean failures, the example scripts."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import pytest
+
+from trimule_mj.controllers import bundled_gains_path
+from trimule_mj.reproduce import (
+    CONTROLLERS,
+    RUNS,
+    add_arguments,
+    main_reproduce,
+    read_table,
+    run_name,
+)
+from trimule_mj.torque_check import PLANTS
+
+REPO = Path(__file__).resolve().parents[1]
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+RUN_NAMES = [run_name(c, d) for c, d in RUNS]
+FIGURES = [f"fig6_torque_{p}_{v}.png" for p in PLANTS for v in ("exact", "paper")] + [
+    "fig7_disturbance.png", "fig8_errors_dis1.png", "fig9_msmc_disturbances.png", "rmse_bars.png",
+]  # fmt: skip
+HAS_RECORDING = importlib.util.find_spec("trimule_mj.recording") is not None
+
+
+def _reproduce(*argv: str) -> int:
+    parser = argparse.ArgumentParser(prog="trimule reproduce")
+    add_arguments(parser)
+    return main_reproduce(parser.parse_args(list(argv)))
+
+
+@pytest.fixture(scope="module")
+def quick_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("reproduce") / "out"
+    assert _reproduce("--quick", "--jobs", "2", "--out", str(out)) == 0
+    return out
+
+
+def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
+    out = quick_report
+    assert not [p.name for p in out.iterdir() if p.name.startswith(".")], "staging left behind"
+    for name in FIGURES:
+        data = (out / "figures" / name).read_bytes()
+        assert data[:8] == PNG_SIGNATURE and len(data) > 10_000, name
+    for name in RUN_NAMES:
+        run = out / "runs" / name
+        assert (run / "traces.npz").stat().st_size > 0
+        assert json.loads((run / "metrics.json").read_text())["seed"] == 0
+        assert (run / "run.rrd").is_file() == HAS_RECORDING
+    summary = json.loads((out / "summary.json").read_text())
+    assert {"runs", "torque_check", "versions", "wall_time_s", "seed", "gains"} <= set(summary)
+    assert sorted(summary["runs"]) == sorted(RUN_NAMES)
+    assert summary["seed"] == 0 and summary["quick"] is True
+    assert summary["versions"]["mujoco"] == mujoco.__version__
+    assert set(summary["torque_check"]) == set(PLANTS)
+    for name, metrics in summary["runs"].items():
+        assert metrics == json.loads((out / "runs" / name / "metrics.json").read_text())
+        assert metrics["sim_time_s"] == pytest.approx(1.0)
+    assert summary["dis1_disturbance_identical"] is True
+
+
+def test_quick_report_links_figures_and_sets_numbers_beside_the_paper(quick_report: Path) -> None:
+    report = (quick_report / "report.md").read_text()
+    summary = json.loads((quick_report / "summary.json").read_text())
+    for name in FIGURES:
+        assert f"](figures/{name})" in report, name
+    for name in RUN_NAMES:
+        assert f"| {name} |" in report
+    assert "RMSE 0.039" in report and "RMSE 0.011" in report and "Quick mode" in report
+    assert mujoco.__version__ in report and str(bundled_gains_path("msmc")) in report
+    holds = summary["reading"]["ordering_pid_smc_msmc_holds"]
+    assert ("PID > SMC > MSMC holds" in report) == holds
+    assert ("PID > SMC > MSMC does not hold" in report) == (not holds)
+
+
+def _metrics(rmse: float, peak: float, chatter: float) -> dict[str, object]:
+    return {"rmse_rad_all": rmse, "max_abs_err_rad": [peak] * 3, "chattering": [chatter] * 3}
+
+
+def test_reading_follows_the_numbers_not_the_paper() -> None:
+    # Invented numbers where MSMC does worse than SMC on every count.
+    runs = {
+        "pid-dis1": _metrics(0.01, 0.05, 10.0),
+        "smc-dis1": _metrics(0.002, 0.01, 100.0),
+        "msmc-dis1": _metrics(0.004, 0.03, 200.0),
+        "msmc-dis0": _metrics(0.001, 0.01, 50.0),
+        "msmc-dis2": _metrics(0.008, 0.04, 300.0),
+    }
+    sentences, facts = read_table(runs, quick=False)
+    text = " ".join(sentences)
+    assert facts["ordering_pid_smc_msmc_holds"] is False
+    assert facts["order_by_rmse"] == ["pid", "msmc", "smc"]
+    assert "does not hold (here PID > MSMC > SMC)" in text
+    assert "2.00 times larger than SMC's" in text
+    assert "beyond the paper's bound" in text and "not smoother" in text
+    assert facts["msmc_rmse_spread_max_over_min"] == pytest.approx(8.0)
+    assert set(facts["rmse_rad_all_dis1"]) == set(CONTROLLERS)
+
+
+def _limp_pid_dir(tmp_path: Path) -> Path:
+    """A gains dir whose pid.toml cannot hold the platform against gravity."""
+    text = bundled_gains_path("pid").read_text()
+    active, wrist = text.split("[wrist]")
+    limp = {"kp": "[1e-6, 1e-6, 1e-6]", "ki": "[0.0, 0.0, 0.0]", "kd": "[1e-6, 1e-6, 1e-6]"}
+    lines = []
+    for line in active.splitlines():
+        key = line.split("=")[0].strip()
+        lines.append(f"{key} = {limp[key]}" if key in limp else line)
+    folder = tmp_path / "gains"
+    folder.mkdir()
+    (folder / "pid.toml").write_text("\n".join(lines) + "\n[wrist]" + wrist)
+    return folder
+
+
+@pytest.mark.parametrize("earlier_report", [False, True])
+def test_a_diverging_run_exits_1_names_it_and_leaves_no_report(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], earlier_report: bool
+) -> None:
+    out = tmp_path / "out"
+    if earlier_report:
+        (out / "figures").mkdir(parents=True)
+        (out / "report.md").write_text("earlier report\n")
+    gains = _limp_pid_dir(tmp_path)
+    assert _reproduce("--quick", "--jobs", "2", "--gains-dir", str(gains), "--out", str(out)) == 1
+    err = capsys.readouterr().err
+    assert "run pid-dis1 diverged" in err and "Traceback" not in err
+    if earlier_report:
+        assert sorted(p.name for p in out.iterdir()) == ["figures", "report.md"]
+        assert (out / "report.md").read_text() == "earlier report\n"
+        assert "kept as it was" in err
+    else:
+        assert not out.exists()
+
+
+def test_bad_gains_dir_exits_2_before_anything_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    assert _reproduce("--quick", "--gains-dir", str(tmp_path / "missing"), "--out", str(out)) == 2
+    assert "not a directory" in capsys.readouterr().err
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "msmc.toml").write_text(
+        bundled_gains_path("msmc").read_text().replace("C = [", "C = [-1.0, ", 1)
+    )
+    assert _reproduce("--quick", "--gains-dir", str(bad), "--out", str(out)) == 2
+    assert "active.C" in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("script", ["run_s_path.py", "compare_torques.py", "open_in_rerun.py"])
+def test_example_script_runs_in_quick_mode(tmp_path: Path, script: str) -> None:
+    # No display: open_in_rerun.py must print how to open the files instead of a window.
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / script), "--quick", "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path, env=env,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert any((tmp_path / "o").iterdir())
