@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trimule_mj.argtypes import int_at_least, positive_seconds
 from trimule_mj.disturbance import DISTURBANCES
 from trimule_mj.errors import InputError, TriMuleError
 from trimule_mj.torque_check import TORQUE_DT
@@ -86,26 +87,6 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (value > 0 and np.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text}")
-    return value
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be non-negative, got {value}")
-    return value
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``trimule`` and its subcommands."""
     parser = argparse.ArgumentParser(
@@ -121,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out/torques", help="output directory (default out/torques)")
     p.add_argument("--variant", choices=("exact", "paper"), default=None,
                    help="model variant (default: both)")  # fmt: skip
-    p.add_argument("--dt", type=_positive_float, default=TORQUE_DT,
+    p.add_argument("--dt", type=positive_seconds, default=TORQUE_DT,
                    help=f"sampling step along the path in s (default {TORQUE_DT})")  # fmt: skip
     p.set_defaults(func=_cmd_torques)
 
@@ -130,11 +111,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--disturbance", choices=DISTURBANCES, default="dis1",
                    help="dis0 none, dis1 motor noise, dis2 dis1 + unmodelled damping, "
                    "cut dis1 + milling force (default dis1)")  # fmt: skip
-    p.add_argument("--seed", type=_seed, default=0, help="seed of every random draw")
+    p.add_argument("--seed", type=int_at_least(0), default=0, help="seed of every random draw")
     p.add_argument("--gains", default=None, help="gain file (default controllers/<controller>.toml)")
     p.add_argument("--variant", choices=("exact", "paper"), default="exact",
                    help="analytic model variant the controller uses")  # fmt: skip
-    p.add_argument("--duration", type=_positive_float, default=None,
+    p.add_argument("--duration", type=positive_seconds, default=None,
                    help="simulated time in s (default: the whole path, 16 s)")  # fmt: skip
     p.add_argument("--out", default="out/run", help="output directory (default out/run)")
     p.set_defaults(func=_cmd_run)

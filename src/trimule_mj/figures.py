@@ -16,46 +16,45 @@ def _save(fig: Figure, path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
-def torque_figure(t: np.ndarray, plant: np.ndarray, analytic: np.ndarray, title: str,
-                  path: Path) -> None:  # fmt: skip
-    """Fig. 6 style: analytic against plant driving torque of the three motors (N m)."""
-    fig = Figure(figsize=(8, 7), layout="constrained")
+def _three_motor_figure(
+    plot, ylabels: list[str], title: str, path: Path, legend: bool = True, height: float = 7
+) -> None:
+    """Three stacked axes sharing t (s), one per motor; ``plot(i, ax)`` draws motor i."""
+    fig = Figure(figsize=(8, height), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     for i, ax in enumerate(axes):
-        ax.plot(t, plant[:, i], label="MuJoCo plant", lw=2.0, color="tab:blue")
-        ax.plot(t, analytic[:, i], "--", label="analytic model", lw=1.2, color="tab:red")
-        ax.set_ylabel(f"{MOTORS[i]} torque (N m)")
+        plot(i, ax)
+        ax.set_ylabel(ylabels[i])
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="best")
+    if legend:
+        axes[0].legend(loc="best")
     axes[0].set_title(title)
     axes[-1].set_xlabel("t (s)")
     _save(fig, path)
+
+
+def torque_figure(t: np.ndarray, plant: np.ndarray, analytic: np.ndarray, title: str,
+                  path: Path) -> None:  # fmt: skip
+    """Fig. 6 style: analytic against plant driving torque of the three motors (N m)."""
+
+    def plot(i: int, ax) -> None:
+        ax.plot(t, plant[:, i], label="MuJoCo plant", lw=2.0, color="tab:blue")
+        ax.plot(t, analytic[:, i], "--", label="analytic model", lw=1.2, color="tab:red")
+
+    _three_motor_figure(plot, [f"{m} torque (N m)" for m in MOTORS], title, path)
 
 
 def error_figure(runs: dict[str, dict[str, np.ndarray]], title: str, path: Path) -> None:
     """Tracking errors e_1..e_3 (rad) of several runs on shared axes (Figs. 8, 9)."""
-    fig = Figure(figsize=(8, 7), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    for name, tr in runs.items():
-        for i, ax in enumerate(axes):
+
+    def plot(i: int, ax) -> None:
+        for name, tr in runs.items():
             ax.plot(tr["t"], tr["e"][:, i], lw=0.8, label=name)
-    for i, ax in enumerate(axes):
-        ax.set_ylabel(f"e{i + 1} (rad)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(loc="best")
-    axes[0].set_title(title)
-    axes[-1].set_xlabel("t (s)")
-    _save(fig, path)
+
+    _three_motor_figure(plot, [f"e{i + 1} (rad)" for i in range(3)], title, path)
 
 
 def disturbance_figure(t: np.ndarray, torque: np.ndarray, title: str, path: Path) -> None:
     """The imposed motor disturbance torques (N m) (Fig. 7)."""
-    fig = Figure(figsize=(8, 6), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    for i, ax in enumerate(axes):
-        ax.plot(t, torque[:, i], lw=0.5)
-        ax.set_ylabel(f"{MOTORS[i]} (N m)")
-        ax.grid(alpha=0.3)
-    axes[0].set_title(title)
-    axes[-1].set_xlabel("t (s)")
-    _save(fig, path)
+    _three_motor_figure(lambda i, ax: ax.plot(t, torque[:, i], lw=0.5),
+                        [f"{m} (N m)" for m in MOTORS], title, path, legend=False, height=6)  # fmt: skip

@@ -37,7 +37,9 @@ from typing import Any
 
 import numpy as np
 
+from trimule_mj.argtypes import int_at_least
 from trimule_mj.controllers import GainSet, bundled_gains_path, load_gains
+from trimule_mj.controllers.gains import plain_table
 from trimule_mj.errors import InputError, SimulationError, TriMuleError
 from trimule_mj.parameters import TRIMULE
 from trimule_mj.torque_check import PLANTS, TORQUE_DT
@@ -647,8 +649,8 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
                 "msmc_max_abs_err_rad_below": PAPER_MSMC_MAX_ABS_ERR_RAD,
                 "worst": PAPER_WORST,
             },
-            "gains": {c: {"path": str(p), "active": _plain(gains[c].active),
-                          "wrist": _plain(gains[c].wrist)} for c, p in gain_paths.items()},
+            "gains": {c: {"path": str(p), "active": plain_table(gains[c].active),
+                          "wrist": plain_table(gains[c].wrist)} for c, p in gain_paths.items()},
             "dis1_disturbance_identical": all(np.array_equal(dis1[0], d) for d in dis1[1:]),
             "recordings": {n: outcomes[n].recorded for n in runs},
             "versions": versions(),
@@ -661,21 +663,7 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
     return summary
 
 
-def _plain(table: dict[str, Any]) -> dict[str, Any]:
-    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in table.items()}
-
-
 # ----------------------------------------------------------------------------- command line
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -685,7 +673,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true",
                         help=f"short horizon for CI: {QUICK_DURATION:g} s runs, torque check "
                         f"every {QUICK_TORQUE_DT:g} s (numbers not comparable with the paper)")
-    parser.add_argument("--jobs", type=_positive_int, default=os.cpu_count() or 1,
+    parser.add_argument("--jobs", type=int_at_least(1), default=os.cpu_count() or 1,
                         help="worker processes (default: all cores)")  # fmt: skip
     # Testing only: a directory whose pid/smc/msmc.toml override the bundled gain files.
     parser.add_argument("--gains-dir", default=None, help=argparse.SUPPRESS)

@@ -94,13 +94,14 @@ class GainSet:
         data = {
             "version": self.version,
             "controller": self.controller,
-            "active": {**_plain(self.active), **overrides},
-            "wrist": _plain(self.wrist),
+            "active": {**plain_table(self.active), **overrides},
+            "wrist": plain_table(self.wrist),
         }
         return parse_gains(data, f"{self.source} with overrides {sorted(overrides)}")
 
 
-def _plain(d: dict[str, Any]) -> dict[str, Any]:
+def plain_table(d: dict[str, Any]) -> dict[str, Any]:
+    """A gain table with arrays turned into lists (for TOML, JSON and reports)."""
     return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in d.items()}
 
 
