@@ -14,19 +14,12 @@ Units: time in s; motor angles and errors in rad (theta_i = 2 pi q_i / p); torqu
 from __future__ import annotations
 
 import argparse
-import importlib
-import json
 from pathlib import Path
 
 import trimule_mj as tm
 from trimule_mj.simulation import RunSpec, run_closed_loop
 
-try:
-    recording = importlib.import_module("trimule_mj.recording")
-except ModuleNotFoundError as exc:  # the recording module is not part of this installation yet
-    if exc.name != "trimule_mj.recording":
-        raise
-    recording = None
+from trimule_mj import recording
 
 
 def main() -> int:
@@ -46,15 +39,9 @@ def main() -> int:
         result = run_closed_loop(robot, path, spec)
         name = spec.label()
         print(f"{name}: rmse {result.metrics['rmse_rad_all']:.3e} rad")
-        if recording is None:
-            (out / f"{controller}_metrics.json").write_text(json.dumps(result.metrics, indent=2))
-            continue
         rrd = out / f"{controller}.rrd"
         recording.write_run_recording(rrd, result.traces, result.metrics, robot.model, name)
         paths.append(rrd)
-    if recording is None:
-        print("trimule_mj.recording is not available: wrote metrics only, nothing to view")
-        return 0 if args.quick else 1
     print("wrote " + ", ".join(str(p) for p in paths))
     return recording.view(paths, web=args.web)
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import os
 import subprocess
@@ -30,7 +29,6 @@ RUN_NAMES = [run_name(c, d) for c, d in RUNS]
 FIGURES = [f"fig6_torque_{p}_{v}.png" for p in PLANTS for v in ("exact", "paper")] + [
     "fig7_disturbance.png", "fig8_errors_dis1.png", "fig9_msmc_disturbances.png", "rmse_bars.png",
 ]  # fmt: skip
-HAS_RECORDING = importlib.util.find_spec("trimule_mj.recording") is not None
 
 
 def _reproduce(*argv: str) -> int:
@@ -56,7 +54,7 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
         run = out / "runs" / name
         assert (run / "traces.npz").stat().st_size > 0
         assert json.loads((run / "metrics.json").read_text())["seed"] == 0
-        assert (run / "run.rrd").is_file() == HAS_RECORDING
+        assert (run / "run.rrd").is_file()
     summary = json.loads((out / "summary.json").read_text())
     assert {"runs", "torque_check", "versions", "wall_time_s", "seed", "gains"} <= set(summary)
     assert sorted(summary["runs"]) == sorted(RUN_NAMES)

@@ -82,6 +82,7 @@ def test_cli_run_writes_metrics_and_traces(tmp_path: Path) -> None:
     assert (metrics["controller"], metrics["disturbance"], metrics["seed"]) == ("smc", "dis2", 4)
     traces = np.load(out / "traces.npz")
     assert traces["t"].shape == (200,)
+    assert (out / "run.rrd").stat().st_size > 10_000
     np.testing.assert_allclose(
         np.sqrt(np.mean(traces["e"][:, :3] ** 2)), metrics["rmse_rad_all"], rtol=1e-12
     )
@@ -113,3 +114,13 @@ def test_cli_run_bad_gain_file_names_the_key(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert f"active.delta must be positive, got [{-delta[0]}, {delta[1]}, {delta[2]}]" in proc.stderr
     assert not out.exists()
+
+
+def test_cli_run_no_rrd_and_view(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    proc = _cli("run", "--duration", "0.1", "--no-rrd", "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "traces.npz"]
+    proc = _cli("view", str(tmp_path / "missing.rrd"), cwd=tmp_path)
+    assert proc.returncode == 2 and "missing.rrd" in proc.stderr
+    assert "Traceback" not in proc.stderr

@@ -35,13 +35,18 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     from trimule_mj.torque_check import torque_check
 
     variants = (args.variant,) if args.variant else ("exact", "paper")
-    check = torque_check(load_robot(), s_path(), variants, dt=args.dt)
+    robot = load_robot()
+    check = torque_check(robot, s_path(), variants, dt=args.dt)
     summary = check.summary()
     with staged_output(Path(args.out)) as tmp:
         write_json(tmp / "torques.json", summary)
         arrays = {f"plant_{p}": v for p, v in check.plant.items()}
         arrays.update({f"analytic_{p}_{v}": a for (p, v), a in check.analytic.items()})
         np.savez(tmp / "torques.npz", t=check.t, **arrays)
+        if not args.no_rrd:
+            from trimule_mj.recording import write_torque_recording
+
+            write_torque_recording(tmp / "torques.rrd", check, robot.model)
         for (plant, variant), tau in check.analytic.items():
             torque_figure(check.t, check.plant[plant], tau,
                           f"S path driving torque: {plant} plant, {variant} model",
@@ -52,6 +57,12 @@ def _cmd_torques(args: argparse.Namespace) -> int:
             print(f"{plant:>12} / {variant:<5}: rms diff / peak = [{rel}]")
     print(f"wrote {args.out}")
     return 0
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from trimule_mj.recording import view
+
+    return view(args.paths, web=args.web)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -66,7 +77,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     trajectory = s_path()
     validate_spec(spec, trajectory)
     result = run_closed_loop(load_robot(), trajectory, spec)
-    write_run_outputs(result, Path(args.out))
+    model = None if args.no_rrd else load_robot().model
+    tips = None if args.no_rrd else trajectory.tool_tip(result.traces["t"][::40])
+    write_run_outputs(result, Path(args.out), model, tips)
     m = result.metrics
     print(f"{spec.label()}: rmse_rad_all {m['rmse_rad_all']:.5f} rad, max |e| "
           f"{max(m['max_abs_err_rad']):.5f} rad, realtime x{m['realtime_factor']:.1f}")
@@ -104,7 +117,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="model variant (default: both)")  # fmt: skip
     p.add_argument("--dt", type=positive_seconds, default=TORQUE_DT,
                    help=f"sampling step along the path in s (default {TORQUE_DT})")  # fmt: skip
+    p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
     p.set_defaults(func=_cmd_torques)
+
+    p = sub.add_parser("view", help="open recordings (.rrd) in the Rerun viewer, side by side")
+    p.add_argument("paths", nargs="+", help="one or more .rrd files")
+    p.add_argument("--web", action="store_true", help="serve the web viewer instead")
+    p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser("run", help="one closed-loop S-path run: metrics.json, traces.npz")
     p.add_argument("--controller", choices=("pid", "smc", "msmc"), default="msmc")
@@ -118,6 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=positive_seconds, default=None,
                    help="simulated time in s (default: the whole path, 16 s)")  # fmt: skip
     p.add_argument("--out", default="out/run", help="output directory (default out/run)")
+    p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
     p.set_defaults(func=_cmd_run)
 
     from trimule_mj import reproduce

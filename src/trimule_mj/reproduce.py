@@ -22,7 +22,6 @@ directory that already holds an earlier report keeps it untouched.
 from __future__ import annotations
 
 import argparse
-import importlib
 import multiprocessing
 import os
 import platform
@@ -141,7 +140,6 @@ class JobOutcome:
     metrics: dict[str, Any] = field(default_factory=dict)
     traces: dict[str, np.ndarray] = field(default_factory=dict)
     check: Any = None
-    recorded: bool = False
 
 
 def run_name(controller: str, disturbance: str) -> str:
@@ -173,23 +171,6 @@ def _worker_context() -> tuple[Any, Any]:
     return _WORKER["robot"], _WORKER["trajectory"]
 
 
-def write_recording(path: Path, result: Any, robot: Any) -> bool:
-    """Write ``run.rrd`` of a run through :mod:`trimule_mj.recording`.
-
-    The one place the recording is made; returns False (nothing written) while that module
-    is not part of the package yet.
-    """
-    try:
-        recording = importlib.import_module("trimule_mj.recording")
-    except ModuleNotFoundError as exc:
-        if exc.name != "trimule_mj.recording":
-            raise
-        return False
-    recording.write_run_recording(path, result.traces, result.metrics, robot.model,
-                                  result.spec.label())  # fmt: skip
-    return True
-
-
 def run_job(job: Job) -> JobOutcome:
     """Do one job in this process (the worker's entry point)."""
     from trimule_mj.run_outputs import write_run_outputs
@@ -206,11 +187,10 @@ def run_job(job: Job) -> JobOutcome:
                    job.name)  # fmt: skip
     result = run_closed_loop(robot, trajectory, spec)
     run_dir = Path(job.run_dir)
-    write_run_outputs(result, run_dir)
-    recorded = write_recording(run_dir / "run.rrd", result, robot)
+    tips = trajectory.tool_tip(result.traces["t"][::40])
+    write_run_outputs(result, run_dir, robot.model, tips)
     traces = {k: result.traces[k] for k in ("t", "e", "tau", "disturbance")}
-    return JobOutcome(job.name, time.perf_counter() - wall0, result.metrics, traces,
-                      recorded=recorded)  # fmt: skip
+    return JobOutcome(job.name, time.perf_counter() - wall0, result.metrics, traces)
 
 
 def run_jobs(jobs: Sequence[Job], workers: int) -> dict[str, JobOutcome]:
@@ -554,17 +534,15 @@ def write_report(path: Path, summary: dict[str, Any], gains: dict[str, GainSet],
         name = run_name(controller, disturbance)
         use = ["Fig. 7" if disturbance == "dis1" else "", "Fig. 8" if name in FIG8_RUNS else "",
                "Fig. 9" if name in FIG9_RUNS else ""]  # fmt: skip
-        rec = " + `run.rrd`" if summary["recordings"].get(name) else ""
         L.append(f"- `{name}`: {controller} under {disturbance} ({', '.join(u for u in use if u)};"
                  f" {summary['job_wall_time_s'][name]:.1f} s): "
                  f"[`runs/{name}/metrics.json`](runs/{name}/metrics.json), "
-                 f"`runs/{name}/traces.npz`{rec}.")  # fmt: skip
+                 f"`runs/{name}/traces.npz`, [`runs/{name}/run.rrd`](runs/{name}/run.rrd) "
+                 f"(`trimule view runs/{name}/run.rrd`).")  # fmt: skip
     same = summary["dis1_disturbance_identical"]
     L += ["", f"The three dis1 runs share seed {SEED}; their disturbance sequences are "
           + ("identical" if same else "NOT identical (unexpected)") + ", so Fig. 7 is the "
           "sequence every dis1 run saw."]  # fmt: skip
-    if not any(summary["recordings"].values()):
-        L += ["", "No `run.rrd` recordings: `trimule_mj.recording` is not available."]
     L += ["", "### Versions", "", "| package | version |", "|---|---|"]
     L += [f"| {k} | {val} |" for k, val in v.items()]
     L += ["", "### Gain files", ""] + _gain_lines(gains)
@@ -652,7 +630,6 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
             "gains": {c: {"path": str(p), "active": plain_table(gains[c].active),
                           "wrist": plain_table(gains[c].wrist)} for c, p in gain_paths.items()},
             "dis1_disturbance_identical": all(np.array_equal(dis1[0], d) for d in dis1[1:]),
-            "recordings": {n: outcomes[n].recorded for n in runs},
             "versions": versions(),
             "workers": workers,
             "job_wall_time_s": {n: o.wall_time_s for n, o in outcomes.items()},

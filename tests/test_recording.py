@@ -1,0 +1,435 @@
+"""Rerun recordings: written with the SDK, read back with the SDK's own reader (rerun 0.41).
+
+A 0.3 s msmc/dis1 run (300 control ticks) is written once per module; the tests read it back
+and compare entity paths, sample counts, times and values with the run's traces, and the 3-D
+scene with MuJoCo's own kinematics of the model.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+import trimule_mj as tm
+from trimule_mj import recording as rec_mod
+from trimule_mj.errors import InputError
+from trimule_mj.path import JOINT_NAMES
+from trimule_mj.recording import (
+    read_recording,
+    view,
+    write_run_recording,
+    write_torque_recording,
+)
+from trimule_mj.simulation import RunSpec, run_closed_loop
+from trimule_mj.torque_check import TorqueCheck
+
+DURATION = 0.3
+N = 300
+MOTORS = JOINT_NAMES[:3]
+RUN_LEAVES = ("command", "actual", "error", "tau")
+MOTOR_LEAVES = ("s", "epsilon", "disturbance")
+TRACE_OF = {
+    "command": "theta_r",
+    "actual": "theta",
+    "error": "e",
+    "tau": "tau",
+    "s": "s",
+    "epsilon": "epsilon",
+    "disturbance": "disturbance",
+}
+SHAPES = ("Boxes3D", "Capsules3D", "Cylinders3D", "Ellipsoids3D", "Mesh3D")
+
+
+@pytest.fixture(scope="module")
+def run(robot):
+    return run_closed_loop(robot, tm.s_path(), RunSpec("msmc", "dis1", 0, duration=DURATION))
+
+
+@pytest.fixture(scope="module")
+def rrd(run, robot, tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("rrd") / "run.rrd"
+    out = write_run_recording(path, run.traces, run.metrics, robot.model, "msmc-dis1-seed0")
+    assert out == path and path.is_file()
+    return path
+
+
+@pytest.fixture(scope="module")
+def data(rrd):
+    return read_recording(rrd)
+
+
+def _visual_geoms(model: mujoco.MjModel) -> list[int]:
+    """Visual geoms counted straight from the compiled model (MuJoCo shows groups 0-2)."""
+    return [g for g in range(model.ngeom) if model.geom_group[g] < 3]
+
+
+def _geom_entities(data) -> dict[str, object]:
+    return {
+        p: e
+        for p, e in data.under("world/robot").items()
+        if any(k.split(":")[0] in SHAPES for k in e.static)
+    }
+
+
+def _quat_matrix(xyzw: np.ndarray) -> np.ndarray:
+    m = np.zeros(9)
+    mujoco.mju_quat2Mat(m, np.asarray(xyzw, dtype=float)[[3, 0, 1, 2]])
+    return m.reshape(3, 3)
+
+
+def test_recording_identity_and_blueprint(data, rrd) -> None:
+    assert data.application_id == "trimule-mj"
+    assert data.name == "msmc-dis1-seed0"
+    assert data.blueprints == 1
+    assert data.path == rrd
+    assert not list(rrd.parent.glob("*.partial.rrd"))
+
+
+def test_expected_entity_paths(data, robot) -> None:
+    model = robot.model
+    expected = {f"joints/{j}/{leaf}" for j in JOINT_NAMES for leaf in RUN_LEAVES}
+    expected |= {f"joints/{j}/{leaf}" for j in MOTORS for leaf in MOTOR_LEAVES}
+    expected |= {
+        "loop_closure",
+        "metrics",
+        "world",
+        "world/reference_path",
+        "world/tool_tip/position",
+        "world/tool_tip/trail",
+    }
+    expected |= {f"world/robot/{model.body(b).name}" for b in range(1, model.nbody)}
+    expected |= {rec_mod.geom_entity(model, g) for g in _visual_geoms(model)}
+    assert set(data) == expected, set(data) ^ expected
+
+
+def test_scalar_series_hold_every_tick_exactly(data, run) -> None:
+    t = run.traces["t"]
+    n_series = 0
+    for j, joint in enumerate(JOINT_NAMES):
+        for leaf in RUN_LEAVES + (MOTOR_LEAVES if joint in MOTORS else ()):
+            e = data[f"joints/{joint}/{leaf}"]
+            assert len(e.sim_time) == N and e.scalars.shape == (N,)
+            np.testing.assert_array_equal(e.sim_time_ns, np.round(t * 1e9).astype(np.int64))
+            np.testing.assert_allclose(e.sim_time, t, rtol=0, atol=1e-12)
+            np.testing.assert_array_equal(e.scalars, run.traces[TRACE_OF[leaf]][:, j])
+            assert e.static["SeriesLines:names"].startswith(joint)
+            assert int(e.static["SeriesLines:colors"]) & 0xFF == 0xFF  # one opaque RGBA8
+            n_series += 1
+    assert n_series == 5 * 4 + 3 * 3
+    assert data["joints/theta_2/error"].static["SeriesLines:colors"] == 0xD62728FF  # red
+    closure = data["loop_closure"]
+    np.testing.assert_array_equal(closure.scalars, run.traces["loop_closure"])
+    assert closure.static["SeriesLines:names"] == "loop closure (m)"
+
+
+def test_metrics_are_a_markdown_document(data, run) -> None:
+    doc = data["metrics"].static
+    assert doc["TextDocument:media_type"] == "text/markdown"
+    text = doc["TextDocument:text"]
+    assert "msmc-dis1-seed0" in text
+    for key in run.metrics:
+        assert f"`{key}`" in text
+    assert f"{run.metrics['rmse_rad_all']:.6g}" in text
+
+
+def test_scene_has_one_entity_per_visual_geom(data, robot) -> None:
+    model = robot.model
+    geoms = _visual_geoms(model)
+    assert len(geoms) == model.ngeom == 21  # the bundled MJCF: every geom is visual
+    entities = _geom_entities(data)
+    assert len(entities) == len(geoms)
+    for g in geoms:
+        e = entities[rec_mod.geom_entity(model, g)]
+        assert not len(e.sim_time)  # static
+        np.testing.assert_allclose(
+            e.static["Transform3D:translation"], model.geom_pos[g], atol=1e-6
+        )
+    kinds = {k.split(":")[0] for e in entities.values() for k in e.static} & set(SHAPES)
+    assert kinds == {"Boxes3D", "Capsules3D", "Cylinders3D", "Ellipsoids3D"}
+    cyl = entities["world/robot/platform/platform_disc"].static  # size 0.105 0.02: r, half-length
+    np.testing.assert_allclose(cyl["Cylinders3D:radii"], 0.105, rtol=1e-6)
+    np.testing.assert_allclose(cyl["Cylinders3D:lengths"], 0.04, rtol=1e-6)
+    base = entities["world/robot/world/base_B4"].static
+    np.testing.assert_allclose(base["Boxes3D:half_sizes"], [0.06, 0.06, 0.04], rtol=1e-6)
+    assert base["Boxes3D:colors"] == 0xD98C26FF  # rgba 0.85 0.55 0.15 1 as RGBA8
+
+
+def test_body_poses_at_100_hz_and_the_scene_matches_mujoco(data, robot, run) -> None:
+    model = robot.model
+    d = mujoco.MjData(model)
+    rows = np.arange(0, N, 10)
+    for b in range(1, model.nbody):
+        e = data[f"world/robot/{model.body(b).name}"]
+        assert len(e.sim_time) == N // 10 == 30
+        np.testing.assert_allclose(np.diff(e.sim_time), 0.01, atol=1e-12)
+        np.testing.assert_allclose(e.sim_time, run.traces["t"][rows], atol=1e-12)
+    # Body pose (sim_time) composed with the geom's static transform = MuJoCo's geom pose.
+    entities = _geom_entities(data)
+    for k in (0, 17, 29):
+        d.qpos[:] = run.traces["qpos"][rows[k]]
+        mujoco.mj_kinematics(model, d)
+        for g in _visual_geoms(model):
+            b = model.geom_bodyid[g]
+            local = entities[rec_mod.geom_entity(model, g)].static
+            if b == 0:
+                p_body, R_body = np.zeros(3), np.eye(3)
+            else:
+                body = data[f"world/robot/{model.body(b).name}"]
+                p_body = body.values["Transform3D:translation"][k]
+                R_body = _quat_matrix(body.values["Transform3D:quaternion"][k])
+            p = p_body + R_body @ local["Transform3D:translation"]
+            R = R_body @ _quat_matrix(local["Transform3D:quaternion"])
+            np.testing.assert_allclose(p, d.geom_xpos[g], atol=1e-6)
+            np.testing.assert_allclose(R, d.geom_xmat[g].reshape(3, 3), atol=1e-6)
+
+
+def test_tool_tip_trail_and_reference_path(data, robot, run) -> None:
+    model = robot.model
+    d = mujoco.MjData(model)
+    site = model.site("tool_tip").id
+    tips = []
+    for q in run.traces["qpos"][::10]:
+        d.qpos[:] = q
+        mujoco.mj_kinematics(model, d)
+        tips.append(d.site_xpos[site].copy())
+    pos = data["world/tool_tip/position"]
+    assert len(pos.sim_time) == 30
+    np.testing.assert_allclose(pos.values["Points3D:positions"], tips, atol=1e-6)
+    trail = data["world/tool_tip/trail"]  # 20 Hz, each row the whole trail so far
+    strips = trail.values["LineStrips3D:strips"]
+    assert len(trail.sim_time) == 6
+    np.testing.assert_allclose(trail.sim_time, np.arange(6) * 0.05, atol=1e-12)
+    for k, strip in enumerate(strips):
+        np.testing.assert_allclose(
+            np.asarray(strip).reshape(-1, 3), np.array(tips)[: 5 * k + 1 : 5], atol=1e-6
+        )
+    ref = np.asarray(data["world/reference_path"].static["LineStrips3D:strips"]).reshape(-1, 3)
+    commanded = tm.s_path().tool_tip(run.traces["t"])
+    assert len(ref) == 200
+    np.testing.assert_allclose(ref[0], commanded[0], atol=1e-6)
+    np.testing.assert_allclose(ref[-1], commanded[-1], atol=1e-6)
+    assert np.max(np.linalg.norm(np.array(tips) - commanded[::10], axis=1)) < 1e-3
+
+
+def test_reference_tool_tip_is_the_paths_tool_tip(run) -> None:
+    rows = np.arange(0, N, 7)
+    got = rec_mod.reference_tool_tip(run.traces["theta_r"][rows])
+    want = tm.s_path().tool_tip(run.traces["t"][rows])
+    np.testing.assert_allclose(got, want, atol=1e-9)
+
+
+def test_pid_run_has_no_sliding_entities(run, robot, tmp_path) -> None:
+    traces = dict(run.traces)
+    traces["s"] = np.full_like(traces["s"], np.nan)
+    traces["epsilon"] = np.full_like(traces["epsilon"], np.nan)
+    tip = tm.s_path().tool_tip(traces["t"][::30])
+    path = write_run_recording(
+        tmp_path / "pid.rrd", traces, run.metrics, robot.model, "pid", reference_tip=tip
+    )
+    data = read_recording(path)
+    assert "joints/theta_1/s" not in data and "joints/theta_1/epsilon" not in data
+    assert "joints/theta_1/disturbance" in data
+    ref = np.asarray(data["world/reference_path"].static["LineStrips3D:strips"]).reshape(-1, 3)
+    np.testing.assert_allclose(ref, tip, atol=1e-6)
+
+
+def test_bad_traces_raise_and_leave_no_file(run, robot, tmp_path) -> None:
+    traces = dict(run.traces)
+    del traces["tau"]
+    with pytest.raises(InputError, match="tau"):
+        write_run_recording(tmp_path / "bad.rrd", traces, run.metrics, robot.model, "bad")
+    traces = dict(run.traces, qpos=run.traces["qpos"][:, :3])
+    with pytest.raises(InputError, match="nq"):
+        write_run_recording(tmp_path / "bad.rrd", traces, run.metrics, robot.model, "bad")
+    assert not list(tmp_path.iterdir())
+
+
+def _torque_check() -> TorqueCheck:
+    rng = np.random.default_rng(1)
+    t = np.arange(101) * 0.01
+    plant = {p: rng.normal(size=(101, 3)) for p in ("locked_wrist", "full")}
+    analytic = {
+        (p, v): plant[p] + 1e-3 * rng.normal(size=(101, 3))
+        for p in plant
+        for v in ("exact", "paper")
+    }
+    return TorqueCheck(t, plant, analytic)
+
+
+def test_torque_recording_holds_its_series(robot, tmp_path, rrd) -> None:
+    check = _torque_check()
+    path = write_torque_recording(tmp_path / "torques.rrd", check, robot.model)
+    data = read_recording(path)
+    assert data.application_id == "trimule-mj" and data.name == "torque-check"
+    assert data.recording_id != read_recording(rrd).recording_id  # two recordings, one process
+    for plant, tau in check.plant.items():
+        for i, motor in enumerate(MOTORS):
+            e = data[f"torques/{plant}/{motor}/plant"]
+            np.testing.assert_allclose(e.sim_time, check.t, atol=1e-12)
+            np.testing.assert_array_equal(e.scalars, tau[:, i])
+            for variant in ("exact", "paper"):
+                np.testing.assert_array_equal(
+                    data[f"torques/{plant}/{motor}/{variant}"].scalars,
+                    check.analytic[(plant, variant)][:, i],
+                )
+    text = data["torques/summary"].static["TextDocument:text"]
+    assert "locked_wrist" in text and "rel rms" in text
+    # The robot stands still at its keyframe: static body poses, one entity per visual geom.
+    assert len(_geom_entities(data)) == len(_visual_geoms(robot.model))
+    platform = data["world/robot/platform"]
+    assert not len(platform.sim_time) and "Transform3D:translation" in platform.static
+
+
+def test_torque_recording_without_model(tmp_path) -> None:
+    data = read_recording(write_torque_recording(tmp_path / "t.rrd", _torque_check()))
+    assert not data.under("world/robot")
+    assert len(data["torques/full/theta_3/paper"].scalars) == 101
+
+
+# ------------------------------------------------------------------------------------------
+# trimule view
+# ------------------------------------------------------------------------------------------
+def _no_launch(*args, **kwargs):
+    raise AssertionError(f"the viewer must not be launched: {args}")
+
+
+def test_view_without_display_prints_the_command(rrd, tmp_path, monkeypatch, capsys) -> None:
+    other = tmp_path / "other.rrd"
+    other.write_bytes(rrd.read_bytes())
+    for var in ("DISPLAY", "WAYLAND_DISPLAY", "CI"):
+        monkeypatch.delenv(var, raising=False)
+    monkeypatch.setattr(rec_mod.subprocess, "call", _no_launch)
+    assert view([rrd, other]) == 0
+    out = capsys.readouterr().out
+    assert "no display" in out
+    assert f"rerun {rrd.resolve()} {other.resolve()}" in out
+    assert "--web-viewer" in out and "trimule view --web" in out
+
+
+def test_view_in_ci_never_launches(rrd, monkeypatch, capsys) -> None:
+    monkeypatch.setenv("CI", "true")
+    monkeypatch.setenv("DISPLAY", ":0")
+    monkeypatch.setattr(rec_mod.subprocess, "call", _no_launch)
+    assert view([rrd], web=True) == 0
+    assert "no display (CI)" in capsys.readouterr().out
+
+
+def test_view_with_a_display_opens_all_files_in_one_viewer(rrd, tmp_path, monkeypatch) -> None:
+    other = tmp_path / "b.rrd"
+    other.write_bytes(rrd.read_bytes())
+    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.setenv("DISPLAY", ":0")
+    calls = []
+    monkeypatch.setattr(rec_mod.subprocess, "call", lambda cmd: calls.append(cmd) or 7)
+    assert view([rrd, other]) == 7
+    assert view([rrd], web=True) == 7
+    native, web = calls
+    assert native[-2:] == [str(rrd.resolve()), str(other.resolve())]
+    assert "--web-viewer" not in native and "--web-viewer" in web
+    assert Path(native[0]).name == "rerun" or native[1:3] == ["-m", "rerun"]
+
+
+def test_view_missing_file_names_it(rrd, tmp_path) -> None:
+    missing = tmp_path / "nope.rrd"
+    with pytest.raises(InputError, match="nope.rrd"):
+        view([rrd, missing])
+    with pytest.raises(InputError, match="no recordings"):
+        view([])
+
+
+def test_view_garbage_and_directories_are_refused(tmp_path) -> None:
+    garbage = tmp_path / "garbage.rrd"
+    garbage.write_text("this is not a recording\n")
+    with pytest.raises(InputError, match="garbage.rrd"):
+        view([garbage])
+    with pytest.raises(InputError, match="not a recording file"):
+        view([tmp_path])
+    with pytest.raises(InputError, match="garbage.rrd"):
+        read_recording(garbage)
+
+
+@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="root reads any file")
+def test_view_unreadable_file_names_it(rrd, tmp_path) -> None:
+    locked = tmp_path / "locked.rrd"
+    locked.write_bytes(rrd.read_bytes())
+    locked.chmod(0)
+    try:
+        with pytest.raises(InputError, match="locked.rrd"):
+            view([locked])
+    finally:
+        locked.chmod(0o644)
+
+
+def test_view_permission_error_names_the_file(rrd, tmp_path, monkeypatch) -> None:
+    locked = tmp_path / "locked.rrd"
+    locked.write_bytes(rrd.read_bytes())
+
+    def refuse(path, n):
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr(rec_mod, "_read_head", refuse)  # as chmod 000 would (root ignores it)
+    with pytest.raises(InputError, match="locked.rrd.*Permission denied"):
+        view([locked])
+
+
+SHAPES_MJCF = """
+<mujoco>
+  <asset>
+    <mesh name="tet" vertex="0 0 0  0.1 0 0  0 0.1 0  0 0 0.1"/>
+    <hfield name="hf" nrow="3" ncol="3" size="0.5 0.5 0.1 0.05" elevation="0 1 0 1 2 1 0 1 0"/>
+    <material name="red" rgba="1 0 0 1"/>
+  </asset>
+  <worldbody>
+    <geom name="floor" type="plane" size="2 2 0.1"/>
+    <geom type="hfield" hfield="hf" pos="2 0 0"/>
+    <body name="link" pos="0 0 1" euler="30 0 0">
+      <joint type="hinge" axis="0 1 0"/>
+      <geom name="ball" type="sphere" size="0.1" material="red"/>
+      <geom name="egg" type="ellipsoid" size="0.1 0.2 0.3" pos="0.3 0 0"/>
+      <geom name="pill" type="capsule" fromto="0 0 0 0 0.4 0" size="0.05"/>
+      <geom name="can" type="cylinder" size="0.05 0.2" pos="0 0 0.3"/>
+      <geom name="crate" type="box" size="0.1 0.2 0.3" quat="0.9 0.1 0.3 0.2"/>
+      <geom name="tetra" type="mesh" mesh="tet"/>
+      <geom name="hidden" type="box" size="1 1 1" group="3"/>
+      <body>
+        <joint type="slide"/>
+        <geom type="sphere" size="0.02"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_scene_follows_the_model_any_geom_type(tmp_path) -> None:
+    model = mujoco.MjModel.from_xml_string(SHAPES_MJCF)
+    qpos = np.array([[0.0, 0.0], [0.3, 0.1], [0.6, 0.2]])
+    t = np.array([0.0, 0.01, 0.02])
+    with rec_mod.recording_file(tmp_path / "shapes.rrd", "shapes") as rec:
+        paths = rec_mod.log_robot_scene(rec, model)
+        rec_mod.log_body_poses(rec, model, qpos, t)
+    data = read_recording(tmp_path / "shapes.rrd")
+    assert len(paths) == len(_visual_geoms(model)) == model.ngeom - 1  # not the group-3 geom
+    assert set(_geom_entities(data)) == set(paths)
+    assert "world/robot/link/hidden" not in data
+    kind = {
+        p.rsplit("/", 1)[1]: {k.split(":")[0] for k in data[p].static} - {"Transform3D"}
+        for p in paths
+    }
+    assert kind["floor"] == kind["crate"] == {"Boxes3D"}
+    assert kind["ball"] == kind["egg"] == {"Ellipsoids3D"}
+    assert kind["pill"] == {"Capsules3D"} and kind["can"] == {"Cylinders3D"}
+    assert kind["tetra"] == kind["geom_1"] == {"Mesh3D"}  # unnamed geoms are geom_<i>
+    assert "world/robot/body_2/geom_9" in data  # unnamed body: body_<i>
+    assert data["world/robot/link/ball"].static["Ellipsoids3D:colors"] == 0xFF0000FF  # material
+    pill = data["world/robot/link/pill"].static
+    np.testing.assert_allclose(pill["Capsules3D:lengths"], 0.4, rtol=1e-6)
+    np.testing.assert_allclose(pill["Capsules3D:translations"], [0, 0, -0.2], atol=1e-7)
+    np.testing.assert_allclose(
+        data["world/robot/link/egg"].static["Ellipsoids3D:half_sizes"], [0.1, 0.2, 0.3], rtol=1e-6
+    )
+    assert len(data["world/robot/body_2"].sim_time) == 3
