@@ -51,7 +51,7 @@ def test_paper_variant_differs_from_the_plant_by_the_dropped_spin_terms() -> Non
     for r_A, joints, th_d, th_dd, tau_plant in _locked_wrist_cases(200, seed=11):
         tau = _analytic(r_A, joints, th_d, th_dd, "paper")
         gaps.append(float(np.max(np.abs(tau - tau_plant)) / np.max(np.abs(tau_plant))))
-    # Measured: median 3e-4, worst 8e-3 of the peak torque at these random states (v_A ~0.1
+    # Measured: median 7.5e-4, worst 4.5e-3 of the peak torque at these random states (v_A ~0.1
     # m/s, a_A ~0.5 m/s^2): the Hooke spin is a small but systematic, not a round-off, error.
     assert 1e-4 < float(np.median(gaps)) < 1e-3, np.median(gaps)
     assert 1e-3 < max(gaps) < 2e-2, max(gaps)
