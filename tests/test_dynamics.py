@@ -145,5 +145,5 @@ def test_robot_joint_space_terms_from_encoders(robot: tm.Robot) -> None:
     np.testing.assert_allclose(M, ref.M_J, rtol=1e-12)
     np.testing.assert_allclose(C, ref.C_J, rtol=1e-9, atol=1e-15)
     np.testing.assert_allclose(G, ref.G_J, rtol=1e-12)
-    with pytest.raises(ValueError, match="unknown kinematics variant 'printed'"):
+    with pytest.raises(ValueError, match="unknown model variant 'printed'"):
         robot.joint_space_terms(joints, rates, variant="printed")

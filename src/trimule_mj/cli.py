@@ -146,6 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_arguments(p)
     p.set_defaults(func=reproduce.main_reproduce)
 
+    from trimule_mj import study
+
+    p = sub.add_parser("study", help="Monte-Carlo robustness study on Dask: table, figures, worst")
+    study.add_arguments(p)
+    p.set_defaults(func=study.main_study)
+
     p = sub.add_parser("bench", help="measure floor, closed loop, model and reproduce costs")
     p.add_argument("--quick", action="store_true", help="short horizons (CI); asserts nothing")
     p.add_argument("--json", default=None, help="also write the JSON to this file")

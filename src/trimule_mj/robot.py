@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from trimule_mj import dynamics as dyn
 from trimule_mj import kinematics as kin
 from trimule_mj.errors import InputError
 from trimule_mj.mjcf import build_mjcf
@@ -75,6 +75,7 @@ class Robot:
         self.actuated_qpos = np.array([jnt(n).qposadr[0] for n in ACTUATED_JOINTS])
         self.actuated_dof = np.array([jnt(n).dofadr[0] for n in ACTUATED_JOINTS])
         self._r_A = np.array([0.0, 0.0, params.q4_mid])
+        self._fast: dict[str, Any] = {}
 
     def joints_from_qpos(self, qpos: npt.ArrayLike) -> np.ndarray:
         """The five encoder angles (rad) read from a plant qpos (motor angles 2 pi q / p)."""
@@ -118,8 +119,10 @@ class Robot:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M_J (3, 3), C_J (3, 3), G_J (3,)) of eq. (40) from encoder values.
 
-        Forward kinematics turns the motor angles into the platform position; the wrist
-        angles fix the lumped wrist. tau = M_J theta_ddot + C_J theta_dot + G_J (N m) for the
+        Forward kinematics (warm-started from this robot's last call) turns the motor angles
+        into the platform position; the wrist angles fix the lumped wrist. This is the
+        compiled model the controllers use (trimule_mj.fastmodel), equal to the readable
+        reference of trimule_mj.dynamics to 1e-12. tau = M_J theta_ddot + C_J theta_dot + G_J (N m) for the
         three motors, in motor-angle coordinates (rad, rad/s, rad/s^2).
 
         Args:
@@ -127,13 +130,12 @@ class Robot:
             joint_velocities5: their rates (rad/s); the wrist rates are not used (assumption 4).
             variant: "exact" (default) or "paper".
         """
-        joints5 = np.asarray(joints5, dtype=float).reshape(5)
-        rates5 = np.asarray(joint_velocities5, dtype=float).reshape(5)
-        pose = self.forward_kinematics(joints5[:3])
-        terms = dyn.joint_space_terms_at(
-            pose.r_A, rates5[:3], joints5[3], joints5[4], variant, self.params
-        )
-        return terms.M_J, terms.C_J, terms.G_J
+        from trimule_mj.fastmodel import FastModel
+
+        if variant not in self._fast:
+            self._fast[variant] = FastModel(self.params, variant)
+        M_J, C_J, G_J = self._fast[variant].terms(joints5, joint_velocities5)
+        return M_J.copy(), C_J.copy(), G_J.copy()
 
     def plant_state(
         self, joints5: npt.ArrayLike, joint_velocities5: npt.ArrayLike

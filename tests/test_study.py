@@ -1,0 +1,339 @@
+"""Robustness studies: spec validation, point expansion, Dask execution, resume, failures."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from trimule_mj import study as st
+from trimule_mj.errors import InputError
+
+REPO = Path(__file__).resolve().parents[1]
+SMALL = REPO / "studies" / "small.toml"
+ROBUSTNESS = REPO / "studies" / "robustness.toml"
+
+BASE = """\
+name = "t"
+controllers = ["pid", "msmc"]
+disturbances = ["dis1"]
+seeds = [0]
+duration_s = 0.3
+"""
+UNCERTAIN = """
+[uncertainty]
+mode = "random"
+samples = 2
+seed = 3
+mass_scale = { parts = ["all"], range = [0.8, 1.2] }
+"""
+LIMP_PID = """
+[gains.pid]   # cannot hold the platform: diverges within 0.3 s
+kp = [1e-6, 1e-6, 1e-6]
+kd = [1e-6, 1e-6, 1e-6]
+ki = [0.0, 0.0, 0.0]
+"""
+
+
+def write_spec(tmp_path: Path, text: str, name: str = "spec.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def comparable(row: dict, columns: list[str]) -> dict:
+    """The row without the columns that measure wall time."""
+    return {c: row.get(c) for c in columns if c not in st.TIME_COLUMNS}
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """One 2-worker loopback cluster shared by the tests that pass its address."""
+    from distributed import LocalCluster
+
+    c = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                     dashboard_address=None)  # fmt: skip
+    yield c
+    c.close()
+
+
+# ----------------------------------------------------------------------------- the spec
+
+
+@pytest.mark.parametrize(
+    ("text", "fragments"),
+    [
+        (BASE + "colour = 'red'\n", ["unknown key colour", "'red'"]),
+        (
+            BASE + UNCERTAIN.replace("samples = 2", "sampels = 2"),
+            ["unknown key uncertainty.sampels", "2"],
+        ),
+        (BASE.replace("seeds = [0]", "seeds = { count = -3 }"), ["seeds.count", "-3"]),
+        (BASE + UNCERTAIN.replace("samples = 2", "samples = 0"), ["uncertainty.samples", "0"]),
+        (BASE.replace("seeds = [0]", "seeds = [0, -1]"), ["seeds", "-1"]),
+        (
+            BASE.replace('controllers = ["pid", "msmc"]', 'controllers = "pid"'),
+            ["controllers", "'pid'", "list"],
+        ),
+        (BASE.replace("duration_s = 0.3", "duration_s = '0.3'"), ["duration_s", "'0.3'"]),
+        (BASE.replace('"msmc"', '"lqr"'), ["controllers", "'lqr'", "unknown name"]),
+        (BASE.replace('"dis1"', '"dis9"'), ["disturbances", "'dis9'"]),
+        (
+            BASE + UNCERTAIN.replace("[0.8, 1.2]", "[-0.5, 1.2]"),
+            ["uncertainty.mass_scale.range", "-0.5", "mass"],
+        ),
+        (
+            BASE
+            + UNCERTAIN.replace(
+                'mass_scale = { parts = ["all"], range = [0.8, 1.2] }',
+                'inertia_scale = { parts = ["rod"], range = [0.0, 1.0] }',
+            ),
+            ["uncertainty.inertia_scale.range", "0.0", "inertia"],
+        ),
+        (
+            BASE + UNCERTAIN.replace('["all"]', '["elbow"]'),
+            ["uncertainty.mass_scale.parts", "'elbow'"],
+        ),
+        (
+            BASE
+            + UNCERTAIN.replace(
+                'mass_scale = { parts = ["all"], range = [0.8, 1.2] }',
+                'com_offset_m = { parts = ["platform"], range = [0.0, 0.01] }',
+            ),
+            ["uncertainty.com_offset_m.parts", "'platform'"],
+        ),
+        (BASE + UNCERTAIN.replace("[0.8, 1.2]", "[1.2, 0.8]"), ["mass_scale.range", "1.2"]),
+        (
+            BASE + UNCERTAIN.replace('mode = "random"', 'mode = "sobol"'),
+            ["uncertainty.mode", "'sobol'"],
+        ),
+        (BASE + UNCERTAIN.replace("seed = 3", "levels = 3"), ["uncertainty.levels", "3"]),
+        (BASE + "[gains.pid]\nkp = [-1.0, 1.0, 1.0]\n", ["gains.pid", "kp", "-1.0", "positive"]),
+        (BASE + "[gains.pid]\nkq = [1.0, 1.0, 1.0]\n", ["gains.pid", "kq"]),
+        (BASE + "[gains.smc]\nepsilon = [1.0, 1.0, 1.0]\n", ["gains.smc", "not in controllers"]),
+        (BASE + "[gains.lqr]\nq = 1.0\n", ["unknown key gains.lqr"]),
+        (BASE.replace('name = "t"', 'name = "a b"'), ["name", "'a b'"]),
+        (BASE + UNCERTAIN.replace('["all"]', '["all", "osc"]'), ["mass_scale.parts", "all"]),
+        (
+            BASE + "[uncertainty]\nmode = 'random'\nsamples = 2\nseed = 0\n",
+            ["[uncertainty]", "no dimension"],
+        ),
+        (BASE.replace("duration_s = 0.3", "duration_s = 99.0"), ["duration_s", "99.0"]),
+    ],
+)
+def test_spec_errors_name_the_key_and_the_value(tmp_path, text, fragments) -> None:
+    with pytest.raises(InputError) as info:
+        st.load_study(write_spec(tmp_path, text))
+    for fragment in fragments:
+        assert fragment in str(info.value), (fragment, str(info.value))
+
+
+def test_missing_file_and_bad_toml(tmp_path) -> None:
+    with pytest.raises(InputError, match="not found"):
+        st.load_study(tmp_path / "nope.toml")
+    with pytest.raises(InputError, match="not valid TOML"):
+        st.load_study(write_spec(tmp_path, "name = \n"))
+
+
+def test_bundled_studies_validate() -> None:
+    small = st.load_study("small")
+    assert Path(small.source).name == "small.toml"
+    assert (len(small.controllers), len(small.disturbances), small.samples) == (2, 1, 3)
+    assert small.n_points == 6 and small.duration_s == 0.3
+    big = st.load_study(ROBUSTNESS)
+    assert big.controllers == ("pid", "smc", "msmc")
+    assert set(big.disturbances) == {"dis1", "cut"}
+    assert big.samples == 50 and big.n_points == 300
+    kinds = {(d.kind, d.low, d.high) for d in big.dimensions}
+    assert kinds == {("mass_scale", 0.8, 1.2), ("inertia_scale", 0.8, 1.2)}
+    assert len(big.dimensions) == 12  # every part, mass and inertia
+    assert big.duration_s == 16.0
+
+
+def test_seeds_table_and_nominal_study(tmp_path) -> None:
+    spec = st.load_study(
+        write_spec(tmp_path, BASE.replace("seeds = [0]", "seeds = { count = 3, start = 5 }"))
+    )
+    assert spec.seeds == (5, 6, 7)
+    assert spec.mode == "none" and spec.samples == 1
+    points = st.expand_points(spec)
+    assert len(points) == 6 and all(p["uncertainty"] == {} for p in points)
+
+
+# ----------------------------------------------------------------------------- points
+
+
+def test_points_are_paired_stable_and_inside_their_ranges(tmp_path) -> None:
+    spec = st.load_study(SMALL)
+    points = st.expand_points(spec)
+    assert len(points) == 6
+    assert json.loads(json.dumps(points)) == points  # plain JSON data
+    assert st.expand_points(st.load_study(SMALL)) == points  # reproducible
+    assert len({p["id"] for p in points}) == 6
+    for p in points:
+        assert p["id"] == st.point_id(p) and len(p["id"]) == 12
+        for d in spec.dimensions:
+            assert d.low <= p["uncertainty"][d.column] <= d.high
+    # Paired: sample i is the same plant for every controller.
+    by_sample: dict[int, list[dict]] = {}
+    for p in points:
+        by_sample.setdefault(p["sample"], []).append(p)
+    assert sorted(by_sample) == [0, 1, 2]
+    for group in by_sample.values():
+        assert {p["controller"] for p in group} == {"pid", "msmc"}
+        assert all(p["uncertainty"] == group[0]["uncertainty"] for p in group)
+    assert by_sample[0][0]["uncertainty"] != by_sample[1][0]["uncertainty"]
+    # More samples keep the earlier plants.
+    more = st.load_study(
+        write_spec(tmp_path, SMALL.read_text().replace("samples = 3", "samples = 5"))
+    )
+    ids = {p["id"] for p in st.expand_points(more)}
+    assert {p["id"] for p in points} <= ids and len(ids) == 10
+
+
+def test_grid_mode_takes_every_combination(tmp_path) -> None:
+    text = (
+        BASE
+        + """
+[uncertainty]
+mode = "grid"
+levels = 3
+mass_scale = { parts = ["osc", "rod"], range = [0.9, 1.1] }
+pitch_scale = { range = [0.999, 1.001] }
+"""
+    )
+    spec = st.load_study(write_spec(tmp_path, text))
+    assert spec.samples == 27 and spec.n_points == 54
+    plants = st.uncertainty_samples(spec)
+    keys = {tuple(sorted(v.items())) for v in plants}
+    assert len(keys) == 27
+    assert {v["mass_scale.osc"] for v in plants} == {0.9, 1.0, 1.1}
+    assert {v["pitch_scale"] for v in plants} == {0.999, 1.0, 1.001}
+
+
+def test_gain_overrides_reach_their_controller_only(tmp_path) -> None:
+    spec = st.load_study(write_spec(tmp_path, BASE + LIMP_PID))
+    points = st.expand_points(spec)
+    for p in points:
+        if p["controller"] == "pid":
+            assert p["gains"] == {"kp": [1e-6] * 3, "kd": [1e-6] * 3, "ki": [0.0] * 3}
+        else:
+            assert p["gains"] == {}
+
+
+# ----------------------------------------------------------------------------- running
+
+
+def test_local_cluster_table_equals_the_points_run_here(tmp_path) -> None:
+    out = tmp_path / "small"
+    table = st.run_study(SMALL, out, workers=2, progress=False)
+    assert table == out / "results.parquet"
+    rows = st.read_table(table)
+    spec = st.load_study(SMALL)
+    points = sorted(st.expand_points(spec), key=lambda p: p["id"])
+    assert [r["id"] for r in rows] == [p["id"] for p in points]  # one row per point, by id
+    columns = list(rows[0])
+    for c in ("status", "error", "controller", "sample", "mass_scale.osc", "pitch_scale",
+              "rmse_rad_all", "max_abs_err_rad.1", "wrist_rmse_rad.A", "chattering.3",
+              "loop_closure_max_m", "sim_time_s", "wall_time_s"):  # fmt: skip
+        assert c in columns, c
+    here = [st.run_point(p) for p in points]
+    for row, local in zip(rows, here, strict=True):
+        assert row["status"] == "ok" and row["error"] == ""
+        assert comparable(row, columns) == comparable(local, columns)  # bit for bit
+    # The CSV holds the same numbers, bit for bit.
+    with (out / "results.csv").open() as fh:
+        csv_rows = list(csv.DictReader(fh))
+    assert [r["id"] for r in csv_rows] == [r["id"] for r in rows]
+    for c, r in zip(csv_rows, rows, strict=True):
+        assert float(c["rmse_rad_all"]) == r["rmse_rad_all"]
+        assert float(c["mass_scale.rod"]) == r["mass_scale.rod"]
+    for name in ("worst.md", "summary.json", "study.json", "figures/rmse_rad_all.png",
+                 "figures/max_abs_err_rad.png"):  # fmt: skip
+        assert (out / name).is_file(), name
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["points"], summary["ok"], summary["failed"], summary["ran"]) == (6, 6, 0, 6)
+
+
+def test_a_diverging_point_is_recorded_as_failed(tmp_path, cluster) -> None:
+    spec = write_spec(tmp_path, BASE + UNCERTAIN + LIMP_PID)
+    out = tmp_path / "limp"
+    rows = st.read_table(st.run_study(spec, out, scheduler=cluster.scheduler_address,
+                                      progress=False))  # fmt: skip
+    assert len(rows) == 4
+    for row in rows:
+        if row["controller"] == "pid":
+            assert row["status"] == "failed"
+            assert "SimulationError" in row["error"] and "diverged" in row["error"]
+            assert row["id"] in row["error"]  # the run is named after its point
+            assert row["rmse_rad_all"] is None
+        else:
+            assert row["status"] == "ok" and row["error"] == ""
+            assert math.isfinite(row["rmse_rad_all"])
+    worst = (out / "worst.md").read_text()
+    assert "## Failed points" in worst and "diverged" in worst
+    # A failed point is a finished point: a re-run runs nothing.
+    summary = st.execute_study(spec, out, scheduler=cluster.scheduler_address, progress=False)
+    assert (summary.ran, summary.skipped, summary.failed) == (0, 4, 2)
+
+
+def test_rerun_runs_only_the_missing_points(tmp_path, cluster) -> None:
+    spec = write_spec(tmp_path, BASE + UNCERTAIN)
+    out = tmp_path / "resume"
+    addr = cluster.scheduler_address
+    first = st.read_table(st.run_study(spec, out, scheduler=addr, progress=False))
+    files = sorted((out / "points").glob("*.json"))
+    assert len(files) == 4
+    removed = files[:2]  # as if the study had been interrupted before these finished
+    kept = {f: f.stat().st_mtime_ns for f in files[2:]}
+    for f in removed:
+        f.unlink()
+    outcome = st.execute_study(spec, out, scheduler=addr, progress=False)
+    assert (outcome.ran, outcome.skipped, outcome.points) == (2, 2, 4)
+    assert all(f.is_file() for f in removed)
+    assert {f: f.stat().st_mtime_ns for f in kept} == kept  # not run again
+    second = st.read_table(outcome.table)
+    columns = list(first[0])
+    assert [comparable(r, columns) for r in second] == [comparable(r, columns) for r in first]
+
+    # Another spec into the same directory is refused before anything runs.
+    other = write_spec(tmp_path, (BASE + UNCERTAIN).replace("samples = 2", "samples = 3"),
+                       "other.toml")  # fmt: skip
+    with pytest.raises(InputError, match="spec hash"):
+        st.run_study(other, out, scheduler=addr, progress=False)
+    assert len(list((out / "points").glob("*.json"))) == 4
+    # ... and so is a directory that is not a study directory.
+    stray = tmp_path / "stray"
+    stray.mkdir()
+    (stray / "notes.txt").write_text("mine")
+    with pytest.raises(InputError, match="not a study directory"):
+        st.run_study(spec, stray, scheduler=addr, progress=False)
+
+
+def test_command_line_exit_codes(tmp_path, cluster, capsys, monkeypatch) -> None:
+    parser = argparse.ArgumentParser()
+    st.add_arguments(parser)
+    bad = write_spec(tmp_path, BASE.replace('"dis1"', '"dis9"'), "bad.toml")
+    assert st.main_study(parser.parse_args([str(bad), "--out", str(tmp_path / "b")])) == 2
+    assert "dis9" in capsys.readouterr().err
+    assert not (tmp_path / "b").exists()
+    good = write_spec(tmp_path, BASE + LIMP_PID, "good.toml")
+    args = parser.parse_args([str(good), "--out", str(tmp_path / "g"), "--scheduler",
+                              cluster.scheduler_address, "--no-progress"])  # fmt: skip
+    assert st.main_study(args) == 0  # some points failed, but the study ran
+    printed = capsys.readouterr().out
+    assert "1 failed" in printed and "2 points" in printed
+    monkeypatch.setattr(st, "CONNECT_TIMEOUT_S", 1)
+    args = parser.parse_args([str(good), "--out", str(tmp_path / "u"), "--scheduler",
+                              "tcp://127.0.0.1:9", "--no-progress"])  # fmt: skip
+    assert st.main_study(args) == 1  # nothing listens there
+    assert "cannot start or reach" in capsys.readouterr().err
+
+
+def test_cluster_is_loopback_only(cluster) -> None:
+    assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+    assert all(w.startswith("tcp://127.0.0.1:") for w in cluster.scheduler_info["workers"])
