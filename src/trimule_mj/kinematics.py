@@ -268,6 +268,24 @@ def module_kinematics(
     )  # fmt: skip
 
 
+def link_rates(
+    mk: ModuleKinematics, v_A: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """Link rates at the pose of ``mk`` for platform velocity v_A (m/s), without derivatives.
+
+    Returns:
+        (q_dot (3,) m/s, w_dot (3, 3) rows d/dt w_i, q4_dot m/s, w4_dot (3,)): eqs. (3)-(5).
+    """
+    v_A = np.asarray(v_A, dtype=float)
+    omega_A = mk.J_w4 @ v_A
+    q4_dot = float(mk.w4 @ v_A)
+    w4_dot = (v_A - q4_dot * mk.w4) / mk.q4
+    v_Ai = v_A + np.cross(omega_A, mk.a_g)
+    q_dot = np.einsum("ij,ij->i", mk.w, v_Ai)
+    w_dot = (v_Ai - q_dot[:, None] * mk.w) / mk.q[:, None]
+    return q_dot, w_dot, q4_dot, w4_dot
+
+
 def limb_lengths(r_A: npt.ArrayLike, params: TriMuleParameters = TRIMULE) -> np.ndarray:
     """Active limb lengths q_1..q_3 (m) at platform position r_A (m), eq. (1)."""
     r_A = np.asarray(r_A, dtype=float)

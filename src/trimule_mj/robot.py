@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from trimule_mj import kinematics as kin
-from trimule_mj.errors import InputError
+from trimule_mj.errors import ConvergenceError, InputError
 from trimule_mj.mjcf import build_mjcf
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
 
@@ -75,7 +75,8 @@ class Robot:
         self.actuated_qpos = np.array([jnt(n).qposadr[0] for n in ACTUATED_JOINTS])
         self.actuated_dof = np.array([jnt(n).dofadr[0] for n in ACTUATED_JOINTS])
         self._r_A = np.array([0.0, 0.0, params.q4_mid])
-        self._fast: dict[str, Any] = {}
+        self._fast: dict[str, Any] = {}  # compiled models by variant, made on first use
+        self._pvec: np.ndarray | None = None
 
     def joints_from_qpos(self, qpos: npt.ArrayLike) -> np.ndarray:
         """The five encoder angles (rad) read from a plant qpos (motor angles 2 pi q / p)."""
@@ -153,24 +154,40 @@ class Robot:
         joints5 = np.asarray(joints5, dtype=float).reshape(5)
         rates5 = np.asarray(joint_velocities5, dtype=float).reshape(5)
         s = self.params.screw_ratio
-        # A cold start: the state depends on the joints only, never on earlier calls.
-        pose = kin.platform_pose(kin.forward_module(joints5[:3] / s, None, self.params))
-        mk0 = kin.module_kinematics(pose.r_A, None, "exact", self.params)
-        v_A = np.linalg.solve(mk0.J, rates5[:3] / s)
-        mk = kin.module_kinematics(pose.r_A, v_A, "exact", self.params)
+        # A cold start from the workspace centre: the state depends on the joints only,
+        # never on earlier calls (compiled Newton, the same iteration as forward_module).
+        r_A = self._forward_cold(joints5[:3] / s)
+        mk = kin.module_kinematics(r_A, None, "exact", self.params)
+        v_A = np.linalg.solve(mk.J, rates5[:3] / s)
+        q_dot, w_dot, q4_dot, w4_dot = kin.link_rates(mk, v_A)
         qpos = np.zeros(self.model.nq)
         qvel = np.zeros(self.model.nv)
         for i in range(3):
             a, b = kin.hooke_angles(mk.w[i])
-            a_dot, b_dot = kin.hooke_rates(mk.w[i], mk.w_dot[i])
+            a_dot, b_dot = kin.hooke_rates(mk.w[i], w_dot[i])
             qpos[self.limb_qpos[i]] = (a, b, mk.q[i])
-            qvel[self.limb_dof[i]] = (a_dot, b_dot, mk.q_dot[i])
-        a_dot, b_dot = kin.hooke_rates(mk.w4, mk.w4_dot)
+            qvel[self.limb_dof[i]] = (a_dot, b_dot, q_dot[i])
+        a_dot, b_dot = kin.hooke_rates(mk.w4, w4_dot)
         qpos[self.passive_qpos] = (mk.alpha, mk.beta, mk.q4)
-        qvel[self.passive_dof] = (a_dot, b_dot, mk.q4_dot)
+        qvel[self.passive_dof] = (a_dot, b_dot, q4_dot)
         qpos[self.actuated_qpos[3:]] = joints5[3:]
         qvel[self.actuated_dof[3:]] = rates5[3:]
         return qpos, qvel
+
+
+    def _forward_cold(self, q: np.ndarray) -> np.ndarray:
+        """r_A (m) for limb lengths q (m), Newton from the workspace centre."""
+        from trimule_mj.fastmodel import STATUS_NOT_CONVERGED, forward_kinematics_fast, pack_parameters
+
+        if self._pvec is None:
+            self._pvec = pack_parameters(self.params)
+        centre = np.array([0.0, 0.0, self.params.q4_mid])
+        r_A, status = forward_kinematics_fast(np.ascontiguousarray(q, dtype=float), centre,
+                                              self._pvec)  # fmt: skip
+        if status == STATUS_NOT_CONVERGED:
+            raise ConvergenceError(f"forward kinematics did not converge for limb lengths "
+                                   f"{np.asarray(q).tolist()} m")  # fmt: skip
+        return r_A
 
 
 def load_robot(path: str | Path | None = None, params: TriMuleParameters = TRIMULE) -> Robot:
