@@ -59,3 +59,23 @@ def test_one_second_of_small_random_control_raises_no_warning(robot: tm.Robot) -
 def test_home_keyframe_is_loop_consistent(robot: tm.Robot) -> None:
     probe = PlantProbe(robot)
     assert probe.loop_closure(robot.model.key("home").qpos) < 1e-12
+
+
+def test_compiled_limits_match_parameters(robot: tm.Robot) -> None:
+    m, p = robot.model, tm.TRIMULE
+    rng = lambda name: tuple(m.jnt_range[m.joint(name).id])  # noqa: E731
+    hooke = (-p.hooke_limit, p.hooke_limit)
+    for name in ("u1x", "u1y", "u2x", "u2y", "u3x", "u3y", "u4x", "u4y"):
+        np.testing.assert_allclose(rng(name), hooke, rtol=1e-15)
+        assert m.jnt_limited[m.joint(name).id]
+    for name in ("q1", "q2", "q3"):
+        np.testing.assert_allclose(rng(name), (p.limb_min, p.limb_max), rtol=1e-15)
+    np.testing.assert_allclose(rng("q4"), (p.q4_min, p.q4_max), rtol=1e-15)
+    np.testing.assert_allclose(rng("theta_C"), (-p.theta_c_limit, p.theta_c_limit), rtol=1e-15)
+    np.testing.assert_allclose(rng("theta_A"), (p.theta_a_min, p.theta_a_max), rtol=1e-15)
+    limits = [p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2
+    np.testing.assert_array_equal(m.actuator_ctrlrange, np.c_[-np.array(limits), limits])
+    assert np.all(m.actuator_ctrllimited)
+    wrist = robot.actuated_dof[3:]
+    np.testing.assert_array_equal(m.dof_armature[wrist], p.wrist_armature)
+    assert np.all(m.dof_damping == 0) and np.all(m.dof_frictionloss == 0)  # ideal joints
