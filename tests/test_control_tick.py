@@ -95,3 +95,32 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
             np.testing.assert_allclose(rows[k, tick.COL_EPS : tick.COL_EPS + 3], out.epsilon,
                                        rtol=1e-12)  # fmt: skip
     assert worst < 1e-12, worst
+
+
+def test_torques_saturate_at_the_drive_limits(robot) -> None:
+    p = tm.TRIMULE
+    s = p.screw_ratio
+    scale = np.array([s, s, s, 1.0, 1.0])
+    limits = np.array([p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2)
+    adr = np.r_[robot.actuated_qpos, robot.actuated_dof].astype(np.int64)
+    law, wrist = load_gains(bundled_gains_path("smc")).build()
+    ref = robot.inverse_kinematics([0.0, -0.24, 0.92], [0.0, -0.98, 0.16])[None]
+    joints = ref[0] + np.array([20.0, -20.0, 20.0, 0.2, -0.2])  # far off: every drive saturates
+    qpos, qvel = robot.plant_state(joints, np.zeros(5))
+    probe = PlantProbe(robot)
+    probe.set_state(qpos, qvel)
+    ctrl = np.zeros(5)
+    fast = FastModel(p, "exact")
+    rows = np.zeros((1, tick.COL_QPOS + robot.model.nq))
+    pairs = np.array([[robot.model.site(a).id, robot.model.site(b).id] for a, b in CONNECT_SITES])
+    status = tick.control_tick(
+        0, qpos, qvel, ctrl, np.zeros(robot.model.nv), adr, scale, ref, np.zeros((1, 5)),
+        np.zeros((1, 5)), np.zeros((1, 3)), law.law_id, law.kernel_gains(), wrist.kernel_gains(),
+        np.zeros(5), limits, True, fast.parameter_vector, fast.r_A.copy(), 50.0,
+        np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3), rows, 1e-3, probe.data.site_xpos,
+        pairs, np.zeros((1, 3)), np.zeros((robot.model.nbody, 6)), probe.data.xipos,
+        robot.model.site("tool_tip").id, robot.model.body("a_axis").id,
+    )  # fmt: skip
+    assert status == tick.OK
+    # e > 0 on motors 1, 3 and theta_C pushes the torque negative, and the other way round.
+    np.testing.assert_array_equal(ctrl, limits * np.array([-1, 1, -1, -1, 1]))

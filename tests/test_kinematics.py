@@ -19,7 +19,7 @@ H = 1e-6
 
 def test_limb_lengths_at_workspace_centre() -> None:
     q = kin.limb_lengths([0.0, 0.0, 0.60])
-    # sqrt((b - a)^2 + 0.6^2) = 0.653514 m, the value DESIGN.md quotes to five digits.
+    # sqrt((b - a)^2 + 0.6^2) = 0.653514 m; issue 2 quotes it to five digits.
     np.testing.assert_allclose(q, 0.65351, atol=5e-6)
 
 
@@ -199,8 +199,11 @@ def test_joint_motion_rates_match_finite_differences() -> None:
     h = 1e-5
     tp, td, _ = kin.joint_motion(tip(t + h), tip(t + h, 1), tip(t + h, 2), axis)
     tm_, tdm, _ = kin.joint_motion(tip(t - h), tip(t - h, 1), tip(t - h, 2), axis)
-    assert _rel(th_d, (tp - tm_) / (2 * h)) < 1e-6
-    assert _rel(th_dd, (td - tdm) / (2 * h)) < 1e-6
+    # Column by column: the motors' rates are ~1e3 times the wrist's, so a shared scale
+    # would hide an error in the wrist terms. Measured agreement ~1e-9; h^2 truncation ~1e-10.
+    for j in range(5):
+        assert _rel(th_d[:, j], (tp - tm_)[:, j] / (2 * h)) < 1e-7, j
+        assert _rel(th_dd[:, j], (td - tdm)[:, j] / (2 * h)) < 1e-7, j
     np.testing.assert_allclose(th[0], kin.inverse_kinematics(tip(t)[0], axis), atol=1e-9)
 
 

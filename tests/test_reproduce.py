@@ -103,6 +103,34 @@ def test_reading_follows_the_numbers_not_the_paper() -> None:
     assert "beyond the paper's bound" in text and "not smoother" in text
     assert facts["msmc_rmse_spread_max_over_min"] == pytest.approx(8.0)
     assert set(facts["rmse_rad_all_dis1"]) == set(CONTROLLERS)
+    assert "PID has the largest RMSE, as in the paper and also the largest max |e|" in text
+    assert "MSMC under dis2 is below PID under dis1" in text
+    assert "not reproduced here" in text
+
+
+def test_reading_of_a_paper_like_table() -> None:
+    # Numbers shaped like the paper's: PID > SMC 0.039 > MSMC 0.011, MSMC smoother and within
+    # 0.02 rad, the three disturbance cases within 1.5x; the PID's peak error not the largest.
+    runs = {
+        "pid-dis1": _metrics(0.05, 0.03, 10.0),
+        "smc-dis1": _metrics(0.039, 0.06, 400.0),
+        "msmc-dis1": _metrics(0.011, 0.02, 100.0),
+        "msmc-dis0": _metrics(0.010, 0.018, 90.0),
+        "msmc-dis2": _metrics(0.013, 0.019, 120.0),
+    }
+    sentences, facts = read_table(runs, quick=False)
+    text = " ".join(sentences)
+    assert "the paper's ordering PID > SMC > MSMC holds (here PID > SMC > MSMC)" in text
+    assert "PID has the largest RMSE, as in the paper, though not the largest max |e|." in text
+    assert "MSMC's RMSE is 3.55 times smaller than SMC's (paper: 0.039 -> 0.011 rad, 3.55" in text
+    assert "SMC's RMSE is 1 times the paper's 0.039 rad and MSMC's 1 times" in text
+    assert "MSMC's largest |e| is 0.02 rad, within the paper's bound of 0.02 rad." in text
+    assert "MSMC's chattering index is 0.25 of SMC's (below it: a smoother drive torque" in text
+    assert "dis0 is 0.909 times dis1's and dis2 1.18 times" in text
+    assert "the largest (dis2) 1.3 times the smallest (dis0)" in text
+    assert "MSMC under dis2 is below PID under dis1 (0.05 rad)" in text
+    assert text.endswith("within a factor of 1.5, it is reproduced here.")
+    assert facts["msmc_within_paper_bound"] and facts["msmc_cases_within_spread"]
 
 
 def _limp_pid_dir(tmp_path: Path) -> Path:

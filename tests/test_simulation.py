@@ -28,7 +28,7 @@ def test_two_second_run_tracks_the_path_start(robot, s_path, controller: str) ->
     result = run_closed_loop(robot, s_path, RunSpec(controller, "dis1", 3, duration=SHORT))
     tr, m = result.traces, result.metrics
     assert tr["t"].shape == (2000,) and tr["e"].shape == (2000, 5)
-    # Bounded: model-based laws within 0.02 rad of motor angle (3 um of limb), PID within 0.2.
+    # Bounded: model-based laws within 0.02 rad of motor angle (32 um of limb), PID within 0.2.
     bound = 0.2 if controller == "pid" else 0.02
     assert max(m["max_abs_err_rad"]) < bound, m["max_abs_err_rad"]
     assert max(m["wrist_rmse_rad"]) < 1e-3
@@ -124,3 +124,44 @@ def test_cli_run_no_rrd_and_view(tmp_path: Path) -> None:
     proc = _cli("view", str(tmp_path / "missing.rrd"), cwd=tmp_path)
     assert proc.returncode == 2 and "missing.rrd" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_metrics_on_synthetic_traces() -> None:
+    from trimule_mj.simulation import compute_metrics
+
+    t = np.arange(2000) * 1e-3
+    e = np.zeros((2000, 5))
+    e[:, 0] = 0.01 * np.sin(2 * np.pi * t)          # rms 0.01 / sqrt(2)
+    e[500, 1] = -0.3                                # a negative peak
+    e[:, 3] = 2e-3                                  # wrist
+    tau = np.zeros((2000, 5))
+    tau[:, 0] = np.where((np.arange(2000) // 10) % 2, 1.0, -1.0)  # flips every 10 ms
+    tau[:100, 1] = 5.0 * np.arange(100)             # a ramp inside the skipped 0.5 s
+    traces = {"t": t, "e": e, "tau": tau, "loop_closure": np.full(2000, 2e-8)}
+    m = compute_metrics(traces, RunSpec("smc", "dis1", 0), wall=0.5)
+    np.testing.assert_allclose(m["rmse_rad"][0], 0.01 / np.sqrt(2), rtol=1e-3)
+    assert m["max_abs_err_rad"] == [pytest.approx(0.01, rel=1e-3), 0.3, 0.0]
+    np.testing.assert_allclose(m["rmse_rad_all"], np.sqrt(np.mean(e[:, :3] ** 2)), rtol=1e-15)
+    np.testing.assert_allclose(m["wrist_rmse_rad"], [2e-3, 0.0], rtol=1e-12)
+    # Motor 1: 150 flips of 2 N m in the 1.499 s after the skip; motor 2's ramp is skipped.
+    flips = np.count_nonzero(np.diff(tau[t >= 0.5, 0]))
+    assert m["chattering"][0] == pytest.approx(2.0 * flips / (t[-1] - 0.5), rel=1e-12)
+    assert m["chattering"][1] == 0.0 and m["chattering"][2] == 0.0
+    assert m["loop_closure_max_m"] == 2e-8
+    assert m["sim_time_s"] == 2.0 and m["realtime_factor"] == 4.0
+
+
+def test_dis2_damping_values_on_the_plant_copy(robot) -> None:
+    import copy
+
+    from trimule_mj.disturbance import MOTOR_DAMPING, WRIST_DAMPING, make_disturbance
+
+    model = copy.copy(robot.model)
+    make_disturbance("dis2", np.zeros(1), 0).apply_to_model(model, robot)
+    s = robot.params.screw_ratio
+    np.testing.assert_allclose(model.dof_damping[robot.actuated_dof[:3]], MOTOR_DAMPING * s**2,
+                               rtol=1e-15)  # fmt: skip
+    np.testing.assert_array_equal(model.dof_damping[robot.actuated_dof[3:]], WRIST_DAMPING)
+    others = np.setdiff1d(np.arange(model.nv), robot.actuated_dof)
+    assert np.all(model.dof_damping[others] == 0)
+    assert MOTOR_DAMPING == 0.01 and WRIST_DAMPING == 0.5  # DESIGN.md section 5

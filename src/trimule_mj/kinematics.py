@@ -34,7 +34,7 @@ VARIANTS = ("exact", "paper")
 """Names of the velocity relations: "exact" keeps the Hooke-joint spin, "paper" is eq. (6)."""
 
 JACOBIAN_CONDITION_LIMIT = 1.0e3
-"""Largest accepted condition number of J (eq. 8). At the workspace centre cond(J) is about 3."""
+"""Largest accepted condition number of J (eq. 8). At the workspace centre cond(J) is 3.95."""
 
 WRIST_SINGULARITY_SIN = 1.0e-2
 """Smallest accepted sin(theta_A): at theta_A = 0 the C axis and the tool axis coincide."""

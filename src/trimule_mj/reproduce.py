@@ -297,6 +297,11 @@ def _mean(values: Sequence[float]) -> float:
     return float(np.mean(values))
 
 
+ROBUST_SPREAD = 1.5
+"""The reading of Fig. 9's "relatively small" difference: MSMC's RMSE under dis0, dis1 and
+dis2 within this factor of each other (the project's issue states it so)."""
+
+
 def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str], dict[str, Any]]:
     """Plain-words reading of the metrics table, every statement computed from the numbers.
 
@@ -325,12 +330,13 @@ def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str],
         "smc_rmse_over_paper": rmse["smc"] / PAPER_SMC_RMSE_RAD,
         "msmc_rmse_over_paper": rmse["msmc"] / PAPER_MSMC_RMSE_RAD,
         "msmc_max_abs_err_rad": peak["msmc"],
-        "msmc_within_paper_bound": peak["msmc"] < PAPER_MSMC_MAX_ABS_ERR_RAD,
+        "msmc_within_paper_bound": peak["msmc"] <= PAPER_MSMC_MAX_ABS_ERR_RAD,
         "chattering_mean_dis1": chatter,
         "msmc_over_smc_chattering": chatter["msmc"] / chatter["smc"],
         "msmc_rmse_by_disturbance": msmc_cases,
         "msmc_rmse_spread_max_over_min": spread,
         "msmc_rmse_over_dis1": {d: msmc_cases[d] / msmc_cases["dis1"] for d in msmc_cases},
+        "msmc_cases_within_spread": spread <= ROBUST_SPREAD,
     }
     names = {"pid": "PID", "smc": "SMC", "msmc": "MSMC"}
     s: list[str] = []
@@ -366,8 +372,9 @@ def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str],
              + f" the paper's bound of {PAPER_MSMC_MAX_ABS_ERR_RAD} rad.")  # fmt: skip
     ratio = facts["msmc_over_smc_chattering"]
     s.append(f"MSMC's chattering index is {ratio:.2f} of SMC's ("
-             + ("below it: smoother, as the paper says" if ratio < 1.0
-                else "not below it: not smoother by this measure, unlike the paper's claim")
+             + ("below it: a smoother drive torque; the paper's \"much smoother\" is said of "
+                "its error curves" if ratio < 1.0
+                else "not below it: not smoother by this measure of the drive torque")
              + f"); PID's is {chatter['pid']:.3g} N m/s against SMC's {chatter['smc']:.3g} "
              f"and MSMC's {chatter['msmc']:.3g} N m/s.")  # fmt: skip
     rel = {d: msmc_cases[d] / msmc_cases["dis1"] for d in ("dis0", "dis2")}
@@ -377,7 +384,10 @@ def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str],
              f"largest ({hi}) {spread:.3g} times the smallest ({lo}); MSMC under dis2 is "
              + ("above" if msmc_cases["dis2"] > rmse["pid"] else "below")
              + f" PID under dis1 ({rmse['pid']:.3g} rad). The paper shows this spread only as "
-             "curves (Fig. 9) and calls the difference relatively small.")  # fmt: skip
+             "curves (Fig. 9) and calls the difference relatively small; taking that as the "
+             f"three within a factor of {ROBUST_SPREAD:g}, it is "
+             + ("reproduced here." if facts["msmc_cases_within_spread"]
+                else "not reproduced here."))  # fmt: skip
     return s, facts
 
 

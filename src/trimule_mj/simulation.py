@@ -33,7 +33,7 @@ from trimule_mj.robot import Robot
 CONTROL_DT = 0.001
 """Control period (s): 1 kHz."""
 DIVERGENCE_LIMIT = 50.0
-"""A run whose |e| on any motor exceeds this (rad of motor angle, 8 mm of limb) has diverged."""
+"""A run whose |e| on any motor exceeds this (rad of motor angle, 80 mm of limb) has diverged."""
 CLOSURE_LIMIT = 1.0e-3
 """A run whose loops open by more than this (m) has diverged."""
 CHATTER_SKIP = 0.5
