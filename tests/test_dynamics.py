@@ -147,3 +147,39 @@ def test_robot_joint_space_terms_from_encoders(robot: tm.Robot) -> None:
     np.testing.assert_allclose(G, ref.G_J, rtol=1e-12)
     with pytest.raises(ValueError, match="unknown model variant 'printed'"):
         robot.joint_space_terms(joints, rates, variant="printed")
+
+
+def test_full_plant_difference_is_the_wrist_relative_motion() -> None:
+    # With the wrist moving (rates ~1 rad/s, accelerations ~5 rad/s^2) the lumped-wrist model
+    # misses the wrist's relative dynamics; with the wrist bodies made massless the same
+    # states agree to round-off, so the difference is that motion and nothing else.
+    import mujoco
+
+    from trimule_mj.mjcf import build_mjcf
+    from trimule_mj.parameters import perturb_parameters
+
+    def worst_gap(params: tm.TriMuleParameters) -> float:
+        robot = tm.Robot(mujoco.MjModel.from_xml_string(build_mjcf(params)), params)
+        probe = PlantProbe(robot)
+        rng = np.random.default_rng(14)
+        gap = 0.0
+        for r_A, v_A in random_platform_states(30, seed=15):
+            a_A = rng.normal(scale=0.5, size=3)
+            mk = kin.module_kinematics(r_A, v_A, "exact", params)
+            q_dot, q_ddot = mk.J @ v_A, mk.J @ a_A + mk.J_dot @ v_A
+            wrist, wrist_dot = [rng.uniform(-2, 2), rng.uniform(0.5, 2.0)], rng.normal(size=2)
+            wrist_ddot = rng.normal(scale=5.0, size=2)
+            s = params.screw_ratio
+            qpos, qvel = robot.plant_state(np.r_[s * mk.q, wrist], np.r_[s * q_dot, wrist_dot])
+            probe.set_state(qpos, qvel)
+            tau, _ = probe.inverse_dynamics(probe.consistent_qacc(np.r_[q_ddot, wrist_ddot]))
+            model = dyn.joint_space_terms_at(r_A, s * q_dot, *wrist, "exact", params)
+            tau_model = model.torque(s * q_dot, s * q_ddot)
+            gap = max(gap, float(np.max(np.abs(tau_model - tau[:3])) / np.max(np.abs(tau[:3]))))
+        return gap
+
+    tiny = {"a_axis": 1e-9, "c_axis": 1e-9}
+    massless = perturb_parameters(tm.TRIMULE, mass_scale=tiny, inertia_scale=tiny)
+    # Measured: 3e-11 (the 1e-9 residual wrist mass) and 1.3e-2 of the peak torque.
+    assert worst_gap(massless) < 1e-8
+    assert worst_gap(tm.TRIMULE) > 1e-3
