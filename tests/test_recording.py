@@ -8,6 +8,7 @@ scene with MuJoCo's own kinematics of the model.
 from __future__ import annotations
 
 import os
+import uuid
 from pathlib import Path
 
 import mujoco
@@ -19,6 +20,7 @@ from trimule_mj import recording as rec_mod
 from trimule_mj.errors import InputError
 from trimule_mj.path import JOINT_NAMES
 from trimule_mj.recording import (
+    read_blueprint,
     read_recording,
     view,
     write_run_recording,
@@ -91,8 +93,7 @@ def test_recording_identity_and_blueprint(data, rrd) -> None:
 
 def test_expected_entity_paths(data, robot) -> None:
     model = robot.model
-    expected = {f"joints/{j}/{leaf}" for j in JOINT_NAMES for leaf in RUN_LEAVES}
-    expected |= {f"joints/{j}/{leaf}" for j in MOTORS for leaf in MOTOR_LEAVES}
+    expected = {"joints/angle", "joints/error", "joints/torque", "joints/sliding"}
     expected |= {
         "loop_closure",
         "metrics",
@@ -106,24 +107,183 @@ def test_expected_entity_paths(data, robot) -> None:
     assert set(data) == expected, set(data) ^ expected
 
 
+# Each run scalar entity: its quantities (trace keys) in instance order, each over its joints.
+SCALAR_ENTITIES = {
+    "joints/angle": ("theta_r", "theta"),
+    "joints/error": ("e",),
+    "joints/torque": ("tau", "disturbance"),
+    "joints/sliding": ("s", "epsilon"),
+}
+JOINTS_OF = {"theta_r": JOINT_NAMES, "theta": JOINT_NAMES, "e": JOINT_NAMES, "tau": JOINT_NAMES}
+JOINTS_OF |= {"disturbance": MOTORS, "s": MOTORS, "epsilon": MOTORS}
+LABEL = {
+    "command": "command (rad)",
+    "actual": "actual (rad)",
+    "error": "error (rad)",
+    "tau": "motor torque (N m)",
+    "disturbance": "disturbance torque (N m)",
+    "s": "sliding variable s",
+    "epsilon": "epsilon",
+}
+
+
 def test_scalar_series_hold_every_tick_exactly(data, run) -> None:
+    # The Scalars of a row hold one instance per (quantity, joint): quantity by quantity,
+    # each over its joints in order (five joints, or the three motors).
     t = run.traces["t"]
     n_series = 0
-    for j, joint in enumerate(JOINT_NAMES):
-        for leaf in RUN_LEAVES + (MOTOR_LEAVES if joint in MOTORS else ()):
-            e = data[f"joints/{joint}/{leaf}"]
-            assert len(e.sim_time) == N and e.scalars.shape == (N,)
-            np.testing.assert_array_equal(e.sim_time_ns, np.round(t * 1e9).astype(np.int64))
-            np.testing.assert_allclose(e.sim_time, t, rtol=0, atol=1e-12)
-            np.testing.assert_array_equal(e.scalars, run.traces[TRACE_OF[leaf]][:, j])
-            assert e.static["SeriesLines:names"].startswith(joint)
-            assert int(e.static["SeriesLines:colors"]) & 0xFF == 0xFF  # one opaque RGBA8
-            n_series += 1
+    for entity, keys in SCALAR_ENTITIES.items():
+        e = data[entity]
+        want = np.concatenate([run.traces[k] for k in keys], axis=1)
+        assert all(run.traces[k].shape[1] == len(JOINTS_OF[k]) for k in keys)  # no column left
+        assert len(e.sim_time) == N and e.scalars.shape == want.shape == (N, want.shape[1])
+        np.testing.assert_array_equal(e.sim_time_ns, np.round(t * 1e9).astype(np.int64))
+        np.testing.assert_allclose(e.sim_time, t, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(e.scalars, want)
+        leaves = rec_mod.RUN_SCALAR_ENTITIES[entity]
+        layout = [(leaf, j) for leaf in leaves for j in JOINTS_OF[TRACE_OF[leaf]]]
+        assert rec_mod.series_layout(entity) == layout
+        assert [TRACE_OF[leaf] for leaf, _ in layout] == [k for k in keys for _ in JOINTS_OF[k]]
+        names = e.static["SeriesLines:names"]
+        assert len(names) == want.shape[1]
+        for (leaf, joint), name in zip(layout, names, strict=True):
+            assert name == f"{joint} {LABEL[leaf]}"
+        colours = e.static["SeriesLines:colors"]
+        assert len(colours) == want.shape[1]
+        assert all(int(c) & 0xFF == 0xFF for c in colours)  # opaque RGBA8, one per series
+        assert "SeriesLines:visible_series" not in e.static  # the blueprint's views pick
+        n_series += want.shape[1]
     assert n_series == 5 * 4 + 3 * 3
-    assert data["joints/theta_2/error"].static["SeriesLines:colors"] == 0xD62728FF  # red
+    assert data["joints/error"].static["SeriesLines:colors"][1] == 0xD62728FF  # red
     closure = data["loop_closure"]
+    assert closure.scalars.shape == (N,)
     np.testing.assert_array_equal(closure.scalars, run.traces["loop_closure"])
-    assert closure.static["SeriesLines:names"] == "loop closure (m)"
+    assert closure.static["SeriesLines:names"] == "loop closure (m)"  # one series: unwrapped
+
+
+def _blueprint_tree(path: Path) -> tuple[dict, dict]:
+    """(the blueprint's entities, the active tab's container) of an .rrd."""
+    bp = read_blueprint(path)
+    (viewport,) = [v for k, v in bp.items() if k.startswith("viewport")]
+    root_id = uuid.UUID(bytes=bytes(viewport["ViewportBlueprint:root_container"]))
+    root = bp[f"container/{root_id}"]
+    active = root["ContainerBlueprint:active_tab"]  # the entity path of the tab shown
+    assert active in root["ContainerBlueprint:contents"]
+    return bp, bp[active.lstrip("/")]
+
+
+def _views_in(bp: dict, container: dict) -> list[str]:
+    out = []
+    for item in container["ContainerBlueprint:contents"]:
+        item = item.lstrip("/")
+        out += _views_in(bp, bp[item]) if item.startswith("container") else [item]
+    return out
+
+
+def test_blueprint_opens_on_the_robot_beside_per_joint_error_and_torque(rrd) -> None:
+    bp, run_tab = _blueprint_tree(rrd)
+    assert run_tab["ContainerBlueprint:display_name"] == "run"
+    columns = [bp[c.lstrip("/")] for c in run_tab["ContainerBlueprint:contents"]]
+    first = [bp[v]["ViewBlueprint:class_identifier"] for v in _views_in(bp, columns[0])]
+    assert first[0] == "3D"
+    # Column 2: one error plot per joint; column 3 (a tab set, its first tab shown): torques.
+    tabs = columns[2]
+    assert int(tabs["ContainerBlueprint:container_kind"]) == 1  # Tabs (2 horizontal, 3 vertical)
+    shown = tabs["ContainerBlueprint:active_tab"]
+    assert shown == tabs["ContainerBlueprint:contents"][0]
+    shown_tab = bp[shown.lstrip("/")]
+    for column, entity, what in (
+        (columns[1], "joints/error", "error"),
+        (shown_tab, "joints/torque", "torque"),
+    ):
+        views = _views_in(bp, column)
+        assert [bp[v]["ViewBlueprint:display_name"] for v in views] == [
+            f"{j} {what}" for j in JOINT_NAMES
+        ]
+        layout = rec_mod.series_layout(entity)
+        for joint, v in zip(JOINT_NAMES, views, strict=True):
+            assert bp[v]["ViewBlueprint:class_identifier"] == "TimeSeries"
+            assert bp[f"{v}/ViewContents"]["ViewContents:query"] == f"+ /{entity}"
+            visible = bp[f"{v}/defaults"]["SeriesLines:visible_series"]
+            assert list(visible) == [j == joint for _, j in layout]  # just this joint's series
+            assert sum(visible) == (2 if entity == "joints/torque" and joint in MOTORS else 1)
+
+
+def test_blueprint_is_the_same_in_both_kinds_of_recording(rrd, robot, tmp_path) -> None:
+    torques = write_torque_recording(tmp_path / "torques.rrd", _torque_check(), robot.model)
+    names = [
+        sorted(
+            v["ViewBlueprint:display_name"]
+            for v in read_blueprint(p).values()
+            if "ViewBlueprint:display_name" in v
+        )
+        for p in (rrd, torques)
+    ]
+    assert names[0] == names[1] and len(names[0]) == 23
+    assert read_recording(torques).blueprints == 1
+    _, active = _blueprint_tree(torques)
+    assert active["ContainerBlueprint:display_name"] == "torques"
+
+
+def test_each_recording_gets_fresh_chunk_ids_for_the_prepared_scene(rrd, run, robot, tmp_path):
+    other = write_run_recording(tmp_path / "again.rrd", run.traces, run.metrics, robot.model, "b")
+    ids = [rec_mod.chunk_ids(p) for p in (rrd, other)]
+    assert ids[0] and not set(ids[0]) & set(ids[1])
+
+
+def test_the_prepared_scene_follows_an_edited_model(tmp_path) -> None:
+    model = mujoco.MjModel.from_xml_string(SHAPES_MJCF)
+    colours = []
+    for rgba in ((1.0, 0.0, 0.0, 1.0), (0.0, 0.0, 1.0, 1.0)):
+        model.geom_rgba[model.geom("crate").id] = rgba
+        with rec_mod.recording_file(tmp_path / "s.rrd", "s") as rec:
+            rec_mod.log_robot_scene(rec, model)
+        colours.append(read_recording(tmp_path / "s.rrd")["world/robot/link/crate"].static)
+    assert colours[0]["Boxes3D:colors"] == 0xFF0000FF and colours[1]["Boxes3D:colors"] == 0x0000FFFF
+
+
+FREE_BALL_MJCF = """
+<mujoco>
+  <worldbody>
+    <body name="f" pos="0.1 0.2 0.3" quat="0.9 0.1 0.2 0.3">
+      <freejoint/>
+      <geom size="0.1"/>
+      <body name="b" pos="0.3 0 0">
+        <joint type="ball" pos="0.05 0 0.1"/>
+        <geom size="0.1"/>
+        <site name="s1" pos="0.1 0.2 0"/>
+        <body name="h" pos="0 0.2 0" euler="10 20 30">
+          <joint type="slide" axis="1 1 0"/>
+          <joint type="hinge" axis="0 1 1" pos="0.1 0 0"/>
+          <geom size="0.05"/>
+          <site name="s2" pos="0 0 0.3"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+@pytest.mark.parametrize("which", ["robot", "shapes", "free_ball"])
+def test_vectorised_kinematics_is_mj_kinematics(which, robot) -> None:
+    model = {
+        "robot": robot.model,
+        "shapes": mujoco.MjModel.from_xml_string(SHAPES_MJCF),
+        "free_ball": mujoco.MjModel.from_xml_string(FREE_BALL_MJCF),
+    }[which]
+    assert rec_mod._vectorisable(model)
+    rng = np.random.default_rng(3)
+    qpos = model.qpos0 + rng.uniform(-2.0, 2.0, size=(64, model.nq))
+    sites = np.arange(model.nsite)
+    got = rec_mod._kinematics_vectorised(model, qpos, sites)
+    d = mujoco.MjData(model)
+    for k in range(len(qpos)):
+        d.qpos[:] = qpos[k]
+        mujoco.mj_kinematics(model, d)
+        np.testing.assert_allclose(got[0][k], d.xpos, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got[1][k], d.xquat, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(got[2][k], d.site_xpos[sites], rtol=0, atol=1e-12)
 
 
 def test_metrics_are_a_markdown_document(data, run) -> None:
@@ -231,8 +391,9 @@ def test_pid_run_has_no_sliding_entities(run, robot, tmp_path) -> None:
         tmp_path / "pid.rrd", traces, run.metrics, robot.model, "pid", reference_tip=tip
     )
     data = read_recording(path)
-    assert "joints/theta_1/s" not in data and "joints/theta_1/epsilon" not in data
-    assert "joints/theta_1/disturbance" in data
+    assert "joints/sliding" not in data
+    torque = data["joints/torque"].scalars
+    np.testing.assert_array_equal(torque, np.concatenate([traces["tau"], traces["disturbance"]], 1))
     ref = np.asarray(data["world/reference_path"].static["LineStrips3D:strips"]).reshape(-1, 3)
     np.testing.assert_allclose(ref, tip, atol=1e-6)
 

@@ -15,23 +15,36 @@ T = on the sim_time timeline, S = static::
     world/reference_path                  S  LineStrips3D: commanded tool-tip path
     world/tool_tip/position               T  Points3D: actual tool tip, 100 Hz
     world/tool_tip/trail                  T  LineStrips3D: the tool tip so far, 20 Hz
-    joints/<joint>/command|actual|error|tau    T  Scalars, 1 kHz (five joints)
-    joints/<motor>/s|epsilon|disturbance       T  Scalars, 1 kHz (theta_1..3)
+    joints/angle                          T  Scalars, 1 kHz: command (5), actual (5) (rad)
+    joints/error                          T  Scalars, 1 kHz: error (5) (rad)
+    joints/torque                         T  Scalars, 1 kHz: tau (5), disturbance (3) (N m)
+    joints/sliding                        T  Scalars, 1 kHz: s (3), epsilon (3) (not for PID)
     loop_closure                          T  Scalars (m), 1 kHz
     metrics                               S  TextDocument (markdown)
 
-``sim_time`` is a duration timeline (simulated seconds since the start of the run). Series
-styling (names, colours) is logged once, static, on each scalar entity. A torque recording holds
+``sim_time`` is a duration timeline (simulated seconds since the start of the run). Each
+``joints/*`` entity holds several series as the instances of one Scalars batch a row (one
+chunk, one time column for all): quantity by quantity, each over its joints in order
+(JOINT_NAMES, or MOTORS = theta_1..3); :func:`series_layout` gives the (quantity, joint) of each
+instance. Series styling (a name and a colour per series) is logged once, static, on each
+scalar entity. A torque recording holds
 ``torques/<plant>/<motor>/plant`` and ``torques/<plant>/<motor>/<variant>`` (N m, on sim_time =
 path time) and ``torques/summary``; with a model, also the robot at its home keyframe.
 
 Both kinds of recording carry the same blueprint (the viewer keeps one blueprint per
-application id): a "run" tab (the 3-D view beside per-joint error and torque plots) and a
-"torques" tab; each file activates its own tab.
+application id): a "run" tab (the 3-D view beside per-joint error and torque plots, each a
+view of ``joints/error`` or ``joints/torque`` whose default ``visible_series`` shows that
+joint's series only) and a "torques" tab; each file activates its own tab.
+
+Cost: what does not depend on the run (the scene's static chunks per model, the series
+styling, the blueprint) is logged once per process into chunks that are re-sent, with fresh
+chunk ids, to each recording; body poses and the tool tip come from one vectorised pass of
+MuJoCo's kinematics over all the 100 Hz rows.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -39,8 +52,9 @@ import shlex
 import shutil
 import subprocess
 import sys
+import tempfile
 import uuid
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -78,18 +92,35 @@ TORQUE_PLANTS = ("locked_wrist", "full")
 RRD_MAGIC = b"RRF2"
 """First four bytes of an .rrd file of this SDK."""
 
-_RUN_SERIES: dict[str, tuple[str, str, tuple[int, int, int]]] = {
-    # entity leaf: (trace key, legend label with unit, colour)
-    "command": ("theta_r", "command (rad)", (150, 150, 150)),
-    "actual": ("theta", "actual (rad)", (31, 119, 180)),
-    "error": ("e", "error (rad)", (214, 39, 40)),
-    "tau": ("tau", "motor torque (N m)", (44, 160, 44)),
+_QUANTITIES: dict[str, tuple[str, str, tuple[int, int, int], tuple[str, ...]]] = {
+    # quantity: (trace key, legend label with unit, colour, its joints = trace columns)
+    "command": ("theta_r", "command (rad)", (150, 150, 150), JOINT_NAMES),
+    "actual": ("theta", "actual (rad)", (31, 119, 180), JOINT_NAMES),
+    "error": ("e", "error (rad)", (214, 39, 40), JOINT_NAMES),
+    "tau": ("tau", "motor torque (N m)", (44, 160, 44), JOINT_NAMES),
+    "disturbance": ("disturbance", "disturbance torque (N m)", (140, 86, 75), MOTORS),
+    "s": ("s", "sliding variable s", (148, 103, 189), MOTORS),
+    "epsilon": ("epsilon", "epsilon", (255, 127, 14), MOTORS),
 }
-_MOTOR_SERIES: dict[str, tuple[str, str, tuple[int, int, int]]] = {
-    "s": ("s", "sliding variable s", (148, 103, 189)),
-    "epsilon": ("epsilon", "epsilon", (255, 127, 14)),
-    "disturbance": ("disturbance", "disturbance torque (N m)", (140, 86, 75)),
+RUN_SCALAR_ENTITIES: dict[str, tuple[str, ...]] = {
+    "joints/angle": ("command", "actual"),
+    "joints/error": ("error",),
+    "joints/torque": ("tau", "disturbance"),
+    "joints/sliding": ("s", "epsilon"),
 }
+"""The run's 1 kHz scalar entities and the quantities each holds, plotted together.
+
+Each entity's Scalars hold, per row, one instance per (quantity, joint): the quantities in
+this order, each over its joints (JOINT_NAMES, or MOTORS for disturbance, s and epsilon) in
+order; see :func:`series_layout`. Plus ``loop_closure`` (m), one series.
+"""
+
+
+def series_layout(entity: str) -> list[tuple[str, str]]:
+    """(quantity, joint) of each instance of a run's scalar entity, in instance order."""
+    return [(q, j) for q in RUN_SCALAR_ENTITIES[entity] for j in _QUANTITIES[q][3]]
+
+
 _VARIANT_COLOURS = [(214, 39, 40), (31, 119, 180), (255, 127, 14), (148, 103, 189)]
 _GEOM = mujoco.mjtGeom
 _DEFAULT_GEOM_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)
@@ -166,21 +197,37 @@ def metrics_markdown(metrics: Mapping[str, Any], title: str) -> str:
 
 
 def _scalar_style(
-    rec: rr.RecordingStream, entity: str, name: str, colour: tuple[int, int, int]
+    rec: rr.RecordingStream,
+    entity: str,
+    names: str | Sequence[str],
+    colours: tuple[int, int, int] | Sequence[tuple[int, int, int]],
 ) -> None:
-    rec.log(entity, rr.SeriesLines(names=name, colors=[colour], widths=1.5), static=True)
+    """Static SeriesLines of an entity: a name and a colour per series (instance)."""
+    names = [names] if isinstance(names, str) else list(names)
+    rgb: list[Any] = [colours] * len(names) if isinstance(colours[0], int) else list(colours)
+    rec.log(
+        entity,
+        rr.SeriesLines(names=names, colors=rgb, widths=[1.5] * len(names)),
+        static=True,
+    )
 
 
 def _send_scalars(
     rec: rr.RecordingStream, entity: str, times: rr.TimeColumn, values: np.ndarray
 ) -> None:
-    """Every sample of one series in one send_columns call (one scalar a row)."""
-    batch = rr.components.ScalarBatch(np.ascontiguousarray(values, dtype=np.float64))
-    rec.send_columns(
-        entity,
-        indexes=[times],
-        columns=[rr.ComponentColumn(rr.Scalars.descriptor_scalars(), batch)],
+    """Every sample of an entity's series in one send_columns call.
+
+    ``values`` (n,) is one series (one scalar a row); (n, k) is k series, the k scalars of a
+    row being the instances of its Scalars batch (one chunk, one time and row-id column for all).
+    """
+    values = np.asarray(values, dtype=np.float64)
+    k = 1 if values.ndim == 1 else values.shape[1]
+    flat = np.ascontiguousarray(values).reshape(-1)
+    offsets = np.arange(0, len(flat) + 1, k, dtype=np.int32)
+    column = rr.ComponentColumn(
+        rr.Scalars.descriptor_scalars(), rr.components.ScalarBatch(flat), offsets=offsets
     )
+    rec.send_columns(entity, indexes=[times], columns=[column])
 
 
 def _scalar_series(
@@ -278,9 +325,79 @@ def log_robot_scene(rec: rr.RecordingStream, model: mujoco.MjModel) -> list[str]
     their poses from :func:`log_body_poses` (world-body geoms need none). Also logs the world's
     view coordinates (up = -gravity).
 
+    The scene's chunks are built once per process for a model (keyed by the model's geometry,
+    so an edited model gets a new scene) and re-sent to each recording, each with a fresh
+    chunk id.
+
     Returns:
         The geom entity paths, in geom order.
     """
+    chunks, paths = _scene(model)
+    rec.send_chunks([c.with_entity_path(c.entity_path) for c in chunks])
+    return list(paths)
+
+
+_PREPARED: dict[Any, Any] = {}
+"""Chunks prepared once per process: scenes by model fingerprint, blueprints by arguments."""
+_PREPARED_LIMIT = 16
+
+
+def _prepared(key: Any, make: Callable[[], Any]) -> Any:
+    if key not in _PREPARED:
+        while len(_PREPARED) >= _PREPARED_LIMIT:
+            del _PREPARED[next(iter(_PREPARED))]
+        _PREPARED[key] = make()
+    return _PREPARED[key]
+
+
+def _logged_chunks(log: Callable[[rr.RecordingStream], None]) -> list[rr.chunk.Chunk]:
+    """The chunks that ``log`` logs to a recording (a throwaway one, through a temporary file)."""
+    with tempfile.TemporaryDirectory(prefix="trimule-rrd-") as tmp:
+        path = Path(tmp) / "prepared.rrd"
+        rec = new_recording()
+        rec.save(path)
+        try:
+            with catch_and_log_exceptions(context="trimule_mj.recording", strict=True):
+                log(rec)
+            rec.flush()
+        finally:
+            rec.disconnect()
+        reader = rr.chunk.RrdReader(path)
+        chunks = reader.stream(store=reader.recordings()[0]).to_chunks()
+    return [c for c in chunks if not c.entity_path.lstrip("/").startswith("__")]
+
+
+_SCENE_ARRAYS = (
+    "geom_type geom_size geom_rgba geom_pos geom_quat geom_group geom_bodyid geom_matid "
+    "geom_dataid geom_aabb mat_rgba mesh_vertadr mesh_vertnum mesh_faceadr mesh_facenum "
+    "mesh_vert mesh_face hfield_nrow hfield_ncol hfield_size hfield_adr hfield_data "
+    "name_bodyadr name_geomadr"
+).split()
+
+
+def _model_fingerprint(model: mujoco.MjModel) -> bytes:
+    """A digest of everything :func:`log_robot_scene` reads from the model."""
+    digest = hashlib.blake2b(digest_size=16)
+    for name in _SCENE_ARRAYS:
+        arr = np.ascontiguousarray(getattr(model, name))
+        digest.update(f"{name}{arr.dtype}{arr.shape}".encode())
+        digest.update(arr.tobytes())
+    digest.update(np.asarray(model.opt.gravity, dtype=float).tobytes())
+    digest.update(bytes(model.names))
+    return digest.digest()
+
+
+def _scene(model: mujoco.MjModel) -> tuple[list[rr.chunk.Chunk], tuple[str, ...]]:
+    """The scene's static chunks and geom entity paths (prepared once per model)."""
+
+    def make() -> tuple[list[rr.chunk.Chunk], tuple[str, ...]]:
+        paths: list[str] = []
+        return _logged_chunks(lambda rec: paths.extend(_log_scene(rec, model))), tuple(paths)
+
+    return _prepared(("scene", _model_fingerprint(model)), make)  # type: ignore[no-any-return]
+
+
+def _log_scene(rec: rr.RecordingStream, model: mujoco.MjModel) -> list[str]:
     rec.log("world", _view_coordinates(model), static=True)
     paths = []
     for g in visual_geom_ids(model):
@@ -313,16 +430,29 @@ def _view_coordinates(model: mujoco.MjModel) -> Any:
 def _kinematics(
     model: mujoco.MjModel, qpos_rows: np.ndarray, sites: Sequence[int] = ()
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(xpos (K, nbody, 3), xquat (K, nbody, 4) wxyz, site_xpos (K, nsites, 3)) per row."""
-    data = mujoco.MjData(model)
+    """(xpos (K, nbody, 3), xquat (K, nbody, 4) wxyz, site_xpos (K, nsites, 3)) per row.
+
+    What ``mujoco.mj_kinematics`` computes for each row, done for all rows at once in numpy
+    (:func:`_kinematics_vectorised`) when the model allows it, else row by row.
+    """
     qpos_rows = np.asarray(qpos_rows, dtype=np.float64)
     if qpos_rows.ndim != 2 or qpos_rows.shape[1] != model.nq:
         raise InputError(f"qpos rows must be (N, {model.nq}), got {qpos_rows.shape}")
+    site_ids = np.asarray(list(sites), dtype=int)
+    if _vectorisable(model):
+        return _kinematics_vectorised(model, qpos_rows, site_ids)
+    return _kinematics_loop(model, qpos_rows, site_ids)
+
+
+def _kinematics_loop(
+    model: mujoco.MjModel, qpos_rows: np.ndarray, sites: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_kinematics` by ``mujoco.mj_kinematics`` on a private MjData, row by row."""
+    data = mujoco.MjData(model)
     k = len(qpos_rows)
     xpos = np.empty((k, model.nbody, 3))
     xquat = np.empty((k, model.nbody, 4))
     site_xpos = np.empty((k, len(sites), 3))
-    sites = np.asarray(list(sites), dtype=int)
     # The MjData views are fetched once: each attribute access builds a new numpy view.
     d_qpos, d_xpos, d_xquat, d_site = data.qpos, data.xpos, data.xquat, data.site_xpos
     kinematics = mujoco.mj_kinematics
@@ -334,6 +464,179 @@ def _kinematics(
         if len(sites):
             site_xpos[i] = d_site[sites]
     return xpos, xquat, site_xpos
+
+
+_JNT = mujoco.mjtJoint
+
+
+def _vectorisable(model: mujoco.MjModel) -> bool:
+    """No mocap bodies (their pose lives in MjData), only free/ball/slide/hinge joints."""
+    return model.nmocap == 0 and all(
+        int(t) in (_JNT.mjJNT_FREE, _JNT.mjJNT_BALL, _JNT.mjJNT_SLIDE, _JNT.mjJNT_HINGE)
+        for t in model.jnt_type
+    )
+
+
+def _right_product(b: np.ndarray) -> np.ndarray:
+    """M (4, 4) with ``M @ q`` the Hamilton product q b (mju_mulQuat) of wxyz columns q."""
+    w, x, y, z = (float(c) for c in b)
+    return np.array([[w, -x, -y, -z], [x, w, z, -y], [y, -z, w, x], [z, y, -x, w]])
+
+
+_PAIRS = np.triu_indices(4)
+"""The 10 products q_i q_j (i <= j) of a quaternion's components, as rows i and j."""
+
+
+def _rotation_form(v: np.ndarray) -> np.ndarray:
+    """T (3, 10) with ``T @ pairs(q)`` = v rotated by the unit wxyz quaternion q.
+
+    The rotation matrix of a unit quaternion is a quadratic form in (w, x, y, z); applied to
+    a constant v it is linear in the 10 products q_i q_j (:func:`_pairs`), so one matrix
+    product rotates v for every row (mju_rotVecQuat, up to rounding).
+    """
+    a, b, c = (float(x) for x in v)
+    t = np.zeros((4, 4, 3))
+    t[0, 0], t[1, 1], t[2, 2], t[3, 3] = (a, b, c), (a, -b, -c), (-a, b, -c), (-a, -b, c)
+    t[0, 1], t[0, 2], t[0, 3] = (0, -2 * c, 2 * b), (2 * c, 0, -2 * a), (-2 * b, 2 * a, 0)
+    t[1, 2], t[1, 3], t[2, 3] = (2 * b, 2 * a, 0), (2 * c, 0, 2 * a), (0, 2 * c, 2 * b)
+    return np.ascontiguousarray(t[_PAIRS].T)
+
+
+def _pairs(q: np.ndarray) -> np.ndarray:
+    """Quaternions as columns (4, K) -> their component products q_i q_j, i <= j (10, K)."""
+    return q[_PAIRS[0]] * q[_PAIRS[1]]
+
+
+def _normalise(q: np.ndarray) -> np.ndarray:
+    """Quaternion columns (4, K) scaled to unit norm (mju_normalize4: null -> identity)."""
+    norm = np.sqrt(np.einsum("ik,ik->k", q, q))
+    small = norm < mujoco.mjMINVAL
+    if small.any():
+        q, norm = q.copy(), norm.copy()
+        q[:, small], norm[small] = np.array([[1.0], [0.0], [0.0], [0.0]]), 1.0
+    return q / norm
+
+
+_KINEMATIC_ARRAYS = (
+    "body_parentid body_jntadr body_jntnum body_pos body_quat jnt_type jnt_qposadr jnt_axis "
+    "jnt_pos qpos0 site_bodyid site_pos"
+).split()
+
+
+def _kinematic_plan(model: mujoco.MjModel) -> list[tuple[Any, ...]]:
+    """Per body (from 1): its parent and the constant maps of its tree-walk step (made once).
+
+    ``("free", parent, qpos address)`` or ``("tree", parent, body_pos form, body_quat
+    product, joints)`` with each joint ``(type, qpos address, axis form, anchor form, hinge
+    product)`` (see :func:`_rotation_form`, :func:`_right_product`).
+    """
+
+    def make() -> list[tuple[Any, ...]]:
+        plan: list[tuple[Any, ...]] = []
+        for b in range(1, model.nbody):
+            pid = int(model.body_parentid[b])
+            jnt0, njnt = int(model.body_jntadr[b]), int(model.body_jntnum[b])
+            if njnt and int(model.jnt_type[jnt0]) == _JNT.mjJNT_FREE:
+                plan.append(("free", pid, int(model.jnt_qposadr[jnt0])))
+                continue
+            joints = []
+            for jid in range(jnt0, jnt0 + njnt):
+                axis = np.asarray(model.jnt_axis[jid], dtype=float)
+                joints.append(
+                    (
+                        int(model.jnt_type[jid]),
+                        int(model.jnt_qposadr[jid]),
+                        _rotation_form(axis),
+                        _rotation_form(model.jnt_pos[jid]),
+                        _right_product(np.concatenate([[0.0], axis])),
+                    )
+                )
+            plan.append(
+                (
+                    "tree",
+                    pid,
+                    _rotation_form(model.body_pos[b]),
+                    _right_product(model.body_quat[b]),
+                    joints,
+                )
+            )
+        return plan
+
+    digest = hashlib.blake2b(digest_size=16)
+    for name in _KINEMATIC_ARRAYS:
+        digest.update(np.ascontiguousarray(getattr(model, name)).tobytes())
+    return _prepared(("kinematics", digest.digest()), make)  # type: ignore[no-any-return]
+
+
+def _kinematics_vectorised(
+    model: mujoco.MjModel, qpos_rows: np.ndarray, sites: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_kinematics` for all rows at once: mj_kinematics' tree walk, body by body.
+
+    Follows MuJoCo's ``mj_kinematics`` (engine_core_smooth.c): a body's frame is its
+    parent's composed with body_pos/body_quat, then its joints in order (slide: along the
+    axis by q - qpos0; hinge: about the axis through the anchor by q - qpos0; ball: by the
+    normalised qpos quaternion; free: the qpos pose itself), the quaternion normalised last.
+    Each step is a few numpy operations on all K rows at once (positions (3, K), quaternions
+    (4, K); rotations of constant vectors as linear maps of the quaternion's products,
+    products with constant quaternions as 4x4 matrices), so the cost hardly grows with K.
+    """
+    k = len(qpos_rows)
+    q_cols = np.ascontiguousarray(qpos_rows.T)
+    dq = q_cols - np.asarray(model.qpos0)[:, None]
+    pos_of = [np.zeros((3, k))]
+    quat_of = [np.zeros((4, k))]
+    quat_of[0][0] = 1.0
+    pairs_of = [_pairs(quat_of[0])]
+    for step in _kinematic_plan(model):
+        pid = step[1]
+        if step[0] == "free":
+            adr = step[2]
+            pos = q_cols[adr : adr + 3].copy()
+            quat = _normalise(q_cols[adr + 3 : adr + 7])
+        else:
+            _, _, pos_form, quat_product, joints = step
+            pos = pos_of[pid] + pos_form @ pairs_of[pid]
+            quat = quat_product @ quat_of[pid]
+            pq = _pairs(quat) if joints else None
+            for kind, adr, axis_form, anchor_form, hinge_product in joints:
+                if kind == _JNT.mjJNT_SLIDE:
+                    pos = pos + (axis_form @ pq) * dq[adr]
+                    continue
+                anchor = anchor_form @ pq + pos
+                if kind == _JNT.mjJNT_HINGE:  # q (cos h, sin h axis) = cos h q + sin h q (0, axis)
+                    half = 0.5 * dq[adr]
+                    quat = np.cos(half) * quat + np.sin(half) * (hinge_product @ quat)
+                else:  # ball
+                    quat = _quat_products(quat, _normalise(q_cols[adr : adr + 4]))
+                pq = _pairs(quat)
+                pos = anchor - anchor_form @ pq
+            quat = _normalise(quat)
+        pos_of.append(pos)
+        quat_of.append(quat)
+        pairs_of.append(_pairs(quat))
+    site_xpos = np.empty((k, len(sites), 3))
+    for i, sid in enumerate(sites):
+        body = int(model.site_bodyid[sid])
+        tip = pos_of[body] + _rotation_form(model.site_pos[sid]) @ pairs_of[body]
+        site_xpos[:, i] = tip.T
+    xpos = np.ascontiguousarray(np.stack(pos_of).transpose(2, 0, 1))
+    xquat = np.ascontiguousarray(np.stack(quat_of).transpose(2, 0, 1))
+    return xpos, xquat, site_xpos
+
+
+def _quat_products(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products a b of quaternion columns (4, K) (mju_mulQuat)."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ]
+    )
 
 
 def _send_body_poses(
@@ -494,36 +797,73 @@ class _ArrowBatch:
         return self._array
 
 
-def _run_series(traces: Mapping[str, np.ndarray]) -> list[tuple[str, np.ndarray, str, Any]]:
-    """(entity, values, legend name, colour) of every scalar series of a run."""
+def _run_series_specs() -> list[tuple[str, list[str], list[tuple[int, int, int]]]]:
+    """(entity, legend names, colours) of every scalar entity a run may have."""
     out = []
-    for j, joint in enumerate(JOINT_NAMES):
-        series = dict(_RUN_SERIES)
-        if j < len(MOTORS):
-            series.update(_MOTOR_SERIES)
-        for leaf, (key, label, colour) in series.items():
-            values = np.asarray(traces[key], dtype=np.float64)[:, j]
-            if np.all(np.isnan(values)):  # s, epsilon of the PID: no such signal
-                continue
-            out.append((f"joints/{joint}/{leaf}", values, f"{joint} {label}", colour))
-    out.append(
-        (
-            "loop_closure",
-            np.asarray(traces["loop_closure"], dtype=np.float64),
-            "loop closure (m)",
-            (127, 127, 127),
-        )
-    )
+    for entity in RUN_SCALAR_ENTITIES:
+        names, colours = [], []
+        for quantity, joint in series_layout(entity):
+            _, label, colour, _ = _QUANTITIES[quantity]
+            names.append(f"{joint} {label}")
+            colours.append(colour)
+        out.append((entity, names, colours))
+    out.append(("loop_closure", ["loop closure (m)"], [(127, 127, 127)]))
     return out
+
+
+def _run_series(traces: Mapping[str, np.ndarray]) -> list[tuple[str, np.ndarray]]:
+    """(entity, values (N, k), or (N,) for the loop closure) of every scalar entity of a run.
+
+    An entity whose values are all NaN (s and epsilon of the PID: no such signal) is left out.
+    """
+    out = []
+    for entity, quantities in RUN_SCALAR_ENTITIES.items():
+        columns = []
+        for quantity in quantities:
+            key, _, _, joints = _QUANTITIES[quantity]
+            columns.append(np.asarray(traces[key], dtype=np.float64)[:, : len(joints)])
+        values = np.concatenate(columns, axis=1) if len(columns) > 1 else columns[0]
+        if not np.all(np.isnan(values)):
+            out.append((entity, values))
+    out.append(("loop_closure", np.asarray(traces["loop_closure"], dtype=np.float64)))
+    return out
+
+
+def _log_run_styles(rec: rr.RecordingStream) -> None:
+    """The static styling of every entity a run may have (see :func:`_send_run_styles`)."""
+    for entity, names, colours in _run_series_specs():
+        _scalar_style(rec, entity, names, colours)
+    rec.log(
+        "world/tool_tip/position",
+        rr.Points3D.from_fields(radii=0.004, colors=[(255, 0, 255)]),
+        static=True,
+    )
+    rec.log(
+        "world/tool_tip/trail",
+        rr.LineStrips3D.from_fields(radii=0.0008, colors=[(255, 0, 255)]),
+        static=True,
+    )
+
+
+def _send_run_styles(rec: rr.RecordingStream, entities: Sequence[str]) -> None:
+    """Send the static styling of ``entities`` (chunks of :func:`_log_run_styles`, made once)."""
+
+    def make() -> dict[str, list[rr.chunk.Chunk]]:
+        by_entity: dict[str, list[rr.chunk.Chunk]] = {}
+        for chunk in _logged_chunks(_log_run_styles):
+            by_entity.setdefault(chunk.entity_path.lstrip("/"), []).append(chunk)
+        return by_entity
+
+    styles = _prepared(("run styles",), make)
+    rec.send_chunks([c.with_entity_path(c.entity_path) for e in entities for c in styles[e]])
 
 
 def _log_traces(rec: rr.RecordingStream, traces: Mapping[str, np.ndarray]) -> None:
     times = _time_column(traces["t"])
     series = _run_series(traces)
-    for entity, values, _, _ in series:
+    for entity, values in series:
         _send_scalars(rec, entity, times, values)
-    for entity, _, name, colour in series:
-        _scalar_style(rec, entity, name, colour)
+    _send_run_styles(rec, [entity for entity, _ in series])
 
 
 def _log_metrics(rec: rr.RecordingStream, metrics: Mapping[str, Any], name: str) -> None:
@@ -578,20 +918,11 @@ def _log_tool_tip(
             )
         ],
     )
-    rec.log(
-        "world/tool_tip/position",
-        rr.Points3D.from_fields(radii=0.004, colors=[(255, 0, 255)]),
-        static=True,
-    )
     sub = decimation_indices(t, trail_rate_hz)  # row k holds the whole trail up to its time
     rec.send_columns(
         "world/tool_tip/trail", indexes=[_time_column(t[sub])], columns=_growing_strips(tip[sub])
     )
-    rec.log(
-        "world/tool_tip/trail",
-        rr.LineStrips3D.from_fields(radii=0.0008, colors=[(255, 0, 255)]),
-        static=True,
-    )
+    _send_run_styles(rec, ["world/tool_tip/position", "world/tool_tip/trail"])
 
 
 def log_run(
@@ -640,22 +971,29 @@ def _series_view(name: str, paths: Sequence[str]) -> rrb.TimeSeriesView:
     return rrb.TimeSeriesView(name=name, origin="/", contents=[f"+ /{p}" for p in paths])
 
 
+def _joint_view(name: str, entity: str, joint: str) -> rrb.TimeSeriesView:
+    """A plot of one joint's series of a run's scalar entity, its other series hidden.
+
+    A view default, ``visible_series`` true at the joint's instances (:func:`series_layout`),
+    picks them (the entity logs no visible_series of its own); the hidden series stay in
+    the legend, where a click shows them.
+    """
+    visible = [j == joint for _, j in series_layout(entity)]
+    return rrb.TimeSeriesView(
+        name=name,
+        origin="/",
+        contents=[f"+ /{entity}"],
+        defaults=[rr.SeriesLines(visible_series=visible)],
+    )
+
+
 def _run_layout() -> rrb.Container:
-    errors = [_series_view(f"{j} error", [f"joints/{j}/error"]) for j in JOINT_NAMES]
-    torques = [
-        _series_view(
-            f"{j} torque",
-            [f"joints/{j}/tau"] + ([f"joints/{j}/disturbance"] if j in MOTORS else []),
-        )
-        for j in JOINT_NAMES
-    ]
-    tracking = [
-        _series_view(f"{j}", [f"joints/{j}/command", f"joints/{j}/actual"]) for j in JOINT_NAMES
-    ]
+    errors = [_joint_view(f"{j} error", "joints/error", j) for j in JOINT_NAMES]
+    torques = [_joint_view(f"{j} torque", "joints/torque", j) for j in JOINT_NAMES]
     sliding = [
-        _series_view(f"{j} s, epsilon", [f"joints/{j}/s", f"joints/{j}/epsilon"]) for j in MOTORS
+        _series_view("s, epsilon", ["joints/sliding"]),
+        _series_view("loop closure", ["loop_closure"]),
     ]
-    sliding.append(_series_view("loop closure", ["loop_closure"]))
     return rrb.Horizontal(
         rrb.Vertical(
             rrb.Spatial3DView(name="TriMule", origin="/world", contents=["+ /world/**"]),
@@ -665,7 +1003,7 @@ def _run_layout() -> rrb.Container:
         rrb.Vertical(*errors, name="tracking error"),
         rrb.Tabs(
             rrb.Vertical(*torques, name="torque"),
-            rrb.Vertical(*tracking, name="command / actual"),
+            _series_view("command / actual", ["joints/angle"]),
             rrb.Vertical(*sliding, name="sliding mode"),
             active_tab=0,
         ),
@@ -716,6 +1054,63 @@ def blueprint(
         rrb.TimePanel(state="expanded"),
         collapse_panels=False,
     )
+
+
+def _blueprint_chunks(
+    active: str, plants: Sequence[str], variants: Sequence[str]
+) -> list[rr.chunk.Chunk]:
+    """The chunks of :func:`blueprint` (built once per process for its arguments).
+
+    The SDK consumes a blueprint's in-memory storage when it sends it, so what is kept is
+    the blueprint's chunks, read back from a blueprint file written once.
+    """
+
+    def make() -> list[rr.chunk.Chunk]:
+        with tempfile.TemporaryDirectory(prefix="trimule-rbl-") as tmp:
+            path = Path(tmp) / "trimule.rbl"
+            blueprint(active, plants, variants).save(APPLICATION_ID, path)
+            reader = rr.chunk.RrdReader(path)
+            return reader.stream(store=reader.blueprints()[0]).to_chunks()
+
+    key = ("blueprint", active, tuple(plants), tuple(variants))
+    return _prepared(key, make)  # type: ignore[no-any-return]
+
+
+def _blueprint_stream() -> rr.RecordingStream:
+    """A new blueprint stream of the application (what ``rec.send_blueprint`` logs into).
+
+    Its SDK threads start in the background: create it well before :func:`send_blueprint`
+    uses it, and its in-memory sink is attached without waiting for them.
+    """
+    return rr.RecordingStream._from_native(
+        rr.bindings.new_blueprint(
+            application_id=APPLICATION_ID,
+            make_default=False,
+            make_thread_default=False,
+            default_enabled=True,
+        )
+    )
+
+
+def send_blueprint(
+    rec: rr.RecordingStream,
+    active: str = "run",
+    plants: Sequence[str] = TORQUE_PLANTS,
+    variants: Sequence[str] = ("exact", "paper"),
+    *,
+    stream: rr.RecordingStream | None = None,
+) -> None:
+    """Send :func:`blueprint` to ``rec``, active and default (as ``rec.send_blueprint`` does).
+
+    Its chunks are prepared once per process (:func:`_blueprint_chunks`) and streamed, with
+    fresh chunk ids, into ``stream`` (a fresh :func:`_blueprint_stream`, used once, by
+    default), whose in-memory storage is then sent to ``rec``.
+    """
+    chunks = _blueprint_chunks(active, plants, variants)
+    stream = _blueprint_stream() if stream is None else stream
+    storage = stream.memory_recording().storage
+    stream.send_chunks([c.with_entity_path(c.entity_path) for c in chunks])
+    rr.bindings.send_blueprint(storage, True, True, recording=rec.to_native())
 
 
 # ------------------------------------------------------------------------------------------
@@ -786,6 +1181,7 @@ def write_run_recording(
     _check_traces(traces, model)
     t = np.asarray(traces["t"], dtype=float)
     with recording_file(path, name) as rec:
+        bp_stream = _blueprint_stream()  # its threads start while the rest is logged
         # The big 1 kHz chunks first: the SDK encodes them in its own threads meanwhile.
         _log_traces(rec, traces)
         idx = decimation_indices(t, rate_hz)
@@ -797,7 +1193,7 @@ def write_run_recording(
         log_robot_scene(rec, model)
         _log_reference(rec, traces, reference_tip)
         _log_metrics(rec, metrics, name)
-        rec.send_blueprint(blueprint("run"), make_active=True, make_default=True)
+        send_blueprint(rec, "run", stream=bp_stream)
     return Path(path)
 
 
@@ -817,6 +1213,7 @@ def write_torque_recording(
     plants = list(check.plant)
     variants = list(dict.fromkeys(v for _, v in check.analytic))
     with recording_file(path, name) as rec:
+        bp_stream = _blueprint_stream()  # its threads start while the rest is logged
         times = _time_column(np.asarray(check.t, dtype=float))
         for plant, tau_plant in check.plant.items():
             for i, motor in enumerate(MOTORS):
@@ -848,9 +1245,7 @@ def write_torque_recording(
             log_robot_scene(rec, model)
             qpos = model.key_qpos[0] if model.nkey else model.qpos0
             log_static_pose(rec, model, qpos)
-        rec.send_blueprint(
-            blueprint("torques", plants, variants), make_active=True, make_default=True
-        )
+        send_blueprint(rec, "torques", plants, variants, stream=bp_stream)
     return Path(path)
 
 
@@ -885,8 +1280,8 @@ class EntityData:
         sim_time: (n,) sim_time of the temporal rows (s), sorted; empty if only static.
         sim_time_ns: the same in integer nanoseconds.
         values: {component ("Scalars:scalars", ...): temporal values}: an (n, ...) array when
-            every row has the same number of numbers (one scalar a row gives (n,)), else a
-            list of rows.
+            every row has the same number of numbers (one scalar a row gives (n,), k scalars
+            a row (n, k)), else a list of rows.
         static: {component: value of the last static row}.
     """
 
@@ -898,7 +1293,7 @@ class EntityData:
 
     @property
     def scalars(self) -> np.ndarray:
-        """The Scalars:scalars values (n,)."""
+        """The Scalars:scalars values: (n,) for one series, (n, k) for k (see series_layout)."""
         return self.values["Scalars:scalars"]
 
 
@@ -1047,6 +1442,40 @@ def read_recording(path: str | os.PathLike[str]) -> RecordingData:
     return RecordingData(
         path, store.application_id, store.recording_id, name, entities, len(reader.blueprints())
     )
+
+
+def chunk_ids(path: str | os.PathLike[str]) -> list[str]:
+    """The ids of the chunks of an .rrd's recording (not its blueprint), in file order."""
+    reader = rr.chunk.RrdReader(check_recording_file(path))
+    stores = reader.recordings()
+    return [c.id for c in reader.stream(store=stores[0])] if stores else []
+
+
+def read_blueprint(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
+    """The first blueprint an .rrd holds: per blueprint entity, its components' last values.
+
+    Entity paths without the leading "/" (``view/<id>``, ``view/<id>/ViewContents``,
+    ``view/<id>/defaults``, ``container/<id>``, ...); empty if the file holds no blueprint.
+
+    Raises:
+        InputError: the file is missing, unreadable or not an .rrd.
+    """
+    path = check_recording_file(path)
+    reader = rr.chunk.RrdReader(path)
+    stores = reader.blueprints()
+    out: dict[str, dict[str, Any]] = {}
+    if not stores:
+        return out
+    for chunk in reader.stream(store=stores[0]):
+        batch = chunk.to_record_batch()
+        skip = set(chunk.timeline_names)
+        for i, f in enumerate(batch.schema):
+            if f.name in skip or f.name.startswith("rerun.controls"):
+                continue
+            vals = _column_values(batch.column(i))
+            if len(vals):
+                out.setdefault(chunk.entity_path.lstrip("/"), {})[f.name] = vals[-1]
+    return out
 
 
 # ------------------------------------------------------------------------------------------
