@@ -41,16 +41,22 @@ def staged_output(out_dir: str | os.PathLike[str], last: Sequence[str] = ()) -> 
     tmp.rmdir()
 
 
+def json_text(obj: Any) -> str:
+    """``obj`` as indented JSON with NaN written as null (strict JSON, no NaN literals)."""
+    return json.dumps(nan_to_none(obj), indent=2, allow_nan=False) + "\n"
+
+
 def write_json(path: Path, obj: Any) -> None:
     """Write ``obj`` as indented JSON (NaN written as null)."""
-    path.write_text(json.dumps(_clean(obj), indent=2) + "\n")
+    path.write_text(json.dumps(nan_to_none(obj), indent=2) + "\n")
 
 
-def _clean(obj: Any) -> Any:
+def nan_to_none(obj: Any) -> Any:
+    """A copy of nested dicts/lists/tuples with every float NaN replaced by None."""
     if isinstance(obj, float) and obj != obj:
         return None
     if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
+        return {k: nan_to_none(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
+        return [nan_to_none(v) for v in obj]
     return obj

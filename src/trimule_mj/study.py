@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from trimule_mj.errors import InputError, TriMuleError
+from trimule_mj.outputs import json_text
 
 FORMAT_VERSION = 1
 """Version of the study directory layout (``study.json``)."""
@@ -662,20 +663,6 @@ def _atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _clean(obj: Any) -> Any:
-    if isinstance(obj, float) and obj != obj:
-        return None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    return obj
-
-
-def _json_text(obj: Any) -> str:
-    return json.dumps(_clean(obj), indent=2, allow_nan=False) + "\n"
-
-
 def _prepare_out_dir(spec: StudySpec, out: Path, spec_text: str) -> None:
     """Bind ``out`` to the spec (study.json), or refuse a directory that holds another one."""
     meta_path = out / "study.json"
@@ -698,7 +685,7 @@ def _prepare_out_dir(spec: StudySpec, out: Path, spec_text: str) -> None:
         meta = {"format": FORMAT_VERSION, "name": spec.name, "spec_hash": spec.hash(),
                 "n_points": spec.n_points, "spec": spec.canonical()}  # fmt: skip
         _atomic_write_text(out / "spec.toml", spec_text)
-        _atomic_write_text(meta_path, _json_text(meta))
+        _atomic_write_text(meta_path, json_text(meta))
 
 
 def _load_finished(out: Path, points: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
@@ -717,7 +704,7 @@ def _load_finished(out: Path, points: Sequence[Mapping[str, Any]]) -> dict[str, 
 
 def _store(out: Path, point: Mapping[str, Any], row: Mapping[str, Any]) -> None:
     _atomic_write_text(out / "points" / f"{point['id']}.json",
-                       _json_text({"point": dict(point), "row": dict(row)}))  # fmt: skip
+                       json_text({"point": dict(point), "row": dict(row)}))  # fmt: skip
 
 
 def _open_client(scheduler: str | None, workers: int | None):
@@ -798,7 +785,7 @@ def execute_study(
         "unfinished": outcome.unfinished, "wall_time_s": time.perf_counter() - wall0,
         "table": table.name,
     }  # fmt: skip
-    _atomic_write_text(out / "summary.json", _json_text(summary))
+    _atomic_write_text(out / "summary.json", json_text(summary))
     return outcome
 
 
