@@ -17,9 +17,8 @@ import argparse
 from pathlib import Path
 
 import trimule_mj as tm
-from trimule_mj.simulation import RunSpec, run_closed_loop
-
 from trimule_mj import recording
+from trimule_mj.simulation import RunSpec, run_closed_loop
 
 
 def main() -> int:

@@ -4,7 +4,8 @@ Demonstrates how the bundled gains were chosen (docs/tuning.md). C = k are fixed
 fairness rule of trimule_mj.controllers.design (one closed-loop bandwidth for every law);
 each law's switching parameters are then chosen once for every disturbance case: they
 minimise the worst RMSE of the three motor errors (rad) over dis0, dis1 and dis2 (full S path,
-a tuning seed, 100, that differs from the seed the report uses, 0), among the points with a 2x gain margin: doubling the switching gain
+a tuning seed, 100, that differs from the seed the report uses, 0), among the points with
+a 2x gain margin: doubling the switching gain
 (epsilon, or h) keeps the run bounded and its RMSE at most doubles. The grids step by 2x in
 the switching gain so that each point's margin test is the next point up. Prints one line per
 grid point and the chosen point per law.

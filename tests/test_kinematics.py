@@ -1,4 +1,5 @@
-"""Kinematics: IK/FK round trip, plant state against MuJoCo, Jacobians against finite differences."""
+"""Kinematics: IK/FK round trip, plant state against MuJoCo, Jacobians against finite
+differences."""
 
 from __future__ import annotations
 

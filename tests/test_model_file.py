@@ -26,8 +26,10 @@ def test_compiled_inertia_matches_parameters(robot: tm.Robot) -> None:
     for body, part in parts.items():
         assert m.body(body).mass[0] == part.mass
         assert sorted(m.body(body).inertia) == sorted(part.inertia)
-    coms = {"osc1": (0, 0, p.d_osc), "rod3": (0, 0, -p.d_rod), "passive": (0, 0, -p.d4),
-            "platform": (0, 0, 0), "c_axis": (0, 0, -p.c_axis_com), "a_axis": (0, 0, p.a_axis_com)}  # fmt: skip
+    coms = {
+        "osc1": (0, 0, p.d_osc), "rod3": (0, 0, -p.d_rod), "passive": (0, 0, -p.d4),
+        "platform": (0, 0, 0), "c_axis": (0, 0, -p.c_axis_com), "a_axis": (0, 0, p.a_axis_com),
+    }  # fmt: skip
     for body, com in coms.items():
         np.testing.assert_array_equal(m.body(body).ipos, com)
         np.testing.assert_array_equal(m.body(body).iquat, [1, 0, 0, 0])  # axes not reordered

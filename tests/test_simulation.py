@@ -59,7 +59,8 @@ def test_diverging_gains_fail_cleanly_and_remove_the_callback(robot, s_path) -> 
     gains = load_gains(bundled_gains_path("pid")).with_active(kp=[1e-6] * 3, ki=[0.0] * 3,
                                                               kd=[1e-6] * 3)  # fmt: skip
     spec = RunSpec("pid", "dis0", 0, duration=1.0, gains=gains, name="limp")
-    with pytest.raises(tm.SimulationError, match=r"run limp diverged: \|e\| beyond 50.0 rad .* at t = "):
+    message = r"run limp diverged: \|e\| beyond 50.0 rad .* at t = "
+    with pytest.raises(tm.SimulationError, match=message):
         run_closed_loop(robot, s_path, spec)
     assert mujoco.get_mjcb_control() is None
 
@@ -112,7 +113,8 @@ def test_cli_run_bad_gain_file_names_the_key(tmp_path: Path) -> None:
     out = tmp_path / "run"
     proc = _cli("run", "--gains", str(bad), "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 2
-    assert f"active.delta must be positive, got [{-delta[0]}, {delta[1]}, {delta[2]}]" in proc.stderr
+    expected = f"active.delta must be positive, got [{-delta[0]}, {delta[1]}, {delta[2]}]"
+    assert expected in proc.stderr
     assert not out.exists()
 
 

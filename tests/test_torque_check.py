@@ -41,16 +41,16 @@ def test_paper_variant_and_full_plant_differ_by_measured_amounts(check) -> None:
 
 def test_cli_torques_writes_the_numbers_the_check_computes(tmp_path: Path, check) -> None:
     out = tmp_path / "tq"
-    proc = subprocess.run([sys.executable, "-m", "trimule_mj.cli", "torques", "--dt", str(DT),
-                           "--out", str(out)], capture_output=True, text=True, timeout=300)  # fmt: skip
+    cmd = [sys.executable, "-m", "trimule_mj.cli", "torques", "--dt", str(DT), "--out", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     written = json.loads((out / "torques.json").read_text())
     expected = check.summary()
     for plant in ("locked_wrist", "full"):
         for variant in ("exact", "paper"):
             for key in ("rms_diff_Nm", "max_abs_diff_Nm", "peak_torque_Nm", "rel_rms"):
-                np.testing.assert_allclose(written[plant][variant][key],
-                                           expected[plant][variant][key], rtol=1e-9, atol=1e-15)  # fmt: skip
+                got, want = written[plant][variant][key], expected[plant][variant][key]
+                np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-15)
     for png in out.glob("*.png"):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
     assert len(list(out.glob("torques_*.png"))) == 4

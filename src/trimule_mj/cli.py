@@ -131,7 +131,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="dis0 none, dis1 motor noise, dis2 dis1 + unmodelled damping, "
                    "cut dis1 + milling force (default dis1)")  # fmt: skip
     p.add_argument("--seed", type=int_at_least(0), default=0, help="seed of every random draw")
-    p.add_argument("--gains", default=None, help="gain file (default controllers/<controller>.toml)")
+    p.add_argument("--gains", default=None,
+                   help="gain file (default controllers/<controller>.toml)")  # fmt: skip
     p.add_argument("--variant", choices=("exact", "paper"), default="exact",
                    help="analytic model variant the controller uses")  # fmt: skip
     p.add_argument("--duration", type=positive_seconds, default=None,

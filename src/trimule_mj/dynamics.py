@@ -10,7 +10,8 @@ With J_vk, J_wk mapping v_A to the centre-of-mass velocity and angular velocity 
 the virtual work of eq. (36) gives the limb forces
 
 .. math:: f = J^{-T}\\sum_k \\left[J_{vk}^T m_k(\\dot v_k - g)
-          + J_{\\omega k}^T(I_k\\dot\\omega_k + \\omega_k\\times I_k\\omega_k)\\right] + M_m\\ddot q ,
+          + J_{\\omega k}^T(I_k\\dot\\omega_k + \\omega_k\\times I_k\\omega_k)\\right]
+          + M_m\\ddot q ,
 
 which, with theta = (2 pi / p) q and tau = (p / 2 pi) f (eq. 39), is eq. (40):
 tau = M_J theta_ddot + C_J theta_dot + G_J with (s = 2 pi / p)

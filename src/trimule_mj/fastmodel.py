@@ -356,7 +356,7 @@ def _add_body(m, diag_index, R_b, Jv, Jvd, Jw, Jwd, v, exact, pvec, M_A, B, gA, 
     J_v, J_v_dot, J_w, J_w_dot map v_A to the centre-of-mass velocity and angular velocity.
     ``tmp`` is a (4, 3, 3) scratch.
     """
-    I = tmp[0]
+    I = tmp[0]  # noqa: E741 - I is the inertia, as in the paper
     IJw = tmp[1]
     IJwd = tmp[2]
     gyro = tmp[3]

@@ -56,5 +56,6 @@ def error_figure(runs: dict[str, dict[str, np.ndarray]], title: str, path: Path)
 
 def disturbance_figure(t: np.ndarray, torque: np.ndarray, title: str, path: Path) -> None:
     """The imposed motor disturbance torques (N m) (Fig. 7)."""
-    _three_motor_figure(lambda i, ax: ax.plot(t, torque[:, i], lw=0.5),
-                        [f"{m} (N m)" for m in MOTORS], title, path, legend=False, height=6)  # fmt: skip
+    labels = [f"{m} (N m)" for m in MOTORS]
+    _three_motor_figure(lambda i, ax: ax.plot(t, torque[:, i], lw=0.5), labels, title, path,
+                        legend=False, height=6)  # fmt: skip

@@ -47,7 +47,7 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
     hooke = f"{-deg(p.hooke_limit)!r} {deg(p.hooke_limit)!r}"
     gear = _f(p.screw_ratio)
     limb_sections = []
-    for i, (bp, ap) in enumerate(zip(p.base_points, p.platform_points), start=1):
+    for i, bp in enumerate(p.base_points, start=1):
         limb_sections.append(f"""
     <!-- active limb {i}: Hooke joint at B{i} (first axis x fixed in the base, second the
          rotated y), the oscillating link S'{i} (motor, housing, screw), the slide, and the

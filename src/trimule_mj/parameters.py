@@ -197,7 +197,9 @@ def perturb_parameters(
         part = parts[name]
         parts[name] = Part(part.mass * factor, part.inertia)
         if not parts[name].mass > 0:
-            raise InputError(f"mass_scale.{name} = {factor!r} makes the mass {parts[name].mass!r} kg")
+            raise InputError(
+                f"mass_scale.{name} = {factor!r} makes the mass {parts[name].mass!r} kg"
+            )
     for name, factor in (inertia_scale or {}).items():
         part = parts[name]
         parts[name] = Part(part.mass, tuple(i * factor for i in part.inertia))  # type: ignore[arg-type]

@@ -378,7 +378,7 @@ def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str],
              + f"); PID's is {chatter['pid']:.3g} N m/s against SMC's {chatter['smc']:.3g} "
              f"and MSMC's {chatter['msmc']:.3g} N m/s.")  # fmt: skip
     rel = {d: msmc_cases[d] / msmc_cases["dis1"] for d in ("dis0", "dis2")}
-    s.append(f"Across the disturbance cases MSMC's RMSE is "
+    s.append("Across the disturbance cases MSMC's RMSE is "
              + ", ".join(f"{msmc_cases[d]:.3g} rad ({d})" for d in ("dis0", "dis1", "dis2"))
              + f": dis0 is {rel['dis0']:.3g} times dis1's and dis2 {rel['dis2']:.3g} times, the "
              f"largest ({hi}) {spread:.3g} times the smallest ({lo}); MSMC under dis2 is "

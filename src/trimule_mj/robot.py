@@ -123,7 +123,8 @@ class Robot:
         Forward kinematics (warm-started from this robot's last call) turns the motor angles
         into the platform position; the wrist angles fix the lumped wrist. This is the
         compiled model the controllers use (trimule_mj.fastmodel), equal to the readable
-        reference of trimule_mj.dynamics to 1e-12. tau = M_J theta_ddot + C_J theta_dot + G_J (N m) for the
+        reference of trimule_mj.dynamics to 1e-12.
+        tau = M_J theta_ddot + C_J theta_dot + G_J (N m) for the
         three motors, in motor-angle coordinates (rad, rad/s, rad/s^2).
 
         Args:
@@ -177,7 +178,11 @@ class Robot:
 
     def _forward_cold(self, q: np.ndarray) -> np.ndarray:
         """r_A (m) for limb lengths q (m), Newton from the workspace centre."""
-        from trimule_mj.fastmodel import STATUS_NOT_CONVERGED, forward_kinematics_fast, pack_parameters
+        from trimule_mj.fastmodel import (
+            STATUS_NOT_CONVERGED,
+            forward_kinematics_fast,
+            pack_parameters,
+        )
 
         if self._pvec is None:
             self._pvec = pack_parameters(self.params)

@@ -24,10 +24,10 @@ from trimule_mj.disturbance import check_disturbance, make_disturbance
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.fastmodel import FastModel
 from trimule_mj.kinematics import VARIANTS
-from trimule_mj.path import Trajectory
-from trimule_mj.plant import CONNECT_SITES
 from trimule_mj.mjcf import build_mjcf
 from trimule_mj.parameters import TriMuleParameters
+from trimule_mj.path import Trajectory
+from trimule_mj.plant import CONNECT_SITES
 from trimule_mj.robot import Robot
 
 CONTROL_DT = 0.001
@@ -139,7 +139,9 @@ def run_closed_loop(
     dt = CONTROL_DT
     steps_per_tick = max(1, round(dt / model.opt.timestep))
     if abs(steps_per_tick * model.opt.timestep - dt) > 1e-12:
-        raise InputError(f"control period {dt} s is not a multiple of timestep {model.opt.timestep}")
+        raise InputError(
+            f"control period {dt} s is not a multiple of timestep {model.opt.timestep}"
+        )
     n_ticks = int(round(duration / dt))
     t = np.arange(n_ticks) * dt
     ref, ref_dot, ref_ddot = _reference(trajectory, n_ticks, dt)

@@ -39,7 +39,7 @@ class ActiveController(ABC):
     def kernel_gains(self) -> np.ndarray:
         """The law's gains as one flat vector, in the order its compiled function reads them."""
 
-    def reset(self) -> None:
+    def reset(self) -> None:  # noqa: B027 - a no-op for the stateless laws, by design
         """Forget any internal state (integrators) before a new run."""
 
     @abstractmethod

@@ -95,7 +95,9 @@ def gain_files(robot: Robot) -> dict[str, str]:
         f"k = {three(BANDWIDTH)}   # exponential reaching gain (1/s), shared by smc and msmc\n"
     )
     return {
-        "pid": _header("pid", f"PID: a triple pole at -{BANDWIDTH!r} rad/s on the identified inertia.")
+        "pid": _header(
+            "pid", f"PID: a triple pole at -{BANDWIDTH!r} rad/s on the identified inertia."
+        )
         + f"kp = {_row(g['kp'])}   # N m / rad\n"
         f"ki = {_row(g['ki'])}   # N m / (rad s)\n"
         f"kd = {_row(g['kd'])}   # N m s / rad\n"
