@@ -15,7 +15,13 @@ from typing import Any
 import numpy as np
 
 from trimule_mj import kinematics as kin
-from trimule_mj.fastmodel import FastModel, torques_batch
+from trimule_mj.errors import ConvergenceError
+from trimule_mj.fastmodel import (
+    STATUS_NOT_CONVERGED,
+    forward_kinematics_fast,
+    pack_parameters,
+    torques_batch,
+)
 from trimule_mj.path import Trajectory
 from trimule_mj.plant import PlantProbe
 from trimule_mj.robot import Robot
@@ -85,17 +91,24 @@ def analytic_torques(
 ) -> np.ndarray:
     """(N, 3) motor torques (N m) of eq. (40) from joint samples (motor angles through FK).
 
-    Batched through the compiled model: forward kinematics warm-started sample to sample.
+    Batched through the compiled model: forward kinematics warm-started sample to sample,
+    then the terms and torques of all samples in one compiled call.
     """
-    model = FastModel(robot.params, variant)
+    if variant not in kin.VARIANTS:
+        raise ValueError(f"unknown model variant {variant!r}; expected one of {kin.VARIANTS}")
+    pvec = pack_parameters(robot.params)
+    s = robot.params.screw_ratio
     r_A = np.empty((len(theta), 3))
+    guess = np.array([0.0, 0.0, robot.params.q4_mid])
     for k in range(len(theta)):
-        model.terms(theta[k], theta_dot[k])
-        r_A[k] = model.r_A
+        guess, status = forward_kinematics_fast(theta[k, :3] / s, guess, pvec)
+        if status == STATUS_NOT_CONVERGED:
+            raise ConvergenceError(f"forward kinematics failed at sample {k}: {theta[k, :3]} rad")
+        r_A[k] = guess
     return torques_batch(
         r_A, np.ascontiguousarray(theta_dot[:, :3]), np.ascontiguousarray(theta_ddot[:, :3]),
         np.ascontiguousarray(theta[:, 3]), np.ascontiguousarray(theta[:, 4]),
-        variant == "exact", model.parameter_vector,
+        variant == "exact", pvec,
     )  # fmt: skip
 
 
