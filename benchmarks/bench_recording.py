@@ -1,8 +1,8 @@
 """Cost of writing a run's Rerun recording against the run itself, in one process.
 
-    /work/venv/bin/python benchmarks/bench_recording.py            # the full 16 s S path
-    /work/venv/bin/python benchmarks/bench_recording.py --quick    # 2 s
-    /work/venv/bin/python benchmarks/bench_recording.py --baseline old/recording.py
+    .venv/bin/python benchmarks/bench_recording.py            # the full 16 s S path
+    .venv/bin/python benchmarks/bench_recording.py --quick    # 2 s
+    .venv/bin/python benchmarks/bench_recording.py --baseline old/recording.py
 
 Runs msmc/dis1/seed 0 with ``run_closed_loop`` and times it, then times
 ``write_run_recording`` of its traces (best of ``--repeat``), and prints the ratio (target
