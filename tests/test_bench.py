@@ -10,7 +10,8 @@ from trimule_mj.bench import run_benchmarks
 def test_quick_benchmark_reports_every_measurement() -> None:
     out = run_benchmarks(quick=True, reproduce=False)
     for key in ("floor_us_per_step", "closed_loop_us_per_step", "step_cost_ratio",
-                "realtime_factor", "model_eval_us", "batched_samples_per_s"):  # fmt: skip
+                "realtime_factor", "model_eval_us", "batched_samples_per_s",
+                "recording_wall_s", "recording_overhead"):  # fmt: skip
         assert math.isfinite(out[key]) and out[key] > 0, key
     assert out["step_cost_ratio"] == out["closed_loop_us_per_step"] / out["floor_us_per_step"]
     assert set(out["versions"]) >= {"trimule_mj", "mujoco", "numpy", "python"}

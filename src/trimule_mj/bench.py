@@ -4,8 +4,9 @@
 (b) the MSMC closed-loop S-path run (dis1, the real controller in the callback);
 (c) one evaluation of forward kinematics + (M_J, C_J, G_J) from encoder values, beside the
     numpy reference for the ratio; (d) the batched analytic torque over the S path samples;
-(e) the wall time of ``trimule reproduce``. Nothing here asserts a time: CI runs ``--quick``
-only to keep the benchmark working.
+(e) the wall time of ``trimule reproduce``; and the cost of writing a run's Rerun recording
+against the run's own wall time (``recording_overhead``). Nothing here asserts a time: CI
+runs ``--quick`` only to keep the benchmark working.
 """
 
 from __future__ import annotations
@@ -75,7 +76,9 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
     runs = []
     for _ in range(repeats):
         clear_reference_cache()  # every measured run samples its own reference
-        runs.append(run_closed_loop(robot, path, spec).metrics)
+        result = run_closed_loop(robot, path, spec)
+        runs.append(result.metrics)
+    t_record = _recording_wall(robot, path, result, repeats)
     fastest = min(runs, key=lambda m: m["wall_time_s"])
     stepping = min(m["stepping_wall_s"] for m in runs)
     closed = 1e6 * stepping / n_steps
@@ -112,6 +115,8 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
         "model_eval_reference_us": 1e6 * t_ref,
         "model_eval_speedup": t_ref / t_fast,
         "batched_samples_per_s": len(ref[batch]) / t_batch,
+        "recording_wall_s": t_record,
+        "recording_overhead": t_record / fastest["wall_time_s"],
         "reproduce_wall_s": _reproduce_wall(quick) if reproduce else None,
         "versions": {
             "trimule_mj": trimule_mj.__version__, "mujoco": mujoco.__version__,
@@ -121,6 +126,21 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
                     "cpu_count": os.cpu_count()},
     }  # fmt: skip
     return out
+
+
+def _recording_wall(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, result: Any,
+                    repeats: int) -> float:  # fmt: skip
+    """Best wall time (s) of writing a run's Rerun recording (to a new file each time)."""
+    from trimule_mj.recording import write_run_recording
+
+    tips = path.tool_tip(result.traces["t"][::40])
+    with tempfile.TemporaryDirectory() as tmp:
+        write_run_recording(f"{tmp}/warm.rrd", result.traces, result.metrics, robot.model, "warm",
+                            reference_tip=tips)  # fmt: skip
+        names = iter(range(10**6))
+        return _best(lambda: write_run_recording(f"{tmp}/{next(names)}.rrd", result.traces,
+                                                 result.metrics, robot.model, "bench",
+                                                 reference_tip=tips), repeats)  # fmt: skip
 
 
 def _reproduce_wall(quick: bool) -> float | None:
