@@ -9,7 +9,7 @@ Runs msmc/dis1/seed 0 with ``run_closed_loop`` and times it, then times
 < 10 %) and one JSON line. A short warm-up run and write come first, so neither side pays for
 first-call costs (numba cache load, rerun's batcher thread, the per-process prepared scene and
 blueprint chunks) inside the measurement. ``--baseline`` loads another version of
-``trimule_mj/recording.py`` (e.g. ``git show HEAD:src/trimule_mj/recording.py > old.py``)
+``trimule_mj/recording.py`` (e.g. ``git show HEAD:src/trimule_mj/record/recording.py > old.py``)
 as a module and times its ``write_run_recording`` too, alternating with this one in the same
 process on the same traces, so both ratios see the same machine load.
 """
@@ -26,8 +26,8 @@ from pathlib import Path
 from types import ModuleType
 
 import trimule_mj as tm
-from trimule_mj.recording import read_recording, write_run_recording
-from trimule_mj.simulation import RunSpec, run_closed_loop
+from trimule_mj.record.recording import read_recording, write_run_recording
+from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
 TARGET = 0.10
 

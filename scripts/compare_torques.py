@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import trimule_mj as tm
-from trimule_mj.torque_check import PLANTS, TORQUE_DT, torque_check
+from trimule_mj.sim.torque_check import PLANTS, TORQUE_DT, torque_check
 
 
 def main() -> int:

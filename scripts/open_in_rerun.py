@@ -1,9 +1,9 @@
 """Record closed-loop runs as Rerun files and open them in the Rerun viewer.
 
 Runs SMC and MSMC along the S path under dis1 (seed 0), writes one ``<controller>.rrd`` per
-run into ``--out`` with ``trimule_mj.recording.write_run_recording`` (the plant's motion,
+run into ``--out`` with ``trimule_mj.record.recording.write_run_recording`` (the plant's motion,
 reference and measured joints, errors, torques), then opens them with
-``trimule_mj.recording.view``; without a display it prints how to open them instead.
+``trimule_mj.record.recording.view``; without a display it prints how to open them instead.
 
 Units: time in s; motor angles and errors in rad (theta_i = 2 pi q_i / p); torques in N m.
 
@@ -17,8 +17,8 @@ import argparse
 from pathlib import Path
 
 import trimule_mj as tm
-from trimule_mj import recording
-from trimule_mj.simulation import RunSpec, run_closed_loop
+from trimule_mj.record import recording
+from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
 
 def main() -> int:

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import trimule_mj as tm
-from trimule_mj.simulation import RunSpec, run_closed_loop
+from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
 
 def main() -> int:

@@ -1,7 +1,7 @@
 """Grid search of the switching parameters: SMC's epsilon and MSMC's (h, delta) of eq. (52).
 
 Demonstrates how the bundled gains were chosen (docs/tuning.md). C = k are fixed by the
-fairness rule of trimule_mj.controllers.design (one closed-loop bandwidth for every law);
+fairness rule of trimule_mj.control.design (one closed-loop bandwidth for every law);
 each law's switching parameters are then chosen once for every disturbance case: they
 minimise the worst RMSE of the three motor errors (rad) over dis0, dis1 and dis2 (full S path,
 a tuning seed, 100, that differs from the seed the report uses, 0), among the points with
@@ -19,9 +19,9 @@ import argparse
 import itertools
 
 import trimule_mj as tm
-from trimule_mj.controllers import bundled_gains_path, load_gains
+from trimule_mj.control import bundled_gains_path, load_gains
 from trimule_mj.errors import SimulationError
-from trimule_mj.simulation import RunSpec, run_closed_loop
+from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
 TUNING_SEED = 100
 GAIN_MARGIN = 2.0

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import trimule_mj as tm
-from trimule_mj import kinematics as kin
 from trimule_mj.errors import TriMuleError
+from trimule_mj.model import kinematics as kin
 
 
 @pytest.fixture(scope="session")

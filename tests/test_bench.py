@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from trimule_mj.bench import run_benchmarks
+from trimule_mj.experiments.bench import run_benchmarks
 
 
 def test_quick_benchmark_reports_every_measurement() -> None:

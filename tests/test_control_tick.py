@@ -8,12 +8,11 @@ import pytest
 from conftest import random_tool_poses
 
 import trimule_mj as tm
-from trimule_mj import control_tick as tick
-from trimule_mj import dynamics as dyn
-from trimule_mj import kinematics as kin
-from trimule_mj.controllers import bundled_gains_path, load_gains
-from trimule_mj.fastmodel import FastModel
-from trimule_mj.plant import CONNECT_SITES, PlantProbe
+from trimule_mj.control import bundled_gains_path, load_gains, tick
+from trimule_mj.model import dynamics as dyn
+from trimule_mj.model import kinematics as kin
+from trimule_mj.model.compiled import FastModel
+from trimule_mj.plant.probe import CONNECT_SITES, PlantProbe
 
 
 @pytest.mark.parametrize("controller", ["pid", "smc", "msmc"])

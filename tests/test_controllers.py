@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import trimule_mj as tm
-from trimule_mj.controllers import MSMC, PID, SMC, bundled_gains_path, load_gains
-from trimule_mj.controllers.pid import PIDLaw
+from trimule_mj.control import MSMC, PID, SMC, bundled_gains_path, load_gains
+from trimule_mj.control.pid import PIDLaw
 
 TERMS = (np.diag([2.0, 3.0, 4.0]), 0.5 * np.eye(3), np.array([0.1, 0.2, 0.3]))
 E = np.array([0.1, -0.2, 0.0])
@@ -121,12 +121,12 @@ def test_gain_file_for_another_controller_is_refused(tmp_path: Path) -> None:
 
 
 def test_bundled_gain_files_are_the_documented_design(robot: tm.Robot) -> None:
-    from trimule_mj.controllers.design import BANDWIDTH, gain_files, identified_inertias
-    from trimule_mj.controllers.gains import repo_gains_dir
+    from trimule_mj.control.design import BANDWIDTH, gain_files, identified_inertias
+    from trimule_mj.control.gains import repo_gains_dir
 
     for name, text in gain_files(robot).items():
         assert (repo_gains_dir() / f"{name}.toml").read_text() == text, (
-            f"controllers/{name}.toml drifted; run python -m trimule_mj.controllers.design"
+            f"controllers/{name}.toml drifted; run python -m trimule_mj.control.design"
         )
     # The PID's triple pole: I s^3 + kd s^2 + kp s + ki = I (s + w)^3 on each drive.
     pid = load_gains(bundled_gains_path("pid"))

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import trimule_mj as tm
-from trimule_mj.disturbance import MILLING, NOISE_VARIANCE, make_disturbance, milling_force
 from trimule_mj.parameters import perturb_parameters
-from trimule_mj.simulation import RunSpec, run_closed_loop
+from trimule_mj.plant.disturbance import MILLING, NOISE_VARIANCE, make_disturbance, milling_force
+from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
 
 def test_dis1_noise_has_the_stated_variance_and_is_seeded() -> None:

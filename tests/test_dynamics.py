@@ -8,9 +8,9 @@ from conftest import random_platform_states
 
 import trimule_mj as tm
 import trimule_mj.parameters
-from trimule_mj import dynamics as dyn
-from trimule_mj import kinematics as kin
-from trimule_mj.plant import PlantProbe
+from trimule_mj.model import dynamics as dyn
+from trimule_mj.model import kinematics as kin
+from trimule_mj.plant.probe import PlantProbe
 
 S = tm.TRIMULE.screw_ratio
 
@@ -155,8 +155,8 @@ def test_full_plant_difference_is_the_wrist_relative_motion() -> None:
     # states agree to round-off, so the difference is that motion and nothing else.
     import mujoco
 
-    from trimule_mj.mjcf import build_mjcf
     from trimule_mj.parameters import perturb_parameters
+    from trimule_mj.plant.mjcf import build_mjcf
 
     def worst_gap(params: tm.TriMuleParameters) -> float:
         robot = tm.Robot(mujoco.MjModel.from_xml_string(build_mjcf(params)), params)

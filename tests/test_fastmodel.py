@@ -9,9 +9,9 @@ import pytest
 from conftest import random_platform_states
 
 import trimule_mj as tm
-from trimule_mj import dynamics as dyn
-from trimule_mj import fastmodel as fm
-from trimule_mj import kinematics as kin
+from trimule_mj.model import compiled as fm
+from trimule_mj.model import dynamics as dyn
+from trimule_mj.model import kinematics as kin
 from trimule_mj.parameters import Part
 
 S = tm.TRIMULE.screw_ratio

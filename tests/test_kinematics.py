@@ -10,8 +10,8 @@ import pytest
 from conftest import random_platform_states, random_tool_poses
 
 import trimule_mj as tm
-from trimule_mj import kinematics as kin
-from trimule_mj.plant import PlantProbe
+from trimule_mj.model import kinematics as kin
+from trimule_mj.plant.probe import PlantProbe
 
 H = 1e-6
 """Finite-difference step along a velocity of ~0.1 m/s (s): the truncation error h^2 f'''/6 is

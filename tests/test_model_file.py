@@ -6,14 +6,15 @@ import mujoco
 import numpy as np
 
 import trimule_mj as tm
-from trimule_mj.plant import PlantProbe
-from trimule_mj.robot import model_xml, repo_model_path
+from trimule_mj.plant.probe import PlantProbe
+from trimule_mj.plant.robot import model_xml, repo_model_path
 
 
 def test_bundled_mjcf_is_generated_from_parameters() -> None:
     # One source of numbers: the committed file must be what the parameters generate.
     assert repo_model_path().read_text() == model_xml(tm.TRIMULE), (
-        "models/trimule.xml drifted from trimule_mj.parameters; run python -m trimule_mj.robot"
+        "models/trimule.xml drifted from trimule_mj.parameters; "
+        "run python -m trimule_mj.plant.robot"
     )
 
 

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from scipy.interpolate import PPoly
 
-from trimule_mj import path as path_mod
 from trimule_mj.errors import InputError
 from trimule_mj.parameters import S_PATH, TRIMULE
-from trimule_mj.path import Arc, Line, Path, Trajectory, limit_margins, load_path, s_path
+from trimule_mj.path.toolpath import Arc, Line, Path, Trajectory, limit_margins, load_path, s_path
+from trimule_mj.path import toolpath as path_mod
 
 MM = 1e-3
 
@@ -232,7 +232,7 @@ def test_cartesian_velocity_and_acceleration_match_finite_differences(traj: Traj
     np.testing.assert_allclose(np.linalg.norm(vel, axis=1), traj.speed(t), rtol=1e-12)
 
 
-# --- joint commands (need trimule_mj.kinematics) --------------------------------------
+# --- joint commands (need trimule_mj.model.kinematics) --------------------------------------
 
 
 def test_joint_rates_match_finite_differences(traj: Trajectory) -> None:
@@ -489,11 +489,11 @@ def test_path_object_rejects_bad_geometry_directly() -> None:
         Trajectory(Path([Line((0, 0), (1, 0)), Line((1, 0), (2, 0))]), [0.0, 1.0], 0.0)
 
 
-# --- outputs (need trimule_mj.kinematics) ---------------------------------------------
+# --- outputs (need trimule_mj.model.kinematics) ---------------------------------------------
 
 
 def test_write_path_outputs(tmp_path: FsPath, traj: Trajectory) -> None:
-    from trimule_mj.path_outputs import csv_header, write_path_outputs
+    from trimule_mj.path.outputs import csv_header, write_path_outputs
 
     out = tmp_path / "out"
     summary = write_path_outputs(traj, out, dt=0.01)
@@ -530,7 +530,7 @@ def test_write_path_outputs(tmp_path: FsPath, traj: Trajectory) -> None:
 def test_write_path_outputs_leaves_nothing_on_failure(
     tmp_path: FsPath, traj: Trajectory, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from trimule_mj import path_outputs
+    from trimule_mj.path import outputs as path_outputs
 
     def boom(*args: object) -> None:
         raise RuntimeError("plot failed")

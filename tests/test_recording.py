@@ -16,18 +16,18 @@ import numpy as np
 import pytest
 
 import trimule_mj as tm
-from trimule_mj import recording as rec_mod
 from trimule_mj.errors import InputError
-from trimule_mj.path import JOINT_NAMES
-from trimule_mj.recording import (
+from trimule_mj.path.toolpath import JOINT_NAMES
+from trimule_mj.record import recording as rec_mod
+from trimule_mj.record.recording import (
     read_blueprint,
     read_recording,
     view,
     write_run_recording,
     write_torque_recording,
 )
-from trimule_mj.simulation import RunSpec, run_closed_loop
-from trimule_mj.torque_check import TorqueCheck
+from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+from trimule_mj.sim.torque_check import TorqueCheck
 
 DURATION = 0.3
 N = 300

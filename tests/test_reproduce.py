@@ -12,8 +12,8 @@ from pathlib import Path
 import mujoco
 import pytest
 
-from trimule_mj.controllers import bundled_gains_path
-from trimule_mj.reproduce import (
+from trimule_mj.control import bundled_gains_path
+from trimule_mj.experiments.reproduce import (
     CONTROLLERS,
     RUNS,
     add_arguments,
@@ -21,7 +21,7 @@ from trimule_mj.reproduce import (
     read_table,
     run_name,
 )
-from trimule_mj.torque_check import PLANTS
+from trimule_mj.sim.torque_check import PLANTS
 
 REPO = Path(__file__).resolve().parents[1]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

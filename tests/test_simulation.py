@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import trimule_mj as tm
-from trimule_mj.controllers import bundled_gains_path, load_gains
-from trimule_mj.simulation import RunSpec, run_closed_loop
+from trimule_mj.control import bundled_gains_path, load_gains
+from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
 SHORT = 2.0
 
@@ -129,7 +129,7 @@ def test_cli_run_no_rrd_and_view(tmp_path: Path) -> None:
 
 
 def test_metrics_on_synthetic_traces() -> None:
-    from trimule_mj.simulation import compute_metrics
+    from trimule_mj.sim.closed_loop import compute_metrics
 
     t = np.arange(2000) * 1e-3
     e = np.zeros((2000, 5))
@@ -156,7 +156,7 @@ def test_metrics_on_synthetic_traces() -> None:
 def test_dis2_damping_values_on_the_plant_copy(robot) -> None:
     import copy
 
-    from trimule_mj.disturbance import MOTOR_DAMPING, WRIST_DAMPING, make_disturbance
+    from trimule_mj.plant.disturbance import MOTOR_DAMPING, WRIST_DAMPING, make_disturbance
 
     model = copy.copy(robot.model)
     make_disturbance("dis2", np.zeros(1), 0).apply_to_model(model, robot)

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from trimule_mj import study as st
 from trimule_mj.errors import InputError
+from trimule_mj.experiments import study as st
 
 REPO = Path(__file__).resolve().parents[1]
 SMALL = REPO / "studies" / "small.toml"

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import trimule_mj as tm
-from trimule_mj.torque_check import torque_check
+from trimule_mj.sim.torque_check import torque_check
 
 DT = 0.1  # 161 samples along the 16 s path
 

@@ -12,8 +12,8 @@ import pytest
 import yourdfpy
 
 import trimule_mj as tm
-from trimule_mj.robot import LIMB_JOINTS, PASSIVE_JOINTS, WRIST_JOINTS
-from trimule_mj.urdf import DRAKE_NS, build_urdf, repo_urdf_path, write_urdf
+from trimule_mj.plant.robot import LIMB_JOINTS, PASSIVE_JOINTS, WRIST_JOINTS
+from trimule_mj.plant.urdf import DRAKE_NS, build_urdf, repo_urdf_path, write_urdf
 
 MJ_JOINTS = tuple(n for limb in LIMB_JOINTS for n in limb) + PASSIVE_JOINTS + WRIST_JOINTS
 EXTRA_LINKS = {"cross1", "cross2", "cross3", "cross4", "housing4", "tool_tip"}
@@ -89,7 +89,8 @@ def fk_discrepancy(
 
 def test_committed_urdf_is_generated_from_parameters() -> None:
     assert repo_urdf_path().read_text() == build_urdf(tm.TRIMULE), (
-        "models/trimule.urdf drifted from trimule_mj.parameters; run python -m trimule_mj.urdf"
+        "models/trimule.urdf drifted from trimule_mj.parameters; "
+        "run python -m trimule_mj.plant.urdf"
     )
 
 

@@ -11,8 +11,8 @@ from trimule_mj.errors import (
     WorkspaceError,
 )
 from trimule_mj.parameters import S_PATH, TRIMULE, SPathParameters, TriMuleParameters
-from trimule_mj.path import Trajectory, load_path, s_path
-from trimule_mj.robot import Robot, load_robot
+from trimule_mj.path.toolpath import Trajectory, load_path, s_path
+from trimule_mj.plant.robot import Robot, load_robot
 
 __version__ = "0.1.0"
 

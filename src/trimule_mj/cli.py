@@ -10,14 +10,14 @@ from pathlib import Path
 import numpy as np
 
 from trimule_mj.argtypes import int_at_least, positive_seconds
-from trimule_mj.disturbance import DISTURBANCES
 from trimule_mj.errors import InputError, TriMuleError
-from trimule_mj.torque_check import TORQUE_DT
+from trimule_mj.plant.disturbance import DISTURBANCES
+from trimule_mj.sim.torque_check import TORQUE_DT
 
 
 def _cmd_path(args: argparse.Namespace) -> int:
-    from trimule_mj.path import load_path, s_path
-    from trimule_mj.path_outputs import write_path_outputs
+    from trimule_mj.path.outputs import write_path_outputs
+    from trimule_mj.path.toolpath import load_path, s_path
 
     traj = s_path() if args.file is None else load_path(args.file)
     summary = write_path_outputs(traj, Path(args.out))
@@ -30,9 +30,9 @@ def _cmd_path(args: argparse.Namespace) -> int:
 
 def _cmd_torques(args: argparse.Namespace) -> int:
     from trimule_mj import load_robot, s_path
-    from trimule_mj.figures import torque_figure
+    from trimule_mj.experiments.figures import torque_figure
     from trimule_mj.outputs import staged_output, write_json
-    from trimule_mj.torque_check import torque_check
+    from trimule_mj.sim.torque_check import torque_check
 
     variants = (args.variant,) if args.variant else ("exact", "paper")
     robot = load_robot()
@@ -44,7 +44,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
         arrays.update({f"analytic_{p}_{v}": a for (p, v), a in check.analytic.items()})
         np.savez(tmp / "torques.npz", t=check.t, **arrays)
         if not args.no_rrd:
-            from trimule_mj.recording import write_torque_recording
+            from trimule_mj.record.recording import write_torque_recording
 
             write_torque_recording(tmp / "torques.rrd", check, robot.model)
         for (plant, variant), tau in check.analytic.items():
@@ -60,16 +60,16 @@ def _cmd_torques(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from trimule_mj.recording import view
+    from trimule_mj.record.recording import view
 
     return view(args.paths, web=args.web)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from trimule_mj import load_robot, s_path
-    from trimule_mj.controllers import load_gains
-    from trimule_mj.run_outputs import write_run_outputs
-    from trimule_mj.simulation import RunSpec, run_closed_loop, validate_spec
+    from trimule_mj.control import load_gains
+    from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop, validate_spec
+    from trimule_mj.sim.outputs import write_run_outputs
 
     gains = load_gains(args.gains, args.controller) if args.gains else None
     spec = RunSpec(args.controller, args.disturbance, args.seed, args.variant, args.duration,
@@ -90,7 +90,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     import json
 
-    from trimule_mj.bench import run_benchmarks
+    from trimule_mj.experiments.bench import run_benchmarks
 
     result = run_benchmarks(quick=args.quick, reproduce=not args.no_reproduce)
     text = json.dumps(result, indent=2)
@@ -141,13 +141,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
     p.set_defaults(func=_cmd_run)
 
-    from trimule_mj import reproduce
+    from trimule_mj.experiments import reproduce
 
     p = sub.add_parser("reproduce", help="the paper's case study: report, figures, table")
     reproduce.add_arguments(p)
     p.set_defaults(func=reproduce.main_reproduce)
 
-    from trimule_mj import study
+    from trimule_mj.experiments import study
 
     p = sub.add_parser("study", help="Monte-Carlo robustness study on Dask: table, figures, worst")
     study.add_arguments(p)

@@ -1,0 +1,1 @@
+"""Experiments over many runs: the paper's reproduction, the benchmark and the Dask studies."""

@@ -1,0 +1,150 @@
+"""Write a trajectory's commands as a CSV table and its path, speed and joint plots as PNGs.
+
+Units: the CSV is SI (m, s, rad); the plots show the path in mm (path frame x'-z') and the
+tool speed in mm/s, as the paper's figures do.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path as FsPath
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from trimule_mj.outputs import staged_output
+from trimule_mj.path.toolpath import JOINT_NAMES, Trajectory, limit_margins
+
+CSV_NAME = "trajectory.csv"
+PLOT_NAMES = ("path_xz.png", "speed.png", "joints.png")
+
+
+def csv_header() -> list[str]:
+    """Column names of ``trajectory.csv``, units in the names."""
+    return (
+        ["t_s", "tip_x_m", "tip_y_m", "tip_z_m", "axis_x", "axis_y", "axis_z"]
+        + [f"{j}_rad" for j in JOINT_NAMES]
+        + [f"{j}_dot_rad_s" for j in JOINT_NAMES]
+        + [f"{j}_ddot_rad_s2" for j in JOINT_NAMES]
+    )
+
+
+def sample_times(traj: Trajectory, dt: float) -> np.ndarray:
+    """Times from the trajectory's start to its end at step ``dt`` (s), the end time included."""
+    if not dt > 0.0:
+        raise ValueError(f"dt must be > 0, got {dt!r}")
+    n = int(np.floor(traj.duration / dt + 1e-9))
+    t = traj.start_time + dt * np.arange(n + 1)
+    if traj.end_time - t[-1] > 1e-9 * max(1.0, traj.duration):
+        t = np.append(t, traj.end_time)
+    return t
+
+
+def write_path_outputs(
+    traj: Trajectory, out_dir: str | os.PathLike[str], dt: float = 0.001
+) -> dict[str, Any]:
+    """Sample ``traj`` every ``dt`` seconds and write the CSV and the three plots into ``out_dir``.
+
+    Everything is written into a temporary directory inside ``out_dir`` first and moved into
+    place only once all files are complete, so a failure leaves no partial output (files of
+    the same names already in ``out_dir`` are replaced only on success).
+
+    Args:
+        traj: the trajectory.
+        out_dir: output directory, created if missing.
+        dt: sampling step (s).
+
+    Returns:
+        Summary: ``length_mm``, ``duration_s``, ``samples``, ``max_speed_mm_s``,
+        ``joint_limit_margins`` (smallest joint-limit margin per joint, by name, rad), and ``files``
+        (absolute paths written).
+
+    Raises:
+        WorkspaceError, SingularityError: from the joint commands; nothing is written.
+    """
+    t = sample_times(traj, dt)
+    tip, _, _ = traj.cartesian(t)
+    theta, theta_dot, theta_ddot = traj.sample(t)
+    speed = traj.speed(t)
+    margins = limit_margins(theta, traj.params)
+
+    out = FsPath(out_dir)
+    names = (CSV_NAME, *PLOT_NAMES)
+    with staged_output(out) as tmp:
+        table = np.column_stack(
+            [t, tip, np.broadcast_to(traj.tool_axis, (t.size, 3)), theta, theta_dot, theta_ddot]
+        )
+        with open(tmp / CSV_NAME, "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(csv_header())
+            writer.writerows(table.tolist())  # repr floats: full precision
+        _plot_path(traj, tmp / PLOT_NAMES[0])
+        _plot_speed(traj, t, speed, tmp / PLOT_NAMES[1])
+        _plot_joints(t, theta, theta_dot, tmp / PLOT_NAMES[2])
+    return {
+        "length_mm": 1e3 * traj.length,
+        "duration_s": traj.duration,
+        "samples": int(t.size),
+        "max_speed_mm_s": 1e3 * float(speed.max()),
+        "joint_limit_margins": {
+            name: float(m) for name, m in zip(JOINT_NAMES, margins, strict=True)
+        },
+        "files": [str((out / name).resolve()) for name in names],
+    }
+
+
+def _save(fig: Figure, file: FsPath) -> None:
+    FigureCanvasAgg(fig)
+    fig.savefig(file, dpi=120)
+
+
+def _plot_path(traj: Trajectory, file: FsPath) -> None:
+    fig = Figure(figsize=(6.0, 5.0), layout="constrained")
+    ax = fig.add_subplot()
+    pts = 1e3 * traj.path.points()
+    ax.plot(pts[:, 0], pts[:, 1], lw=1.5)
+    keys = 1e3 * traj.path.key_points
+    ax.plot(keys[:, 0], keys[:, 1], "o", color="k", ms=4)
+    for name, (x, z), tk in zip(traj.key_point_names, keys, traj.key_times, strict=True):
+        ax.annotate(
+            f"{name}\n{tk:.2f} s", (x, z), textcoords="offset points", xytext=(6, 6), fontsize=8
+        )
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x' (mm)")
+    ax.set_ylabel("z' (mm)")
+    ax.set_title(f"{traj.name} in the path frame, length {1e3 * traj.length:.3f} mm")
+    ax.grid(True, alpha=0.3)
+    _save(fig, file)
+
+
+def _plot_speed(traj: Trajectory, t: np.ndarray, speed: np.ndarray, file: FsPath) -> None:
+    fig = Figure(figsize=(7.0, 3.5), layout="constrained")
+    ax = fig.add_subplot()
+    ax.plot(t, 1e3 * speed)
+    for tk in traj.key_times[1:-1]:
+        ax.axvline(tk, color="0.6", lw=0.8, ls="--")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("tool speed (mm/s)")
+    ax.set_title(f"{traj.name}: tool speed")
+    ax.grid(True, alpha=0.3)
+    _save(fig, file)
+
+
+def _plot_joints(t: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray, file: FsPath) -> None:
+    fig = Figure(figsize=(9.0, 10.0), layout="constrained")
+    axes = fig.subplots(len(JOINT_NAMES), 2, sharex=True)
+    for j, name in enumerate(JOINT_NAMES):
+        axes[j, 0].plot(t, theta[:, j])
+        axes[j, 0].set_ylabel(f"{name} (rad)")
+        axes[j, 1].plot(t, theta_dot[:, j], color="C1")
+        axes[j, 1].set_ylabel(f"{name} rate (rad/s)")
+        for ax in axes[j]:
+            ax.grid(True, alpha=0.3)
+    axes[0, 0].set_title("joint command")
+    axes[0, 1].set_title("joint rate command")
+    axes[-1, 0].set_xlabel("t (s)")
+    axes[-1, 1].set_xlabel("t (s)")
+    _save(fig, file)

@@ -1,0 +1,111 @@
+"""The MuJoCo plant seen from outside: loop closure, consistent accelerations, inverse dynamics.
+
+MuJoCo's equality constraints are soft and ``mj_inverse`` is not a closed-chain inverse
+dynamics. Here the actuator torques come from the plant's own mass matrix M, bias c and
+equality Jacobian J_eq by solving
+
+.. math:: M \\ddot q + c = S^T \\tau + J_{eq}^T \\lambda
+
+for (tau, lambda) at a loop-consistent (qpos, qvel, qacc).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from trimule_mj.plant.robot import Robot
+
+CONNECT_SITES = (("A1_limb", "A1_platform"), ("A2_limb", "A2_platform"), ("A3_limb", "A3_platform"))
+
+
+class PlantProbe:
+    """Reads the compiled plant's kinematic and dynamic terms at states it is given.
+
+    It owns its own ``MjData`` so that it never disturbs a running simulation.
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        self.model = robot.model
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._site_ids = np.array(
+            [[m.site(a).id, m.site(b).id] for a, b in CONNECT_SITES], dtype=int
+        )
+        # Actuator transmission S^T: generalized force of unit ctrl on each dof (nv x nu).
+        self.S_T = np.zeros((m.nv, m.nu))
+        for k in range(m.nu):
+            dof = m.jnt_dofadr[m.actuator_trnid[k, 0]]
+            self.S_T[dof, k] = m.actuator_gear[k, 0]
+
+    def set_state(self, qpos: npt.ArrayLike, qvel: npt.ArrayLike | None = None) -> None:
+        """Load (qpos, qvel) into the probe and run position/velocity stages and the RNE."""
+        d = self.data
+        d.qpos[:] = qpos
+        d.qvel[:] = 0.0 if qvel is None else qvel
+        mujoco.mj_forward(self.model, d)
+
+    def loop_closure(self, qpos: npt.ArrayLike | None = None) -> float:
+        """Largest distance (m) between the paired A_i sites (current state if qpos is None)."""
+        if qpos is not None:
+            self.data.qpos[:] = qpos
+            mujoco.mj_kinematics(self.model, self.data)
+        return loop_closure_residual(self.data, self._site_ids)
+
+    def equality_jacobian(self) -> tuple[np.ndarray, np.ndarray]:
+        """(J_eq (9 x nv), J_eq_dot @ qvel (9,)) of the three connects at the loaded state."""
+        m, d = self.model, self.data
+        J = np.zeros((9, m.nv))
+        Jdq = np.zeros(9)
+        jp1, jp2 = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        for k, (s1, s2) in enumerate(self._site_ids):
+            mujoco.mj_jacSite(m, d, jp1, None, s1)
+            mujoco.mj_jacSite(m, d, jp2, None, s2)
+            J[3 * k : 3 * k + 3] = jp1 - jp2
+            mujoco.mj_jacDot(m, d, jp1, None, d.site_xpos[s1], m.site_bodyid[s1])
+            mujoco.mj_jacDot(m, d, jp2, None, d.site_xpos[s2], m.site_bodyid[s2])
+            Jdq[3 * k : 3 * k + 3] = (jp1 - jp2) @ d.qvel
+        return J, Jdq
+
+    def consistent_qacc(self, actuated_qacc: npt.ArrayLike) -> np.ndarray:
+        """qacc (nv,) that keeps the loops closed, J_eq qacc + J_eq_dot qvel = 0, for the given
+        accelerations of the five actuated plant joints (m/s^2 for slides, rad/s^2 for hinges)."""
+        J, Jdq = self.equality_jacobian()
+        nv = self.model.nv
+        A = np.zeros((9 + 5, nv))
+        rhs = np.zeros(9 + 5)
+        A[:9], rhs[:9] = J, -Jdq
+        A[9 + np.arange(5), self.robot.actuated_dof] = 1.0
+        rhs[9:] = actuated_qacc
+        return np.linalg.solve(A, rhs)
+
+    def inverse_dynamics(self, qacc: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Actuator ctrl (N m; nu,) and connect forces lambda (N; 9,) for qacc at the loaded state.
+
+        Solves M qacc + c = S^T tau + J_eq^T lambda with the plant's own terms; passive forces
+        (joint damping, if the model has any) enter through qfrc_passive.
+        """
+        m, d = self.model, self.data
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, M)
+        J, _ = self.equality_jacobian()
+        rhs = M @ np.asarray(qacc) + d.qfrc_bias - d.qfrc_passive
+        sol = np.linalg.solve(np.hstack([self.S_T, J.T]), rhs)
+        return sol[: m.nu], sol[m.nu :]
+
+    def mechanical_energy(self) -> float:
+        """Kinetic plus gravitational potential energy (J) of the loaded state."""
+        m, d = self.model, self.data
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, M)
+        kinetic = 0.5 * d.qvel @ M @ d.qvel
+        potential = -float(np.sum(m.body_mass * (d.xipos @ m.opt.gravity)))
+        return float(kinetic + potential)
+
+
+def loop_closure_residual(data: mujoco.MjData, site_ids: np.ndarray) -> float:
+    """Largest distance (m) between paired sites (rows of ``site_ids``) in ``data``."""
+    x = data.site_xpos
+    return float(np.max(np.linalg.norm(x[site_ids[:, 0]] - x[site_ids[:, 1]], axis=1)))

@@ -1,0 +1,216 @@
+"""The Robot: the MuJoCo plant of ``models/trimule.xml`` beside the analytic kinematics."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from trimule_mj.errors import ConvergenceError, InputError
+from trimule_mj.model import kinematics as kin
+from trimule_mj.parameters import TRIMULE, TriMuleParameters
+from trimule_mj.plant.mjcf import build_mjcf
+
+LIMB_JOINTS = (("u1x", "u1y", "q1"), ("u2x", "u2y", "q2"), ("u3x", "u3y", "q3"))
+PASSIVE_JOINTS = ("u4x", "u4y", "q4")
+WRIST_JOINTS = ("theta_C", "theta_A")
+ACTUATED_JOINTS = ("q1", "q2", "q3", "theta_C", "theta_A")
+"""The plant joints the five drives move, in the package's joint order."""
+
+
+def repo_model_path() -> Path:
+    """``models/trimule.xml`` of the source tree (present in a checkout or editable install)."""
+    return Path(__file__).resolve().parents[3] / "models" / "trimule.xml"
+
+
+def bundled_model_path() -> Path:
+    """The bundled MJCF: the wheel's copy if installed, else the source tree's."""
+    packaged = resources.files("trimule_mj") / "models" / "trimule.xml"
+    if packaged.is_file():
+        return Path(str(packaged))
+    return repo_model_path()
+
+
+def home_qpos(params: TriMuleParameters = TRIMULE) -> np.ndarray:
+    """Loop-consistent qpos of the workspace centre: q4 mid-stroke, untilted, tool down."""
+    model = mujoco.MjModel.from_xml_string(build_mjcf(params))
+    robot = Robot(model, params)
+    r_A = np.array([0.0, 0.0, params.q4_mid])
+    theta = np.concatenate([params.screw_ratio * kin.limb_lengths(r_A, params), [0.0, np.pi / 2]])
+    return robot.plant_state(theta, np.zeros(5))[0]
+
+
+def model_xml(params: TriMuleParameters = TRIMULE) -> str:
+    """The complete MJCF text (with its home keyframe) for ``params``."""
+    return build_mjcf(params, home_qpos(params))
+
+
+def write_model(path: Path | None = None, params: TriMuleParameters = TRIMULE) -> Path:
+    """Regenerate ``models/trimule.xml`` (or ``path``) from the parameters."""
+    path = repo_model_path() if path is None else Path(path)
+    path.write_text(model_xml(params))
+    return path
+
+
+class Robot:
+    """The TriMule: a compiled MuJoCo plant and the analytic kinematics of the same robot.
+
+    Attributes:
+        model: the compiled ``mujoco.MjModel``.
+        params: the parameters the analytic side uses.
+    """
+
+    def __init__(self, model: mujoco.MjModel, params: TriMuleParameters = TRIMULE) -> None:
+        self.model = model
+        self.params = params
+        jnt = lambda name: model.joint(name)  # noqa: E731
+        self.limb_qpos = np.array([[jnt(n).qposadr[0] for n in limb] for limb in LIMB_JOINTS])
+        self.limb_dof = np.array([[jnt(n).dofadr[0] for n in limb] for limb in LIMB_JOINTS])
+        self.passive_qpos = np.array([jnt(n).qposadr[0] for n in PASSIVE_JOINTS])
+        self.passive_dof = np.array([jnt(n).dofadr[0] for n in PASSIVE_JOINTS])
+        self.actuated_qpos = np.array([jnt(n).qposadr[0] for n in ACTUATED_JOINTS])
+        self.actuated_dof = np.array([jnt(n).dofadr[0] for n in ACTUATED_JOINTS])
+        self._r_A = np.array([0.0, 0.0, params.q4_mid])
+        self._fast: dict[str, Any] = {}  # compiled models by variant, made on first use
+        self._pvec: np.ndarray | None = None
+
+    def joints_from_qpos(self, qpos: npt.ArrayLike) -> np.ndarray:
+        """The five encoder angles (rad) read from a plant qpos (motor angles 2 pi q / p)."""
+        qpos = np.asarray(qpos)
+        out = qpos[self.actuated_qpos].astype(float)
+        out[:3] *= self.params.screw_ratio
+        return out
+
+    def joint_velocities_from_qvel(self, qvel: npt.ArrayLike) -> np.ndarray:
+        """The five encoder rates (rad/s) read from a plant qvel."""
+        out = np.asarray(qvel)[self.actuated_dof].astype(float)
+        out[:3] *= self.params.screw_ratio
+        return out
+
+    def inverse_kinematics(self, tool_tip: npt.ArrayLike, tool_axis: npt.ArrayLike) -> np.ndarray:
+        """Five joint coordinates (rad) for a tool-tip position (m) and tool-axis direction.
+
+        Raises:
+            WorkspaceError, SingularityError: see
+                :func:`trimule_mj.model.kinematics.inverse_kinematics`.
+        """
+        return kin.inverse_kinematics(tool_tip, tool_axis, self.params)
+
+    def forward_kinematics(self, theta3: npt.ArrayLike) -> kin.PlatformPose:
+        """Platform pose from the three motor angles (rad), warm-started from the last call."""
+        theta3 = np.asarray(theta3, dtype=float).reshape(3)
+        r_A = kin.forward_module(theta3 / self.params.screw_ratio, self._r_A, self.params)
+        self._r_A = r_A
+        return kin.platform_pose(r_A)
+
+    def tool_tip(self, joints5: npt.ArrayLike) -> np.ndarray:
+        """Tool-tip position C (m) for five joint coordinates (rad)."""
+        joints5 = np.asarray(joints5, dtype=float)
+        pose = self.forward_kinematics(joints5[:3])
+        return kin.wrist_frames(pose, joints5[3], joints5[4], self.params).tool_tip
+
+    def joint_space_terms(
+        self,
+        joints5: npt.ArrayLike,
+        joint_velocities5: npt.ArrayLike,
+        variant: str = "exact",
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M_J (3, 3), C_J (3, 3), G_J (3,)) of eq. (40) from encoder values.
+
+        Forward kinematics (warm-started from this robot's last call) turns the motor angles
+        into the platform position; the wrist angles fix the lumped wrist. This is the
+        compiled model the controllers use (trimule_mj.model.compiled), equal to the readable
+        reference of trimule_mj.model.dynamics to 1e-12.
+        tau = M_J theta_ddot + C_J theta_dot + G_J (N m) for the
+        three motors, in motor-angle coordinates (rad, rad/s, rad/s^2).
+
+        Args:
+            joints5: theta_1..3 (rad), theta_C, theta_A (rad).
+            joint_velocities5: their rates (rad/s); the wrist rates are not used (assumption 4).
+            variant: "exact" (default) or "paper".
+        """
+        from trimule_mj.model.compiled import FastModel
+
+        if variant not in self._fast:
+            self._fast[variant] = FastModel(self.params, variant)
+        M_J, C_J, G_J = self._fast[variant].terms(joints5, joint_velocities5)
+        return M_J.copy(), C_J.copy(), G_J.copy()
+
+    def plant_state(
+        self, joints5: npt.ArrayLike, joint_velocities5: npt.ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """A loop-consistent MuJoCo state (qpos, qvel) for joint coordinates and rates.
+
+        Args:
+            joints5: theta_1..3 (motor angles, rad), theta_C, theta_A (rad).
+            joint_velocities5: their rates (rad/s).
+
+        Returns:
+            (qpos, qvel) of the plant: every Hooke angle, slide and wrist joint set so that the
+            three loops close exactly (to forward-kinematics round-off).
+        """
+        joints5 = np.asarray(joints5, dtype=float).reshape(5)
+        rates5 = np.asarray(joint_velocities5, dtype=float).reshape(5)
+        s = self.params.screw_ratio
+        # A cold start from the workspace centre: the state depends on the joints only,
+        # never on earlier calls (compiled Newton, the same iteration as forward_module).
+        r_A = self._forward_cold(joints5[:3] / s)
+        mk = kin.module_kinematics(r_A, None, "exact", self.params)
+        v_A = np.linalg.solve(mk.J, rates5[:3] / s)
+        q_dot, w_dot, q4_dot, w4_dot = kin.link_rates(mk, v_A)
+        qpos = np.zeros(self.model.nq)
+        qvel = np.zeros(self.model.nv)
+        for i in range(3):
+            a, b = kin.hooke_angles(mk.w[i])
+            a_dot, b_dot = kin.hooke_rates(mk.w[i], w_dot[i])
+            qpos[self.limb_qpos[i]] = (a, b, mk.q[i])
+            qvel[self.limb_dof[i]] = (a_dot, b_dot, q_dot[i])
+        a_dot, b_dot = kin.hooke_rates(mk.w4, w4_dot)
+        qpos[self.passive_qpos] = (mk.alpha, mk.beta, mk.q4)
+        qvel[self.passive_dof] = (a_dot, b_dot, q4_dot)
+        qpos[self.actuated_qpos[3:]] = joints5[3:]
+        qvel[self.actuated_dof[3:]] = rates5[3:]
+        return qpos, qvel
+
+
+    def _forward_cold(self, q: np.ndarray) -> np.ndarray:
+        """r_A (m) for limb lengths q (m), Newton from the workspace centre."""
+        from trimule_mj.model.compiled import (
+            STATUS_NOT_CONVERGED,
+            forward_kinematics_fast,
+            pack_parameters,
+        )
+
+        if self._pvec is None:
+            self._pvec = pack_parameters(self.params)
+        centre = np.array([0.0, 0.0, self.params.q4_mid])
+        r_A, status = forward_kinematics_fast(np.ascontiguousarray(q, dtype=float), centre,
+                                              self._pvec)  # fmt: skip
+        if status == STATUS_NOT_CONVERGED:
+            raise ConvergenceError(f"forward kinematics did not converge for limb lengths "
+                                   f"{np.asarray(q).tolist()} m")  # fmt: skip
+        return r_A
+
+
+def load_robot(path: str | Path | None = None, params: TriMuleParameters = TRIMULE) -> Robot:
+    """Load the TriMule plant (the bundled ``models/trimule.xml`` unless ``path`` is given).
+
+    Raises:
+        InputError: the file is missing or MuJoCo cannot compile it.
+    """
+    path = bundled_model_path() if path is None else Path(path)
+    if not path.is_file():
+        raise InputError(f"model file not found: {path}")
+    try:
+        model = mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as exc:
+        raise InputError(f"cannot compile model {path}: {exc}") from None
+    return Robot(model, params)
+
+
+if __name__ == "__main__":
+    print(write_model())

@@ -1,0 +1,1 @@
+"""Rerun recordings of runs and torque checks, and the viewer launcher."""

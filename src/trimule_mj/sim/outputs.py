@@ -1,0 +1,44 @@
+"""What a closed-loop run leaves on disk: metrics.json and traces.npz (and run.rrd later)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from trimule_mj.outputs import staged_output, write_json
+from trimule_mj.sim.closed_loop import RunResult
+
+TRACE_KEYS = (
+    "t", "theta_r", "theta_r_dot", "theta_r_ddot", "theta", "theta_dot", "e", "e_dot", "s",
+    "epsilon", "tau", "disturbance", "tool_force", "loop_closure", "qpos",
+)  # fmt: skip
+"""Arrays of traces.npz, one row per control tick (SI units; see docs/metrics.md)."""
+
+
+def write_run_outputs(
+    result: RunResult,
+    out_dir: Path,
+    model: mujoco.MjModel | None = None,
+    reference_tip: np.ndarray | None = None,
+) -> list[Path]:
+    """Write metrics.json, traces.npz and (given the plant ``model``) run.rrd, all or nothing.
+
+    Args:
+        result: the finished run.
+        out_dir: its directory.
+        model: the plant model for the Rerun recording; None writes no recording.
+        reference_tip: (M, 3) reference tool-tip points (m) to draw; computed if omitted.
+    """
+    names = ["metrics.json", "traces.npz"]
+    with staged_output(out_dir) as tmp:
+        write_json(tmp / "metrics.json", result.metrics)
+        np.savez(tmp / "traces.npz", **{k: result.traces[k] for k in TRACE_KEYS})
+        if model is not None:
+            from trimule_mj.record.recording import write_run_recording
+
+            write_run_recording(tmp / "run.rrd", result.traces, result.metrics, model,
+                                result.spec.label(), reference_tip=reference_tip)  # fmt: skip
+            names.append("run.rrd")
+    return [out_dir / n for n in names]

@@ -1,0 +1,136 @@
+"""The paper's Fig. 6 check: analytic driving torque against the MuJoCo plant along a path.
+
+Two plants: "locked_wrist" holds the wrist at its start angles while the parallel module
+follows the path, so the analytic model's assumptions hold exactly (assumption 4, the wrist a
+rigid lump on the platform); "full" lets the wrist follow its commands, whose relative motion
+the lumped model does not see. The plant torque comes from the closed-chain inverse dynamics
+of :class:`trimule_mj.plant.probe.PlantProbe` at loop-consistent states.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from trimule_mj.errors import ConvergenceError
+from trimule_mj.model import kinematics as kin
+from trimule_mj.model.compiled import (
+    STATUS_NOT_CONVERGED,
+    forward_kinematics_fast,
+    pack_parameters,
+    torques_batch,
+)
+from trimule_mj.path.toolpath import Trajectory
+from trimule_mj.plant.probe import PlantProbe
+from trimule_mj.plant.robot import Robot
+
+PLANTS = ("locked_wrist", "full")
+TORQUE_DT = 0.01
+"""Sampling step of the torque check (s): 1601 samples over the 16 s S path."""
+
+
+@dataclass
+class TorqueCheck:
+    """Torque traces along the path and their comparison.
+
+    Attributes:
+        t: (N,) sample times (s).
+        plant: {plant name: (N, 3) plant motor torques (N m)}.
+        analytic: {(plant name, variant): (N, 3) analytic motor torques (N m)}.
+    """
+
+    t: np.ndarray
+    plant: dict[str, np.ndarray]
+    analytic: dict[tuple[str, str], np.ndarray]
+
+    def summary(self) -> dict[str, dict[str, dict[str, Any]]]:
+        """torques.json: per plant and variant rms/max difference, peak torque, rel. rms."""
+        out: dict[str, dict[str, dict[str, Any]]] = {}
+        for (plant, variant), tau in self.analytic.items():
+            ref = self.plant[plant]
+            diff = tau - ref
+            rms = np.sqrt(np.mean(diff**2, axis=0))
+            peak = np.max(np.abs(ref), axis=0)
+            out.setdefault(plant, {})[variant] = {
+                "rms_diff_Nm": rms.tolist(),
+                "max_abs_diff_Nm": np.max(np.abs(diff), axis=0).tolist(),
+                "peak_torque_Nm": peak.tolist(),
+                "rel_rms": (rms / peak).tolist(),
+            }
+        return out
+
+
+def plant_torques(
+    robot: Robot, theta: np.ndarray, theta_dot: np.ndarray, theta_ddot: np.ndarray
+) -> np.ndarray:
+    """(N, 3) motor torques (N m) of the plant's closed-chain inverse dynamics at each sample.
+
+    Args:
+        theta, theta_dot, theta_ddot: (N, 5) joint positions, rates, accelerations.
+    """
+    probe = PlantProbe(robot)
+    s = robot.params.screw_ratio
+    out = np.empty((len(theta), 3))
+    for k in range(len(theta)):
+        qpos, qvel = robot.plant_state(theta[k], theta_dot[k])
+        probe.set_state(qpos, qvel)
+        actuated_acc = np.r_[theta_ddot[k, :3] / s, theta_ddot[k, 3:]]
+        tau, _ = probe.inverse_dynamics(probe.consistent_qacc(actuated_acc))
+        out[k] = tau[:3]
+    return out
+
+
+def analytic_torques(
+    robot: Robot,
+    theta: np.ndarray,
+    theta_dot: np.ndarray,
+    theta_ddot: np.ndarray,
+    variant: str = "exact",
+) -> np.ndarray:
+    """(N, 3) motor torques (N m) of eq. (40) from joint samples (motor angles through FK).
+
+    Batched through the compiled model: forward kinematics warm-started sample to sample,
+    then the terms and torques of all samples in one compiled call.
+    """
+    if variant not in kin.VARIANTS:
+        raise ValueError(f"unknown model variant {variant!r}; expected one of {kin.VARIANTS}")
+    pvec = pack_parameters(robot.params)
+    s = robot.params.screw_ratio
+    r_A = np.empty((len(theta), 3))
+    guess = np.array([0.0, 0.0, robot.params.q4_mid])
+    for k in range(len(theta)):
+        guess, status = forward_kinematics_fast(theta[k, :3] / s, guess, pvec)
+        if status == STATUS_NOT_CONVERGED:
+            raise ConvergenceError(f"forward kinematics failed at sample {k}: {theta[k, :3]} rad")
+        r_A[k] = guess
+    return torques_batch(
+        r_A, np.ascontiguousarray(theta_dot[:, :3]), np.ascontiguousarray(theta_ddot[:, :3]),
+        np.ascontiguousarray(theta[:, 3]), np.ascontiguousarray(theta[:, 4]),
+        variant == "exact", pvec,
+    )  # fmt: skip
+
+
+def torque_check(
+    robot: Robot,
+    trajectory: Trajectory,
+    variants: tuple[str, ...] = kin.VARIANTS,
+    dt: float = TORQUE_DT,
+) -> TorqueCheck:
+    """Run the Fig. 6 comparison for both plants and the given model variants."""
+    n = int(round(trajectory.duration / dt)) + 1
+    t = trajectory.start_time + dt * np.arange(n)
+    theta, theta_dot, theta_ddot = trajectory.sample(t)
+    plants: dict[str, np.ndarray] = {}
+    analytic: dict[tuple[str, str], np.ndarray] = {}
+    for plant in PLANTS:
+        th, th_d, th_dd = theta.copy(), theta_dot.copy(), theta_ddot.copy()
+        if plant == "locked_wrist":
+            th[:, 3:] = theta[0, 3:]
+            th_d[:, 3:] = 0.0
+            th_dd[:, 3:] = 0.0
+        plants[plant] = plant_torques(robot, th, th_d, th_dd)
+        for variant in variants:
+            analytic[(plant, variant)] = analytic_torques(robot, th, th_d, th_dd, variant)
+    return TorqueCheck(t, plants, analytic)
