@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import trimule_mj as tm
+from trimule_mj.names import CONTROLLERS, PAPER_DISTURBANCES
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
 
@@ -27,7 +28,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="simulate 1 s instead of 16 s")
     parser.add_argument("--out", default="out/s_path", help="output directory")
-    parser.add_argument("--disturbance", choices=("dis0", "dis1", "dis2"), default="dis1")
+    parser.add_argument("--disturbance", choices=PAPER_DISTURBANCES, default="dis1")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
 
@@ -39,7 +40,7 @@ def main() -> int:
 
     metrics = {}
     print(f"{'controller':>10} {'RMSE (rad)':>11} {'max |e| (rad)':>14} {'chattering (N m/s)':>19}")
-    for controller in ("pid", "smc", "msmc"):
+    for controller in CONTROLLERS:
         spec = RunSpec(controller, args.disturbance, args.seed, duration=duration)
         result = run_closed_loop(robot, path, spec)  # raises SimulationError if it diverges
         m = result.metrics

@@ -21,11 +21,12 @@ import itertools
 import trimule_mj as tm
 from trimule_mj.control import bundled_gains_path, load_gains
 from trimule_mj.errors import SimulationError
+from trimule_mj.names import PAPER_DISTURBANCES
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
 TUNING_SEED = 100
 GAIN_MARGIN = 2.0
-CASES = ("dis0", "dis1", "dis2")
+CASES = PAPER_DISTURBANCES
 SMC_GRID = {"epsilon": [125.0 * 2**i for i in range(8)]}
 MSMC_GRID = {"h": [1e5 * 2**i for i in range(7)], "delta": [0.03, 0.1, 0.3]}
 

@@ -10,6 +10,7 @@ import trimule_mj as tm
 import trimule_mj.parameters
 from trimule_mj.model import dynamics as dyn
 from trimule_mj.model import kinematics as kin
+from trimule_mj.names import VARIANTS
 from trimule_mj.plant.probe import PlantProbe
 
 S = tm.TRIMULE.screw_ratio
@@ -82,7 +83,7 @@ def test_at_rest_untilted_the_variants_differ_only_by_the_limbs_axial_inertia() 
 def test_mass_matrix_is_symmetric_positive_definite_over_the_workspace() -> None:
     rng = np.random.default_rng(12)
     for r_A, _ in random_platform_states(200, seed=12):
-        for variant in kin.VARIANTS:
+        for variant in VARIANTS:
             M = dyn.joint_space_terms_at(r_A, np.zeros(3), rng.uniform(-3, 3),
                                          rng.uniform(0.2, 2.3), variant).M_J  # fmt: skip
             np.testing.assert_allclose(M, M.T, rtol=1e-12, atol=0)

@@ -12,6 +12,7 @@ import trimule_mj as tm
 from trimule_mj.model import compiled as fm
 from trimule_mj.model import dynamics as dyn
 from trimule_mj.model import kinematics as kin
+from trimule_mj.names import VARIANTS
 from trimule_mj.parameters import Part
 
 S = tm.TRIMULE.screw_ratio
@@ -71,7 +72,7 @@ def test_pack_parameters_layout() -> None:
     assert sorted(used) == list(range(fm.N_PARAMS))
 
 
-@pytest.mark.parametrize("variant", kin.VARIANTS)
+@pytest.mark.parametrize("variant", VARIANTS)
 def test_terms_equal_the_reference(states, variant: str) -> None:
     p = fm.pack_parameters()
     M, C, G = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
@@ -100,7 +101,7 @@ def test_forward_kinematics_equals_the_reference(states) -> None:
     assert fm.forward_kinematics_fast(kin.limb_lengths(r_A), r_A, p)[1] == 0
 
 
-@pytest.mark.parametrize("variant", kin.VARIANTS)
+@pytest.mark.parametrize("variant", VARIANTS)
 def test_model_terms_from_encoders_equal_reference_fk_plus_terms(states, variant: str) -> None:
     p = fm.pack_parameters()
     M, C, G = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
@@ -119,7 +120,7 @@ def test_model_terms_from_encoders_equal_reference_fk_plus_terms(states, variant
     assert worst < REL, worst
 
 
-@pytest.mark.parametrize("variant", kin.VARIANTS)
+@pytest.mark.parametrize("variant", VARIANTS)
 def test_fast_model_terms_along_states(states, variant: str) -> None:
     model = fm.FastModel(variant=variant)
     first = model.terms(np.r_[S * kin.limb_lengths(CENTRE), 0.0, 1.0], np.zeros(5))
@@ -142,7 +143,7 @@ def test_fast_model_terms_along_states(states, variant: str) -> None:
     assert _rel(M, ref.M_J) < REL
 
 
-@pytest.mark.parametrize("variant", kin.VARIANTS)
+@pytest.mark.parametrize("variant", VARIANTS)
 def test_torques_batch_equals_the_reference(states, variant: str) -> None:
     rng = np.random.default_rng(23)
     r_A = np.array([s[0] for s in states])
@@ -159,7 +160,7 @@ def test_torques_batch_equals_the_reference(states, variant: str) -> None:
         assert _rel(tau[k], tau_ref) < REL, k
 
 
-@pytest.mark.parametrize("variant", kin.VARIANTS)
+@pytest.mark.parametrize("variant", VARIANTS)
 def test_perturbed_parameters_need_no_recompilation(states, variant: str) -> None:
     heavy = _heavier(tm.TRIMULE, 1.2)
     p_nominal, p_heavy = fm.pack_parameters(), fm.pack_parameters(heavy)

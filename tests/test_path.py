@@ -11,9 +11,10 @@ import pytest
 from scipy.interpolate import PPoly
 
 from trimule_mj.errors import InputError
+from trimule_mj.names import JOINT_NAMES
 from trimule_mj.parameters import S_PATH, TRIMULE
-from trimule_mj.path.toolpath import Arc, Line, Path, Trajectory, limit_margins, load_path, s_path
 from trimule_mj.path import toolpath as path_mod
+from trimule_mj.path.toolpath import Arc, Line, Path, Trajectory, limit_margins, load_path, s_path
 
 MM = 1e-3
 
@@ -249,7 +250,7 @@ def test_joint_rates_match_finite_differences(traj: Trajectory) -> None:
 def test_commands_inside_joint_limits(traj: Trajectory) -> None:
     margins = traj.joint_limit_margins(1601)
     report = ", ".join(
-        f"{n} {m:.4g} rad" for n, m in zip(path_mod.JOINT_NAMES, margins, strict=True)
+        f"{n} {m:.4g} rad" for n, m in zip(JOINT_NAMES, margins, strict=True)
     )
     print(f"smallest joint-limit margins on the S path: {report}")
     print(
@@ -505,7 +506,7 @@ def test_write_path_outputs(tmp_path: FsPath, traj: Trajectory) -> None:
     ]
     assert summary["length_mm"] == pytest.approx(1e3 * traj.length)
     assert summary["duration_s"] == pytest.approx(16.0)
-    assert set(summary["joint_limit_margins"]) == set(path_mod.JOINT_NAMES)
+    assert set(summary["joint_limit_margins"]) == set(JOINT_NAMES)
     assert all(m > 0 for m in summary["joint_limit_margins"].values())
     with open(out / "trajectory.csv", newline="") as fh:
         rows = list(csv.reader(fh))

@@ -17,7 +17,7 @@ import pytest
 
 import trimule_mj as tm
 from trimule_mj.errors import InputError
-from trimule_mj.path.toolpath import JOINT_NAMES
+from trimule_mj.names import JOINT_NAMES
 from trimule_mj.record import recording as rec_mod
 from trimule_mj.record.recording import (
     read_blueprint,

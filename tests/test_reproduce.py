@@ -14,13 +14,13 @@ import pytest
 
 from trimule_mj.control import bundled_gains_path
 from trimule_mj.experiments.reproduce import (
-    CONTROLLERS,
     RUNS,
     add_arguments,
     main_reproduce,
     read_table,
     run_name,
 )
+from trimule_mj.names import CONTROLLERS
 from trimule_mj.sim.torque_check import PLANTS
 
 REPO = Path(__file__).resolve().parents[1]

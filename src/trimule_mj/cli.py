@@ -11,7 +11,7 @@ import numpy as np
 
 from trimule_mj.argtypes import int_at_least, positive_seconds
 from trimule_mj.errors import InputError, TriMuleError
-from trimule_mj.plant.disturbance import DISTURBANCES
+from trimule_mj.names import CONTROLLERS, DISTURBANCES, VARIANTS
 from trimule_mj.sim.torque_check import TORQUE_DT
 
 
@@ -34,7 +34,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     from trimule_mj.outputs import staged_output, write_json
     from trimule_mj.sim.torque_check import torque_check
 
-    variants = (args.variant,) if args.variant else ("exact", "paper")
+    variants = (args.variant,) if args.variant else VARIANTS
     robot = load_robot()
     check = torque_check(robot, s_path(), variants, dt=args.dt)
     summary = check.summary()
@@ -113,7 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("torques", help="Fig. 6: analytic against plant driving torque (S path)")
     p.add_argument("--out", default="out/torques", help="output directory (default out/torques)")
-    p.add_argument("--variant", choices=("exact", "paper"), default=None,
+    p.add_argument("--variant", choices=VARIANTS, default=None,
                    help="model variant (default: both)")  # fmt: skip
     p.add_argument("--dt", type=positive_seconds, default=TORQUE_DT,
                    help=f"sampling step along the path in s (default {TORQUE_DT})")  # fmt: skip
@@ -126,14 +126,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser("run", help="one closed-loop S-path run: metrics.json, traces.npz")
-    p.add_argument("--controller", choices=("pid", "smc", "msmc"), default="msmc")
+    p.add_argument("--controller", choices=CONTROLLERS, default="msmc")
     p.add_argument("--disturbance", choices=DISTURBANCES, default="dis1",
                    help="dis0 none, dis1 motor noise, dis2 dis1 + unmodelled damping, "
                    "cut dis1 + milling force (default dis1)")  # fmt: skip
     p.add_argument("--seed", type=int_at_least(0), default=0, help="seed of every random draw")
     p.add_argument("--gains", default=None,
                    help="gain file (default controllers/<controller>.toml)")  # fmt: skip
-    p.add_argument("--variant", choices=("exact", "paper"), default="exact",
+    p.add_argument("--variant", choices=VARIANTS, default="exact",
                    help="analytic model variant the controller uses")  # fmt: skip
     p.add_argument("--duration", type=positive_seconds, default=None,
                    help="simulated time in s (default: the whole path, 16 s)")  # fmt: skip

@@ -19,8 +19,11 @@ class ConvergenceError(TriMuleError):
     """A numerical solve (forward kinematics) did not converge."""
 
 
-class InputError(TriMuleError):
-    """A malformed input file or argument (path file, gain file, option)."""
+class InputError(TriMuleError, ValueError):
+    """A malformed input file or argument (path file, gain file, option, name).
+
+    Also a ValueError, so that callers that catch bad values the standard way catch it too.
+    """
 
 
 class SimulationError(TriMuleError):

@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class Part:
@@ -87,6 +89,16 @@ class TriMuleParameters:
     def q4_mid(self) -> float:
         """Middle of the passive-limb stroke (m)."""
         return 0.5 * (self.q4_min + self.q4_max)
+
+    @property
+    def workspace_centre(self) -> np.ndarray:
+        """Platform point A at the workspace centre: untilted, q4 mid-stroke, (0, 0, q4_mid) (m)."""
+        return np.array([0.0, 0.0, self.q4_mid])
+
+    @property
+    def home_wrist(self) -> tuple[float, float]:
+        """Home-pose wrist angles (theta_C, theta_A) = (0, pi/2) rad: the tool points down."""
+        return (0.0, 0.5 * math.pi)
 
     @property
     def tool_length(self) -> float:

@@ -8,11 +8,7 @@ from trimule_mj.control.msmc import MSMC
 from trimule_mj.control.pid import PID, WristPID
 from trimule_mj.control.smc import SMC
 
-CONTROLLERS: dict[str, type[ActiveController]] = {"pid": PID, "smc": SMC, "msmc": MSMC}
-"""The active-joint control laws by name."""
-
 __all__ = [
-    "CONTROLLERS",
     "MSMC",
     "PID",
     "SMC",

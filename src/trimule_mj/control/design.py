@@ -28,7 +28,6 @@ MSMC_H = 4.0e5
 MSMC_DELTA = 0.03
 """MSMC's delta of eq. (52) (s/rad): the best RMSE of the grid search in docs/tuning.md."""
 
-HOME_WRIST = (0.0, np.pi / 2)
 """Wrist angles (rad) of the workspace centre, where the inertias are identified."""
 
 
@@ -40,7 +39,7 @@ def identified_inertias(robot: Robot) -> np.ndarray:
     wrist axes would measure it.
     """
     p = robot.params
-    M_J = dyn.joint_space_terms_at([0.0, 0.0, p.q4_mid], np.zeros(3), *HOME_WRIST, "exact", p).M_J
+    M_J = dyn.joint_space_terms_at(p.workspace_centre, np.zeros(3), *p.home_wrist, "exact", p).M_J
     d = mujoco.MjData(robot.model)
     mujoco.mj_resetDataKeyframe(robot.model, d, robot.model.key("home").id)
     mujoco.mj_forward(robot.model, d)

@@ -40,6 +40,7 @@ from trimule_mj.argtypes import int_at_least
 from trimule_mj.control import GainSet, bundled_gains_path, load_gains
 from trimule_mj.control.gains import plain_table
 from trimule_mj.errors import InputError, SimulationError, TriMuleError
+from trimule_mj.names import CONTROLLERS, PAPER_DISTURBANCES
 from trimule_mj.parameters import TRIMULE
 from trimule_mj.sim.torque_check import PLANTS, TORQUE_DT
 
@@ -53,7 +54,6 @@ QUICK_TORQUE_DT = 0.1
 """Sampling step of the torque check under ``--quick`` (s); the full check uses TORQUE_DT."""
 VARIANT = "exact"
 """The analytic model variant the controllers use."""
-CONTROLLERS = ("pid", "smc", "msmc")
 
 RUNS: tuple[tuple[str, str], ...] = (
     ("pid", "dis1"),
@@ -315,7 +315,7 @@ def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str],
     ordering_holds = rmse["pid"] > rmse["smc"] > rmse["msmc"]
     improvement = rmse["smc"] / rmse["msmc"]
     paper_improvement = PAPER_SMC_RMSE_RAD / PAPER_MSMC_RMSE_RAD
-    msmc_cases = {d: runs[run_name("msmc", d)]["rmse_rad_all"] for d in ("dis0", "dis1", "dis2")}
+    msmc_cases = {d: runs[run_name("msmc", d)]["rmse_rad_all"] for d in PAPER_DISTURBANCES}
     hi = max(msmc_cases, key=msmc_cases.__getitem__)
     lo = min(msmc_cases, key=msmc_cases.__getitem__)
     spread = msmc_cases[hi] / msmc_cases[lo]
@@ -379,7 +379,7 @@ def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str],
              f"and MSMC's {chatter['msmc']:.3g} N m/s.")  # fmt: skip
     rel = {d: msmc_cases[d] / msmc_cases["dis1"] for d in ("dis0", "dis2")}
     s.append("Across the disturbance cases MSMC's RMSE is "
-             + ", ".join(f"{msmc_cases[d]:.3g} rad ({d})" for d in ("dis0", "dis1", "dis2"))
+             + ", ".join(f"{msmc_cases[d]:.3g} rad ({d})" for d in PAPER_DISTURBANCES)
              + f": dis0 is {rel['dis0']:.3g} times dis1's and dis2 {rel['dis2']:.3g} times, the "
              f"largest ({hi}) {spread:.3g} times the smallest ({lo}); MSMC under dis2 is "
              + ("above" if msmc_cases["dis2"] > rmse["pid"] else "below")

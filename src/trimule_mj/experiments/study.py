@@ -38,11 +38,11 @@ from typing import Any
 import numpy as np
 
 from trimule_mj.errors import InputError, TriMuleError
+from trimule_mj.names import CONTROLLERS, DISTURBANCES, VARIANTS
 from trimule_mj.outputs import json_text
 
 FORMAT_VERSION = 1
 """Version of the study directory layout (``study.json``)."""
-CONTROLLERS = ("pid", "smc", "msmc")
 UNCERTAINTY_KINDS = ("mass_scale", "inertia_scale", "com_offset_m", "pitch_scale")
 """The uncertainty dimensions, in the order samples are drawn and columns are written."""
 PER_PART_KINDS = ("mass_scale", "inertia_scale", "com_offset_m")
@@ -224,9 +224,7 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
     Raises:
         InputError: naming the key and the value of the first problem found.
     """
-    from trimule_mj.model.kinematics import VARIANTS
     from trimule_mj.path.toolpath import s_path
-    from trimule_mj.plant.disturbance import DISTURBANCES
 
     r = _Reader(source)
     r.keys(dict(data), "", _TOP_KEYS)

@@ -38,6 +38,7 @@ from numba import njit
 
 from trimule_mj.errors import ConvergenceError
 from trimule_mj.model import kinematics as kin
+from trimule_mj.names import check_variant
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
 
 __all__ = [
@@ -693,15 +694,14 @@ class FastModel:
         variant: str = "exact",
         r_guess: npt.ArrayLike | None = None,
     ) -> None:
-        if variant not in kin.VARIANTS:
-            raise ValueError(f"unknown model variant {variant!r}; expected one of {kin.VARIANTS}")
+        check_variant(variant)
         self.params = params
         self.variant = variant
         self._exact = variant == "exact"
         self._pvec = pack_parameters(params)
         self._s = params.screw_ratio
         self._r = (
-            np.array([0.0, 0.0, params.q4_mid])
+            params.workspace_centre
             if r_guess is None
             else np.array(r_guess, dtype=np.float64).reshape(3)
         )

@@ -28,9 +28,9 @@ import numpy as np
 import numpy.typing as npt
 
 from trimule_mj.errors import ConvergenceError, SingularityError, WorkspaceError
+from trimule_mj.names import check_variant
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
 
-VARIANTS = ("exact", "paper")
 """Names of the velocity relations: "exact" keeps the Hooke-joint spin, "paper" is eq. (6)."""
 
 JACOBIAN_CONDITION_LIMIT = 1.0e3
@@ -84,8 +84,7 @@ def hooke_rates(w: np.ndarray, w_dot: np.ndarray) -> tuple[float, float]:
 
 
 def _check_variant(variant: str) -> None:
-    if variant not in VARIANTS:
-        raise ValueError(f"unknown kinematics variant {variant!r}; expected one of {VARIANTS}")
+    check_variant(variant)
 
 
 def _spin_matrix(w: np.ndarray, w_dot: np.ndarray, variant: str) -> tuple[np.ndarray, np.ndarray]:
@@ -311,7 +310,7 @@ def forward_module(
         ConvergenceError: no solution to FK_TOLERANCE within ``max_iterations``.
     """
     q = np.asarray(q, dtype=float)
-    r = np.array([0.0, 0.0, params.q4_mid]) if guess is None else np.array(guess, dtype=float)
+    r = params.workspace_centre if guess is None else np.array(guess, dtype=float)
     residual = limb_lengths(r, params) - q
     for _ in range(max_iterations):
         if np.max(np.abs(residual)) < FK_TOLERANCE:

@@ -15,8 +15,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from trimule_mj.names import JOINT_NAMES
 from trimule_mj.outputs import staged_output
-from trimule_mj.path.toolpath import JOINT_NAMES, Trajectory, limit_margins
+from trimule_mj.path.toolpath import Trajectory, limit_margins
 
 CSV_NAME = "trajectory.csv"
 PLOT_NAMES = ("path_xz.png", "speed.png", "joints.png")

@@ -78,7 +78,6 @@ ANGLE_TOL = 1e-9
 WORKSPACE_SAMPLES = 200
 """Times per segment at which :func:`load_path` checks the path against the workspace."""
 
-JOINT_NAMES = ("theta_1", "theta_2", "theta_3", "theta_C", "theta_A")
 """Joint order of every command array: the three motor angles, then the wrist."""
 
 S_PATH_POINT_NAMES = ("Ps", "P2", "P3", "P4", "Pe")
@@ -482,7 +481,9 @@ class Trajectory:
         self.tool_axis = self.rotation @ np.array([0.0, -1.0, 0.0])
         """Tool axis t (3,): unit, perpendicular to the path plane, pointing down."""
         self.origin = (
-            np.array([0.0, 0.0, params.q4_mid + params.l4]) + params.tool_length * self.tool_axis
+            params.workspace_centre
+            + np.array([0.0, 0.0, params.l4])
+            + params.tool_length * self.tool_axis
         )
         """P3 in the global frame (3,) (m)."""
         self._plane = self.rotation[:, [0, 2]].T  # rows: x' and z' axes in the global frame

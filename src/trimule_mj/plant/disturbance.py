@@ -17,9 +17,9 @@ import mujoco
 import numpy as np
 
 from trimule_mj.errors import InputError
+from trimule_mj.names import check_disturbance
 from trimule_mj.plant.robot import Robot
 
-DISTURBANCES = ("dis0", "dis1", "dis2", "cut")
 NOISE_VARIANCE = 0.02
 """Variance of the motor disturbance torque (N^2 m^2)."""
 MOTOR_DAMPING = 0.01
@@ -129,12 +129,6 @@ class Disturbance:
         s = robot.params.screw_ratio
         model.dof_damping[robot.actuated_dof[:3]] += MOTOR_DAMPING * s**2
         model.dof_damping[robot.actuated_dof[3:]] += WRIST_DAMPING
-
-
-def check_disturbance(name: str) -> None:
-    """Raise InputError unless ``name`` is a disturbance case."""
-    if name not in DISTURBANCES:
-        raise InputError(f"unknown disturbance {name!r}; expected one of {list(DISTURBANCES)}")
 
 
 def make_disturbance(

@@ -12,14 +12,13 @@ import numpy.typing as npt
 
 from trimule_mj.errors import ConvergenceError, InputError
 from trimule_mj.model import kinematics as kin
+from trimule_mj.names import ACTUATED_JOINTS
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
 from trimule_mj.plant.mjcf import build_mjcf
 
 LIMB_JOINTS = (("u1x", "u1y", "q1"), ("u2x", "u2y", "q2"), ("u3x", "u3y", "q3"))
 PASSIVE_JOINTS = ("u4x", "u4y", "q4")
 WRIST_JOINTS = ("theta_C", "theta_A")
-ACTUATED_JOINTS = ("q1", "q2", "q3", "theta_C", "theta_A")
-"""The plant joints the five drives move, in the package's joint order."""
 
 
 def repo_model_path() -> Path:
@@ -39,8 +38,8 @@ def home_qpos(params: TriMuleParameters = TRIMULE) -> np.ndarray:
     """Loop-consistent qpos of the workspace centre: q4 mid-stroke, untilted, tool down."""
     model = mujoco.MjModel.from_xml_string(build_mjcf(params))
     robot = Robot(model, params)
-    r_A = np.array([0.0, 0.0, params.q4_mid])
-    theta = np.concatenate([params.screw_ratio * kin.limb_lengths(r_A, params), [0.0, np.pi / 2]])
+    r_A = params.workspace_centre
+    theta = np.concatenate([params.screw_ratio * kin.limb_lengths(r_A, params), params.home_wrist])
     return robot.plant_state(theta, np.zeros(5))[0]
 
 
@@ -74,7 +73,7 @@ class Robot:
         self.passive_dof = np.array([jnt(n).dofadr[0] for n in PASSIVE_JOINTS])
         self.actuated_qpos = np.array([jnt(n).qposadr[0] for n in ACTUATED_JOINTS])
         self.actuated_dof = np.array([jnt(n).dofadr[0] for n in ACTUATED_JOINTS])
-        self._r_A = np.array([0.0, 0.0, params.q4_mid])
+        self._r_A = params.workspace_centre
         self._fast: dict[str, Any] = {}  # compiled models by variant, made on first use
         self._pvec: np.ndarray | None = None
 
@@ -187,7 +186,7 @@ class Robot:
 
         if self._pvec is None:
             self._pvec = pack_parameters(self.params)
-        centre = np.array([0.0, 0.0, self.params.q4_mid])
+        centre = self.params.workspace_centre
         r_A, status = forward_kinematics_fast(np.ascontiguousarray(q, dtype=float), centre,
                                               self._pvec)  # fmt: skip
         if status == STATUS_NOT_CONVERGED:

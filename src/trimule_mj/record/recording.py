@@ -68,7 +68,7 @@ import rerun.blueprint as rrb
 from rerun.error_utils import catch_and_log_exceptions
 
 from trimule_mj.errors import InputError, TriMuleError
-from trimule_mj.path.toolpath import JOINT_NAMES
+from trimule_mj.names import JOINT_NAMES, MOTOR_NAMES, TORQUE_PLANTS, VARIANTS
 
 if TYPE_CHECKING:
     from trimule_mj.sim.torque_check import TorqueCheck
@@ -86,8 +86,7 @@ REFERENCE_POINTS = 200
 """Most points of the static reference path computed from the commands."""
 VISUAL_GROUP_LIMIT = 3
 """Geoms of groups 0..2 are visual: the ones MuJoCo's own viewer shows by default."""
-MOTORS = JOINT_NAMES[:3]
-TORQUE_PLANTS = ("locked_wrist", "full")
+MOTORS = MOTOR_NAMES
 """Plants of the torque tab of the blueprint (trimule_mj.sim.torque_check.PLANTS)."""
 RRD_MAGIC = b"RRF2"
 """First four bytes of an .rrd file of this SDK."""
@@ -749,7 +748,7 @@ def reference_tool_tip(theta_r: np.ndarray) -> np.ndarray:
 
     theta_r = np.asarray(theta_r, dtype=np.float64).reshape(-1, 5)
     pvec = pack_parameters(P)
-    r = np.array([0.0, 0.0, P.q4_mid])
+    r = P.workspace_centre
     r_A = np.empty((len(theta_r), 3))
     lengths = np.ascontiguousarray(theta_r[:, :3] / P.screw_ratio)
     for k in range(len(theta_r)):
@@ -1041,7 +1040,7 @@ def _torque_layout(plants: Sequence[str], variants: Sequence[str]) -> rrb.Contai
 def blueprint(
     active: str = "run",
     plants: Sequence[str] = TORQUE_PLANTS,
-    variants: Sequence[str] = ("exact", "paper"),
+    variants: Sequence[str] = VARIANTS,
 ) -> rrb.Blueprint:
     """The package's blueprint: tabs "run" and "torques"; ``active`` is the one shown."""
     tabs = rrb.Tabs(
@@ -1096,7 +1095,7 @@ def send_blueprint(
     rec: rr.RecordingStream,
     active: str = "run",
     plants: Sequence[str] = TORQUE_PLANTS,
-    variants: Sequence[str] = ("exact", "paper"),
+    variants: Sequence[str] = VARIANTS,
     *,
     stream: rr.RecordingStream | None = None,
 ) -> None:

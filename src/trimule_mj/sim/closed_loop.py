@@ -21,7 +21,7 @@ import numpy as np
 from trimule_mj.control import GainSet, bundled_gains_path, load_gains, tick
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.model.compiled import FastModel
-from trimule_mj.model.kinematics import VARIANTS
+from trimule_mj.names import check_variant
 from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.path.toolpath import Trajectory
 from trimule_mj.plant.disturbance import check_disturbance, make_disturbance
@@ -91,8 +91,7 @@ def resolve_gains(spec: RunSpec) -> GainSet:
 
 def validate_spec(spec: RunSpec, trajectory: Trajectory) -> tuple[GainSet, float]:
     """Check a spec before any work: returns (gains, duration). Raises InputError."""
-    if spec.variant not in VARIANTS:
-        raise InputError(f"unknown model variant {spec.variant!r}; expected one of {VARIANTS}")
+    check_variant(spec.variant)
     gains = resolve_gains(spec)
     check_disturbance(spec.disturbance)
     duration = trajectory.duration if spec.duration is None else float(spec.duration)

@@ -15,18 +15,18 @@ from typing import Any
 import numpy as np
 
 from trimule_mj.errors import ConvergenceError
-from trimule_mj.model import kinematics as kin
 from trimule_mj.model.compiled import (
     STATUS_NOT_CONVERGED,
     forward_kinematics_fast,
     pack_parameters,
     torques_batch,
 )
+from trimule_mj.names import TORQUE_PLANTS, VARIANTS, check_variant
 from trimule_mj.path.toolpath import Trajectory
 from trimule_mj.plant.probe import PlantProbe
 from trimule_mj.plant.robot import Robot
 
-PLANTS = ("locked_wrist", "full")
+PLANTS = TORQUE_PLANTS
 TORQUE_DT = 0.01
 """Sampling step of the torque check (s): 1601 samples over the 16 s S path."""
 
@@ -94,12 +94,11 @@ def analytic_torques(
     Batched through the compiled model: forward kinematics warm-started sample to sample,
     then the terms and torques of all samples in one compiled call.
     """
-    if variant not in kin.VARIANTS:
-        raise ValueError(f"unknown model variant {variant!r}; expected one of {kin.VARIANTS}")
+    check_variant(variant)
     pvec = pack_parameters(robot.params)
     s = robot.params.screw_ratio
     r_A = np.empty((len(theta), 3))
-    guess = np.array([0.0, 0.0, robot.params.q4_mid])
+    guess = robot.params.workspace_centre
     for k in range(len(theta)):
         guess, status = forward_kinematics_fast(theta[k, :3] / s, guess, pvec)
         if status == STATUS_NOT_CONVERGED:
@@ -115,7 +114,7 @@ def analytic_torques(
 def torque_check(
     robot: Robot,
     trajectory: Trajectory,
-    variants: tuple[str, ...] = kin.VARIANTS,
+    variants: tuple[str, ...] = VARIANTS,
     dt: float = TORQUE_DT,
 ) -> TorqueCheck:
     """Run the Fig. 6 comparison for both plants and the given model variants."""

@@ -1,0 +1,52 @@
+"""The package's name lists, each defined once: laws, disturbance cases, model variants, joints."""
+
+from __future__ import annotations
+
+from trimule_mj.errors import InputError
+
+CONTROLLERS = ("pid", "smc", "msmc")
+"""The paper's three laws of the active motors, in the paper's order (worst first)."""
+
+DISTURBANCES = ("dis0", "dis1", "dis2", "cut")
+"""Disturbance cases: none, motor noise, noise + unmodelled damping (the paper's "dis 3"), and
+noise + a slot-milling force at the tool tip (ours, for studies)."""
+
+PAPER_DISTURBANCES = DISTURBANCES[:3]
+"""The cases of the paper's Fig. 9."""
+
+VARIANTS = ("exact", "paper")
+"""Model variants: exact Hooke-joint kinematics, or the paper's printed eqs. (6) and (10)."""
+
+JOINT_NAMES = ("theta_1", "theta_2", "theta_3", "theta_C", "theta_A")
+"""The package's joint order: motor angles theta_1..3 (rad), then the wrist angles (rad)."""
+
+MOTOR_NAMES = JOINT_NAMES[:3]
+"""The three active motors the control laws drive."""
+
+ACTUATED_JOINTS = ("q1", "q2", "q3", "theta_C", "theta_A")
+"""The MJCF joints the five drives move, in :data:`JOINT_NAMES` order."""
+
+TORQUE_PLANTS = ("locked_wrist", "full")
+"""Plants of the torque check: the wrist locked to the platform (the model's assumption 4),
+or the full plant with the wrist moving."""
+
+
+def _check(kind: str, name: object, allowed: tuple[str, ...]) -> str:
+    if name not in allowed:
+        raise InputError(f"unknown {kind} {name!r}; expected one of {list(allowed)}")
+    return str(name)
+
+
+def check_controller(name: object) -> str:
+    """Return ``name`` if it is one of :data:`CONTROLLERS`, else raise InputError naming it."""
+    return _check("controller", name, CONTROLLERS)
+
+
+def check_disturbance(name: object) -> str:
+    """Return ``name`` if it is one of :data:`DISTURBANCES`, else raise InputError naming it."""
+    return _check("disturbance", name, DISTURBANCES)
+
+
+def check_variant(name: object) -> str:
+    """Return ``name`` if it is one of :data:`VARIANTS`, else raise InputError naming it."""
+    return _check("model variant", name, VARIANTS)
