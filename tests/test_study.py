@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from trimule_mj.errors import InputError
+from trimule_mj.experiments import runner
 from trimule_mj.experiments import study as st
 
 REPO = Path(__file__).resolve().parents[1]
@@ -327,11 +328,11 @@ def test_command_line_exit_codes(tmp_path, cluster, capsys, monkeypatch) -> None
     assert st.main_study(args) == 0  # some points failed, but the study ran
     printed = capsys.readouterr().out
     assert "1 failed" in printed and "2 points" in printed
-    monkeypatch.setattr(st, "CONNECT_TIMEOUT_S", 1)
+    monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 1)
     args = parser.parse_args([str(good), "--out", str(tmp_path / "u"), "--scheduler",
                               "tcp://127.0.0.1:9", "--no-progress"])  # fmt: skip
     assert st.main_study(args) == 1  # nothing listens there
-    assert "cannot start or reach" in capsys.readouterr().err
+    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in capsys.readouterr().err
 
 
 def test_cluster_is_loopback_only(cluster) -> None:

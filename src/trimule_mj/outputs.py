@@ -60,3 +60,10 @@ def nan_to_none(obj: Any) -> Any:
     if isinstance(obj, list | tuple):
         return [nan_to_none(v) for v in obj]
     return obj
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and one rename: all or nothing."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)

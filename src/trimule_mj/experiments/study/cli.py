@@ -1,0 +1,74 @@
+"""``trimule study SPEC [--out DIR] [--scheduler ADDRESS] [--workers N]``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from trimule_mj.errors import InputError, TriMuleError
+from trimule_mj.experiments.study.execution import execute_study
+from trimule_mj.experiments.study.spec import load_study
+
+# ----------------------------------------------------------------------------- command line
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``trimule study SPEC [--out DIR] [--scheduler ADDRESS] [--workers N]``."""
+    from trimule_mj.argtypes import int_at_least
+
+    parser.add_argument("spec", metavar="SPEC",
+                        help="study spec (TOML), or the name of a bundled study: "
+                             "robustness, small")  # fmt: skip
+    parser.add_argument("--out", default=None,
+                        help="study directory (default out/studies/<name>); re-running into "
+                             "it runs only the points not yet finished")  # fmt: skip
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786 "
+                             "(default: a local cluster on 127.0.0.1)")  # fmt: skip
+    parser.add_argument(
+        "--workers",
+        type=int_at_least(1),
+        default=None,
+        metavar="N",
+        help="worker processes of the local cluster (default: one per CPU)",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def main_study(args: argparse.Namespace) -> int:
+    """``trimule study``: 2 on bad input, 1 if the study could not run (or some points could
+    not be run by a worker), 0 otherwise, even when some points failed."""
+    try:
+        spec = load_study(args.spec)
+        out = Path(args.out) if args.out else Path("out") / "studies" / spec.name
+        result = execute_study(args.spec, out, scheduler=args.scheduler, workers=args.workers,
+                               progress=not getattr(args, "no_progress", False))  # fmt: skip
+    except InputError as exc:
+        print(f"trimule study: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("trimule study: interrupted; the finished points are kept, re-run the same "
+              "command to run the others", file=sys.stderr)  # fmt: skip
+        return 130
+    except (TriMuleError, OSError) as exc:
+        print(f"trimule study: failed: {exc}", file=sys.stderr)
+        return 1
+    print(f"study {spec.name}: {result.points} points, {result.ok} ok, {result.failed} failed "
+          f"({result.ran} run now, {result.skipped} already finished)")  # fmt: skip
+    if result.failed:
+        print(f"{result.failed} points failed; see {out / 'worst.md'}")
+    print(f"wrote {result.table} and {out / 'results.csv'}")
+    if result.unfinished:
+        print(f"trimule study: failed: {result.unfinished} points could not be run by a worker; "
+              "re-run the same command to retry them", file=sys.stderr)  # fmt: skip
+        return 1
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m trimule_mj.experiments.study SPEC ...`` (the same as ``trimule study``)."""
+    parser = argparse.ArgumentParser(prog="trimule study", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    return main_study(parser.parse_args(argv))

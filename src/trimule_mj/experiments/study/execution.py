@@ -1,0 +1,271 @@
+"""Running a study: one point per closed-loop run, stored as it arrives, resumable."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from trimule_mj.errors import InputError, TriMuleError
+from trimule_mj.experiments.runner import (
+    RUN_LOCK,
+    describe_failure,
+    process_gains,
+    process_robot,
+    process_s_path,
+    run_tasks,
+)
+from trimule_mj.experiments.study.report import write_outputs
+from trimule_mj.experiments.study.spec import (
+    FORMAT_VERSION,
+    METRIC_SKIP,
+    MOTOR_SUFFIXES,
+    WRIST_SUFFIXES,
+    StudySpec,
+    canonical_json,
+    expand_points,
+    load_study,
+    perturb,
+    resolve_spec_path,
+)
+from trimule_mj.outputs import atomic_write_text, json_text
+from trimule_mj.tomlfile import is_int
+
+# ----------------------------------------------------------------------------- one point
+
+def point_columns(point: Mapping[str, Any]) -> dict[str, Any]:
+    """The point's parameters as flat table columns."""
+    row: dict[str, Any] = {
+        "id": point["id"],
+        "controller": point["controller"],
+        "disturbance": point["disturbance"],
+        "seed": point["seed"],
+        "sample": point["sample"],
+        "variant": point["variant"],
+        "duration_s": point["duration_s"],
+    }
+    row.update(point["uncertainty"])
+    row["gains"] = canonical_json(point["gains"])
+    return row
+
+
+def flatten_metrics(metrics: Mapping[str, Any]) -> dict[str, Any]:
+    """metrics.json as flat columns: motor lists get .1 .2 .3, wrist lists .C .A."""
+    out: dict[str, Any] = {}
+    for key, value in metrics.items():
+        if key in METRIC_SKIP:
+            continue
+        if isinstance(value, list | tuple):
+            if key == "wrist_rmse_rad" and len(value) == 2:
+                suffixes: Sequence[str] = WRIST_SUFFIXES
+            elif len(value) == 3:
+                suffixes = MOTOR_SUFFIXES
+            else:
+                suffixes = [str(i) for i in range(len(value))]
+            for suffix, v in zip(suffixes, value, strict=False):
+                out[f"{key}.{suffix}"] = float(v)
+        else:
+            out[key] = value
+    return out
+
+
+def run_point(point: Mapping[str, Any]) -> dict[str, Any]:
+    """Run one point (a pure function of it) and return its table row.
+
+    The plant is built from the nominal parameters perturbed by the point's uncertainty; the
+    controller keeps the nominal model. The row holds :func:`point_columns`, ``status``
+    ("ok" or "failed"), ``error`` (the message, "" when ok) and, when ok, every metric of
+    metrics.json (:func:`flatten_metrics`). A TriMuleError (a divergence, SimulationError; a
+    rejected input, InputError) is caught and recorded; anything else propagates.
+    """
+    from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+
+    row = point_columns(point)
+    row["status"], row["error"] = "ok", ""
+    with RUN_LOCK:
+        robot = process_robot()
+        try:
+            plant = perturb(robot.params, point["uncertainty"])
+            gains = None
+            if point["gains"]:
+                gains = process_gains(point["controller"]).with_active(**point["gains"])
+            spec = RunSpec(point["controller"], point["disturbance"], int(point["seed"]),
+                           point["variant"], float(point["duration_s"]), gains,
+                           name=f"point {point['id']}")  # fmt: skip
+            result = run_closed_loop(robot, process_s_path(), spec, plant_params=plant)
+        except TriMuleError as exc:
+            row["status"], row["error"] = "failed", f"{type(exc).__name__}: {exc}"
+            return row
+    row.update(flatten_metrics(result.metrics))
+    return row
+
+
+# ----------------------------------------------------------------------------- the study
+
+
+@dataclass
+class StudyOutcome:
+    """What :func:`execute_study` did."""
+
+    table: Path
+    points: int
+    ok: int
+    failed: int
+    ran: int
+    skipped: int
+    unfinished: int
+    """Points without a stored result (a worker error, not the run): re-run to retry them."""
+
+
+def _prepare_out_dir(spec: StudySpec, out: Path, spec_text: str) -> None:
+    """Bind ``out`` to the spec (study.json), or refuse a directory that holds another one."""
+    meta_path = out / "study.json"
+    if meta_path.is_file():
+        try:
+            meta = json.loads(meta_path.read_text())
+        except (OSError, ValueError) as exc:
+            raise InputError(f"{meta_path}: unreadable study record: {exc}") from None
+        if meta.get("spec_hash") != spec.hash():
+            raise InputError(
+                f"{out} holds study {meta.get('name')!r} with spec hash "
+                f"{meta.get('spec_hash')!r}, not {spec.name!r} with spec hash {spec.hash()!r} "
+                f"({spec.source}); choose another output directory or delete it"
+            )
+    elif out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise InputError(f"{out} exists and is not a study directory (no study.json); "
+                         f"choose another output directory")  # fmt: skip
+    (out / "points").mkdir(parents=True, exist_ok=True)
+    if not meta_path.is_file():
+        meta = {"format": FORMAT_VERSION, "name": spec.name, "spec_hash": spec.hash(),
+                "n_points": spec.n_points, "spec": spec.canonical()}  # fmt: skip
+        atomic_write_text(out / "spec.toml", spec_text)
+        atomic_write_text(meta_path, json_text(meta))
+
+
+def _load_finished(out: Path, points: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Stored rows of this study's points (a missing or unreadable file is not finished)."""
+    rows = {}
+    for p in points:
+        path = out / "points" / f"{p['id']}.json"
+        try:
+            stored = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+        if isinstance(stored, dict) and stored.get("point") == p and "row" in stored:
+            rows[p["id"]] = stored["row"]
+    return rows
+
+
+def _store(out: Path, point: Mapping[str, Any], row: Mapping[str, Any]) -> None:
+    atomic_write_text(out / "points" / f"{point['id']}.json",
+                       json_text({"point": dict(point), "row": dict(row)}))  # fmt: skip
+
+
+def execute_study(
+    spec_path: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+) -> StudyOutcome:
+    """Run the points of a study not yet finished in ``out_dir``, then assemble its outputs.
+
+    Args:
+        spec_path: the spec (a path, or the name of a bundled study).
+        out_dir: the study directory (created; must be empty or hold this same spec).
+        scheduler: address of a running Dask scheduler; None runs local worker processes.
+        workers: local worker processes (default: one per CPU).
+        progress: show a tqdm bar (done, failed) on stderr.
+
+    Raises:
+        InputError: a bad spec or option, or a directory holding another spec (nothing runs).
+        TriMuleError: the cluster could not be started or reached.
+    """
+    spec = load_study(spec_path)
+    if workers is not None and (not is_int(workers) or workers <= 0):
+        raise InputError(f"workers = {workers!r}: must be a positive integer")
+    if workers is not None and scheduler:
+        raise InputError(f"workers = {workers!r} sizes the local cluster only; it cannot be "
+                         f"used with scheduler = {scheduler!r}")  # fmt: skip
+    out = Path(out_dir)
+    spec_text = resolve_spec_path(spec_path).read_text()
+    points = expand_points(spec)
+    _prepare_out_dir(spec, out, spec_text)
+    finished = _load_finished(out, points)
+    todo = [p for p in points if p["id"] not in finished]
+    transient: dict[str, dict[str, Any]] = {}
+    wall0 = time.perf_counter()
+    failed_before = sum(r.get("status") != "ok" for r in finished.values())
+    if todo:
+        transient = _run_points(todo, out, spec, scheduler, workers, progress,
+                                len(finished), failed_before)  # fmt: skip
+    rows = {**_load_finished(out, points)}
+    for pid, row in transient.items():
+        rows.setdefault(pid, row)
+    ordered = [rows[p["id"]] for p in sorted(points, key=lambda p: p["id"]) if p["id"] in rows]
+    table = write_outputs(out, spec, ordered)
+    n_failed = sum(r["status"] != "ok" for r in ordered)
+    outcome = StudyOutcome(
+        table=table, points=len(points), ok=len(ordered) - n_failed, failed=n_failed,
+        ran=len(todo) - len(transient), skipped=len(finished), unfinished=len(transient),
+    )  # fmt: skip
+    summary = {
+        "name": spec.name, "spec_hash": spec.hash(), "points": outcome.points, "ok": outcome.ok,
+        "failed": outcome.failed, "ran": outcome.ran, "skipped": outcome.skipped,
+        "unfinished": outcome.unfinished, "wall_time_s": time.perf_counter() - wall0,
+        "table": table.name,
+    }  # fmt: skip
+    atomic_write_text(out / "summary.json", json_text(summary))
+    return outcome
+
+
+def run_study(
+    spec_path: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+) -> Path:
+    """Run a study (see :func:`execute_study`); returns the path of ``results.parquet``."""
+    return execute_study(spec_path, out_dir, scheduler, workers, progress).table
+
+
+def _run_points(
+    todo: Sequence[dict[str, Any]], out: Path, spec: StudySpec, scheduler: str | None,
+    workers: int | None, progress: bool, done_before: int, failed_before: int,
+) -> dict[str, dict[str, Any]]:  # fmt: skip
+    """Run ``todo`` (:func:`trimule_mj.experiments.runner.run_tasks`), store each row as it
+    arrives; returns rows of points that had a worker error (not stored, so a re-run retries
+    them)."""
+    from tqdm import tqdm
+
+    transient: dict[str, dict[str, Any]] = {}
+    failed = failed_before
+    bar = tqdm(total=spec.n_points, initial=done_before, desc=spec.name, unit="point",
+               file=sys.stderr, disable=not progress, dynamic_ncols=True)  # fmt: skip
+    bar.set_postfix(failed=failed)
+    try:
+        keys = [f"trimule-point-{p['id']}" for p in todo]
+        for outcome in run_tasks(run_point, todo, workers=workers, scheduler=scheduler, keys=keys):
+            point = todo[outcome.index]
+            if outcome.error is not None:  # a worker died or a bug: not the run's own failure
+                row = point_columns(point)
+                row["status"] = "failed"
+                row["error"] = ("worker error, not stored (re-run to retry): "
+                                f"{describe_failure(outcome.error)}")  # fmt: skip
+                transient[point["id"]] = row
+            else:
+                row = outcome.value
+                assert row is not None
+                _store(out, point, row)
+            failed += row["status"] != "ok"
+            bar.update(1)
+            bar.set_postfix(failed=failed)
+    finally:
+        bar.close()
+    return transient

@@ -1,0 +1,216 @@
+"""A study's outputs: the table (Parquet + CSV), the figures and worst.md."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from trimule_mj.experiments.study.spec import (
+    METRIC_COLUMNS,
+    MOTOR_SUFFIXES,
+    StudySpec,
+    study_point_columns,
+)
+from trimule_mj.outputs import atomic_write_text
+
+# ----------------------------------------------------------------------------- outputs
+
+
+def table_columns(rows: Sequence[Mapping[str, Any]], point_cols: Sequence[str]) -> list[str]:
+    """Columns of the table: the point's, status and error, every metric (METRIC_COLUMNS,
+    then any further metric a row holds, in order of appearance)."""
+    fixed = {*point_cols, "status", "error", *METRIC_COLUMNS}
+    extra: dict[str, None] = {}
+    for row in rows:
+        for key in row:
+            if key not in fixed:
+                extra.setdefault(key, None)
+    return [*point_cols, "status", "error", *METRIC_COLUMNS, *extra]
+
+
+WORST_PER_CONTROLLER = 5
+"""Rows of worst.md per controller."""
+
+_STRING_COLS = ("id", "controller", "disturbance", "variant", "gains", "status", "error")
+_INT_COLS = ("seed", "sample")
+
+
+def write_table(out: Path, rows: Sequence[Mapping[str, Any]], point_cols: Sequence[str]) -> Path:
+    """``results.parquet`` (pyarrow) and ``results.csv`` (the csv module) of ``rows``.
+
+    Columns: strings (id, controller, disturbance, variant, gains as JSON, status, error),
+    int64 (seed, sample), float64 (the rest); a metric of a failed point is null (empty in
+    the CSV). Floats in the CSV are written with repr, so they read back bit for bit.
+    """
+    import csv
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    cols = table_columns(rows, point_cols)
+    arrays = {}
+    for c in cols:
+        values = [row.get(c) for row in rows]
+        if c in _STRING_COLS:
+            typ = pa.string()
+        elif c in _INT_COLS:
+            typ = pa.int64()
+        else:
+            typ = pa.float64()
+            values = [None if v is None else float(v) for v in values]
+        arrays[c] = pa.array(values, type=typ)
+    table = pa.table(arrays) if cols else pa.table({})
+    parquet = out / "results.parquet"
+    tmp = out / f".results.parquet.{os.getpid()}.tmp"
+    pq.write_table(table, tmp)
+    os.replace(tmp, parquet)
+
+    tmp_csv = out / f".results.csv.{os.getpid()}.tmp"
+    with tmp_csv.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(cols)
+        for row in rows:
+            writer.writerow(["" if row.get(c) is None else
+                             repr(float(row[c])) if c not in _STRING_COLS + _INT_COLS
+                             else row[c] for c in cols])  # fmt: skip
+    os.replace(tmp_csv, out / "results.csv")
+    return parquet
+
+
+def read_table(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
+    """The rows of a ``results.parquet`` as dicts (pyarrow only)."""
+    import pyarrow.parquet as pq
+
+    return pq.read_table(path).to_pylist()
+
+
+def _max_err(row: Mapping[str, Any]) -> float | None:
+    values = [row.get(f"max_abs_err_rad.{s}") for s in MOTOR_SUFFIXES]
+    if any(v is None for v in values):
+        return None
+    return max(float(v) for v in values if v is not None)
+
+
+def write_outputs(out: Path, spec: StudySpec, rows: Sequence[Mapping[str, Any]]) -> Path:
+    """The table, figures/, worst.md of a study's rows (sorted by id); returns the parquet."""
+    table = write_table(out, rows, study_point_columns(spec))
+    (out / "figures").mkdir(exist_ok=True)
+    distribution_figure(spec, rows, "rmse_rad_all", "RMSE over the three motors (rad)",
+                        out / "figures" / "rmse_rad_all.png")  # fmt: skip
+    distribution_figure(spec, rows, "max_abs_err_rad", "max |e| over the three motors (rad)",
+                        out / "figures" / "max_abs_err_rad.png")  # fmt: skip
+    atomic_write_text(out / "worst.md", worst_cases_markdown(spec, rows))
+    return table
+
+
+def _metric(row: Mapping[str, Any], metric: str) -> float | None:
+    if metric == "max_abs_err_rad":
+        return _max_err(row)
+    v = row.get(metric)
+    return None if v is None else float(v)
+
+
+def distribution_figure(
+    spec: StudySpec, rows: Sequence[Mapping[str, Any]], metric: str, label: str, path: Path
+) -> None:
+    """Box plot of ``metric`` per controller, one panel per disturbance (ok points only)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    n = len(spec.disturbances)
+    fig = Figure(figsize=(max(4.0, 1.6 * len(spec.controllers)) * n, 4.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = np.atleast_1d(fig.subplots(1, n, sharey=True, squeeze=False)[0])
+    positive = True
+    for ax, dist in zip(axes, spec.disturbances, strict=True):
+        data, names = [], []
+        for i, c in enumerate(spec.controllers):
+            sel = [r for r in rows if r["controller"] == c and r["disturbance"] == dist]
+            values = [
+                v for r in sel if r["status"] == "ok" and (v := _metric(r, metric)) is not None
+            ]
+            failed = sum(r["status"] != "ok" for r in sel)
+            names.append(f"{c}\nn={len(values)}" + (f", {failed} failed" if failed else ""))
+            data.append(values)
+            positive &= all(v > 0 for v in values)
+            if values:
+                ax.boxplot([values], positions=[i], widths=0.5, showfliers=False)
+                jitter = np.random.default_rng(i).uniform(-0.12, 0.12, len(values))
+                ax.plot(i + jitter, values, ".", ms=3, alpha=0.5, color="tab:blue")
+        ax.set_xticks(range(len(names)))
+        ax.set_xticklabels(names)
+        ax.set_xlim(-0.6, len(names) - 0.4)
+        ax.set_title(f"{spec.name}: {dist}")
+        ax.grid(alpha=0.3, axis="y")
+    if positive and any(r["status"] == "ok" for r in rows):
+        axes[0].set_yscale("log")
+    axes[0].set_ylabel(label)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    fig.savefig(tmp, dpi=110, format="png")
+    os.replace(tmp, path)
+
+
+def _cell(text: Any) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def worst_cases_markdown(spec: StudySpec, rows: Sequence[Mapping[str, Any]]) -> str:
+    """worst.md: per-controller summary, the largest rmse_rad_all per controller, failures."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    failed = [r for r in rows if r["status"] != "ok"]
+    lines = [f"# Study {spec.name}: worst cases", "",
+             f"{len(rows)} points ({len(spec.controllers)} controllers x {len(spec.disturbances)} "
+             f"disturbances x {len(spec.seeds)} seeds x {spec.samples} plants, uncertainty mode "
+             f"{spec.mode!r}, {spec.duration_s:g} s each): {len(ok)} ok, {len(failed)} failed. "
+             "Errors are in motor-angle rad (docs/metrics.md).", "",
+             "| controller | disturbance | ok | failed | median rmse_rad_all | max rmse_rad_all "
+             "| max max abs e |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for c in spec.controllers:
+        for d in spec.disturbances:
+            sel = [r for r in rows if r["controller"] == c and r["disturbance"] == d]
+            vals = [r["rmse_rad_all"] for r in sel if r["status"] == "ok"]
+            errs = [e for r in sel if r["status"] == "ok" and (e := _max_err(r)) is not None]
+            nf = sum(r["status"] != "ok" for r in sel)
+            stats = (f"{np.median(vals):.4g} | {max(vals):.4g} | {max(errs):.4g}" if vals and errs
+                     else "- | - | -")  # fmt: skip
+            lines.append(f"| {c} | {d} | {len(vals)} | {nf} | {stats} |")
+    unc_cols = [d.column for d in spec.dimensions]
+    samples_shown: set[int] = set()
+    for c in spec.controllers:
+        mine = [r for r in ok if r["controller"] == c]
+        worst = sorted(mine, key=lambda r: (-r["rmse_rad_all"], r["id"]))[:WORST_PER_CONTROLLER]
+        lines += ["", f"## {c}: largest rmse_rad_all", ""]
+        if not worst:
+            lines.append("No point of this controller finished.")
+            continue
+        lines += ["| id | disturbance | seed | plant | rmse_rad_all | max abs e |",
+                  "|---|---|---|---|---|---|"]  # fmt: skip
+        for r in worst:
+            lines.append(f"| {r['id']} | {r['disturbance']} | {r['seed']} | {r['sample']} "
+                         f"| {r['rmse_rad_all']:.5g} | {_max_err(r):.5g} |")  # fmt: skip
+            samples_shown.add(int(r["sample"]))
+    lines += ["", "## Failed points", ""]
+    if not failed:
+        lines.append("None.")
+    else:
+        lines += ["| id | controller | disturbance | seed | plant | error |",
+                  "|---|---|---|---|---|---|"]  # fmt: skip
+        for r in sorted(failed, key=lambda r: (r["controller"], r["id"])):
+            lines.append(f"| {r['id']} | {r['controller']} | {r['disturbance']} | {r['seed']} "
+                         f"| {r['sample']} | {_cell(r['error'])} |")  # fmt: skip
+            samples_shown.add(int(r["sample"]))
+    if unc_cols and samples_shown:
+        lines += ["", "## The plants above", "",
+                  "| plant | " + " | ".join(unc_cols) + " |",
+                  "|---|" + "---|" * len(unc_cols)]  # fmt: skip
+        by_sample = {int(r["sample"]): r for r in rows}
+        for s in sorted(samples_shown):
+            r = by_sample[s]
+            lines.append(f"| {s} | " + " | ".join(f"{r[c]:.6g}" for c in unc_cols) + " |")
+    return "\n".join(lines) + "\n"
+
+

@@ -1,0 +1,456 @@
+"""Study specs: the TOML format's validation and the expansion into points."""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import os
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from trimule_mj.errors import InputError
+from trimule_mj.names import CONTROLLERS, DISTURBANCES, VARIANTS
+from trimule_mj.tomlfile import TomlReader, is_number, read_toml
+
+FORMAT_VERSION = 1
+"""Version of the study directory layout (``study.json``)."""
+UNCERTAINTY_KINDS = ("mass_scale", "inertia_scale", "com_offset_m", "pitch_scale")
+"""The uncertainty dimensions, in the order samples are drawn and columns are written."""
+PER_PART_KINDS = ("mass_scale", "inertia_scale", "com_offset_m")
+NO_COM_OFFSET = ("platform",)
+"""Parts whose centre of mass cannot be offset (``parts = ["all"]`` skips them)."""
+MAX_POINTS = 100_000
+"""Largest study accepted (a guard against a grid that explodes combinatorially)."""
+TIME_COLUMNS = ("wall_time_s", "realtime_factor", "stepping_wall_s")
+"""Metric columns that measure wall time: they differ between two runs of the same point."""
+MOTOR_SUFFIXES = ("1", "2", "3")
+WRIST_SUFFIXES = ("C", "A")
+_TOP_KEYS = ("name", "controllers", "disturbances", "seeds", "duration_s", "variant",
+             "uncertainty", "gains")  # fmt: skip
+METRIC_COLUMNS = (
+    "rmse_rad.1", "rmse_rad.2", "rmse_rad.3", "rmse_rad_all",
+    "max_abs_err_rad.1", "max_abs_err_rad.2", "max_abs_err_rad.3",
+    "wrist_rmse_rad.C", "wrist_rmse_rad.A",
+    "chattering.1", "chattering.2", "chattering.3",
+    "loop_closure_max_m", "sim_time_s", "wall_time_s", "realtime_factor", "stepping_wall_s",
+)  # fmt: skip
+"""The metrics of metrics.json flattened (lists get a motor or wrist suffix)."""
+METRIC_SKIP = ("controller", "disturbance", "seed", "variant")
+"""Keys of metrics.json that repeat the point's own columns."""
+POINT_KEYS = ("id", "controller", "disturbance", "seed", "sample", "variant", "duration_s")
+_NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
+
+# ----------------------------------------------------------------------------- the spec
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """One uncertainty dimension: a quantity of one part (or the screw pitch), and its range."""
+
+    kind: str
+    part: str | None
+    low: float
+    high: float
+
+    @property
+    def column(self) -> str:
+        """Its table column, e.g. ``mass_scale.osc`` or ``pitch_scale``."""
+        return self.kind if self.part is None else f"{self.kind}.{self.part}"
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    """A validated study (see ``docs/studies.md``); build it with :func:`load_study`.
+
+    Attributes:
+        name: the study's name (letters, digits, ``_.-``).
+        controllers, disturbances, seeds: the sweep (run seeds draw the disturbance noise).
+        duration_s: simulated time of each run (s); the whole path when the spec omits it.
+        variant: analytic model variant of the controllers.
+        mode: "none" (no [uncertainty]: the nominal plant), "random" or "grid".
+        samples: random mode: number of plants drawn; grid mode: levels ** dimensions.
+        sample_seed: random mode: seed of numpy's default_rng drawing the plants.
+        levels: grid mode: values per dimension (np.linspace over its range).
+        dimensions: the uncertainty dimensions, in drawing order.
+        gains: per controller, active-gain overrides (key -> list of 3 or a number).
+        source: where the spec was read from (for messages).
+    """
+
+    name: str
+    controllers: tuple[str, ...]
+    disturbances: tuple[str, ...]
+    seeds: tuple[int, ...]
+    duration_s: float
+    variant: str
+    mode: str
+    samples: int
+    sample_seed: int | None
+    levels: int | None
+    dimensions: tuple[Dimension, ...]
+    gains: Mapping[str, Mapping[str, Any]]
+    source: str = ""
+
+    def canonical(self) -> dict[str, Any]:
+        """The normalised spec as plain data (every default filled in); hashed by :meth:`hash`."""
+        return {
+            "name": self.name,
+            "controllers": list(self.controllers),
+            "disturbances": list(self.disturbances),
+            "seeds": list(self.seeds),
+            "duration_s": self.duration_s,
+            "variant": self.variant,
+            "uncertainty": {
+                "mode": self.mode,
+                "samples": self.samples,
+                "seed": self.sample_seed,
+                "levels": self.levels,
+                "dimensions": [[d.kind, d.part, d.low, d.high] for d in self.dimensions],
+            },
+            "gains": {c: dict(g) for c, g in sorted(self.gains.items())},
+        }
+
+    def hash(self) -> str:
+        """A short hash of :meth:`canonical` (what a study directory is bound to)."""
+        return _digest(self.canonical(), 16)
+
+    @property
+    def n_points(self) -> int:
+        return len(self.controllers) * len(self.disturbances) * len(self.seeds) * self.samples
+
+
+def _digest(obj: Any, length: int) -> str:
+    return hashlib.sha256(canonical_json(obj).encode()).hexdigest()[:length]
+
+
+def canonical_json(obj: Any) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def _part_names() -> tuple[str, ...]:
+    from trimule_mj.parameters import PART_NAMES
+
+    return tuple(PART_NAMES)
+
+
+def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
+    """Validate a parsed study document (see ``docs/studies.md``) before any run.
+
+    Raises:
+        InputError: naming the key and the value of the first problem found.
+    """
+    from trimule_mj.path.toolpath import s_path
+
+    r = TomlReader(source)
+    r.table(dict(data), "", _TOP_KEYS, ("name", "controllers", "disturbances", "seeds"))
+    name = data["name"]
+    if not isinstance(name, str) or not _NAME_RE.match(name):
+        raise r.fail("name", name, "expected a non-empty string of letters, digits, '_', '.', '-'")
+    controllers = r.names(data["controllers"], "controllers", CONTROLLERS)
+    disturbances = r.names(data["disturbances"], "disturbances", tuple(DISTURBANCES))
+    seeds = _parse_seeds(r, data["seeds"])
+
+    path_duration = float(s_path().duration)
+    if "duration_s" in data:
+        duration = data["duration_s"]
+        if not is_number(duration) or duration <= 0:
+            raise r.fail("duration_s", duration, "expected a positive number of seconds")
+        if duration > path_duration:
+            raise r.fail("duration_s", duration, f"exceeds the S path's {path_duration} s")
+        duration = float(duration)
+    else:
+        duration = path_duration
+    variant = data.get("variant", "exact")
+    if variant not in VARIANTS:
+        raise r.fail("variant", variant, f"expected one of {list(VARIANTS)}")
+
+    mode, samples, sample_seed, levels, dims = _parse_uncertainty(r, data.get("uncertainty"))
+    gains = _parse_gains(r, data.get("gains", {}), controllers)
+    spec = StudySpec(name, controllers, disturbances, seeds, duration, variant, mode, samples,
+                     sample_seed, levels, dims, gains, source)  # fmt: skip
+    if spec.n_points > MAX_POINTS:
+        raise InputError(
+            f"{source}: the study has {spec.n_points} points ({len(controllers)} controllers x "
+            f"{len(disturbances)} disturbances x {len(seeds)} seeds x {samples} samples), more "
+            f"than {MAX_POINTS}; lower uncertainty.levels or uncertainty.samples"
+        )
+    return spec
+
+
+def _parse_seeds(r: TomlReader, value: Any) -> tuple[int, ...]:
+    if isinstance(value, dict):
+        r.table(value, "seeds", ("count", "start"))
+        if "count" not in value:
+            raise r.fail("seeds", value, "a seeds table needs count (and optionally start)")
+        count = r.integer(value["count"], "seeds.count", minimum=1)
+        start = r.integer(value.get("start", 0), "seeds.start")
+        return tuple(range(start, start + count))
+    if not isinstance(value, list) or not value:
+        raise r.fail("seeds", value, "expected a non-empty list of integers or {count, start}")
+    for s in value:
+        r.integer(s, "seeds")
+    if len(set(value)) != len(value):
+        raise r.fail("seeds", value, "names a seed twice")
+    return tuple(int(s) for s in value)
+
+
+def _parse_uncertainty(
+    r: TomlReader, table: Any
+) -> tuple[str, int, int | None, int | None, tuple[Dimension, ...]]:
+    if table is None:
+        return "none", 1, None, None, ()
+    r.table(table, "uncertainty", ("mode", "samples", "seed", "levels", *UNCERTAINTY_KINDS))
+    mode = table.get("mode")
+    if mode not in ("random", "grid"):
+        raise r.fail("uncertainty.mode", mode, "expected 'random' or 'grid'")
+    other = {"random": ("levels",), "grid": ("samples", "seed")}[mode]
+    for key in other:
+        if key in table:
+            raise r.fail(f"uncertainty.{key}", table[key], f"does not apply to mode = {mode!r}")
+    dims = _parse_dimensions(r, table)
+    if not dims:
+        raise InputError(f"{r.source}: [uncertainty] with mode = {mode!r} names no dimension; "
+                         f"give at least one of {list(UNCERTAINTY_KINDS)} (or drop the table "
+                         "for the nominal plant)")  # fmt: skip
+    if mode == "random":
+        for key in ("samples", "seed"):
+            if key not in table:
+                raise r.missing(f"uncertainty.{key}", "mode = 'random'")
+        samples = r.integer(table["samples"], "uncertainty.samples", minimum=1)
+        seed = r.integer(table["seed"], "uncertainty.seed")
+        return mode, samples, seed, None, dims
+    if "levels" not in table:
+        raise r.missing("uncertainty.levels", "mode = 'grid'")
+    levels = r.integer(table["levels"], "uncertainty.levels", minimum=1)
+    count = levels ** len(dims)
+    if count > MAX_POINTS:
+        raise r.fail("uncertainty.levels", levels,
+                     f"{levels} levels over {len(dims)} dimensions make {count} plants, more "
+                     f"than {MAX_POINTS}")  # fmt: skip
+    return mode, count, None, levels, dims
+
+
+def _parse_range(r: TomlReader, value: Any, key: str) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2 or not all(is_number(x) for x in value):
+        raise r.fail(key, value, "expected a list of two finite numbers [low, high]")
+    low, high = float(value[0]), float(value[1])
+    if low > high:
+        raise r.fail(key, value, "low end above high end")
+    return low, high
+
+
+def _parse_dimensions(r: TomlReader, table: Mapping[str, Any]) -> tuple[Dimension, ...]:
+    from trimule_mj.parameters import TRIMULE
+
+    parts_all = _part_names()
+    dims: list[Dimension] = []
+    for kind in UNCERTAINTY_KINDS:
+        if kind not in table:
+            continue
+        key = f"uncertainty.{kind}"
+        sub = table[kind]
+        if kind == "pitch_scale":
+            r.table(sub, key, ("range",))
+            if "range" not in sub:
+                raise r.missing(f"{key}.range")
+            low, high = _parse_range(r, sub["range"], f"{key}.range")
+            if low <= 0:
+                raise r.fail(f"{key}.range", sub["range"], "the pitch must stay positive")
+            dims.append(Dimension(kind, None, low, high))
+            continue
+        r.table(sub, key, ("parts", "range"))
+        for need in ("parts", "range"):
+            if need not in sub:
+                raise r.missing(f"{key}.{need}")
+        parts_value = sub["parts"]
+        if parts_value == ["all"]:
+            parts = tuple(
+                p for p in parts_all if not (kind == "com_offset_m" and p in NO_COM_OFFSET)
+            )
+        elif isinstance(parts_value, list) and "all" in parts_value:
+            raise r.fail(f"{key}.parts", parts_value, '"all" stands alone: parts = ["all"]')
+        else:
+            parts = r.names(parts_value, f"{key}.parts", parts_all)
+            if kind == "com_offset_m":
+                for p in parts:
+                    if p in NO_COM_OFFSET:
+                        raise r.fail(f"{key}.parts", parts_value,
+                                     f"the centre of mass of {p!r} cannot be offset")  # fmt: skip
+        low, high = _parse_range(r, sub["range"], f"{key}.range")
+        for p in sorted(parts, key=parts_all.index):
+            dims.append(Dimension(kind, p, low, high))
+    # Every range end, alone and all together, must give a valid plant.
+    for d in dims:
+        for end in (d.low, d.high):
+            _check_plant(r, TRIMULE, {d.column: end},
+                         f"uncertainty.{d.kind}.range", [d.low, d.high])  # fmt: skip
+    for label, pick in (("lower", 0), ("upper", 1)):
+        corner = {d.column: (d.low, d.high)[pick] for d in dims}
+        if len(dims) > 1:
+            _check_plant(r, TRIMULE, corner, "uncertainty",
+                         f"every range at its {label} end")  # fmt: skip
+    return tuple(dims)
+
+
+def _check_plant(r: TomlReader, params: Any, values: Mapping[str, float], key: str, shown: Any):
+    try:
+        perturb(params, values)
+    except InputError as exc:
+        raise r.fail(key, shown, f"makes an invalid plant: {exc}") from None
+
+
+def perturb(params: Any, values: Mapping[str, float]) -> Any:
+    """``params`` perturbed by flattened uncertainty values (``{"mass_scale.osc": 1.1, ...}``)."""
+    from trimule_mj.parameters import perturb_parameters
+
+    groups: dict[str, dict[str, float]] = {k: {} for k in PER_PART_KINDS}
+    pitch = 1.0
+    for column, value in values.items():
+        kind, _, part = column.partition(".")
+        if kind == "pitch_scale":
+            pitch = float(value)
+        elif kind in groups and part:
+            groups[kind][part] = float(value)
+        else:
+            raise InputError(f"unknown uncertainty column {column!r}")
+    return perturb_parameters(params, mass_scale=groups["mass_scale"],
+                              inertia_scale=groups["inertia_scale"],
+                              com_offset=groups["com_offset_m"], pitch_scale=pitch)  # fmt: skip
+
+
+def _parse_gains(
+    r: TomlReader, table: Any, controllers: Sequence[str]
+) -> dict[str, dict[str, Any]]:
+    from trimule_mj.control import bundled_gains_path, load_gains
+
+    r.table(table, "gains", CONTROLLERS)
+    out: dict[str, dict[str, Any]] = {}
+    for c in CONTROLLERS:
+        if c not in table:
+            continue
+        overrides = table[c]
+        if c not in controllers:
+            raise r.fail(
+                f"gains.{c}", overrides, f"{c!r} is not in controllers = {list(controllers)}"
+            )
+        if not isinstance(overrides, dict) or not overrides:
+            raise r.fail(f"gains.{c}", overrides, "expected a non-empty table of active gains")
+        plain: dict[str, Any] = {}
+        for key, value in overrides.items():
+            if isinstance(value, list) and all(is_number(x) for x in value):
+                plain[key] = [float(x) for x in value]
+            elif is_number(value):
+                plain[key] = float(value)
+            else:
+                raise r.fail(f"gains.{c}.{key}", value, "expected a number or a list of numbers")
+        try:
+            load_gains(bundled_gains_path(c), c).with_active(**plain)
+        except InputError as exc:
+            raise r.fail(f"gains.{c}", overrides, f"rejected: {exc}") from None
+        out[c] = plain
+    return out
+
+
+def bundled_studies_dir() -> Path:
+    """The bundled studies: the wheel's ``trimule_mj/studies`` or the source tree's ``studies/``."""
+    packaged = resources.files("trimule_mj") / "studies"
+    if packaged.is_dir():
+        return Path(str(packaged))
+    return Path(__file__).resolve().parents[4] / "studies"
+
+
+def resolve_spec_path(spec: str | os.PathLike[str]) -> Path:
+    """A spec file path; a bare name (``robustness``) not naming a file is a bundled study."""
+    path = Path(spec)
+    if path.is_file():
+        return path
+    if path.suffix == "" and path.name == str(spec):
+        bundled = bundled_studies_dir() / f"{path.name}.toml"
+        if bundled.is_file():
+            return bundled
+    raise InputError(f"study spec not found: {spec}")
+
+
+def load_study(path: str | os.PathLike[str]) -> StudySpec:
+    """Read and validate a study spec (a path, or the name of a bundled study).
+
+    Raises:
+        InputError: unreadable file, bad TOML, or any spec error (see :func:`parse_study`).
+    """
+    path = resolve_spec_path(path)
+    return parse_study(read_toml(path, "study spec"), str(path))
+
+
+# ----------------------------------------------------------------------------- points
+
+
+def uncertainty_samples(spec: StudySpec) -> list[dict[str, float]]:
+    """The plants of the study, each as flattened values (``{"mass_scale.osc": 1.03, ...}``).
+
+    Random mode: ``default_rng(seed).uniform(low, high, size=(samples, n_dims))``, row i the
+    i-th plant, columns in dimension order (so raising ``samples`` keeps the earlier plants).
+    Grid mode: every combination of ``levels`` evenly spaced values per dimension (the range
+    midpoint when ``levels = 1``), the last dimension varying fastest.
+    """
+    dims = spec.dimensions
+    if spec.mode == "none" or not dims:
+        return [{} for _ in range(spec.samples)]
+    if spec.mode == "random":
+        rng = np.random.default_rng(spec.sample_seed)
+        low = np.array([d.low for d in dims])
+        high = np.array([d.high for d in dims])
+        draws = rng.uniform(low, high, size=(spec.samples, len(dims)))
+        return [{d.column: float(v) for d, v in zip(dims, row, strict=True)} for row in draws]
+    assert spec.levels is not None
+    axes = [
+        np.linspace(d.low, d.high, spec.levels) if spec.levels > 1 else [0.5 * (d.low + d.high)]
+        for d in dims
+    ]
+    return [
+        {d.column: float(v) for d, v in zip(dims, combo, strict=True)}
+        for combo in itertools.product(*axes)
+    ]
+
+
+def point_id(point: Mapping[str, Any]) -> str:
+    """12 hex digits of the SHA-256 of the point's canonical JSON (its ``id`` left out)."""
+    return _digest({k: v for k, v in point.items() if k != "id"}, 12)
+
+
+def expand_points(spec: StudySpec) -> list[dict[str, Any]]:
+    """Every point of the study: plain JSON-serialisable dicts with a stable ``id``.
+
+    Keys: id, controller, disturbance, seed, sample (the uncertainty sample index: the same
+    plant across controllers, disturbances and seeds), uncertainty (flattened values), gains
+    (the controller's overrides, {} if none), variant, duration_s.
+    """
+    points = []
+    for i, values in enumerate(uncertainty_samples(spec)):
+        for c, d, s in itertools.product(spec.controllers, spec.disturbances, spec.seeds):
+            point: dict[str, Any] = {
+                "controller": c,
+                "disturbance": d,
+                "seed": s,
+                "sample": i,
+                "uncertainty": dict(values),
+                "gains": dict(spec.gains.get(c, {})),
+                "variant": spec.variant,
+                "duration_s": spec.duration_s,
+            }
+            point["id"] = point_id(point)
+            points.append(point)
+    ids = [p["id"] for p in points]
+    if len(set(ids)) != len(ids):  # pragma: no cover - would need a hash collision
+        raise InputError(f"{spec.source}: two points share an id")
+    return points
+
+
+def study_point_columns(spec: StudySpec) -> list[str]:
+    """The point columns of a study's table, in order."""
+    return [*POINT_KEYS, *(d.column for d in spec.dimensions), "gains"]
