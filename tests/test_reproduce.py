@@ -67,6 +67,29 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
     assert summary["dis1_disturbance_identical"] is True
 
 
+TIME_KEYS = ("wall_time_s", "realtime_factor", "stepping_wall_s")
+
+
+def test_reproduce_on_a_dask_scheduler_gives_the_local_numbers(
+    quick_report: Path, tmp_path: Path
+) -> None:
+    from distributed import LocalCluster
+
+    out = tmp_path / "dask"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:  # fmt: skip
+        assert _reproduce("--quick", "--scheduler", cluster.scheduler_address,
+                          "--out", str(out)) == 0  # fmt: skip
+    local = json.loads((quick_report / "summary.json").read_text())
+    remote = json.loads((out / "summary.json").read_text())
+    assert remote["scheduler"] == cluster.scheduler_address and remote["workers"] is None
+    for name, metrics in local["runs"].items():
+        same = {k: v for k, v in metrics.items() if k not in TIME_KEYS}
+        assert {k: v for k, v in remote["runs"][name].items() if k not in TIME_KEYS} == same
+        assert (out / "runs" / name / "run.rrd").is_file()  # written by the parent
+    assert remote["torque_check"] == local["torque_check"]
+
+
 def test_quick_report_links_figures_and_sets_numbers_beside_the_paper(quick_report: Path) -> None:
     report = (quick_report / "report.md").read_text()
     summary = json.loads((quick_report / "summary.json").read_text())

@@ -1,7 +1,8 @@
 """``trimule reproduce``: the paper's case study (Section 5, Figs. 6-9) regenerated as a report.
 
 One command runs every job of the case study on the bundled model and gains, in parallel
-worker processes, and writes into the output directory (all or nothing):
+worker processes (or on a Dask scheduler given by ``--scheduler``, through
+:mod:`trimule_mj.experiments.runner`), and writes into the output directory (all or nothing):
 
 - ``report.md``: what was run and with what (versions, seed, gain files), the figures, the
   table of tracking metrics beside the paper's own numbers, a plain reading of that table
@@ -22,15 +23,12 @@ directory that already holds an earlier report keeps it untouched.
 from __future__ import annotations
 
 import argparse
-import multiprocessing
 import os
 import platform
 import sys
 import time
 from collections.abc import Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -117,7 +115,6 @@ class Job:
         controller, disturbance, seed, duration: the run's spec (duration None: whole path).
         gains_path: the gain file the worker loads (validated beforehand).
         torque_dt: sampling step of the torque check (s).
-        run_dir: where the worker writes the run's outputs.
     """
 
     name: str
@@ -128,18 +125,30 @@ class Job:
     duration: float | None = None
     gains_path: str = ""
     torque_dt: float = TORQUE_DT
-    run_dir: str = ""
 
 
 @dataclass
 class JobOutcome:
-    """What a worker sends back: metrics and the traces the figures need, or the torque check."""
+    """What a worker sends back: a run's result (metrics and traces), or the torque check.
+
+    The parent writes the run's outputs, so that workers of a remote scheduler need no access
+    to the output directory.
+    """
 
     name: str
     wall_time_s: float
-    metrics: dict[str, Any] = field(default_factory=dict)
-    traces: dict[str, np.ndarray] = field(default_factory=dict)
+    result: Any = None
     check: Any = None
+
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """The run's metrics ({} for the torque check)."""
+        return {} if self.result is None else self.result.metrics
+
+    @property
+    def traces(self) -> dict[str, np.ndarray]:
+        """The run's traces ({} for the torque check)."""
+        return {} if self.result is None else self.result.traces
 
 
 def run_name(controller: str, disturbance: str) -> str:
@@ -147,91 +156,88 @@ def run_name(controller: str, disturbance: str) -> str:
     return f"{controller}-{disturbance}"
 
 
-def job_list(gain_paths: dict[str, Path], runs_dir: Path, quick: bool) -> list[Job]:
+def job_list(gain_paths: dict[str, Path], quick: bool) -> list[Job]:
     """The case study's jobs: the torque check first (the longest), then the five runs."""
     duration = QUICK_DURATION if quick else None
     jobs = [Job(TORQUE_JOB, "torques", torque_dt=QUICK_TORQUE_DT if quick else TORQUE_DT)]
     for controller, disturbance in RUNS:
         name = run_name(controller, disturbance)
         jobs.append(Job(name, "run", controller, disturbance, SEED, duration,
-                        str(gain_paths[controller]), run_dir=str(runs_dir / name)))  # fmt: skip
+                        str(gain_paths[controller])))  # fmt: skip
     return jobs
 
 
-_WORKER: dict[str, Any] = {}
-
-
-def _worker_context() -> tuple[Any, Any]:
-    """The robot and the S path, loaded once per worker process."""
-    if not _WORKER:
-        import trimule_mj as tm
-
-        _WORKER["robot"] = tm.load_robot()
-        _WORKER["trajectory"] = tm.s_path()
-    return _WORKER["robot"], _WORKER["trajectory"]
-
-
 def run_job(job: Job) -> JobOutcome:
-    """Do one job in this process (the worker's entry point)."""
+    """Do one job in this process (the workers' entry point)."""
+    from trimule_mj.experiments.runner import RUN_LOCK, process_robot, process_s_path
     from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
-    from trimule_mj.sim.outputs import write_run_outputs
     from trimule_mj.sim.torque_check import torque_check
 
     wall0 = time.perf_counter()
-    robot, trajectory = _worker_context()
+    robot, trajectory = process_robot(), process_s_path()
     if job.kind == "torques":
         check = torque_check(robot, trajectory, dt=job.torque_dt)
         return JobOutcome(job.name, time.perf_counter() - wall0, check=check)
     gains = load_gains(job.gains_path, job.controller)
     spec = RunSpec(job.controller, job.disturbance, job.seed, VARIANT, job.duration, gains,
                    job.name)  # fmt: skip
-    result = run_closed_loop(robot, trajectory, spec)
-    run_dir = Path(job.run_dir)
-    tips = trajectory.tool_tip(result.traces["t"][::40])
-    write_run_outputs(result, run_dir, robot.model, tips)
-    traces = {k: result.traces[k] for k in ("t", "e", "tau", "disturbance")}
-    return JobOutcome(job.name, time.perf_counter() - wall0, result.metrics, traces)
+    with RUN_LOCK:
+        result = run_closed_loop(robot, trajectory, spec)
+    return JobOutcome(job.name, time.perf_counter() - wall0, result=result)
 
 
-def run_jobs(jobs: Sequence[Job], workers: int) -> dict[str, JobOutcome]:
-    """Run ``jobs`` in ``workers`` spawned processes with a progress bar on stderr.
+def write_run(outcome: JobOutcome, runs_dir: Path) -> None:
+    """Write a finished run's metrics.json, traces.npz and run.rrd into ``runs_dir/<name>``."""
+    from trimule_mj.experiments.runner import process_robot, process_s_path
+    from trimule_mj.sim.outputs import write_run_outputs
 
-    Spawned, not forked: MuJoCo and numba are not fork-safe once threads exist.
+    tips = process_s_path().tool_tip(outcome.traces["t"][::40])
+    write_run_outputs(outcome.result, runs_dir / outcome.name, process_robot().model, tips)
+
+
+def run_jobs(
+    jobs: Sequence[Job], workers: int, runs_dir: Path, scheduler: str | None = None
+) -> dict[str, JobOutcome]:
+    """Run ``jobs`` (:func:`trimule_mj.experiments.runner.run_tasks`) with a progress bar on
+    stderr, writing each run's outputs into ``runs_dir`` as it arrives.
 
     Raises:
         SimulationError: the first job that failed, named, with its reason; the jobs not yet
             started are cancelled and the running ones are waited for.
+        TriMuleError: the scheduler cannot be reached.
     """
     from tqdm import tqdm
 
-    context = multiprocessing.get_context("spawn")
+    from trimule_mj.experiments.runner import run_tasks
+
     outcomes: dict[str, JobOutcome] = {}
-    with ProcessPoolExecutor(max_workers=max(1, min(workers, len(jobs))),
-                             mp_context=context) as pool:  # fmt: skip
-        futures: dict[Future[JobOutcome], Job] = {pool.submit(run_job, j): j for j in jobs}
-        with tqdm(total=len(jobs), desc="reproduce", unit="job", file=sys.stderr) as bar:
-            for future in as_completed(futures):
-                job = futures[future]
-                try:
-                    outcomes[job.name] = future.result()
-                except Exception as exc:
-                    pool.shutdown(wait=True, cancel_futures=True)
-                    raise _job_failure(job, exc) from exc
-                bar.set_postfix_str(job.name, refresh=False)
-                bar.update()
+    keys = [f"trimule-reproduce-{j.name}-{os.getpid()}-{time.time_ns()}" for j in jobs]
+    with tqdm(total=len(jobs), desc="reproduce", unit="job", file=sys.stderr) as bar:
+        for done in run_tasks(run_job, jobs, workers=None if scheduler else workers,
+                              scheduler=scheduler, keys=keys):  # fmt: skip
+            job = jobs[done.index]
+            if done.error is not None:
+                raise _job_failure(job, done.error) from done.error
+            outcome = done.value
+            assert outcome is not None
+            if job.kind == "run":
+                write_run(outcome, runs_dir)
+            outcomes[job.name] = outcome
+            bar.set_postfix_str(job.name, refresh=False)
+            bar.update()
     return outcomes
 
 
-def _job_failure(job: Job, exc: Exception) -> TriMuleError:
+def _job_failure(job: Job, exc: BaseException) -> TriMuleError:
+    from trimule_mj.experiments.runner import describe_failure
+
     what = "run" if job.kind == "run" else "job"
-    if isinstance(exc, BrokenProcessPool):
-        return SimulationError(f"{what} {job.name} failed: a worker process died ({exc})")
-    message = str(exc)
+    message = describe_failure(exc)
     if isinstance(exc, TriMuleError):
         if job.name not in message:
             message = f"{what} {job.name} failed: {message}"
         return type(exc)(message)
-    return SimulationError(f"{what} {job.name} failed: {type(exc).__name__}: {message}")
+    return SimulationError(f"{what} {job.name} failed: {message}")
 
 
 # ----------------------------------------------------------------------------- inputs
@@ -580,7 +586,8 @@ def write_report(path: Path, summary: dict[str, Any], gains: dict[str, GainSet],
 
 
 def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | None = None,
-              gains_dir: str | os.PathLike[str] | None = None) -> dict[str, Any]:  # fmt: skip
+              gains_dir: str | os.PathLike[str] | None = None,
+              scheduler: str | None = None) -> dict[str, Any]:  # fmt: skip
     """Run the case study and write its report into ``out_dir`` (all or nothing).
 
     Args:
@@ -588,6 +595,8 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
         quick: short horizon (QUICK_DURATION runs, torque check every QUICK_TORQUE_DT s).
         jobs: worker processes (default: all cores).
         gains_dir: a directory whose pid/smc/msmc.toml override the bundled gain files.
+        scheduler: address of a running Dask scheduler to run the jobs on (``jobs`` is then
+            the scheduler's business); None runs them in local worker processes.
 
     Returns:
         The contents of summary.json.
@@ -610,9 +619,9 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
     gain_paths = gain_files(gains_dir)
     gains = validate_inputs(gain_paths, quick)
     with staged_output(out, last=("summary.json", "report.md")) as tmp:
-        job_defs = job_list(gain_paths, tmp / "runs", quick)
+        job_defs = job_list(gain_paths, quick)
         workers = min(workers, len(job_defs))
-        outcomes = run_jobs(job_defs, workers)
+        outcomes = run_jobs(job_defs, workers, tmp / "runs", scheduler)
         runs = {j.name: outcomes[j.name].metrics for j in job_defs if j.kind == "run"}
         check = outcomes[TORQUE_JOB].check
         dis1 = [outcomes[n].traces["disturbance"] for n in runs if n.endswith("-dis1")]
@@ -641,7 +650,8 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
                           "wrist": plain_table(gains[c].wrist)} for c, p in gain_paths.items()},
             "dis1_disturbance_identical": all(np.array_equal(dis1[0], d) for d in dis1[1:]),
             "versions": versions(),
-            "workers": workers,
+            "workers": workers if scheduler is None else None,
+            "scheduler": scheduler,
             "job_wall_time_s": {n: o.wall_time_s for n, o in outcomes.items()},
         }  # fmt: skip
         summary["wall_time_s"] = time.perf_counter() - wall0
@@ -661,7 +671,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"short horizon for CI: {QUICK_DURATION:g} s runs, torque check "
                         f"every {QUICK_TORQUE_DT:g} s (numbers not comparable with the paper)")
     parser.add_argument("--jobs", type=int_at_least(1), default=os.cpu_count() or 1,
-                        help="worker processes (default: all cores)")  # fmt: skip
+                        help="local worker processes (default: all cores)")  # fmt: skip
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="address of a running Dask scheduler to run the jobs on, e.g. "
+                             "tcp://127.0.0.1:8786 (default: local worker processes)")  # fmt: skip
     # Testing only: a directory whose pid/smc/msmc.toml override the bundled gain files.
     parser.add_argument("--gains-dir", default=None, help=argparse.SUPPRESS)
 
@@ -669,7 +682,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main_reproduce(args: argparse.Namespace) -> int:
     """Run ``trimule reproduce``: 0 on success, 2 on bad input, 1 on a failed run."""
     try:
-        summary = reproduce(args.out, args.quick, args.jobs, args.gains_dir)
+        summary = reproduce(args.out, args.quick, args.jobs, args.gains_dir, args.scheduler)
     except InputError as exc:
         print(f"trimule reproduce: error: {exc}", file=sys.stderr)
         return 2
