@@ -13,13 +13,9 @@ import mujoco
 import pytest
 
 from trimule_mj.control import bundled_gains_path
-from trimule_mj.experiments.reproduce import (
-    RUNS,
-    add_arguments,
-    main_reproduce,
-    read_table,
-    run_name,
-)
+from trimule_mj.experiments.case_study import RUNS, run_name
+from trimule_mj.experiments.report import read_table
+from trimule_mj.experiments.reproduce import add_arguments, main_reproduce
 from trimule_mj.names import CONTROLLERS
 from trimule_mj.sim.torque_check import PLANTS
 

@@ -1,0 +1,42 @@
+"""The paper's case study (Section 5): its runs, its seed and its published numbers."""
+
+from __future__ import annotations
+
+SEED = 0
+"""The one seed of every run: the dis1/dis2 noise of all runs is drawn from it (dis0 draws
+nothing), so the three dis1 runs see the very same disturbance sequence."""
+QUICK_DURATION = 1.0
+"""Simulated time of every run under ``--quick`` (s); a full run covers the 16 s path."""
+QUICK_TORQUE_DT = 0.1
+"""Sampling step of the torque check under ``--quick`` (s); the full check uses TORQUE_DT."""
+VARIANT = "exact"
+"""The analytic model variant the controllers use."""
+
+RUNS: tuple[tuple[str, str], ...] = (
+    ("pid", "dis1"),
+    ("smc", "dis1"),
+    ("msmc", "dis1"),
+    ("msmc", "dis0"),
+    ("msmc", "dis2"),
+)
+"""(controller, disturbance) of every closed-loop run; msmc-dis1 serves Fig. 8 and Fig. 9."""
+FIG8_RUNS = ("pid-dis1", "smc-dis1", "msmc-dis1")
+FIG9_RUNS = ("msmc-dis0", "msmc-dis1", "msmc-dis2")
+TORQUE_JOB = "torque-check"
+
+
+def run_name(controller: str, disturbance: str) -> str:
+    """The name of a run in outputs and messages, e.g. ``msmc-dis1``."""
+    return f"{controller}-{disturbance}"
+
+
+# The paper's own numbers, Zhao et al. 2024, Section 5 "Control behavior analysis" (the text
+# after Figs. 7-9): with MSMC "the three active joints' maximum tracking errors don't exceed
+# 0.02 rad", "the root-mean-square error is remarkably reduced from 0.039 rad to 0.011 rad"
+# (SMC -> MSMC, reference path, disturbance N(0, 0.02)), and PID is the worst of the three
+# ("the control performance of the proposed MSMC and the SMC ... is much better than that of
+# PID control"). Comparison targets for the report only, never test fixtures.
+PAPER_SMC_RMSE_RAD = 0.039
+PAPER_MSMC_RMSE_RAD = 0.011
+PAPER_MSMC_MAX_ABS_ERR_RAD = 0.02
+PAPER_WORST = "pid"

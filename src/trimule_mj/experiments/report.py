@@ -1,0 +1,297 @@
+"""The report of ``trimule reproduce``: the reading of the table, the tables and report.md."""
+
+from __future__ import annotations
+
+import platform
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from trimule_mj.control import GainSet
+from trimule_mj.experiments.case_study import (
+    FIG8_RUNS,
+    FIG9_RUNS,
+    PAPER_MSMC_MAX_ABS_ERR_RAD,
+    PAPER_MSMC_RMSE_RAD,
+    PAPER_SMC_RMSE_RAD,
+    PAPER_WORST,
+    QUICK_DURATION,
+    QUICK_TORQUE_DT,
+    RUNS,
+    SEED,
+    TORQUE_JOB,
+    VARIANT,
+    run_name,
+)
+from trimule_mj.names import CONTROLLERS, PAPER_DISTURBANCES
+from trimule_mj.parameters import TRIMULE
+from trimule_mj.sim.torque_check import PLANTS
+
+TABLE_EXPLANATION = """\
+Each row is one closed-loop run along the S path: controller, disturbance case, seed 0.
+Errors are e = theta - theta_r of the three active motors in motor-angle coordinates
+(rad; theta_i = 2 pi q_i / p, so 1 rad of motor angle is {mm_per_rad:.3f} mm of limb length),
+over every control tick of the run (1 kHz, the start included).
+
+- *RMSE e1, e2, e3*: root-mean-square error of each motor (rad).
+- *RMSE all*: the root-mean-square over the three motors together (rad),
+  sqrt(mean(e1^2 + e2^2 + e3^2) / 3); this is the number set against the paper's single RMSE.
+- *max abs e*: the largest |e| of any of the three motors at any tick (rad), against the
+  paper's bound for MSMC.
+- *chattering*: total variation of each motor's torque per second after the first
+  {skip:g} s, averaged over the three motors (N m/s); smaller is smoother.
+- *paper*: what the paper states for that controller and case (Section 5): it prints two
+  RMSE values (SMC 0.039 rad, MSMC 0.011 rad, under its N(0, 0.02) disturbance), a bound on
+  MSMC's maximum error (0.02 rad), that PID is the worst, and, for Fig. 9, only that the
+  three disturbance cases differ little. A dash means the paper gives no number there.
+
+dis0 is no disturbance; dis1 is white-noise torque N(0, 0.02) (variance 0.02 N^2 m^2) on
+each active motor, drawn at the control rate from the seed; dis2 (the paper's "dis 3") is
+dis1 plus viscous damping in the plant that the controllers' model does not know. The paper's
+plant (Simscape) and its gains are not ours, so absolute values are expected to differ; the
+orderings and ratios are what the reading below compares.
+"""
+
+def versions() -> dict[str, str]:
+    """Versions of what produced the numbers."""
+    import matplotlib
+    import mujoco
+    import numba
+
+    import trimule_mj
+
+    return {
+        "trimule_mj": trimule_mj.__version__,
+        "mujoco": mujoco.__version__,
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "matplotlib": matplotlib.__version__,
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+    }
+
+
+# ----------------------------------------------------------------------------- reading
+
+
+def mean(values: Sequence[float]) -> float:
+    return float(np.mean(values))
+
+
+ROBUST_SPREAD = 1.5
+"""The reading of Fig. 9's "relatively small" difference: MSMC's RMSE under dis0, dis1 and
+dis2 within this factor of each other (the project's issue states it so)."""
+
+
+def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str], dict[str, Any]]:
+    """Plain-words reading of the metrics table, every statement computed from the numbers.
+
+    Returns:
+        (sentences, facts): the paragraph's sentences and the computed facts behind them.
+    """
+    rmse = {c: runs[run_name(c, "dis1")]["rmse_rad_all"] for c in CONTROLLERS}
+    peak = {c: max(runs[run_name(c, "dis1")]["max_abs_err_rad"]) for c in CONTROLLERS}
+    chatter = {c: mean(runs[run_name(c, "dis1")]["chattering"]) for c in CONTROLLERS}
+    order = sorted(CONTROLLERS, key=lambda c: -rmse[c])
+    ordering_holds = rmse["pid"] > rmse["smc"] > rmse["msmc"]
+    improvement = rmse["smc"] / rmse["msmc"]
+    paper_improvement = PAPER_SMC_RMSE_RAD / PAPER_MSMC_RMSE_RAD
+    msmc_cases = {d: runs[run_name("msmc", d)]["rmse_rad_all"] for d in PAPER_DISTURBANCES}
+    hi = max(msmc_cases, key=msmc_cases.__getitem__)
+    lo = min(msmc_cases, key=msmc_cases.__getitem__)
+    spread = msmc_cases[hi] / msmc_cases[lo]
+    facts: dict[str, Any] = {
+        "rmse_rad_all_dis1": rmse,
+        "order_by_rmse": order,
+        "ordering_pid_smc_msmc_holds": ordering_holds,
+        "pid_worst_rmse": order[0] == PAPER_WORST,
+        "pid_worst_max_abs_err": max(peak, key=peak.__getitem__) == PAPER_WORST,
+        "smc_over_msmc_rmse": improvement,
+        "paper_smc_over_msmc_rmse": paper_improvement,
+        "smc_rmse_over_paper": rmse["smc"] / PAPER_SMC_RMSE_RAD,
+        "msmc_rmse_over_paper": rmse["msmc"] / PAPER_MSMC_RMSE_RAD,
+        "msmc_max_abs_err_rad": peak["msmc"],
+        "msmc_within_paper_bound": peak["msmc"] <= PAPER_MSMC_MAX_ABS_ERR_RAD,
+        "chattering_mean_dis1": chatter,
+        "msmc_over_smc_chattering": chatter["msmc"] / chatter["smc"],
+        "msmc_rmse_by_disturbance": msmc_cases,
+        "msmc_rmse_spread_max_over_min": spread,
+        "msmc_rmse_over_dis1": {d: msmc_cases[d] / msmc_cases["dis1"] for d in msmc_cases},
+        "msmc_cases_within_spread": spread <= ROBUST_SPREAD,
+    }
+    names = {"pid": "PID", "smc": "SMC", "msmc": "MSMC"}
+    s: list[str] = []
+    if quick:
+        s.append(f"Quick mode: every run covers only the first {QUICK_DURATION:g} s of the "
+                 "16 s path, so these numbers check the pipeline and are not comparable with "
+                 "the paper's.")  # fmt: skip
+    s.append(
+        "Under dis1 the RMSE over the three motors is "
+        + ", ".join(f"{names[c]} {rmse[c]:.3g} rad" for c in CONTROLLERS)
+        + ": the paper's ordering PID > SMC > MSMC "
+        + ("holds" if ordering_holds else "does not hold")
+        + f" (here {' > '.join(names[c] for c in order)})."
+    )
+    if order[0] == PAPER_WORST:
+        s.append("PID has the largest RMSE, as in the paper"
+                 + (" and also the largest max |e|." if facts["pid_worst_max_abs_err"]
+                    else ", though not the largest max |e|."))  # fmt: skip
+    else:
+        s.append(f"PID is not the worst here: {names[order[0]]} has the largest RMSE.")
+    if improvement >= 1.0:
+        s.append(f"MSMC's RMSE is {improvement:.2f} times smaller than SMC's "
+                 f"(paper: {PAPER_SMC_RMSE_RAD} -> {PAPER_MSMC_RMSE_RAD} rad, "
+                 f"{paper_improvement:.2f} times).")  # fmt: skip
+    else:
+        s.append(f"MSMC's RMSE is {1.0 / improvement:.2f} times larger than SMC's, against "
+                 f"the paper's {paper_improvement:.2f} times smaller.")  # fmt: skip
+    s.append(f"In absolute terms SMC's RMSE is {facts['smc_rmse_over_paper']:.2g} times the "
+             f"paper's {PAPER_SMC_RMSE_RAD} rad and MSMC's {facts['msmc_rmse_over_paper']:.2g} "
+             f"times the paper's {PAPER_MSMC_RMSE_RAD} rad.")  # fmt: skip
+    s.append(f"MSMC's largest |e| is {peak['msmc']:.3g} rad, "
+             + ("within" if facts["msmc_within_paper_bound"] else "beyond")
+             + f" the paper's bound of {PAPER_MSMC_MAX_ABS_ERR_RAD} rad.")  # fmt: skip
+    ratio = facts["msmc_over_smc_chattering"]
+    s.append(f"MSMC's chattering index is {ratio:.2f} of SMC's ("
+             + ("below it: a smoother drive torque; the paper's \"much smoother\" is said of "
+                "its error curves" if ratio < 1.0
+                else "not below it: not smoother by this measure of the drive torque")
+             + f"); PID's is {chatter['pid']:.3g} N m/s against SMC's {chatter['smc']:.3g} "
+             f"and MSMC's {chatter['msmc']:.3g} N m/s.")  # fmt: skip
+    rel = {d: msmc_cases[d] / msmc_cases["dis1"] for d in ("dis0", "dis2")}
+    s.append("Across the disturbance cases MSMC's RMSE is "
+             + ", ".join(f"{msmc_cases[d]:.3g} rad ({d})" for d in PAPER_DISTURBANCES)
+             + f": dis0 is {rel['dis0']:.3g} times dis1's and dis2 {rel['dis2']:.3g} times, the "
+             f"largest ({hi}) {spread:.3g} times the smallest ({lo}); MSMC under dis2 is "
+             + ("above" if msmc_cases["dis2"] > rmse["pid"] else "below")
+             + f" PID under dis1 ({rmse['pid']:.3g} rad). The paper shows this spread only as "
+             "curves (Fig. 9) and calls the difference relatively small; taking that as the "
+             f"three within a factor of {ROBUST_SPREAD:g}, it is "
+             + ("reproduced here." if facts["msmc_cases_within_spread"]
+                else "not reproduced here."))  # fmt: skip
+    return s, facts
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.4g}"
+
+
+def _vec(values: Sequence[float]) -> str:
+    return "[" + ", ".join(_fmt(v) for v in values) + "]"
+
+
+def _gain_lines(gains: dict[str, GainSet]) -> list[str]:
+    lines = []
+    for c in CONTROLLERS:
+        g = gains[c]
+        lines.append(f"- **{c}**: `{g.source}` (format version {g.version})")
+        for part, table in (("active", g.active), ("wrist", g.wrist)):
+            values = ", ".join(
+                f"{k} = {_vec(v) if isinstance(v, np.ndarray) else _fmt(v)}"
+                for k, v in table.items()
+            )
+            lines.append(f"  - {part}: {values}")
+    return lines
+
+
+def _paper_cell(name: str) -> str:
+    return {
+        "pid-dis1": "worst of the three",
+        "smc-dis1": f"RMSE {PAPER_SMC_RMSE_RAD}",
+        "msmc-dis1": f"RMSE {PAPER_MSMC_RMSE_RAD}, max abs e < {PAPER_MSMC_MAX_ABS_ERR_RAD}",
+    }.get(name, "-")
+
+
+def metrics_table(runs: dict[str, dict[str, Any]]) -> list[str]:
+    """The report's Markdown table of tracking metrics (rad, N m/s) beside the paper's."""
+    head = ("| run | controller | disturbance | RMSE e1 (rad) | RMSE e2 (rad) | RMSE e3 (rad) "
+            "| RMSE all (rad) | max abs e (rad) | chattering (N m/s) | paper (rad) |")  # fmt: skip
+    lines = [head, "|" + "---|" * 10]
+    for controller, disturbance in RUNS:
+        name = run_name(controller, disturbance)
+        m = runs[name]
+        lines.append(
+            f"| {name} | {controller} | {disturbance} | "
+            + " | ".join(_fmt(v) for v in m["rmse_rad"])
+            + f" | {_fmt(m['rmse_rad_all'])} | {_fmt(max(m['max_abs_err_rad']))}"
+            f" | {_fmt(mean(m['chattering']))} | {_paper_cell(name)} |"
+        )
+    return lines
+
+
+def torque_table(summary: dict[str, dict[str, dict[str, Any]]]) -> list[str]:
+    """The torque-check numbers per plant and model variant (N m, relative)."""
+    lines = ["| plant | model variant | rms diff (N m) | max abs diff (N m) | peak torque (N m) "
+             "| rms diff / peak |", "|" + "---|" * 6]  # fmt: skip
+    for plant in PLANTS:
+        for variant, m in summary.get(plant, {}).items():
+            lines.append(f"| {plant} | {variant} | {_vec(m['rms_diff_Nm'])} | "
+                         f"{_vec(m['max_abs_diff_Nm'])} | {_vec(m['peak_torque_Nm'])} | "
+                         f"{_vec(m['rel_rms'])} |")  # fmt: skip
+    return lines
+
+
+def write_report(path: Path, summary: dict[str, Any], gains: dict[str, GainSet],
+                 figures: dict[str, str], sentences: list[str]) -> None:  # fmt: skip
+    """report.md of a finished reproduction."""
+    quick = summary["quick"]
+    runs = summary["runs"]
+    v = summary["versions"]
+    horizon = f"{QUICK_DURATION:g} s (quick mode)" if quick else "the whole 16 s S path"
+    L: list[str] = [
+        "# Reproduction of the case study of Zhao et al. 2024 (Section 5, Figs. 6-9)",
+        "",
+        f"Generated by `trimule reproduce{' --quick' if quick else ''}` in "
+        f"{summary['wall_time_s']:.1f} s of wall time with {summary['workers']} worker "
+        "processes.",
+    ]
+    if quick:
+        L += ["", f"**Quick mode**: runs stop after {QUICK_DURATION:g} s and the torque check "
+              f"samples the path every {QUICK_TORQUE_DT:g} s. The numbers check the pipeline; "
+              "they are not the reproduction."]  # fmt: skip
+    L += ["", "## What was run", "",
+          f"On the bundled plant (`models/trimule.xml`) along the paper's S path, controller "
+          f"model variant `{VARIANT}`, horizon {horizon}, seed {SEED} for every run:", ""]
+    L.append(f"- `{TORQUE_JOB}` (Fig. 6): analytic against plant driving torque along the path, "
+             f"sampled every {summary['torque_check_dt_s']:g} s, for the plants "
+             f"{', '.join(PLANTS)} and the model variants exact and paper "
+             f"({summary['job_wall_time_s'][TORQUE_JOB]:.1f} s).")  # fmt: skip
+    for controller, disturbance in RUNS:
+        name = run_name(controller, disturbance)
+        use = ["Fig. 7" if disturbance == "dis1" else "", "Fig. 8" if name in FIG8_RUNS else "",
+               "Fig. 9" if name in FIG9_RUNS else ""]  # fmt: skip
+        L.append(f"- `{name}`: {controller} under {disturbance} ({', '.join(u for u in use if u)};"
+                 f" {summary['job_wall_time_s'][name]:.1f} s): "
+                 f"[`runs/{name}/metrics.json`](runs/{name}/metrics.json), "
+                 f"`runs/{name}/traces.npz`, [`runs/{name}/run.rrd`](runs/{name}/run.rrd) "
+                 f"(`trimule view runs/{name}/run.rrd`).")  # fmt: skip
+    same = summary["dis1_disturbance_identical"]
+    L += ["", f"The three dis1 runs share seed {SEED}; their disturbance sequences are "
+          + ("identical" if same else "NOT identical (unexpected)") + ", so Fig. 7 is the "
+          "sequence every dis1 run saw."]  # fmt: skip
+    L += ["", "### Versions", "", "| package | version |", "|---|---|"]
+    L += [f"| {k} | {val} |" for k, val in v.items()]
+    L += ["", "### Gain files", ""] + _gain_lines(gains)
+    L += ["", "## Tracking: the table", ""] + metrics_table(runs)
+    L += ["", TABLE_EXPLANATION.format(mm_per_rad=1e3 / TRIMULE.screw_ratio,
+                                       skip=summary["chatter_skip_s"])]  # fmt: skip
+    L += ["### Reading the table", "", " ".join(sentences), ""]
+    L += [f"![RMSE per run](figures/{figures['rmse']})", ""]
+    L += ["## Figures", "",
+          "### Fig. 7: the imposed disturbance", "", f"![Fig. 7](figures/{figures['fig7']})", "",
+          "### Fig. 8: PID, SMC and MSMC under dis1", "", f"![Fig. 8](figures/{figures['fig8']})",
+          "", "### Fig. 9: MSMC under dis0, dis1, dis2", "",
+          f"![Fig. 9](figures/{figures['fig9']})", ""]  # fmt: skip
+    L += ["## Fig. 6: the torque check", "",
+          "The driving torque of the three motors from the analytic model (eq. 40) against the "
+          "plant's closed-chain inverse dynamics along the commanded path. `locked_wrist` holds "
+          "the wrist still so the model's assumptions hold; `full` lets the wrist follow its "
+          "commands, whose relative motion the model's lumped wrist does not see.", ""]
+    L += torque_table(summary["torque_check"])
+    L.append("")
+    for key, name in figures.items():
+        if key.startswith("fig6"):
+            L += [f"![{key}](figures/{name})", ""]
+    path.write_text("\n".join(L))
