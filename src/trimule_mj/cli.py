@@ -7,8 +7,6 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-import numpy as np
-
 from trimule_mj.argtypes import int_at_least, positive_seconds
 from trimule_mj.errors import InputError, TriMuleError
 from trimule_mj.names import CONTROLLERS, DISTURBANCES, VARIANTS
@@ -31,7 +29,7 @@ def _cmd_path(args: argparse.Namespace) -> int:
 def _cmd_torques(args: argparse.Namespace) -> int:
     from trimule_mj import load_robot, s_path
     from trimule_mj.experiments.figures import torque_figure
-    from trimule_mj.outputs import staged_output, write_json
+    from trimule_mj.outputs import save_npz, staged_output, write_json
     from trimule_mj.sim.torque_check import torque_check
 
     variants = (args.variant,) if args.variant else VARIANTS
@@ -42,7 +40,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
         write_json(tmp / "torques.json", summary)
         arrays = {f"plant_{p}": v for p, v in check.plant.items()}
         arrays.update({f"analytic_{p}_{v}": a for (p, v), a in check.analytic.items()})
-        np.savez(tmp / "torques.npz", t=check.t, **arrays)
+        save_npz(tmp / "torques.npz", {"t": check.t, **arrays})
         if not args.no_rrd:
             from trimule_mj.record.recording import write_torque_recording
 

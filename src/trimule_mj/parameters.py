@@ -224,4 +224,4 @@ def perturb_parameters(
     if not pitch_scale > 0:
         raise InputError(f"pitch_scale = {pitch_scale!r} must be positive")
     changes["pitch"] = params.pitch * pitch_scale
-    return replace(params, **changes)
+    return replace(params, **changes)  # type: ignore[arg-type]  # values typed per field above

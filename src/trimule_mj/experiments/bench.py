@@ -17,6 +17,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from typing import Any
 
 import mujoco
@@ -31,7 +32,7 @@ from trimule_mj.sim.closed_loop import RunSpec, clear_reference_cache, run_close
 from trimule_mj.sim.torque_check import analytic_torques
 
 
-def _best(fn, repeats: int) -> float:
+def _best(fn: Callable[[], object], repeats: int) -> float:
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -33,7 +35,8 @@ def _save(fig: Figure, path: Path) -> None:
 
 
 def _three_motor_figure(
-    plot, ylabels: list[str], title: str, path: Path, legend: bool = True, height: float = 7
+    plot: Callable[[int, Axes], object], ylabels: list[str], title: str, path: Path,
+    legend: bool = True, height: float = 7,
 ) -> None:
     """Three stacked axes sharing t (s), one per motor; ``plot(i, ax)`` draws motor i."""
     fig = Figure(figsize=(8, height), layout="constrained")
@@ -53,7 +56,7 @@ def torque_figure(t: np.ndarray, plant: np.ndarray, analytic: np.ndarray, title:
                   path: Path) -> None:  # fmt: skip
     """Fig. 6 style: analytic against plant driving torque of the three motors (N m)."""
 
-    def plot(i: int, ax) -> None:
+    def plot(i: int, ax: Axes) -> None:
         ax.plot(t, plant[:, i], label="MuJoCo plant", lw=2.0, color="tab:blue")
         ax.plot(t, analytic[:, i], "--", label="analytic model", lw=1.2, color="tab:red")
 
@@ -63,7 +66,7 @@ def torque_figure(t: np.ndarray, plant: np.ndarray, analytic: np.ndarray, title:
 def error_figure(runs: dict[str, dict[str, np.ndarray]], title: str, path: Path) -> None:
     """Tracking errors e_1..e_3 (rad) of several runs on shared axes (Figs. 8, 9)."""
 
-    def plot(i: int, ax) -> None:
+    def plot(i: int, ax: Axes) -> None:
         for name, tr in runs.items():
             ax.plot(tr["t"], tr["e"][:, i], lw=0.8, label=name)
 
@@ -79,9 +82,6 @@ def disturbance_figure(t: np.ndarray, torque: np.ndarray, title: str, path: Path
 
 def _rmse_bar_figure(runs: dict[str, dict[str, Any]], path: Path) -> None:
     """RMSE per run and motor (rad, log axis) with the paper's two RMSE values marked."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     names = [run_name(c, d) for c, d in RUNS]
     series = [("motor 1", 0), ("motor 2", 1), ("motor 3", 2), ("all motors", None)]
     fig = Figure(figsize=(9, 5), layout="constrained")
@@ -95,7 +95,7 @@ def _rmse_bar_figure(runs: dict[str, dict[str, Any]], path: Path) -> None:
     for name, value in (("smc-dis1", PAPER_SMC_RMSE_RAD), ("msmc-dis1", PAPER_MSMC_RMSE_RAD)):
         k = names.index(name)
         ax.hlines(value, k - 0.45, k + 0.45, colors="black", linestyles="--", lw=1.5,
-                  label="paper, all motors" if name == "smc-dis1" else None)  # fmt: skip
+                  label="paper, all motors" if name == "smc-dis1" else "_nolegend_")  # fmt: skip
     ax.set_yscale("log")
     ax.set_xticks(x, names)
     ax.set_xlabel("run (controller-disturbance, seed 0)")

@@ -178,7 +178,7 @@ def _fmt(x: float) -> str:
     return f"{x:.4g}"
 
 
-def _vec(values: Sequence[float]) -> str:
+def _vec(values: Sequence[float] | np.ndarray) -> str:
     return "[" + ", ".join(_fmt(v) for v in values) + "]"
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from trimule_mj.outputs import staged_output, write_json
+from trimule_mj.outputs import save_npz, staged_output, write_json
 from trimule_mj.sim.closed_loop import RunResult
 
 TRACE_KEYS = (
@@ -34,7 +34,7 @@ def write_run_outputs(
     names = ["metrics.json", "traces.npz"]
     with staged_output(out_dir) as tmp:
         write_json(tmp / "metrics.json", result.metrics)
-        np.savez(tmp / "traces.npz", **{k: result.traces[k] for k in TRACE_KEYS})
+        save_npz(tmp / "traces.npz", {k: result.traces[k] for k in TRACE_KEYS})
         if model is not None:
             from trimule_mj.record.recording import write_run_recording
 

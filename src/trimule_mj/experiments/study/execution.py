@@ -260,8 +260,8 @@ def _run_points(
                                 f"{describe_failure(outcome.error)}")  # fmt: skip
                 transient[point["id"]] = row
             else:
+                assert outcome.value is not None
                 row = outcome.value
-                assert row is not None
                 _store(out, point, row)
             failed += row["status"] != "ok"
             bar.update(1)

@@ -298,7 +298,9 @@ def _parse_dimensions(r: TomlReader, table: Mapping[str, Any]) -> tuple[Dimensio
     return tuple(dims)
 
 
-def _check_plant(r: TomlReader, params: Any, values: Mapping[str, float], key: str, shown: Any):
+def _check_plant(
+    r: TomlReader, params: Any, values: Mapping[str, float], key: str, shown: Any
+) -> None:
     try:
         perturb(params, values)
     except InputError as exc:
