@@ -151,7 +151,7 @@ def test_paper_eq6_drops_the_hooke_spin_exactly() -> None:
     # Eq. (6) keeps only the part of omega_A perpendicular to w4 ...
     np.testing.assert_allclose(paper.omega_A @ w4, 0.0, atol=1e-15)
     np.testing.assert_allclose(paper.omega_A, exact.omega_A - (exact.omega_A @ w4) * w4, atol=1e-15)
-    # ... and the part it drops is alpha_dot sin(beta) along w4 (DESIGN.md section 2).
+    # ... and the part it drops is alpha_dot sin(beta) along w4 (docs/specification.md section 3.3).
     np.testing.assert_allclose(exact.omega_A @ w4, a_dot * math.sin(beta), rtol=1e-12)
     spin_share = abs(exact.omega_A @ w4) / np.linalg.norm(exact.omega_A)
     assert 0.05 < spin_share < 0.5, spin_share  # about sin(beta) of the alpha_dot share

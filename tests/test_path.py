@@ -72,7 +72,8 @@ def test_tool_tip_at_key_times_is_table3_through_eq58(traj: Trajectory) -> None:
 
 def test_solved_arcs_match_design(traj: Trajectory) -> None:
     p = traj.path
-    # DESIGN.md section 4, typed in here as the independent check of the solve.
+    # docs/specification.md section 7.2 (key points and arcs), typed in here as the
+    # independent check of the solve.
     assert p.x1 / MM == pytest.approx(99.828, abs=1e-3)
     assert p.r1 / MM == pytest.approx(65.072, abs=1e-3)
     np.testing.assert_allclose(p.center2 / MM, [87.273, 21.361], rtol=0, atol=1e-3)

@@ -166,4 +166,4 @@ def test_dis2_damping_values_on_the_plant_copy(robot) -> None:
     np.testing.assert_array_equal(model.dof_damping[robot.actuated_dof[3:]], WRIST_DAMPING)
     others = np.setdiff1d(np.arange(model.nv), robot.actuated_dof)
     assert np.all(model.dof_damping[others] == 0)
-    assert MOTOR_DAMPING == 0.01 and WRIST_DAMPING == 0.5  # DESIGN.md section 5
+    assert MOTOR_DAMPING == 0.01 and WRIST_DAMPING == 0.5  # docs/specification.md section 6

@@ -3,8 +3,8 @@
 Everything else (the MJCF plant in ``models/trimule.xml``, the URDF, the analytic model and
 the path) is built from :data:`TRIMULE`; ``tests/test_model_file.py`` fails if the bundled
 MJCF drifts from it. Values are SI (m, kg, kg m^2, s, rad, N m) and come from
-``shared/DESIGN.md`` sections 2-4 (Tables 1-3 of Zhao et al. 2024 plus the quantities the
-paper leaves out).
+``docs/specification.md`` sections 4 (parameters) and 7 (the S path): Tables 1-3 of Zhao et
+al. 2024 plus the quantities the paper leaves out.
 """
 
 from __future__ import annotations
@@ -159,7 +159,7 @@ class SPathParameters:
 
 
 TRIMULE = TriMuleParameters()
-"""The robot of DESIGN.md: the parameters every model in the package is built from."""
+"""The robot of docs/specification.md: the parameters every model in the package is built from."""
 
 S_PATH = SPathParameters()
 """The paper's S path and timing."""
