@@ -1,21 +1,93 @@
-"""The bundled MJCF: no drift from the parameters, it compiles, simulates cleanly, loops close."""
+"""The bundled MJCF files: no drift from the parameters; they compile, simulate cleanly, close."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import mujoco
 import numpy as np
+import pytest
 
 import trimule_mj as tm
+from trimule_mj.plant.mjcf import ROBOT_FILE, SCENE_FILE, build_scene, floor_height
 from trimule_mj.plant.probe import PlantProbe
-from trimule_mj.plant.robot import model_xml, repo_model_path
+from trimule_mj.plant.robot import (
+    bundled_model_path,
+    plant_model,
+    repo_models_dir,
+    robot_xml,
+    write_models,
+)
+
+MODEL_FILES = (ROBOT_FILE, SCENE_FILE)
 
 
-def test_bundled_mjcf_is_generated_from_parameters() -> None:
+@pytest.mark.parametrize(("name", "generate"), [(ROBOT_FILE, robot_xml), (SCENE_FILE, build_scene)])
+def test_bundled_mjcf_is_generated_from_parameters(name: str, generate) -> None:
     # One source of numbers: the committed file must be what the parameters generate.
-    assert repo_model_path().read_text() == model_xml(tm.TRIMULE), (
-        "models/trimule.xml drifted from trimule_mj.parameters; "
-        "run python -m trimule_mj.plant.robot"
+    assert (repo_models_dir() / name).read_text() == generate(tm.TRIMULE), (
+        f"models/{name} drifted from trimule_mj.parameters; run python scripts/generate_models.py"
     )
+
+
+def test_write_models_writes_both_files(tmp_path: Path) -> None:
+    robot_path, scene_path = write_models(tmp_path)
+    assert robot_path.read_text() == robot_xml() and scene_path.read_text() == build_scene()
+    assert f'<include file="{ROBOT_FILE}"/>' in scene_path.read_text()
+
+
+def _numeric_arrays(model: mujoco.MjModel) -> dict[str, np.ndarray]:
+    out = {}
+    for name in dir(model):
+        value = getattr(model, name) if not name.startswith("_") else None
+        if isinstance(value, np.ndarray):
+            out[name] = value
+    return out
+
+
+def test_load_robot_loads_the_scene_and_it_adds_only_the_floor_and_light() -> None:
+    assert bundled_model_path().name == SCENE_FILE
+    scene = tm.load_robot().model
+    alone = tm.load_robot(repo_models_dir() / ROBOT_FILE).model
+    assert scene.ngeom == alone.ngeom + 1 and scene.nlight == alone.nlight + 1
+    floor = scene.geom("floor")
+    assert floor.type[0] == mujoco.mjtGeom.mjGEOM_PLANE
+    np.testing.assert_array_equal(floor.pos, [0.0, floor_height(), 0.0])
+    # Every simulated quantity is the robot file's alone; the floor is one more world geom.
+    geom_count = {"body_geomadr", "body_geomnum"}
+    robot_geoms = np.delete(np.arange(scene.ngeom), floor.id)
+    for name, value in _numeric_arrays(alone).items():
+        if name.startswith(("body_", "jnt_", "dof_", "eq_", "actuator_", "key_", "site_")):
+            if name not in geom_count:
+                assert np.array_equal(getattr(scene, name), value), name
+        elif name.startswith("geom_") and name != "geom_matid":  # the floor has a material
+            assert np.array_equal(getattr(scene, name)[robot_geoms], value), name
+    for stat in ("meaninertia", "meanmass", "meansize", "extent"):
+        assert getattr(scene.stat, stat) == getattr(alone.stat, stat), stat
+    assert scene.opt.timestep == alone.opt.timestep
+    np.testing.assert_array_equal(scene.opt.gravity, alone.opt.gravity)
+
+
+def test_plant_model_in_memory_is_the_bundled_scene() -> None:
+    # Perturbed-parameter plants are built this way: for the nominal parameters it must be
+    # the committed file's model, array for array.
+    built, loaded = plant_model(tm.TRIMULE, keyframe=True), tm.load_robot().model
+    arrays = _numeric_arrays(loaded)
+    assert arrays.keys() == _numeric_arrays(built).keys()
+    for name, value in arrays.items():
+        assert np.array_equal(getattr(built, name), value), name
+    assert plant_model(tm.TRIMULE).nkey == 0
+
+
+def test_connect_impedance_comes_from_the_default_class(robot: tm.Robot) -> None:
+    from trimule_mj.plant.mjcf import EQUALITY_SOLIMP, EQUALITY_SOLREF
+
+    text = (repo_models_dir() / ROBOT_FILE).read_text()
+    assert text.count(f'solref="{EQUALITY_SOLREF}"') == 1
+    m = robot.model
+    assert m.neq == 3
+    for compiled, text in ((m.eq_solref, EQUALITY_SOLREF), (m.eq_solimp, EQUALITY_SOLIMP)):
+        np.testing.assert_array_equal(compiled, np.tile(np.array(text.split(), float), (3, 1)))
 
 
 def test_compiled_inertia_matches_parameters(robot: tm.Robot) -> None:
@@ -48,7 +120,11 @@ def _hold_torques(robot: tm.Robot, qpos: np.ndarray) -> np.ndarray:
     return tau
 
 
-def test_one_second_of_small_random_control_raises_no_warning(robot: tm.Robot) -> None:
+@pytest.mark.parametrize("name", MODEL_FILES)
+def test_one_second_of_small_random_control_raises_no_warning(name: str) -> None:
+    # Menagerie's model test, for every model file: compile, one second from the home
+    # keyframe under small random control, and no MuJoCo warning.
+    robot = tm.load_robot(repo_models_dir() / name)
     m = robot.model
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
@@ -56,7 +132,7 @@ def test_one_second_of_small_random_control_raises_no_warning(robot: tm.Robot) -
     rng = np.random.default_rng(7)
     probe = PlantProbe(robot)
     worst = 0.0
-    for _ in range(1000):
+    for _ in range(round(1.0 / m.opt.timestep)):
         d.ctrl[:] = hold + rng.normal(scale=0.05, size=m.nu)
         mujoco.mj_step(m, d)
         worst = max(worst, probe.loop_closure(d.qpos))

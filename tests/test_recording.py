@@ -299,7 +299,7 @@ def test_metrics_are_a_markdown_document(data, run) -> None:
 def test_scene_has_one_entity_per_visual_geom(data, robot) -> None:
     model = robot.model
     geoms = _visual_geoms(model)
-    assert len(geoms) == model.ngeom == 21  # the bundled MJCF: every geom is visual
+    assert len(geoms) == model.ngeom == 22  # the bundled scene: 21 robot geoms + floor, all visual
     entities = _geom_entities(data)
     assert len(entities) == len(geoms)
     for g in geoms:

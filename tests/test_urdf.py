@@ -90,7 +90,7 @@ def fk_discrepancy(
 def test_committed_urdf_is_generated_from_parameters() -> None:
     assert repo_urdf_path().read_text() == build_urdf(tm.TRIMULE), (
         "models/trimule.urdf drifted from trimule_mj.parameters; "
-        "run python -m trimule_mj.plant.urdf"
+        "run python scripts/generate_models.py"
     )
 
 

@@ -1,12 +1,32 @@
-"""Writes the MJCF plant ``models/trimule.xml`` from the parameters (the one source of numbers)."""
+"""Writes the MJCF plant from the parameters (the one source of numbers), Menagerie's way.
+
+Two files, as MuJoCo Menagerie lays out a robot: ``models/trimule.xml`` is the robot alone
+(compiler, options, defaults, the kinematic tree, the loop closures, the drives and the home
+keyframe) and ``models/scene.xml`` includes it and adds what is not the robot (the visual
+settings, skybox, floor and light). Attributes shared by several elements live in default
+classes; an element writes only what is its own (names, positions, ranges that differ).
+
+The XML is a commented template rather than a ``mujoco.MjSpec`` build: ``MjSpec.to_xml()``
+drops comments, and the committed file's comments are where a reader of the XML learns the
+modelling choices (why the armature, why the equality's solref, which paper assumption a
+default encodes). The numbers all come from :class:`~trimule_mj.parameters.TriMuleParameters`.
+"""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+import numpy.typing as npt
 
+from trimule_mj.model import kinematics as kin
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
+
+ROBOT_FILE = "trimule.xml"
+"""File name of the robot's MJCF (in ``models/``); the scene includes it by this name."""
+
+SCENE_FILE = "scene.xml"
+"""File name of the scene's MJCF (in ``models/``): the robot, floor, light and skybox."""
 
 EQUALITY_SOLREF = "0.002 1"
 """Equality time constant 2 ms (= 2 x timestep, the smallest MuJoCo accepts), critical damping."""
@@ -17,27 +37,44 @@ EQUALITY_SOLIMP = "0.9999 0.9999 0.001 0.5 2"
 TIMESTEP = 0.001
 """Physics timestep (s)."""
 
+_REGENERATE = "regenerate with `python scripts/generate_models.py` (tests/test_model_file.py checks for drift)"
+
 
 def _f(x: float) -> str:
     """A float as MJCF text, round-trip exact."""
     return repr(float(x))
 
 
-def _v(v: object) -> str:
+def _v(v: npt.ArrayLike) -> str:
+    """A vector as MJCF text, round-trip exact."""
     return " ".join(_f(x) for x in np.asarray(v, dtype=float).ravel())
 
 
-def _inertial(pos: object, part_mass: float, inertia: tuple[float, float, float]) -> str:
+def _inertial(pos: npt.ArrayLike, part_mass: float, inertia: tuple[float, float, float]) -> str:
+    """An ``<inertial>`` element: centre of mass (m), mass (kg), principal inertia (kg m^2)."""
     return f'<inertial pos="{_v(pos)}" mass="{_f(part_mass)}" diaginertia="{_v(inertia)}"/>'
 
 
+def floor_height(params: TriMuleParameters = TRIMULE) -> float:
+    """Height y (m) of the scene's floor: the tool tip's at home, as on a workpiece surface.
+
+    Home is the workspace centre with the home wrist angles (tool pointing down, along -y).
+    """
+    pose = kin.platform_pose(params.workspace_centre)
+    return float(kin.wrist_frames(pose, *params.home_wrist, params).tool_tip[1])
+
+
 def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None = None) -> str:
-    """The MJCF text of the TriMule plant for ``params``.
+    """The MJCF text of the TriMule robot alone (``models/trimule.xml``) for ``params``.
+
+    It compiles by itself (every simulation quantity is in it); :func:`build_scene` adds the
+    floor, light and skybox around it.
 
     Args:
         params: robot parameters (SI).
         home_qpos: loop-consistent qpos for the "home" keyframe (the workspace centre); the
-            caller computes it with the kinematics (see :func:`trimule_mj.plant.robot.write_model`).
+            caller computes it with the kinematics (see :func:`trimule_mj.plant.robot.robot_xml`).
+            Without it the file has no keyframe.
 
     Returns:
         The XML document as a string.
@@ -56,19 +93,23 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
       <joint name="u{i}x" class="hooke" axis="1 0 0"/>
       <joint name="u{i}y" class="hooke" axis="0 1 0"/>
       {_inertial((0, 0, p.d_osc), p.osc.mass, p.osc.inertia)}
-      <geom class="visual_motor" fromto="0 0 -0.06 0 0 0.30" size="0.045"/>
-      <geom class="visual_joint" type="box" size="0.05 0.05 0.03"/>
+      <geom class="visual_motor"/>
+      <geom class="visual_hooke"/>
       <body name="rod{i}">
         <joint name="q{i}" class="active_slide"/>
         {_inertial((0, 0, -p.d_rod), p.rod.mass, p.rod.inertia)}
-        <geom class="visual_rod" fromto="0 0 {-2 * p.d_rod!r} 0 0 0" size="0.022"/>
-        <geom class="visual_joint" type="sphere" size="0.03"/>
+        <geom class="visual_rod"/>
+        <geom class="visual_ball"/>
         <site name="A{i}_limb" class="joint_centre"/>
       </body>
     </body>""")
     platform_sites = "\n".join(
         f'        <site name="A{i}_platform" class="joint_centre" pos="{_v(ap)}"/>'
         for i, ap in enumerate(p.platform_points, start=1)
+    )
+    connects = "\n".join(
+        f'    <connect name="A{i}" class="spherical_joint" site1="A{i}_limb" site2="A{i}_platform"/>'
+        for i in range(1, len(p.platform_points) + 1)
     )
     platform_r = p.a + 0.03
     key = ""
@@ -79,9 +120,10 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
     <key name="home" qpos="{_v(home_qpos)}"/>
   </keyframe>
 """
-    return f"""<!-- TriMule 5-DOF hybrid robot (3-UPS + 1-UP parallel module with an A/C wrist).
+    return f"""<!-- TriMule 5-DOF hybrid robot (3-UPS + 1-UP parallel module with an A/C wrist), the robot
+     alone; {SCENE_FILE} includes it with a floor and a light.
      Generated by trimule_mj.plant.mjcf.build_mjcf from trimule_mj.parameters: do not edit by hand;
-     regenerate with `python -m trimule_mj.plant.robot` (tests/test_model_file.py checks for drift).
+     {_REGENERATE}.
 
      Frame B4-xyz: origin at the passive limb's Hooke joint B4, x towards B2, y vertically up,
      z from the base towards the platform. Units SI (m, kg, s, rad). Joint order of the drives:
@@ -101,15 +143,26 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
     <default class="hooke">
       <joint type="hinge" range="{hooke}"/>
     </default>
-    <!-- Active slides: the ball-screw rotor and screw (I_m = {p.rotor_inertia!r} kg m^2)
-         appear on the slide as armature (2 pi / p)^2 I_m; their gyroscopic coupling with the
-         limb's swing is left out here and in the analytic model alike. -->
-    <default class="active_slide">
-      <joint type="slide" axis="0 0 1" armature="{_f(p.reflected_rotor_mass)}"
-             range="{_f(p.limb_min)} {_f(p.limb_max)}"/>
+    <!-- Slides along the limb (the body's z axis); q4's is passive. -->
+    <default class="slide">
+      <joint type="slide" axis="0 0 1"/>
+      <!-- Active slides: the ball-screw rotor and screw (I_m = {p.rotor_inertia!r} kg m^2)
+           appear on the slide as armature (2 pi / p)^2 I_m; their gyroscopic coupling with the
+           limb's swing is left out here and in the analytic model alike. -->
+      <default class="active_slide">
+        <joint armature="{_f(p.reflected_rotor_mass)}" range="{_f(p.limb_min)} {_f(p.limb_max)}"/>
+      </default>
     </default>
     <default class="wrist">
       <joint type="hinge" armature="{_f(p.wrist_armature)}"/>
+    </default>
+    <!-- Spherical joints A_i, each a connect constraint between the limb tip and the
+         platform. The solver's soft-constraint regularisation is made as stiff as MuJoCo
+         allows (solref time constant = 2 x timestep; a smaller one is clamped). The 59 kg
+         reflected rotor mass on each slide makes these rows badly scaled, so the loop-closure
+         error is a measured result (tests/test_model_file.py), not zero. -->
+    <default class="spherical_joint">
+      <equality solref="{EQUALITY_SOLREF}" solimp="{EQUALITY_SOLIMP}"/>
     </default>
     <!-- The motor's ctrl is its torque (N m): gear 2 pi / p turns it into the slide force. -->
     <default class="screw_motor">
@@ -121,36 +174,35 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
     <default class="joint_centre">
       <site type="sphere" size="0.012" rgba="0.9 0.2 0.2 1" group="3"/>
     </default>
+    <!-- Visual shapes (no collision: contacts are off). Those of the limbs are the same on
+         each limb, so their shape and place in the body are here. -->
+    <default class="visual_base">
+      <geom type="capsule" size="0.025" rgba="0.45 0.45 0.48 1"/>
+    </default>
     <default class="visual_motor">
-      <geom type="cylinder" rgba="0.25 0.27 0.30 1"/>
+      <geom type="cylinder" fromto="0 0 -0.06 0 0 0.30" size="0.045" rgba="0.25 0.27 0.30 1"/>
     </default>
     <default class="visual_rod">
-      <geom type="cylinder" rgba="0.78 0.80 0.82 1"/>
+      <geom type="cylinder" fromto="0 0 {-2 * p.d_rod!r} 0 0 0" size="0.022" rgba="0.78 0.80 0.82 1"/>
     </default>
     <default class="visual_joint">
       <geom rgba="0.85 0.55 0.15 1"/>
+      <default class="visual_hooke">
+        <geom type="box" size="0.05 0.05 0.03"/>
+      </default>
+      <default class="visual_ball">
+        <geom type="sphere" size="0.03"/>
+      </default>
     </default>
     <default class="visual_wrist">
-      <geom rgba="0.20 0.40 0.75 1"/>
+      <geom type="cylinder" rgba="0.20 0.40 0.75 1"/>
     </default>
   </default>
 
-  <!-- Spherical joints A_i: each is a connect constraint between the limb tip and the
-       platform. The solver's soft-constraint regularisation is made as stiff as MuJoCo allows
-       (solref time constant = 2 x timestep; a smaller one is clamped). The 59 kg reflected
-       rotor mass on each slide makes these rows badly scaled, so the loop-closure error is a
-       measured result (tests/test_model_file.py), not zero. -->
-  <equality>
-    <connect name="A1" site1="A1_limb" site2="A1_platform" solref="{EQUALITY_SOLREF}" solimp="{EQUALITY_SOLIMP}"/>
-    <connect name="A2" site1="A2_limb" site2="A2_platform" solref="{EQUALITY_SOLREF}" solimp="{EQUALITY_SOLIMP}"/>
-    <connect name="A3" site1="A3_limb" site2="A3_platform" solref="{EQUALITY_SOLREF}" solimp="{EQUALITY_SOLIMP}"/>
-  </equality>
-
   <worldbody>
-    <light pos="0 1.5 0.5" dir="0 -1 0.2" directional="true"/>
     <!-- The base frame: a triangle through B1, B2, B3, with B4 at the origin. -->
-    <geom name="base_B2B3" type="capsule" fromto="{_v(p.base_points[2])} {_v(p.base_points[1])}" size="0.025" rgba="0.45 0.45 0.48 1"/>
-    <geom name="base_B4B1" type="capsule" fromto="0 0 0 {_v(p.base_points[0])}" size="0.025" rgba="0.45 0.45 0.48 1"/>
+    <geom name="base_B2B3" class="visual_base" fromto="{_v(p.base_points[2])} {_v(p.base_points[1])}"/>
+    <geom name="base_B4B1" class="visual_base" fromto="0 0 0 {_v(p.base_points[0])}"/>
     <geom name="base_B4" class="visual_joint" type="box" size="0.06 0.06 0.04"/>
 {"".join(limb_sections)}
 
@@ -162,7 +214,7 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
     <body name="passive">
       <joint name="u4x" class="hooke" axis="1 0 0"/>
       <joint name="u4y" class="hooke" axis="0 1 0"/>
-      <joint name="q4" type="slide" axis="0 0 1" range="{_f(p.q4_min)} {_f(p.q4_max)}"/>
+      <joint name="q4" class="slide" range="{_f(p.q4_min)} {_f(p.q4_max)}"/>
       {_inertial((0, 0, -p.d4), p.passive.mass, p.passive.inertia)}
       <geom name="passive_tube" type="cylinder" fromto="0 0 {-2 * p.d4!r} 0 0 0" size="0.04" rgba="0.60 0.62 0.66 1"/>
       <!-- platform, rigidly fixed to the passive link; its centre of mass is A. -->
@@ -176,12 +228,12 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
         <body name="c_axis" pos="0 0 {_f(p.l4)}">
           <joint name="theta_C" class="wrist" axis="0 0 1" range="{-deg(p.theta_c_limit)!r} {deg(p.theta_c_limit)!r}"/>
           {_inertial((0, 0, -p.c_axis_com), p.c_axis.mass, p.c_axis.inertia)}
-          <geom name="c_housing" class="visual_wrist" type="cylinder" fromto="0 0 {-p.l4 + 0.02!r} 0 0 0.04" size="0.07"/>
+          <geom name="c_housing" class="visual_wrist" fromto="0 0 {-p.l4 + 0.02!r} 0 0 0.04" size="0.07"/>
           <site name="P" class="joint_centre"/>
           <body name="a_axis">
             <joint name="theta_A" class="wrist" axis="1 0 0" range="{deg(p.theta_a_min)!r} {deg(p.theta_a_max)!r}"/>
             {_inertial((0, 0, p.a_axis_com), p.a_axis.mass, p.a_axis.inertia)}
-            <geom name="a_hub" class="visual_wrist" type="cylinder" fromto="-0.08 0 0 0.08 0 0" size="0.055"/>
+            <geom name="a_hub" class="visual_wrist" fromto="-0.08 0 0 0.08 0 0" size="0.055"/>
             <geom name="spindle" type="cylinder" fromto="0 0 0 0 0 {_f(p.l5)}" size="0.045" rgba="0.30 0.30 0.34 1"/>
             <geom name="tool" type="cylinder" fromto="0 0 {_f(p.l5)} 0 0 {_f(p.tool_length)}" size="0.008" rgba="0.85 0.85 0.20 1"/>
             <site name="E" class="joint_centre" pos="0 0 {_f(p.l5)}"/>
@@ -192,6 +244,10 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
     </body>
   </worldbody>
 
+  <equality>
+{connects}
+  </equality>
+
   <actuator>
     <motor name="motor1" class="screw_motor" joint="q1"/>
     <motor name="motor2" class="screw_motor" joint="q2"/>
@@ -200,4 +256,42 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
     <motor name="motor_A" class="torque_motor" joint="theta_A"/>
   </actuator>
 {key}</mujoco>
+"""
+
+
+def build_scene(params: TriMuleParameters = TRIMULE) -> str:
+    """The MJCF text of the TriMule's scene (``models/scene.xml``) for ``params``.
+
+    It includes :data:`ROBOT_FILE` (:func:`build_mjcf`) and adds the viewer's lighting and
+    skybox, a light, and a floor at :func:`floor_height` facing +y (up). The floor only shows
+    where the robot stands: contacts are off, so it changes no simulated quantity.
+
+    Returns:
+        The XML document as a string.
+    """
+    return f"""<!-- The TriMule's scene: the robot of {ROBOT_FILE}, a floor and a light.
+     Generated by trimule_mj.plant.mjcf.build_scene from trimule_mj.parameters: do not edit by hand;
+     {_REGENERATE}.
+
+     y is up (gravity along -y), so the floor plane's normal is +y; it lies at the tool tip's
+     height in the home keyframe, like a workpiece surface under the tool. -->
+<mujoco model="trimule scene">
+  <include file="{ROBOT_FILE}"/>
+
+  <visual>
+    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
+    <rgba haze="0.15 0.25 0.35 1"/>
+  </visual>
+
+  <asset>
+    <texture type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="64" height="384"/>
+    <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.2"/>
+  </asset>
+
+  <worldbody>
+    <light pos="0 1.5 0.5" dir="0 -1 0.2" directional="true"/>
+    <geom name="floor" type="plane" size="0 0 0.05" pos="0 {_f(floor_height(params))} 0" zaxis="0 1 0" material="groundplane"/>
+  </worldbody>
+</mujoco>
 """

@@ -1,4 +1,8 @@
-"""The Robot: the MuJoCo plant of ``models/trimule.xml`` beside the analytic kinematics."""
+"""The Robot: the MuJoCo plant of ``models/scene.xml`` beside the analytic kinematics.
+
+Also the model files' paths, their text for given parameters, and their writer (run by
+``scripts/generate_models.py``).
+"""
 
 from __future__ import annotations
 
@@ -14,24 +18,29 @@ from trimule_mj.errors import ConvergenceError, InputError
 from trimule_mj.model import kinematics as kin
 from trimule_mj.names import ACTUATED_JOINTS
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
-from trimule_mj.plant.mjcf import build_mjcf
+from trimule_mj.plant.mjcf import ROBOT_FILE, SCENE_FILE, build_mjcf, build_scene
 
 LIMB_JOINTS = (("u1x", "u1y", "q1"), ("u2x", "u2y", "q2"), ("u3x", "u3y", "q3"))
 PASSIVE_JOINTS = ("u4x", "u4y", "q4")
 WRIST_JOINTS = ("theta_C", "theta_A")
 
 
-def repo_model_path() -> Path:
-    """``models/trimule.xml`` of the source tree (present in a checkout or editable install)."""
-    return Path(__file__).resolve().parents[3] / "models" / "trimule.xml"
+def repo_models_dir() -> Path:
+    """``models/`` of the source tree (present in a checkout or editable install)."""
+    return Path(__file__).resolve().parents[3] / "models"
+
+
+def bundled_models_dir() -> Path:
+    """The bundled ``models/``: the wheel's copy if installed, else the source tree's."""
+    packaged = resources.files("trimule_mj") / "models"
+    if (packaged / SCENE_FILE).is_file():
+        return Path(str(packaged))
+    return repo_models_dir()
 
 
 def bundled_model_path() -> Path:
-    """The bundled MJCF: the wheel's copy if installed, else the source tree's."""
-    packaged = resources.files("trimule_mj") / "models" / "trimule.xml"
-    if packaged.is_file():
-        return Path(str(packaged))
-    return repo_model_path()
+    """The MJCF :func:`load_robot` loads by default: the bundled ``scene.xml``."""
+    return bundled_models_dir() / SCENE_FILE
 
 
 def home_qpos(params: TriMuleParameters = TRIMULE) -> np.ndarray:
@@ -43,16 +52,41 @@ def home_qpos(params: TriMuleParameters = TRIMULE) -> np.ndarray:
     return robot.plant_state(theta, np.zeros(5))[0]
 
 
-def model_xml(params: TriMuleParameters = TRIMULE) -> str:
-    """The complete MJCF text (with its home keyframe) for ``params``."""
+def robot_xml(params: TriMuleParameters = TRIMULE) -> str:
+    """The robot's MJCF text (``models/trimule.xml``, with its home keyframe) for ``params``."""
     return build_mjcf(params, home_qpos(params))
 
 
-def write_model(path: Path | None = None, params: TriMuleParameters = TRIMULE) -> Path:
-    """Regenerate ``models/trimule.xml`` (or ``path``) from the parameters."""
-    path = repo_model_path() if path is None else Path(path)
-    path.write_text(model_xml(params))
-    return path
+def plant_model(params: TriMuleParameters = TRIMULE, keyframe: bool = False) -> mujoco.MjModel:
+    """The scene's compiled model for ``params``, built in memory (no file is read).
+
+    The model ``load_robot()`` loads from ``models/scene.xml``, for any parameters (e.g.
+    perturbed ones). Without ``keyframe`` the robot has no "home" key (computing it costs a
+    second compilation and a forward-kinematics solve); the dynamics are the same.
+    """
+    robot = robot_xml(params) if keyframe else build_mjcf(params)
+    return mujoco.MjModel.from_xml_string(build_scene(params), {ROBOT_FILE: robot.encode()})
+
+
+def write_models(
+    directory: str | Path | None = None, params: TriMuleParameters = TRIMULE
+) -> list[Path]:
+    """Write ``trimule.xml`` and ``scene.xml`` for ``params`` into ``directory``.
+
+    Args:
+        directory: where to write (default: ``models/`` of the source tree).
+        params: robot parameters (SI).
+
+    Returns:
+        The paths written, robot first.
+    """
+    directory = repo_models_dir() if directory is None else Path(directory)
+    written = []
+    for name, text in ((ROBOT_FILE, robot_xml(params)), (SCENE_FILE, build_scene(params))):
+        path = directory / name
+        path.write_text(text)
+        written.append(path)
+    return written
 
 
 class Robot:
@@ -66,7 +100,7 @@ class Robot:
     def __init__(self, model: mujoco.MjModel, params: TriMuleParameters = TRIMULE) -> None:
         self.model = model
         self.params = params
-        jnt = lambda name: model.joint(name)  # noqa: E731
+        jnt = model.joint
         self.limb_qpos = np.array([[jnt(n).qposadr[0] for n in limb] for limb in LIMB_JOINTS])
         self.limb_dof = np.array([[jnt(n).dofadr[0] for n in limb] for limb in LIMB_JOINTS])
         self.passive_qpos = np.array([jnt(n).qposadr[0] for n in PASSIVE_JOINTS])
@@ -175,7 +209,6 @@ class Robot:
         qvel[self.actuated_dof[3:]] = rates5[3:]
         return qpos, qvel
 
-
     def _forward_cold(self, q: np.ndarray) -> np.ndarray:
         """r_A (m) for limb lengths q (m), Newton from the workspace centre."""
         from trimule_mj.model.compiled import (
@@ -196,7 +229,10 @@ class Robot:
 
 
 def load_robot(path: str | Path | None = None, params: TriMuleParameters = TRIMULE) -> Robot:
-    """Load the TriMule plant (the bundled ``models/trimule.xml`` unless ``path`` is given).
+    """Load the TriMule plant (the bundled ``models/scene.xml`` unless ``path`` is given).
+
+    ``path`` may name either model file: the scene (robot, floor and light) or the robot
+    alone (``trimule.xml``); their dynamics are the same.
 
     Raises:
         InputError: the file is missing or MuJoCo cannot compile it.
@@ -209,7 +245,3 @@ def load_robot(path: str | Path | None = None, params: TriMuleParameters = TRIMU
     except ValueError as exc:
         raise InputError(f"cannot compile model {path}: {exc}") from None
     return Robot(model, params)
-
-
-if __name__ == "__main__":
-    print(write_model())

@@ -25,9 +25,8 @@ from trimule_mj.names import check_variant
 from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.path.toolpath import Trajectory
 from trimule_mj.plant.disturbance import check_disturbance, make_disturbance
-from trimule_mj.plant.mjcf import build_mjcf
 from trimule_mj.plant.probe import CONNECT_SITES
-from trimule_mj.plant.robot import Robot
+from trimule_mj.plant.robot import Robot, plant_model
 
 CONTROL_DT = 0.001
 """Control period (s): 1 kHz."""
@@ -132,7 +131,7 @@ def run_closed_loop(
         plant = robot
         model = copy.copy(robot.model)
     else:
-        model = mujoco.MjModel.from_xml_string(build_mjcf(plant_params))
+        model = plant_model(plant_params)
         plant = Robot(model, plant_params)
     dt = CONTROL_DT
     steps_per_tick = max(1, round(dt / model.opt.timestep))
