@@ -2,16 +2,18 @@
 
     .venv/bin/python benchmarks/bench_recording.py            # the full 16 s S path
     .venv/bin/python benchmarks/bench_recording.py --quick    # 2 s
-    .venv/bin/python benchmarks/bench_recording.py --baseline old/recording.py
+    .venv/bin/python benchmarks/bench_recording.py --baseline old_recording.py
 
 Runs msmc/dis1/seed 0 with ``run_closed_loop`` and times it, then times
 ``write_run_recording`` of its traces (best of ``--repeat``), and prints the ratio (target
-< 10 %) and one JSON line. A short warm-up run and write come first, so neither side pays for
-first-call costs (numba cache load, rerun's batcher thread, the per-process prepared scene and
-blueprint chunks) inside the measurement. ``--baseline`` loads another version of
-``trimule_mj/recording.py`` (e.g. ``git show HEAD:src/trimule_mj/record/recording.py > old.py``)
-as a module and times its ``write_run_recording`` too, alternating with this one in the same
-process on the same traces, so both ratios see the same machine load.
+< 10 %) and one JSON line. The reference tool-tip path is the trajectory's tool tip at every
+40th row, computed once beforehand as ``trimule run`` does. A short warm-up run and write come
+first, so neither side pays for first-call costs (numba cache load, rerun's batcher thread, the
+per-process prepared scene and blueprint chunks) inside the measurement. ``--baseline`` loads
+a one-file module that defines ``write_run_recording`` (e.g. the recording module before
+``trimule_mj.record`` was split: ``git show 47d5b73:src/trimule_mj/record/recording.py >
+old_recording.py``) and times it too, alternating with this one in the same process on the
+same traces, so both ratios see the same machine load.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from pathlib import Path
 from types import ModuleType
 
 import trimule_mj as tm
-from trimule_mj.record.recording import read_recording, write_run_recording
+from trimule_mj.record import write_run_recording
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
 TARGET = 0.10
@@ -52,42 +54,49 @@ def main(argv: list[str] | None = None) -> int:
     trajectory = tm.s_path()
     with tempfile.TemporaryDirectory() as tmp:
         warm = run_closed_loop(robot, trajectory, RunSpec("msmc", "dis1", 0, duration=0.1))
-        write_run_recording(Path(tmp) / "warm.rrd", warm.traces, warm.metrics, robot.model, "warm")
+        warm_args = (warm.traces, warm.metrics, robot.model, "warm")
+        warm_tip = trajectory.tool_tip(warm.traces["t"][::40])
+        write_run_recording(Path(tmp) / "warm.rrd", *warm_args, reference_tip=warm_tip)
         if baseline is not None:
             baseline.write_run_recording(
-                Path(tmp) / "warm0.rrd", warm.traces, warm.metrics, robot.model, "warm"
+                Path(tmp) / "warm0.rrd", *warm_args, reference_tip=warm_tip
             )
 
         spec = RunSpec("msmc", "dis1", 0, duration=duration)
         t0, c0 = time.perf_counter(), time.process_time()
         result = run_closed_loop(robot, trajectory, spec)
         run_wall, run_cpu = time.perf_counter() - t0, time.process_time() - c0
+        tip = trajectory.tool_tip(result.traces["t"][::40])
 
         writes, base_writes = [], []
         for i in range(max(1, args.repeat)):
             path = Path(tmp) / f"run{i}.rrd"  # a new file each time, as in real use
             t0, c0 = time.perf_counter(), time.process_time()
-            write_run_recording(path, result.traces, result.metrics, robot.model, spec.label())
+            write_run_recording(
+                path, result.traces, result.metrics, robot.model, spec.label(), reference_tip=tip
+            )
             writes.append((time.perf_counter() - t0, time.process_time() - c0))
             if baseline is not None:
                 base_path = Path(tmp) / f"baseline{i}.rrd"
                 t0, c0 = time.perf_counter(), time.process_time()
                 baseline.write_run_recording(
-                    base_path, result.traces, result.metrics, robot.model, spec.label()
+                    base_path,
+                    result.traces,
+                    result.metrics,
+                    robot.model,
+                    spec.label(),
+                    reference_tip=tip,
                 )
                 base_writes.append((time.perf_counter() - t0, time.process_time() - c0))
         write_wall, write_cpu = min(writes)
         base_size = base_path.stat().st_size if baseline is not None else 0
         size = path.stat().st_size
-        t0 = time.perf_counter()
-        n_entities = len(read_recording(path))
-        read_wall = time.perf_counter() - t0
 
     ratio = write_wall / run_wall
     sim_time = float(result.metrics["sim_time_s"])
     print(f"run   {spec.label()} {sim_time:.1f} s simulated: {run_wall:.3f} s wall")
     print(
-        f"write run.rrd ({size / 1e6:.2f} MB, {n_entities} entities): {write_wall:.3f} s wall "
+        f"write run.rrd ({size / 1e6:.2f} MB): {write_wall:.3f} s wall "
         f"(best of {len(writes)}: {', '.join(f'{w:.3f}' for w, _ in writes)})"
     )
     print(
@@ -125,8 +134,6 @@ def main(argv: list[str] | None = None) -> int:
                 "ratio": round(ratio, 4),
                 "target": TARGET,
                 "rrd_bytes": size,
-                "entities": n_entities,
-                "read_wall_s": round(read_wall, 4),
                 **extra,
             }
         )

@@ -1,11 +1,12 @@
 """Record closed-loop runs as Rerun files and open them in the Rerun viewer.
 
 Runs SMC and MSMC along the S path under dis1 (seed 0), writes one ``<controller>.rrd`` per
-run into ``--out`` with ``trimule_mj.record.recording.write_run_recording`` (the plant's motion,
-reference and measured joints, errors, torques), then opens them with
-``trimule_mj.record.recording.view``; without a display it prints how to open them instead.
+run into ``--out`` with ``trimule_mj.record.write_run_recording`` (the plant's motion, the
+reference tool-tip path, reference and measured joints, errors, torques), then opens them with
+``trimule_mj.record.view``; without a display it prints how to open them instead.
 
-Units: time in s; motor angles and errors in rad (theta_i = 2 pi q_i / p); torques in N m.
+Units: time in s; positions in m; motor angles and errors in rad (theta_i = 2 pi q_i / p);
+torques in N m.
 
     python scripts/open_in_rerun.py --quick --out out/rerun_example
     python scripts/open_in_rerun.py --web     # the browser viewer instead of the native one
@@ -17,7 +18,7 @@ import argparse
 from pathlib import Path
 
 import trimule_mj as tm
-from trimule_mj.record import recording
+from trimule_mj.record import view, write_run_recording
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
 
@@ -39,10 +40,13 @@ def main() -> int:
         name = spec.label()
         print(f"{name}: rmse {result.metrics['rmse_rad_all']:.3e} rad")
         rrd = out / f"{controller}.rrd"
-        recording.write_run_recording(rrd, result.traces, result.metrics, robot.model, name)
+        tip = path.tool_tip(result.traces["t"][::40])
+        write_run_recording(
+            rrd, result.traces, result.metrics, robot.model, name, reference_tip=tip
+        )
         paths.append(rrd)
     print("wrote " + ", ".join(str(p) for p in paths))
-    return recording.view(paths, web=args.web)
+    return view(paths, web=args.web)
 
 
 if __name__ == "__main__":

@@ -14,18 +14,15 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from support.rrd import chunk_ids, read_blueprint, read_recording
 
 import trimule_mj as tm
+from trimule_mj import record
 from trimule_mj.errors import InputError
+from trimule_mj.model.kinematics import forward_module, platform_pose, wrist_frames
 from trimule_mj.names import JOINT_NAMES
-from trimule_mj.record import recording as rec_mod
-from trimule_mj.record.recording import (
-    read_blueprint,
-    read_recording,
-    view,
-    write_run_recording,
-    write_torque_recording,
-)
+from trimule_mj.parameters import TRIMULE
+from trimule_mj.record import view, viewer, write_run_recording, write_torque_recording
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 from trimule_mj.sim.torque_check import TorqueCheck
 
@@ -44,6 +41,8 @@ TRACE_OF = {
     "disturbance": "disturbance",
 }
 SHAPES = ("Boxes3D", "Capsules3D", "Cylinders3D", "Ellipsoids3D", "Mesh3D")
+REFERENCE_POINTS = 200
+"""Tool-tip samples of the reference path the run fixture draws, spread over the run."""
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +53,12 @@ def run(robot):
 @pytest.fixture(scope="module")
 def rrd(run, robot, tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("rrd") / "run.rrd"
-    out = write_run_recording(path, run.traces, run.metrics, robot.model, "msmc-dis1-seed0")
+    t = run.traces["t"]
+    rows = np.unique(np.linspace(0, len(t) - 1, REFERENCE_POINTS).round().astype(int))
+    tip = tm.s_path().tool_tip(t[rows])
+    out = write_run_recording(
+        path, run.traces, run.metrics, robot.model, "msmc-dis1-seed0", reference_tip=tip
+    )
     assert out == path and path.is_file()
     return path
 
@@ -103,7 +107,7 @@ def test_expected_entity_paths(data, robot) -> None:
         "world/tool_tip/trail",
     }
     expected |= {f"world/robot/{model.body(b).name}" for b in range(1, model.nbody)}
-    expected |= {rec_mod.geom_entity(model, g) for g in _visual_geoms(model)}
+    expected |= {record.geom_entity(model, g) for g in _visual_geoms(model)}
     assert set(data) == expected, set(data) ^ expected
 
 
@@ -140,9 +144,9 @@ def test_scalar_series_hold_every_tick_exactly(data, run) -> None:
         np.testing.assert_array_equal(e.sim_time_ns, np.round(t * 1e9).astype(np.int64))
         np.testing.assert_allclose(e.sim_time, t, rtol=0, atol=1e-12)
         np.testing.assert_array_equal(e.scalars, want)
-        leaves = rec_mod.RUN_SCALAR_ENTITIES[entity]
+        leaves = record.RUN_SCALAR_ENTITIES[entity]
         layout = [(leaf, j) for leaf in leaves for j in JOINTS_OF[TRACE_OF[leaf]]]
-        assert rec_mod.series_layout(entity) == layout
+        assert record.series_layout(entity) == layout
         assert [TRACE_OF[leaf] for leaf, _ in layout] == [k for k in keys for _ in JOINTS_OF[k]]
         names = e.static["SeriesLines:names"]
         assert len(names) == want.shape[1]
@@ -200,7 +204,7 @@ def test_blueprint_opens_on_the_robot_beside_per_joint_error_and_torque(rrd) -> 
         assert [bp[v]["ViewBlueprint:display_name"] for v in views] == [
             f"{j} {what}" for j in JOINT_NAMES
         ]
-        layout = rec_mod.series_layout(entity)
+        layout = record.series_layout(entity)
         for joint, v in zip(JOINT_NAMES, views, strict=True):
             assert bp[v]["ViewBlueprint:class_identifier"] == "TimeSeries"
             assert bp[f"{v}/ViewContents"]["ViewContents:query"] == f"+ /{entity}"
@@ -227,7 +231,7 @@ def test_blueprint_is_the_same_in_both_kinds_of_recording(rrd, robot, tmp_path) 
 
 def test_each_recording_gets_fresh_chunk_ids_for_the_prepared_scene(rrd, run, robot, tmp_path):
     other = write_run_recording(tmp_path / "again.rrd", run.traces, run.metrics, robot.model, "b")
-    ids = [rec_mod.chunk_ids(p) for p in (rrd, other)]
+    ids = [chunk_ids(p) for p in (rrd, other)]
     assert ids[0] and not set(ids[0]) & set(ids[1])
 
 
@@ -236,8 +240,8 @@ def test_the_prepared_scene_follows_an_edited_model(tmp_path) -> None:
     colours = []
     for rgba in ((1.0, 0.0, 0.0, 1.0), (0.0, 0.0, 1.0, 1.0)):
         model.geom_rgba[model.geom("crate").id] = rgba
-        with rec_mod.recording_file(tmp_path / "s.rrd", "s") as rec:
-            rec_mod.log_robot_scene(rec, model)
+        with record.recording_file(tmp_path / "s.rrd", "s") as rec:
+            record.log_robot_scene(rec, model)
         colours.append(read_recording(tmp_path / "s.rrd")["world/robot/link/crate"].static)
     assert colours[0]["Boxes3D:colors"] == 0xFF0000FF and colours[1]["Boxes3D:colors"] == 0x0000FFFF
 
@@ -266,24 +270,33 @@ FREE_BALL_MJCF = """
 
 
 @pytest.mark.parametrize("which", ["robot", "shapes", "free_ball"])
-def test_vectorised_kinematics_is_mj_kinematics(which, robot) -> None:
+def test_logged_body_poses_are_mj_kinematics(which, robot, tmp_path) -> None:
     model = {
         "robot": robot.model,
         "shapes": mujoco.MjModel.from_xml_string(SHAPES_MJCF),
         "free_ball": mujoco.MjModel.from_xml_string(FREE_BALL_MJCF),
     }[which]
-    assert rec_mod._vectorisable(model)
     rng = np.random.default_rng(3)
     qpos = model.qpos0 + rng.uniform(-2.0, 2.0, size=(64, model.nq))
-    sites = np.arange(model.nsite)
-    got = rec_mod._kinematics_vectorised(model, qpos, sites)
+    t = np.arange(64) * 0.01  # at the pose rate: every row is logged
+    with record.recording_file(tmp_path / "poses.rrd", "poses") as rec:
+        logged = record.log_body_poses(rec, model, qpos, t)
+    np.testing.assert_array_equal(logged, np.arange(64))
+    data = read_recording(tmp_path / "poses.rrd")
     d = mujoco.MjData(model)
-    for k in range(len(qpos)):
-        d.qpos[:] = qpos[k]
-        mujoco.mj_kinematics(model, d)
-        np.testing.assert_allclose(got[0][k], d.xpos, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(got[1][k], d.xquat, rtol=0, atol=1e-12)
-        np.testing.assert_allclose(got[2][k], d.site_xpos[sites], rtol=0, atol=1e-12)
+    for b in range(1, model.nbody):
+        e = data[record.body_entity(model, b)]
+        np.testing.assert_allclose(e.sim_time, t, rtol=0, atol=1e-12)
+        xpos, xquat = np.empty((64, 3)), np.empty((64, 4))
+        for k in range(len(qpos)):
+            d.qpos[:] = qpos[k]
+            mujoco.mj_kinematics(model, d)
+            xpos[k], xquat[k] = d.xpos[b], d.xquat[b]
+        # The file holds float32: MuJoCo's pose rounded once, exactly.
+        np.testing.assert_array_equal(e.values["Transform3D:translation"], xpos.astype(np.float32))
+        np.testing.assert_array_equal(
+            e.values["Transform3D:quaternion"], xquat[:, [1, 2, 3, 0]].astype(np.float32)
+        )
 
 
 def test_metrics_are_a_markdown_document(data, run) -> None:
@@ -303,7 +316,7 @@ def test_scene_has_one_entity_per_visual_geom(data, robot) -> None:
     entities = _geom_entities(data)
     assert len(entities) == len(geoms)
     for g in geoms:
-        e = entities[rec_mod.geom_entity(model, g)]
+        e = entities[record.geom_entity(model, g)]
         assert not len(e.sim_time)  # static
         np.testing.assert_allclose(
             e.static["Transform3D:translation"], model.geom_pos[g], atol=1e-6
@@ -334,7 +347,7 @@ def test_body_poses_at_100_hz_and_the_scene_matches_mujoco(data, robot, run) -> 
         mujoco.mj_kinematics(model, d)
         for g in _visual_geoms(model):
             b = model.geom_bodyid[g]
-            local = entities[rec_mod.geom_entity(model, g)].static
+            local = entities[record.geom_entity(model, g)].static
             if b == 0:
                 p_body, R_body = np.zeros(3), np.eye(3)
             else:
@@ -375,9 +388,15 @@ def test_tool_tip_trail_and_reference_path(data, robot, run) -> None:
     assert np.max(np.linalg.norm(np.array(tips) - commanded[::10], axis=1)) < 1e-3
 
 
-def test_reference_tool_tip_is_the_paths_tool_tip(run) -> None:
+def test_the_paths_tool_tip_is_where_the_commands_put_the_tool(run) -> None:
+    # The recording draws the reference path passed in (the path's tool tip); the commands'
+    # tool tip by the package's reference kinematics is the same point.
     rows = np.arange(0, N, 7)
-    got = rec_mod.reference_tool_tip(run.traces["theta_r"][rows])
+    got = []
+    r_A = None
+    for theta in run.traces["theta_r"][rows]:
+        r_A = forward_module(theta[:3] / TRIMULE.screw_ratio, r_A)
+        got.append(wrist_frames(platform_pose(r_A), theta[3], theta[4]).tool_tip)
     want = tm.s_path().tool_tip(run.traces["t"][rows])
     np.testing.assert_allclose(got, want, atol=1e-9)
 
@@ -463,7 +482,7 @@ def test_view_without_display_prints_the_command(rrd, tmp_path, monkeypatch, cap
     other.write_bytes(rrd.read_bytes())
     for var in ("DISPLAY", "WAYLAND_DISPLAY", "CI"):
         monkeypatch.delenv(var, raising=False)
-    monkeypatch.setattr(rec_mod.subprocess, "call", _no_launch)
+    monkeypatch.setattr(viewer.subprocess, "call", _no_launch)
     assert view([rrd, other]) == 0
     out = capsys.readouterr().out
     assert "no display" in out
@@ -474,7 +493,7 @@ def test_view_without_display_prints_the_command(rrd, tmp_path, monkeypatch, cap
 def test_view_in_ci_never_launches(rrd, monkeypatch, capsys) -> None:
     monkeypatch.setenv("CI", "true")
     monkeypatch.setenv("DISPLAY", ":0")
-    monkeypatch.setattr(rec_mod.subprocess, "call", _no_launch)
+    monkeypatch.setattr(viewer.subprocess, "call", _no_launch)
     assert view([rrd], web=True) == 0
     assert "no display (CI)" in capsys.readouterr().out
 
@@ -485,7 +504,7 @@ def test_view_with_a_display_opens_all_files_in_one_viewer(rrd, tmp_path, monkey
     monkeypatch.delenv("CI", raising=False)
     monkeypatch.setenv("DISPLAY", ":0")
     calls = []
-    monkeypatch.setattr(rec_mod.subprocess, "call", lambda cmd: calls.append(cmd) or 7)
+    monkeypatch.setattr(viewer.subprocess, "call", lambda cmd: calls.append(cmd) or 7)
     assert view([rrd, other]) == 7
     assert view([rrd], web=True) == 7
     native, web = calls
@@ -532,7 +551,7 @@ def test_view_permission_error_names_the_file(rrd, tmp_path, monkeypatch) -> Non
     def refuse(path, n):
         raise PermissionError(13, "Permission denied", str(path))
 
-    monkeypatch.setattr(rec_mod, "_read_head", refuse)  # as chmod 000 would (root ignores it)
+    monkeypatch.setattr(viewer, "_read_head", refuse)  # as chmod 000 would (root ignores it)
     with pytest.raises(InputError, match="locked.rrd.*Permission denied"):
         view([locked])
 
@@ -570,9 +589,9 @@ def test_scene_follows_the_model_any_geom_type(tmp_path) -> None:
     model = mujoco.MjModel.from_xml_string(SHAPES_MJCF)
     qpos = np.array([[0.0, 0.0], [0.3, 0.1], [0.6, 0.2]])
     t = np.array([0.0, 0.01, 0.02])
-    with rec_mod.recording_file(tmp_path / "shapes.rrd", "shapes") as rec:
-        paths = rec_mod.log_robot_scene(rec, model)
-        rec_mod.log_body_poses(rec, model, qpos, t)
+    with record.recording_file(tmp_path / "shapes.rrd", "shapes") as rec:
+        paths = record.log_robot_scene(rec, model)
+        record.log_body_poses(rec, model, qpos, t)
     data = read_recording(tmp_path / "shapes.rrd")
     assert len(paths) == len(_visual_geoms(model)) == model.ngeom - 1  # not the group-3 geom
     assert set(_geom_entities(data)) == set(paths)

@@ -44,7 +44,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
         arrays.update({f"analytic_{p}_{v}": a for (p, v), a in check.analytic.items()})
         np.savez(tmp / "torques.npz", t=check.t, **arrays)
         if not args.no_rrd:
-            from trimule_mj.record.recording import write_torque_recording
+            from trimule_mj.record import write_torque_recording
 
             write_torque_recording(tmp / "torques.rrd", check, robot.model)
         for (plant, variant), tau in check.analytic.items():
@@ -60,7 +60,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from trimule_mj.record.recording import view
+    from trimule_mj.record import view
 
     return view(args.paths, web=args.web)
 

@@ -131,7 +131,7 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
 def _recording_wall(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, result: Any,
                     repeats: int) -> float:  # fmt: skip
     """Best wall time (s) of writing a run's Rerun recording (to a new file each time)."""
-    from trimule_mj.record.recording import write_run_recording
+    from trimule_mj.record import write_run_recording
 
     tips = path.tool_tip(result.traces["t"][::40])
     with tempfile.TemporaryDirectory() as tmp:

@@ -12,7 +12,7 @@ worker processes, and writes into the output directory (all or nothing):
 - ``summary.json``: every run's metrics by run name, the torque-check summary, versions,
   wall times;
 - ``runs/<name>/``: ``metrics.json`` and ``traces.npz`` of each run (and ``run.rrd`` when
-  :mod:`trimule_mj.record.recording` is available).
+  :mod:`trimule_mj.record` is available).
 
 A failed or diverged run stops the command (exit 1, the message names the run and the
 reason) and nothing is written: a missing output directory stays missing, and an output

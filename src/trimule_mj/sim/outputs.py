@@ -29,14 +29,14 @@ def write_run_outputs(
         result: the finished run.
         out_dir: its directory.
         model: the plant model for the Rerun recording; None writes no recording.
-        reference_tip: (M, 3) reference tool-tip points (m) to draw; computed if omitted.
+        reference_tip: (M, 3) reference tool-tip points (m) to draw; None draws none.
     """
     names = ["metrics.json", "traces.npz"]
     with staged_output(out_dir) as tmp:
         write_json(tmp / "metrics.json", result.metrics)
         np.savez(tmp / "traces.npz", **{k: result.traces[k] for k in TRACE_KEYS})
         if model is not None:
-            from trimule_mj.record.recording import write_run_recording
+            from trimule_mj.record import write_run_recording
 
             write_run_recording(tmp / "run.rrd", result.traces, result.metrics, model,
                                 result.spec.label(), reference_tip=reference_tip)  # fmt: skip

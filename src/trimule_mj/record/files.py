@@ -1,0 +1,203 @@
+"""Recording files: a run's .rrd and the torque check's .rrd, each complete or absent.
+
+Entity tree of a run recording (application id ``trimule-mj``, recording name = run name);
+T = on the sim_time timeline (simulated seconds since the start of the run), S = static::
+
+    world                                 S  ViewCoordinates (up = -gravity)
+    world/robot/<body>                    T  Transform3D: body pose in the world, 100 Hz
+    world/robot/<body>/<geom or geom_i>   S  Transform3D (geom in its body) + its shape
+    world/robot/world/<geom>              S  the world body's geoms
+    world/reference_path                  S  LineStrips3D: commanded tool-tip path
+    world/tool_tip/position               T  Points3D: actual tool tip, 100 Hz
+    world/tool_tip/trail                  T  LineStrips3D: the tool tip so far, 20 Hz
+    joints/angle, joints/error, joints/torque, joints/sliding, loop_closure, metrics
+                                             (see :mod:`trimule_mj.record.run`)
+
+A torque recording holds ``torques/<plant>/<motor>/plant`` and
+``torques/<plant>/<motor>/<variant>`` (N m, on sim_time = path time) and ``torques/summary``;
+with a model, also the robot at its home keyframe. Both carry the package's blueprint
+(:mod:`trimule_mj.record.blueprint`).
+
+Every call into rerun-sdk made by the package lives in :mod:`trimule_mj.record`; the SDK's
+Python API changes between minor releases, and the project pins ``rerun-sdk>=0.41,<0.42``.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from trimule_mj.names import MOTOR_NAMES
+from trimule_mj.record.blueprint import blueprint_stream, send_blueprint
+from trimule_mj.record.chunks import decimation_indices, new_recording, strict, time_column
+from trimule_mj.record.poses import POSE_RATE_HZ, body_poses, log_static_pose, send_body_poses
+from trimule_mj.record.run import (
+    TRAIL_RATE_HZ,
+    check_traces,
+    log_metrics,
+    log_reference,
+    log_tool_tip,
+    log_traces,
+    tool_tip_site,
+)
+from trimule_mj.record.scene import log_robot_scene
+from trimule_mj.record.series import format_value, send_series
+
+if TYPE_CHECKING:
+    from trimule_mj.sim.torque_check import TorqueCheck
+
+_VARIANT_COLOURS = [(214, 39, 40), (31, 119, 180), (255, 127, 14), (148, 103, 189)]
+
+
+@contextmanager
+def recording_file(
+    path: str | os.PathLike[str], name: str, bp: rrb.Blueprint | None = None
+) -> Iterator[rr.RecordingStream]:
+    """A recording streamed to ``path``; the file appears, complete, only on success.
+
+    Inside, the SDK runs in strict mode: a logging error raises (and no file is left) instead
+    of becoming a warning and a silently incomplete recording.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.partial.rrd")
+    rec = new_recording()
+    rec.save(tmp)
+    ok = False
+    try:
+        with strict():
+            rec.send_recording_name(name)
+            if bp is not None:
+                rec.send_blueprint(bp, make_active=True, make_default=True)
+            yield rec
+        rec.flush()
+        ok = True
+    finally:
+        rec.disconnect()  # closes the file sink (writes the footer)
+        if ok:
+            os.replace(tmp, path)
+        else:
+            tmp.unlink(missing_ok=True)
+
+
+def write_run_recording(
+    path: str | os.PathLike[str],
+    traces: Mapping[str, np.ndarray],
+    metrics: Mapping[str, Any],
+    model: mujoco.MjModel,
+    name: str,
+    *,
+    reference_tip: np.ndarray | None = None,
+    rate_hz: float = POSE_RATE_HZ,
+) -> Path:
+    """Write a run's .rrd: the robot, its body poses, traces, tool-tip path, metrics, blueprint.
+
+    Args:
+        path: the .rrd file to write (its directory is created).
+        traces, metrics: of a :class:`trimule_mj.sim.closed_loop.RunResult`.
+        model: the plant the run simulated (its visual geoms are the scene).
+        name: the run's name (the recording name).
+        reference_tip: the commanded tool-tip path (M, 3) (m), e.g.
+            ``trajectory.tool_tip(traces["t"][::40])``; None logs no reference path.
+        rate_hz: rate (Hz) of the body poses and the tool-tip point.
+
+    Raises:
+        InputError: traces missing, of mismatched lengths or not of this model.
+    """
+    check_traces(traces, model)
+    t = np.asarray(traces["t"], dtype=float)
+    with recording_file(path, name) as rec:
+        bp_stream = blueprint_stream()  # its threads start while the rest is logged
+        # The big 1 kHz chunks first: the SDK encodes them in its own threads meanwhile.
+        log_traces(rec, traces)
+        idx = decimation_indices(t, rate_hz)
+        sites = tool_tip_site(model)
+        xpos, xquat, tip = body_poses(model, np.asarray(traces["qpos"])[idx], sites)
+        send_body_poses(rec, model, t[idx], xpos, xquat)
+        if sites:
+            log_tool_tip(rec, t[idx], tip[:, 0], TRAIL_RATE_HZ)
+        log_robot_scene(rec, model)
+        log_reference(rec, reference_tip)
+        log_metrics(rec, metrics, name)
+        send_blueprint(rec, "run", stream=bp_stream)
+    return Path(path)
+
+
+def write_torque_recording(
+    path: str | os.PathLike[str],
+    check: TorqueCheck,
+    model: mujoco.MjModel | None = None,
+    *,
+    name: str = "torque-check",
+) -> Path:
+    """Write the Fig. 6 torque check as .rrd: plant against analytic torque per motor.
+
+    Entities ``torques/<plant>/<motor>/plant`` and ``.../<variant>`` (N m) on sim_time (the
+    path time of the samples), ``torques/summary`` (markdown of :meth:`TorqueCheck.summary`);
+    with ``model``, the robot standing at its first keyframe (or qpos0).
+    """
+    plants = list(check.plant)
+    variants = list(dict.fromkeys(v for _, v in check.analytic))
+    with recording_file(path, name) as rec:
+        bp_stream = blueprint_stream()  # its threads start while the rest is logged
+        times = time_column(np.asarray(check.t, dtype=float))
+        for plant, tau_plant in check.plant.items():
+            for i, motor in enumerate(MOTOR_NAMES):
+                base = f"torques/{plant}/{motor}"
+                send_series(
+                    rec,
+                    f"{base}/plant",
+                    times,
+                    tau_plant[:, i],
+                    f"{motor} plant (MuJoCo)",
+                    (40, 40, 40),
+                )
+                for k, variant in enumerate(variants):
+                    if (plant, variant) in check.analytic:
+                        send_series(
+                            rec,
+                            f"{base}/{variant}",
+                            times,
+                            check.analytic[(plant, variant)][:, i],
+                            f"{motor} analytic ({variant})",
+                            _VARIANT_COLOURS[k % len(_VARIANT_COLOURS)],
+                        )
+        rec.log(
+            "torques/summary",
+            rr.TextDocument(_summary_markdown(check.summary()), media_type=rr.MediaType.MARKDOWN),
+            static=True,
+        )
+        if model is not None:
+            log_robot_scene(rec, model)
+            qpos = model.key_qpos[0] if model.nkey else model.qpos0
+            log_static_pose(rec, model, qpos)
+        send_blueprint(rec, "torques", plants, variants, stream=bp_stream)
+    return Path(path)
+
+
+def _summary_markdown(summary: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str:
+    lines = [
+        "# Torque check: analytic model against the plant",
+        "",
+        "Per motor theta_1, theta_2, theta_3.",
+        "",
+        "| plant | variant | rms diff (N m) | max abs diff (N m) | peak (N m) | rel rms |",
+        "|---|---|---|---|---|---|",
+    ]
+    for plant, by_variant in summary.items():
+        for variant, m in by_variant.items():
+            lines.append(
+                f"| {plant} | {variant} | {format_value(m['rms_diff_Nm'])} | "
+                f"{format_value(m['max_abs_diff_Nm'])} | {format_value(m['peak_torque_Nm'])} | "
+                f"{format_value(m['rel_rms'])} |"
+            )
+    return "\n".join(lines) + "\n"
