@@ -25,8 +25,8 @@ def body_poses(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """World poses of every body and positions of ``sites`` at each row of ``qpos_rows``.
 
-    ``mujoco.mj_kinematics`` on a scratch MjData, row by row (about 1.4 us a row for the
-    TriMule, copies included: the 1,601 rows of a 16 s run logged at 100 Hz take about 2 ms).
+    ``mujoco.mj_kinematics`` on a scratch MjData, row by row (about 1.5 us a row for the
+    TriMule, copies included: the 1,601 rows of a 16 s run logged at 100 Hz take 2-3 ms).
 
     Args:
         model: the compiled model.
@@ -46,7 +46,7 @@ def body_poses(
     site_ids = np.asarray(list(sites), dtype=int)
     data = mujoco.MjData(model)
     # Each row's results are kept as bytes: a C buffer's tobytes() is the cheapest copy there
-    # is from Python (a numpy slice assignment per row costs about twice as much), and the
+    # is from Python (a numpy slice assignment per row costs over twice as much), and the
     # views of MjData are fetched once (each attribute access builds a new numpy view).
     d_qpos, d_xpos, d_xquat, d_site = data.qpos, data.xpos, data.xquat, data.site_xpos
     pos_rows: list[bytes] = []
