@@ -8,6 +8,8 @@ import pytest
 import trimule_mj as tm
 from trimule_mj.errors import TriMuleError
 from trimule_mj.model import kinematics as kin
+from trimule_mj.model import limits
+from trimule_mj.model.wrist import wrist_frames
 
 
 @pytest.fixture(scope="session")
@@ -28,11 +30,11 @@ def random_tool_poses(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
         theta_c = rng.uniform(-np.pi, np.pi)
         theta_a = rng.uniform(0.2, 2.3)
         try:
-            kin.check_module_pose(r_A)
-            kin.check_wrist(theta_c, theta_a, tm.TRIMULE)
+            limits.check_module_pose(r_A)
+            limits.check_wrist(theta_c, theta_a, tm.TRIMULE)
         except TriMuleError:
             continue
-        frames = kin.wrist_frames(kin.platform_pose(r_A), theta_c, theta_a)
+        frames = wrist_frames(kin.platform_pose(r_A), theta_c, theta_a)
         out.append((frames.tool_tip, frames.tool_axis))
     return out
 
@@ -44,7 +46,7 @@ def random_platform_states(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarr
     while len(out) < n:
         r_A = np.array([0.0, 0.0, 0.6]) + rng.uniform([-0.12, -0.12, -0.09], [0.12, 0.12, 0.09])
         try:
-            kin.check_module_pose(r_A)
+            limits.check_module_pose(r_A)
         except TriMuleError:
             continue
         out.append((r_A, rng.normal(scale=0.1, size=3)))

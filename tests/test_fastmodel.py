@@ -12,6 +12,7 @@ import trimule_mj as tm
 from trimule_mj.model import compiled as fm
 from trimule_mj.model import dynamics as dyn
 from trimule_mj.model import kinematics as kin
+from trimule_mj.model.compiled import layout
 from trimule_mj.names import VARIANTS
 from trimule_mj.parameters import Part
 
@@ -49,27 +50,28 @@ def _heavier(params: tm.TriMuleParameters, factor: float) -> tm.TriMuleParameter
 def test_pack_parameters_layout() -> None:
     P = tm.TRIMULE
     p = fm.pack_parameters(P)
-    assert p.shape == (fm.N_PARAMS,) and p.dtype == np.float64
-    np.testing.assert_array_equal(p[fm.P_BASE_POINTS : fm.P_BASE_POINTS + 9],
+    lo = layout
+    assert p.shape == (lo.N_PARAMS,) and p.dtype == np.float64
+    np.testing.assert_array_equal(p[lo.P_BASE_POINTS : lo.P_BASE_POINTS + 9],
                                   np.ravel(P.base_points))  # fmt: skip
-    np.testing.assert_array_equal(p[fm.P_PLATFORM_POINTS : fm.P_PLATFORM_POINTS + 9],
+    np.testing.assert_array_equal(p[lo.P_PLATFORM_POINTS : lo.P_PLATFORM_POINTS + 9],
                                   np.ravel(P.platform_points))  # fmt: skip
-    assert p[fm.P_SCREW_RATIO] == P.screw_ratio
-    assert p[fm.P_ROTOR_MASS] == P.reflected_rotor_mass
-    assert p[fm.P_FK_TOLERANCE] == kin.FK_TOLERANCE
-    for index, part in ((fm.P_OSC, P.osc), (fm.P_ROD, P.rod), (fm.P_PASSIVE, P.passive),
-                        (fm.P_PLATFORM, P.platform), (fm.P_C_AXIS, P.c_axis),
-                        (fm.P_A_AXIS, P.a_axis)):  # fmt: skip
+    assert p[lo.P_SCREW_RATIO] == P.screw_ratio
+    assert p[lo.P_ROTOR_MASS] == P.reflected_rotor_mass
+    assert p[lo.P_FK_TOLERANCE] == kin.FK_TOLERANCE
+    for index, part in ((lo.P_OSC, P.osc), (lo.P_ROD, P.rod), (lo.P_PASSIVE, P.passive),
+                        (lo.P_PLATFORM, P.platform), (lo.P_C_AXIS, P.c_axis),
+                        (lo.P_A_AXIS, P.a_axis)):  # fmt: skip
         assert tuple(p[index : index + 4]) == (part.mass, *part.inertia)
     # The named slots tile the vector without overlap.
     sizes = {"P_BASE_POINTS": 9, "P_PLATFORM_POINTS": 9, "P_OSC": 4, "P_ROD": 4,
              "P_PASSIVE": 4, "P_PLATFORM": 4, "P_C_AXIS": 4, "P_A_AXIS": 4}  # fmt: skip
     used = []
-    for name in dir(fm):
+    for name in dir(layout):
         if name.startswith("P_"):
-            start = getattr(fm, name)
+            start = getattr(layout, name)
             used.extend(range(start, start + sizes.get(name, 1)))
-    assert sorted(used) == list(range(fm.N_PARAMS))
+    assert sorted(used) == list(range(layout.N_PARAMS))
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
@@ -211,3 +213,19 @@ def test_unknown_variant_and_bad_shapes_raise_value_error() -> None:
     with pytest.raises(ValueError):
         fm.joint_space_terms_fast(np.zeros(2), np.zeros(3), 0.0, 1.0, True,
                                   fm.pack_parameters(), M, C, G)  # fmt: skip
+
+
+def test_batched_forward_kinematics_is_the_warm_started_chain(states) -> None:
+    p = fm.pack_parameters()
+    q = np.array([kin.limb_lengths(r_A) for r_A, *_ in states[:50]])
+    r = fm.forward_kinematics(q, CENTRE, p)
+    guess = CENTRE
+    for k in range(len(q)):  # the same kernel, one sample at a time, from the last solution
+        guess, status = fm.forward_kinematics_fast(q[k], guess, p)
+        assert status >= 0
+        np.testing.assert_array_equal(r[k], guess)
+    np.testing.assert_array_equal(fm.forward_kinematics(q[3], CENTRE, p),
+                                  fm.forward_kinematics_fast(q[3], CENTRE, p)[0])  # fmt: skip
+    q[7] = [0.2, 1.5, 0.2]  # unreachable, as in the test below
+    with pytest.raises(tm.ConvergenceError, match=r"did not converge .* sample 7 of 50"):
+        fm.forward_kinematics(q, CENTRE, p)

@@ -11,6 +11,9 @@ from conftest import random_platform_states, random_tool_poses
 
 import trimule_mj as tm
 from trimule_mj.model import kinematics as kin
+from trimule_mj.model import limits, rotations
+from trimule_mj.model.joint_motion import inverse_kinematics, joint_motion
+from trimule_mj.model.wrist import wrist_frames
 from trimule_mj.plant.probe import PlantProbe
 
 H = 1e-6
@@ -29,7 +32,7 @@ def test_ik_fk_round_trip(robot: tm.Robot) -> None:
     for tip, axis in random_tool_poses(1000, seed=1):
         joints = robot.inverse_kinematics(tip, axis)
         pose = robot.forward_kinematics(joints[:3])
-        frames = kin.wrist_frames(pose, joints[3], joints[4])
+        frames = wrist_frames(pose, joints[3], joints[4])
         worst_pos = max(worst_pos, float(np.max(np.abs(frames.tool_tip - tip))))
         worst_ang = max(worst_ang, float(np.max(np.abs(frames.tool_axis - axis))))
         # The limb lengths of the FK solution reproduce the motor angles.
@@ -58,7 +61,7 @@ def test_plant_state_sites_match_analytic_kinematics(robot: tm.Robot) -> None:
         probe.set_state(qpos, qvel)
         d = probe.data
         pose = robot.forward_kinematics(joints[:3])
-        frames = kin.wrist_frames(pose, joints[3], joints[4])
+        frames = wrist_frames(pose, joints[3], joints[4])
         a_g = np.array(tm.TRIMULE.platform_points) @ pose.R.T
         for i in range(3):
             np.testing.assert_allclose(d.site(f"A{i + 1}_limb").xpos, pose.r_A + a_g[i], atol=1e-10)
@@ -84,8 +87,8 @@ def _rotation_rate(R_plus: np.ndarray, R_minus: np.ndarray, R: np.ndarray) -> np
 
 
 def _limb_rotation(w: np.ndarray) -> np.ndarray:
-    a, b = kin.hooke_angles(w)
-    return kin.rot_x(a) @ kin.rot_y(b)
+    a, b = rotations.hooke_angles(w)
+    return rotations.rot_x(a) @ rotations.rot_y(b)
 
 
 def test_jacobians_match_finite_differences_of_positions_and_rotations() -> None:
@@ -142,12 +145,12 @@ def test_platform_point_jacobian_matches_finite_differences() -> None:
 def test_paper_eq6_drops_the_hooke_spin_exactly() -> None:
     # A tilted pose: alpha = 8 deg, beta = 12 deg of the passive Hooke joint.
     alpha, beta = math.radians(8.0), math.radians(12.0)
-    w4 = kin.rot_x(alpha) @ kin.rot_y(beta) @ np.array([0.0, 0.0, 1.0])
+    w4 = rotations.rot_x(alpha) @ rotations.rot_y(beta) @ np.array([0.0, 0.0, 1.0])
     r = 0.62 * w4
     v = np.array([0.05, -0.08, 0.03])
     exact = kin.module_kinematics(r, v, "exact")
     paper = kin.module_kinematics(r, v, "paper")
-    a_dot, _ = kin.hooke_rates(exact.w4, exact.w4_dot)
+    a_dot, _ = rotations.hooke_rates(exact.w4, exact.w4_dot)
     # Eq. (6) keeps only the part of omega_A perpendicular to w4 ...
     np.testing.assert_allclose(paper.omega_A @ w4, 0.0, atol=1e-15)
     np.testing.assert_allclose(paper.omega_A, exact.omega_A - (exact.omega_A @ w4) * w4, atol=1e-15)
@@ -158,7 +161,7 @@ def test_paper_eq6_drops_the_hooke_spin_exactly() -> None:
     # The drive Jacobian J of eq. (8) differs by (a_i x w_i).w4 times the spin row
     # k(w4x) e_x^T [w4 x] / q4: zero for limbs 2 and 3 (a_i on x_A), 3.5e-4 for limb 1 here.
     k = w4[0] / (1 - w4[0] ** 2)
-    spin_row = k * (kin.skew(w4) / exact.q4)[0]
+    spin_row = k * (rotations.skew(w4) / exact.q4)[0]
     for i in range(3):
         lever = np.cross(exact.a_g[i], exact.w[i]) @ w4
         np.testing.assert_allclose(exact.J[i] - paper.J[i], lever * spin_row, atol=1e-15)
@@ -196,16 +199,16 @@ def test_joint_motion_rates_match_finite_differences() -> None:
             return 0.03 * w * (-np.sin(ph) * e1 + np.cos(ph) * e2)
         return -0.03 * w**2 * (np.cos(ph) * e1 + np.sin(ph) * e2)
 
-    th, th_d, th_dd = kin.joint_motion(tip(t), tip(t, 1), tip(t, 2), axis)
+    th, th_d, th_dd = joint_motion(tip(t), tip(t, 1), tip(t, 2), axis)
     h = 1e-5
-    tp, td, _ = kin.joint_motion(tip(t + h), tip(t + h, 1), tip(t + h, 2), axis)
-    tm_, tdm, _ = kin.joint_motion(tip(t - h), tip(t - h, 1), tip(t - h, 2), axis)
+    tp, td, _ = joint_motion(tip(t + h), tip(t + h, 1), tip(t + h, 2), axis)
+    tm_, tdm, _ = joint_motion(tip(t - h), tip(t - h, 1), tip(t - h, 2), axis)
     # Column by column: the motors' rates are ~1e3 times the wrist's, so a shared scale
     # would hide an error in the wrist terms. Measured agreement ~1e-9; h^2 truncation ~1e-10.
     for j in range(5):
         assert _rel(th_d[:, j], (tp - tm_)[:, j] / (2 * h)) < 1e-7, j
         assert _rel(th_dd[:, j], (td - tdm)[:, j] / (2 * h)) < 1e-7, j
-    np.testing.assert_allclose(th[0], kin.inverse_kinematics(tip(t)[0], axis), atol=1e-9)
+    np.testing.assert_allclose(th[0], inverse_kinematics(tip(t)[0], axis), atol=1e-9)
 
 
 def test_bad_tool_poses_are_rejected_with_the_limit_and_value(robot: tm.Robot) -> None:
@@ -232,22 +235,43 @@ def test_near_singular_jacobian_is_rejected() -> None:
     )
     r = np.array([0.0, 0.0, 2e-4])
     cond = np.linalg.cond(kin.module_kinematics(r, None, "exact", relaxed).J)
-    assert cond > kin.JACOBIAN_CONDITION_LIMIT
+    assert cond > limits.JACOBIAN_CONDITION_LIMIT
     with pytest.raises(tm.SingularityError, match=r"condition number .* exceeds 1e\+03"):
-        kin.check_module_pose(r, relaxed)
-    kin.check_module_pose([0.0, 0.0, 0.05], relaxed)  # well conditioned further out
-    kin.check_module_pose([0.0, 0.0, 0.6])  # and the real workspace centre
+        limits.check_module_pose(r, relaxed)
+    limits.check_module_pose([0.0, 0.0, 0.05], relaxed)  # well conditioned further out
+    limits.check_module_pose([0.0, 0.0, 0.6])  # and the real workspace centre
 
 
 def test_batched_pose_screen_agrees_with_the_per_pose_check() -> None:
     rng = np.random.default_rng(9)
     r = np.array([0.0, 0.0, 0.6]) + rng.uniform(-0.25, 0.25, size=(400, 3))
-    screen = kin._module_poses_ok(r, tm.TRIMULE)
+    screen = limits.module_poses_ok(r, tm.TRIMULE)
     for k in range(len(r)):
         try:
-            kin.check_module_pose(r[k])
+            limits.check_module_pose(r[k])
             ok = True
         except tm.TriMuleError:
             ok = False
         assert ok == screen[k], r[k]
     assert 0.1 < screen.mean() < 0.9  # both outcomes are exercised
+
+
+def test_a_batch_of_poses_is_the_single_pose_code_broadcast() -> None:
+    states = random_platform_states(20, seed=10)
+    r = np.array([s[0] for s in states])
+    v = np.array([s[1] for s in states])
+    batch = kin.module_kinematics(r, v)
+    for k in range(len(r)):
+        one = kin.module_kinematics(r[k], v[k])
+        for name in ("q", "w", "R", "J", "J_dot", "J_w4", "J_w4_dot", "J_wi", "J_wi_dot",
+                     "J_vi", "J_vi_dot", "J_vosc_dot", "J_v4", "J_v4_dot"):  # fmt: skip
+            # Equal to round-off: numpy sums a stack and a single matrix product differently.
+            np.testing.assert_allclose(getattr(batch, name)[k], getattr(one, name),
+                                       rtol=0, atol=1e-13, err_msg=name)  # fmt: skip
+    poses = random_tool_poses(20, seed=11)
+    tips = np.array([tip for tip, _ in poses])
+    axes = np.array([axis for _, axis in poses])
+    theta = inverse_kinematics(tips, axes)
+    for k in range(len(tips)):
+        np.testing.assert_allclose(theta[k], inverse_kinematics(tips[k], axes[k]), rtol=0,
+                                   atol=1e-12)  # fmt: skip

@@ -4,17 +4,20 @@ from __future__ import annotations
 
 import csv
 import math
-from pathlib import Path as FsPath
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.interpolate import PPoly
 
 from trimule_mj.errors import InputError
+from trimule_mj.model.limits import limit_margins
 from trimule_mj.names import JOINT_NAMES
 from trimule_mj.parameters import S_PATH, TRIMULE
-from trimule_mj.path import toolpath as path_mod
-from trimule_mj.path.toolpath import Arc, Line, Path, Trajectory, limit_margins, load_path, s_path
+from trimule_mj.path import files as path_files
+from trimule_mj.path.files import load_path, to_toml
+from trimule_mj.path.geometry import Arc, Line, ToolPath
+from trimule_mj.path.motion import Trajectory, s_path
 
 MM = 1e-3
 
@@ -284,22 +287,22 @@ def test_limit_margins_arithmetic() -> None:
 # --- path files -------------------------------------------------------------------------
 
 
-def _write(tmp_path: FsPath, text: str, name: str = "p.toml") -> FsPath:
+def _write(tmp_path: Path, text: str, name: str = "p.toml") -> Path:
     f = tmp_path / name
     f.write_text(text)
     return f
 
 
 def test_bundled_s_path_file_round_trips(traj: Trajectory) -> None:
-    bundled = FsPath(path_mod.__file__).parent / "data" / "s_path.toml"
+    bundled = Path(path_files.__file__).parent / "data" / "s_path.toml"
     loaded = load_path(bundled, check_workspace=False)
     t = np.linspace(-0.5, traj.end_time + 0.5, 3201)
     assert np.abs(loaded.tool_tip(t) - traj.tool_tip(t)).max() < 1e-12
     np.testing.assert_allclose(loaded.key_times, traj.key_times, rtol=0, atol=0)
 
 
-def test_toml_round_trip_gives_the_same_tool_tip(tmp_path: FsPath, traj: Trajectory) -> None:
-    loaded = load_path(_write(tmp_path, traj.to_toml()), check_workspace=False)
+def test_toml_round_trip_gives_the_same_tool_tip(tmp_path: Path, traj: Trajectory) -> None:
+    loaded = load_path(_write(tmp_path, to_toml(traj)), check_workspace=False)
     t = np.linspace(traj.start_time, traj.end_time, 3201)
     assert np.abs(loaded.tool_tip(t) - traj.tool_tip(t)).max() < 1e-12
     for a, b in zip(loaded.cartesian(t), traj.cartesian(t), strict=True):
@@ -307,12 +310,12 @@ def test_toml_round_trip_gives_the_same_tool_tip(tmp_path: FsPath, traj: Traject
     np.testing.assert_array_equal(loaded.tool_axis, traj.tool_axis)
 
 
-def test_round_trip_passes_the_workspace_check(tmp_path: FsPath, traj: Trajectory) -> None:
-    loaded = load_path(_write(tmp_path, traj.to_toml()))
+def test_round_trip_passes_the_workspace_check(tmp_path: Path, traj: Trajectory) -> None:
+    loaded = load_path(_write(tmp_path, to_toml(traj)))
     assert loaded.length == pytest.approx(traj.length, abs=1e-12)
 
 
-def test_line_and_arc_path_with_start_time(tmp_path: FsPath) -> None:
+def test_line_and_arc_path_with_start_time(tmp_path: Path) -> None:
     text = """
 gamma_deg = 0.0
 start_time_s = 1.0
@@ -343,7 +346,7 @@ end_time_s = 5.0
     np.testing.assert_allclose(_fd2(traj.tool_tip, t), acc, rtol=0, atol=REL * np.abs(acc).max())
 
 
-def test_single_segment_path_is_rest_to_rest(tmp_path: FsPath) -> None:
+def test_single_segment_path_is_rest_to_rest(tmp_path: Path) -> None:
     text = (
         'gamma_deg = 0\n[[segment]]\ntype = "line"\n'
         "start_mm = [0, 0]\nend_mm = [10, 0]\nend_time_s = 2\n"
@@ -457,19 +460,19 @@ def _two(line: str = _LINE_IN, arc: str = _ARC, head: str = "gamma_deg = 0.0\n")
         ),
     ],
 )
-def test_bad_path_file_is_rejected_with_its_reason(tmp_path: FsPath, text: str, match: str) -> None:
+def test_bad_path_file_is_rejected_with_its_reason(tmp_path: Path, text: str, match: str) -> None:
     f = _write(tmp_path, text)
     with pytest.raises(InputError, match=match) as info:
         load_path(f, check_workspace=False)
     assert str(info.value).startswith(f"{f}: ")
 
 
-def test_missing_path_file(tmp_path: FsPath) -> None:
+def test_missing_path_file(tmp_path: Path) -> None:
     with pytest.raises(InputError, match=r"cannot read path file"):
         load_path(tmp_path / "nope.toml")
 
 
-def test_path_leaving_the_workspace_is_rejected(tmp_path: FsPath) -> None:
+def test_path_leaving_the_workspace_is_rejected(tmp_path: Path) -> None:
     # 2 m out along x': no pose of the robot reaches it.
     text = (
         'gamma_deg = -9.18\n[[segment]]\ntype = "line"\nstart_mm = [0.0, 0.0]\n'
@@ -483,17 +486,17 @@ def test_path_leaving_the_workspace_is_rejected(tmp_path: FsPath) -> None:
 
 def test_path_object_rejects_bad_geometry_directly() -> None:
     with pytest.raises(InputError, match=r"segment 0 \(arc\): radius must be > 0, got -1\.0 m"):
-        Path([Arc((0.0, 0.0), -1.0, 0.0, 1.0)])
+        ToolPath([Arc((0.0, 0.0), -1.0, 0.0, 1.0)])
     with pytest.raises(InputError, match=r"at least one segment"):
-        Path([])
+        ToolPath([])
     with pytest.raises(InputError, match=r"need 3 key times for 2 segments"):
-        Trajectory(Path([Line((0, 0), (1, 0)), Line((1, 0), (2, 0))]), [0.0, 1.0], 0.0)
+        Trajectory(ToolPath([Line((0, 0), (1, 0)), Line((1, 0), (2, 0))]), [0.0, 1.0], 0.0)
 
 
 # --- outputs (need trimule_mj.model.kinematics) ---------------------------------------------
 
 
-def test_write_path_outputs(tmp_path: FsPath, traj: Trajectory) -> None:
+def test_write_path_outputs(tmp_path: Path, traj: Trajectory) -> None:
     from trimule_mj.path.outputs import csv_header, write_path_outputs
 
     out = tmp_path / "out"
@@ -529,7 +532,7 @@ def test_write_path_outputs(tmp_path: FsPath, traj: Trajectory) -> None:
 
 
 def test_write_path_outputs_leaves_nothing_on_failure(
-    tmp_path: FsPath, traj: Trajectory, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, traj: Trajectory, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     from trimule_mj.path import outputs as path_outputs
 

@@ -11,7 +11,9 @@ from trimule_mj.errors import (
     WorkspaceError,
 )
 from trimule_mj.parameters import S_PATH, TRIMULE, SPathParameters, TriMuleParameters
-from trimule_mj.path.toolpath import Trajectory, load_path, s_path
+from trimule_mj.path.files import load_path
+from trimule_mj.path.geometry import ToolPath
+from trimule_mj.path.motion import Trajectory, s_path
 from trimule_mj.plant.robot import Robot, load_robot
 
 __version__ = "0.1.0"
@@ -27,6 +29,7 @@ __all__ = [
     "SingularityError",
     "TriMuleError",
     "Trajectory",
+    "ToolPath",
     "TriMuleParameters",
     "WorkspaceError",
     "load_path",

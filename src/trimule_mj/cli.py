@@ -16,8 +16,9 @@ from trimule_mj.sim.torque_check import TORQUE_DT
 
 
 def _cmd_path(args: argparse.Namespace) -> int:
+    from trimule_mj.path.files import load_path
+    from trimule_mj.path.motion import s_path
     from trimule_mj.path.outputs import write_path_outputs
-    from trimule_mj.path.toolpath import load_path, s_path
 
     traj = s_path() if args.file is None else load_path(args.file)
     summary = write_path_outputs(traj, Path(args.out))

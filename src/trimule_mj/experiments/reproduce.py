@@ -259,7 +259,7 @@ def gain_files(gains_dir: str | os.PathLike[str] | None) -> dict[str, Path]:
 
 def validate_inputs(gain_paths: dict[str, Path], quick: bool) -> dict[str, GainSet]:
     """Load every gain file and check every run's spec before any work starts."""
-    from trimule_mj.path.toolpath import s_path
+    from trimule_mj.path.motion import s_path
     from trimule_mj.sim.closed_loop import RunSpec, validate_spec
 
     gains = {c: load_gains(p, c) for c, p in gain_paths.items()}

@@ -224,7 +224,7 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
     Raises:
         InputError: naming the key and the value of the first problem found.
     """
-    from trimule_mj.path.toolpath import s_path
+    from trimule_mj.path.motion import s_path
 
     r = _Reader(source)
     r.keys(dict(data), "", _TOP_KEYS)
@@ -547,7 +547,7 @@ _RUN_LOCK = threading.Lock()
 
 def _context() -> dict[str, Any]:
     if not _CONTEXT:
-        from trimule_mj.path.toolpath import s_path
+        from trimule_mj.path.motion import s_path
         from trimule_mj.plant.robot import load_robot
 
         _CONTEXT["robot"] = load_robot()

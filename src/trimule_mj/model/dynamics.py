@@ -34,6 +34,8 @@ import numpy as np
 import numpy.typing as npt
 
 from trimule_mj.model import kinematics as kin
+from trimule_mj.model.rotations import hooke_rotation, skew
+from trimule_mj.model.wrist import wrist_frames
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
 
 
@@ -70,16 +72,15 @@ def body_terms(
     p = params
     out: list[BodyTerm] = []
     for i in range(3):
-        a, b = kin.hooke_angles(mk.w[i])
-        R_i = kin.rot_x(a) @ kin.rot_y(b)
+        R_i = hooke_rotation(mk.w[i])
         out.append(BodyTerm(f"osc{i + 1}", p.osc.mass, _world_inertia(R_i, p.osc.inertia),
                             mk.J_vosc[i], mk.J_vosc_dot[i], mk.J_wi[i], mk.J_wi_dot[i]))
         out.append(BodyTerm(f"rod{i + 1}", p.rod.mass, _world_inertia(R_i, p.rod.inertia),
                             mk.J_vi[i], mk.J_vi_dot[i], mk.J_wi[i], mk.J_wi_dot[i]))
     out.append(BodyTerm("passive", p.passive.mass, _world_inertia(mk.R, p.passive.inertia),
                         mk.J_v4, mk.J_v4_dot, mk.J_w4, mk.J_w4_dot))
-    pose = kin.PlatformPose(mk.r_A, mk.R, mk.q4, mk.alpha, mk.beta)
-    frames = kin.wrist_frames(pose, theta_c, theta_a, p)
+    pose = kin.PlatformPose(mk.r_A, mk.R, mk.q4, mk.alpha, mk.beta, mk.w4)
+    frames = wrist_frames(pose, theta_c, theta_a, p)
     P_off = frames.P - mk.r_A
     platform_bodies = (
         ("platform", p.platform, np.zeros(3), mk.R),
@@ -144,7 +145,7 @@ def joint_space_terms_at(
         B += body.mass * body.J_v.T @ body.J_v_dot + body.J_w.T @ body.inertia @ body.J_w_dot
         if variant == "exact":
             omega = body.J_w @ mk.v_A
-            B += body.J_w.T @ kin.skew(omega) @ I_Jw
+            B += body.J_w.T @ skew(omega) @ I_Jw
         g_A -= body.mass * body.J_v.T @ g
     s = params.screw_ratio
     J_inv = np.linalg.inv(mk.J)

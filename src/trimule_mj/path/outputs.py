@@ -8,16 +8,17 @@ from __future__ import annotations
 
 import csv
 import os
-from pathlib import Path as FsPath
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from trimule_mj.model.limits import limit_margins
 from trimule_mj.names import JOINT_NAMES
 from trimule_mj.outputs import staged_output
-from trimule_mj.path.toolpath import Trajectory, limit_margins
+from trimule_mj.path.motion import Trajectory
 
 CSV_NAME = "trajectory.csv"
 PLOT_NAMES = ("path_xz.png", "speed.png", "joints.png")
@@ -72,7 +73,7 @@ def write_path_outputs(
     speed = traj.speed(t)
     margins = limit_margins(theta, traj.params)
 
-    out = FsPath(out_dir)
+    out = Path(out_dir)
     names = (CSV_NAME, *PLOT_NAMES)
     with staged_output(out) as tmp:
         table = np.column_stack(
@@ -97,12 +98,12 @@ def write_path_outputs(
     }
 
 
-def _save(fig: Figure, file: FsPath) -> None:
+def _save(fig: Figure, file: Path) -> None:
     FigureCanvasAgg(fig)
     fig.savefig(file, dpi=120)
 
 
-def _plot_path(traj: Trajectory, file: FsPath) -> None:
+def _plot_path(traj: Trajectory, file: Path) -> None:
     fig = Figure(figsize=(6.0, 5.0), layout="constrained")
     ax = fig.add_subplot()
     pts = 1e3 * traj.path.points()
@@ -121,7 +122,7 @@ def _plot_path(traj: Trajectory, file: FsPath) -> None:
     _save(fig, file)
 
 
-def _plot_speed(traj: Trajectory, t: np.ndarray, speed: np.ndarray, file: FsPath) -> None:
+def _plot_speed(traj: Trajectory, t: np.ndarray, speed: np.ndarray, file: Path) -> None:
     fig = Figure(figsize=(7.0, 3.5), layout="constrained")
     ax = fig.add_subplot()
     ax.plot(t, 1e3 * speed)
@@ -134,7 +135,7 @@ def _plot_speed(traj: Trajectory, t: np.ndarray, speed: np.ndarray, file: FsPath
     _save(fig, file)
 
 
-def _plot_joints(t: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray, file: FsPath) -> None:
+def _plot_joints(t: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray, file: Path) -> None:
     fig = Figure(figsize=(9.0, 10.0), layout="constrained")
     axes = fig.subplots(len(JOINT_NAMES), 2, sharex=True)
     for j, name in enumerate(JOINT_NAMES):

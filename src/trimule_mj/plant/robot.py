@@ -10,8 +10,11 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from trimule_mj.errors import ConvergenceError, InputError
+from trimule_mj.errors import InputError
 from trimule_mj.model import kinematics as kin
+from trimule_mj.model.joint_motion import inverse_kinematics
+from trimule_mj.model.rotations import hooke_angles, hooke_rates
+from trimule_mj.model.wrist import wrist_frames
 from trimule_mj.names import ACTUATED_JOINTS
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
 from trimule_mj.plant.mjcf import build_mjcf
@@ -95,9 +98,9 @@ class Robot:
 
         Raises:
             WorkspaceError, SingularityError: see
-                :func:`trimule_mj.model.kinematics.inverse_kinematics`.
+                :func:`trimule_mj.model.joint_motion.inverse_kinematics`.
         """
-        return kin.inverse_kinematics(tool_tip, tool_axis, self.params)
+        return inverse_kinematics(tool_tip, tool_axis, self.params)
 
     def forward_kinematics(self, theta3: npt.ArrayLike) -> kin.PlatformPose:
         """Platform pose from the three motor angles (rad), warm-started from the last call."""
@@ -110,7 +113,7 @@ class Robot:
         """Tool-tip position C (m) for five joint coordinates (rad)."""
         joints5 = np.asarray(joints5, dtype=float)
         pose = self.forward_kinematics(joints5[:3])
-        return kin.wrist_frames(pose, joints5[3], joints5[4], self.params).tool_tip
+        return wrist_frames(pose, joints5[3], joints5[4], self.params).tool_tip
 
     def joint_space_terms(
         self,
@@ -164,11 +167,11 @@ class Robot:
         qpos = np.zeros(self.model.nq)
         qvel = np.zeros(self.model.nv)
         for i in range(3):
-            a, b = kin.hooke_angles(mk.w[i])
-            a_dot, b_dot = kin.hooke_rates(mk.w[i], w_dot[i])
+            a, b = hooke_angles(mk.w[i])
+            a_dot, b_dot = hooke_rates(mk.w[i], w_dot[i])
             qpos[self.limb_qpos[i]] = (a, b, mk.q[i])
             qvel[self.limb_dof[i]] = (a_dot, b_dot, q_dot[i])
-        a_dot, b_dot = kin.hooke_rates(mk.w4, w4_dot)
+        a_dot, b_dot = hooke_rates(mk.w4, w4_dot)
         qpos[self.passive_qpos] = (mk.alpha, mk.beta, mk.q4)
         qvel[self.passive_dof] = (a_dot, b_dot, q4_dot)
         qpos[self.actuated_qpos[3:]] = joints5[3:]
@@ -178,21 +181,11 @@ class Robot:
 
     def _forward_cold(self, q: np.ndarray) -> np.ndarray:
         """r_A (m) for limb lengths q (m), Newton from the workspace centre."""
-        from trimule_mj.model.compiled import (
-            STATUS_NOT_CONVERGED,
-            forward_kinematics_fast,
-            pack_parameters,
-        )
+        from trimule_mj.model.compiled import forward_kinematics, pack_parameters
 
         if self._pvec is None:
             self._pvec = pack_parameters(self.params)
-        centre = self.params.workspace_centre
-        r_A, status = forward_kinematics_fast(np.ascontiguousarray(q, dtype=float), centre,
-                                              self._pvec)  # fmt: skip
-        if status == STATUS_NOT_CONVERGED:
-            raise ConvergenceError(f"forward kinematics did not converge for limb lengths "
-                                   f"{np.asarray(q).tolist()} m")  # fmt: skip
-        return r_A
+        return forward_kinematics(q, self.params.workspace_centre, self._pvec)
 
 
 def load_robot(path: str | Path | None = None, params: TriMuleParameters = TRIMULE) -> Robot:

@@ -23,7 +23,7 @@ from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.model.compiled import FastModel
 from trimule_mj.names import check_variant
 from trimule_mj.parameters import TriMuleParameters
-from trimule_mj.path.toolpath import Trajectory
+from trimule_mj.path.motion import Trajectory
 from trimule_mj.plant.disturbance import check_disturbance, make_disturbance
 from trimule_mj.plant.mjcf import build_mjcf
 from trimule_mj.plant.probe import CONNECT_SITES

@@ -14,15 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from trimule_mj.errors import ConvergenceError
-from trimule_mj.model.compiled import (
-    STATUS_NOT_CONVERGED,
-    forward_kinematics_fast,
-    pack_parameters,
-    torques_batch,
-)
+from trimule_mj.model.compiled import forward_kinematics, pack_parameters, torques_batch
 from trimule_mj.names import TORQUE_PLANTS, VARIANTS, check_variant
-from trimule_mj.path.toolpath import Trajectory
+from trimule_mj.path.motion import Trajectory
 from trimule_mj.plant.probe import PlantProbe
 from trimule_mj.plant.robot import Robot
 
@@ -97,13 +91,7 @@ def analytic_torques(
     check_variant(variant)
     pvec = pack_parameters(robot.params)
     s = robot.params.screw_ratio
-    r_A = np.empty((len(theta), 3))
-    guess = robot.params.workspace_centre
-    for k in range(len(theta)):
-        guess, status = forward_kinematics_fast(theta[k, :3] / s, guess, pvec)
-        if status == STATUS_NOT_CONVERGED:
-            raise ConvergenceError(f"forward kinematics failed at sample {k}: {theta[k, :3]} rad")
-        r_A[k] = guess
+    r_A = forward_kinematics(theta[:, :3] / s, robot.params.workspace_centre, pvec)
     return torques_batch(
         r_A, np.ascontiguousarray(theta_dot[:, :3]), np.ascontiguousarray(theta_ddot[:, :3]),
         np.ascontiguousarray(theta[:, 3]), np.ascontiguousarray(theta[:, 4]),

@@ -1,0 +1,346 @@
+"""Compiled virtual-work model: M_J, C_J, G_J of eq. (40) and the torques along a motion.
+
+The mathematics of :func:`trimule_mj.model.dynamics.body_terms` and
+:func:`trimule_mj.model.dynamics.joint_space_terms_at` (the readable reference) transcribed to
+scalar loops over fixed 3 x 3 arrays. Units: m, rad, s, kg, N m.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from trimule_mj.model.compiled.kinematics import (
+    fk_solve,
+    geometry,
+    geometry_workspace,
+    platform_point,
+    spin_matrix,
+    wrist_frames,
+)
+from trimule_mj.model.compiled.layout import (
+    N_PARAMS,
+    P_A_AXIS,
+    P_A_AXIS_COM,
+    P_C_AXIS,
+    P_C_AXIS_COM,
+    P_D4,
+    P_D_OSC,
+    P_D_ROD,
+    P_GRAVITY,
+    P_L4,
+    P_OSC,
+    P_PASSIVE,
+    P_PLATFORM,
+    P_ROD,
+    P_ROTOR_MASS,
+    P_SCREW_RATIO,
+)
+from trimule_mj.model.compiled.linalg import JIT, inv3, mat_mul, mat_vec, skew, skew_mul
+
+
+@njit(**JIT)
+def add_body(
+    m: float, diag_index: int, R_b: np.ndarray, Jv: np.ndarray, Jvd: np.ndarray,
+    Jw: np.ndarray, Jwd: np.ndarray, v: np.ndarray, exact: bool, pvec: np.ndarray,
+    M_A: np.ndarray, B: np.ndarray, gA: np.ndarray, tmp: np.ndarray,
+) -> None:  # fmt: skip
+    """Add one body's share to M_A, B and g_A (dynamics.joint_space_terms_at's loop).
+
+    Mass m (kg), principal inertia pvec[diag_index : diag_index + 3] in the body frame R_b;
+    J_v, J_v_dot, J_w, J_w_dot map v_A to the centre-of-mass velocity and angular velocity.
+    ``tmp`` is a (4, 3, 3) scratch.
+    """
+    I = tmp[0]  # noqa: E741 - I is the inertia, as in the paper
+    IJw = tmp[1]
+    IJwd = tmp[2]
+    gyro = tmp[3]
+    d0, d1, d2 = pvec[diag_index], pvec[diag_index + 1], pvec[diag_index + 2]
+    for a in range(3):
+        x0, x1, x2 = R_b[a, 0] * d0, R_b[a, 1] * d1, R_b[a, 2] * d2
+        for b in range(3):
+            I[a, b] = x0 * R_b[b, 0] + x1 * R_b[b, 1] + x2 * R_b[b, 2]
+    mat_mul(I, Jw, IJw)
+    mat_mul(I, Jwd, IJwd)
+    if exact:
+        # Gyroscopic term J_w^T [omega x] I J_w with omega = J_w v_A.
+        o0 = Jw[0, 0] * v[0] + Jw[0, 1] * v[1] + Jw[0, 2] * v[2]
+        o1 = Jw[1, 0] * v[0] + Jw[1, 1] * v[1] + Jw[1, 2] * v[2]
+        o2 = Jw[2, 0] * v[0] + Jw[2, 1] * v[1] + Jw[2, 2] * v[2]
+        for j in range(3):
+            x, y, z = IJw[0, j], IJw[1, j], IJw[2, j]
+            gyro[0, j] = IJwd[0, j] + o1 * z - o2 * y
+            gyro[1, j] = IJwd[1, j] + o2 * x - o0 * z
+            gyro[2, j] = IJwd[2, j] + o0 * y - o1 * x
+    else:
+        for a in range(3):
+            for b in range(3):
+                gyro[a, b] = IJwd[a, b]
+    mg = m * pvec[P_GRAVITY]
+    for a in range(3):
+        for b in range(3):
+            M_A[a, b] += m * (Jv[0, a] * Jv[0, b] + Jv[1, a] * Jv[1, b] + Jv[2, a] * Jv[2, b]) + (
+                Jw[0, a] * IJw[0, b] + Jw[1, a] * IJw[1, b] + Jw[2, a] * IJw[2, b]
+            )
+            B[a, b] += m * (Jv[0, a] * Jvd[0, b] + Jv[1, a] * Jvd[1, b] + Jv[2, a] * Jvd[2, b]) + (
+                Jw[0, a] * gyro[0, b] + Jw[1, a] * gyro[1, b] + Jw[2, a] * gyro[2, b]
+            )
+        # g_A -= m J_v^T g with g = (0, -|g|, 0).
+        gA[a] += mg * Jv[1, a]
+
+
+
+@njit(**JIT)
+def joint_space_terms_fast(
+    r_A: np.ndarray, theta_dot: np.ndarray, theta_c: float, theta_a: float, exact: bool,
+    pvec: np.ndarray, M_out: np.ndarray, C_out: np.ndarray, G_out: np.ndarray,
+) -> None:  # fmt: skip
+    """M_J, C_J (3, 3) and G_J (3,) of eq. (40) at r_A (m), motor rates theta_dot (rad/s).
+
+    The mathematics of dynamics.joint_space_terms_at with variant "exact" (exact=True: the
+    Hooke-joint spins and the gyroscopic terms) or "paper" (exact=False), written into the
+    preallocated M_out, C_out, G_out. Wrist angles theta_c, theta_a (rad) are frozen.
+    """
+    if r_A.shape[0] != 3 or theta_dot.shape[0] < 3 or pvec.shape[0] != N_PARAMS:
+        raise ValueError("joint_space_terms_fast: r_A, theta_dot need 3 entries, pvec N_PARAMS")
+    # Position level (module_kinematics at v_A = 0).
+    w4, R, K4, S4, Jw4, ag, w, q, JvA, J, K, S, Jw, Rl, tmp = geometry_workspace()
+    # Rate-level work arrays, as views of two allocations.
+    mats = np.empty((21, 3, 3))
+    vecs = np.empty((7, 3))
+    Jinv, K4d, S4d, Jw4d, Jdot, JvAd, Kd, Sd = (mats[0], mats[1], mats[2], mats[3], mats[4],
+                                                 mats[5], mats[6], mats[7])  # fmt: skip
+    Jwd, Jv, Jvd, t1, RC, RAb, M_A, Bm = (mats[8], mats[9], mats[10], mats[11], mats[12],
+                                          mats[13], mats[14], mats[15])  # fmt: skip
+    scratch = mats[16:21]  # [0]: [w x] J_w; [1:]: add_body's scratch
+    v, w4d, omega, gA, vAi, wd, c = vecs[0], vecs[1], vecs[2], vecs[3], vecs[4], vecs[5], vecs[6]
+    M_A[:] = 0.0
+    Bm[:] = 0.0
+    gA[:] = 0.0
+    q4 = geometry(r_A, exact, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, K, S, Jw, Rl, tmp)
+
+    # v_A = J^-1 theta_dot / s.
+    s = pvec[P_SCREW_RATIO]
+    inv3(J, Jinv)
+    td0, td1, td2 = theta_dot[0] / s, theta_dot[1] / s, theta_dot[2] / s
+    for j in range(3):
+        v[j] = Jinv[j, 0] * td0 + Jinv[j, 1] * td1 + Jinv[j, 2] * td2
+
+    # Rate level of the passive limb and the platform (eq. 6).
+    q4_dot = w4[0] * v[0] + w4[1] * v[1] + w4[2] * v[2]
+    for j in range(3):
+        w4d[j] = (v[j] - q4_dot * w4[j]) / q4
+    spin_matrix(w4, w4d, exact, K4, K4d)
+    skew(w4d, 1.0 / q4, S4d)
+    skew(w4, q4_dot / q4**2, tmp)
+    for a in range(3):
+        for b in range(3):
+            S4d[a, b] -= tmp[a, b]
+    mat_mul(K4d, S4, Jw4d)
+    mat_mul(K4, S4d, tmp)
+    for a in range(3):
+        for b in range(3):
+            Jw4d[a, b] += tmp[a, b]
+    mat_vec(Jw4, v, omega)
+
+    d_rod = pvec[P_D_ROD]
+    d_osc = pvec[P_D_OSC]
+    for i in range(3):
+        # Acceleration-level Jacobian of A_i: J_vAi_dot.
+        platform_point(ag[i], omega, Jw4, Jw4d, t1, JvAd)
+        mat_vec(JvA[i], v, vAi)
+        wi = w[i]
+        qi = q[i]
+        qi_dot = wi[0] * vAi[0] + wi[1] * vAi[1] + wi[2] * vAi[2]
+        for j in range(3):
+            wd[j] = (vAi[j] - qi_dot * wi[j]) / qi
+        for b in range(3):
+            Jdot[i, b] = (
+                wd[0] * JvA[i, 0, b] + wd[1] * JvA[i, 1, b] + wd[2] * JvA[i, 2, b]
+                + wi[0] * JvAd[0, b] + wi[1] * JvAd[1, b] + wi[2] * JvAd[2, b]
+            )  # fmt: skip
+        # J_wi_dot = K_dot S J_vA + K S_dot J_vA + K S J_vA_dot.
+        spin_matrix(wi, wd, exact, K[i], Kd)
+        skew(wd, 1.0 / qi, Sd)
+        skew(wi, qi_dot / qi**2, tmp)
+        for a in range(3):
+            for b in range(3):
+                Sd[a, b] -= tmp[a, b]
+        mat_mul(Kd, S[i], tmp)
+        mat_mul(K[i], Sd, t1)
+        for a in range(3):
+            for b in range(3):
+                tmp[a, b] += t1[a, b]
+        mat_mul(tmp, JvA[i], Jwd)
+        mat_mul(K[i], S[i], tmp)
+        mat_mul(tmp, JvAd, t1)
+        for a in range(3):
+            for b in range(3):
+                Jwd[a, b] += t1[a, b]
+        # [w x] J_wi, [w_dot x] J_wi + [w x] J_wi_dot.
+        wxJw = scratch[0]
+        skew_mul(wi, Jw[i], wxJw)
+        skew_mul(wd, Jw[i], tmp)
+        skew_mul(wi, Jwd, t1)
+        for a in range(3):
+            for b in range(3):
+                tmp[a, b] += t1[a, b]
+        # Oscillating link, centre D'_i = b_i + d' w_i (turns about B_i).
+        for a in range(3):
+            for b in range(3):
+                Jv[a, b] = -d_osc * wxJw[a, b]
+                Jvd[a, b] = -d_osc * tmp[a, b]
+        add_body(pvec[P_OSC], P_OSC + 1, Rl[i], Jv, Jvd, Jw[i], Jwd, v, exact, pvec,
+                  M_A, Bm, gA, scratch[1:])  # fmt: skip
+        # Stretchable link, eq. (19): D_i = b_i + (q_i - d_i) w_i.
+        lever = d_rod - qi
+        for a in range(3):
+            for b in range(3):
+                Jv[a, b] = wi[a] * J[i, b] + lever * wxJw[a, b]
+                Jvd[a, b] = (
+                    wd[a] * J[i, b] + wi[a] * Jdot[i, b] - qi_dot * wxJw[a, b]
+                    + lever * tmp[a, b]
+                )  # fmt: skip
+        add_body(pvec[P_ROD], P_ROD + 1, Rl[i], Jv, Jvd, Jw[i], Jwd, v, exact, pvec,
+                  M_A, Bm, gA, scratch[1:])  # fmt: skip
+
+    # Passive link, eq. (17): D4 = (q4 - d4) w4.
+    lever4 = pvec[P_D4] - q4
+    wxJw = scratch[0]
+    skew_mul(w4, Jw4, wxJw)
+    skew_mul(w4d, Jw4, tmp)
+    skew_mul(w4, Jw4d, t1)
+    for a in range(3):
+        for b in range(3):
+            Jv[a, b] = w4[a] * w4[b] + lever4 * wxJw[a, b]
+            Jvd[a, b] = (
+                w4d[a] * w4[b] + w4[a] * w4d[b] - q4_dot * wxJw[a, b]
+                + lever4 * (tmp[a, b] + t1[a, b])
+            )  # fmt: skip
+    add_body(pvec[P_PASSIVE], P_PASSIVE + 1, R, Jv, Jvd, Jw4, Jw4d, v, exact, pvec,
+              M_A, Bm, gA, scratch[1:])  # fmt: skip
+
+    # Platform and the wrist lumped on it (assumption 4).
+    wrist_frames(R, theta_c, theta_a, RC, RAb)
+    l4 = pvec[P_L4]
+    c[:] = 0.0
+    platform_point(c, omega, Jw4, Jw4d, Jv, Jvd)
+    add_body(pvec[P_PLATFORM], P_PLATFORM + 1, R, Jv, Jvd, Jw4, Jw4d, v, exact, pvec,
+              M_A, Bm, gA, scratch[1:])  # fmt: skip
+    for j in range(3):
+        c[j] = l4 * R[j, 2] - pvec[P_C_AXIS_COM] * w4[j]
+    platform_point(c, omega, Jw4, Jw4d, Jv, Jvd)
+    add_body(pvec[P_C_AXIS], P_C_AXIS + 1, RC, Jv, Jvd, Jw4, Jw4d, v, exact, pvec,
+              M_A, Bm, gA, scratch[1:])  # fmt: skip
+    for j in range(3):
+        c[j] = l4 * R[j, 2] + pvec[P_A_AXIS_COM] * RAb[j, 2]
+    platform_point(c, omega, Jw4, Jw4d, Jv, Jvd)
+    add_body(pvec[P_A_AXIS], P_A_AXIS + 1, RAb, Jv, Jvd, Jw4, Jw4d, v, exact, pvec,
+              M_A, Bm, gA, scratch[1:])  # fmt: skip
+
+    # Eq. (40): M_J = (J^-T M_A J^-1 + M_m) / s^2, C_J = J^-T (B - M_A J^-1 J_dot) J^-1 / s^2,
+    # G_J = J^-T g_A / s.
+    s2 = s * s
+    mat_mul(M_A, Jinv, tmp)  # M_A J^-1
+    mat_mul(tmp, Jdot, t1)  # M_A J^-1 J_dot
+    for a in range(3):
+        for b in range(3):
+            t1[a, b] = Bm[a, b] - t1[a, b]
+    mat_mul(t1, Jinv, Jv)  # (B - M_A J^-1 J_dot) J^-1
+    rotor = pvec[P_ROTOR_MASS]
+    for a in range(3):
+        for b in range(3):
+            m_ab = 0.0
+            c_ab = 0.0
+            for k in range(3):
+                m_ab += Jinv[k, a] * tmp[k, b]
+                c_ab += Jinv[k, a] * Jv[k, b]
+            M_out[a, b] = (m_ab + (rotor if a == b else 0.0)) / s2
+            C_out[a, b] = c_ab / s2
+        G_out[a] = (Jinv[0, a] * gA[0] + Jinv[1, a] * gA[1] + Jinv[2, a] * gA[2]) / s
+
+
+@njit(**JIT)
+def model_terms_from_encoders(
+    theta3: np.ndarray, theta_dot3: np.ndarray, theta_c: float, theta_a: float, exact: bool,
+    pvec: np.ndarray, r_state: np.ndarray, M_out: np.ndarray, C_out: np.ndarray,
+    G_out: np.ndarray,
+) -> int:  # fmt: skip
+    """FK from motor angles theta3 (rad), then M_J, C_J, G_J: the controller's single call.
+
+    q = theta3 / s solves limb_lengths(r_A) = q by Newton from ``r_state`` (m, the warm start),
+    which is overwritten with r_A on success and left unchanged on failure; then
+    joint_space_terms_fast(r_A, theta_dot3, ...) fills M_out, C_out, G_out (unchanged on
+    failure).
+
+    Returns:
+        The number of Newton updates (>= 0), or STATUS_NOT_CONVERGED.
+    """
+    if theta3.shape[0] < 3 or r_state.shape[0] != 3 or pvec.shape[0] != N_PARAMS:
+        raise ValueError("model_terms_from_encoders: theta3, r_state need 3 entries, pvec N_PARAMS")
+    s = pvec[P_SCREW_RATIO]
+    r = np.empty(3)
+    r[0], r[1], r[2] = r_state[0], r_state[1], r_state[2]
+    status = fk_solve(theta3[0] / s, theta3[1] / s, theta3[2] / s, r, pvec)
+    if status < 0:
+        return status
+    r_state[0], r_state[1], r_state[2] = r[0], r[1], r[2]
+    joint_space_terms_fast(r, theta_dot3, theta_c, theta_a, exact, pvec, M_out, C_out, G_out)
+    return status
+
+
+@njit(**JIT)
+def terms_from_joint_vectors(
+    joints5: np.ndarray, rates5: np.ndarray, exact: bool, pvec: np.ndarray,
+    r_state: np.ndarray, M_out: np.ndarray, C_out: np.ndarray, G_out: np.ndarray,
+) -> int:  # fmt: skip
+    """model_terms_from_encoders on the 5-joint vectors (theta_1..3, theta_C, theta_A)."""
+    if joints5.shape[0] != 5 or rates5.shape[0] != 5:
+        raise ValueError("FastModel.terms: joints and rates must have 5 entries")
+    return model_terms_from_encoders(
+        joints5, rates5, joints5[3], joints5[4], exact, pvec, r_state, M_out, C_out, G_out
+    )
+
+
+@njit(**JIT)
+def torques_batch(
+    r_A: np.ndarray, theta_dot: np.ndarray, theta_ddot: np.ndarray, theta_c: np.ndarray,
+    theta_a: np.ndarray, exact: bool, pvec: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """tau = M_J theta_ddot + C_J theta_dot + G_J (N m) along N samples.
+
+    Args:
+        r_A, theta_dot, theta_ddot: (N, 3) platform positions (m), motor rates (rad/s) and
+            accelerations (rad/s^2).
+        theta_c, theta_a: (N,) wrist angles (rad).
+        exact: variant "exact" (True) or "paper" (False).
+        pvec: parameter vector of pack_parameters.
+
+    Returns:
+        (N, 3) motor torques (N m).
+    """
+    n = r_A.shape[0]
+    if (
+        r_A.shape[1] != 3
+        or theta_dot.shape[0] != n
+        or theta_dot.shape[1] != 3
+        or theta_ddot.shape[0] != n
+        or theta_ddot.shape[1] != 3
+        or theta_c.shape[0] != n
+        or theta_a.shape[0] != n
+    ):
+        raise ValueError("torques_batch: r_A, theta_dot, theta_ddot (N, 3); theta_c, theta_a (N,)")
+    tau = np.empty((n, 3))
+    M = np.empty((3, 3))
+    C = np.empty((3, 3))
+    G = np.empty(3)
+    for k in range(n):
+        joint_space_terms_fast(r_A[k], theta_dot[k], theta_c[k], theta_a[k], exact, pvec, M, C, G)
+        for a in range(3):
+            tau[k, a] = (
+                M[a, 0] * theta_ddot[k, 0] + M[a, 1] * theta_ddot[k, 1] + M[a, 2] * theta_ddot[k, 2]
+                + C[a, 0] * theta_dot[k, 0] + C[a, 1] * theta_dot[k, 1] + C[a, 2] * theta_dot[k, 2]
+                + G[a]
+            )  # fmt: skip
+    return tau
+

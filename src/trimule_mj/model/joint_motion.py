@@ -1,0 +1,166 @@
+"""Inverse kinematics of tool poses and the joint rates and accelerations of a tool motion.
+
+Both functions take a batch of tool tips (N, 3) (one (3,) tip for :func:`inverse_kinematics`
+too) and run the broadcast reference of :mod:`trimule_mj.model.kinematics`; the limits come
+from :mod:`trimule_mj.model.limits`. Units: m, rad, s. Joint order: theta_1..3 (motor angles,
+theta_i = 2 pi q_i / p), theta_C, theta_A.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from trimule_mj.errors import WorkspaceError
+from trimule_mj.model.kinematics import (
+    limb_directions,
+    passive_limb_pose,
+    tool_to_passive_limb,
+)
+from trimule_mj.model.limits import check_module_pose, check_wrist, module_poses_ok, wrist_ok
+from trimule_mj.model.rotations import link_spin
+from trimule_mj.model.wrist import wrist_angles
+from trimule_mj.parameters import TRIMULE, TriMuleParameters
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("...i,...i->...", a, b)
+
+
+def _transpose_times(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R^T v over leading axes."""
+    return np.einsum("...ji,...j->...i", R, v)
+
+
+def _sample_where(k: int, tip: np.ndarray) -> str:
+    return f"sample {k} (tool tip {np.round(tip * 1e3, 4).tolist()} mm)"
+
+
+def _check_samples(
+    r_A: np.ndarray, theta_c: np.ndarray, theta_a: np.ndarray, tips: np.ndarray,
+    params: TriMuleParameters,
+) -> None:  # fmt: skip
+    """Raise for the first of N samples beyond a limit, naming the sample and its tool tip."""
+    bad = np.flatnonzero(~module_poses_ok(r_A, params))
+    if bad.size:
+        k = int(bad[0])
+        check_module_pose(r_A[k], params, _sample_where(k, tips[k]))
+    bad = np.flatnonzero(~wrist_ok(theta_c, theta_a, params))
+    if bad.size:
+        k = int(bad[0])
+        check_wrist(theta_c[k], theta_a[k], params, _sample_where(k, tips[k]))
+
+
+def inverse_kinematics(
+    tool_tip: npt.ArrayLike,
+    tool_axis: npt.ArrayLike,
+    params: TriMuleParameters = TRIMULE,
+    check: bool = True,
+) -> np.ndarray:
+    """Joint coordinates (theta_1..3 motor angles, theta_C, theta_A; rad) for tool tasks.
+
+    Args:
+        tool_tip: tool-tip positions C in B4-xyz, (3,) or (N, 3) (m).
+        tool_axis: tool-axis directions t (normalised here), pointing from P to C.
+        params: robot parameters.
+        check: raise for poses beyond a limit or near a singularity.
+
+    Returns:
+        (5,) for one tool task, (N, 5) for N.
+
+    Raises:
+        WorkspaceError: a joint or stroke limit is exceeded (the message names it and the value).
+        SingularityError: cond(J) or the wrist is beyond its bound.
+    """
+    rho, w4, axis = tool_to_passive_limb(tool_tip, tool_axis, params)
+    pose = passive_limb_pose(rho - params.l4, w4)
+    r_A = pose.r_A
+    theta_c, theta_a = wrist_angles(_transpose_times(pose.R, axis))
+    if check and r_A.ndim == 1:
+        check_module_pose(r_A, params)
+        check_wrist(theta_c, theta_a, params)
+    elif check:
+        _check_samples(r_A, theta_c, theta_a, np.asarray(tool_tip, dtype=float), params)
+    q = limb_directions(pose, params)[1]
+    return np.concatenate([params.screw_ratio * q, theta_c[..., None], theta_a[..., None]], -1)
+
+
+def joint_motion(
+    tip: npt.ArrayLike,
+    tip_vel: npt.ArrayLike,
+    tip_acc: npt.ArrayLike,
+    axis: npt.ArrayLike,
+    params: TriMuleParameters = TRIMULE,
+    check: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joint positions, velocities and accelerations for a tool-tip motion with a fixed axis.
+
+    Exact kinematics (Hooke-joint spins included), vectorised over samples. Rates come from
+    differentiating the closed-form position analysis (the relations behind eqs. 5-14), not
+    from finite differences; ``tests/test_kinematics.py`` checks them against both. With
+    rho = |P|, w4 = P / rho and P_dot = C_dot (the axis is fixed):
+
+    .. math:: \\dot\\rho = w_4 \\cdot \\dot C, \\quad
+              \\dot w_4 = (\\dot C - \\dot\\rho w_4) / \\rho, \\quad
+              \\dot q_i = w_i \\cdot (v_A + \\omega_A \\times a_i).
+
+    Args:
+        tip, tip_vel, tip_acc: (N, 3) tool-tip position (m), velocity (m/s), acceleration (m/s^2).
+        axis: (3,) constant tool-axis direction.
+        params: robot parameters.
+        check: raise for samples beyond a limit or near a singularity (the message names the
+            sample index and the tool tip).
+
+    Returns:
+        (theta, theta_dot, theta_ddot), each (N, 5): rad, rad/s, rad/s^2.
+    """
+    C = np.atleast_2d(np.asarray(tip, dtype=float))
+    C_dot = np.atleast_2d(np.asarray(tip_vel, dtype=float))
+    C_ddot = np.atleast_2d(np.asarray(tip_acc, dtype=float))
+    if not (np.all(np.isfinite(C)) and np.all(np.isfinite(C_dot)) and np.all(np.isfinite(C_ddot))):
+        raise WorkspaceError("tool-tip motion is not finite")
+    rho1, w4, t = tool_to_passive_limb(C, np.broadcast_to(np.asarray(axis), C.shape), params)
+    q4 = rho1 - params.l4
+    pose = passive_limb_pose(q4, w4)
+    r_A = pose.r_A
+    rho = rho1[:, None]
+    rho_dot = _dot(w4, C_dot)[:, None]
+    w4_dot = (C_dot - rho_dot * w4) / rho
+    rho_ddot = (_dot(w4_dot, C_dot) + _dot(w4, C_ddot))[:, None]
+    w4_ddot = (C_ddot - rho_ddot * w4 - 2.0 * rho_dot * w4_dot) / rho
+    v_A = rho_dot * w4 + q4[:, None] * w4_dot
+    a_A = rho_ddot * w4 + 2.0 * rho_dot * w4_dot + q4[:, None] * w4_ddot
+    # The platform turns with the passive Hooke joint (spin included).
+    omega, omega_dot = link_spin(w4, w4_dot, w4_ddot)
+    # Active limbs: u_i = r_A + R a_i - b_i, q_i = |u_i|.
+    a_g, q, w = limb_directions(pose, params)
+    om, om_dot = omega[:, None, :], omega_dot[:, None, :]
+    a_g_dot = np.cross(om, a_g)
+    v_Ai = v_A[:, None, :] + a_g_dot
+    a_Ai = a_A[:, None, :] + np.cross(om_dot, a_g) + np.cross(om, a_g_dot)
+    q_dot = _dot(w, v_Ai)
+    w_dot = (v_Ai - q_dot[..., None] * w) / q[..., None]
+    q_ddot = _dot(w_dot, v_Ai) + _dot(w, a_Ai)
+    # Tool axis in the platform frame, y = R^T t with t constant.
+    z = -np.cross(omega, t)
+    y = _transpose_times(pose.R, t)
+    y_dot = _transpose_times(pose.R, z)
+    y_ddot = _transpose_times(pose.R, -np.cross(omega_dot, t) - np.cross(omega, z))
+    theta_c, theta_a = wrist_angles(y)
+    if check:
+        _check_samples(r_A, theta_c, theta_a, C, params)
+    sa = np.sin(theta_a)
+    ta_dot = -y_dot[:, 2] / sa
+    ta_ddot = -(y_ddot[:, 2] + np.cos(theta_a) * ta_dot**2) / sa
+    X, Y = -y[:, 1], y[:, 0]
+    Xd, Yd = -y_dot[:, 1], y_dot[:, 0]
+    Xdd, Ydd = -y_ddot[:, 1], y_ddot[:, 0]
+    nrm = X * X + Y * Y
+    num = X * Yd - Y * Xd
+    tc_dot = num / nrm
+    tc_ddot = (X * Ydd - Y * Xdd) / nrm - num * 2.0 * (X * Xd + Y * Yd) / nrm**2
+    s = params.screw_ratio
+    theta = np.column_stack([s * q, theta_c, theta_a])
+    theta_dot = np.column_stack([s * q_dot, tc_dot, ta_dot])
+    theta_ddot = np.column_stack([s * q_ddot, tc_ddot, ta_ddot])
+    return theta, theta_dot, theta_ddot
