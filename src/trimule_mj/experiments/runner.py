@@ -30,7 +30,7 @@ from trimule_mj.errors import TriMuleError
 
 if TYPE_CHECKING:
     from trimule_mj.control.gains import GainSet
-    from trimule_mj.path.toolpath import Trajectory
+    from trimule_mj.path.motion import Trajectory
     from trimule_mj.plant.robot import Robot
 
 T = TypeVar("T")
@@ -69,7 +69,7 @@ def process_robot() -> Robot:
 @functools.cache
 def process_s_path() -> Trajectory:
     """The paper's S path, built once per process."""
-    from trimule_mj.path.toolpath import s_path
+    from trimule_mj.path.motion import s_path
 
     return s_path()
 

@@ -20,6 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from trimule_mj.model import kinematics as kin
+from trimule_mj.model.wrist import wrist_frames
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
 
 ROBOT_FILE = "trimule.xml"
@@ -61,7 +62,7 @@ def floor_height(params: TriMuleParameters = TRIMULE) -> float:
     Home is the workspace centre with the home wrist angles (tool pointing down, along -y).
     """
     pose = kin.platform_pose(params.workspace_centre)
-    return float(kin.wrist_frames(pose, *params.home_wrist, params).tool_tip[1])
+    return float(wrist_frames(pose, *params.home_wrist, params).tool_tip[1])
 
 
 def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None = None) -> str:

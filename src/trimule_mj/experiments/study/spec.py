@@ -145,7 +145,7 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
     Raises:
         InputError: naming the key and the value of the first problem found.
     """
-    from trimule_mj.path.toolpath import s_path
+    from trimule_mj.path.motion import s_path
 
     r = TomlReader(source)
     r.table(dict(data), "", _TOP_KEYS, ("name", "controllers", "disturbances", "seeds"))
