@@ -397,59 +397,62 @@ def _two(line: str = _LINE_IN, arc: str = _ARC, head: str = "gamma_deg = 0.0\n")
         ),
         (
             _two(arc=_ARC.replace("radius_mm = 20.0", "radius_mm = -20.0")),
-            r"segment 1 \(arc\): radius_mm must be > 0, got -20\.0",
+            r"segment\[1\]\.radius_mm = -20\.0: expected a positive number",
         ),
         (
             _two(arc=_ARC.replace("radius_mm = 20.0", "radius_mm = 0")),
-            r"segment 1 \(arc\): radius_mm must be > 0, got 0",
+            r"segment\[1\]\.radius_mm = 0: expected a positive number",
         ),
         (
             _two(arc=_ARC.replace("sweep_deg = 90.0", "sweep_deg = 0.0")),
-            r"segment 1 \(arc\): sweep_deg must be non-zero, got 0\.0",
+            r"segment\[1\]\.sweep_deg = 0\.0: expected a non-zero number",
         ),
         (
             _two(line=_LINE_IN.replace("end_mm = [0.0, -20.0]", "end_mm = [-50.0, -20.0]")),
-            r"segment 0 \(line\): end_mm equals start_mm",
+            r"segment\[0\]\.end_mm = \[-50\.0, -20\.0\]: expected a point other than start_mm",
         ),
-        (_two(arc=_ARC + "radius = 3.0\n"), r"segment 1 \(arc\): unknown key 'radius'"),
+        (_two(arc=_ARC + "radius = 3.0\n"), r"unknown key segment\[1\]\.radius \(= 3\.0\)"),
         (
             _two(arc=_ARC.replace("sweep_deg = 90.0\n", "")),
-            r"segment 1 \(arc\): missing key 'sweep_deg'",
+            r"missing key segment\[1\]\.sweep_deg",
         ),
         (
             _two(line=_LINE_IN.replace("end_time_s = 1.0\n", "")),
-            r"segment 0 \(line\): missing key 'end_time_s'",
+            r"missing key segment\[0\]\.end_time_s",
         ),
         (
             _two(arc=_ARC.replace('type = "arc"', 'type = "spline"')),
-            r"segment 1: type must be \"arc\" or \"line\", got 'spline'",
+            r"segment\[1\]\.type = 'spline': expected \"arc\" or \"line\"",
         ),
-        (_two(arc=_ARC.replace('type = "arc"\n', "")), r"segment 1: missing key 'type'"),
+        (_two(arc=_ARC.replace('type = "arc"\n', "")), r"missing key segment\[1\]\.type"),
         (
             _two(arc=_ARC.replace("radius_mm = 20.0", 'radius_mm = "20"')),
-            r"segment 1 \(arc\): radius_mm must be a number, got '20'",
+            r"segment\[1\]\.radius_mm = '20': expected a finite number",
         ),
         (
             _two(arc=_ARC.replace("radius_mm = 20.0", "radius_mm = true")),
-            r"segment 1 \(arc\): radius_mm must be a number, got True",
+            r"segment\[1\]\.radius_mm = True: expected a finite number",
         ),
         (
             _two(arc=_ARC.replace("radius_mm = 20.0", "radius_mm = nan")),
-            r"segment 1 \(arc\): radius_mm must be finite, got nan",
+            r"segment\[1\]\.radius_mm = nan: expected a finite number",
         ),
         (
             _two(line=_LINE_IN.replace("start_mm = [-50.0, -20.0]", "start_mm = [-50.0]")),
-            r"segment 0 \(line\): start_mm must be a list of two numbers \[x', z'\] \(mm\), "
-            r"got \[-50\.0\]",
+            r"segment\[0\]\.start_mm = \[-50\.0\]: expected a list of 2 finite numbers "
+            r"\[x', z'\] \(mm\)",
         ),
-        (_two(head="gamma_deg = 0.0\nspeed = 3\n"), r"path file: unknown key 'speed'"),
-        (_two(head=""), r"path file: missing key 'gamma_deg'"),
+        (_two(head="gamma_deg = 0.0\nspeed = 3\n"), r"unknown key speed \(= 3\)"),
+        (_two(head=""), r"missing key gamma_deg"),
         (
             _two(head='gamma_deg = "-9.18"\n'),
-            r"path file: gamma_deg must be a number, got '-9\.18'",
+            r"gamma_deg = '-9\.18': expected a finite number",
         ),
-        ("gamma_deg = 0.0\n", r"path file: missing key 'segment'"),
-        ("gamma_deg = 0.0\nsegment = 3\n", r"'segment' must be one or more \[\[segment\]\] tables"),
+        ("gamma_deg = 0.0\n", r"missing key segment"),
+        (
+            "gamma_deg = 0.0\nsegment = 3\n",
+            r"segment = 3: expected one or more \[\[segment\]\] tables",
+        ),
         ("gamma_deg = 0.0\n[[segment\n", r"not valid TOML"),
         # Time badly out of proportion to length: the degree-7 interpolant runs backwards.
         (
@@ -469,8 +472,16 @@ def test_bad_path_file_is_rejected_with_its_reason(tmp_path: Path, text: str, ma
 
 
 def test_missing_path_file(tmp_path: Path) -> None:
-    with pytest.raises(InputError, match=r"cannot read path file"):
+    with pytest.raises(InputError, match=r"path file not found: .*nope\.toml"):
         load_path(tmp_path / "nope.toml")
+
+
+@pytest.mark.parametrize("raw", [b"gamma_deg = 0.0\n\xff\xfe", b"\x00\x01\x02\x89PNG"])
+def test_path_file_of_invalid_bytes_is_named(tmp_path: Path, raw: bytes) -> None:
+    f = tmp_path / "binary.toml"
+    f.write_bytes(raw)
+    with pytest.raises(InputError, match=r"binary\.toml: not valid (UTF-8 text at byte \d+|TOML)"):
+        load_path(f)
 
 
 def test_path_leaving_the_workspace_is_rejected(tmp_path: Path) -> None:

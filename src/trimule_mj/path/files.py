@@ -38,8 +38,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -49,6 +47,7 @@ from trimule_mj.model.joint_motion import inverse_kinematics
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
 from trimule_mj.path.geometry import Arc, Line, Segment, ToolPath, mm_text, segment_label
 from trimule_mj.path.motion import WORKSPACE_SAMPLES, Trajectory
+from trimule_mj.tomlfile import TomlReader, read_toml
 
 _TOP_KEYS = {"name", "gamma_deg", "start_time_s", "segment"}
 _SEGMENT_KEYS = {
@@ -57,72 +56,37 @@ _SEGMENT_KEYS = {
 }
 
 
-def _number(table: dict[str, Any], key: str, where: str) -> float:
-    value = table[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"{where}: {key} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise InputError(f"{where}: {key} must be finite, got {value!r}")
-    return float(value)
+def _point(r: TomlReader, table: dict[str, Any], key: str, where: str) -> tuple[float, float]:
+    value = r.numbers(table[key], f"{where}.{key}", 2, "numbers [x', z'] (mm)")
+    return (value[0] / 1000.0, value[1] / 1000.0)
 
 
-def _point(table: dict[str, Any], key: str, where: str) -> tuple[float, float]:
-    value = table[key]
-    if (
-        not isinstance(value, list)
-        or len(value) != 2
-        or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)
-    ):
-        raise InputError(
-            f"{where}: {key} must be a list of two numbers [x', z'] (mm), got {value!r}"
-        )
-    if not all(math.isfinite(v) for v in value):
-        raise InputError(f"{where}: {key} must be finite, got {value!r}")
-    return (float(value[0]) / 1000.0, float(value[1]) / 1000.0)
-
-
-def _check_keys(
-    table: dict[str, Any], allowed: Sequence[str], required: Sequence[str], where: str
-) -> None:
-    for key in table:
-        if key not in allowed:
-            raise InputError(
-                f"{where}: unknown key {key!r} (allowed: {', '.join(sorted(allowed))})"
-            )
-    for key in required:
-        if key not in table:
-            raise InputError(f"{where}: missing key {key!r}")
-
-
-def _parse_segment(i: int, table: Any) -> tuple[Segment, float]:
+def _parse_segment(r: TomlReader, i: int, table: Any) -> tuple[Segment, float]:
+    where = f"segment[{i}]"
     if not isinstance(table, dict):
-        raise InputError(f"segment {i}: must be a table, got {table!r}")
-    kind = table.get("type")
-    if kind is None:
-        raise InputError(f'segment {i}: missing key \'type\' ("arc" or "line")')
+        raise r.fail(where, table, "expected a [[segment]] table")
+    if "type" not in table:
+        raise r.missing(f"{where}.type", '"arc" or "line"')
+    kind = table["type"]
     if kind not in _SEGMENT_KEYS:
-        raise InputError(f'segment {i}: type must be "arc" or "line", got {kind!r}')
-    where = f"segment {i} ({kind})"
+        raise r.fail(f"{where}.type", kind, 'expected "arc" or "line"')
     keys = _SEGMENT_KEYS[kind]
-    _check_keys(table, ("type", *keys), keys, where)
-    end_time = _number(table, "end_time_s", where)
+    r.table(table, where, ("type", *keys), keys)
+    end_time = r.number(table["end_time_s"], f"{where}.end_time_s")
     if kind == "arc":
-        radius = _number(table, "radius_mm", where)
-        if radius <= 0.0:
-            raise InputError(f"{where}: radius_mm must be > 0, got {table['radius_mm']!r}")
-        sweep = _number(table, "sweep_deg", where)
-        if sweep == 0.0:
-            raise InputError(f"{where}: sweep_deg must be non-zero, got {table['sweep_deg']!r}")
+        radius = r.number(table["radius_mm"], f"{where}.radius_mm", positive=True)
+        sweep = r.number(table["sweep_deg"], f"{where}.sweep_deg", nonzero=True)
         seg: Segment = Arc(
-            _point(table, "center_mm", where),
+            _point(r, table, "center_mm", where),
             radius / 1000.0,
-            math.radians(_number(table, "start_deg", where)),
+            math.radians(r.number(table["start_deg"], f"{where}.start_deg")),
             math.radians(sweep),
         )
     else:
-        start, end = _point(table, "start_mm", where), _point(table, "end_mm", where)
+        start, end = _point(r, table, "start_mm", where), _point(r, table, "end_mm", where)
         if start == end:
-            raise InputError(f"{where}: end_mm equals start_mm {table['start_mm']!r}: zero length")
+            raise r.fail(f"{where}.end_mm", table["end_mm"],
+                         "expected a point other than start_mm (zero length)")  # fmt: skip
         seg = Line(start, end)
     return seg, end_time
 
@@ -142,27 +106,21 @@ def load_path(
             segment, that the tool can follow the path.
 
     Raises:
-        InputError: the file is missing, not TOML, or describes an invalid path; the message
-            starts with the file name and names the segment and the offending value.
+        InputError: the file is missing, not UTF-8 TOML, or describes an invalid path; the
+            message starts with the file name and names the key (``segment[1].radius_mm``) or
+            the segment, and the offending value.
     """
+    data = read_toml(file, "path file")
+    r = TomlReader(str(file))
+    r.table(data, "", sorted(_TOP_KEYS), ("gamma_deg", "segment"))
+    gamma = math.radians(r.number(data["gamma_deg"], "gamma_deg"))
+    start_time = r.number(data["start_time_s"], "start_time_s") if "start_time_s" in data else 0.0
+    name = r.string(data.get("name", os.path.basename(os.fspath(file))), "name")
+    tables = data["segment"]
+    if not isinstance(tables, list) or not tables:
+        raise r.fail("segment", tables, "expected one or more [[segment]] tables")
+    parsed = [_parse_segment(r, i, table) for i, table in enumerate(tables)]
     try:
-        with open(file, "rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise InputError(f"{file}: cannot read path file: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{file}: not valid TOML: {exc}") from None
-    try:
-        _check_keys(data, sorted(_TOP_KEYS), ("gamma_deg", "segment"), "path file")
-        gamma = math.radians(_number(data, "gamma_deg", "path file"))
-        start_time = _number(data, "start_time_s", "path file") if "start_time_s" in data else 0.0
-        name = data.get("name", os.path.basename(os.fspath(file)))
-        if not isinstance(name, str):
-            raise InputError(f"path file: name must be a string, got {name!r}")
-        tables = data["segment"]
-        if not isinstance(tables, list) or not tables:
-            raise InputError("path file: 'segment' must be one or more [[segment]] tables")
-        parsed = [_parse_segment(i, table) for i, table in enumerate(tables)]
         traj = Trajectory(
             ToolPath([seg for seg, _ in parsed]),
             [start_time, *(t for _, t in parsed)],
