@@ -1,25 +1,28 @@
-"""Grid search of the switching parameters: SMC's epsilon and MSMC's (h, delta) of eq. (52).
+"""Grid search of the switching parameters of every sliding-mode law (docs/tuning.md).
 
-Demonstrates how the bundled gains were chosen (docs/tuning.md). C = k are fixed by the
-fairness rule of trimule_mj.control.design (one closed-loop bandwidth for every law);
-each law's switching parameters are then chosen once for every disturbance case: they
-minimise the worst RMSE of the three motor errors (rad) over dis0, dis1 and dis2 (full S path,
-a tuning seed, 100, that differs from the seed the report uses, 0), among the points with
-a 2x gain margin: doubling the switching gain
-(epsilon, or h) keeps the run bounded and its RMSE at most doubles. The grids step by 2x in
-the switching gain so that each point's margin test is the next point up. Prints one line per
-grid point and the chosen point per law.
+Demonstrates how the bundled gains were chosen. C = k are fixed by the fairness rule of
+trimule_mj.control.design (one closed-loop bandwidth for every law; computed-torque control
+has no other parameter and is not searched); each law's switching parameters are then chosen
+once for every disturbance case: they minimise the worst RMSE of the three motor errors (rad)
+over dis0, dis1 and dis2 (full S path, a tuning seed, 100, that differs from the seed the
+report uses, 0), among the points with a 2x gain margin: doubling the switching gain (SMC's
+and boundary-layer SMC's epsilon, MSMC's h, super-twisting's perturbation bound L) keeps the
+run bounded and its RMSE at most doubles. The grids step by 2x in the switching gain so that
+each point's margin test is the next point up. Prints one line per grid point and the chosen
+point per law.
 
-    .venv/bin/python scripts/tune_switching.py [--quick]
+    .venv/bin/python scripts/tune_switching.py [--quick] [--law smc --law bl_smc ...]
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
+from collections.abc import Callable
 
 import trimule_mj as tm
 from trimule_mj.control import bundled_gains_path, load_gains
+from trimule_mj.control.design import super_twisting_gains
 from trimule_mj.errors import SimulationError
 from trimule_mj.names import PAPER_DISTURBANCES
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
@@ -27,18 +30,39 @@ from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 TUNING_SEED = 100
 GAIN_MARGIN = 2.0
 CASES = PAPER_DISTURBANCES
-SMC_GRID = {"epsilon": [125.0 * 2**i for i in range(8)]}
-MSMC_GRID = {"h": [1e5 * 2**i for i in range(7)], "delta": [0.03, 0.1, 0.3]}
+Point = dict[str, float]
 
 
-def search(controller: str, grid: dict[str, list[float]], duration: float | None) -> dict:
-    """Evaluate the grid; return the best point with a GAIN_MARGIN margin (first key = gain)."""
+def _same_on_three(point: Point) -> dict[str, list[float]]:
+    return {k: [v] * 3 for k, v in point.items()}
+
+
+def _super_twisting(point: Point) -> dict[str, list[float]]:
+    k1, k2 = super_twisting_gains(point["L"], point["alpha"])
+    return {"k1": [k1] * 3, "k2": [k2] * 3}
+
+
+# Per law: the grid (first key = the switching gain, doubling along it) and the map from a
+# grid point to the gain file's active keys.
+GRIDS: dict[str, tuple[dict[str, list[float]], Callable[[Point], dict[str, list[float]]]]] = {
+    "smc": ({"epsilon": [125.0 * 2**i for i in range(8)]}, _same_on_three),
+    "msmc": ({"h": [1e5 * 2**i for i in range(7)], "delta": [0.03, 0.1, 0.3]}, _same_on_three),
+    "bl_smc": ({"epsilon": [125.0 * 2**i for i in range(8)],
+                "phi": [0.1, 0.3, 1.0, 3.0, 10.0]}, _same_on_three),
+    "st_smc": ({"L": [1e3 * 2**i for i in range(10)], "alpha": [1.0, 1.5, 2.0]},
+               _super_twisting),
+}  # fmt: skip
+
+
+def search(controller: str, duration: float | None) -> Point:
+    """Evaluate the law's grid; return the best point with a GAIN_MARGIN margin."""
+    grid, to_active = GRIDS[controller]
     robot, path = tm.load_robot(), tm.s_path()
     base = load_gains(bundled_gains_path(controller))
     rmse: dict[tuple[float, ...], float] = {}
     for values in itertools.product(*grid.values()):
         point = dict(zip(grid, values, strict=True))
-        gains = base.with_active(**{k: [v] * 3 for k, v in point.items()})
+        gains = base.with_active(**to_active(point))
         worst = 0.0
         for case in CASES:
             spec = RunSpec(controller, case, TUNING_SEED, duration=duration, gains=gains)
@@ -62,7 +86,7 @@ def search(controller: str, grid: dict[str, list[float]], duration: float | None
             doubled = (gain_values[i + 1], *values[1:])
             if rmse[doubled] <= GAIN_MARGIN * r:
                 qualified[values] = r
-    best = min(qualified, key=qualified.get)
+    best = min(qualified, key=qualified.__getitem__)
     point = dict(zip(grid, best, strict=True))
     print(f"chosen {controller}: {point} (worst rmse_rad_all {qualified[best]:.6f} rad; without "
           f"the margin rule {min(rmse.values()):.6f} rad)")  # fmt: skip
@@ -72,10 +96,12 @@ def search(controller: str, grid: dict[str, list[float]], duration: float | None
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="2 s horizon instead of 16 s")
+    parser.add_argument("--law", action="append", choices=list(GRIDS),
+                        help="search only this law (repeatable; default: all)")  # fmt: skip
     args = parser.parse_args()
     duration = 2.0 if args.quick else None
-    search("smc", SMC_GRID, duration)
-    search("msmc", MSMC_GRID, duration)
+    for law in args.law or list(GRIDS):
+        search(law, duration)
 
 
 if __name__ == "__main__":

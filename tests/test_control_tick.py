@@ -1,4 +1,4 @@
-"""The compiled control tick equals the readable laws and the numpy model, tick by tick."""
+"""The compiled control tick equals the laws, the numpy model and MuJoCo, tick by tick."""
 
 from __future__ import annotations
 
@@ -8,14 +8,17 @@ import pytest
 from conftest import random_tool_poses
 
 import trimule_mj as tm
-from trimule_mj.control import bundled_gains_path, load_gains, tick
+from trimule_mj.control import bundled_gains_path, load_gains
+from trimule_mj.control import plant_io as io
+from trimule_mj.control.tick import compiled_tick
 from trimule_mj.model import dynamics as dyn
 from trimule_mj.model import kinematics as kin
 from trimule_mj.model.compiled import FastModel
+from trimule_mj.names import LAWS
 from trimule_mj.plant.probe import CONNECT_SITES, PlantProbe
 
 
-@pytest.mark.parametrize("controller", ["pid", "smc", "msmc"])
+@pytest.mark.parametrize("controller", LAWS)
 @pytest.mark.parametrize("variant", ["exact", "paper"])
 def test_compiled_tick_equals_reference(robot, controller: str, variant: str) -> None:
     p = tm.TRIMULE
@@ -35,14 +38,18 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
     tool_site, tool_body = robot.model.site("tool_tip").id, robot.model.body("a_axis").id
     law, wrist = gains.build()
     fast_law, fast_wrist = gains.build()
-    integral = np.zeros(5)
     fast = FastModel(p, variant)
-    r_state = fast.r_A.copy()
-    rows = np.zeros((n, tick.COL_QPOS + robot.model.nq))
-    M, C, G = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3)
+    rows = np.zeros((n, io.COL_QPOS + robot.model.nq))
     probe = PlantProbe(robot)
     site_pairs = np.array([[robot.model.site(a).id, robot.model.site(b).id]
                            for a, b in CONNECT_SITES])  # fmt: skip
+    icfg = io.pack_config(adr[:5], adr[5:], tool_site, tool_body, fast_law.uses_model,
+                          variant == "exact", site_pairs)  # fmt: skip
+    consts = io.pack_constants(scale, limits, 50.0, 1e-3, fast_wrist.kernel_gains(),
+                               fast.parameter_vector, fast_law.gain_vector())  # fmt: skip
+    work = io.pack_work(fast.r_A, np.zeros(2), fast_law.state)
+    schedule = io.pack_schedule(ref, ref_dot, ref_ddot, dist, tool_force)
+    run = compiled_tick(fast_law.kernel)
     worst = 0.0
     for k in range(n):
         # The plant a little off the reference: errors of ~1e-3 rad, rates off by ~0.1 rad/s.
@@ -51,15 +58,10 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         qpos, qvel = robot.plant_state(joints, rates)
         ctrl, qfrc = np.zeros(5), np.zeros(robot.model.nv)
         xfrc = np.zeros((robot.model.nbody, 6))
-        warm = r_state.copy()  # both FK solves start from the same warm start
+        warm = work[io.K_R_STATE : io.K_R_STATE + 3].copy()  # both FK solves start from it
         probe.set_state(qpos, qvel)
-        status = tick.control_tick(
-            k, qpos, qvel, ctrl, qfrc, adr, scale, ref, ref_dot, ref_ddot, dist,
-            fast_law.law_id, fast_law.kernel_gains(), fast_wrist.kernel_gains(), integral,
-            limits, variant == "exact", fast.parameter_vector, r_state, 50.0, M, C, G, rows,
-            1e-3, probe.data.site_xpos, site_pairs, tool_force, xfrc, probe.data.xipos,
-            tool_site, tool_body,
-        )  # fmt: skip
+        status = run(k, qpos, qvel, probe.data.site_xpos, probe.data.xipos, ctrl, qfrc, xfrc,
+                     icfg, consts, schedule, rows, work)  # fmt: skip
         # The tool force acts at the tool tip: the same generalized force as mj_applyFT.
         qfrc_ft = np.zeros(robot.model.nv)
         mujoco.mj_applyFT(robot.model, probe.data, tool_force[k], np.zeros(3),
@@ -70,7 +72,7 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         mujoco.mj_jacBodyCom(robot.model, probe.data, J, Jr, tool_body)
         generalized = J.T @ xfrc[tool_body, :3] + Jr.T @ xfrc[tool_body, 3:]
         np.testing.assert_allclose(generalized, qfrc_ft, rtol=1e-12, atol=1e-12)
-        assert status == tick.OK
+        assert status == io.OK
         # Reference: encoders -> numpy FK and model -> the law class -> wrist PID -> saturation.
         theta = robot.joints_from_qpos(qpos)
         theta_dot = robot.joint_velocities_from_qvel(qvel)
@@ -85,13 +87,13 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         scale_tau = np.max(np.abs(tau))
         worst = max(worst, float(np.max(np.abs(ctrl - tau)) / scale_tau))
         np.testing.assert_array_equal(qfrc[robot.actuated_dof[:3]], s * dist[k])
-        np.testing.assert_allclose(rows[k, tick.COL_TAU : tick.COL_TAU + 5], ctrl, rtol=0)
-        assert rows[k, tick.COL_CLOSURE] == probe.loop_closure() < 1e-10
-        np.testing.assert_allclose(rows[k, tick.COL_THETA : tick.COL_THETA + 5], theta, rtol=1e-15)
+        np.testing.assert_allclose(rows[k, io.COL_TAU : io.COL_TAU + 5], ctrl, rtol=0)
+        assert rows[k, io.COL_CLOSURE] == probe.loop_closure() < 1e-10
+        np.testing.assert_allclose(rows[k, io.COL_THETA : io.COL_THETA + 5], theta, rtol=1e-15)
         if controller != "pid":
-            np.testing.assert_allclose(rows[k, tick.COL_S : tick.COL_S + 3], out.s, rtol=1e-12,
+            np.testing.assert_allclose(rows[k, io.COL_S : io.COL_S + 3], out.s, rtol=1e-12,
                                        atol=1e-12)  # fmt: skip
-            np.testing.assert_allclose(rows[k, tick.COL_EPS : tick.COL_EPS + 3], out.epsilon,
+            np.testing.assert_allclose(rows[k, io.COL_EPS : io.COL_EPS + 3], out.epsilon,
                                        rtol=1e-12)  # fmt: skip
     assert worst < 1e-12, worst
 
@@ -110,16 +112,19 @@ def test_torques_saturate_at_the_drive_limits(robot) -> None:
     probe.set_state(qpos, qvel)
     ctrl = np.zeros(5)
     fast = FastModel(p, "exact")
-    rows = np.zeros((1, tick.COL_QPOS + robot.model.nq))
+    rows = np.zeros((1, io.COL_QPOS + robot.model.nq))
     pairs = np.array([[robot.model.site(a).id, robot.model.site(b).id] for a, b in CONNECT_SITES])
-    status = tick.control_tick(
-        0, qpos, qvel, ctrl, np.zeros(robot.model.nv), adr, scale, ref, np.zeros((1, 5)),
-        np.zeros((1, 5)), np.zeros((1, 3)), law.law_id, law.kernel_gains(), wrist.kernel_gains(),
-        np.zeros(5), limits, True, fast.parameter_vector, fast.r_A.copy(), 50.0,
-        np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3), rows, 1e-3, probe.data.site_xpos,
-        pairs, np.zeros((1, 3)), np.zeros((robot.model.nbody, 6)), probe.data.xipos,
-        robot.model.site("tool_tip").id, robot.model.body("a_axis").id,
+    tool_site, tool_body = robot.model.site("tool_tip").id, robot.model.body("a_axis").id
+    icfg = io.pack_config(adr[:5], adr[5:], tool_site, tool_body, True, True, pairs)
+    consts = io.pack_constants(scale, limits, 50.0, 1e-3, wrist.kernel_gains(),
+                               fast.parameter_vector, law.gain_vector())  # fmt: skip
+    work = io.pack_work(fast.r_A, np.zeros(2), law.state)
+    schedule = io.pack_schedule(ref, np.zeros((1, 5)), np.zeros((1, 5)), np.zeros((1, 3)),
+                                np.zeros((1, 3)))  # fmt: skip
+    status = compiled_tick(law.kernel)(
+        0, qpos, qvel, probe.data.site_xpos, probe.data.xipos, ctrl, np.zeros(robot.model.nv),
+        np.zeros((robot.model.nbody, 6)), icfg, consts, schedule, rows, work,
     )  # fmt: skip
-    assert status == tick.OK
+    assert status == io.OK
     # e > 0 on motors 1, 3 and theta_C pushes the torque negative, and the other way round.
     np.testing.assert_array_equal(ctrl, limits * np.array([-1, 1, -1, -1, 1]))

@@ -10,7 +10,6 @@ import pytest
 
 import trimule_mj as tm
 from trimule_mj.control import MSMC, PID, SMC, bundled_gains_path, load_gains
-from trimule_mj.control.pid import PIDLaw
 
 TERMS = (np.diag([2.0, 3.0, 4.0]), 0.5 * np.eye(3), np.array([0.1, 0.2, 0.3]))
 E = np.array([0.1, -0.2, 0.0])
@@ -53,16 +52,16 @@ def test_msmc_epsilon_limits_of_eq52() -> None:
 
 
 def test_pid_law_by_hand_with_clamped_integrator() -> None:
-    law = PID(PIDLaw(kp=[2.0] * 3, ki=[10.0] * 3, kd=[0.5] * 3, integral_limit=1.0))
+    law = PID(kp=[2.0] * 3, ki=[10.0] * 3, kd=[0.5] * 3, integral_limit=1.0)
     out = law.compute(E, E_DOT, THETA_DOT, REF_DDOT, None, 0.01)
     # integral = e dt = (0.001, -0.002, 0); tau = -(2 e + 10 integral + 0.5 e_dot)
     np.testing.assert_allclose(out.tau, -(2 * E + 10 * E * 0.01 + 0.5 * E_DOT), rtol=1e-14)
     assert np.all(np.isnan(out.s)) and np.all(np.isnan(out.epsilon))
     for _ in range(10000):
         law.compute(E, np.zeros(3), THETA_DOT, REF_DDOT, None, 0.01)
-    np.testing.assert_allclose(law.law.ki * law.law.integral, [1.0, -1.0, 0.0], rtol=1e-14)
+    np.testing.assert_allclose(law.ki * law.integral, [1.0, -1.0, 0.0], rtol=1e-14)
     law.reset()
-    assert np.all(law.law.integral == 0)
+    assert np.all(law.integral == 0)
 
 
 def test_bundled_gain_files_load_and_share_c_and_k() -> None:

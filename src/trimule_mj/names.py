@@ -7,6 +7,13 @@ from trimule_mj.errors import InputError
 CONTROLLERS = ("pid", "smc", "msmc")
 """The paper's three laws of the active motors, in the paper's order (worst first)."""
 
+BASELINES = ("ctc", "bl_smc", "st_smc")
+"""Baselines the paper does not compare against: computed-torque control, boundary-layer SMC
+and super-twisting SMC."""
+
+LAWS = CONTROLLERS + BASELINES
+"""Every built-in law of the active motors, with a bundled gain file each."""
+
 DISTURBANCES = ("dis0", "dis1", "dis2", "cut")
 """Disturbance cases: none, motor noise, noise + unmodelled damping (the paper's "dis 3"), and
 noise + a slot-milling force at the tool tip (ours, for studies)."""
@@ -40,6 +47,11 @@ def _check(kind: str, name: object, allowed: tuple[str, ...]) -> str:
 def check_controller(name: object) -> str:
     """Return ``name`` if it is one of :data:`CONTROLLERS`, else raise InputError naming it."""
     return _check("controller", name, CONTROLLERS)
+
+
+def check_law(name: object) -> str:
+    """Return ``name`` if it is one of :data:`LAWS`, else raise InputError naming it."""
+    return _check("law", name, LAWS)
 
 
 def check_disturbance(name: object) -> str:

@@ -1,5 +1,9 @@
 """How the bundled gains are designed: one closed-loop bandwidth for every law.
 
+The baselines follow the same rule: computed-torque control gets K_d = C + k, K_p = C k (the
+same poles, no switching term); boundary-layer and super-twisting SMC keep C = k and have
+their switching parameters chosen by the same grid search with a gain margin.
+
 Fairness rule (docs/tuning.md): every controller's linear part gets the same closed-loop poles.
 The sliding-mode laws cancel the model and leave e_ddot = -(C + k) e_dot - C k e, poles at -C
 and -k, so C = k = BANDWIDTH. The PID knows no model; it is tuned like a drive engineer would,
@@ -28,7 +32,28 @@ MSMC_H = 4.0e5
 MSMC_DELTA = 0.03
 """MSMC's delta of eq. (52) (s/rad): the best RMSE of the grid search in docs/tuning.md."""
 
-"""Wrist angles (rad) of the workspace centre, where the inertias are identified."""
+BL_SMC_EPSILON = 2000.0
+"""Boundary-layer SMC's switching gain (rad/s^2): the grid search of docs/tuning.md."""
+
+BL_SMC_PHI = 1.0
+"""Boundary-layer SMC's half-width phi (rad/s): the grid search of docs/tuning.md."""
+
+ST_SMC_L = 1.0e5
+"""Super-twisting SMC's assumed perturbation-rate bound L (rad/s^3): the grid search."""
+
+ST_SMC_ALPHA = 1.5
+"""Super-twisting SMC's k_1 / sqrt(L): the grid search of docs/tuning.md."""
+
+ST_SMC_K2_OVER_L = 1.1
+"""Super-twisting SMC's k_2 / L (the textbook 1.1: k_2 must exceed L)."""
+
+
+def super_twisting_gains(L: float, alpha: float) -> tuple[float, float]:
+    """(k_1, k_2) of the super-twisting law for a perturbation-rate bound L (rad/s^3).
+
+    .. math:: k_1 = \\alpha \\sqrt{L}, \\qquad k_2 = 1.1 L
+    """
+    return alpha * L**0.5, ST_SMC_K2_OVER_L * L
 
 
 def identified_inertias(robot: Robot) -> np.ndarray:
@@ -86,12 +111,13 @@ def _header(controller: str, what: str) -> str:
 
 
 def gain_files(robot: Robot) -> dict[str, str]:
-    """The text of controllers/{pid,smc,msmc}.toml."""
+    """The text of controllers/<law>.toml for every built-in law (names.LAWS)."""
     g = pole_placement_pid(identified_inertias(robot)[:3])
     three = lambda x: _row(np.full(3, x))  # noqa: E731
+    k1, k2 = super_twisting_gains(ST_SMC_L, ST_SMC_ALPHA)
     surface = (
-        f"C = {three(BANDWIDTH)}   # sliding-surface slope (1/s), shared by smc and msmc\n"
-        f"k = {three(BANDWIDTH)}   # exponential reaching gain (1/s), shared by smc and msmc\n"
+        f"C = {three(BANDWIDTH)}   # sliding-surface slope (1/s), shared by the sliding-mode laws\n"
+        f"k = {three(BANDWIDTH)}   # reaching gain (1/s), shared by the sliding-mode laws\n"
     )
     return {
         "pid": _header(
@@ -110,6 +136,20 @@ def gain_files(robot: Robot) -> dict[str, str]:
         + surface
         + f"h = {three(MSMC_H)}   # eq. (52) gain (rad/s^2)\n"
         f"delta = {three(MSMC_DELTA)}   # eq. (52) decay (s/rad)\n\n"
+        + wrist_table(robot),
+        "ctc": _header("ctc", "Computed-torque control: poles at -C and -k, no switching term.")
+        + f"kp = {three(BANDWIDTH * BANDWIDTH)}   # K_p = C k (1/s^2)\n"
+        f"kd = {three(BANDWIDTH + BANDWIDTH)}   # K_d = C + k (1/s)\n\n"
+        + wrist_table(robot),
+        "bl_smc": _header("bl_smc", "Boundary-layer SMC: eq. (48) with sat(s / phi) for sgn(s).")
+        + surface
+        + f"epsilon = {three(BL_SMC_EPSILON)}   # switching gain (rad/s^2)\n"
+        f"phi = {three(BL_SMC_PHI)}   # boundary-layer half-width (rad/s)\n\n"
+        + wrist_table(robot),
+        "st_smc": _header("st_smc", "Super-twisting SMC on the surface of eq. (42).")
+        + surface
+        + f"k1 = {three(k1)}   # square-root gain (rad^0.5/s^1.5)\n"
+        f"k2 = {three(k2)}   # integral gain (rad/s^3)\n\n"
         + wrist_table(robot),
     }
 

@@ -3,7 +3,7 @@
 Format (units in the keys' comments of each bundled file)::
 
     version = 1                 # format version of this file
-    controller = "msmc"         # pid | smc | msmc
+    controller = "msmc"         # pid | smc | msmc | ctc | bl_smc | st_smc
     [active]                    # the three active motors, motor-angle coordinates
     C = [c1, c2, c3]            # smc, msmc: sliding-surface slope (1/s)
     k = [k1, k2, k3]            # smc, msmc: exponential reaching gain (1/s)
@@ -11,6 +11,9 @@ Format (units in the keys' comments of each bundled file)::
     h = [...]                   # msmc: eq. (52) gain (rad/s^2)
     delta = [...]               # msmc: eq. (52) decay (s/rad)
     kp = [...]; ki = [...]; kd = [...]; integral_limit_Nm = 20.0    # pid
+    kp = [...] (1/s^2); kd = [...] (1/s)                            # ctc
+    C, k, epsilon as smc; phi = [...] (rad/s)                        # bl_smc
+    C, k as smc; k1 = [...] (rad^0.5/s^1.5); k2 = [...] (rad/s^3)    # st_smc
     [wrist]                     # theta_C, theta_A: PID under every controller
     kp = [.., ..]; ki = [.., ..]; kd = [.., ..]; integral_limit_Nm = 50.0
 """
@@ -25,10 +28,13 @@ from typing import Any
 
 import numpy as np
 
-from trimule_mj.control.base import ActiveController
+from trimule_mj.control.base import CompiledLaw
+from trimule_mj.control.bl_smc import BoundaryLayerSMC
+from trimule_mj.control.ctc import ComputedTorque
 from trimule_mj.control.msmc import MSMC
-from trimule_mj.control.pid import PID, PIDLaw, WristPID
+from trimule_mj.control.pid import PID, WristPID
 from trimule_mj.control.smc import SMC
+from trimule_mj.control.st_smc import SuperTwistingSMC
 from trimule_mj.errors import InputError
 
 FORMAT_VERSION = 1
@@ -38,6 +44,9 @@ _ACTIVE_KEYS: dict[str, dict[str, tuple[int, bool]]] = {
     "pid": {"kp": (3, True), "ki": (3, False), "kd": (3, True), "integral_limit_Nm": (0, True)},
     "smc": {"C": (3, True), "k": (3, True), "epsilon": (3, True)},
     "msmc": {"C": (3, True), "k": (3, True), "h": (3, True), "delta": (3, True)},
+    "ctc": {"kp": (3, True), "kd": (3, True)},
+    "bl_smc": {"C": (3, True), "k": (3, True), "epsilon": (3, True), "phi": (3, True)},
+    "st_smc": {"C": (3, True), "k": (3, True), "k1": (3, True), "k2": (3, True)},
 }
 _WRIST_KEYS = {"kp": (2, True), "ki": (2, False), "kd": (2, True), "integral_limit_Nm": (0, True)}
 
@@ -48,7 +57,7 @@ def repo_gains_dir() -> Path:
 
 
 def bundled_gains_path(controller: str) -> Path:
-    """The bundled gain file of a controller (pid, smc, msmc)."""
+    """The bundled gain file of a law (:data:`trimule_mj.names.LAWS`)."""
     if controller not in _ACTIVE_KEYS:
         raise InputError(f"unknown controller {controller!r}; expected one of {list(_ACTIVE_KEYS)}")
     from importlib import resources
@@ -64,7 +73,7 @@ class GainSet:
     """Validated gains of one controller and of the wrist PID.
 
     Attributes:
-        controller: "pid", "smc" or "msmc".
+        controller: one of :data:`trimule_mj.names.LAWS`.
         active: the active-motor gains by key (arrays or floats).
         wrist: the wrist PID gains by key.
         source: where they were read from.
@@ -77,16 +86,18 @@ class GainSet:
     source: str
     version: int = FORMAT_VERSION
 
-    def build(self) -> tuple[ActiveController, WristPID]:
-        """Fresh controller objects (no state shared between runs)."""
+    def build(self) -> tuple[CompiledLaw, WristPID]:
+        """Fresh law objects (no state shared between runs)."""
         a, w = self.active, self.wrist
-        law: ActiveController
-        if self.controller == "pid":
-            law = PID(PIDLaw(a["kp"], a["ki"], a["kd"], a["integral_limit_Nm"]))
-        elif self.controller == "smc":
-            law = SMC(a["C"], a["k"], a["epsilon"])
-        else:
-            law = MSMC(a["C"], a["k"], a["h"], a["delta"])
+        laws = {
+            "pid": lambda: PID(a["kp"], a["ki"], a["kd"], a["integral_limit_Nm"]),
+            "smc": lambda: SMC(a["C"], a["k"], a["epsilon"]),
+            "msmc": lambda: MSMC(a["C"], a["k"], a["h"], a["delta"]),
+            "ctc": lambda: ComputedTorque(a["kp"], a["kd"]),
+            "bl_smc": lambda: BoundaryLayerSMC(a["C"], a["k"], a["epsilon"], a["phi"]),
+            "st_smc": lambda: SuperTwistingSMC(a["C"], a["k"], a["k1"], a["k2"]),
+        }
+        law: CompiledLaw = laws[self.controller]()
         return law, WristPID(w["kp"], w["ki"], w["kd"], w["integral_limit_Nm"])
 
     def with_active(self, **overrides: Any) -> GainSet:

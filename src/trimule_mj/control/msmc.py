@@ -8,17 +8,39 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from trimule_mj.control.smc import SMC
+from trimule_mj.control.observation import O_E, O_E_DOT, OUT_EPS, OUT_S
+from trimule_mj.control.smc import SMC, sliding_torque
 
-LAW_ID = 2
+G_C = 0
+"""3 entries: sliding-surface slopes C (1/s)."""
+G_K = 3
+"""3 entries: exponential reaching gains k (1/s)."""
+G_H = 6
+"""3 entries: eq. (52)'s gains h (rad/s^2)."""
+G_DELTA = 9
+"""3 entries: eq. (52)'s decay rates delta (s/rad)."""
+N_GAINS = 12
+"""Length of MSMC's gain vector."""
 
 
 @njit(cache=True, error_model="numpy")
-def msmc_epsilon(e, s, h, delta, eps_out):
+def msmc_epsilon(e: np.ndarray, s: np.ndarray, h: np.ndarray, delta: np.ndarray,
+                 eps_out: np.ndarray) -> None:  # fmt: skip
     """Eq. (52): eps_i = h_i |e_i| / (1 + |e_i|) exp(-delta_i |s_i|) (rad/s^2)."""
     for i in range(e.shape[0]):
         ae = abs(e[i])
         eps_out[i] = h[i] * ae / (1.0 + ae) * math.exp(-delta[i] * abs(s[i]))
+
+
+@njit(cache=True, error_model="numpy")
+def msmc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
+    """MSMC's kernel: s (eq. 42), epsilon from eq. (52), then eq. (48) (no state)."""
+    for i in range(3):
+        out[OUT_S + i] = gains[G_C + i] * obs[O_E + i] + obs[O_E_DOT + i]
+    eps = out[OUT_EPS : OUT_EPS + 3]
+    msmc_epsilon(obs[O_E : O_E + 3], out[OUT_S : OUT_S + 3], gains[G_H : G_H + 3],
+                 gains[G_DELTA : G_DELTA + 3], eps)  # fmt: skip
+    sliding_torque(obs, gains[G_C : G_C + 3], gains[G_K : G_K + 3], eps, out)
 
 
 class MSMC(SMC):
@@ -36,7 +58,7 @@ class MSMC(SMC):
     """
 
     name = "msmc"
-    law_id = LAW_ID
+    kernel = staticmethod(msmc_law)
 
     def __init__(
         self, C: npt.ArrayLike, k: npt.ArrayLike, h: npt.ArrayLike, delta: npt.ArrayLike
@@ -50,5 +72,5 @@ class MSMC(SMC):
         msmc_epsilon(np.asarray(e, float), np.asarray(s, float), self.h, self.delta, out)
         return out
 
-    def kernel_gains(self) -> np.ndarray:  # noqa: D102
+    def gain_vector(self) -> np.ndarray:  # noqa: D102
         return np.r_[self.C, self.k, self.h, self.delta]

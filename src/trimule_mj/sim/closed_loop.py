@@ -1,10 +1,11 @@
-"""Closed-loop runs: the controller in MuJoCo's control callback, tracking a trajectory.
+"""Closed-loop runs: a control law in MuJoCo's control callback, tracking a trajectory.
 
-The controller sees only what the drives' encoders see: the angles and rates of the five
-actuated joints (motor angles theta_i = 2 pi q_i / p, wrist angles). Anything else it needs
-(platform pose, M_J, C_J, G_J) comes from the analytic model. It runs at the control rate with
-a zero-order hold over physics steps; torques saturate at the drive limits. Disturbances act
-on the plant only.
+The law sees only what the drives' encoders see: the angles and rates of the three active
+motors (motor angles theta_i = 2 pi q_i / p), and the analytic model's M_J, C_J, G_J if it
+asks. The package owns the plant side (:mod:`trimule_mj.control.plant_io`): encoders, the
+model evaluation, the wrist PID, saturation at the drive limits, disturbances (on the plant
+only), the milling force, traces, loop-closure and divergence checks. The law runs at the
+control rate with a zero-order hold over physics steps.
 """
 
 from __future__ import annotations
@@ -18,7 +19,12 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from trimule_mj.control import GainSet, bundled_gains_path, load_gains, tick
+from trimule_mj.control import GainSet, bundled_gains_path, load_gains
+from trimule_mj.control import plant_io as io
+from trimule_mj.control.base import CompiledLaw
+from trimule_mj.control.observation import OUT_TAU
+from trimule_mj.control.pid import WristPID
+from trimule_mj.control.tick import LawFailure, PythonTick, compiled_tick
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.model.compiled import FastModel
 from trimule_mj.names import check_variant
@@ -28,17 +34,29 @@ from trimule_mj.plant.disturbance import check_disturbance, make_disturbance
 from trimule_mj.plant.mjcf import build_mjcf
 from trimule_mj.plant.probe import CONNECT_SITES
 from trimule_mj.plant.robot import Robot
+from trimule_mj.sim.metrics import CHATTER_SKIP, CONTROL_DT, chattering_index, compute_metrics
 
-CONTROL_DT = 0.001
-"""Control period (s): 1 kHz."""
+__all__ = [
+    "CHATTER_SKIP",
+    "CONTROL_DT",
+    "RunResult",
+    "RunSpec",
+    "chattering_index",
+    "clear_reference_cache",
+    "compute_metrics",
+    "law_name",
+    "run_closed_loop",
+    "validate_spec",
+]
+
 DIVERGENCE_LIMIT = 50.0
 """A run whose |e| on any motor exceeds this (rad of motor angle, 80 mm of limb) has diverged."""
 CLOSURE_LIMIT = 1.0e-3
 """A run whose loops open by more than this (m) has diverged."""
-CHATTER_SKIP = 0.5
-"""The chattering index ignores the first CHATTER_SKIP seconds (s) of the run."""
 CHECK_EVERY = 100
 """Physics steps between divergence checks."""
+WRIST_GAINS_OF = "msmc"
+"""Whose bundled [wrist] table a law object without a gain file gets (every file's is equal)."""
 
 
 @dataclass(frozen=True)
@@ -46,13 +64,16 @@ class RunSpec:
     """What to run.
 
     Attributes:
-        controller: "pid", "smc" or "msmc".
-        disturbance: "dis0", "dis1" or "dis2".
+        controller: a built-in law's name (:data:`trimule_mj.names.LAWS`), or a user law's.
+        disturbance: "dis0", "dis1", "dis2" or "cut".
         seed: seed of every random draw of the run.
         variant: analytic model variant for the controller, "exact" or "paper".
         duration: simulated time (s); None runs the whole trajectory.
-        gains: validated gains; None takes the bundled file of the controller.
+        gains: validated gains; None takes the bundled file of the controller. With ``law``
+            given, only its [wrist] table is used.
         name: a label for messages and outputs.
+        law: a law object (built-in with other gains, or a user's); None builds the
+            controller's from ``gains``.
     """
 
     controller: str = "msmc"
@@ -62,6 +83,7 @@ class RunSpec:
     duration: float | None = None
     gains: GainSet | None = None
     name: str = ""
+    law: Any = None
 
     def label(self) -> str:
         """The run's name, or controller/disturbance/seed."""
@@ -77,11 +99,17 @@ class RunResult:
     metrics: dict[str, Any] = field(default_factory=dict)
 
 
+def law_name(law: Any) -> str:
+    """A law's ``name``, or its class's name."""
+    return str(getattr(law, "name", "") or type(law).__name__)
+
+
 def resolve_gains(spec: RunSpec) -> GainSet:
     """The spec's gains, or the bundled ones of its controller, checked against the controller."""
     if spec.gains is None:
-        return load_gains(bundled_gains_path(spec.controller), spec.controller)
-    if spec.gains.controller != spec.controller:
+        which = WRIST_GAINS_OF if spec.law is not None else spec.controller
+        return load_gains(bundled_gains_path(which), which)
+    if spec.law is None and spec.gains.controller != spec.controller:
         raise InputError(
             f"gains from {spec.gains.source} are for {spec.gains.controller!r}, "
             f"not {spec.controller!r}"
@@ -102,29 +130,35 @@ def validate_spec(spec: RunSpec, trajectory: Trajectory) -> tuple[GainSet, float
     return gains, duration
 
 
+def _law_and_wrist(spec: RunSpec, gains: GainSet) -> tuple[Any, WristPID]:
+    built, wrist = gains.build()
+    return (built if spec.law is None else spec.law), wrist
+
+
 def run_closed_loop(
     robot: Robot,
     trajectory: Trajectory,
     spec: RunSpec,
     plant_params: TriMuleParameters | None = None,
 ) -> RunResult:
-    """Simulate the plant under ``spec``'s controller along ``trajectory``.
+    """Simulate the plant under ``spec``'s law along ``trajectory``.
 
     Args:
-        robot: the robot; its analytic model feeds the controller.
+        robot: the robot; its analytic model feeds the law.
         trajectory: the reference (starts at its t = 0 point, at rest).
-        spec: controller, disturbance, seed, variant, duration, gains.
+        spec: law, disturbance, seed, variant, duration, gains.
         plant_params: parameters of the simulated plant (default: the robot's own). The
-            controller's analytic model keeps ``robot.params``: it does not know the
-            difference (uncertainty studies). The disturbance's damping goes into a copy of
-            the plant model, never into the robot's.
+            law's analytic model keeps ``robot.params``: it does not know the difference
+            (uncertainty studies). The disturbance's damping goes into a copy of the plant
+            model, never into the robot's.
 
     Returns:
         The run's traces and metrics.
 
     Raises:
         InputError: a bad spec (before anything runs).
-        SimulationError: the run diverged (the message names the run, time and reason).
+        SimulationError: the run diverged, or the law failed (the message names the run,
+            the law, the time and the reason); the control callback is removed either way.
     """
     gains, duration = validate_spec(spec, trajectory)
     wall0 = time.perf_counter()
@@ -146,8 +180,10 @@ def run_closed_loop(
     tip_vel = trajectory.cartesian(t)[1] if spec.disturbance == "cut" else None
     disturbance = make_disturbance(spec.disturbance, t, spec.seed, tip_vel, trajectory.tool_axis)
     disturbance.apply_to_model(model, plant)
-    law, wrist = gains.build()
-    law.reset()
+    law, wrist = _law_and_wrist(spec, gains)
+    reset = getattr(law, "reset", None)
+    if callable(reset):
+        reset()
     wrist.reset()
 
     data = mujoco.MjData(model)
@@ -157,38 +193,47 @@ def run_closed_loop(
 
     p = robot.params
     s = plant.params.screw_ratio  # the encoders and drives belong to the plant
-    scale = np.array([s, s, s, 1.0, 1.0])
-    limits = np.array([p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2)
-    adr = np.r_[plant.actuated_qpos, plant.actuated_dof].astype(np.int64)
-    rows = np.zeros((n_ticks, tick.COL_QPOS + model.nq))
-    integral = np.zeros(5)
+    uses_model = bool(getattr(law, "uses_model", False))
+    pairs = [[model.site(a).id, model.site(b).id] for a, b in CONNECT_SITES]
+    icfg = io.pack_config(plant.actuated_qpos, plant.actuated_dof, model.site("tool_tip").id,
+                          model.body("a_axis").id, uses_model, spec.variant == "exact", pairs)
+    if isinstance(law, CompiledLaw):
+        run: Any = compiled_tick(law.kernel)
+        law_gains, law_state = law.gain_vector(), law.state
+    else:
+        run = PythonTick(law, uses_model)
+        law_gains, law_state = np.zeros(0), np.zeros(0)
     fast = FastModel(p, spec.variant)
-    pvec, r_state = fast.parameter_vector, fast.r_A.copy()
-    M_J, C_J, G_J = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3)
-    gain_vec = law.kernel_gains()
-    wrist_vec = wrist.kernel_gains()
-    exact = spec.variant == "exact"
-    dist = np.ascontiguousarray(disturbance.motor_torque)
-    tool_force = np.ascontiguousarray(disturbance.tool_force)
-    tool_site, tool_body = model.site("tool_tip").id, model.body("a_axis").id
-    state = {"tick": -1, "status": tick.OK, "time": 0.0}
-    run = tick.control_tick
-    site_pairs = np.array([[model.site(a).id, model.site(b).id] for a, b in CONNECT_SITES])
+    limits = [p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2
+    consts = io.pack_constants([s, s, s, 1.0, 1.0], limits, DIVERGENCE_LIMIT, dt,
+                               wrist.kernel_gains(), fast.parameter_vector, law_gains)
+    work = io.pack_work(fast.r_A, wrist.integral, law_state)
+    schedule = io.pack_schedule(ref, ref_dot, ref_ddot, disturbance.motor_torque,
+                                disturbance.tool_force)
+    rows = np.zeros((n_ticks, io.COL_QPOS + model.nq))
+    # MjData's arrays never move: their views are taken once, not at every tick.
+    args = (data.qpos, data.qvel, data.site_xpos, data.xipos, data.ctrl, data.qfrc_applied,
+            data.xfrc_applied, icfg, consts, schedule, rows, work)  # fmt: skip
+    state: dict[str, Any] = {"tick": -1, "status": io.OK, "time": 0.0, "why": ""}
 
     def control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        if d is not data:
+        if d is not data or state["status"] != io.OK:
             return
         k = int(round(d.time / dt))
         if k == state["tick"] or k >= n_ticks:
             return
         state["tick"] = k
-        status = run(k, d.qpos, d.qvel, d.ctrl, d.qfrc_applied, adr, scale, ref, ref_dot,
-                     ref_ddot, dist, law.law_id, gain_vec, wrist_vec, integral, limits, exact,
-                     pvec, r_state, DIVERGENCE_LIMIT, M_J, C_J, G_J, rows, dt, d.site_xpos,
-                     site_pairs, tool_force, d.xfrc_applied, d.xipos, tool_site,
-                     tool_body)  # fmt: skip
-        if status != tick.OK and state["status"] == tick.OK:
+        try:
+            status = run(k, *args)
+        except LawFailure as exc:
+            status, state["why"] = io.BAD_TORQUE, str(exc)
+        except Exception as exc:  # a compiled law's own raise, or a law that is no function
+            status, state["why"] = io.BAD_TORQUE, f"raised {type(exc).__name__}: {exc}"
+        if status != io.OK:
             state["status"], state["time"] = status, d.time
+            if status == io.BAD_TORQUE and not state["why"]:
+                tau = work[io.K_OUT + OUT_TAU : io.K_OUT + OUT_TAU + 3]
+                state["why"] = f"returned non-finite torques {tau.tolist()} N m"
 
     n_steps = n_ticks * steps_per_tick
     step0 = time.perf_counter()
@@ -199,22 +244,27 @@ def run_closed_loop(
             chunk = min(CHECK_EVERY, n_steps - done)
             mujoco.mj_step(model, data, chunk)
             done += chunk
+            if state["status"] == io.BAD_TORQUE:
+                raise SimulationError(f"run {spec.label()} failed: law {law_name(law)!r} "
+                                      f"{state['why']} at t = {state['time']:.3f} s")  # fmt: skip
             reason = _tick_failure(state, rows) or _plant_failure(data)
             if reason:
                 raise SimulationError(f"run {spec.label()} diverged: {reason}")
     finally:
         mujoco.set_mjcb_control(None)
+        if isinstance(law, CompiledLaw):
+            law.state[:] = work[io.K_LAW_STATE :]
     stepping_wall = time.perf_counter() - step0
     sim_wall = time.perf_counter() - wall0
 
     tr = {
-        "theta": rows[:, tick.COL_THETA : tick.COL_THETA + 5],
-        "theta_dot": rows[:, tick.COL_THETA_DOT : tick.COL_THETA_DOT + 5],
-        "s": rows[:, tick.COL_S : tick.COL_S + 3],
-        "epsilon": rows[:, tick.COL_EPS : tick.COL_EPS + 3],
-        "tau": rows[:, tick.COL_TAU : tick.COL_TAU + 5],
-        "qpos": rows[:, tick.COL_QPOS :],
-        "loop_closure": rows[:, tick.COL_CLOSURE],
+        "theta": rows[:, io.COL_THETA : io.COL_THETA + 5],
+        "theta_dot": rows[:, io.COL_THETA_DOT : io.COL_THETA_DOT + 5],
+        "s": rows[:, io.COL_S : io.COL_S + 3],
+        "epsilon": rows[:, io.COL_EPS : io.COL_EPS + 3],
+        "tau": rows[:, io.COL_TAU : io.COL_TAU + 5],
+        "qpos": rows[:, io.COL_QPOS :],
+        "loop_closure": rows[:, io.COL_CLOSURE],
     }
     traces = {
         "t": t, "theta_r": ref, "theta_r_dot": ref_dot, "theta_r_ddot": ref_ddot,
@@ -238,7 +288,7 @@ def clear_reference_cache() -> None:
     _REFERENCES.clear()
 
 
-def _reference(trajectory: Trajectory, n_ticks: int, dt: float):
+def _reference(trajectory: Trajectory, n_ticks: int, dt: float) -> tuple[np.ndarray, ...]:
     """theta_r and its rates at the ticks, sampled once per trajectory and tick grid."""
     cache = _REFERENCES.setdefault(trajectory, {})
     if (n_ticks, dt) not in cache:
@@ -250,12 +300,12 @@ def _reference(trajectory: Trajectory, n_ticks: int, dt: float):
 
 
 def _tick_failure(state: dict[str, Any], rows: np.ndarray) -> str:
-    if state["status"] == tick.DIVERGED:
+    if state["status"] == io.DIVERGED:
         k = int(round(state["time"] / CONTROL_DT))
-        last = rows[max(k - 1, 0), tick.COL_THETA : tick.COL_THETA + 3]
-        return (f"|e| beyond {DIVERGENCE_LIMIT} rad (or non-finite torque) at t = "
-                f"{state['time']:.3f} s; last motor angles {np.round(last, 3).tolist()} rad")
-    if state["status"] == tick.FK_FAILED:
+        last = rows[max(k - 1, 0), io.COL_THETA : io.COL_THETA + 3]
+        return (f"|e| beyond {DIVERGENCE_LIMIT} rad on a motor at t = {state['time']:.3f} s; "
+                f"last motor angles {np.round(last, 3).tolist()} rad")  # fmt: skip
+    if state["status"] == io.FK_FAILED:
         return f"forward kinematics of the encoder angles failed at t = {state['time']:.3f} s"
     return ""
 
@@ -266,37 +316,3 @@ def _plant_failure(data: mujoco.MjData) -> str:
     if not np.all(np.isfinite(data.qpos)):
         return f"non-finite state at t = {data.time:.3f} s"
     return ""
-
-
-def chattering_index(tau: np.ndarray, t: np.ndarray, skip: float = CHATTER_SKIP) -> np.ndarray:
-    """Total variation of each motor torque per second after ``skip`` seconds (N m/s).
-
-    .. math:: \\chi_i = \\frac{1}{t_{end} - t_0}\\sum_k |\\tau_{i,k+1} - \\tau_{i,k}|
-    """
-    keep = t >= skip
-    if keep.sum() < 2:
-        return np.zeros(tau.shape[1])
-    span = t[keep][-1] - t[keep][0]
-    return np.sum(np.abs(np.diff(tau[keep], axis=0)), axis=0) / span
-
-
-def compute_metrics(traces: dict[str, np.ndarray], spec: RunSpec, wall: float) -> dict[str, Any]:
-    """The metrics of metrics.json from a run's traces (rad, N m/s, m, s)."""
-    e = traces["e"]
-    t = traces["t"]
-    sim_time = float(len(t) * CONTROL_DT)
-    return {
-        "controller": spec.controller,
-        "disturbance": spec.disturbance,
-        "seed": spec.seed,
-        "variant": spec.variant,
-        "rmse_rad": np.sqrt(np.mean(e[:, :3] ** 2, axis=0)).tolist(),
-        "rmse_rad_all": float(np.sqrt(np.mean(e[:, :3] ** 2))),
-        "max_abs_err_rad": np.max(np.abs(e[:, :3]), axis=0).tolist(),
-        "wrist_rmse_rad": np.sqrt(np.mean(e[:, 3:] ** 2, axis=0)).tolist(),
-        "chattering": chattering_index(traces["tau"][:, :3], t).tolist(),
-        "loop_closure_max_m": float(np.max(traces["loop_closure"])),
-        "sim_time_s": sim_time,
-        "wall_time_s": float(wall),
-        "realtime_factor": float(sim_time / wall),
-    }
