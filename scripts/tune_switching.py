@@ -6,7 +6,7 @@ has no other parameter and is not searched); each law's switching parameters are
 once for every disturbance case: they minimise the worst RMSE of the three motor errors (rad)
 over dis0, dis1 and dis2 (full S path, a tuning seed, 100, that differs from the seed the
 report uses, 0), among the points with a 2x gain margin: doubling the switching gain (SMC's
-and boundary-layer SMC's epsilon, MSMC's h, super-twisting's perturbation bound L) keeps the
+and boundary-layer SMC's epsilon, MSMC's h, super-twisting's square-root gain k1) keeps the
 run bounded and its RMSE at most doubles. The grids step by 2x in the switching gain so that
 each point's margin test is the next point up. Prints one line per grid point and the chosen
 point per law.
@@ -22,7 +22,6 @@ from collections.abc import Callable
 
 import trimule_mj as tm
 from trimule_mj.control import bundled_gains_path, load_gains
-from trimule_mj.control.design import super_twisting_gains
 from trimule_mj.errors import SimulationError
 from trimule_mj.names import PAPER_DISTURBANCES
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
@@ -37,11 +36,6 @@ def _same_on_three(point: Point) -> dict[str, list[float]]:
     return {k: [v] * 3 for k, v in point.items()}
 
 
-def _super_twisting(point: Point) -> dict[str, list[float]]:
-    k1, k2 = super_twisting_gains(point["L"], point["alpha"])
-    return {"k1": [k1] * 3, "k2": [k2] * 3}
-
-
 # Per law: the grid (first key = the switching gain, doubling along it) and the map from a
 # grid point to the gain file's active keys.
 GRIDS: dict[str, tuple[dict[str, list[float]], Callable[[Point], dict[str, list[float]]]]] = {
@@ -49,8 +43,8 @@ GRIDS: dict[str, tuple[dict[str, list[float]], Callable[[Point], dict[str, list[
     "msmc": ({"h": [1e5 * 2**i for i in range(7)], "delta": [0.03, 0.1, 0.3]}, _same_on_three),
     "bl_smc": ({"epsilon": [125.0 * 2**i for i in range(8)],
                 "phi": [0.1, 0.3, 1.0, 3.0, 10.0]}, _same_on_three),
-    "st_smc": ({"L": [1e3 * 2**i for i in range(10)], "alpha": [1.0, 1.5, 2.0]},
-               _super_twisting),
+    "st_smc": ({"k1": [125.0 * 2**i for i in range(8)], "k2": [1e3, 1e4, 1e5, 1e6]},
+               _same_on_three),
 }  # fmt: skip
 
 

@@ -133,3 +133,51 @@ def test_bundled_gain_files_are_the_documented_design(robot: tm.Robot) -> None:
     for i in range(3):
         poly = [inertia[i], pid.active["kd"][i], pid.active["kp"][i], pid.active["ki"][i]]
         np.testing.assert_allclose(np.roots(poly), -BANDWIDTH, rtol=1e-4)
+
+
+def test_computed_torque_by_hand() -> None:
+    from trimule_mj.control import ComputedTorque
+
+    law = ComputedTorque(kp=[4.0] * 3, kd=[3.0] * 3)
+    out = law.compute(E, E_DOT, THETA_DOT, REF_DDOT, TERMS, 1e-3)
+    # accel = ref_ddot - 3 e_dot - 4 e = (1 - 0.15 - 0.4, -0.3 + 0.8, 0.9) = (0.45, 0.5, 0.9)
+    # tau = diag(2, 3, 4) accel + 0.5 theta_dot + G = (0.9 + 0.5 + 0.1, 1.5 + 1.0 + 0.2,
+    #       3.6 + 1.5 + 0.3) = (1.5, 2.7, 5.4)
+    np.testing.assert_allclose(out.tau, [1.5, 2.7, 5.4], rtol=1e-14)
+    assert np.all(np.isnan(out.s)) and np.all(np.isnan(out.epsilon))
+
+
+def test_boundary_layer_smc_by_hand() -> None:
+    from trimule_mj.control import BoundaryLayerSMC
+
+    law = BoundaryLayerSMC(C=[2.0] * 3, k=[3.0] * 3, epsilon=[1.0] * 3, phi=[0.5, 0.5, 0.2])
+    out = law.compute(E, E_DOT, THETA_DOT, REF_DDOT, TERMS, 1e-3)
+    # s = (0.25, -0.3, -0.3); sat(s / phi) = (0.5, -0.6, -1): inside, inside, outside the layer
+    # accel = ref_ddot - sat - 3 s - 2 e_dot = (1 - 0.5 - 0.75 - 0.1, 0.6 + 0.9 - 0.2,
+    #         1 + 0.9 + 0.6) = (-0.35, 1.3, 2.5)
+    # tau = (-0.7 + 0.5 + 0.1, 3.9 + 1.0 + 0.2, 10 + 1.5 + 0.3) = (-0.1, 5.1, 11.8)
+    np.testing.assert_allclose(out.s, [0.25, -0.3, -0.3], rtol=1e-15)
+    np.testing.assert_allclose(out.tau, [-0.1, 5.1, 11.8], rtol=1e-13)
+    np.testing.assert_allclose(out.epsilon, [1.0, 1.0, 1.0])
+
+
+def test_super_twisting_smc_by_hand_over_two_ticks() -> None:
+    from trimule_mj.control import SuperTwistingSMC
+
+    law = SuperTwistingSMC(C=[2.0] * 3, k=[3.0] * 3, k1=[2.0] * 3, k2=[100.0] * 3)
+    e, e_dot = np.array([0.1, -0.2, 0.0]), np.array([0.05, 0.39, -0.04])
+    out = law.compute(e, e_dot, THETA_DOT, REF_DDOT, TERMS, 0.01)
+    # s = 2 e + e_dot = (0.25, -0.01, -0.04); sqrt|s| = (0.5, 0.1, 0.2); z = 0 at first
+    # v = -2 sqrt|s| sgn(s) + z = (-1, 0.2, 0.4)
+    # accel = ref_ddot + v - 3 s - 2 e_dot = (1 - 1 - 0.75 - 0.1, 0.2 + 0.03 - 0.78,
+    #         0.4 + 0.12 + 0.08) = (-0.85, -0.55, 0.6)
+    # tau = (-1.7 + 0.5 + 0.1, -1.65 + 1.0 + 0.2, 2.4 + 1.5 + 0.3) = (-1.1, -0.45, 4.2)
+    np.testing.assert_allclose(out.s, [0.25, -0.01, -0.04], rtol=1e-13)
+    np.testing.assert_allclose(out.tau, [-1.1, -0.45, 4.2], rtol=1e-13)
+    # z -= k2 sgn(s) dt = (-1, 1, 1): the second tick at the same state adds it to v
+    np.testing.assert_allclose(law.state, [-1.0, 1.0, 1.0], rtol=1e-15)
+    again = law.compute(e, e_dot, THETA_DOT, REF_DDOT, TERMS, 0.01)
+    # accel changes by z: (-1.85, 0.45, 1.6); tau = (-3.7 + 0.6, 1.35 + 1.2, 6.4 + 1.8)
+    np.testing.assert_allclose(again.tau, [-3.1, 2.55, 8.2], rtol=1e-13)
+    law.reset()
+    assert np.all(law.state == 0)

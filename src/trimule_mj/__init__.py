@@ -2,6 +2,19 @@
 
 from __future__ import annotations
 
+from trimule_mj.control import (
+    MSMC,
+    PID,
+    SMC,
+    BoundaryLayerSMC,
+    CompiledLaw,
+    ComputedTorque,
+    Law,
+    NumbaLaw,
+    Observation,
+    SuperTwistingSMC,
+)
+from trimule_mj.control.user import load_user_law
 from trimule_mj.errors import (
     ConvergenceError,
     InputError,
@@ -13,23 +26,38 @@ from trimule_mj.errors import (
 from trimule_mj.parameters import S_PATH, TRIMULE, SPathParameters, TriMuleParameters
 from trimule_mj.path.toolpath import Trajectory, load_path, s_path
 from trimule_mj.plant.robot import Robot, load_robot
+from trimule_mj.sim.api import simulate
+from trimule_mj.sim.closed_loop import RunResult
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "MSMC",
+    "PID",
+    "SMC",
     "S_PATH",
     "TRIMULE",
+    "BoundaryLayerSMC",
+    "CompiledLaw",
+    "ComputedTorque",
     "ConvergenceError",
     "InputError",
+    "Law",
+    "NumbaLaw",
+    "Observation",
     "Robot",
+    "RunResult",
     "SPathParameters",
     "SimulationError",
     "SingularityError",
+    "SuperTwistingSMC",
     "TriMuleError",
     "Trajectory",
     "TriMuleParameters",
     "WorkspaceError",
     "load_path",
     "load_robot",
+    "load_user_law",
     "s_path",
+    "simulate",
 ]

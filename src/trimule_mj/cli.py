@@ -11,7 +11,7 @@ import numpy as np
 
 from trimule_mj.argtypes import int_at_least, positive_seconds
 from trimule_mj.errors import InputError, TriMuleError
-from trimule_mj.names import CONTROLLERS, DISTURBANCES, VARIANTS
+from trimule_mj.names import DISTURBANCES, LAWS, VARIANTS
 from trimule_mj.sim.torque_check import TORQUE_DT
 
 
@@ -68,12 +68,23 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from trimule_mj import load_robot, s_path
     from trimule_mj.control import load_gains
-    from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop, validate_spec
+    from trimule_mj.control.user import load_user_law
+    from trimule_mj.sim.closed_loop import RunSpec, law_name, run_closed_loop, validate_spec
     from trimule_mj.sim.outputs import write_run_outputs
 
-    gains = load_gains(args.gains, args.controller) if args.gains else None
-    spec = RunSpec(args.controller, args.disturbance, args.seed, args.variant, args.duration,
-                   gains)  # fmt: skip
+    if args.law_gains and not args.law:
+        raise InputError("--law-gains goes with --law FILE.py:NAME")
+    if args.law and args.gains:
+        raise InputError("--gains is a built-in law's file; a user law takes --law-gains")
+    if args.law:
+        law = load_user_law(args.law, args.law_gains)
+        spec = RunSpec(law_name(law), args.disturbance, args.seed, args.variant, args.duration,
+                       law=law)  # fmt: skip
+    else:
+        controller = args.controller or "msmc"
+        gains = load_gains(args.gains, controller) if args.gains else None
+        spec = RunSpec(controller, args.disturbance, args.seed, args.variant, args.duration,
+                       gains)  # fmt: skip
     trajectory = s_path()
     validate_spec(spec, trajectory)
     result = run_closed_loop(load_robot(), trajectory, spec)
@@ -126,7 +137,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser("run", help="one closed-loop S-path run: metrics.json, traces.npz")
-    p.add_argument("--controller", choices=CONTROLLERS, default="msmc")
+    # A user law is loaded (and may fail, exit 2) before anything runs.
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--controller", choices=LAWS, default=None,
+                       help="a built-in law: the paper's pid, smc, msmc (default) or the "
+                       "baselines ctc, bl_smc, st_smc")  # fmt: skip
+    which.add_argument("--law", default=None, metavar="FILE.py:NAME",
+                       help="a user law: NAME in FILE.py (a law object, or a class)")
+    p.add_argument("--law-gains", default=None, metavar="FILE.toml",
+                   help="[active] table passed to the user law's class as keyword arguments")
     p.add_argument("--disturbance", choices=DISTURBANCES, default="dis1",
                    help="dis0 none, dis1 motor noise, dis2 dis1 + unmodelled damping, "
                    "cut dis1 + milling force (default dis1)")  # fmt: skip

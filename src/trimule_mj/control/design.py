@@ -32,28 +32,17 @@ MSMC_H = 4.0e5
 MSMC_DELTA = 0.03
 """MSMC's delta of eq. (52) (s/rad): the best RMSE of the grid search in docs/tuning.md."""
 
-BL_SMC_EPSILON = 2000.0
+BL_SMC_EPSILON = 4000.0
 """Boundary-layer SMC's switching gain (rad/s^2): the grid search of docs/tuning.md."""
 
-BL_SMC_PHI = 1.0
+BL_SMC_PHI = 3.0
 """Boundary-layer SMC's half-width phi (rad/s): the grid search of docs/tuning.md."""
 
-ST_SMC_L = 1.0e5
-"""Super-twisting SMC's assumed perturbation-rate bound L (rad/s^3): the grid search."""
+ST_SMC_K1 = 1000.0
+"""Super-twisting SMC's square-root gain k_1 (rad^(1/2)/s^(3/2)): the grid search."""
 
-ST_SMC_ALPHA = 1.5
-"""Super-twisting SMC's k_1 / sqrt(L): the grid search of docs/tuning.md."""
-
-ST_SMC_K2_OVER_L = 1.1
-"""Super-twisting SMC's k_2 / L (the textbook 1.1: k_2 must exceed L)."""
-
-
-def super_twisting_gains(L: float, alpha: float) -> tuple[float, float]:
-    """(k_1, k_2) of the super-twisting law for a perturbation-rate bound L (rad/s^3).
-
-    .. math:: k_1 = \\alpha \\sqrt{L}, \\qquad k_2 = 1.1 L
-    """
-    return alpha * L**0.5, ST_SMC_K2_OVER_L * L
+ST_SMC_K2 = 1.0e5
+"""Super-twisting SMC's integral gain k_2 (rad/s^3): the grid search of docs/tuning.md."""
 
 
 def identified_inertias(robot: Robot) -> np.ndarray:
@@ -114,7 +103,6 @@ def gain_files(robot: Robot) -> dict[str, str]:
     """The text of controllers/<law>.toml for every built-in law (names.LAWS)."""
     g = pole_placement_pid(identified_inertias(robot)[:3])
     three = lambda x: _row(np.full(3, x))  # noqa: E731
-    k1, k2 = super_twisting_gains(ST_SMC_L, ST_SMC_ALPHA)
     surface = (
         f"C = {three(BANDWIDTH)}   # sliding-surface slope (1/s), shared by the sliding-mode laws\n"
         f"k = {three(BANDWIDTH)}   # reaching gain (1/s), shared by the sliding-mode laws\n"
@@ -148,8 +136,8 @@ def gain_files(robot: Robot) -> dict[str, str]:
         + wrist_table(robot),
         "st_smc": _header("st_smc", "Super-twisting SMC on the surface of eq. (42).")
         + surface
-        + f"k1 = {three(k1)}   # square-root gain (rad^0.5/s^1.5)\n"
-        f"k2 = {three(k2)}   # integral gain (rad/s^3)\n\n"
+        + f"k1 = {three(ST_SMC_K1)}   # square-root gain (rad^0.5/s^1.5)\n"
+        f"k2 = {three(ST_SMC_K2)}   # integral gain (rad/s^3)\n\n"
         + wrist_table(robot),
     }
 

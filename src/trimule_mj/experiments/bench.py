@@ -4,8 +4,10 @@
 (b) the MSMC closed-loop S-path run (dis1, the real controller in the callback);
 (c) one evaluation of forward kinematics + (M_J, C_J, G_J) from encoder values, beside the
     numpy reference for the ratio; (d) the batched analytic torque over the S path samples;
-(e) the wall time of ``trimule reproduce``; and the cost of writing a run's Rerun recording
-against the run's own wall time (``recording_overhead``). Nothing here asserts a time: CI
+(e) the wall time of ``trimule reproduce``; the cost of writing a run's Rerun recording
+against the run's own wall time (``recording_overhead``); and (f) the cost of one control tick
+(physics step included) under every built-in law, a Python user law and a compiled user law
+(``tick_us``). Nothing here asserts a time: CI
 runs ``--quick`` only to keep the benchmark working.
 """
 
@@ -22,11 +24,15 @@ from typing import Any
 import mujoco
 import mujoco.rollout
 import numpy as np
+from numba import njit
 
 import trimule_mj
+from trimule_mj.control.base import NumbaLaw
+from trimule_mj.control.observation import O_E, O_E_DOT, O_G_J, O_M_J, OUT_TAU, Observation
 from trimule_mj.model import dynamics as dyn
 from trimule_mj.model import kinematics as kin
 from trimule_mj.model.compiled import FastModel
+from trimule_mj.names import LAWS
 from trimule_mj.sim.closed_loop import RunSpec, clear_reference_cache, run_closed_loop
 from trimule_mj.sim.torque_check import analytic_torques
 
@@ -61,6 +67,50 @@ def floor_us_per_step(robot: trimule_mj.Robot, joints0: np.ndarray, n_steps: int
                        repeats) / n_steps  # fmt: skip
 
 
+class _PythonGravityPD:
+    """A Python user law (numpy on the Observation): tau = G_J - diag(M_J)(w^2 e + 2 w e_dot)."""
+
+    name = "python_user_law"
+    uses_model = True
+
+    def reset(self) -> None:
+        """Stateless."""
+
+    def __call__(self, obs: Observation) -> np.ndarray:
+        w = 100.0
+        assert obs.M_J is not None and obs.G_J is not None
+        return obs.G_J - np.diag(obs.M_J) * (w * w * obs.e + 2.0 * w * obs.e_dot)
+
+
+@njit(cache=True, error_model="numpy")
+def _gravity_pd_kernel(obs: np.ndarray, gains: np.ndarray, state: np.ndarray,
+                       out: np.ndarray) -> None:  # fmt: skip
+    """The same law as a compiled user kernel (gains: w)."""
+    w = gains[0]
+    for i in range(3):
+        pd = w * w * obs[O_E + i] + 2.0 * w * obs[O_E_DOT + i]
+        out[OUT_TAU + i] = obs[O_G_J + i] - obs[O_M_J + 4 * i] * pd
+
+
+def tick_costs(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, duration: float,
+               repeats: int) -> dict[str, float]:  # fmt: skip
+    """(f) best us per control tick (one physics step, the callback and the law) per law."""
+    laws: dict[str, Any] = {name: name for name in LAWS}
+    laws["python_user_law"] = _PythonGravityPD()
+    laws["compiled_user_law"] = NumbaLaw(_gravity_pd_kernel, [100.0], uses_model=True,
+                                         name="compiled_user_law")  # fmt: skip
+    n_ticks = int(round(duration / 0.001))
+    out = {}
+    for name, law in laws.items():
+        obj = None if isinstance(law, str) else law
+        run_closed_loop(robot, path, RunSpec(name, "dis1", 0, duration=0.05, law=obj))  # compile
+        spec = RunSpec(name, "dis1", 0, duration=duration, law=obj)
+        walls = [run_closed_loop(robot, path, spec).metrics["stepping_wall_s"]
+                 for _ in range(repeats)]  # fmt: skip
+        out[name] = 1e6 * min(walls) / n_ticks
+    return out
+
+
 def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any]:
     """All measurements as the JSON document ``trimule bench`` prints."""
     robot = trimule_mj.load_robot()
@@ -79,6 +129,7 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
         result = run_closed_loop(robot, path, spec)
         runs.append(result.metrics)
     t_record = _recording_wall(robot, path, result, repeats)
+    ticks = tick_costs(robot, path, duration, repeats)
     fastest = min(runs, key=lambda m: m["wall_time_s"])
     stepping = min(m["stepping_wall_s"] for m in runs)
     closed = 1e6 * stepping / n_steps
@@ -118,6 +169,7 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
         "recording_wall_s": t_record,
         "recording_overhead": t_record / fastest["wall_time_s"],
         "reproduce_wall_s": _reproduce_wall(quick) if reproduce else None,
+        "tick_us": ticks,
         "versions": {
             "trimule_mj": trimule_mj.__version__, "mujoco": mujoco.__version__,
             "numpy": np.__version__, "python": platform.python_version(),

@@ -14,6 +14,7 @@ import copy
 import time
 import weakref
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -97,11 +98,13 @@ class RunResult:
     spec: RunSpec
     traces: dict[str, np.ndarray]
     metrics: dict[str, Any] = field(default_factory=dict)
+    recording: Path | None = None
+    """The run's Rerun recording, if one was written (:func:`trimule_mj.sim.api.simulate`)."""
 
 
 def law_name(law: Any) -> str:
-    """A law's ``name``, or its class's name."""
-    return str(getattr(law, "name", "") or type(law).__name__)
+    """A law's ``name``, else its function's or class's name."""
+    return str(getattr(law, "name", "") or getattr(law, "__name__", "") or type(law).__name__)
 
 
 def resolve_gains(spec: RunSpec) -> GainSet:

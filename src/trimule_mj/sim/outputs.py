@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -34,7 +35,8 @@ def write_run_outputs(
     names = ["metrics.json", "traces.npz"]
     with staged_output(out_dir) as tmp:
         write_json(tmp / "metrics.json", result.metrics)
-        np.savez(tmp / "traces.npz", **{k: result.traces[k] for k in TRACE_KEYS})
+        arrays: dict[str, Any] = {k: result.traces[k] for k in TRACE_KEYS}
+        np.savez(tmp / "traces.npz", **arrays)
         if model is not None:
             from trimule_mj.record.recording import write_run_recording
 

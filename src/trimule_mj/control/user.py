@@ -1,0 +1,119 @@
+"""A user's law from a Python file: ``FILE.py:NAME``, optionally with gains from a TOML file."""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import math
+import sys
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from trimule_mj.errors import InputError
+
+
+def load_user_law(spec: str, gains_path: str | Path | None = None) -> Any:
+    """The law named NAME in FILE.py, for ``trimule run --law FILE.py:NAME`` and study specs.
+
+    NAME is a law object (a Python law with ``__call__(obs)`` and optionally ``reset()``,
+    or a :class:`~trimule_mj.control.base.NumbaLaw`), or a class or function that makes
+    one: it is called with the ``[active]`` table of ``gains_path`` as keyword arguments
+    (with no arguments if there is no gain file). The file is run as a module of its own
+    (its directory is not added to ``sys.path``).
+
+    Gain file format (every value a finite number or a list of finite numbers)::
+
+        [active]
+        kp = [1.0, 1.0, 1.0]
+        g_scale = 1.0
+
+    Raises:
+        InputError: a malformed spec, a FILE or NAME that does not exist, a file that does not
+            import, a bad gain file, or gains given for an object that takes none. Nothing
+            has run yet when it is raised.
+    """
+    file, sep, name = str(spec).rpartition(":")
+    if not sep or not file or not name.isidentifier():
+        raise InputError(f"a user law is FILE.py:NAME, got {spec!r}")
+    path = Path(file)
+    if not path.is_file():
+        raise InputError(f"law file not found: {path}")
+    module = _import_file(path)
+    if not hasattr(module, name):
+        raise InputError(f"{path} defines no {name!r}")
+    obj = getattr(module, name)
+    kwargs = read_law_gains(gains_path) if gains_path is not None else None
+    if isinstance(obj, type) or (kwargs is not None and _is_factory(obj)):
+        try:
+            return obj(**(kwargs or {}))
+        except Exception as exc:
+            raise InputError(f"{path}:{name}({_show(kwargs)}) failed: "
+                             f"{type(exc).__name__}: {exc}") from None  # fmt: skip
+    if kwargs is not None:
+        raise InputError(f"{path}:{name} is a law object, not a class or function that takes "
+                         f"the gains of {gains_path}")  # fmt: skip
+    return obj
+
+
+def read_law_gains(path: str | Path) -> dict[str, Any]:
+    """The ``[active]`` table of a user law's gain file: key -> float or (n,) float array.
+
+    Raises:
+        InputError: unreadable file, bad TOML, another top-level key, a non-finite value.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"gain file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read gain file {path}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    unknown = sorted(set(data) - {"active"})
+    if unknown:
+        raise InputError(f"{path}: unknown key {unknown[0]} (a user law's file has [active])")
+    table = data.get("active")
+    if not isinstance(table, dict):
+        raise InputError(f"{path}: [active] must be a table, got {table!r}")
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        values = value if isinstance(value, list) else [value]
+        ok = values and all(
+            not isinstance(x, bool) and isinstance(x, int | float) and math.isfinite(x)
+            for x in values
+        )
+        if not ok:
+            raise InputError(f"{path}: active.{key} must hold finite numbers, got {value!r}")
+        out[key] = np.array(value, dtype=float) if isinstance(value, list) else float(value)
+    return out
+
+
+def _import_file(path: Path) -> Any:
+    digest = hashlib.sha1(str(path.resolve()).encode()).hexdigest()[:12]
+    module_name = f"trimule_user_law_{digest}"
+    spec = importlib.util.spec_from_file_location(module_name, path)
+    if spec is None or spec.loader is None:
+        raise InputError(f"cannot load {path} as Python (is it a .py file?)")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[module_name] = module  # numba's cache and dataclasses look modules up here
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:
+        del sys.modules[module_name]
+        raise InputError(f"cannot load {path}: {type(exc).__name__}: {exc}") from None
+    return module
+
+
+def _is_factory(obj: Any) -> bool:
+    """A plain function (not a law object, not a compiled kernel) that makes a law."""
+    import types
+
+    return isinstance(obj, types.FunctionType)
+
+
+def _show(kwargs: dict[str, Any] | None) -> str:
+    return ", ".join(f"{k}={v!r}" for k, v in (kwargs or {}).items())

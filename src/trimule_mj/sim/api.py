@@ -1,0 +1,99 @@
+"""``simulate``: one closed-loop run of any law, built-in or a user's, on the verified plant."""
+
+from __future__ import annotations
+
+import functools
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import mujoco
+
+from trimule_mj.errors import InputError
+from trimule_mj.names import LAWS
+from trimule_mj.parameters import TriMuleParameters
+from trimule_mj.path.toolpath import Trajectory, s_path
+from trimule_mj.plant.robot import Robot, load_robot
+from trimule_mj.sim.closed_loop import RunResult, RunSpec, law_name, run_closed_loop
+
+
+@functools.lru_cache(maxsize=1)
+def _nominal_robot() -> Robot:
+    return load_robot()
+
+
+def law_spec(law: Any, disturbance: str = "dis1", seed: int = 0, duration: float | None = None,
+             variant: str = "exact") -> RunSpec:  # fmt: skip
+    """The RunSpec of ``law``: a built-in name, "FILE.py:NAME", or a law object.
+
+    Raises:
+        InputError: an unknown name, or a user law that cannot be loaded.
+    """
+    if isinstance(law, str):
+        if ":" in law:
+            from trimule_mj.control.user import load_user_law
+
+            law = load_user_law(law)
+        elif law in LAWS:
+            return RunSpec(law, disturbance, seed, variant, duration)
+        else:
+            raise InputError(f"unknown law {law!r}; expected one of {list(LAWS)} or FILE.py:NAME")
+    return RunSpec(law_name(law), disturbance, seed, variant, duration, law=law)
+
+
+def simulate(
+    law: Any,
+    path: Trajectory | None = None,
+    disturbance: str = "dis1",
+    seed: int = 0,
+    duration: float | None = None,
+    plant: TriMuleParameters | None = None,
+    variant: str = "exact",
+    record: bool | str | os.PathLike[str] = False,
+) -> RunResult:
+    """Run ``law`` on the simulated TriMule along ``path``; metrics and traces as a CLI run's.
+
+    Args:
+        law: a built-in law's name (:data:`trimule_mj.names.LAWS`, bundled gains), a law
+            object (a built-in law class with other gains, a Python law with
+            ``__call__(obs)``, a :class:`~trimule_mj.control.base.NumbaLaw`), or
+            "FILE.py:NAME" (:func:`~trimule_mj.control.user.load_user_law`).
+        path: the reference trajectory; None is the paper's S path.
+        disturbance: "dis0", "dis1", "dis2" or "cut".
+        seed: seed of every random draw (the disturbance noise).
+        duration: simulated time (s); None runs the whole path.
+        plant: parameters of the simulated plant (perturbed
+            :class:`~trimule_mj.parameters.TriMuleParameters`, as the studies use); the law's
+            analytic model keeps the nominal ones. None simulates the nominal plant.
+        variant: the analytic model variant the law's M_J, C_J, G_J come from.
+        record: True also writes a Rerun recording (into a new temporary directory), a path
+            writes it there; ``result.recording`` is its path.
+
+    Returns:
+        The run: ``result.metrics`` (as metrics.json, e.g. ``"rmse_rad_all"`` in rad) and
+        ``result.traces`` (as traces.npz, one row per 1 kHz tick, e.g. ``"tau"`` in N m).
+
+    Raises:
+        InputError: a bad argument (nothing has run).
+        SimulationError: the run diverged or the law failed at a tick (the control callback
+            is removed; nothing is written).
+    """
+    robot = _nominal_robot()
+    trajectory = s_path() if path is None else path
+    if not isinstance(trajectory, Trajectory):
+        raise InputError(f"path must be a Trajectory or None, got {type(path).__name__}")
+    spec = law_spec(law, disturbance, seed, duration, variant)
+    result = run_closed_loop(robot, trajectory, spec, plant_params=plant)
+    if record is not False:
+        from trimule_mj.plant.mjcf import build_mjcf
+        from trimule_mj.record.recording import write_run_recording
+
+        target = (Path(tempfile.mkdtemp(prefix="trimule-")) / f"{spec.label()}.rrd"
+                  if record is True else Path(record))  # fmt: skip
+        model = (robot.model if plant is None or plant == robot.params
+                 else mujoco.MjModel.from_xml_string(build_mjcf(plant)))  # fmt: skip
+        tips = trajectory.tool_tip(result.traces["t"][::40])
+        result.recording = write_run_recording(target, result.traces, result.metrics, model,
+                                               spec.label(), reference_tip=tips)  # fmt: skip
+    return result
