@@ -276,3 +276,12 @@ def test_cli_runs_the_baselines(tmp_path: Path, name: str) -> None:
                 cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert json.loads((out / "metrics.json").read_text())["controller"] == name
+
+
+def test_a_built_in_law_object_with_other_gains() -> None:
+    g = load_gains(bundled_gains_path("smc")).active
+    soft = tm.simulate(tm.SMC(g["C"], g["k"], [500.0] * 3), duration=0.5)
+    bundled = tm.simulate("smc", duration=0.5)
+    np.testing.assert_array_equal(soft.traces["epsilon"], 500.0)
+    assert soft.metrics["controller"] == "smc"
+    assert not np.array_equal(soft.traces["tau"], bundled.traces["tau"])
