@@ -17,6 +17,7 @@ from trimule_mj.experiments.case_study import RUNS, run_name
 from trimule_mj.experiments.report import read_table
 from trimule_mj.experiments.reproduce import add_arguments, main_reproduce
 from trimule_mj.names import CONTROLLERS
+from trimule_mj.outputs import MARKER, marker_command
 from trimule_mj.sim.torque_check import PLANTS
 
 REPO = Path(__file__).resolve().parents[1]
@@ -42,7 +43,9 @@ def quick_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
     out = quick_report
-    assert not [p.name for p in out.iterdir() if p.name.startswith(".")], "staging left behind"
+    hidden = [p.name for p in out.iterdir() if p.name.startswith(".") and p.name != MARKER]
+    assert not hidden, "staging left behind"
+    assert marker_command(out) == "reproduce"
     for name in FIGURES:
         data = (out / "figures" / name).read_bytes()
         assert data[:8] == PNG_SIGNATURE and len(data) > 10_000, name
@@ -172,15 +175,16 @@ def test_a_diverging_run_exits_1_names_it_and_leaves_no_report(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], earlier_report: bool
 ) -> None:
     out = tmp_path / "out"
-    if earlier_report:
+    if earlier_report:  # an earlier report of reproduce: its marker says so
         (out / "figures").mkdir(parents=True)
         (out / "report.md").write_text("earlier report\n")
+        (out / MARKER).write_text('{"command": "reproduce"}\n')
     gains = _limp_pid_dir(tmp_path)
     assert _reproduce("--quick", "--jobs", "2", "--gains-dir", str(gains), "--out", str(out)) == 1
     err = capsys.readouterr().err
     assert "run pid-dis1 diverged" in err and "Traceback" not in err
     if earlier_report:
-        assert sorted(p.name for p in out.iterdir()) == ["figures", "report.md"]
+        assert sorted(p.name for p in out.iterdir()) == [MARKER, "figures", "report.md"]
         assert (out / "report.md").read_text() == "earlier report\n"
         assert "kept as it was" in err
     else:

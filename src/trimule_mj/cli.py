@@ -6,24 +6,68 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from trimule_mj.argtypes import int_at_least, positive_seconds
+import numpy as np
+
+from trimule_mj.argtypes import int_at_least, out_dir, out_file, positive_seconds
 from trimule_mj.errors import InputError, TriMuleError
-from trimule_mj.names import CONTROLLERS, DISTURBANCES, VARIANTS
+from trimule_mj.names import CONTROLLERS, DISTURBANCES, TORQUE_PLANTS, VARIANTS
 from trimule_mj.sim.torque_check import TORQUE_DT
+
+if TYPE_CHECKING:
+    from trimule_mj.path.toolpath import Trajectory
+
+PATH_DT = 0.001
+"""Sampling step of ``trimule path``'s table and plots (s)."""
+MIN_STEPS_PER_SEGMENT = 2
+"""Torque-check steps in the shortest path segment: its start, middle and end are sampled."""
 
 
 def _cmd_path(args: argparse.Namespace) -> int:
-    from trimule_mj.path.outputs import write_path_outputs
+    from trimule_mj.argtypes import FLOAT_BYTES, check_memory
+    from trimule_mj.path.outputs import csv_header, write_path_outputs
     from trimule_mj.path.toolpath import load_path, s_path
+    from trimule_mj.tomlfile import read_toml
 
+    if args.file is not None:
+        read_toml(args.file, "path file")  # bytes, UTF-8 and TOML checked with a named error
     traj = s_path() if args.file is None else load_path(args.file)
-    summary = write_path_outputs(traj, Path(args.out))
+    # The CSV's table: float64 columns, stacked once, then a list of Python floats per row.
+    row_bytes = len(csv_header()) * (2 * FLOAT_BYTES + sys.getsizeof(0.0) + FLOAT_BYTES)
+    samples = traj.duration / PATH_DT + 1
+    check_memory(samples * row_bytes, f"{samples:.3g} samples of the path every {PATH_DT} s",
+                 f"--file {args.file}")  # fmt: skip
+    summary = write_path_outputs(traj, Path(args.out), dt=PATH_DT)
     print(f"wrote {args.out}: path length {summary['length_mm']:.3f} mm, "
           f"duration {summary['duration_s']:.2f} s")
     margins = summary["joint_limit_margins"]
     print("smallest joint-limit margins: " + ", ".join(f"{k} {v:.4g}" for k, v in margins.items()))
     return 0
+
+
+def torque_step_bounds(dt: float, trajectory: Trajectory, variants: Sequence[str]) -> None:
+    """Refuse a torque-check step that samples a path segment too sparsely or needs more
+    memory than there is (``dt`` in s).
+
+    Raises:
+        InputError: naming ``--dt``, the value and the bound.
+    """
+    from trimule_mj.argtypes import FLOAT_BYTES, check_memory
+
+    shortest = float(np.min(np.diff(trajectory.key_times)))
+    largest = shortest / MIN_STEPS_PER_SEGMENT
+    if dt > largest:
+        raise InputError(
+            f"--dt {dt!r}: expected at most {largest:.4g} s, so that the shortest segment of "
+            f"the path ({shortest:.4g} s) holds {MIN_STEPS_PER_SEGMENT} steps"
+        )
+    n = trajectory.duration / dt + 1
+    # What the check holds per sample: t; theta and its rates (5 joints each), their per-plant
+    # copies; the plant torques and each variant's analytic torques (3 motors); FK's platform
+    # position and the compiled call's contiguous inputs (3 + 3 + 1 + 1).
+    floats = 1 + 2 * 3 * 5 + len(TORQUE_PLANTS) * 3 * (1 + len(variants)) + 3 + 8
+    check_memory(n * floats * FLOAT_BYTES, f"the torque check's {n:.3g} samples", f"--dt {dt!r}")
 
 
 def _cmd_torques(args: argparse.Namespace) -> int:
@@ -33,10 +77,12 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     from trimule_mj.sim.torque_check import torque_check
 
     variants = (args.variant,) if args.variant else VARIANTS
-    robot = load_robot()
-    check = torque_check(robot, s_path(), variants, dt=args.dt)
-    summary = check.summary()
-    with staged_output(Path(args.out)) as tmp:
+    trajectory = s_path()
+    torque_step_bounds(args.dt, trajectory, variants)
+    with staged_output(Path(args.out), "torques") as tmp:
+        robot = load_robot()
+        check = torque_check(robot, trajectory, variants, dt=args.dt)
+        summary = check.summary()
         write_json(tmp / "torques.json", summary)
         arrays = {f"plant_{p}": v for p, v in check.plant.items()}
         arrays.update({f"analytic_{p}_{v}": a for (p, v), a in check.analytic.items()})
@@ -89,12 +135,18 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     import json
 
     from trimule_mj.experiments.bench import run_benchmarks
+    from trimule_mj.outputs import atomic_write_text, check_out_file
 
+    if args.json:
+        check_out_file(args.json, "--json")
     result = run_benchmarks(quick=args.quick, reproduce=not args.no_reproduce)
     text = json.dumps(result, indent=2)
     print(text)
     if args.json:
-        Path(args.json).write_text(text + "\n")
+        try:
+            atomic_write_text(Path(args.json), text + "\n")
+        except OSError as exc:
+            raise TriMuleError(f"cannot write --json {args.json}: {exc.strerror or exc}") from None
     return 0
 
 
@@ -105,12 +157,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("path", help="sample the reference trajectory, write CSV and plots")
-    p.add_argument("--out", default="out/path", help="output directory (default out/path)")
+    p.add_argument("--out", default="out/path", type=out_dir("path"),
+                   help="output directory (default out/path)")  # fmt: skip
     p.add_argument("--file", default=None, help="a TOML path file instead of the paper's S path")
     p.set_defaults(func=_cmd_path)
 
     p = sub.add_parser("torques", help="Fig. 6: analytic against plant driving torque (S path)")
-    p.add_argument("--out", default="out/torques", help="output directory (default out/torques)")
+    p.add_argument("--out", default="out/torques", type=out_dir("torques"),
+                   help="output directory (default out/torques)")  # fmt: skip
     p.add_argument("--variant", choices=VARIANTS, default=None,
                    help="model variant (default: both)")  # fmt: skip
     p.add_argument("--dt", type=positive_seconds, default=TORQUE_DT,
@@ -153,7 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="measure floor, closed loop, model and reproduce costs")
     p.add_argument("--quick", action="store_true", help="short horizons (CI); asserts nothing")
-    p.add_argument("--json", default=None, help="also write the JSON to this file")
+    p.add_argument("--json", default=None, type=out_file,
+                   help="also write the JSON to this file")  # fmt: skip
     p.add_argument("--no-reproduce", action="store_true", help="skip timing trimule reproduce")
     p.set_defaults(func=_cmd_bench)
     return parser
@@ -161,17 +216,24 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``trimule`` console script."""
+    from trimule_mj.outputs import output_command
+
     parser = build_parser()
     args = parser.parse_args(argv)
     func: Callable[[argparse.Namespace], int] = args.func
     try:
-        return func(args)
+        with output_command(args.command):
+            return func(args)
     except InputError as exc:
         print(f"trimule {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except TriMuleError as exc:
         print(f"trimule {args.command}: failed: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print(f"trimule {args.command}: interrupted; nothing half-written was left",
+              file=sys.stderr)  # fmt: skip
+        return 130
 
 
 if __name__ == "__main__":

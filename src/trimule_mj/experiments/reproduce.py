@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from trimule_mj.argtypes import int_at_least
+from trimule_mj.argtypes import int_at_least, out_dir
 from trimule_mj.control import GainSet, bundled_gains_path, load_gains
 from trimule_mj.control.gains import plain_table
 from trimule_mj.errors import InputError, SimulationError, TriMuleError
@@ -152,7 +152,7 @@ def run_jobs(
 
     Raises:
         SimulationError: the first job that failed, named, with its reason; the jobs not yet
-            started are cancelled and the running ones are waited for.
+            started are cancelled and the running ones terminated.
         TriMuleError: the scheduler cannot be reached.
     """
     from tqdm import tqdm
@@ -235,7 +235,8 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
     """Run the case study and write its report into ``out_dir`` (all or nothing).
 
     Args:
-        out_dir: output directory; created, or its earlier report replaced on success.
+        out_dir: output directory: missing, empty, or an earlier report, which is replaced
+            whole on success (:func:`trimule_mj.outputs.staged_output`).
         quick: short horizon (QUICK_DURATION runs, torque check every QUICK_TORQUE_DT s).
         jobs: worker processes (default: all cores).
         gains_dir: a directory whose pid/smc/msmc.toml override the bundled gain files.
@@ -250,19 +251,17 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
         SimulationError: a run failed or diverged (named); nothing is written and an earlier
             report in ``out_dir`` is left untouched.
     """
-    from trimule_mj.outputs import staged_output, write_json
+    from trimule_mj.outputs import check_out_dir, staged_output, write_json
     from trimule_mj.sim.closed_loop import CHATTER_SKIP
 
     wall0 = time.perf_counter()
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a directory")
+    out = check_out_dir(out_dir, "reproduce")
     workers = (os.cpu_count() or 1) if jobs is None else int(jobs)
     if workers < 1:
         raise InputError(f"--jobs must be at least 1, got {workers}")
     gain_paths = gain_files(gains_dir)
     gains = validate_inputs(gain_paths, quick)
-    with staged_output(out, last=("summary.json", "report.md")) as tmp:
+    with staged_output(out, "reproduce") as tmp:
         job_defs = job_list(gain_paths, quick)
         workers = min(workers, len(job_defs))
         outcomes = run_jobs(job_defs, workers, tmp / "runs", scheduler)
@@ -309,7 +308,7 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``trimule reproduce``."""
-    parser.add_argument("--out", default=DEFAULT_OUT,
+    parser.add_argument("--out", default=DEFAULT_OUT, type=out_dir("reproduce"),
                         help=f"output directory (default {DEFAULT_OUT})")  # fmt: skip
     parser.add_argument("--quick", action="store_true",
                         help=f"short horizon for CI: {QUICK_DURATION:g} s runs, torque check "
@@ -330,6 +329,10 @@ def main_reproduce(args: argparse.Namespace) -> int:
     except InputError as exc:
         print(f"trimule reproduce: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"trimule reproduce: interrupted; nothing was written to {args.out}",
+              file=sys.stderr)  # fmt: skip
+        return 130
     except TriMuleError as exc:
         kept = ("an earlier report there is kept as it was" if Path(args.out).exists()
                 else "it was not created")  # fmt: skip

@@ -111,6 +111,7 @@ def _local(
     context = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(max_workers=max(1, min(workers, len(tasks))), mp_context=context,
                                initializer=_die_with_parent, initargs=(os.getpid(),))  # fmt: skip
+    pending: set[Future[R]] = set()
     try:
         index: dict[Future[R], int] = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
         pending = set(index)
@@ -124,7 +125,17 @@ def _local(
                 else:
                     yield Outcome(index[future], value, None)
     finally:
+        if pending:  # closed early (a failure, SIGINT, SIGTERM): nobody reads the rest
+            _stop_workers(pool)
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """SIGTERM the pool's worker processes, so that shutting it down waits for no task."""
+    # The executor exposes no public handle on its processes; _processes is {pid: Process}.
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.terminate()
 
 
 # ----------------------------------------------------------------------------- Dask
@@ -174,8 +185,9 @@ def run_tasks(
             must be able to import this package.
         keys: unique task names for the scheduler's dashboard (Dask only).
 
-    Closing the iterator early (a ``break``, an exception in the caller) cancels the tasks not
-    yet started and waits for the running ones.
+    Closing the iterator early (a ``break``, an exception in the caller or a signal) cancels
+    the tasks not yet started and, locally, terminates the running ones (their results would
+    not be read).
 
     Raises:
         TriMuleError: the scheduler cannot be reached.

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -33,7 +34,15 @@ from trimule_mj.experiments.study.spec import (
     perturb,
     resolve_spec_path,
 )
-from trimule_mj.outputs import atomic_write_text, json_text
+from trimule_mj.outputs import (
+    atomic_write_text,
+    check_out_path,
+    json_text,
+    make_parents,
+    output_lock,
+    remove_empty,
+    signals_raise,
+)
 from trimule_mj.tomlfile import is_int
 
 # ----------------------------------------------------------------------------- one point
@@ -192,9 +201,52 @@ def execute_study(
     if workers is not None and scheduler:
         raise InputError(f"workers = {workers!r} sizes the local cluster only; it cannot be "
                          f"used with scheduler = {scheduler!r}")  # fmt: skip
-    out = Path(out_dir)
-    spec_text = resolve_spec_path(spec_path).read_text()
+    out = check_out_path(out_dir, "--out")
+    spec_text = resolve_spec_path(spec_path).read_bytes().decode("utf-8")  # checked by load_study
     points = expand_points(spec)
+    created = make_parents(out.parent, "--out", out)
+    began = False
+    try:
+        with output_lock(out), signals_raise():
+            # Only a folder missing or empty before this run may be undone on a failure.
+            began = not os.path.lexists(out) or (out.is_dir() and not any(out.iterdir()))
+            outcome, wall = _execute(spec, out, spec_text, points, scheduler, workers, progress)
+            summary = {
+                "name": spec.name, "spec_hash": spec.hash(), "points": outcome.points,
+                "ok": outcome.ok, "failed": outcome.failed, "ran": outcome.ran,
+                "skipped": outcome.skipped, "unfinished": outcome.unfinished,
+                "wall_time_s": wall, "table": outcome.table.name,
+            }  # fmt: skip
+            atomic_write_text(out / "summary.json", json_text(summary))
+    except BaseException:
+        if began and not any((out / "points").glob("*.json")):
+            _unmake(out)
+        remove_empty(created)
+        raise
+    return outcome
+
+
+def _unmake(out: Path) -> None:
+    """Undo a study folder that this run began and nothing finished in: the folder was missing
+    or empty before (:func:`_prepare_out_dir` refuses anything else)."""
+    if not out.is_dir():
+        return
+    for entry in out.iterdir():
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            entry.unlink(missing_ok=True)
+    try:
+        out.rmdir()
+    except OSError:
+        pass
+
+
+def _execute(
+    spec: StudySpec, out: Path, spec_text: str, points: Sequence[dict[str, Any]],
+    scheduler: str | None, workers: int | None, progress: bool,
+) -> tuple[StudyOutcome, float]:  # fmt: skip
+    """Bind ``out``, run the missing points and write the table; returns it and the wall time."""
     _prepare_out_dir(spec, out, spec_text)
     finished = _load_finished(out, points)
     todo = [p for p in points if p["id"] not in finished]
@@ -214,16 +266,7 @@ def execute_study(
         table=table, points=len(points), ok=len(ordered) - n_failed, failed=n_failed,
         ran=len(todo) - len(transient), skipped=len(finished), unfinished=len(transient),
     )  # fmt: skip
-    summary = {
-        "name": spec.name, "spec_hash": spec.hash(), "points": outcome.points, "ok": outcome.ok,
-        "failed": outcome.failed, "ran": outcome.ran, "skipped": outcome.skipped,
-        "unfinished": outcome.unfinished, "wall_time_s": time.perf_counter() - wall0,
-        "table": table.name,
-    }  # fmt: skip
-    atomic_write_text(out / "summary.json", json_text(summary))
-    return outcome
-
-
+    return outcome, time.perf_counter() - wall0
 def run_study(
     spec_path: str | os.PathLike[str],
     out_dir: str | os.PathLike[str],

@@ -17,7 +17,7 @@ import numpy as np
 
 from trimule_mj.errors import InputError
 from trimule_mj.names import CONTROLLERS, DISTURBANCES, VARIANTS
-from trimule_mj.tomlfile import TomlReader, is_number, read_toml
+from trimule_mj.tomlfile import INT64_MAX, TomlReader, is_number, read_toml
 
 FORMAT_VERSION = 1
 """Version of the study directory layout (``study.json``)."""
@@ -146,6 +146,7 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
         InputError: naming the key and the value of the first problem found.
     """
     from trimule_mj.path.toolpath import s_path
+    from trimule_mj.sim.closed_loop import CONTROL_DT
 
     r = TomlReader(source)
     r.table(dict(data), "", _TOP_KEYS, ("name", "controllers", "disturbances", "seeds"))
@@ -161,6 +162,9 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
         duration = data["duration_s"]
         if not is_number(duration) or duration <= 0:
             raise r.fail("duration_s", duration, "expected a positive number of seconds")
+        if duration < CONTROL_DT:
+            raise r.fail("duration_s", duration,
+                         f"expected at least one control tick ({CONTROL_DT} s)")  # fmt: skip
         if duration > path_duration:
             raise r.fail("duration_s", duration, f"exceeds the S path's {path_duration} s")
         duration = float(duration)
@@ -190,6 +194,11 @@ def _parse_seeds(r: TomlReader, value: Any) -> tuple[int, ...]:
             raise r.fail("seeds", value, "a seeds table needs count (and optionally start)")
         count = r.integer(value["count"], "seeds.count", minimum=1)
         start = r.integer(value.get("start", 0), "seeds.start")
+        if start + count - 1 > INT64_MAX:
+            raise r.fail("seeds", value, f"the last seed, start + count - 1 = "
+                         f"{start + count - 1}, exceeds {INT64_MAX}")  # fmt: skip
+        if count > MAX_POINTS:
+            raise r.fail("seeds.count", count, f"expected at most {MAX_POINTS} seeds")
         return tuple(range(start, start + count))
     if not isinstance(value, list) or not value:
         raise r.fail("seeds", value, "expected a non-empty list of integers or {count, start}")
@@ -284,6 +293,8 @@ def _parse_dimensions(r: TomlReader, table: Mapping[str, Any]) -> tuple[Dimensio
                                      f"the centre of mass of {p!r} cannot be offset")  # fmt: skip
         low, high = _parse_range(r, sub["range"], f"{key}.range")
         for p in sorted(parts, key=parts_all.index):
+            if kind == "com_offset_m":
+                _check_com_range(r, TRIMULE, p, f"{key}.range", [low, high])
             dims.append(Dimension(kind, p, low, high))
     # Every range end, alone and all together, must give a valid plant.
     for d in dims:
@@ -296,6 +307,34 @@ def _parse_dimensions(r: TomlReader, table: Mapping[str, Any]) -> tuple[Dimensio
             _check_plant(r, TRIMULE, corner, "uncertainty",
                          f"every range at its {label} end")  # fmt: skip
     return tuple(dims)
+
+
+def link_extent(params: Any, part: str) -> tuple[str, float]:
+    """The field locating ``part``'s centre of mass and the length of link it can lie on (m).
+
+    The centre of mass stays between the link's two ends in every pose: an active limb's
+    oscillating and stretchable links within its shortest length (``limb_min``), the passive
+    link within ``q4_min``, the A-axis body from P to the tool tip (``l5 + l6``), the C-axis
+    body from P to A (``l4``).
+    """
+    extents = {
+        "osc": ("d_osc", params.limb_min),
+        "rod": ("d_rod", params.limb_min),
+        "passive": ("d4", params.q4_min),
+        "a_axis": ("a_axis_com", params.l5 + params.l6),
+        "c_axis": ("c_axis_com", params.l4),
+    }
+    return extents[part]
+
+
+def _check_com_range(r: TomlReader, params: Any, part: str, key: str, shown: Any) -> None:
+    field, length = link_extent(params, part)
+    nominal = float(getattr(params, field))
+    low, high = -nominal, length - nominal
+    if not (low <= shown[0] and shown[1] <= high):
+        raise r.fail(key, shown, f"moves the centre of mass of {part!r} off its link: offsets "
+                     f"from the nominal {field} = {nominal} m must lie in [{low:.4g}, "
+                     f"{high:.4g}] m (the link is {length:.4g} m long)")  # fmt: skip
 
 
 def _check_plant(
