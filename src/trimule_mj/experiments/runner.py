@@ -4,7 +4,11 @@
 read the outcomes as they complete. Locally the tasks run in spawned worker processes (spawned,
 not forked: MuJoCo and numba are not fork-safe once threads exist) that die with their parent:
 each worker asks the kernel for SIGKILL when its parent dies (Linux ``PR_SET_PDEATHSIG``) and
-also watches its parent's PID, so a killed ``reproduce`` or ``study`` leaves no worker behind.
+also watches its parent's PID, so a killed ``reproduce`` or ``study`` leaves no worker behind
+(a worker still starting up, importing the package, exits as soon as its initializer runs).
+multiprocessing's resource tracker, a third process, exits by itself once the parent and every
+worker are gone (the last end of its pipe closes) and unlinks the pool's semaphores in
+``/dev/shm`` as it goes.
 With ``scheduler`` the tasks go to that Dask ``distributed`` scheduler instead.
 
 Each process loads the bundled robot, the S path and the bundled gains once
