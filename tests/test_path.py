@@ -514,6 +514,7 @@ def test_write_path_outputs(tmp_path: Path, traj: Trajectory) -> None:
     out = tmp_path / "out"
     summary = write_path_outputs(traj, out, dt=0.01)
     assert sorted(p.name for p in out.iterdir()) == [
+        ".trimule-output",
         "joints.png",
         "path_xz.png",
         "speed.png",
@@ -559,6 +560,7 @@ def test_write_path_outputs_leaves_nothing_on_failure(
     existing = tmp_path / "existing"
     existing.mkdir()
     (existing / "keep.txt").write_text("x")
-    with pytest.raises(RuntimeError, match="plot failed"):
+    # A folder of the user's own files is refused before any work, and left as it was.
+    with pytest.raises(InputError, match="holds files that trimule did not write"):
         path_outputs.write_path_outputs(traj, existing, dt=0.05)
     assert [p.name for p in existing.iterdir()] == ["keep.txt"]

@@ -4,7 +4,11 @@
 read the outcomes as they complete. Locally the tasks run in spawned worker processes (spawned,
 not forked: MuJoCo and numba are not fork-safe once threads exist) that die with their parent:
 each worker asks the kernel for SIGKILL when its parent dies (Linux ``PR_SET_PDEATHSIG``) and
-also watches its parent's PID, so a killed ``reproduce`` or ``study`` leaves no worker behind.
+also watches its parent's PID, so a killed ``reproduce`` or ``study`` leaves no worker behind
+(a worker still starting up, importing the package, exits as soon as its initializer runs).
+multiprocessing's resource tracker, a third process, exits by itself once the parent and every
+worker are gone (the last end of its pipe closes) and unlinks the pool's semaphores in
+``/dev/shm`` as it goes.
 With ``scheduler`` the tasks go to that Dask ``distributed`` scheduler instead.
 
 Each process loads the bundled robot, the S path and the bundled gains once
@@ -111,6 +115,7 @@ def _local(
     context = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(max_workers=max(1, min(workers, len(tasks))), mp_context=context,
                                initializer=_die_with_parent, initargs=(os.getpid(),))  # fmt: skip
+    pending: set[Future[R]] = set()
     try:
         index: dict[Future[R], int] = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
         pending = set(index)
@@ -124,7 +129,17 @@ def _local(
                 else:
                     yield Outcome(index[future], value, None)
     finally:
+        if pending:  # closed early (a failure, SIGINT, SIGTERM): nobody reads the rest
+            _stop_workers(pool)
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """SIGTERM the pool's worker processes, so that shutting it down waits for no task."""
+    # The executor exposes no public handle on its processes; _processes is {pid: Process}.
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.terminate()
 
 
 # ----------------------------------------------------------------------------- Dask
@@ -174,8 +189,9 @@ def run_tasks(
             must be able to import this package.
         keys: unique task names for the scheduler's dashboard (Dask only).
 
-    Closing the iterator early (a ``break``, an exception in the caller) cancels the tasks not
-    yet started and waits for the running ones.
+    Closing the iterator early (a ``break``, an exception in the caller or a signal) cancels
+    the tasks not yet started and, locally, terminates the running ones (their results would
+    not be read).
 
     Raises:
         TriMuleError: the scheduler cannot be reached.

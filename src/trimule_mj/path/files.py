@@ -68,7 +68,7 @@ def _parse_segment(r: TomlReader, i: int, table: Any) -> tuple[Segment, float]:
     if "type" not in table:
         raise r.missing(f"{where}.type", '"arc" or "line"')
     kind = table["type"]
-    if kind not in _SEGMENT_KEYS:
+    if not isinstance(kind, str) or kind not in _SEGMENT_KEYS:
         raise r.fail(f"{where}.type", kind, 'expected "arc" or "line"')
     keys = _SEGMENT_KEYS[kind]
     r.table(table, where, ("type", *keys), keys)

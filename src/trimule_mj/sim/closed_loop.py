@@ -20,6 +20,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from trimule_mj.argtypes import check_duration, check_memory
 from trimule_mj.control import GainSet, bundled_gains_path, load_gains
 from trimule_mj.control import plant_io as io
 from trimule_mj.control.base import CompiledLaw
@@ -124,9 +125,8 @@ def validate_spec(spec: RunSpec, trajectory: Trajectory) -> tuple[GainSet, float
     check_variant(spec.variant)
     gains = resolve_gains(spec)
     check_disturbance(spec.disturbance)
-    duration = trajectory.duration if spec.duration is None else float(spec.duration)
-    if not (np.isfinite(duration) and duration > 0):
-        raise InputError(f"duration must be a positive number of seconds, got {spec.duration!r}")
+    duration = trajectory.duration if spec.duration is None else spec.duration
+    duration = check_duration(duration, "duration", CONTROL_DT)
     if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or spec.seed < 0:
         raise InputError(f"seed must be a non-negative integer, got {spec.seed!r}")
     return gains, duration
@@ -177,6 +177,10 @@ def run_closed_loop(
             f"control period {dt} s is not a multiple of timestep {model.opt.timestep}"
         )
     n_ticks = int(round(duration / dt))
+    # The trace buffer, the traces made from it and the reference schedule: about three
+    # float64 rows of the buffer's width per tick, held at once.
+    check_memory(3 * 8 * n_ticks * (io.COL_QPOS + model.nq), f"{n_ticks} control ticks",
+                 f"duration = {duration!r} s")  # fmt: skip
     t = np.arange(n_ticks) * dt
     ref, ref_dot, ref_ddot = _reference(trajectory, n_ticks, dt)
     tip_vel = trajectory.cartesian(t)[1] if spec.disturbance == "cut" else None
