@@ -9,7 +9,7 @@ from pathlib import Path
 
 from trimule_mj.argtypes import int_at_least, positive_seconds
 from trimule_mj.errors import InputError, TriMuleError
-from trimule_mj.names import CONTROLLERS, DISTURBANCES, VARIANTS
+from trimule_mj.names import CONTROLLERS, DISTURBANCES, PLANTS, VARIANTS
 from trimule_mj.sim.torque_check import TORQUE_DT
 
 
@@ -34,8 +34,9 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     from trimule_mj.sim.torque_check import torque_check
 
     variants = (args.variant,) if args.variant else VARIANTS
-    robot = load_robot()
+    robot = load_robot(plant=args.plant)  # the analytic side keeps the nominal model
     check = torque_check(robot, s_path(), variants, dt=args.dt)
+    which = "" if args.plant == "nominal" else f"{args.plant} plant, "
     summary = check.summary()
     with staged_output(Path(args.out)) as tmp:
         write_json(tmp / "torques.json", summary)
@@ -48,12 +49,12 @@ def _cmd_torques(args: argparse.Namespace) -> int:
             write_torque_recording(tmp / "torques.rrd", check, robot.model)
         for (plant, variant), tau in check.analytic.items():
             torque_figure(check.t, check.plant[plant], tau,
-                          f"S path driving torque: {plant} plant, {variant} model",
+                          f"S path driving torque: {which}{plant} plant, {variant} model",
                           tmp / f"torques_{plant}_{variant}.png")  # fmt: skip
     for plant, by_variant in summary.items():
         for variant, m in by_variant.items():
             rel = ", ".join(f"{x:.3g}" for x in m["rel_rms"])
-            print(f"{plant:>12} / {variant:<5}: rms diff / peak = [{rel}]")
+            print(f"{which}{plant:>12} / {variant:<5}: rms diff / peak = [{rel}]")
     print(f"wrote {args.out}")
     return 0
 
@@ -116,6 +117,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="model variant (default: both)")  # fmt: skip
     p.add_argument("--dt", type=positive_seconds, default=TORQUE_DT,
                    help=f"sampling step along the path in s (default {TORQUE_DT})")  # fmt: skip
+    p.add_argument("--plant", choices=PLANTS, default="nominal",
+                   help="simulated plant: nominal (axisymmetric links, as the model) or cad "
+                   "(motors beside the screws, off-axis masses; default nominal)")  # fmt: skip
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
     p.set_defaults(func=_cmd_torques)
 

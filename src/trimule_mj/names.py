@@ -26,6 +26,12 @@ MOTOR_NAMES = JOINT_NAMES[:3]
 ACTUATED_JOINTS = ("q1", "q2", "q3", "theta_C", "theta_A")
 """The MJCF joints the five drives move, in :data:`JOINT_NAMES` order."""
 
+PLANTS = ("nominal", "cad")
+"""Simulated plants: the nominal one (every link axisymmetric, its centre of mass on its axis:
+the analytic model's assumptions), or the cad one (motors beside the screws, products of
+inertia, off-axis centres of mass; trimule_mj.plant.cad). The controllers' model is always
+the nominal one."""
+
 TORQUE_PLANTS = ("locked_wrist", "full")
 """Plants of the torque check: the wrist locked to the platform (the model's assumption 4),
 or the full plant with the wrist moving."""
@@ -45,6 +51,11 @@ def check_controller(name: object) -> str:
 def check_disturbance(name: object) -> str:
     """Return ``name`` if it is one of :data:`DISTURBANCES`, else raise InputError naming it."""
     return _check("disturbance", name, DISTURBANCES)
+
+
+def check_plant(name: object) -> str:
+    """Return ``name`` if it is one of :data:`PLANTS`, else raise InputError naming it."""
+    return _check("plant", name, PLANTS)
 
 
 def check_variant(name: object) -> str:

@@ -22,6 +22,7 @@ import numpy.typing as npt
 from trimule_mj.model import kinematics as kin
 from trimule_mj.model.wrist import wrist_frames
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
+from trimule_mj.plant.cad import CadPlant, Inertial, Solid
 
 ROBOT_FILE = "trimule.xml"
 """File name of the robot's MJCF (in ``models/``); the scene includes it by this name."""
@@ -56,6 +57,22 @@ def _inertial(pos: npt.ArrayLike, part_mass: float, inertia: tuple[float, float,
     return f'<inertial pos="{_v(pos)}" mass="{_f(part_mass)}" diaginertia="{_v(inertia)}"/>'
 
 
+def _full_inertial(inertial: Inertial) -> str:
+    """A cad ``<inertial>``: centre of mass (m), mass (kg), full inertia (kg m^2)."""
+    return (f'<inertial pos="{_v(inertial.pos)}" mass="{_f(inertial.mass)}" '
+            f'fullinertia="{_v(inertial.fullinertia)}"/>')  # fmt: skip
+
+
+def _solid_geom(solid: Solid) -> str:
+    """The visual geom of a cad solid (massless: the body's inertial holds its mass)."""
+    if solid.shape == "cylinder":  # MJCF sizes: radius and half length, or half edges
+        size: tuple[float, ...] = (solid.size[0], 0.5 * solid.size[1])
+    else:
+        size = tuple(0.5 * x for x in solid.size)
+    return (f'<geom name="{solid.name}" type="{solid.shape}" pos="{_v(solid.pos)}" '
+            f'size="{_v(size)}" rgba="{solid.rgba}"/>')  # fmt: skip
+
+
 def floor_height(params: TriMuleParameters = TRIMULE) -> float:
     """Height y (m) of the scene's floor: the tool tip's at home, as on a workpiece surface.
 
@@ -65,7 +82,11 @@ def floor_height(params: TriMuleParameters = TRIMULE) -> float:
     return float(wrist_frames(pose, *params.home_wrist, params).tool_tip[1])
 
 
-def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None = None) -> str:
+def build_mjcf(
+    params: TriMuleParameters = TRIMULE,
+    home_qpos: np.ndarray | None = None,
+    cad: CadPlant | None = None,
+) -> str:
     """The MJCF text of the TriMule robot alone (``models/trimule.xml``) for ``params``.
 
     It compiles by itself (every simulation quantity is in it); :func:`build_scene` adds the
@@ -76,11 +97,27 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
         home_qpos: loop-consistent qpos for the "home" keyframe (the workspace centre); the
             caller computes it with the kinematics (see :func:`trimule_mj.plant.robot.robot_xml`).
             Without it the file has no keyframe.
+        cad: the cad plant's solids: the bodies they sit on get its full inertials
+            (:meth:`~trimule_mj.plant.cad.CadPlant.inertials`) and a visual geom per solid;
+            the tree, joints, equalities and drives stay the nominal ones. None: the nominal
+            plant.
 
     Returns:
         The XML document as a string.
     """
     p = params
+    full = {} if cad is None else cad.inertials(p)
+    solids = {} if cad is None else cad.solids(p)
+
+    def inertial(body: str, pos: npt.ArrayLike, part_mass: float,
+                 inertia: tuple[float, float, float]) -> str:  # fmt: skip
+        if body in full:
+            return _full_inertial(full[body])
+        return _inertial(pos, part_mass, inertia)
+
+    def extra(body: str, indent: str) -> str:
+        return "".join(f"\n{indent}{_solid_geom(s)}" for s in solids.get(body, ()))
+
     deg = math.degrees
     hooke = f"{-deg(p.hooke_limit)!r} {deg(p.hooke_limit)!r}"
     gear = _f(p.screw_ratio)
@@ -93,14 +130,14 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
     <body name="osc{i}" pos="{_v(bp)}">
       <joint name="u{i}x" class="hooke" axis="1 0 0"/>
       <joint name="u{i}y" class="hooke" axis="0 1 0"/>
-      {_inertial((0, 0, p.d_osc), p.osc.mass, p.osc.inertia)}
+      {inertial(f"osc{i}", (0, 0, p.d_osc), p.osc.mass, p.osc.inertia)}
       <geom class="visual_motor"/>
-      <geom class="visual_hooke"/>
+      <geom class="visual_hooke"/>{extra(f"osc{i}", "      ")}
       <body name="rod{i}">
         <joint name="q{i}" class="active_slide"/>
-        {_inertial((0, 0, -p.d_rod), p.rod.mass, p.rod.inertia)}
+        {inertial(f"rod{i}", (0, 0, -p.d_rod), p.rod.mass, p.rod.inertia)}
         <geom class="visual_rod"/>
-        <geom class="visual_ball"/>
+        <geom class="visual_ball"/>{extra(f"rod{i}", "        ")}
         <site name="A{i}_limb" class="joint_centre"/>
       </body>
     </body>""")
@@ -121,8 +158,12 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
     <key name="home" qpos="{_v(home_qpos)}"/>
   </keyframe>
 """
+    cad_note = "" if cad is None else """
+     The cad plant (trimule_mj.plant.cad): limbs and platform carry off-axis solids (motors
+     beside the screws, belt cases, guide carriages, a rail, the C motor), so their inertials
+     have products of inertia and centres of mass off the axes; the rest is the nominal plant."""
     return f"""<!-- TriMule 5-DOF hybrid robot (3-UPS + 1-UP parallel module with an A/C wrist), the robot
-     alone; {SCENE_FILE} includes it with a floor and a light.
+     alone; {SCENE_FILE} includes it with a floor and a light.{cad_note}
      Generated by trimule_mj.plant.mjcf.build_mjcf from trimule_mj.parameters: do not edit by hand;
      {_REGENERATE}.
 
@@ -216,12 +257,12 @@ def build_mjcf(params: TriMuleParameters = TRIMULE, home_qpos: np.ndarray | None
       <joint name="u4x" class="hooke" axis="1 0 0"/>
       <joint name="u4y" class="hooke" axis="0 1 0"/>
       <joint name="q4" class="slide" range="{_f(p.q4_min)} {_f(p.q4_max)}"/>
-      {_inertial((0, 0, -p.d4), p.passive.mass, p.passive.inertia)}
-      <geom name="passive_tube" type="cylinder" fromto="0 0 {-2 * p.d4!r} 0 0 0" size="0.04" rgba="0.60 0.62 0.66 1"/>
+      {inertial("passive", (0, 0, -p.d4), p.passive.mass, p.passive.inertia)}
+      <geom name="passive_tube" type="cylinder" fromto="0 0 {-2 * p.d4!r} 0 0 0" size="0.04" rgba="0.60 0.62 0.66 1"/>{extra("passive", "      ")}
       <!-- platform, rigidly fixed to the passive link; its centre of mass is A. -->
       <body name="platform">
-        {_inertial((0, 0, 0), p.platform.mass, p.platform.inertia)}
-        <geom name="platform_disc" type="cylinder" size="{_f(platform_r)} 0.02" rgba="0.70 0.70 0.72 1"/>
+        {inertial("platform", (0, 0, 0), p.platform.mass, p.platform.inertia)}
+        <geom name="platform_disc" type="cylinder" size="{_f(platform_r)} 0.02" rgba="0.70 0.70 0.72 1"/>{extra("platform", "        ")}
 {platform_sites}
         <site name="A" class="joint_centre"/>
         <!-- wrist: the C axis turns about z_A through P (l4 from A); the A axis turns about

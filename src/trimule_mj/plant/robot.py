@@ -19,8 +19,9 @@ from trimule_mj.model import kinematics as kin
 from trimule_mj.model.joint_motion import inverse_kinematics
 from trimule_mj.model.rotations import hooke_angles, hooke_rates
 from trimule_mj.model.wrist import wrist_frames
-from trimule_mj.names import ACTUATED_JOINTS
+from trimule_mj.names import ACTUATED_JOINTS, check_plant
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
+from trimule_mj.plant.cad import CAD_PLANT, CadPlant
 from trimule_mj.plant.mjcf import ROBOT_FILE, SCENE_FILE, build_mjcf, build_scene
 
 LIMB_JOINTS = (("u1x", "u1y", "q1"), ("u2x", "u2y", "q2"), ("u3x", "u3y", "q3"))
@@ -55,19 +56,42 @@ def home_qpos(params: TriMuleParameters = TRIMULE) -> np.ndarray:
     return robot.plant_state(theta, np.zeros(5))[0]
 
 
-def robot_xml(params: TriMuleParameters = TRIMULE) -> str:
-    """The robot's MJCF text (``models/trimule.xml``, with its home keyframe) for ``params``."""
-    return build_mjcf(params, home_qpos(params))
+def plant_cad(plant: str) -> CadPlant | None:
+    """The cad description of a plant of :data:`trimule_mj.names.PLANTS` (None: nominal).
 
-
-def plant_model(params: TriMuleParameters = TRIMULE, keyframe: bool = False) -> mujoco.MjModel:
-    """The scene's compiled model for ``params``, built in memory (no file is read).
-
-    The model ``load_robot()`` loads from ``models/scene.xml``, for any parameters (e.g.
-    perturbed ones). Without ``keyframe`` the robot has no "home" key (computing it costs a
-    second compilation and a forward-kinematics solve); the dynamics are the same.
+    Raises:
+        InputError: an unknown plant name.
     """
-    robot = robot_xml(params) if keyframe else build_mjcf(params)
+    return CAD_PLANT if check_plant(plant) == "cad" else None
+
+
+def robot_xml(params: TriMuleParameters = TRIMULE, plant: str = "nominal") -> str:
+    """The robot's MJCF text (``models/trimule.xml``, with its home keyframe) for ``params``.
+
+    Args:
+        params: robot parameters (SI).
+        plant: "nominal" (the bundled file) or "cad" (:mod:`trimule_mj.plant.cad`); the home
+            keyframe is kinematic, the same for both.
+    """
+    return build_mjcf(params, home_qpos(params), plant_cad(plant))
+
+
+def plant_model(
+    params: TriMuleParameters = TRIMULE, plant: str = "nominal", *, keyframe: bool = False
+) -> mujoco.MjModel:
+    """The scene's compiled model for ``params`` and ``plant``, built in memory.
+
+    For "nominal" it is the model ``load_robot()`` loads from ``models/scene.xml``, for any
+    parameters (e.g. perturbed ones); "cad" is the same robot with the non-axisymmetric
+    inertials of :mod:`trimule_mj.plant.cad` (same joints, names and equalities). Without
+    ``keyframe`` the robot has no "home" key (computing it costs a second compilation and a
+    forward-kinematics solve); the dynamics are the same.
+
+    Raises:
+        InputError: an unknown plant name.
+    """
+    cad = plant_cad(plant)
+    robot = robot_xml(params, plant) if keyframe else build_mjcf(params, cad=cad)
     return mujoco.MjModel.from_xml_string(build_scene(params), {ROBOT_FILE: robot.encode()})
 
 
@@ -221,15 +245,24 @@ class Robot:
         return forward_kinematics(q, self.params.workspace_centre, self._pvec)
 
 
-def load_robot(path: str | Path | None = None, params: TriMuleParameters = TRIMULE) -> Robot:
+def load_robot(
+    path: str | Path | None = None, params: TriMuleParameters = TRIMULE, plant: str = "nominal"
+) -> Robot:
     """Load the TriMule plant (the bundled ``models/scene.xml`` unless ``path`` is given).
 
     ``path`` may name either model file: the scene (robot, floor and light) or the robot
-    alone (``trimule.xml``); their dynamics are the same.
+    alone (``trimule.xml``); their dynamics are the same. ``plant="cad"`` builds the cad
+    plant's scene in memory instead (:func:`plant_model`, with the home keyframe); it has
+    no file, so it takes no ``path``.
 
     Raises:
-        InputError: the file is missing or MuJoCo cannot compile it.
+        InputError: the file is missing or MuJoCo cannot compile it; an unknown plant, or a
+            path with the cad plant.
     """
+    if check_plant(plant) == "cad":
+        if path is not None:
+            raise InputError(f"plant 'cad' is built in memory; it takes no model file ({path})")
+        return Robot(plant_model(params, plant, keyframe=True), params)
     path = bundled_model_path() if path is None else Path(path)
     if not path.is_file():
         raise InputError(f"model file not found: {path}")

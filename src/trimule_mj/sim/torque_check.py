@@ -5,6 +5,11 @@ follows the path, so the analytic model's assumptions hold exactly (assumption 4
 rigid lump on the platform); "full" lets the wrist follow its commands, whose relative motion
 the lumped model does not see. The plant torque comes from the closed-chain inverse dynamics
 of :class:`trimule_mj.plant.probe.PlantProbe` at loop-consistent states.
+
+The simulated plant is selectable (:data:`trimule_mj.names.PLANTS`): the nominal one meets
+the model's assumption 3 (axisymmetric links) and matches it to round-off with the wrist
+locked; the cad one (:mod:`trimule_mj.plant.cad`) does not, and the gap is its measure.
+The analytic side always uses the robot's parameters, i.e. the axisymmetric model.
 """
 
 from __future__ import annotations
@@ -15,12 +20,14 @@ from typing import Any
 import numpy as np
 
 from trimule_mj.model.compiled import forward_kinematics, pack_parameters, torques_batch
-from trimule_mj.names import TORQUE_PLANTS, VARIANTS, check_variant
+from trimule_mj.names import TORQUE_PLANTS, VARIANTS, check_plant, check_variant
 from trimule_mj.path.motion import Trajectory
 from trimule_mj.plant.probe import PlantProbe
-from trimule_mj.plant.robot import Robot
+from trimule_mj.plant.robot import Robot, plant_model
 
 PLANTS = TORQUE_PLANTS
+"""The wrist modes of the check (locked or moving), as its importers name them; not to be
+confused with :data:`trimule_mj.names.PLANTS`, the simulated plants."""
 TORQUE_DT = 0.01
 """Sampling step of the torque check (s): 1601 samples over the 16 s S path."""
 
@@ -104,20 +111,37 @@ def torque_check(
     trajectory: Trajectory,
     variants: tuple[str, ...] = VARIANTS,
     dt: float = TORQUE_DT,
+    plant: str | None = None,
 ) -> TorqueCheck:
-    """Run the Fig. 6 comparison for both plants and the given model variants."""
+    """Run the Fig. 6 comparison for both wrist modes and the given model variants.
+
+    Args:
+        robot: the robot; its parameters feed the analytic model.
+        trajectory: the path, sampled every ``dt`` (s).
+        variants: analytic model variants.
+        dt: sampling step (s).
+        plant: the simulated plant, one of :data:`trimule_mj.names.PLANTS`, built from
+            ``robot.params``; None: ``robot.model`` as it is.
+
+    Raises:
+        InputError: an unknown plant or variant.
+    """
+    for variant in variants:
+        check_variant(variant)
+    simulated = robot if plant is None else Robot(plant_model(robot.params, check_plant(plant)),
+                                                  robot.params)  # fmt: skip
     n = int(round(trajectory.duration / dt)) + 1
     t = trajectory.start_time + dt * np.arange(n)
     theta, theta_dot, theta_ddot = trajectory.sample(t)
     plants: dict[str, np.ndarray] = {}
     analytic: dict[tuple[str, str], np.ndarray] = {}
-    for plant in PLANTS:
+    for mode in TORQUE_PLANTS:
         th, th_d, th_dd = theta.copy(), theta_dot.copy(), theta_ddot.copy()
-        if plant == "locked_wrist":
+        if mode == "locked_wrist":
             th[:, 3:] = theta[0, 3:]
             th_d[:, 3:] = 0.0
             th_dd[:, 3:] = 0.0
-        plants[plant] = plant_torques(robot, th, th_d, th_dd)
+        plants[mode] = plant_torques(simulated, th, th_d, th_dd)
         for variant in variants:
-            analytic[(plant, variant)] = analytic_torques(robot, th, th_d, th_dd, variant)
+            analytic[(mode, variant)] = analytic_torques(robot, th, th_d, th_dd, variant)
     return TorqueCheck(t, plants, analytic)
