@@ -36,7 +36,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     variants = (args.variant,) if args.variant else VARIANTS
     robot = load_robot(plant=args.plant)  # the analytic side keeps the nominal model
     check = torque_check(robot, s_path(), variants, dt=args.dt)
-    which = "" if args.plant == "nominal" else f"{args.plant} plant, "
+    which = "" if args.plant == "nominal" else f"{args.plant} plant, "  # before the wrist mode
     summary = check.summary()
     with staged_output(Path(args.out)) as tmp:
         write_json(tmp / "torques.json", summary)
@@ -48,8 +48,9 @@ def _cmd_torques(args: argparse.Namespace) -> int:
 
             write_torque_recording(tmp / "torques.rrd", check, robot.model)
         for (plant, variant), tau in check.analytic.items():
+            mode = f"{which}{plant}" if which else f"{plant} plant"
             torque_figure(check.t, check.plant[plant], tau,
-                          f"S path driving torque: {which}{plant} plant, {variant} model",
+                          f"S path driving torque: {mode}, {variant} model",
                           tmp / f"torques_{plant}_{variant}.png")  # fmt: skip
     for plant, by_variant in summary.items():
         for variant, m in by_variant.items():

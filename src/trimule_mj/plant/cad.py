@@ -27,9 +27,6 @@ import numpy.typing as npt
 
 from trimule_mj.parameters import TRIMULE, Part, TriMuleParameters
 
-STEEL_DENSITY = 7850.0
-"""Density of steel (kg/m^3), for the mean-density check of the stated solids."""
-
 
 @dataclass(frozen=True)
 class Solid:
