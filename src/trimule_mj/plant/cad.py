@@ -153,8 +153,8 @@ def _unit(v: npt.ArrayLike) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CadPlant:
-    """The stated solids of the cad plant; docs/specification.md "The cad plant" justifies
-    each value. Lengths in m, masses in kg.
+    """The stated solids of the cad plant; docs/specification.md section 5.1 ("The cad
+    plant") justifies each value. Lengths in m, masses in kg.
 
     Attributes:
         motor_radius, motor_length, motor_mass: each limb's servomotor, a cylinder: a
@@ -165,9 +165,10 @@ class CadPlant:
         belt_clearance: gap between the motor and the housing.
         motor_rear: the motor's rear face on the limb axis, from the Hooke centre B_i
             (negative: behind it, beside the Hooke yoke).
-        belt_case_size, belt_case_mass: the 1:1 timing-belt stage behind the motor joining
-            the motor and screw shafts (two pulleys, belt, cover): a box (along the offset,
-            across it, along the limb).
+        belt_case_section, belt_case_overhang, belt_case_mass: the 1:1 timing-belt stage
+            behind the motor joining the motor and screw shafts (two pulleys, belt, cover): a
+            box of section (across the offset, along the limb) reaching ``belt_case_overhang``
+            (pulley radius and wall) beyond each shaft.
         rod_radius: radius of the stretchable link's rod (the nominal visual rod).
         carriage_size, carriage_mass: the anti-rotation guide carriage on the nut end of
             each stretchable link (a size-12 miniature block), a box on the rod.
@@ -187,7 +188,8 @@ class CadPlant:
     screw_housing_radius: float = 0.045
     belt_clearance: float = 0.005
     motor_rear: float = -0.045
-    belt_case_size: tuple[float, float, float] = (0.15, 0.06, 0.03)
+    belt_case_section: tuple[float, float] = (0.06, 0.03)
+    belt_case_overhang: float = 0.03
     belt_case_mass: float = 0.4
     rod_radius: float = 0.022
     carriage_size: tuple[float, float, float] = (0.027, 0.027, 0.045)
@@ -224,8 +226,9 @@ class CadPlant:
         u = _unit(outward)
         e = self.motor_offset
         motor_z = self.motor_rear + self.motor_length / 2
-        case_z = self.motor_rear - self.belt_case_size[2] / 2
-        along, across, thick = self.belt_case_size
+        across, thick = self.belt_case_section
+        along = e + 2 * self.belt_case_overhang
+        case_z = self.motor_rear - thick / 2
         # Box edges in the body axes: "along" the offset (x or y), "across" the other one.
         case_dims = (along, across, thick) if abs(u[0]) > abs(u[1]) else (across, along, thick)
         carriage_radial = self.rod_radius + self.carriage_size[0] / 2
