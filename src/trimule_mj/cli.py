@@ -12,7 +12,7 @@ import numpy as np
 
 from trimule_mj.argtypes import int_at_least, out_dir, out_file, positive_seconds
 from trimule_mj.errors import InputError, TriMuleError
-from trimule_mj.names import DISTURBANCES, LAWS, TORQUE_PLANTS, VARIANTS
+from trimule_mj.names import DISTURBANCES, LAWS, PLANTS, TORQUE_PLANTS, VARIANTS
 from trimule_mj.sim.torque_check import TORQUE_DT
 
 if TYPE_CHECKING:
@@ -81,8 +81,9 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     trajectory = s_path()
     torque_step_bounds(args.dt, trajectory, variants)
     with staged_output(Path(args.out), "torques") as tmp:
-        robot = load_robot()
+        robot = load_robot(plant=args.plant)  # the analytic side keeps the nominal model
         check = torque_check(robot, trajectory, variants, dt=args.dt)
+        which = "" if args.plant == "nominal" else f"{args.plant} plant, "  # before the wrist
         summary = check.summary()
         write_json(tmp / "torques.json", summary)
         arrays = {f"plant_{p}": v for p, v in check.plant.items()}
@@ -93,13 +94,14 @@ def _cmd_torques(args: argparse.Namespace) -> int:
 
             write_torque_recording(tmp / "torques.rrd", check, robot.model)
         for (plant, variant), tau in check.analytic.items():
+            mode = f"{which}{plant}" if which else f"{plant} plant"
             torque_figure(check.t, check.plant[plant], tau,
-                          f"S path driving torque: {plant} plant, {variant} model",
+                          f"S path driving torque: {mode}, {variant} model",
                           tmp / f"torques_{plant}_{variant}.png")  # fmt: skip
     for plant, by_variant in summary.items():
         for variant, m in by_variant.items():
             rel = ", ".join(f"{x:.3g}" for x in m["rel_rms"])
-            print(f"{plant:>12} / {variant:<5}: rms diff / peak = [{rel}]")
+            print(f"{which}{plant:>12} / {variant:<5}: rms diff / peak = [{rel}]")
     print(f"wrote {args.out}")
     return 0
 
@@ -181,6 +183,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="model variant (default: both)")  # fmt: skip
     p.add_argument("--dt", type=positive_seconds, default=TORQUE_DT,
                    help=f"sampling step along the path in s (default {TORQUE_DT})")  # fmt: skip
+    p.add_argument("--plant", choices=PLANTS, default="nominal",
+                   help="simulated plant: nominal (axisymmetric links, as the model) or cad "
+                   "(motors beside the screws, off-axis masses; default nominal)")  # fmt: skip
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
     p.set_defaults(func=_cmd_torques)
 
