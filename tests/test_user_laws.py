@@ -237,7 +237,8 @@ def test_cli_user_law_with_gain_file(bad_laws: Path, tmp_path: Path) -> None:
                 "--no-rrd", "--out", str(out), cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "gains_pd-dis1-seed0" in proc.stdout
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "traces.npz"]
+    names = sorted(p.name for p in out.iterdir())
+    assert names == [".trimule-output", "metrics.json", "traces.npz"]
     gains.write_text("[active]\nkp = [20.0, nan, 20.0]\n")
     proc = _cli("--law", f"{bad_laws}:Gains", "--law-gains", str(gains), "--out", str(out),
                 cwd=tmp_path)  # fmt: skip

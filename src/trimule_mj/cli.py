@@ -126,16 +126,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.law:
         law = load_user_law(args.law, args.law_gains)
         spec = RunSpec(law_name(law), args.disturbance, args.seed, args.variant, args.duration,
-                       law=law)  # fmt: skip
+                       law=law, plant=args.plant)  # fmt: skip
     else:
         controller = args.controller or "msmc"
         gains = load_gains(args.gains, controller) if args.gains else None
         spec = RunSpec(controller, args.disturbance, args.seed, args.variant, args.duration,
-                       gains)  # fmt: skip
+                       gains, plant=args.plant)  # fmt: skip
     trajectory = s_path()
     validate_spec(spec, trajectory)
     result = run_closed_loop(load_robot(), trajectory, spec)
-    model = None if args.no_rrd else load_robot().model
+    model = None if args.no_rrd else load_robot(plant=args.plant).model
     tips = None if args.no_rrd else trajectory.tool_tip(result.traces["t"][::40])
     write_run_outputs(result, Path(args.out), model, tips)
     m = result.metrics
@@ -214,6 +214,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="analytic model variant the controller uses")  # fmt: skip
     p.add_argument("--duration", type=positive_seconds, default=None,
                    help="simulated time in s (default: the whole path, 16 s)")  # fmt: skip
+    p.add_argument("--plant", choices=PLANTS, default="nominal",
+                   help="simulated plant: nominal (axisymmetric links, as the model) or cad "
+                   "(motors beside the screws, off-axis masses; default nominal)")  # fmt: skip
     p.add_argument("--out", default="out/run", type=out_dir("run"),
                    help="output directory (default out/run)")
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")

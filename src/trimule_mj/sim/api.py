@@ -22,7 +22,7 @@ def _nominal_robot() -> Robot:
 
 
 def law_spec(law: Any, disturbance: str = "dis1", seed: int = 0, duration: float | None = None,
-             variant: str = "exact") -> RunSpec:  # fmt: skip
+             variant: str = "exact", plant: str = "nominal") -> RunSpec:  # fmt: skip
     """The RunSpec of ``law``: a built-in name, "FILE.py:NAME", or a law object.
 
     Raises:
@@ -34,10 +34,10 @@ def law_spec(law: Any, disturbance: str = "dis1", seed: int = 0, duration: float
 
             law = load_user_law(law)
         elif law in LAWS:
-            return RunSpec(law, disturbance, seed, variant, duration)
+            return RunSpec(law, disturbance, seed, variant, duration, plant=plant)
         else:
             raise InputError(f"unknown law {law!r}; expected one of {list(LAWS)} or FILE.py:NAME")
-    return RunSpec(law_name(law), disturbance, seed, variant, duration, law=law)
+    return RunSpec(law_name(law), disturbance, seed, variant, duration, law=law, plant=plant)
 
 
 def simulate(
@@ -46,7 +46,7 @@ def simulate(
     disturbance: str = "dis1",
     seed: int = 0,
     duration: float | None = None,
-    plant: TriMuleParameters | None = None,
+    plant: TriMuleParameters | str | None = None,
     variant: str = "exact",
     record: bool | str | os.PathLike[str] = False,
 ) -> RunResult:
@@ -61,9 +61,11 @@ def simulate(
         disturbance: "dis0", "dis1", "dis2" or "cut".
         seed: seed of every random draw (the disturbance noise).
         duration: simulated time (s); None runs the whole path.
-        plant: parameters of the simulated plant (perturbed
-            :class:`~trimule_mj.parameters.TriMuleParameters`, as the studies use); the law's
-            analytic model keeps the nominal ones. None simulates the nominal plant.
+        plant: the simulated plant: None or "nominal" (the plant the analytic model
+            describes), "cad" (a non-axisymmetric plant like the paper's Simscape model:
+            :mod:`trimule_mj.plant.cad`), or perturbed
+            :class:`~trimule_mj.parameters.TriMuleParameters` of the nominal plant (as the
+            studies use). The law's analytic model keeps the nominal parameters either way.
         variant: the analytic model variant the law's M_J, C_J, G_J come from.
         record: True also writes a Rerun recording (into a new temporary directory), a path
             writes it there; ``result.recording`` is its path.
@@ -81,14 +83,19 @@ def simulate(
     trajectory = s_path() if path is None else path
     if not isinstance(trajectory, Trajectory):
         raise InputError(f"path must be a Trajectory or None, got {type(path).__name__}")
-    spec = law_spec(law, disturbance, seed, duration, variant)
-    result = run_closed_loop(robot, trajectory, spec, plant_params=plant)
+    kind = plant if isinstance(plant, str) else "nominal"
+    params = plant if isinstance(plant, TriMuleParameters) else None
+    if plant is not None and not isinstance(plant, str | TriMuleParameters):
+        raise InputError(f"plant must be a plant name, TriMuleParameters or None, got {plant!r}")
+    spec = law_spec(law, disturbance, seed, duration, variant, kind)
+    result = run_closed_loop(robot, trajectory, spec, plant_params=params)
     if record is not False:
         from trimule_mj.record import write_run_recording
 
         target = (Path(tempfile.mkdtemp(prefix="trimule-")) / f"{spec.label()}.rrd"
                   if record is True else Path(record))  # fmt: skip
-        model = robot.model if plant is None or plant == robot.params else plant_model(plant)
+        model = (robot.model if kind == "nominal" and params in (None, robot.params)
+                 else plant_model(params or robot.params, kind))  # fmt: skip
         tips = trajectory.tool_tip(result.traces["t"][::40])
         result.recording = write_run_recording(target, result.traces, result.metrics, model,
                                                spec.label(), reference_tip=tips)  # fmt: skip

@@ -29,7 +29,7 @@ from trimule_mj.control.pid import WristPID
 from trimule_mj.control.tick import LawFailure, PythonTick, compiled_tick
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.model.compiled import FastModel
-from trimule_mj.names import check_variant
+from trimule_mj.names import check_plant, check_variant
 from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.path.motion import Trajectory
 from trimule_mj.plant.disturbance import check_disturbance, make_disturbance
@@ -75,6 +75,10 @@ class RunSpec:
         name: a label for messages and outputs.
         law: a law object (built-in with other gains, or a user's); None builds the
             controller's from ``gains``.
+        plant: the simulated plant's kind, :data:`trimule_mj.names.PLANTS`: "nominal" (the
+            axisymmetric plant the analytic model describes) or "cad" (motors beside the
+            screws, off-axis centres of mass: :mod:`trimule_mj.plant.cad`). The law's model
+            is the nominal analytic one either way.
     """
 
     controller: str = "msmc"
@@ -85,6 +89,7 @@ class RunSpec:
     gains: GainSet | None = None
     name: str = ""
     law: Any = None
+    plant: str = "nominal"
 
     def label(self) -> str:
         """The run's name, or controller/disturbance/seed."""
@@ -125,6 +130,7 @@ def validate_spec(spec: RunSpec, trajectory: Trajectory) -> tuple[GainSet, float
     check_variant(spec.variant)
     gains = resolve_gains(spec)
     check_disturbance(spec.disturbance)
+    check_plant(spec.plant)
     duration = trajectory.duration if spec.duration is None else spec.duration
     duration = check_duration(duration, "duration", CONTROL_DT)
     if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or spec.seed < 0:
@@ -164,12 +170,13 @@ def run_closed_loop(
     """
     gains, duration = validate_spec(spec, trajectory)
     wall0 = time.perf_counter()
-    if plant_params is None or plant_params == robot.params:
+    params = robot.params if plant_params is None else plant_params
+    if spec.plant == "nominal" and params == robot.params:
         plant = robot
         model = copy.copy(robot.model)
     else:
-        model = plant_model(plant_params)
-        plant = Robot(model, plant_params)
+        model = plant_model(params, spec.plant)
+        plant = Robot(model, params)
     dt = CONTROL_DT
     steps_per_tick = max(1, round(dt / model.opt.timestep))
     if abs(steps_per_tick * model.opt.timestep - dt) > 1e-12:

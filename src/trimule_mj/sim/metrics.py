@@ -40,6 +40,7 @@ def compute_metrics(traces: dict[str, np.ndarray], spec: Any, wall: float) -> di
         "disturbance": spec.disturbance,
         "seed": spec.seed,
         "variant": spec.variant,
+        "plant": spec.plant,
         "rmse_rad": np.sqrt(np.mean(e[:, :3] ** 2, axis=0)).tolist(),
         "rmse_rad_all": float(np.sqrt(np.mean(e[:, :3] ** 2))),
         "max_abs_err_rad": np.max(np.abs(e[:, :3]), axis=0).tolist(),

@@ -42,7 +42,7 @@ METRIC_COLUMNS = (
     "loop_closure_max_m", "sim_time_s", "wall_time_s", "realtime_factor", "stepping_wall_s",
 )  # fmt: skip
 """The metrics of metrics.json flattened (lists get a motor or wrist suffix)."""
-METRIC_SKIP = ("controller", "disturbance", "seed", "variant")
+METRIC_SKIP = ("controller", "disturbance", "seed", "variant", "plant")
 """Keys of metrics.json that repeat the point's own columns."""
 POINT_KEYS = ("id", "controller", "disturbance", "seed", "sample", "variant", "duration_s")
 _NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
