@@ -20,8 +20,6 @@ Format (units in the keys' comments of each bundled file)::
 
 from __future__ import annotations
 
-import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -36,6 +34,7 @@ from trimule_mj.control.pid import PID, WristPID
 from trimule_mj.control.smc import SMC
 from trimule_mj.control.st_smc import SuperTwistingSMC
 from trimule_mj.errors import InputError
+from trimule_mj.tomlfile import TomlReader, read_toml
 
 FORMAT_VERSION = 1
 
@@ -117,29 +116,19 @@ def plain_table(d: dict[str, Any]) -> dict[str, Any]:
 
 
 def _check_table(
-    table: Any, spec: dict[str, tuple[int, bool]], where: str, src: str
+    r: TomlReader, table: Any, spec: dict[str, tuple[int, bool]], where: str
 ) -> dict[str, Any]:
-    if not isinstance(table, dict):
-        raise InputError(f"{src}: [{where}] must be a table, got {table!r}")
-    unknown = sorted(set(table) - set(spec))
-    if unknown:
-        raise InputError(f"{src}: unknown key {where}.{unknown[0]} (expected {sorted(spec)})")
+    r.table(table, where, spec, required=tuple(spec))
     out: dict[str, Any] = {}
     for key, (length, strict) in spec.items():
         name = f"{where}.{key}"
-        if key not in table:
-            raise InputError(f"{src}: missing key {name}")
         value = table[key]
-        values = value if length else [value]
-        if length and (not isinstance(value, list) or len(value) != length):
-            raise InputError(f"{src}: {name} must be a list of {length} numbers, got {value!r}")
-        for x in values:
-            if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
-                raise InputError(f"{src}: {name} must hold finite numbers, got {value!r}")
-            if (strict and x <= 0) or x < 0:
-                need = "positive" if strict else "non-negative"
-                raise InputError(f"{src}: {name} must be {need}, got {value!r}")
-        out[key] = np.array(value, dtype=float) if length else float(value)
+        values = r.numbers(value, name, length) if length else [r.number(value, name)]
+        need = "positive" if strict else "non-negative"
+        if any((strict and x <= 0) or x < 0 for x in values):
+            shape = f"{length} {need} numbers" if length else f"a {need} number"
+            raise r.fail(name, value, f"expected {shape}")
+        out[key] = np.array(values, dtype=float) if length else values[0]
     return out
 
 
@@ -147,25 +136,18 @@ def parse_gains(data: dict[str, Any], source: str) -> GainSet:
     """Validate a parsed gain document (see the module docstring).
 
     Raises:
-        InputError: naming the key and the value of the first problem found.
+        InputError: naming the file, the key and the value of the first problem found.
     """
-    unknown = sorted(set(data) - {"version", "controller", "active", "wrist"})
-    if unknown:
-        raise InputError(f"{source}: unknown key {unknown[0]}")
-    for key in ("version", "controller", "active", "wrist"):
-        if key not in data:
-            raise InputError(f"{source}: missing key {key}")
+    r = TomlReader(source)
+    r.table(data, "", ("version", "controller", "active", "wrist"),
+            ("version", "controller", "active", "wrist"))  # fmt: skip
     if data["version"] != FORMAT_VERSION:
-        raise InputError(
-            f"{source}: version = {data['version']!r} is not supported (expected {FORMAT_VERSION})"
-        )
+        raise r.fail("version", data["version"], f"expected {FORMAT_VERSION} (not supported)")
     controller = data["controller"]
-    if controller not in _ACTIVE_KEYS:
-        raise InputError(
-            f"{source}: controller = {controller!r} is not one of {list(_ACTIVE_KEYS)}"
-        )
-    active = _check_table(data["active"], _ACTIVE_KEYS[controller], "active", source)
-    wrist = _check_table(data["wrist"], _WRIST_KEYS, "wrist", source)
+    if not isinstance(controller, str) or controller not in _ACTIVE_KEYS:
+        raise r.fail("controller", controller, f"expected one of {list(_ACTIVE_KEYS)}")
+    active = _check_table(r, data["active"], _ACTIVE_KEYS[controller], "active")
+    wrist = _check_table(r, data["wrist"], _WRIST_KEYS, "wrist")
     return GainSet(controller, active, wrist, source, data["version"])
 
 
@@ -176,15 +158,7 @@ def load_gains(path: str | Path, controller: str | None = None) -> GainSet:
         InputError: unreadable file, bad TOML, or a missing / non-positive / wrong-length gain.
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"gain file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read gain file {path}: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: not valid TOML: {exc}") from None
-    gains = parse_gains(data, str(path))
+    gains = parse_gains(read_toml(path, "gain file"), str(path))
     if controller is not None and gains.controller != controller:
         raise InputError(
             f"{path}: controller = {gains.controller!r} but {controller!r} was asked for"
