@@ -338,3 +338,60 @@ def test_command_line_exit_codes(tmp_path, cluster, capsys, monkeypatch) -> None
 def test_cluster_is_loopback_only(cluster) -> None:
     assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
     assert all(w.startswith("tcp://127.0.0.1:") for w in cluster.scheduler_info["workers"])
+
+
+USER_LAW = '''
+import numpy as np
+
+
+class GravityPD:
+    """tau = G_J - diag(M_J) (w^2 e + 2 w e_dot), w = 100 1/s."""
+
+    name = "gravity_pd"
+    uses_model = True
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, obs):
+        return obs.G_J - np.diag(obs.M_J) * (1e4 * obs.e + 200.0 * obs.e_dot)
+'''
+
+
+def test_a_study_runs_baselines_a_user_law_and_the_cad_plant(tmp_path: Path) -> None:
+    (tmp_path / "laws").mkdir()
+    (tmp_path / "laws" / "gpd.py").write_text(USER_LAW)
+    text = BASE.replace('controllers = ["pid", "msmc"]', 'controllers = ["st_smc"]')
+    spec_path = write_spec(tmp_path, text + 'law = "laws/gpd.py:GravityPD"\nplant = "cad"\n')
+    spec = st.load_study(spec_path)
+    assert spec.controllers == ("st_smc", "laws/gpd.py:GravityPD") and spec.plant == "cad"
+    rows = st.read_table(st.run_study(spec_path, tmp_path / "out", workers=1, progress=False))
+    assert [r["status"] for r in rows] == ["ok", "ok"], [r["error"] for r in rows]
+    assert {r["controller"] for r in rows} == set(spec.controllers)
+    assert {r["plant"] for r in rows} == {"cad"}
+    # The same point run here, on the cad plant, gives the same numbers.
+    here = {r["controller"]: r for r in (st.run_point(p) for p in st.expand_points(spec))}
+    for r in rows:
+        assert r["rmse_rad_all"] == here[r["controller"]]["rmse_rad_all"]
+    # A nominal-plant spec keeps the hash it had before plants and user laws existed.
+    assert "plant" not in st.load_study(write_spec(tmp_path, BASE, "b.toml")).canonical()
+
+
+@pytest.mark.parametrize(
+    ("extra", "fragments"),
+    [
+        ('law = "missing.py:X"\n', ["law = 'missing.py:X'", "cannot be loaded"]),
+        ('law = "laws/gpd.py:Nope"\n', ["law = 'laws/gpd.py:Nope'", "Nope"]),
+        ("law = 3\n", ["law = 3", "FILE.py:NAME"]),
+        ('plant = "steel"\n', ["plant = 'steel'", "nominal"]),
+    ],
+)
+def test_bad_law_or_plant_in_a_spec_is_named(
+    tmp_path: Path, extra: str, fragments: list[str]
+) -> None:
+    (tmp_path / "laws").mkdir()
+    (tmp_path / "laws" / "gpd.py").write_text(USER_LAW)
+    with pytest.raises(InputError) as info:
+        st.load_study(write_spec(tmp_path, BASE + extra))
+    for fragment in fragments:
+        assert fragment in str(info.value), (fragment, str(info.value))

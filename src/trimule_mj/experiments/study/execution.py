@@ -47,6 +47,13 @@ from trimule_mj.tomlfile import is_int
 
 # ----------------------------------------------------------------------------- one point
 
+def _user_law(spec: str) -> Any:
+    """A fresh instance of the user law ``spec`` ("ABSOLUTE/FILE.py:NAME") for one point."""
+    from trimule_mj.control.user import load_user_law
+
+    return load_user_law(spec)
+
+
 def point_columns(point: Mapping[str, Any]) -> dict[str, Any]:
     """The point's parameters as flat table columns."""
     row: dict[str, Any] = {
@@ -56,6 +63,7 @@ def point_columns(point: Mapping[str, Any]) -> dict[str, Any]:
         "seed": point["seed"],
         "sample": point["sample"],
         "variant": point["variant"],
+        "plant": point.get("plant", "nominal"),
         "duration_s": point["duration_s"],
     }
     row.update(point["uncertainty"])
@@ -103,9 +111,11 @@ def run_point(point: Mapping[str, Any]) -> dict[str, Any]:
             gains = None
             if point["gains"]:
                 gains = process_gains(point["controller"]).with_active(**point["gains"])
+            law = _user_law(point["law"]) if "law" in point else None
             spec = RunSpec(point["controller"], point["disturbance"], int(point["seed"]),
                            point["variant"], float(point["duration_s"]), gains,
-                           name=f"point {point['id']}")  # fmt: skip
+                           name=f"point {point['id']}", law=law,
+                           plant=point.get("plant", "nominal"))  # fmt: skip
             result = run_closed_loop(robot, process_s_path(), spec, plant_params=plant)
         except TriMuleError as exc:
             row["status"], row["error"] = "failed", f"{type(exc).__name__}: {exc}"

@@ -35,7 +35,8 @@ def table_columns(rows: Sequence[Mapping[str, Any]], point_cols: Sequence[str]) 
 WORST_PER_CONTROLLER = 5
 """Rows of worst.md per controller."""
 
-_STRING_COLS = ("id", "controller", "disturbance", "variant", "gains", "status", "error")
+_STRING_COLS = ("id", "controller", "disturbance", "variant", "plant", "gains", "status",
+                "error")  # fmt: skip
 _INT_COLS = ("seed", "sample")
 
 

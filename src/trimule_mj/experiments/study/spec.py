@@ -8,7 +8,7 @@ import json
 import os
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from trimule_mj.errors import InputError
-from trimule_mj.names import CONTROLLERS, DISTURBANCES, VARIANTS
+from trimule_mj.names import DISTURBANCES, LAWS, PLANTS, VARIANTS
 from trimule_mj.tomlfile import INT64_MAX, TomlReader, is_number, read_toml
 
 FORMAT_VERSION = 1
@@ -32,8 +32,8 @@ TIME_COLUMNS = ("wall_time_s", "realtime_factor", "stepping_wall_s")
 """Metric columns that measure wall time: they differ between two runs of the same point."""
 MOTOR_SUFFIXES = ("1", "2", "3")
 WRIST_SUFFIXES = ("C", "A")
-_TOP_KEYS = ("name", "controllers", "disturbances", "seeds", "duration_s", "variant",
-             "uncertainty", "gains")  # fmt: skip
+_TOP_KEYS = ("name", "controllers", "law", "disturbances", "seeds", "duration_s", "variant",
+             "plant", "uncertainty", "gains")  # fmt: skip
 METRIC_COLUMNS = (
     "rmse_rad.1", "rmse_rad.2", "rmse_rad.3", "rmse_rad_all",
     "max_abs_err_rad.1", "max_abs_err_rad.2", "max_abs_err_rad.3",
@@ -44,7 +44,7 @@ METRIC_COLUMNS = (
 """The metrics of metrics.json flattened (lists get a motor or wrist suffix)."""
 METRIC_SKIP = ("controller", "disturbance", "seed", "variant", "plant")
 """Keys of metrics.json that repeat the point's own columns."""
-POINT_KEYS = ("id", "controller", "disturbance", "seed", "sample", "variant", "duration_s")
+POINT_KEYS = ("id", "controller", "disturbance", "seed", "sample", "variant", "plant", "duration_s")
 _NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
 
 # ----------------------------------------------------------------------------- the spec
@@ -71,7 +71,9 @@ class StudySpec:
 
     Attributes:
         name: the study's name (letters, digits, ``_.-``).
-        controllers, disturbances, seeds: the sweep (run seeds draw the disturbance noise).
+        controllers, disturbances, seeds: the sweep (run seeds draw the disturbance noise);
+            controllers are built-in law names, then the spec's user laws by their ``law``
+            strings.
         duration_s: simulated time of each run (s); the whole path when the spec omits it.
         variant: analytic model variant of the controllers.
         mode: "none" (no [uncertainty]: the nominal plant), "random" or "grid".
@@ -81,6 +83,8 @@ class StudySpec:
         dimensions: the uncertainty dimensions, in drawing order.
         gains: per controller, active-gain overrides (key -> list of 3 or a number).
         source: where the spec was read from (for messages).
+        laws: user laws: their ``law`` string (as in the spec) -> "ABSOLUTE/FILE.py:NAME".
+        plant: the simulated plant's kind (:data:`trimule_mj.names.PLANTS`).
     """
 
     name: str
@@ -96,6 +100,8 @@ class StudySpec:
     dimensions: tuple[Dimension, ...]
     gains: Mapping[str, Mapping[str, Any]]
     source: str = ""
+    laws: Mapping[str, str] = field(default_factory=dict)
+    plant: str = "nominal"
 
     def canonical(self) -> dict[str, Any]:
         """The normalised spec as plain data (every default filled in); hashed by :meth:`hash`."""
@@ -114,6 +120,9 @@ class StudySpec:
                 "dimensions": [[d.kind, d.part, d.low, d.high] for d in self.dimensions],
             },
             "gains": {c: dict(g) for c, g in sorted(self.gains.items())},
+            # Only what differs from the defaults, so that older specs keep their hash.
+            **({"laws": dict(self.laws)} if self.laws else {}),
+            **({"plant": self.plant} if self.plant != "nominal" else {}),
         }
 
     def hash(self) -> str:
@@ -153,7 +162,12 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
     name = data["name"]
     if not isinstance(name, str) or not _NAME_RE.match(name):
         raise r.fail("name", name, "expected a non-empty string of letters, digits, '_', '.', '-'")
-    controllers = r.names(data["controllers"], "controllers", CONTROLLERS)
+    controllers = r.names(data["controllers"], "controllers", LAWS)
+    laws = _parse_laws(r, data.get("law"), source)
+    controllers = (*controllers, *laws)
+    plant = data.get("plant", "nominal")
+    if plant not in PLANTS:
+        raise r.fail("plant", plant, f"expected one of {list(PLANTS)}")
     disturbances = r.names(data["disturbances"], "disturbances", tuple(DISTURBANCES))
     seeds = _parse_seeds(r, data["seeds"])
 
@@ -177,7 +191,7 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
     mode, samples, sample_seed, levels, dims = _parse_uncertainty(r, data.get("uncertainty"))
     gains = _parse_gains(r, data.get("gains", {}), controllers)
     spec = StudySpec(name, controllers, disturbances, seeds, duration, variant, mode, samples,
-                     sample_seed, levels, dims, gains, source)  # fmt: skip
+                     sample_seed, levels, dims, gains, source, laws, plant)  # fmt: skip
     if spec.n_points > MAX_POINTS:
         raise InputError(
             f"{source}: the study has {spec.n_points} points ({len(controllers)} controllers x "
@@ -185,6 +199,33 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
             f"than {MAX_POINTS}; lower uncertainty.levels or uncertainty.samples"
         )
     return spec
+
+
+def _parse_laws(r: TomlReader, value: Any, source: str) -> dict[str, str]:
+    """``law = "FILE.py:NAME"`` (or a list of them), FILE relative to the spec's folder: each
+    is loaded here once, so that a missing file or name stops the study before any run."""
+    from trimule_mj.control.user import load_user_law
+
+    if value is None:
+        return {}
+    items = [value] if isinstance(value, str) else value
+    if not isinstance(items, list) or not items or not all(isinstance(x, str) for x in items):
+        raise r.fail("law", value, 'expected "FILE.py:NAME" or a list of them')
+    base = Path(source).parent if source and not source.startswith("<") else Path.cwd()
+    laws: dict[str, str] = {}
+    for item in items:
+        file, sep, name = item.rpartition(":")
+        if not sep or not file or not name:
+            raise r.fail("law", item, 'expected "FILE.py:NAME"')
+        resolved = f"{(base / file).resolve()}:{name}"
+        try:
+            load_user_law(resolved)
+        except InputError as exc:
+            raise r.fail("law", item, f"cannot be loaded: {exc}") from None
+        if item in laws or item in LAWS:
+            raise r.fail("law", item, "expected a name not already in the study")
+        laws[item] = resolved
+    return laws
 
 
 def _parse_seeds(r: TomlReader, value: Any) -> tuple[int, ...]:
@@ -370,9 +411,9 @@ def _parse_gains(
 ) -> dict[str, dict[str, Any]]:
     from trimule_mj.control import bundled_gains_path, load_gains
 
-    r.table(table, "gains", CONTROLLERS)
+    r.table(table, "gains", LAWS)
     out: dict[str, dict[str, Any]] = {}
-    for c in CONTROLLERS:
+    for c in LAWS:
         if c not in table:
             continue
         overrides = table[c]
@@ -484,6 +525,10 @@ def expand_points(spec: StudySpec) -> list[dict[str, Any]]:
                 "variant": spec.variant,
                 "duration_s": spec.duration_s,
             }
+            if c in spec.laws:
+                point["law"] = spec.laws[c]
+            if spec.plant != "nominal":
+                point["plant"] = spec.plant
             point["id"] = point_id(point)
             points.append(point)
     ids = [p["id"] for p in points]
