@@ -14,7 +14,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from support.rrd import chunk_ids, read_blueprint, read_recording
+from support.rrd import arrow_type_mismatches, chunk_ids, read_blueprint, read_recording
 
 import trimule_mj as tm
 from trimule_mj import record
@@ -76,7 +76,7 @@ def _visual_geoms(model: mujoco.MjModel) -> list[int]:
 def _geom_entities(data) -> dict[str, object]:
     return {
         p: e
-        for p, e in data.under("world/robot").items()
+        for p, e in data.under("world").items()
         if any(k.split(":")[0] in SHAPES for k in e.static)
     }
 
@@ -88,18 +88,24 @@ def _quat_matrix(xyzw: np.ndarray) -> np.ndarray:
 
 
 def test_recording_identity_and_blueprint(data, rrd) -> None:
-    assert data.application_id == "trimule-mj"
+    assert data.application_id == "trimule-mj-run"
     assert data.name == "msmc-dis1-seed0"
     assert data.blueprints == 1
     assert data.path == rrd
     assert not list(rrd.parent.glob("*.partial.rrd"))
 
 
+def _run_entities(joints=JOINT_NAMES, motors=MOTORS, sliding=True) -> set[str]:
+    leaves4 = ("command", "actual", "error", "torque")
+    out = {f"joints/{j}/{leaf}" for j in joints for leaf in leaves4}
+    leaves = ("disturbance", "s", "epsilon") if sliding else ("disturbance",)
+    return out | {f"joints/{m}/{leaf}" for m in motors for leaf in leaves} | {"loop_closure"}
+
+
 def test_expected_entity_paths(data, robot) -> None:
     model = robot.model
-    expected = {"joints/angle", "joints/error", "joints/torque", "joints/sliding"}
+    expected = _run_entities()
     expected |= {
-        "loop_closure",
         "metrics",
         "world",
         "world/reference_path",
@@ -109,71 +115,61 @@ def test_expected_entity_paths(data, robot) -> None:
     expected |= {f"world/robot/{model.body(b).name}" for b in range(1, model.nbody)}
     expected |= {record.geom_entity(model, g) for g in _visual_geoms(model)}
     assert set(data) == expected, set(data) ^ expected
+    # Named after the bodies: the world body's geoms under world, unnamed geoms <body>_<k>.
+    assert "world/base_B4" in data and "world/floor" in data
+    assert "world/robot/osc1/osc1_0" in data and "world/robot/osc1/osc1_1" in data
+    assert not [p for p in data if "geom_" in p or "world/robot/world" in p]
 
 
-# Each run scalar entity: its quantities (trace keys) in instance order, each over its joints.
-SCALAR_ENTITIES = {
-    "joints/angle": ("theta_r", "theta"),
-    "joints/error": ("e",),
-    "joints/torque": ("tau", "disturbance"),
-    "joints/sliding": ("s", "epsilon"),
-}
-JOINTS_OF = {"theta_r": JOINT_NAMES, "theta": JOINT_NAMES, "e": JOINT_NAMES, "tau": JOINT_NAMES}
-JOINTS_OF |= {"disturbance": MOTORS, "s": MOTORS, "epsilon": MOTORS}
-LABEL = {
-    "command": "command (rad)",
-    "actual": "actual (rad)",
-    "error": "error (rad)",
-    "tau": "motor torque (N m)",
-    "disturbance": "disturbance torque (N m)",
-    "s": "sliding variable s",
-    "epsilon": "epsilon",
-}
+# Each series: (trace key, column, scale to the logged unit, legend name).
+def _series_of(entity: str) -> tuple[str, int | None, float, str]:
+    if entity == "loop_closure":
+        return "loop_closure", None, 1e9, "loop closure"  # nm
+    _, joint, leaf = entity.split("/")
+    key = TRACE_OF[leaf if leaf != "torque" else "tau"]
+    scale = 1e3 if leaf == "error" else 1.0  # error in mrad
+    name = {"torque": "drive torque"}.get(leaf, leaf)
+    return key, JOINT_NAMES.index(joint), scale, f"{joint} {name}"
 
 
 def test_scalar_series_hold_every_tick_exactly(data, run) -> None:
-    # The Scalars of a row hold one instance per (quantity, joint): quantity by quantity,
-    # each over its joints in order (five joints, or the three motors).
+    # One entity per series, each one scalar a row: the trace's column, in its plot's unit.
     t = run.traces["t"]
-    n_series = 0
-    for entity, keys in SCALAR_ENTITIES.items():
+    entities = _run_entities()
+    for entity in sorted(entities):
         e = data[entity]
-        want = np.concatenate([run.traces[k] for k in keys], axis=1)
-        assert all(run.traces[k].shape[1] == len(JOINTS_OF[k]) for k in keys)  # no column left
-        assert len(e.sim_time) == N and e.scalars.shape == want.shape == (N, want.shape[1])
+        key, col, scale, name = _series_of(entity)
+        want = run.traces[key] if col is None else run.traces[key][:, col]
+        assert len(e.sim_time) == N and e.scalars.shape == (N,)
         np.testing.assert_array_equal(e.sim_time_ns, np.round(t * 1e9).astype(np.int64))
         np.testing.assert_allclose(e.sim_time, t, rtol=0, atol=1e-12)
-        np.testing.assert_array_equal(e.scalars, want)
-        leaves = record.RUN_SCALAR_ENTITIES[entity]
-        layout = [(leaf, j) for leaf in leaves for j in JOINTS_OF[TRACE_OF[leaf]]]
-        assert record.series_layout(entity) == layout
-        assert [TRACE_OF[leaf] for leaf, _ in layout] == [k for k in keys for _ in JOINTS_OF[k]]
-        names = e.static["SeriesLines:names"]
-        assert len(names) == want.shape[1]
-        for (leaf, joint), name in zip(layout, names, strict=True):
-            assert name == f"{joint} {LABEL[leaf]}"
-        colours = e.static["SeriesLines:colors"]
-        assert len(colours) == want.shape[1]
-        assert all(int(c) & 0xFF == 0xFF for c in colours)  # opaque RGBA8, one per series
-        assert "SeriesLines:visible_series" not in e.static  # the blueprint's views pick
-        n_series += want.shape[1]
-    assert n_series == 5 * 4 + 3 * 3
-    assert data["joints/error"].static["SeriesLines:colors"][1] == 0xD62728FF  # red
-    closure = data["loop_closure"]
-    assert closure.scalars.shape == (N,)
-    np.testing.assert_array_equal(closure.scalars, run.traces["loop_closure"])
-    assert closure.static["SeriesLines:names"] == "loop closure (m)"  # one series: unwrapped
+        np.testing.assert_array_equal(e.scalars, scale * np.asarray(want, dtype=np.float64))
+        assert e.static["SeriesLines:names"] == name
+        assert int(e.static["SeriesLines:colors"]) & 0xFF == 0xFF  # opaque RGBA8
+        assert "SeriesLines:visible_series" not in e.static
+    assert len(entities) == 5 * 4 + 3 * 3 + 1
+    assert data["joints/theta_2/error"].static["SeriesLines:colors"] == 0xE53935FF  # red
+    # The command is drawn wide under the actual angle.
+    assert (
+        data["joints/theta_1/command"].static["SeriesLines:widths"]
+        > data["joints/theta_1/actual"].static["SeriesLines:widths"]
+    )
+
+
+def test_every_component_has_its_archetypes_arrow_type(rrd, robot, tmp_path) -> None:
+    # The viewer draws nothing of a column whose arrow type differs from the declared one
+    # (a tool-tip trail with nullable inner fields was such a column), though it reads back.
+    torques = write_torque_recording(tmp_path / "torques.rrd", _torque_check(), robot.model)
+    for path in (rrd, torques):
+        assert arrow_type_mismatches(path) == [], path
 
 
 def _blueprint_tree(path: Path) -> tuple[dict, dict]:
-    """(the blueprint's entities, the active tab's container) of an .rrd."""
+    """(the blueprint's entities, its root container: the layout of its kind) of an .rrd."""
     bp = read_blueprint(path)
     (viewport,) = [v for k, v in bp.items() if k.startswith("viewport")]
     root_id = uuid.UUID(bytes=bytes(viewport["ViewportBlueprint:root_container"]))
-    root = bp[f"container/{root_id}"]
-    active = root["ContainerBlueprint:active_tab"]  # the entity path of the tab shown
-    assert active in root["ContainerBlueprint:contents"]
-    return bp, bp[active.lstrip("/")]
+    return bp, bp[f"container/{root_id}"]
 
 
 def _views_in(bp: dict, container: dict) -> list[str]:
@@ -188,45 +184,42 @@ def test_blueprint_opens_on_the_robot_beside_per_joint_error_and_torque(rrd) -> 
     bp, run_tab = _blueprint_tree(rrd)
     assert run_tab["ContainerBlueprint:display_name"] == "run"
     columns = [bp[c.lstrip("/")] for c in run_tab["ContainerBlueprint:contents"]]
-    first = [bp[v]["ViewBlueprint:class_identifier"] for v in _views_in(bp, columns[0])]
-    assert first[0] == "3D"
-    # Column 2: one error plot per joint; column 3 (a tab set, its first tab shown): torques.
+    assert columns[0]["ViewBlueprint:class_identifier"] == "3D"
+    eye = bp[f"{run_tab['ContainerBlueprint:contents'][0].lstrip('/')}/EyeControls3D"]
+    assert "EyeControls3D:position" in eye and "EyeControls3D:look_target" in eye
     tabs = columns[2]
     assert int(tabs["ContainerBlueprint:container_kind"]) == 1  # Tabs (2 horizontal, 3 vertical)
     shown = tabs["ContainerBlueprint:active_tab"]
     assert shown == tabs["ContainerBlueprint:contents"][0]
-    shown_tab = bp[shown.lstrip("/")]
-    for column, entity, what in (
-        (columns[1], "joints/error", "error"),
-        (shown_tab, "joints/torque", "torque"),
+    for column, what, unit, leaves in (
+        (columns[1], "error", "mrad", ("error",)),
+        (bp[shown.lstrip("/")], "torque", "N m", ("torque", "disturbance")),
     ):
         views = _views_in(bp, column)
         assert [bp[v]["ViewBlueprint:display_name"] for v in views] == [
-            f"{j} {what}" for j in JOINT_NAMES
+            f"{j} {what} ({unit})" for j in JOINT_NAMES
         ]
-        layout = record.series_layout(entity)
         for joint, v in zip(JOINT_NAMES, views, strict=True):
             assert bp[v]["ViewBlueprint:class_identifier"] == "TimeSeries"
-            assert bp[f"{v}/ViewContents"]["ViewContents:query"] == f"+ /{entity}"
-            visible = bp[f"{v}/defaults"]["SeriesLines:visible_series"]
-            assert list(visible) == [j == joint for _, j in layout]  # just this joint's series
-            assert sum(visible) == (2 if entity == "joints/torque" and joint in MOTORS else 1)
+            query = bp[f"{v}/ViewContents"]["ViewContents:query"]
+            query = [query] if isinstance(query, str) else list(query)
+            want = [f"+ /joints/{joint}/{leaf}" for leaf in leaves]
+            assert query == (want if joint in MOTORS else want[:1])  # just what it draws
 
 
-def test_blueprint_is_the_same_in_both_kinds_of_recording(rrd, robot, tmp_path) -> None:
+def test_each_kind_has_its_own_application_and_layout(rrd, robot, tmp_path) -> None:
     torques = write_torque_recording(tmp_path / "torques.rrd", _torque_check(), robot.model)
-    names = [
-        sorted(
-            v["ViewBlueprint:display_name"]
-            for v in read_blueprint(p).values()
-            if "ViewBlueprint:display_name" in v
-        )
-        for p in (rrd, torques)
-    ]
-    assert names[0] == names[1] and len(names[0]) == 23
-    assert read_recording(torques).blueprints == 1
+    data = read_recording(torques)
+    assert data.application_id == "trimule-mj-torques" and data.blueprints == 1
     _, active = _blueprint_tree(torques)
     assert active["ContainerBlueprint:display_name"] == "torques"
+    names = {
+        v["ViewBlueprint:display_name"]
+        for v in read_blueprint(torques).values()
+        if "ViewBlueprint:display_name" in v
+    }
+    assert "locked_wrist: theta_1 analytic - plant (N m)" in names
+    assert not any("error" in n for n in names)  # no run tab in a torque check
 
 
 def test_each_recording_gets_fresh_chunk_ids_for_the_prepared_scene(rrd, run, robot, tmp_path):
@@ -326,7 +319,7 @@ def test_scene_has_one_entity_per_visual_geom(data, robot) -> None:
     cyl = entities["world/robot/platform/platform_disc"].static  # size 0.105 0.02: r, half-length
     np.testing.assert_allclose(cyl["Cylinders3D:radii"], 0.105, rtol=1e-6)
     np.testing.assert_allclose(cyl["Cylinders3D:lengths"], 0.04, rtol=1e-6)
-    base = entities["world/robot/world/base_B4"].static
+    base = entities["world/base_B4"].static
     np.testing.assert_allclose(base["Boxes3D:half_sizes"], [0.06, 0.06, 0.04], rtol=1e-6)
     assert base["Boxes3D:colors"] == 0xD98C26FF  # rgba 0.85 0.55 0.15 1 as RGBA8
 
@@ -348,7 +341,7 @@ def test_body_poses_at_100_hz_and_the_scene_matches_mujoco(data, robot, run) -> 
         for g in _visual_geoms(model):
             b = model.geom_bodyid[g]
             local = entities[record.geom_entity(model, g)].static
-            if b == 0:
+            if b == 0:  # the world body's geoms: world/<geom>
                 p_body, R_body = np.zeros(3), np.eye(3)
             else:
                 body = data[f"world/robot/{model.body(b).name}"]
@@ -410,9 +403,9 @@ def test_pid_run_has_no_sliding_entities(run, robot, tmp_path) -> None:
         tmp_path / "pid.rrd", traces, run.metrics, robot.model, "pid", reference_tip=tip
     )
     data = read_recording(path)
-    assert "joints/sliding" not in data
-    torque = data["joints/torque"].scalars
-    np.testing.assert_array_equal(torque, np.concatenate([traces["tau"], traces["disturbance"]], 1))
+    assert not [p for p in data if p.endswith(("/s", "/epsilon"))]
+    assert set(data.under("joints")) | {"loop_closure"} == _run_entities(sliding=False)
+    np.testing.assert_array_equal(data["joints/theta_2/torque"].scalars, traces["tau"][:, 1])
     ref = np.asarray(data["world/reference_path"].static["LineStrips3D:strips"]).reshape(-1, 3)
     np.testing.assert_allclose(ref, tip, atol=1e-6)
 
@@ -444,7 +437,7 @@ def test_torque_recording_holds_its_series(robot, tmp_path, rrd) -> None:
     check = _torque_check()
     path = write_torque_recording(tmp_path / "torques.rrd", check, robot.model)
     data = read_recording(path)
-    assert data.application_id == "trimule-mj" and data.name == "torque-check"
+    assert data.application_id == "trimule-mj-torques" and data.name == "torque-check"
     assert data.recording_id != read_recording(rrd).recording_id  # two recordings, one process
     for plant, tau in check.plant.items():
         for i, motor in enumerate(MOTORS):
@@ -452,12 +445,25 @@ def test_torque_recording_holds_its_series(robot, tmp_path, rrd) -> None:
             np.testing.assert_allclose(e.sim_time, check.t, atol=1e-12)
             np.testing.assert_array_equal(e.scalars, tau[:, i])
             for variant in ("exact", "paper"):
+                analytic = check.analytic[(plant, variant)][:, i]
                 np.testing.assert_array_equal(
-                    data[f"torques/{plant}/{motor}/{variant}"].scalars,
-                    check.analytic[(plant, variant)][:, i],
+                    data[f"torques/{plant}/{motor}/{variant}"].scalars, analytic
+                )
+                np.testing.assert_allclose(
+                    data[f"torques/{plant}/{motor}/residual/{variant}"].scalars,
+                    analytic - tau[:, i],
+                    rtol=0,
+                    atol=1e-12,
                 )
     text = data["torques/summary"].static["TextDocument:text"]
     assert "locked_wrist" in text and "rel rms" in text
+    rows = [line for line in text.splitlines() if line.startswith("| locked_wrist")]
+    assert len(rows) == 2 * 3  # a row per variant and motor: a narrow table
+    # The plant drawn wide in grey, the analytic torques thin and coloured over it.
+    plant = data["torques/full/theta_1/plant"].static
+    exact = data["torques/full/theta_1/exact"].static
+    assert plant["SeriesLines:widths"] > exact["SeriesLines:widths"]
+    assert plant["SeriesLines:colors"] != exact["SeriesLines:colors"]
     # The robot stands still at its keyframe: static body poses, one entity per visual geom.
     assert len(_geom_entities(data)) == len(_visual_geoms(robot.model))
     platform = data["world/robot/platform"]
@@ -603,8 +609,9 @@ def test_scene_follows_the_model_any_geom_type(tmp_path) -> None:
     assert kind["floor"] == kind["crate"] == {"Boxes3D"}
     assert kind["ball"] == kind["egg"] == {"Ellipsoids3D"}
     assert kind["pill"] == {"Capsules3D"} and kind["can"] == {"Cylinders3D"}
-    assert kind["tetra"] == kind["geom_1"] == {"Mesh3D"}  # unnamed geoms are geom_<i>
-    assert "world/robot/body_2/geom_9" in data  # unnamed body: body_<i>
+    assert kind["tetra"] == kind["world_1"] == {"Mesh3D"}  # unnamed geoms: <body>_<k>
+    assert "world/robot/body_2/body_2_0" in data  # unnamed body: body_<i>
+    assert "world/floor" in data  # the world body's geoms: world/<geom>
     assert data["world/robot/link/ball"].static["Ellipsoids3D:colors"] == 0xFF0000FF  # material
     pill = data["world/robot/link/pill"].static
     np.testing.assert_allclose(pill["Capsules3D:lengths"], 0.4, rtol=1e-6)

@@ -225,3 +225,44 @@ def read_blueprint(path: str | os.PathLike[str]) -> dict[str, dict[str, Any]]:
             if len(vals):
                 out.setdefault(chunk.entity_path.lstrip("/"), {})[f.name] = vals[-1]
     return out
+
+
+def declared_arrow_type(component_type: str) -> pa.DataType | None:
+    """The arrow type rerun-sdk declares for a component type (``rerun.components.X``).
+
+    None for a component type the SDK has no batch class for (not one of Rerun's own).
+    """
+    prefix = "rerun.components."
+    if not component_type.startswith(prefix):
+        return None
+    batch = getattr(rr.components, component_type[len(prefix) :] + "Batch", None)
+    return None if batch is None else batch._ARROW_DATATYPE
+
+
+def arrow_type_mismatches(path: str | os.PathLike[str]) -> list[str]:
+    """Every data column of the recording whose arrow type differs from the declared one.
+
+    A column holds a list of its component per row; its item type must equal (nullability
+    of nested fields included, as the viewer requires) the type the SDK declares for the
+    column's ``rerun:component_type``. Also a column without a component type is reported.
+
+    Returns:
+        ``"<entity> <component>: <type> != <declared>"`` per mismatch (empty: all match).
+    """
+    reader = rr.chunk.RrdReader(check_recording_file(path))
+    out = []
+    for store in reader.recordings():
+        for chunk in reader.stream(store=store):
+            if chunk.entity_path.lstrip("/").startswith("__"):
+                continue
+            schema = chunk.to_record_batch().schema
+            for f in schema:
+                meta = f.metadata or {}
+                if meta.get(b"rerun:kind") != b"data":
+                    continue
+                ctype = meta.get(b"rerun:component_type", b"").decode()
+                want = declared_arrow_type(ctype)
+                got = f.type.value_type if pa.types.is_list(f.type) else f.type
+                if want is None or not got.equals(want):
+                    out.append(f"{chunk.entity_path} {f.name}: {got} != {want} ({ctype!r})")
+    return out

@@ -23,8 +23,18 @@ from rerun.error_utils import catch_and_log_exceptions
 
 from trimule_mj.errors import InputError
 
-APPLICATION_ID = "trimule-mj"
-"""Application id of every recording the package writes."""
+APPLICATION_IDS = {
+    "run": "trimule-mj-run",
+    "torques": "trimule-mj-torques",
+    "compare": "trimule-mj-compare",
+}
+"""Application id of each kind of recording the package writes.
+
+One id per kind: the viewer keeps one blueprint per application id, so with one id shared a
+run opened beside a torque check would be shown in the other's layout (empty plots).
+"""
+APPLICATION_ID = APPLICATION_IDS["run"]
+"""Application id of a run recording (and of scratch recordings)."""
 TIMELINE = "sim_time"
 """The duration timeline (s of simulated time) every temporal entity is logged on."""
 
@@ -33,12 +43,12 @@ _PREPARED: dict[Any, Any] = {}
 _PREPARED_LIMIT = 16
 
 
-def new_recording() -> rr.RecordingStream:
-    """A fresh RecordingStream of application ``trimule-mj`` with its own random recording id.
+def new_recording(kind: str = "run") -> rr.RecordingStream:
+    """A fresh RecordingStream of kind ``kind`` (APPLICATION_IDS) with a random recording id.
 
     Explicit ids: the SDK's default id is shared by a process and its children.
     """
-    return rr.RecordingStream(APPLICATION_ID, recording_id=uuid.uuid4())
+    return rr.RecordingStream(APPLICATION_IDS[kind], recording_id=uuid.uuid4())
 
 
 def strict() -> AbstractContextManager[Any]:

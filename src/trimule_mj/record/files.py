@@ -1,22 +1,22 @@
 """Recording files: a run's .rrd and the torque check's .rrd, each complete or absent.
 
-Entity tree of a run recording (application id ``trimule-mj``, recording name = run name);
-T = on the sim_time timeline (simulated seconds since the start of the run), S = static::
+Entity tree of a run recording (application id ``trimule-mj-run``, recording name = run
+name); T = on the sim_time timeline (simulated seconds since the start of the run), S = static::
 
-    world                                 S  ViewCoordinates (up = -gravity)
+    world                                 S  ViewCoordinates (up = -gravity); the world body
+    world/<geom>                          S  the world body's geoms (floor, fixed base)
     world/robot/<body>                    T  Transform3D: body pose in the world, 100 Hz
-    world/robot/<body>/<geom or geom_i>   S  Transform3D (geom in its body) + its shape
-    world/robot/world/<geom>              S  the world body's geoms
+    world/robot/<body>/<geom or body_k>   S  Transform3D (geom in its body) + its shape
     world/reference_path                  S  LineStrips3D: commanded tool-tip path
     world/tool_tip/position               T  Points3D: actual tool tip, 100 Hz
     world/tool_tip/trail                  T  LineStrips3D: the tool tip so far, 20 Hz
-    joints/angle, joints/error, joints/torque, joints/sliding, loop_closure, metrics
-                                             (see :mod:`trimule_mj.record.run`)
+    joints/<joint>/<series>, loop_closure, metrics   (see :mod:`trimule_mj.record.run`)
 
-A torque recording holds ``torques/<plant>/<motor>/plant`` and
-``torques/<plant>/<motor>/<variant>`` (N m, on sim_time = path time) and ``torques/summary``;
-with a model, also the robot at its home keyframe. Both carry the package's blueprint
-(:mod:`trimule_mj.record.blueprint`).
+A torque recording (application id ``trimule-mj-torques``) holds
+``torques/<plant>/<motor>/plant``, ``torques/<plant>/<motor>/<variant>`` and
+``torques/<plant>/<motor>/residual/<variant>`` (analytic - plant) (N m, on sim_time = path
+time) and ``torques/summary``; with a model, also the robot at its home keyframe. Each
+carries its blueprint (:mod:`trimule_mj.record.blueprint`).
 
 Every call into rerun-sdk made by the package lives in :mod:`trimule_mj.record`; the SDK's
 Python API changes between minor releases, and the project pins ``rerun-sdk>=0.41,<0.42``.
@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import os
 import uuid
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -37,8 +37,21 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from trimule_mj.names import MOTOR_NAMES
-from trimule_mj.record.blueprint import blueprint_stream, send_blueprint
+from trimule_mj.record.blueprint import (
+    Corners,
+    blueprint_stream,
+    run_plots,
+    send_blueprint,
+    torque_plots,
+)
 from trimule_mj.record.chunks import decimation_indices, new_recording, strict, time_column
+from trimule_mj.record.framing import (
+    Frame,
+    fixed_geom_points,
+    frame_points,
+    legend_corner,
+    up_vector,
+)
 from trimule_mj.record.poses import POSE_RATE_HZ, body_poses, log_static_pose, send_body_poses
 from trimule_mj.record.run import (
     TRAIL_RATE_HZ,
@@ -50,17 +63,40 @@ from trimule_mj.record.run import (
     tool_tip_site,
 )
 from trimule_mj.record.scene import log_robot_scene
-from trimule_mj.record.series import format_value, send_series
+from trimule_mj.record.series import send_series
 
 if TYPE_CHECKING:
     from trimule_mj.sim.torque_check import TorqueCheck
 
-_VARIANT_COLOURS = [(214, 39, 40), (31, 119, 180), (255, 127, 14), (148, 103, 189)]
+_VARIANT_COLOURS = [(229, 57, 53), (30, 136, 229), (255, 152, 0), (142, 36, 170)]
+PLANT_COLOUR = (150, 150, 150)
+"""The plant's torque: mid grey (readable on the light and the dark theme), drawn wide."""
+PLANT_WIDTH = 4.5
+
+
+def corners_for(
+    plots: Sequence[tuple[str, Sequence[str]]], values: Mapping[str, np.ndarray]
+) -> Corners:
+    """Legend corners of the plots that draw more than one of the series in ``values``."""
+    out = []
+    for name, entities in plots:
+        drawn = [values[e] for e in entities if e in values]
+        if len(drawn) > 1:
+            out.append((name, legend_corner(drawn)))
+    return tuple(out)
+
+
+def scene_frame(model: mujoco.MjModel, *point_sets: np.ndarray) -> Frame:
+    """The camera framing the fixed geoms and every point of ``point_sets`` (each (..., 3), m)."""
+    pts = [fixed_geom_points(model)] + [
+        np.asarray(p, dtype=float).reshape(-1, 3) for p in point_sets
+    ]
+    return frame_points(np.concatenate(pts), up_vector(model))
 
 
 @contextmanager
 def recording_file(
-    path: str | os.PathLike[str], name: str, bp: rrb.Blueprint | None = None
+    path: str | os.PathLike[str], name: str, bp: rrb.Blueprint | None = None, kind: str = "run"
 ) -> Iterator[rr.RecordingStream]:
     """A recording streamed to ``path``; the file appears, complete, only on success.
 
@@ -70,7 +106,7 @@ def recording_file(
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.partial.rrd")
-    rec = new_recording()
+    rec = new_recording(kind)
     rec.save(tmp)
     ok = False
     try:
@@ -116,9 +152,9 @@ def write_run_recording(
     check_traces(traces, model)
     t = np.asarray(traces["t"], dtype=float)
     with recording_file(path, name) as rec:
-        bp_stream = blueprint_stream()  # its threads start while the rest is logged
+        bp_stream = blueprint_stream("run")  # its threads start while the rest is logged
         # The big 1 kHz chunks first: the SDK encodes them in its own threads meanwhile.
-        log_traces(rec, traces)
+        series = log_traces(rec, traces)
         idx = decimation_indices(t, rate_hz)
         sites = tool_tip_site(model)
         xpos, xquat, tip = body_poses(model, np.asarray(traces["qpos"])[idx], sites)
@@ -128,7 +164,14 @@ def write_run_recording(
         log_robot_scene(rec, model)
         log_reference(rec, reference_tip)
         log_metrics(rec, metrics, name)
-        send_blueprint(rec, "run", stream=bp_stream)
+        values = {s.entity: v for s, v in series}
+        sliding = "joints/theta_1/s" in values
+        plots = [p for group in run_plots(sliding).values() for p in group]
+        tips = tip if sites else np.zeros((0, 3))
+        ref = np.zeros((0, 3)) if reference_tip is None else reference_tip
+        frame = scene_frame(model, xpos[:, 1:], tips, ref)
+        corners = corners_for(plots, values)
+        send_blueprint(rec, "run", frame, corners, sliding, stream=bp_stream)
     return Path(path)
 
 
@@ -147,57 +190,64 @@ def write_torque_recording(
     """
     plants = list(check.plant)
     variants = list(dict.fromkeys(v for _, v in check.analytic))
-    with recording_file(path, name) as rec:
-        bp_stream = blueprint_stream()  # its threads start while the rest is logged
+    values: dict[str, np.ndarray] = {}
+    with recording_file(path, name, kind="torques") as rec:
+        bp_stream = blueprint_stream("torques")  # its threads start while the rest is logged
         times = time_column(np.asarray(check.t, dtype=float))
         for plant, tau_plant in check.plant.items():
             for i, motor in enumerate(MOTOR_NAMES):
                 base = f"torques/{plant}/{motor}"
-                send_series(
-                    rec,
-                    f"{base}/plant",
-                    times,
-                    tau_plant[:, i],
-                    f"{motor} plant (MuJoCo)",
-                    (40, 40, 40),
-                )
+                # The analytic torques are drawn thin and coloured over the plant's wide grey.
+                values[f"{base}/plant"] = tau_plant[:, i]
+                send_series(rec, f"{base}/plant", times, tau_plant[:, i],
+                            f"{motor} plant (MuJoCo)", PLANT_COLOUR, PLANT_WIDTH)  # fmt: skip
                 for k, variant in enumerate(variants):
-                    if (plant, variant) in check.analytic:
-                        send_series(
-                            rec,
-                            f"{base}/{variant}",
-                            times,
-                            check.analytic[(plant, variant)][:, i],
-                            f"{motor} analytic ({variant})",
-                            _VARIANT_COLOURS[k % len(_VARIANT_COLOURS)],
-                        )
+                    if (plant, variant) not in check.analytic:
+                        continue
+                    tau = check.analytic[(plant, variant)][:, i]
+                    colour = _VARIANT_COLOURS[k % len(_VARIANT_COLOURS)]
+                    values[f"{base}/{variant}"] = tau
+                    values[f"{base}/residual/{variant}"] = tau - tau_plant[:, i]
+                    send_series(rec, f"{base}/{variant}", times, tau,
+                                f"{motor} analytic ({variant})", colour)  # fmt: skip
+                    send_series(rec, f"{base}/residual/{variant}", times, tau - tau_plant[:, i],
+                                f"{motor} {variant} - plant", colour)  # fmt: skip
         rec.log(
             "torques/summary",
             rr.TextDocument(_summary_markdown(check.summary()), media_type=rr.MediaType.MARKDOWN),
             static=True,
         )
+        frame = None
         if model is not None:
             log_robot_scene(rec, model)
             qpos = model.key_qpos[0] if model.nkey else model.qpos0
             log_static_pose(rec, model, qpos)
-        send_blueprint(rec, "torques", plants, variants, stream=bp_stream)
+            xpos, _, _ = body_poses(model, np.asarray(qpos, dtype=float).reshape(1, -1))
+            frame = scene_frame(model, xpos[0, 1:])
+        plots = [
+            p for by_motor in torque_plots(plants, variants) for pair in by_motor for p in pair
+        ]
+        corners = corners_for(plots, values)
+        send_blueprint(rec, "torques", tuple(plants), tuple(variants), frame, corners,
+                       stream=bp_stream)  # fmt: skip
     return Path(path)
 
 
 def _summary_markdown(summary: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> str:
+    """The summary as a narrow table: a row per plant, variant and motor, four numbers each."""
     lines = [
-        "# Torque check: analytic model against the plant",
+        "# Torque check",
         "",
-        "Per motor theta_1, theta_2, theta_3.",
+        "Analytic model against the plant (MuJoCo), per motor.",
         "",
-        "| plant | variant | rms diff (N m) | max abs diff (N m) | peak (N m) | rel rms |",
-        "|---|---|---|---|---|---|",
+        "| plant | model | motor | rms diff (N m) | max diff (N m) | peak (N m) | rel rms |",
+        "|---|---|---|---:|---:|---:|---:|",
     ]
     for plant, by_variant in summary.items():
         for variant, m in by_variant.items():
-            lines.append(
-                f"| {plant} | {variant} | {format_value(m['rms_diff_Nm'])} | "
-                f"{format_value(m['max_abs_diff_Nm'])} | {format_value(m['peak_torque_Nm'])} | "
-                f"{format_value(m['rel_rms'])} |"
-            )
+            for i, motor in enumerate(MOTOR_NAMES):
+                cells = [m[k][i] for k in ("rms_diff_Nm", "max_abs_diff_Nm", "peak_torque_Nm",
+                                           "rel_rms")]  # fmt: skip
+                lines.append(f"| {plant} | {variant} | {motor} | "
+                             + " | ".join(f"{float(c):.3g}" for c in cells) + " |")  # fmt: skip
     return "\n".join(lines) + "\n"

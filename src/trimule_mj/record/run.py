@@ -1,27 +1,28 @@
 """A run in a recording: its 1 kHz traces, metrics, reference path and tool-tip trail.
 
-Entities (T = on the sim_time timeline, S = static)::
+Entities (T = on the sim_time timeline, S = static); ``<j>`` is a joint of JOINT_NAMES,
+``<m>`` a motor of MOTOR_NAMES (theta_1..3)::
 
-    joints/angle                T  Scalars, 1 kHz: command (5), actual (5) (rad)
-    joints/error                T  Scalars, 1 kHz: error (5) (rad)
-    joints/torque               T  Scalars, 1 kHz: tau (5), disturbance (3) (N m)
-    joints/sliding              T  Scalars, 1 kHz: s (3), epsilon (3) (not for PID)
-    loop_closure                T  Scalars (m), 1 kHz
-    metrics                     S  TextDocument (markdown)
-    world/reference_path        S  LineStrips3D: commanded tool-tip path (m)
-    world/tool_tip/position     T  Points3D: actual tool tip (m), 100 Hz
-    world/tool_tip/trail        T  LineStrips3D: the tool tip so far (m), 20 Hz
+    joints/<j>/command, joints/<j>/actual   T  Scalar, 1 kHz: joint angle (rad)
+    joints/<j>/error                        T  Scalar, 1 kHz: tracking error (mrad)
+    joints/<j>/torque                       T  Scalar, 1 kHz: drive torque (N m)
+    joints/<m>/disturbance                  T  Scalar, 1 kHz: disturbance torque (N m)
+    joints/<m>/s, joints/<m>/epsilon        T  Scalar, 1 kHz: sliding variables (not for PID)
+    loop_closure                            T  Scalar, 1 kHz: loop-closure residual (nm)
+    metrics                                 S  TextDocument (markdown table)
+    world/reference_path                    S  LineStrips3D: commanded tool-tip path (m)
+    world/tool_tip/position                 T  Points3D: actual tool tip (m), 100 Hz
+    world/tool_tip/trail                    T  LineStrips3D: the tool tip so far (m), 20 Hz
 
-Each ``joints/*`` entity holds several series as the instances of one Scalars batch a row (one
-chunk, one time column for all): quantity by quantity, each over its joints in order
-(JOINT_NAMES, or MOTOR_NAMES = theta_1..3); :func:`series_layout` gives the (quantity, joint)
-of each instance. Series styling (a name and a colour per series) is logged once, static, on
-each scalar entity.
+One entity per series, so that a plot lists exactly the series it draws; each carries its
+static SeriesLines (its name, colour and width). The error is in mrad and the loop closure in
+nm so that the plots' tick labels read (a span of a few 1e-3 rad or 1e-8 m rounds to "0").
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import mujoco
@@ -37,34 +38,83 @@ from trimule_mj.record.series import format_value, log_series_style, send_scalar
 
 TRAIL_RATE_HZ = 20.0
 """Rate of the growing tool-tip trail (each row holds the whole trail so far)."""
-
-_QUANTITIES: dict[str, tuple[str, str, tuple[int, int, int], tuple[str, ...]]] = {
-    # quantity: (trace key, legend label with unit, colour, its joints = trace columns)
-    "command": ("theta_r", "command (rad)", (150, 150, 150), JOINT_NAMES),
-    "actual": ("theta", "actual (rad)", (31, 119, 180), JOINT_NAMES),
-    "error": ("e", "error (rad)", (214, 39, 40), JOINT_NAMES),
-    "tau": ("tau", "motor torque (N m)", (44, 160, 44), JOINT_NAMES),
-    "disturbance": ("disturbance", "disturbance torque (N m)", (140, 86, 75), MOTOR_NAMES),
-    "s": ("s", "sliding variable s", (148, 103, 189), MOTOR_NAMES),
-    "epsilon": ("epsilon", "epsilon", (255, 127, 14), MOTOR_NAMES),
-}
-RUN_SCALAR_ENTITIES: dict[str, tuple[str, ...]] = {
-    "joints/angle": ("command", "actual"),
-    "joints/error": ("error",),
-    "joints/torque": ("tau", "disturbance"),
-    "joints/sliding": ("s", "epsilon"),
-}
-"""The run's 1 kHz scalar entities and the quantities each holds, plotted together.
-
-Each entity's Scalars hold, per row, one instance per (quantity, joint): the quantities in
-this order, each over its joints (JOINT_NAMES, or MOTOR_NAMES for disturbance, s and epsilon)
-in order; see :func:`series_layout`. Plus ``loop_closure`` (m), one series.
-"""
+MRAD_PER_RAD = 1e3
+NM_PER_M = 1e9
+MOTOR_COLOURS = ((77, 166, 255), (255, 99, 71), (80, 200, 120))
+"""Colour of theta_1, theta_2, theta_3 where one plot holds the three motors."""
+REFERENCE_COLOUR = (46, 204, 113)
+TRAIL_COLOUR = (255, 0, 255)
 
 
-def series_layout(entity: str) -> list[tuple[str, str]]:
-    """(quantity, joint) of each instance of a run's scalar entity, in instance order."""
-    return [(q, j) for q in RUN_SCALAR_ENTITIES[entity] for j in _QUANTITIES[q][3]]
+@dataclass(frozen=True)
+class Series:
+    """One scalar series of a run: an entity, the trace column it holds and its styling.
+
+    Attributes:
+        entity: its entity path.
+        trace: the trace key (:attr:`trimule_mj.sim.closed_loop.RunResult.traces`).
+        column: the trace's column (None: a one-column trace).
+        scale: logged value = scale * trace value (unit conversion).
+        unit: unit of the logged value.
+        name: its legend name.
+        colour: RGB.
+        width: line width (UI points).
+    """
+
+    entity: str
+    trace: str
+    column: int | None
+    scale: float
+    unit: str
+    name: str
+    colour: tuple[int, int, int]
+    width: float = 1.5
+
+
+def _joint_series() -> tuple[Series, ...]:
+    out: list[Series] = []
+    for i, j in enumerate(JOINT_NAMES):
+        base = f"joints/{j}"
+        out += [
+            # Command drawn wide and pale under the actual angle, which stays readable on it.
+            Series(
+                f"{base}/command", "theta_r", i, 1.0, "rad", f"{j} command", (170, 170, 170), 4.0
+            ),
+            Series(f"{base}/actual", "theta", i, 1.0, "rad", f"{j} actual", (31, 119, 180)),
+            Series(f"{base}/error", "e", i, MRAD_PER_RAD, "mrad", f"{j} error", (229, 57, 53)),
+            Series(f"{base}/torque", "tau", i, 1.0, "N m", f"{j} drive torque", (67, 160, 71)),
+        ]
+    for i, m in enumerate(MOTOR_NAMES):
+        base, colour = f"joints/{m}", MOTOR_COLOURS[i]
+        out += [
+            Series(
+                f"{base}/disturbance",
+                "disturbance",
+                i,
+                1.0,
+                "N m",
+                f"{m} disturbance",
+                (255, 152, 0),
+                1.0,
+            ),  # fmt: skip
+            Series(f"{base}/s", "s", i, 1.0, "1", f"{m} s", colour),
+            Series(f"{base}/epsilon", "epsilon", i, 1.0, "1", f"{m} epsilon", colour),
+        ]
+    out.append(Series("loop_closure", "loop_closure", None, NM_PER_M, "nm", "loop closure",
+                      (158, 158, 158)))  # fmt: skip
+    return tuple(out)
+
+
+RUN_SERIES: tuple[Series, ...] = _joint_series()
+"""Every scalar series a run recording may hold, one entity each."""
+SERIES_BY_ENTITY: dict[str, Series] = {s.entity: s for s in RUN_SERIES}
+
+
+def series_values(series: Series, traces: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The (N,) values a series logs from a run's traces (in :attr:`Series.unit`)."""
+    trace = np.asarray(traces[series.trace], dtype=np.float64)
+    column = trace if series.column is None else trace[:, series.column]
+    return series.scale * column
 
 
 def metrics_markdown(metrics: Mapping[str, Any], title: str) -> str:
@@ -115,10 +165,12 @@ def _growing_strips(points: np.ndarray) -> list[rr.ComponentColumn]:
     take = np.arange(n * (n + 1) // 2) - np.repeat(np.cumsum(rows), rows + 1)
     flat = np.asarray(points, dtype=np.float32)[take].ravel()
     offsets = np.concatenate([[0], np.cumsum(rows + 1)]).astype(np.int32)
-    strips = pa.ListArray.from_arrays(
-        pa.array(offsets, pa.int32()),
-        pa.FixedSizeListArray.from_arrays(pa.array(flat, pa.float32()), 3),
-    )
+    # The archetype's own arrow type: non-nullable inner fields (the viewer ignores a strip
+    # column whose fields are nullable, though the file verifies).
+    strip_type = rr.components.LineStrip3DBatch._ARROW_DATATYPE
+    point_type = strip_type.value_type
+    points_arr = pa.FixedSizeListArray.from_arrays(pa.array(flat, pa.float32()), type=point_type)
+    strips = pa.ListArray.from_arrays(pa.array(offsets, pa.int32()), points_arr, type=strip_type)
     return [rr.ComponentColumn(rr.LineStrips3D.descriptor_strips(), _ArrowBatch(strips))]
 
 
@@ -132,50 +184,33 @@ class _ArrowBatch:
         return self._array
 
 
-def _run_series_specs() -> list[tuple[str, list[str], list[tuple[int, int, int]]]]:
-    """(entity, legend names, colours) of every scalar entity a run may have."""
-    out = []
-    for entity in RUN_SCALAR_ENTITIES:
-        names, colours = [], []
-        for quantity, joint in series_layout(entity):
-            _, label, colour, _ = _QUANTITIES[quantity]
-            names.append(f"{joint} {label}")
-            colours.append(colour)
-        out.append((entity, names, colours))
-    out.append(("loop_closure", ["loop closure (m)"], [(127, 127, 127)]))
-    return out
+def run_series(traces: Mapping[str, np.ndarray]) -> list[tuple[Series, np.ndarray]]:
+    """(series, values (N,)) of every series of a run that holds a number.
 
-
-def _run_series(traces: Mapping[str, np.ndarray]) -> list[tuple[str, np.ndarray]]:
-    """(entity, values (N, k), or (N,) for the loop closure) of every scalar entity of a run.
-
-    An entity whose values are all NaN (s and epsilon of the PID: no such signal) is left out.
+    A series whose values are all NaN (s and epsilon of the PID: no such signal) is left out.
     """
     out = []
-    for entity, quantities in RUN_SCALAR_ENTITIES.items():
-        columns = []
-        for quantity in quantities:
-            key, _, _, joints = _QUANTITIES[quantity]
-            columns.append(np.asarray(traces[key], dtype=np.float64)[:, : len(joints)])
-        values = np.concatenate(columns, axis=1) if len(columns) > 1 else columns[0]
+    for series in RUN_SERIES:
+        values = series_values(series, traces)
         if not np.all(np.isnan(values)):
-            out.append((entity, values))
-    out.append(("loop_closure", np.asarray(traces["loop_closure"], dtype=np.float64)))
+            out.append((series, values))
     return out
 
 
 def _log_run_styles(rec: rr.RecordingStream) -> None:
     """The static styling of every entity a run may have (see :func:`_send_run_styles`)."""
-    for entity, names, colours in _run_series_specs():
-        log_series_style(rec, entity, names, colours)
+    for series in RUN_SERIES:
+        log_series_style(rec, series.entity, series.name, series.colour, series.width)
     rec.log(
         "world/tool_tip/position",
-        rr.Points3D.from_fields(radii=0.004, colors=[(255, 0, 255)]),
+        rr.Points3D.from_fields(radii=-4.0, colors=[TRAIL_COLOUR]),
         static=True,
     )
+    # The trail wider than the reference (it covers it where the tool has been: the two
+    # differ by far less than a line's width) and of another colour.
     rec.log(
         "world/tool_tip/trail",
-        rr.LineStrips3D.from_fields(radii=0.0008, colors=[(255, 0, 255)]),
+        rr.LineStrips3D.from_fields(radii=-2.5, colors=[TRAIL_COLOUR]),
         static=True,
     )
 
@@ -193,13 +228,20 @@ def _send_run_styles(rec: rr.RecordingStream, entities: Sequence[str]) -> None:
     rec.send_chunks(fresh(c for e in entities for c in styles[e]))
 
 
-def log_traces(rec: rr.RecordingStream, traces: Mapping[str, np.ndarray]) -> None:
-    """Every scalar trace of a run at full rate, one send_columns call per entity, styled."""
+def log_traces(
+    rec: rr.RecordingStream, traces: Mapping[str, np.ndarray]
+) -> list[tuple[Series, np.ndarray]]:
+    """Every scalar trace of a run at full rate, one send_columns call per series, styled.
+
+    Returns:
+        The series logged, with their values (:func:`run_series`).
+    """
     times = time_column(traces["t"])
-    series = _run_series(traces)
-    for entity, values in series:
-        send_scalars(rec, entity, times, values)
-    _send_run_styles(rec, [entity for entity, _ in series])
+    series = run_series(traces)
+    for s, values in series:
+        send_scalars(rec, s.entity, times, values)
+    _send_run_styles(rec, [s.entity for s, _ in series])
+    return series
 
 
 def log_metrics(rec: rr.RecordingStream, metrics: Mapping[str, Any], name: str) -> None:
@@ -219,9 +261,10 @@ def log_reference(rec: rr.RecordingStream, reference_tip: np.ndarray | None) -> 
             "world/reference_path",
             rr.LineStrips3D(
                 [np.asarray(reference_tip, dtype=np.float32)],
-                radii=0.0008,
-                colors=[(46, 204, 113)],
+                radii=-1.5,
+                colors=[REFERENCE_COLOUR],
                 labels="reference",
+                show_labels=False,
             ),
             static=True,
         )

@@ -1,9 +1,11 @@
-"""The robot's static scene: MJCF visual geoms as Rerun archetypes, under ``world/robot``.
+"""The robot's static scene: MJCF visual geoms as Rerun archetypes, named after their bodies.
 
 One entity per visual geom (groups 0..2, what MuJoCo's own viewer shows by default) at
-``world/robot/<body>/<geom or geom_i>`` with a static Transform3D (the geom in its body's frame)
-and its shape; the bodies' own entities get their poses from :mod:`trimule_mj.record.poses`.
-``world`` holds the view coordinates (up = -gravity). A model's scene is logged once per
+``world/robot/<body>/<geom>`` with a static Transform3D (the geom in its body's frame) and its
+shape; a geom without a name is ``<body>_<k>``, the k-th geom of its body. ``world`` is
+MuJoCo's world body: its geoms (the floor, the fixed base) are ``world/<geom>``, and it holds
+the view coordinates (up = -gravity). The bodies' own entities get their poses from
+:mod:`trimule_mj.record.poses`. A model's scene is logged once per
 process into chunks, keyed by the model's geometry, and re-sent to each recording.
 """
 
@@ -18,8 +20,10 @@ import rerun as rr
 
 from trimule_mj.record.chunks import fresh, logged_chunks, prepared
 
+WORLD = "world"
+"""Entity path of the world frame (MuJoCo's world body): view coordinates, fixed geoms."""
 ROBOT_ROOT = "world/robot"
-"""Entity path under which the bodies and their geoms are logged."""
+"""Entity path under which the moving bodies and their geoms are logged."""
 VISUAL_GROUP_LIMIT = 3
 """Geoms of groups 0..2 are visual: the ones MuJoCo's own viewer shows by default."""
 
@@ -31,16 +35,28 @@ def _part(name: str) -> str:
     return rr.escape_entity_path_part(name)
 
 
+def _body_name(model: mujoco.MjModel, body: int) -> str:
+    return model.body(body).name or f"body_{body}"
+
+
 def body_entity(model: mujoco.MjModel, body: int) -> str:
-    """Entity path of a body: ``world/robot/<body name or body_i>``."""
-    name = model.body(body).name or f"body_{body}"
-    return f"{ROBOT_ROOT}/{_part(name)}"
+    """Entity path of a body: ``world/robot/<body name or body_i>``; the world body: ``world``."""
+    if body == 0:
+        return WORLD
+    return f"{ROBOT_ROOT}/{_part(_body_name(model, body))}"
 
 
 def geom_entity(model: mujoco.MjModel, geom: int) -> str:
-    """Entity path of a geom: ``world/robot/<body>/<geom name or geom_i>``."""
-    name = model.geom(geom).name or f"geom_{geom}"
-    return f"{body_entity(model, int(model.geom_bodyid[geom]))}/{_part(name)}"
+    """Entity path of a geom: ``<body entity>/<geom name>``; an unnamed one ``<body>_<k>``.
+
+    ``k`` counts the body's geoms from 0 in model order (MuJoCo stores them contiguously,
+    from ``body_geomadr``).
+    """
+    body = int(model.geom_bodyid[geom])
+    name = model.geom(geom).name
+    if not name:
+        name = f"{_body_name(model, body)}_{geom - int(model.body_geomadr[body])}"
+    return f"{body_entity(model, body)}/{_part(name)}"
 
 
 def visual_geom_ids(model: mujoco.MjModel) -> np.ndarray:
@@ -152,7 +168,7 @@ _SCENE_ARRAYS = (
     "geom_type geom_size geom_rgba geom_pos geom_quat geom_group geom_bodyid geom_matid "
     "geom_dataid geom_aabb mat_rgba mesh_vertadr mesh_vertnum mesh_faceadr mesh_facenum "
     "mesh_vert mesh_face hfield_nrow hfield_ncol hfield_size hfield_adr hfield_data "
-    "name_bodyadr name_geomadr"
+    "name_bodyadr name_geomadr body_geomadr"
 ).split()
 
 
@@ -179,7 +195,7 @@ def _scene(model: mujoco.MjModel) -> tuple[list[rr.chunk.Chunk], tuple[str, ...]
 
 
 def _log_scene(rec: rr.RecordingStream, model: mujoco.MjModel) -> list[str]:
-    rec.log("world", _view_coordinates(model), static=True)
+    rec.log(WORLD, _view_coordinates(model), static=True)
     paths = []
     for g in visual_geom_ids(model):
         g = int(g)

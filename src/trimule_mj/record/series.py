@@ -15,13 +15,15 @@ def log_series_style(
     entity: str,
     names: str | Sequence[str],
     colours: tuple[int, int, int] | Sequence[tuple[int, int, int]],
+    width: float = 1.5,
 ) -> None:
-    """Static SeriesLines of an entity: a name and a colour per series (instance)."""
+    """Static SeriesLines of an entity: a name and a colour per series (instance), a width
+    (UI points) for all."""
     names = [names] if isinstance(names, str) else list(names)
     rgb: list[Any] = [colours] * len(names) if isinstance(colours[0], int) else list(colours)
     rec.log(
         entity,
-        rr.SeriesLines(names=names, colors=rgb, widths=[1.5] * len(names)),
+        rr.SeriesLines(names=names, colors=rgb, widths=[width] * len(names)),
         static=True,
     )
 
@@ -51,10 +53,11 @@ def send_series(
     values: np.ndarray,
     name: str,
     colour: tuple[int, int, int],
+    width: float = 1.5,
 ) -> None:
-    """Every sample in one send_columns call, then the static styling."""
+    """Every sample in one send_columns call, then the static styling (width in UI points)."""
     send_scalars(rec, entity, times, values)
-    log_series_style(rec, entity, name, colour)
+    log_series_style(rec, entity, name, colour, width)
 
 
 def format_value(value: Any) -> str:
