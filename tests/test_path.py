@@ -4,17 +4,20 @@ from __future__ import annotations
 
 import csv
 import math
-from pathlib import Path as FsPath
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.interpolate import PPoly
 
 from trimule_mj.errors import InputError
+from trimule_mj.model.limits import limit_margins
 from trimule_mj.names import JOINT_NAMES
 from trimule_mj.parameters import S_PATH, TRIMULE
-from trimule_mj.path import toolpath as path_mod
-from trimule_mj.path.toolpath import Arc, Line, Path, Trajectory, limit_margins, load_path, s_path
+from trimule_mj.path import files as path_files
+from trimule_mj.path.files import load_path, to_toml
+from trimule_mj.path.geometry import Arc, Line, ToolPath
+from trimule_mj.path.motion import Trajectory, s_path
 
 MM = 1e-3
 
@@ -285,22 +288,22 @@ def test_limit_margins_arithmetic() -> None:
 # --- path files -------------------------------------------------------------------------
 
 
-def _write(tmp_path: FsPath, text: str, name: str = "p.toml") -> FsPath:
+def _write(tmp_path: Path, text: str, name: str = "p.toml") -> Path:
     f = tmp_path / name
     f.write_text(text)
     return f
 
 
 def test_bundled_s_path_file_round_trips(traj: Trajectory) -> None:
-    bundled = FsPath(path_mod.__file__).parent / "data" / "s_path.toml"
+    bundled = Path(path_files.__file__).parent / "data" / "s_path.toml"
     loaded = load_path(bundled, check_workspace=False)
     t = np.linspace(-0.5, traj.end_time + 0.5, 3201)
     assert np.abs(loaded.tool_tip(t) - traj.tool_tip(t)).max() < 1e-12
     np.testing.assert_allclose(loaded.key_times, traj.key_times, rtol=0, atol=0)
 
 
-def test_toml_round_trip_gives_the_same_tool_tip(tmp_path: FsPath, traj: Trajectory) -> None:
-    loaded = load_path(_write(tmp_path, traj.to_toml()), check_workspace=False)
+def test_toml_round_trip_gives_the_same_tool_tip(tmp_path: Path, traj: Trajectory) -> None:
+    loaded = load_path(_write(tmp_path, to_toml(traj)), check_workspace=False)
     t = np.linspace(traj.start_time, traj.end_time, 3201)
     assert np.abs(loaded.tool_tip(t) - traj.tool_tip(t)).max() < 1e-12
     for a, b in zip(loaded.cartesian(t), traj.cartesian(t), strict=True):
@@ -308,12 +311,12 @@ def test_toml_round_trip_gives_the_same_tool_tip(tmp_path: FsPath, traj: Traject
     np.testing.assert_array_equal(loaded.tool_axis, traj.tool_axis)
 
 
-def test_round_trip_passes_the_workspace_check(tmp_path: FsPath, traj: Trajectory) -> None:
-    loaded = load_path(_write(tmp_path, traj.to_toml()))
+def test_round_trip_passes_the_workspace_check(tmp_path: Path, traj: Trajectory) -> None:
+    loaded = load_path(_write(tmp_path, to_toml(traj)))
     assert loaded.length == pytest.approx(traj.length, abs=1e-12)
 
 
-def test_line_and_arc_path_with_start_time(tmp_path: FsPath) -> None:
+def test_line_and_arc_path_with_start_time(tmp_path: Path) -> None:
     text = """
 gamma_deg = 0.0
 start_time_s = 1.0
@@ -344,7 +347,7 @@ end_time_s = 5.0
     np.testing.assert_allclose(_fd2(traj.tool_tip, t), acc, rtol=0, atol=REL * np.abs(acc).max())
 
 
-def test_single_segment_path_is_rest_to_rest(tmp_path: FsPath) -> None:
+def test_single_segment_path_is_rest_to_rest(tmp_path: Path) -> None:
     text = (
         'gamma_deg = 0\n[[segment]]\ntype = "line"\n'
         "start_mm = [0, 0]\nend_mm = [10, 0]\nend_time_s = 2\n"
@@ -394,59 +397,62 @@ def _two(line: str = _LINE_IN, arc: str = _ARC, head: str = "gamma_deg = 0.0\n")
         ),
         (
             _two(arc=_ARC.replace("radius_mm = 20.0", "radius_mm = -20.0")),
-            r"segment 1 \(arc\): radius_mm must be > 0, got -20\.0",
+            r"segment\[1\]\.radius_mm = -20\.0: expected a positive number",
         ),
         (
             _two(arc=_ARC.replace("radius_mm = 20.0", "radius_mm = 0")),
-            r"segment 1 \(arc\): radius_mm must be > 0, got 0",
+            r"segment\[1\]\.radius_mm = 0: expected a positive number",
         ),
         (
             _two(arc=_ARC.replace("sweep_deg = 90.0", "sweep_deg = 0.0")),
-            r"segment 1 \(arc\): sweep_deg must be non-zero, got 0\.0",
+            r"segment\[1\]\.sweep_deg = 0\.0: expected a non-zero number",
         ),
         (
             _two(line=_LINE_IN.replace("end_mm = [0.0, -20.0]", "end_mm = [-50.0, -20.0]")),
-            r"segment 0 \(line\): end_mm equals start_mm",
+            r"segment\[0\]\.end_mm = \[-50\.0, -20\.0\]: expected a point other than start_mm",
         ),
-        (_two(arc=_ARC + "radius = 3.0\n"), r"segment 1 \(arc\): unknown key 'radius'"),
+        (_two(arc=_ARC + "radius = 3.0\n"), r"unknown key segment\[1\]\.radius \(= 3\.0\)"),
         (
             _two(arc=_ARC.replace("sweep_deg = 90.0\n", "")),
-            r"segment 1 \(arc\): missing key 'sweep_deg'",
+            r"missing key segment\[1\]\.sweep_deg",
         ),
         (
             _two(line=_LINE_IN.replace("end_time_s = 1.0\n", "")),
-            r"segment 0 \(line\): missing key 'end_time_s'",
+            r"missing key segment\[0\]\.end_time_s",
         ),
         (
             _two(arc=_ARC.replace('type = "arc"', 'type = "spline"')),
-            r"segment 1: type must be \"arc\" or \"line\", got 'spline'",
+            r"segment\[1\]\.type = 'spline': expected \"arc\" or \"line\"",
         ),
-        (_two(arc=_ARC.replace('type = "arc"\n', "")), r"segment 1: missing key 'type'"),
+        (_two(arc=_ARC.replace('type = "arc"\n', "")), r"missing key segment\[1\]\.type"),
         (
             _two(arc=_ARC.replace("radius_mm = 20.0", 'radius_mm = "20"')),
-            r"segment 1 \(arc\): radius_mm must be a number, got '20'",
+            r"segment\[1\]\.radius_mm = '20': expected a finite number",
         ),
         (
             _two(arc=_ARC.replace("radius_mm = 20.0", "radius_mm = true")),
-            r"segment 1 \(arc\): radius_mm must be a number, got True",
+            r"segment\[1\]\.radius_mm = True: expected a finite number",
         ),
         (
             _two(arc=_ARC.replace("radius_mm = 20.0", "radius_mm = nan")),
-            r"segment 1 \(arc\): radius_mm must be finite, got nan",
+            r"segment\[1\]\.radius_mm = nan: expected a finite number",
         ),
         (
             _two(line=_LINE_IN.replace("start_mm = [-50.0, -20.0]", "start_mm = [-50.0]")),
-            r"segment 0 \(line\): start_mm must be a list of two numbers \[x', z'\] \(mm\), "
-            r"got \[-50\.0\]",
+            r"segment\[0\]\.start_mm = \[-50\.0\]: expected a list of 2 finite numbers "
+            r"\[x', z'\] \(mm\)",
         ),
-        (_two(head="gamma_deg = 0.0\nspeed = 3\n"), r"path file: unknown key 'speed'"),
-        (_two(head=""), r"path file: missing key 'gamma_deg'"),
+        (_two(head="gamma_deg = 0.0\nspeed = 3\n"), r"unknown key speed \(= 3\)"),
+        (_two(head=""), r"missing key gamma_deg"),
         (
             _two(head='gamma_deg = "-9.18"\n'),
-            r"path file: gamma_deg must be a number, got '-9\.18'",
+            r"gamma_deg = '-9\.18': expected a finite number",
         ),
-        ("gamma_deg = 0.0\n", r"path file: missing key 'segment'"),
-        ("gamma_deg = 0.0\nsegment = 3\n", r"'segment' must be one or more \[\[segment\]\] tables"),
+        ("gamma_deg = 0.0\n", r"missing key segment"),
+        (
+            "gamma_deg = 0.0\nsegment = 3\n",
+            r"segment = 3: expected one or more \[\[segment\]\] tables",
+        ),
         ("gamma_deg = 0.0\n[[segment\n", r"not valid TOML"),
         # Time badly out of proportion to length: the degree-7 interpolant runs backwards.
         (
@@ -458,19 +464,27 @@ def _two(line: str = _LINE_IN, arc: str = _ARC, head: str = "gamma_deg = 0.0\n")
         ),
     ],
 )
-def test_bad_path_file_is_rejected_with_its_reason(tmp_path: FsPath, text: str, match: str) -> None:
+def test_bad_path_file_is_rejected_with_its_reason(tmp_path: Path, text: str, match: str) -> None:
     f = _write(tmp_path, text)
     with pytest.raises(InputError, match=match) as info:
         load_path(f, check_workspace=False)
     assert str(info.value).startswith(f"{f}: ")
 
 
-def test_missing_path_file(tmp_path: FsPath) -> None:
-    with pytest.raises(InputError, match=r"cannot read path file"):
+def test_missing_path_file(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match=r"path file not found: .*nope\.toml"):
         load_path(tmp_path / "nope.toml")
 
 
-def test_path_leaving_the_workspace_is_rejected(tmp_path: FsPath) -> None:
+@pytest.mark.parametrize("raw", [b"gamma_deg = 0.0\n\xff\xfe", b"\x00\x01\x02\x89PNG"])
+def test_path_file_of_invalid_bytes_is_named(tmp_path: Path, raw: bytes) -> None:
+    f = tmp_path / "binary.toml"
+    f.write_bytes(raw)
+    with pytest.raises(InputError, match=r"binary\.toml: not valid (UTF-8 text at byte \d+|TOML)"):
+        load_path(f)
+
+
+def test_path_leaving_the_workspace_is_rejected(tmp_path: Path) -> None:
     # 2 m out along x': no pose of the robot reaches it.
     text = (
         'gamma_deg = -9.18\n[[segment]]\ntype = "line"\nstart_mm = [0.0, 0.0]\n'
@@ -484,22 +498,23 @@ def test_path_leaving_the_workspace_is_rejected(tmp_path: FsPath) -> None:
 
 def test_path_object_rejects_bad_geometry_directly() -> None:
     with pytest.raises(InputError, match=r"segment 0 \(arc\): radius must be > 0, got -1\.0 m"):
-        Path([Arc((0.0, 0.0), -1.0, 0.0, 1.0)])
+        ToolPath([Arc((0.0, 0.0), -1.0, 0.0, 1.0)])
     with pytest.raises(InputError, match=r"at least one segment"):
-        Path([])
+        ToolPath([])
     with pytest.raises(InputError, match=r"need 3 key times for 2 segments"):
-        Trajectory(Path([Line((0, 0), (1, 0)), Line((1, 0), (2, 0))]), [0.0, 1.0], 0.0)
+        Trajectory(ToolPath([Line((0, 0), (1, 0)), Line((1, 0), (2, 0))]), [0.0, 1.0], 0.0)
 
 
 # --- outputs (need trimule_mj.model.kinematics) ---------------------------------------------
 
 
-def test_write_path_outputs(tmp_path: FsPath, traj: Trajectory) -> None:
+def test_write_path_outputs(tmp_path: Path, traj: Trajectory) -> None:
     from trimule_mj.path.outputs import csv_header, write_path_outputs
 
     out = tmp_path / "out"
     summary = write_path_outputs(traj, out, dt=0.01)
     assert sorted(p.name for p in out.iterdir()) == [
+        ".trimule-output",
         "joints.png",
         "path_xz.png",
         "speed.png",
@@ -530,7 +545,7 @@ def test_write_path_outputs(tmp_path: FsPath, traj: Trajectory) -> None:
 
 
 def test_write_path_outputs_leaves_nothing_on_failure(
-    tmp_path: FsPath, traj: Trajectory, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, traj: Trajectory, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     from trimule_mj.path import outputs as path_outputs
 
@@ -545,6 +560,7 @@ def test_write_path_outputs_leaves_nothing_on_failure(
     existing = tmp_path / "existing"
     existing.mkdir()
     (existing / "keep.txt").write_text("x")
-    with pytest.raises(RuntimeError, match="plot failed"):
+    # A folder of the user's own files is refused before any work, and left as it was.
+    with pytest.raises(InputError, match="holds files that trimule did not write"):
         path_outputs.write_path_outputs(traj, existing, dt=0.05)
     assert [p.name for p in existing.iterdir()] == ["keep.txt"]

@@ -19,7 +19,8 @@ from support.rrd import arrow_type_mismatches, chunk_ids, read_blueprint, read_r
 import trimule_mj as tm
 from trimule_mj import record
 from trimule_mj.errors import InputError
-from trimule_mj.model.kinematics import forward_module, platform_pose, wrist_frames
+from trimule_mj.model.kinematics import forward_module, platform_pose
+from trimule_mj.model.wrist import wrist_frames
 from trimule_mj.names import JOINT_NAMES
 from trimule_mj.parameters import TRIMULE
 from trimule_mj.record import view, viewer, write_run_recording, write_torque_recording

@@ -118,11 +118,27 @@ def test_cli_run_bad_gain_file_names_the_key(tmp_path: Path) -> None:
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("duration", "expected"),
+    [("0.0004", "expected at least one control tick (0.001 s)"), ("1e9", "would need")],
+)
+def test_cli_run_duration_outside_its_bounds_is_exit_2(
+    tmp_path: Path, duration: str, expected: str
+) -> None:
+    out = tmp_path / "run"
+    proc = _cli("run", "--duration", duration, "--no-rrd", "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert expected in proc.stderr and "duration" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not out.exists() and not list(tmp_path.glob(".run-partial-*"))
+
+
 def test_cli_run_no_rrd_and_view(tmp_path: Path) -> None:
     out = tmp_path / "run"
     proc = _cli("run", "--duration", "0.1", "--no-rrd", "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "traces.npz"]
+    assert sorted(p.name for p in out.iterdir()) == [".trimule-output", "metrics.json",
+                                                     "traces.npz"]  # fmt: skip
     proc = _cli("view", str(tmp_path / "missing.rrd"), cwd=tmp_path)
     assert proc.returncode == 2 and "missing.rrd" in proc.stderr
     assert "Traceback" not in proc.stderr
