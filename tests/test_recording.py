@@ -8,6 +8,7 @@ scene with MuJoCo's own kinematics of the model.
 from __future__ import annotations
 
 import os
+import socket
 import uuid
 from pathlib import Path
 
@@ -17,13 +18,15 @@ import pytest
 from support.rrd import arrow_type_mismatches, chunk_ids, read_blueprint, read_recording
 
 import trimule_mj as tm
-from trimule_mj import record
+from trimule_mj import cli, record
 from trimule_mj.errors import InputError
 from trimule_mj.model.kinematics import forward_module, platform_pose
 from trimule_mj.model.wrist import wrist_frames
 from trimule_mj.names import JOINT_NAMES
 from trimule_mj.parameters import TRIMULE
 from trimule_mj.record import view, viewer, write_run_recording, write_torque_recording
+from trimule_mj.record.compare import COMPARED, write_compare_recording
+from trimule_mj.record.framing import up_vector
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 from trimule_mj.sim.torque_check import TorqueCheck
 
@@ -382,6 +385,38 @@ def test_tool_tip_trail_and_reference_path(data, robot, run) -> None:
     assert np.max(np.linalg.norm(np.array(tips) - commanded[::10], axis=1)) < 1e-3
 
 
+def _distance_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
+    """Distance (m) of each point (K, 3) to the polyline through ``line`` (M, 3)."""
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    length2 = np.einsum("mi,mi->m", ab, ab)
+    dot = np.einsum("kmi,mi->km", points[:, None] - a[None], ab)
+    u = np.divide(dot, length2, out=np.zeros_like(dot), where=length2 > 0)
+    foot = a[None] + np.clip(u, 0.0, 1.0)[..., None] * ab[None]
+    return np.min(np.linalg.norm(points[:, None] - foot, axis=-1), axis=1)
+
+
+def test_the_logged_trail_lies_on_the_logged_reference_path(data, run) -> None:
+    # Both as the viewer gets them: the trail's last row (the whole trail) against the static
+    # reference strip, within the run's tool-tip tracking error (well under 1 mm).
+    trail = np.asarray(data["world/tool_tip/trail"].values["LineStrips3D:strips"][-1])
+    ref = np.asarray(data["world/reference_path"].static["LineStrips3D:strips"]).reshape(-1, 3)
+    assert len(trail.reshape(-1, 3)) > 1
+    assert np.max(_distance_to_polyline(trail.reshape(-1, 3), ref)) < 1e-3
+
+
+def test_the_floor_lets_the_path_cut_below_it_show(robot) -> None:
+    # The S path runs up to a few mm below the floor plane (the workpiece's surface), so the
+    # viewer can only show it through a see-through floor.
+    model = robot.model
+    floor = model.geom("floor").id
+    up = up_vector(model)
+    tips = tm.s_path().tool_tip(np.linspace(0.0, tm.s_path().duration, 400))
+    assert np.any(tips @ up < model.geom_pos[floor] @ up)
+    colour = np.asarray(record.geom_archetype(model, floor).colors.as_arrow_array())
+    assert (int(colour[0]) & 0xFF) < 255
+
+
 def test_the_paths_tool_tip_is_where_the_commands_put_the_tool(run) -> None:
     # The recording draws the reference path passed in (the path's tool tip); the commands'
     # tool tip by the package's reference kinematics is the same point.
@@ -512,8 +547,9 @@ def test_view_with_a_display_opens_all_files_in_one_viewer(rrd, tmp_path, monkey
     monkeypatch.setenv("DISPLAY", ":0")
     calls = []
     monkeypatch.setattr(viewer.subprocess, "call", lambda cmd: calls.append(cmd) or 7)
-    assert view([rrd, other]) == 7
-    assert view([rrd], web=True) == 7
+    serve = viewer.Serve.of(None, _free_port(), _free_port())  # rerun's own may be taken here
+    assert view([rrd, other], serve=serve) == 7
+    assert view([rrd], web=True, serve=serve) == 7
     native, web = calls
     assert native[-2:] == [str(rrd.resolve()), str(other.resolve())]
     assert "--web-viewer" not in native and "--web-viewer" in web
@@ -621,3 +657,97 @@ def test_scene_follows_the_model_any_geom_type(tmp_path) -> None:
         data["world/robot/link/egg"].static["Ellipsoids3D:half_sizes"], [0.1, 0.2, 0.3], rtol=1e-6
     )
     assert len(data["world/robot/body_2"].sim_time) == 3
+
+
+# ------------------------------------------------------------------------------------------
+# trimule view: servers, ports, --compare
+# ------------------------------------------------------------------------------------------
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _with_display(monkeypatch) -> list[list[str]]:
+    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.setenv("DISPLAY", ":0")
+    calls: list[list[str]] = []
+    monkeypatch.setattr(viewer.subprocess, "call", lambda cmd: calls.append(cmd) or 0)
+    return calls
+
+
+def _flag(cmd: list[str], name: str) -> str:
+    return cmd[cmd.index(name) + 1]
+
+
+def test_view_command_line_binds_this_machine_unless_told(rrd, monkeypatch) -> None:
+    calls = _with_display(monkeypatch)
+    grpc, web = _free_port(), _free_port()
+    assert cli.main(["view", str(rrd), "--port", str(grpc)]) == 0
+    assert cli.main(["view", str(rrd), "--web", "--bind", "0.0.0.0", "--port", str(grpc),
+                     "--web-port", str(web)]) == 0  # fmt: skip
+    native, served = calls
+    assert _flag(native, "--bind") == "127.0.0.1" and _flag(native, "--port") == str(grpc)
+    assert "--web-viewer-port" not in native and native[-1] == str(rrd.resolve())
+    assert _flag(served, "--bind") == "0.0.0.0" and _flag(served, "--port") == str(grpc)
+    assert _flag(served, "--web-viewer-port") == str(web) and "--web-viewer" in served
+
+
+def test_view_refuses_a_busy_port_before_starting_the_viewer(rrd, monkeypatch, capsys) -> None:
+    calls = _with_display(monkeypatch)
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        assert cli.main(["view", str(rrd), "--port", str(port)]) == 2
+        assert f"port {port} on 127.0.0.1 is in use (--port)" in capsys.readouterr().err
+        free = str(_free_port())
+        assert cli.main(["view", str(rrd), "--web", "--port", free, "--web-port",
+                         str(port)]) == 2  # fmt: skip
+        assert f"port {port} on 127.0.0.1 is in use (--web-port)" in capsys.readouterr().err
+    assert cli.main(["view", str(rrd), "--port", "70000"]) == 2
+    assert calls == []
+
+
+def test_compare_recording_overlays_every_runs_errors_and_torques(rrd, run, robot, tmp_path):
+    traces = {k: np.asarray(v) for k, v in run.traces.items()}
+    traces["e"] = 2.0 * traces["e"]
+    other = write_run_recording(tmp_path / "b.rrd", traces, run.metrics, robot.model, "pid-b")
+    out = write_compare_recording(tmp_path / "cmp.rrd", [rrd, other])
+    data = read_recording(out)
+    assert data.application_id == "trimule-mj-compare"
+    first, second = read_recording(rrd), read_recording(other)
+    for j in JOINT_NAMES:
+        for leaf in COMPARED:
+            for name, source in (("msmc-dis1-seed0", first), ("pid-b", second)):
+                got, want = data[f"runs/{name}/joints/{j}/{leaf}"], source[f"joints/{j}/{leaf}"]
+                np.testing.assert_array_equal(got.scalars, want.scalars)
+                np.testing.assert_array_equal(got.sim_time_ns, want.sim_time_ns)
+                assert got.static["SeriesLines:names"] == name
+    assert not data.under("world") and not data.under("joints")
+    bp = read_blueprint(out)
+    views = {v["ViewBlueprint:display_name"]: k for k, v in bp.items()
+             if "ViewBlueprint:display_name" in v}  # fmt: skip
+    for j in JOINT_NAMES:
+        for leaf, unit in (("error", "mrad"), ("torque", "N m")):
+            query = bp[f"{views[f'{j} {leaf} ({unit})']}/ViewContents"]["ViewContents:query"]
+            assert list(query) == [f"+ /runs/{r}/joints/{j}/{leaf}"
+                                   for r in ("msmc-dis1-seed0", "pid-b")]  # fmt: skip
+
+
+def test_compare_refuses_what_is_not_two_runs(rrd, robot, tmp_path, monkeypatch, capsys) -> None:
+    torques = write_torque_recording(tmp_path / "t.rrd", _torque_check())
+    with pytest.raises(InputError, match="two or more"):
+        write_compare_recording(tmp_path / "c.rrd", [rrd])
+    with pytest.raises(InputError, match="not a run recording.*t.rrd"):
+        write_compare_recording(tmp_path / "c.rrd", [rrd, torques])
+    assert not (tmp_path / "c.rrd").exists()
+    calls = _with_display(monkeypatch)
+    out = tmp_path / "given.rrd"
+    assert cli.main(["view", "--compare", str(rrd), str(rrd), "--out", str(out),
+                     "--port", str(_free_port())]) == 0  # fmt: skip
+    assert calls[0][-1] == str(out.resolve())
+    assert set(read_recording(out).under("runs")) >= {
+        "runs/msmc-dis1-seed0/joints/theta_1/error", "runs/msmc-dis1-seed0-2/joints/theta_1/error"
+    }
+    assert cli.main(["view", str(rrd), "--out", str(out)]) == 2

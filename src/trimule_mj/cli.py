@@ -108,8 +108,17 @@ def _cmd_torques(args: argparse.Namespace) -> int:
 
 def _cmd_view(args: argparse.Namespace) -> int:
     from trimule_mj.record import view
+    from trimule_mj.record.compare import compare_output, write_compare_recording
+    from trimule_mj.record.viewer import Serve
 
-    return view(args.paths, web=args.web)
+    paths = args.paths
+    if args.out is not None and not args.compare:
+        raise InputError("--out goes with --compare")
+    if args.compare:
+        out = compare_output(paths) if args.out is None else Path(args.out)
+        paths = [write_compare_recording(out, paths)]
+        print(f"wrote {out}")
+    return view(paths, web=args.web, serve=Serve.of(args.bind, args.port, args.web_port))
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -192,6 +201,17 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("view", help="open recordings (.rrd) in the Rerun viewer, side by side")
     p.add_argument("paths", nargs="+", help="one or more .rrd files")
     p.add_argument("--web", action="store_true", help="serve the web viewer instead")
+    p.add_argument("--bind", default=None,
+                   help="address the viewer's servers listen on (default: this machine only)")
+    p.add_argument("--port", type=int_at_least(0), default=None,
+                   help="port of the viewer's gRPC server (default: rerun's)")
+    p.add_argument("--web-port", type=int_at_least(0), default=None,
+                   help="port of the web viewer, with --web (0: any; default: rerun's)")
+    p.add_argument("--compare", action="store_true",
+                   help="open one recording of the runs' joint errors and torques, overlaid "
+                   "per joint and named by run")
+    p.add_argument("--out", default=None,
+                   help="with --compare: the .rrd to write (default: a temporary file)")
     p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser("run", help="one closed-loop S-path run: metrics.json, traces.npz")

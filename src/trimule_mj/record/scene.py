@@ -27,6 +27,10 @@ ROBOT_ROOT = "world/robot"
 VISUAL_GROUP_LIMIT = 3
 """Geoms of groups 0..2 are visual: the ones MuJoCo's own viewer shows by default."""
 
+PLANE_ALPHA = 64
+"""Opacity (of 255) of planes: the tool cuts below the workpiece's surface (the floor plane),
+and the paths it follows there must show through it."""
+
 _GEOM = mujoco.mjtGeom
 _DEFAULT_GEOM_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)
 
@@ -110,7 +114,10 @@ def _hfield_archetype(model: mujoco.MjModel, hf: int, colour: list[int]) -> Any:
 
 
 def geom_archetype(model: mujoco.MjModel, g: int) -> Any:
-    """The rerun archetype of geom ``g`` in its own frame (MuJoCo size conventions)."""
+    """The rerun archetype of geom ``g`` in its own frame (MuJoCo size conventions).
+
+    Planes are drawn see-through (:data:`PLANE_ALPHA`).
+    """
     kind = int(model.geom_type[g])
     size = np.asarray(model.geom_size[g], dtype=float)
     colour = _geom_colour(model, g)
@@ -134,7 +141,8 @@ def geom_archetype(model: mujoco.MjModel, g: int) -> Any:
         )
     if kind == _GEOM.mjGEOM_PLANE:  # size 0 means infinite: draw 5 m
         hx, hy = (float(s) if s > 0 else 5.0 for s in size[:2])
-        return rr.Boxes3D(half_sizes=[[hx, hy, 1e-4]], colors=[colour], fill_mode="solid")
+        see_through = [*colour[:3], min(colour[3], PLANE_ALPHA)]
+        return rr.Boxes3D(half_sizes=[[hx, hy, 1e-4]], colors=[see_through], fill_mode="solid")
     if kind == _GEOM.mjGEOM_MESH and model.geom_dataid[g] >= 0:
         return _mesh_archetype(model, int(model.geom_dataid[g]), colour)
     if kind == _GEOM.mjGEOM_HFIELD and model.geom_dataid[g] >= 0:
