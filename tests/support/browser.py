@@ -12,6 +12,7 @@ import base64
 import json
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import tempfile
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import quote
 
-from support.cdp import DevTools
+from support.cdp import CDPError, DevTools
 
 CHROMIUM_CANDIDATES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 WINDOW = (1600, 1000)
@@ -60,16 +61,35 @@ def _wait_http(url: str, timeout: float) -> None:
 
 @contextmanager
 def _process(cmd: list[str], **kwargs: object) -> Iterator[subprocess.Popen[bytes]]:
+    """``cmd`` in a session of its own, ended with every process it started.
+
+    The ``rerun`` entry point is a Python script that starts the viewer binary as a child:
+    ending the script alone leaves the binary serving (and spinning) after the test.
+    """
     proc = subprocess.Popen(cmd, start_new_session=True, **kwargs)  # type: ignore[call-overload]
     try:
         yield proc
     finally:
-        proc.terminate()
+        _signal_group(proc.pid, signal.SIGTERM)
         try:
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
-            proc.kill()
+            _signal_group(proc.pid, signal.SIGKILL)
             proc.wait()
+        # The group outlives its leader while a child is in it (its id is not reused then).
+        deadline = time.monotonic() + 5.0
+        while _signal_group(proc.pid, 0) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        _signal_group(proc.pid, signal.SIGKILL)
+
+
+def _signal_group(pgid: int, sig: int) -> bool:
+    """Send ``sig`` to the process group; whether it still had a process."""
+    try:
+        os.killpg(pgid, sig)
+    except (ProcessLookupError, PermissionError):
+        return False
+    return True
 
 
 @dataclass
@@ -139,9 +159,17 @@ def view_in_chromium(
                     "Page.navigate", url=f"http://127.0.0.1:{web}/?url={source}&renderer=webgl"
                 )
                 deadline = time.monotonic() + timeout_s
+                png = b""
                 while True:
                     cdp.pump(poll_s)
-                    shot = cdp.call("Page.captureScreenshot", timeout=60, format="png")
+                    try:
+                        shot = cdp.call("Page.captureScreenshot", timeout=90, format="png")
+                    except CDPError:
+                        # While the page commits its navigation (a new renderer) it is not
+                        # attached: try again at the next poll.
+                        if time.monotonic() > deadline:
+                            raise
+                        continue
                     png = base64.b64decode(shot["data"])
                     if ready(png) or time.monotonic() > deadline:
                         break

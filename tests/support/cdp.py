@@ -103,8 +103,14 @@ class DevTools:
             0x1, json.dumps({"id": msg_id, "method": method, "params": params}).encode()
         )
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            msg = self._recv_message()
+        while (left := deadline - time.monotonic()) > 0:
+            self._sock.settimeout(left)
+            try:
+                msg = self._recv_message()
+            except TimeoutError:
+                break
+            finally:
+                self._sock.settimeout(30.0)
             if msg.get("id") == msg_id:
                 if "error" in msg:
                     raise CDPError(f"{method}: {msg['error']}")

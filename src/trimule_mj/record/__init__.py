@@ -6,7 +6,8 @@ robot's visual geoms), :mod:`~trimule_mj.record.poses` (body poses from ``mj_kin
 :mod:`~trimule_mj.record.series` and :mod:`~trimule_mj.record.run` (a run's traces, metrics and
 tool tip), :mod:`~trimule_mj.record.framing` (the 3-D camera and legend corners from the data),
 :mod:`~trimule_mj.record.blueprint` (the viewer layouts),
-:mod:`~trimule_mj.record.files` (whole recording files) and :mod:`~trimule_mj.record.viewer`.
+:mod:`~trimule_mj.record.files` (whole recording files), :mod:`~trimule_mj.record.compare`
+(several runs in one recording) and :mod:`~trimule_mj.record.viewer`.
 """
 
 from __future__ import annotations
