@@ -288,7 +288,7 @@ def run_closed_loop(
         raise SimulationError(
             f"run {spec.label()} diverged: loops opened by {np.max(traces['loop_closure']):.3e} m"
         )
-    metrics = compute_metrics(traces, spec, sim_wall)
+    metrics = compute_metrics(traces, spec, sim_wall, model, trajectory)
     metrics["stepping_wall_s"] = float(stepping_wall)
     return RunResult(spec, traces, metrics)
 

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from trimule_mj.path.motion import Trajectory
 
 CONTROL_DT = 0.001
 """Control period (s): 1 kHz."""
@@ -24,18 +29,31 @@ def chattering_index(tau: np.ndarray, t: np.ndarray, skip: float = CHATTER_SKIP)
     return np.sum(np.abs(np.diff(tau[keep], axis=0)), axis=0) / span
 
 
-def compute_metrics(traces: dict[str, np.ndarray], spec: Any, wall: float) -> dict[str, Any]:
-    """The metrics of metrics.json from a run's traces (rad, N m/s, m, s).
+def compute_metrics(
+    traces: dict[str, np.ndarray],
+    spec: Any,
+    wall: float,
+    model: mujoco.MjModel | None = None,
+    trajectory: Trajectory | None = None,
+) -> dict[str, Any]:
+    """The metrics of metrics.json from a run's traces (rad, N m/s, m, s; µm, µrad).
+
+    Given the plant ``model`` and the reference ``trajectory`` (and a ``qpos`` trace), the
+    tool-tip metrics are added (:func:`trimule_mj.sim.tooltip.tool_tip_metrics`: tip_rmse_um,
+    tip_max_um, contour_rmse_um, contour_max_um, axis_rmse_urad) and ``traces`` gains ``tip``
+    and ``tip_r``, the plant's and the reference tool tip (n, 3) (m).
 
     Args:
-        traces: the run's traces (t, e, tau, loop_closure at least).
+        traces: the run's traces (t, e, tau, loop_closure at least; qpos for the tool tip).
         spec: the run's :class:`~trimule_mj.sim.closed_loop.RunSpec` (names, seed, variant).
         wall: the run's wall time (s).
+        model: the plant model the qpos trace belongs to; None: no tool-tip metrics.
+        trajectory: the run's reference; None: no tool-tip metrics.
     """
     e = traces["e"]
     t = traces["t"]
     sim_time = float(len(t) * CONTROL_DT)
-    return {
+    metrics: dict[str, Any] = {
         "controller": spec.controller,
         "disturbance": spec.disturbance,
         "seed": spec.seed,
@@ -51,3 +69,11 @@ def compute_metrics(traces: dict[str, np.ndarray], spec: Any, wall: float) -> di
         "wall_time_s": float(wall),
         "realtime_factor": float(sim_time / wall),
     }
+    if model is not None and trajectory is not None and "qpos" in traces:
+        from trimule_mj.sim.tooltip import plant_tool_tip, tool_tip_metrics
+
+        tip, axis = plant_tool_tip(model, traces["qpos"])
+        tip_metrics, tip_r = tool_tip_metrics(tip, axis, t, trajectory)
+        metrics.update(tip_metrics)
+        traces["tip"], traces["tip_r"] = tip, tip_r
+    return metrics

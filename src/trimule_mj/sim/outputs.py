@@ -12,7 +12,7 @@ from trimule_mj.sim.closed_loop import RunResult
 
 TRACE_KEYS = (
     "t", "theta_r", "theta_r_dot", "theta_r_ddot", "theta", "theta_dot", "e", "e_dot", "s",
-    "epsilon", "tau", "disturbance", "tool_force", "loop_closure", "qpos",
+    "epsilon", "tau", "disturbance", "tool_force", "loop_closure", "qpos", "tip", "tip_r",
 )  # fmt: skip
 """Arrays of traces.npz, one row per control tick (SI units; see docs/metrics.md)."""
 
@@ -34,7 +34,8 @@ def write_run_outputs(
     names = ["metrics.json", "traces.npz"]
     with staged_output(out_dir) as tmp:
         write_json(tmp / "metrics.json", result.metrics)
-        save_npz(tmp / "traces.npz", {k: result.traces[k] for k in TRACE_KEYS})
+        save_npz(tmp / "traces.npz", {k: result.traces[k] for k in TRACE_KEYS
+                                      if k in result.traces})  # fmt: skip
         if model is not None:
             from trimule_mj.record import write_run_recording
 
