@@ -8,6 +8,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from trimule_mj.errors import InputError
@@ -338,3 +339,53 @@ def test_command_line_exit_codes(tmp_path, cluster, capsys, monkeypatch) -> None
 def test_cluster_is_loopback_only(cluster) -> None:
     assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
     assert all(w.startswith("tcp://127.0.0.1:") for w in cluster.scheduler_info["workers"])
+
+
+def test_damping_study_runs_from_its_bundled_spec(tmp_path) -> None:
+    from trimule_mj.experiments.damping import damping_ratios
+    from trimule_mj.names import LAWS
+    from trimule_mj.tomlfile import read_toml
+
+    spec = st.load_study("damping")
+    assert set(spec.controllers) == set(LAWS) and len(spec.seeds) >= 8
+    (dim,) = spec.dimensions
+    axis = dim.axis(spec.levels)
+    assert axis[0] == 0.0 and len(axis) - 1 >= 7
+    assert axis[1] <= 1e-5 and axis[-1] >= 1e-2
+    np.testing.assert_allclose(np.diff(np.log(axis[1:])), np.log(10) / 2, rtol=1e-12)
+    # A tiny override of the bundled spec: two laws, one seed, two levels, 0.3 s.
+    data = read_toml(st.resolve_spec_path("damping"), "study spec")
+    data.update(controllers=["msmc", "ctc"], seeds=[0], duration_s=0.3)
+    data["uncertainty"] = {**data["uncertainty"], "levels": 2}
+    lines = [f"{k} = {json.dumps(v)}" for k, v in data.items() if k != "uncertainty"]
+    u = data["uncertainty"]
+    md = u["motor_damping"]
+    lines += ["[uncertainty]", f'mode = "{u["mode"]}"', f"levels = {u['levels']}",
+              f"motor_damping = {{ range = {md['range']}, spacing = \"{md['spacing']}\", "
+              f"with_zero = {str(md['with_zero']).lower()} }}"]  # fmt: skip
+    path = tmp_path / "tiny.toml"
+    path.write_text("\n".join(lines) + "\n")
+    table = st.run_study(path, tmp_path / "out", workers=2, progress=False)
+    rows = st.read_table(table)
+    assert len(rows) == 2 * 3 and all(r["status"] == "ok" for r in rows)
+    assert sorted({r["motor_damping"] for r in rows}) == [0.0, 1e-5, 1e-2]
+    # The damping reaches the plant: the damped run differs from the undamped one, and the
+    # run at 0.01 N m s/rad equals a hand-built plant with that damping on the motors.
+    here = {(r["controller"], r["motor_damping"]): r["rmse_rad_all"] for r in rows}
+    assert here[("ctc", 1e-2)] != here[("ctc", 0.0)]
+    from trimule_mj.experiments.study.execution import damped_robot
+    from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+
+    robot = runner.process_robot()
+    damped = damped_robot(robot, 1e-2)
+    extra = damped.model.dof_damping - robot.model.dof_damping
+    s = robot.params.screw_ratio
+    np.testing.assert_allclose(extra[robot.actuated_dof[:3]], 1e-2 * s**2, rtol=1e-12)
+    assert np.count_nonzero(extra) == 3
+    direct = run_closed_loop(damped, runner.process_s_path(),
+                             RunSpec("ctc", "dis1", 0, duration=0.3))  # fmt: skip
+    assert direct.metrics["rmse_rad_all"] == here[("ctc", 1e-2)]
+    ratios = damping_ratios(rows)
+    assert ratios["ctc"]["damping"] == [1e-5, 1e-2]
+    np.testing.assert_allclose(ratios["ctc"]["ratio"][1], here[("ctc", 1e-2)]
+                               / here[("ctc", 0.0)], rtol=1e-12)  # fmt: skip

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import shutil
@@ -43,6 +44,7 @@ from trimule_mj.outputs import (
     remove_empty,
     signals_raise,
 )
+from trimule_mj.plant.robot import Robot
 from trimule_mj.tomlfile import is_int
 
 # ----------------------------------------------------------------------------- one point
@@ -83,6 +85,17 @@ def flatten_metrics(metrics: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def damped_robot(robot: Robot, damping: float) -> Robot:
+    """``robot`` with ``damping`` (N m s/rad) of unmodelled viscous damping on each active
+    motor, on a copy of its model; the params, hence the law's model, stay nominal.
+
+    Applied as dis2 applies its motor damping: c s^2 (N s/m) on each slide, s = 2 pi / p.
+    """
+    model = copy.copy(robot.model)
+    model.dof_damping[robot.actuated_dof[:3]] += damping * robot.params.screw_ratio**2
+    return Robot(model, robot.params)
+
+
 def run_point(point: Mapping[str, Any]) -> dict[str, Any]:
     """Run one point (a pure function of it) and return its table row.
 
@@ -106,6 +119,8 @@ def run_point(point: Mapping[str, Any]) -> dict[str, Any]:
             spec = RunSpec(point["controller"], point["disturbance"], int(point["seed"]),
                            point["variant"], float(point["duration_s"]), gains,
                            name=f"point {point['id']}")  # fmt: skip
+            if "motor_damping" in point["uncertainty"]:
+                robot = damped_robot(robot, float(point["uncertainty"]["motor_damping"]))
             result = run_closed_loop(robot, process_s_path(), spec, plant_params=plant)
         except TriMuleError as exc:
             row["status"], row["error"] = "failed", f"{type(exc).__name__}: {exc}"

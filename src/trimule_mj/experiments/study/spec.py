@@ -16,14 +16,18 @@ from typing import Any
 import numpy as np
 
 from trimule_mj.errors import InputError
-from trimule_mj.names import CONTROLLERS, DISTURBANCES, VARIANTS
+from trimule_mj.names import DISTURBANCES, LAWS, VARIANTS
 from trimule_mj.tomlfile import INT64_MAX, TomlReader, is_number, read_toml
 
 FORMAT_VERSION = 1
 """Version of the study directory layout (``study.json``)."""
-UNCERTAINTY_KINDS = ("mass_scale", "inertia_scale", "com_offset_m", "pitch_scale")
+UNCERTAINTY_KINDS = (
+    "mass_scale", "inertia_scale", "com_offset_m", "pitch_scale", "motor_damping",
+)  # fmt: skip
 """The uncertainty dimensions, in the order samples are drawn and columns are written."""
 PER_PART_KINDS = ("mass_scale", "inertia_scale", "com_offset_m")
+PLANT_MODEL_KINDS = ("motor_damping",)
+"""Kinds that change the plant's MuJoCo model, not its parameters: they stand alone."""
 NO_COM_OFFSET = ("platform",)
 """Parts whose centre of mass cannot be offset (``parts = ["all"]`` skips them)."""
 MAX_POINTS = 100_000
@@ -63,6 +67,21 @@ class Dimension:
     def column(self) -> str:
         """Its table column, e.g. ``mass_scale.osc`` or ``pitch_scale``."""
         return self.kind if self.part is None else f"{self.kind}.{self.part}"
+
+    spacing: str = "linear"
+    """Grid mode: "linear" (np.linspace) or "log" (np.geomspace, low > 0)."""
+    with_zero: bool = False
+    """Grid mode: the axis also holds 0 first (the undisturbed plant, a reference level)."""
+
+    def axis(self, levels: int) -> list[float]:
+        """The grid values of this dimension for ``levels`` levels (its units)."""
+        if levels == 1:
+            values = [0.5 * (self.low + self.high)]
+        elif self.spacing == "log":
+            values = np.geomspace(self.low, self.high, levels).tolist()
+        else:
+            values = np.linspace(self.low, self.high, levels).tolist()
+        return ([0.0] if self.with_zero else []) + [float(v) for v in values]
 
 
 @dataclass(frozen=True)
@@ -111,7 +130,9 @@ class StudySpec:
                 "samples": self.samples,
                 "seed": self.sample_seed,
                 "levels": self.levels,
-                "dimensions": [[d.kind, d.part, d.low, d.high] for d in self.dimensions],
+                "dimensions": [[d.kind, d.part, d.low, d.high]
+                               + ([d.spacing, d.with_zero] if d.kind in PLANT_MODEL_KINDS else [])
+                               for d in self.dimensions],  # fmt: skip
             },
             "gains": {c: dict(g) for c, g in sorted(self.gains.items())},
         }
@@ -153,7 +174,7 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
     name = data["name"]
     if not isinstance(name, str) or not _NAME_RE.match(name):
         raise r.fail("name", name, "expected a non-empty string of letters, digits, '_', '.', '-'")
-    controllers = r.names(data["controllers"], "controllers", CONTROLLERS)
+    controllers = r.names(data["controllers"], "controllers", LAWS)
     disturbances = r.names(data["disturbances"], "disturbances", tuple(DISTURBANCES))
     seeds = _parse_seeds(r, data["seeds"])
 
@@ -227,6 +248,9 @@ def _parse_uncertainty(
         raise InputError(f"{r.source}: [uncertainty] with mode = {mode!r} names no dimension; "
                          f"give at least one of {list(UNCERTAINTY_KINDS)} (or drop the table "
                          "for the nominal plant)")  # fmt: skip
+    if mode == "random" and any(d.spacing != "linear" or d.with_zero for d in dims):
+        raise r.fail("uncertainty.motor_damping", table.get("motor_damping"),
+                     "spacing and with_zero apply to mode = 'grid' only")  # fmt: skip
     if mode == "random":
         for key in ("samples", "seed"):
             if key not in table:
@@ -237,7 +261,7 @@ def _parse_uncertainty(
     if "levels" not in table:
         raise r.missing("uncertainty.levels", "mode = 'grid'")
     levels = r.integer(table["levels"], "uncertainty.levels", minimum=1)
-    count = levels ** len(dims)
+    count = int(np.prod([len(d.axis(levels)) for d in dims]))
     if count > MAX_POINTS:
         raise r.fail("uncertainty.levels", levels,
                      f"{levels} levels over {len(dims)} dimensions make {count} plants, more "
@@ -264,6 +288,9 @@ def _parse_dimensions(r: TomlReader, table: Mapping[str, Any]) -> tuple[Dimensio
             continue
         key = f"uncertainty.{kind}"
         sub = table[kind]
+        if kind == "motor_damping":
+            dims.append(_damping_dimension(r, sub, key))
+            continue
         if kind == "pitch_scale":
             r.table(sub, key, ("range",))
             if "range" not in sub:
@@ -296,8 +323,13 @@ def _parse_dimensions(r: TomlReader, table: Mapping[str, Any]) -> tuple[Dimensio
             if kind == "com_offset_m":
                 _check_com_range(r, TRIMULE, p, f"{key}.range", [low, high])
             dims.append(Dimension(kind, p, low, high))
+    if any(d.kind in PLANT_MODEL_KINDS for d in dims) and len(dims) > 1:
+        raise InputError(f"{r.source}: uncertainty.motor_damping stands alone: it changes the "
+                         "plant model, the other kinds its parameters")  # fmt: skip
     # Every range end, alone and all together, must give a valid plant.
     for d in dims:
+        if d.kind in PLANT_MODEL_KINDS:
+            continue
         for end in (d.low, d.high):
             _check_plant(r, TRIMULE, {d.column: end},
                          f"uncertainty.{d.kind}.range", [d.low, d.high])  # fmt: skip
@@ -307,6 +339,25 @@ def _parse_dimensions(r: TomlReader, table: Mapping[str, Any]) -> tuple[Dimensio
             _check_plant(r, TRIMULE, corner, "uncertainty",
                          f"every range at its {label} end")  # fmt: skip
     return tuple(dims)
+
+
+def _damping_dimension(r: TomlReader, sub: Any, key: str) -> Dimension:
+    """``motor_damping = { range = [low, high], spacing = "log", with_zero = true }``."""
+    r.table(sub, key, ("range", "spacing", "with_zero"))
+    if "range" not in sub:
+        raise r.missing(f"{key}.range")
+    low, high = _parse_range(r, sub["range"], f"{key}.range")
+    if low < 0:
+        raise r.fail(f"{key}.range", sub["range"], "a damping cannot be negative")
+    spacing = sub.get("spacing", "linear")
+    if spacing not in ("linear", "log"):
+        raise r.fail(f"{key}.spacing", spacing, "expected 'linear' or 'log'")
+    if spacing == "log" and low <= 0:
+        raise r.fail(f"{key}.range", sub["range"], "a log spacing needs low > 0")
+    with_zero = sub.get("with_zero", False)
+    if not isinstance(with_zero, bool):
+        raise r.fail(f"{key}.with_zero", with_zero, "expected true or false")
+    return Dimension("motor_damping", None, low, high, spacing, with_zero)
 
 
 def link_extent(params: Any, part: str) -> tuple[str, float]:
@@ -358,6 +409,8 @@ def perturb(params: Any, values: Mapping[str, float]) -> Any:
             pitch = float(value)
         elif kind in groups and part:
             groups[kind][part] = float(value)
+        elif kind in PLANT_MODEL_KINDS:
+            continue
         else:
             raise InputError(f"unknown uncertainty column {column!r}")
     return perturb_parameters(params, mass_scale=groups["mass_scale"],
@@ -370,9 +423,9 @@ def _parse_gains(
 ) -> dict[str, dict[str, Any]]:
     from trimule_mj.control import bundled_gains_path, load_gains
 
-    r.table(table, "gains", CONTROLLERS)
+    r.table(table, "gains", LAWS)
     out: dict[str, dict[str, Any]] = {}
-    for c in CONTROLLERS:
+    for c in LAWS:
         if c not in table:
             continue
         overrides = table[c]
@@ -449,10 +502,7 @@ def uncertainty_samples(spec: StudySpec) -> list[dict[str, float]]:
         draws = rng.uniform(low, high, size=(spec.samples, len(dims)))
         return [{d.column: float(v) for d, v in zip(dims, row, strict=True)} for row in draws]
     assert spec.levels is not None
-    axes = [
-        np.linspace(d.low, d.high, spec.levels) if spec.levels > 1 else [0.5 * (d.low + d.high)]
-        for d in dims
-    ]
+    axes = [d.axis(spec.levels) for d in dims]
     return [
         {d.column: float(v) for d, v in zip(dims, combo, strict=True)}
         for combo in itertools.product(*axes)
