@@ -82,14 +82,18 @@ def search(controller: str, duration: float | None) -> Point:
                 qualified[values] = r
     best = min(qualified, key=qualified.__getitem__)
     point = dict(zip(grid, best, strict=True))
-    print(f"chosen {controller}: {point} (worst rmse_rad_all {qualified[best]:.6f} rad; without "
+    label = "chosen" if duration is None else (
+        f"SMOKE TEST ONLY ({duration:g} s horizon, not gains for use): would choose")
+    print(f"{label} {controller}: {point} (worst rmse_rad_all {qualified[best]:.6f} rad; without "
           f"the margin rule {min(rmse.values()):.6f} rad)")  # fmt: skip
     return point
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="2 s horizon instead of 16 s")
+    parser.add_argument("--quick", action="store_true",
+                        help="smoke test: 2 s horizon instead of 16 s; its result checks the "
+                             "script, it is not a set of gains for use")  # fmt: skip
     parser.add_argument("--law", action="append", choices=list(GRIDS),
                         help="search only this law (repeatable; default: all)")  # fmt: skip
     args = parser.parse_args()

@@ -10,21 +10,25 @@ import sys
 from pathlib import Path
 
 import mujoco
+import numpy as np
 import pytest
+from scipy import stats
 
 from trimule_mj.control import bundled_gains_path
-from trimule_mj.experiments.case_study import RUNS, run_name
+from trimule_mj.experiments.case_study import EXTENDED_RUNS, QUICK_SEEDS, RUNS, run_name
 from trimule_mj.experiments.report import read_table
-from trimule_mj.experiments.reproduce import add_arguments, main_reproduce
-from trimule_mj.names import CONTROLLERS
+from trimule_mj.experiments.reproduce import QUICK_OUT, add_arguments, main_reproduce
+from trimule_mj.names import CONTROLLERS, PLANTS
 from trimule_mj.outputs import MARKER, marker_command
-from trimule_mj.sim.torque_check import PLANTS
+from trimule_mj.sim.torque_check import PLANTS as WRIST_MODES
 
 REPO = Path(__file__).resolve().parents[1]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-RUN_NAMES = [run_name(c, d) for c, d in RUNS]
-FIGURES = [f"fig6_torque_{p}_{v}.png" for p in PLANTS for v in ("exact", "paper")] + [
-    "fig7_disturbance.png", "fig8_errors_dis1.png", "fig9_msmc_disturbances.png", "rmse_bars.png",
+PAPER_NAMES = [run_name(c, d, p) for p in PLANTS for c, d in RUNS]
+RUN_NAMES = list(dict.fromkeys(PAPER_NAMES + [run_name(c, d) for c, d in EXTENDED_RUNS]))
+FIGURES = [f"fig6_torque_{p}_{v}.png" for p in WRIST_MODES for v in ("exact", "paper")] + [
+    "fig7_disturbance.png", "fig8_errors_dis1.png", "fig8_errors_dis1_cad.png",
+    "fig9_msmc_disturbances.png", "fig9_msmc_disturbances_cad.png", "rmse_bars.png",
 ]  # fmt: skip
 
 
@@ -36,9 +40,15 @@ def _reproduce(*argv: str) -> int:
 
 @pytest.fixture(scope="module")
 def quick_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("reproduce") / "out"
-    assert _reproduce("--quick", "--jobs", "2", "--out", str(out)) == 0
-    return out
+    # Run from a folder of its own with no --out: the quick default, relative to the cwd.
+    base = tmp_path_factory.mktemp("reproduce")
+    here = Path.cwd()
+    os.chdir(base)
+    try:
+        assert _reproduce("--quick", "--jobs", "2", "--damping-study", "no-such-study") == 0
+    finally:
+        os.chdir(here)
+    return base / QUICK_OUT
 
 
 def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
@@ -57,12 +67,21 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     assert {"runs", "torque_check", "versions", "wall_time_s", "seed", "gains"} <= set(summary)
     assert sorted(summary["runs"]) == sorted(RUN_NAMES)
-    assert summary["seed"] == 0 and summary["quick"] is True
+    assert summary["seed"] == 0 and summary["quick"] is True and summary["seeds"] == QUICK_SEEDS
     assert summary["versions"]["mujoco"] == mujoco.__version__
     assert set(summary["torque_check"]) == set(PLANTS)
+    for plant in PLANTS:
+        assert set(summary["torque_check"][plant]) == set(WRIST_MODES)
     for name, metrics in summary["runs"].items():
         assert metrics == json.loads((out / "runs" / name / "metrics.json").read_text())
         assert metrics["sim_time_s"] == pytest.approx(1.0)
+        assert metrics["plant"] == ("cad" if name.endswith("-cad") else "nominal")
+        traces = np.load(out / "runs" / name / "traces.npz")
+        assert traces["tip"].shape == traces["tip_r"].shape == (len(traces["t"]), 3)
+    for name, per_seed in summary["seed_metrics"].items():
+        expected = 1 if "-dis0" in name or name not in PAPER_NAMES else QUICK_SEEDS
+        assert [m["seed"] for m in per_seed] == list(range(expected))
+        assert per_seed[0] == summary["runs"][name]  # seed 0 is the one on disk
     assert summary["dis1_disturbance_identical"] is True
 
 
@@ -94,13 +113,54 @@ def test_quick_report_links_figures_and_sets_numbers_beside_the_paper(quick_repo
     summary = json.loads((quick_report / "summary.json").read_text())
     for name in FIGURES:
         assert f"](figures/{name})" in report, name
-    for name in RUN_NAMES:
-        assert f"| {name} |" in report
-    assert "RMSE 0.039" in report and "RMSE 0.011" in report and "Quick mode" in report
+    for c, d in RUNS:
+        for plant in PLANTS:
+            assert f"| {run_name(c, d)} | {plant} |" in report
+    for c, d in EXTENDED_RUNS:
+        assert f"| {c} | {d} |" in report
+    assert "0.039 -> 0.011 rad" in report and "Quick mode" in report
     assert mujoco.__version__ in report and str(bundled_gains_path("msmc")) in report
-    holds = summary["reading"]["ordering_pid_smc_msmc_holds"]
-    assert ("PID > SMC > MSMC holds" in report) == holds
-    assert ("PID > SMC > MSMC does not hold" in report) == (not holds)
+    for plant in PLANTS:
+        section = report.split(f"### Reading the table: {plant} plant")[1].split("###")[0]
+        holds = summary["reading"][plant]["ordering_pid_smc_msmc_holds"]
+        assert ("PID > SMC > MSMC holds" in section) == holds
+        assert ("PID > SMC > MSMC does not hold" in section) == (not holds)
+    # Every figure has a one-sentence caption in italics right after it.
+    lines = report.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("![") or line.startswith("| ![") and "figures/" in line:
+            after = next(x for x in lines[i + 1 :] if x.strip())
+            assert after.startswith("*") and after.endswith("*"), line
+    # The suggested command works from the folder reproduce ran in.
+    view = report.split("`trimule view ")[1].split("`")[0]
+    assert not Path(view).is_absolute() and (quick_report.parents[1] / view).is_file()
+    assert "trimule study damping --workers 2" in report  # no damping study was given
+
+
+def test_seed_statistics_equal_a_direct_computation(quick_report: Path) -> None:
+    summary = json.loads((quick_report / "summary.json").read_text())
+    for name, per_seed in summary["seed_metrics"].items():
+        st = summary["statistics"][name]
+        rmse = np.array([m["rmse_rad_all"] for m in per_seed])
+        chatter = np.array([np.mean(m["chattering"]) for m in per_seed])
+        contour = np.array([m["contour_rmse_um"] for m in per_seed])
+        for key, x in (("rmse_rad_all", rmse), ("chattering", chatter),
+                       ("contour_rmse_um", contour)):  # fmt: skip
+            assert st[key]["n"] == len(x)
+            assert st[key]["mean"] == pytest.approx(x.mean(), rel=1e-12)
+            if len(x) > 1:
+                lo, hi = stats.t.interval(0.95, len(x) - 1, loc=x.mean(), scale=stats.sem(x))
+                assert st[key]["ci95"] == pytest.approx([lo, hi], rel=1e-12)
+            else:
+                assert st[key]["ci95"] == [x[0], x[0]]
+    for plant in PLANTS:
+        sfx = "" if plant == "nominal" else f"-{plant}"
+        smc = [m["rmse_rad_all"] for m in summary["seed_metrics"][f"smc-dis1{sfx}"]]
+        msmc = [m["rmse_rad_all"] for m in summary["seed_metrics"][f"msmc-dis1{sfx}"]]
+        test = summary["ordering_tests"][plant]["rmse_smc_gt_msmc"]
+        d = np.array(smc) - np.array(msmc)
+        t_stat = d.mean() / (d.std(ddof=1) / np.sqrt(len(d)))
+        assert test["p_t"] == pytest.approx(stats.t.sf(t_stat, len(d) - 1), rel=1e-9)
 
 
 def _metrics(rmse: float, peak: float, chatter: float) -> dict[str, object]:

@@ -1,10 +1,18 @@
-"""The paper's case study (Section 5): its runs, its seed and its published numbers."""
+"""The paper's case study (Section 5): its runs, its seeds and its published numbers."""
 
 from __future__ import annotations
 
+from trimule_mj.names import DISTURBANCES, LAWS
+
 SEED = 0
-"""The one seed of every run: the dis1/dis2 noise of all runs is drawn from it (dis0 draws
-nothing), so the three dis1 runs see the very same disturbance sequence."""
+"""The seed of the figures and of ``runs/<name>/``: every run's seed-0 noise is the same draw
+(dis0 draws nothing), so the three dis1 runs of a plant see the very same disturbance."""
+SEEDS = 8
+"""Seeds per noisy case by default (``--seeds``): 0 .. SEEDS - 1, paired across laws."""
+QUICK_SEEDS = 2
+"""Seeds per noisy case under ``--quick``."""
+TRANSIENT_S = 0.5
+"""Fig. 8's second panel starts here (s): after the start transient."""
 QUICK_DURATION = 1.0
 """Simulated time of every run under ``--quick`` (s); a full run covers the 16 s path."""
 QUICK_TORQUE_DT = 0.1
@@ -23,11 +31,18 @@ RUNS: tuple[tuple[str, str], ...] = (
 FIG8_RUNS = ("pid-dis1", "smc-dis1", "msmc-dis1")
 FIG9_RUNS = ("msmc-dis0", "msmc-dis1", "msmc-dis2")
 TORQUE_JOB = "torque-check"
+EXTENDED_RUNS: tuple[tuple[str, str], ...] = tuple((c, d) for c in LAWS for d in DISTURBANCES)
+"""Every law under every disturbance on the nominal plant (the extended table, seed 0)."""
 
 
-def run_name(controller: str, disturbance: str) -> str:
-    """The name of a run in outputs and messages, e.g. ``msmc-dis1``."""
-    return f"{controller}-{disturbance}"
+def run_name(controller: str, disturbance: str, plant: str = "nominal") -> str:
+    """The name of a run in outputs and messages: ``msmc-dis1``, ``msmc-dis1-cad``."""
+    return f"{controller}-{disturbance}" + ("" if plant == "nominal" else f"-{plant}")
+
+
+def torque_job(plant: str) -> str:
+    """The name of a plant's torque-check job: ``torque-check``, ``torque-check-cad``."""
+    return TORQUE_JOB + ("" if plant == "nominal" else f"-{plant}")
 
 
 # The paper's own numbers, Zhao et al. 2024, Section 5 "Control behavior analysis" (the text

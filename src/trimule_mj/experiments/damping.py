@@ -45,7 +45,9 @@ def damping_ratios(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any
 
     ``threshold`` is the largest c whose ratio, and that of every smaller c, is at most
     :data:`ROBUST_SPREAD`; None when the smallest level already exceeds it.
-    ``holds_over_grid`` says whether the ratio stays within it up to the largest level.
+    ``holds_over_grid`` says whether the ratio stays within it up to the largest level;
+    ``crossing`` is the damping where the ratio reaches it, interpolated log-log between the
+    two grid levels around it (None if it is not crossed after the first level).
     Rows of failed points are left out (with their seed's other levels).
     """
     ok = [r for r in rows if r["status"] == "ok"]
@@ -70,7 +72,16 @@ def damping_ratios(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any
             if m > ROBUST_SPREAD:
                 break
             threshold = c
+        crossing = None
+        k = next((i for i, m in enumerate(means) if m > ROBUST_SPREAD), None)
+        if k is not None and k > 0 and means[k - 1] > 0:
+            # log-log interpolation between the last level within the spread and the first
+            # beyond it: where the ratio crosses ROBUST_SPREAD on the grid's curve
+            x0, x1 = np.log(levels[k - 1]), np.log(levels[k])
+            y0, y1 = np.log(means[k - 1]), np.log(means[k])
+            crossing = float(np.exp(x0 + (np.log(ROBUST_SPREAD) - y0) * (x1 - x0) / (y1 - y0)))
         out[law] = {
+            "crossing": crossing,
             "damping": levels,
             "ratio": means,
             "ratio_ci95": [lows, highs],

@@ -1,10 +1,14 @@
-"""Matplotlib figures (Agg canvas, no display): torque check, tracking errors, disturbance."""
+"""Matplotlib figures of ``trimule reproduce`` (Agg canvas, no display), from plain data.
+
+Every figure sets the nominal and the cad plant side by side, keeps its legend off the data
+(below the axes) and names its units; the report gives each a one-sentence caption.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -18,122 +22,203 @@ from trimule_mj.experiments.case_study import (
     PAPER_SMC_RMSE_RAD,
     RUNS,
     SEED,
-    TORQUE_JOB,
+    TRANSIENT_S,
     run_name,
 )
-
-if TYPE_CHECKING:
-    from trimule_mj.experiments.reproduce import JobOutcome
-
+from trimule_mj.names import PLANTS
 
 MOTORS = ("motor 1", "motor 2", "motor 3")
+DIS1_WORDS = "dis1: N(0, 0.02), a variance of 0.02 N^2 m^2"
+"""How every title names the dis1 noise: the paper's N(0, 0.02) is a variance."""
+LABEL = {"pid": "PID", "smc": "SMC", "msmc": "MSMC"}
 
 
 def _save(fig: Figure, path: Path) -> None:
     FigureCanvasAgg(fig)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
 
 
-def _three_motor_figure(
-    plot: Callable[[int, Axes], object], ylabels: list[str], title: str, path: Path,
-    legend: bool = True, height: float = 7,
-) -> None:
-    """Three stacked axes sharing t (s), one per motor; ``plot(i, ax)`` draws motor i."""
-    fig = Figure(figsize=(8, height), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    for i, ax in enumerate(axes):
-        plot(i, ax)
-        ax.set_ylabel(ylabels[i])
-        ax.grid(alpha=0.3)
-    if legend:
-        axes[0].legend(loc="best")
-    axes[0].set_title(title)
-    axes[-1].set_xlabel("t (s)")
+def _legend_below(fig: Figure, ax: Axes, ncol: int) -> None:
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=ncol, frameon=False)
+
+
+def _mark_tangents(ax: Axes, tangent_times: Sequence[float]) -> None:
+    for t in tangent_times:
+        ax.axvline(t, color="grey", lw=0.6, ls=":")
+
+
+def torque_figure(checks: Mapping[str, Any], wrist: str, variant: str,
+                  tangent_times: Sequence[float], path: Path) -> None:  # fmt: skip
+    """Fig. 6: plant and analytic driving torque of the three motors (N m), and their
+    residual on its own scale per motor, one column per plant; tangent points dotted."""
+    fig = Figure(figsize=(12, 11), layout="constrained")
+    axes = fig.subplots(6, len(checks), sharex=True, squeeze=False)
+    for j, (plant, check) in enumerate(checks.items()):
+        tau_p = check.plant[wrist]
+        tau_a = check.analytic[(wrist, variant)]
+        for i in range(3):
+            ax = axes[i, j]
+            ax.plot(check.t, tau_p[:, i], lw=2.0, color="tab:blue", label="MuJoCo plant")
+            ax.plot(check.t, tau_a[:, i], "--", lw=1.2, color="tab:red", label="analytic model")
+            ax.set_ylabel(f"{MOTORS[i]} torque (N m)")
+            r = axes[3 + i, j]
+            r.plot(check.t, tau_p[:, i] - tau_a[:, i], lw=0.9, color="black",
+                   label="plant - analytic")  # fmt: skip
+            r.set_ylabel(f"{MOTORS[i]} residual (N m)")
+        axes[0, j].set_title(f"{plant} plant")
+        for ax in axes[:, j]:
+            _mark_tangents(ax, tangent_times)
+            ax.grid(alpha=0.3)
+        axes[-1, j].set_xlabel("t (s)")
+    axes[3, 0].plot([], [], color="black", label="plant - analytic (own scale per motor)")
+    axes[3, 0].plot([], [], color="grey", ls=":", label="tangent points (curvature jumps)")
+    handles = axes[0, 0].get_legend_handles_labels()
+    extra = axes[3, 0].get_legend_handles_labels()
+    fig.legend(handles[0] + extra[0][1:], handles[1] + extra[1][1:],
+               loc="outside lower center", ncol=4, frameon=False)  # fmt: skip
+    fig.suptitle(f"Fig. 6: S path driving torque, wrist {wrist.replace('_', ' ')}, "
+                 f"{variant} model")  # fmt: skip
     _save(fig, path)
 
 
-def torque_figure(t: np.ndarray, plant: np.ndarray, analytic: np.ndarray, title: str,
-                  path: Path) -> None:  # fmt: skip
-    """Fig. 6 style: analytic against plant driving torque of the three motors (N m)."""
-
-    def plot(i: int, ax: Axes) -> None:
-        ax.plot(t, plant[:, i], label="MuJoCo plant", lw=2.0, color="tab:blue")
-        ax.plot(t, analytic[:, i], "--", label="analytic model", lw=1.2, color="tab:red")
-
-    _three_motor_figure(plot, [f"{m} torque (N m)" for m in MOTORS], title, path)
-
-
-def error_figure(runs: dict[str, dict[str, np.ndarray]], title: str, path: Path) -> None:
-    """Tracking errors e_1..e_3 (rad) of several runs on shared axes (Figs. 8, 9)."""
-
-    def plot(i: int, ax: Axes) -> None:
-        for name, tr in runs.items():
-            ax.plot(tr["t"], tr["e"][:, i], lw=0.8, label=name)
-
-    _three_motor_figure(plot, [f"e{i + 1} (rad)" for i in range(3)], title, path)
+def disturbance_figure(t: np.ndarray, torque: np.ndarray, path: Path) -> None:
+    """Fig. 7: the imposed motor disturbance torques (N m) of seed 0."""
+    fig = Figure(figsize=(9, 6), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(t, torque[:, i], lw=0.4)
+        ax.set_ylabel(f"{MOTORS[i]} (N m)")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t (s)")
+    axes[0].set_title(f"Fig. 7: imposed motor disturbance torque, {DIS1_WORDS}, seed {SEED}")
+    _save(fig, path)
 
 
-def disturbance_figure(t: np.ndarray, torque: np.ndarray, title: str, path: Path) -> None:
-    """The imposed motor disturbance torques (N m) (Fig. 7)."""
-    labels = [f"{m} (N m)" for m in MOTORS]
-    _three_motor_figure(lambda i, ax: ax.plot(t, torque[:, i], lw=0.5), labels, title, path,
-                        legend=False, height=6)  # fmt: skip
+def error_figure(traces: Mapping[str, Mapping[str, np.ndarray]], title: str, path: Path,
+                 transient: float = TRANSIENT_S) -> None:  # fmt: skip
+    """Fig. 8: tracking errors e1..e3 (rad) of several runs, the whole run (left) and after
+    the start transient (right, own scale)."""
+    fig = Figure(figsize=(12, 8), layout="constrained")
+    axes = fig.subplots(3, 2, squeeze=False)
+    for i in range(3):
+        for label, tr in traces.items():
+            axes[i, 0].plot(tr["t"], tr["e"][:, i], lw=0.6, label=label)
+            late = tr["t"] >= transient
+            axes[i, 1].plot(tr["t"][late], tr["e"][late, i], lw=0.6, label=label)
+        axes[i, 0].set_ylabel(f"e{i + 1} (rad)")
+        for ax in axes[i]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_title("whole run")
+    axes[0, 1].set_title(f"after the start transient, t >= {transient:g} s")
+    for ax in axes[-1]:
+        ax.set_xlabel("t (s)")
+    _legend_below(fig, axes[0, 0], len(traces))
+    fig.suptitle(title)
+    _save(fig, path)
 
 
-def _rmse_bar_figure(runs: dict[str, dict[str, Any]], path: Path) -> None:
-    """RMSE per run and motor (rad, log axis) with the paper's two RMSE values marked."""
+def case_figure(traces: Mapping[str, Mapping[str, np.ndarray]], title: str, path: Path) -> None:
+    """Fig. 9: one column per case, one row per motor, e (rad) on each panel's own scale (the
+    cases differ by orders of magnitude: on a shared scale dis0 would be a flat line)."""
+    fig = Figure(figsize=(12, 7), layout="constrained")
+    axes = fig.subplots(3, len(traces), sharex=True, squeeze=False)
+    for j, (label, tr) in enumerate(traces.items()):
+        for i in range(3):
+            axes[i, j].plot(tr["t"], tr["e"][:, i], lw=0.5, color=f"C{j}")
+            axes[i, j].grid(alpha=0.3)
+        axes[0, j].set_title(label)
+        axes[-1, j].set_xlabel("t (s)")
+    for i in range(3):
+        axes[i, 0].set_ylabel(f"e{i + 1} (rad)")
+    fig.suptitle(title)
+    _save(fig, path)
+
+
+def rmse_bar_figure(statistics: Mapping[str, Mapping[str, Any]], path: Path) -> None:
+    """RMSE over the three motors per paper case and plant (rad, log axis): seed mean with its
+    95 % interval, the paper's two values marked."""
     names = [run_name(c, d) for c, d in RUNS]
-    series = [("motor 1", 0), ("motor 2", 1), ("motor 3", 2), ("all motors", None)]
-    fig = Figure(figsize=(9, 5), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = Figure(figsize=(10, 5), layout="constrained")
     ax = fig.subplots()
     x = np.arange(len(names))
-    width = 0.8 / len(series)
-    for j, (label, i) in enumerate(series):
-        values = [runs[n]["rmse_rad_all"] if i is None else runs[n]["rmse_rad"][i] for n in names]
-        ax.bar(x + (j - (len(series) - 1) / 2) * width, values, width, label=label)
+    width = 0.8 / len(PLANTS)
+    for j, plant in enumerate(PLANTS):
+        stats = [statistics[run_name(c, d, plant)]["rmse_rad_all"] for c, d in RUNS]
+        mean = np.array([s["mean"] for s in stats])
+        lo = np.array([s["ci95"][0] for s in stats])
+        hi = np.array([s["ci95"][1] for s in stats])
+        ax.bar(x + (j - (len(PLANTS) - 1) / 2) * width, mean, width,
+               yerr=[mean - lo, hi - mean], capsize=3, label=f"{plant} plant")  # fmt: skip
     for name, value in (("smc-dis1", PAPER_SMC_RMSE_RAD), ("msmc-dis1", PAPER_MSMC_RMSE_RAD)):
         k = names.index(name)
         ax.hlines(value, k - 0.45, k + 0.45, colors="black", linestyles="--", lw=1.5,
-                  label="paper, all motors" if name == "smc-dis1" else "_nolegend_")  # fmt: skip
+                  label="paper" if name == "smc-dis1" else "_nolegend_")  # fmt: skip
     ax.set_yscale("log")
     ax.set_xticks(x, names)
-    ax.set_xlabel("run (controller-disturbance, seed 0)")
-    ax.set_ylabel("RMSE of motor angle (rad)")
-    ax.set_title("Tracking RMSE per run and motor, with the paper's values")
+    ax.set_xlabel("run (controller-disturbance)")
+    ax.set_ylabel("RMSE over the three motors (rad), seed mean")
+    ax.set_title(f"Tracking RMSE, mean and 95 % interval over seeds ({DIS1_WORDS})")
     ax.grid(alpha=0.3, axis="y", which="both")
-    ax.legend(loc="best")
-    fig.savefig(path, dpi=110)
+    _legend_below(fig, ax, len(PLANTS) + 1)
+    _save(fig, path)
 
 
-def write_figures(outcomes: dict[str, JobOutcome], fig_dir: Path) -> dict[str, str]:
-    """All figures into ``fig_dir``; returns {caption key: file name}."""
-    from trimule_mj.experiments.figures import disturbance_figure, error_figure, torque_figure
+def _on(name: str, plant: str) -> str:
+    """The run ``name`` (``msmc-dis1``) on ``plant``."""
+    controller, disturbance = name.split("-")
+    return run_name(controller, disturbance, plant)
 
+
+def write_figures(
+    checks: Mapping[str, Any],
+    traces: Mapping[str, Mapping[str, np.ndarray]],
+    metrics: Mapping[str, Mapping[str, Any]],
+    statistics: Mapping[str, Mapping[str, Any]],
+    tangent_times: Sequence[float],
+    fig_dir: Path,
+    damping: Mapping[str, Mapping[str, Any]] | None = None,
+) -> dict[str, str]:
+    """Every figure into ``fig_dir``; returns {caption key: file name}.
+
+    Args:
+        checks: {plant: TorqueCheck} (:func:`trimule_mj.sim.torque_check.torque_check`).
+        traces: {run name: seed-0 traces}, the run names of :func:`run_name`.
+        metrics: {run name: seed-0 metrics} (kept for callers' symmetry; figures use traces).
+        statistics: {run name: seed statistics}
+            (:func:`trimule_mj.experiments.seeds.seed_statistics`).
+        tangent_times: times (s) of the path's tangent points, marked on Fig. 6.
+        fig_dir: output folder (created).
+        damping: per-law ratios of a damping study
+            (:func:`trimule_mj.experiments.damping.damping_ratios`); None: no sweep figure.
+    """
+    del metrics
     fig_dir.mkdir(parents=True, exist_ok=True)
     files: dict[str, str] = {}
-    check = outcomes[TORQUE_JOB].check
-    for (plant, variant), tau in check.analytic.items():
-        name = f"fig6_torque_{plant}_{variant}.png"
-        torque_figure(check.t, check.plant[plant], tau,
-                      f"Fig. 6: S path driving torque, {plant} plant, {variant} model",
-                      fig_dir / name)  # fmt: skip
-        files[f"fig6 {plant} {variant}"] = name
-    dis1 = outcomes["msmc-dis1"].traces
-    disturbance_figure(dis1["t"], dis1["disturbance"],
-                       f"Fig. 7: imposed motor disturbance torque, dis1: N(0, 0.02), seed {SEED}",
-                       fig_dir / "fig7_disturbance.png")  # fmt: skip
+    first = next(iter(checks.values()))
+    for wrist, variant in first.analytic:
+        name = f"fig6_torque_{wrist}_{variant}.png"
+        torque_figure(checks, wrist, variant, tangent_times, fig_dir / name)
+        files[f"fig6 {wrist} {variant}"] = name
+    dis1 = traces["msmc-dis1"]
+    disturbance_figure(dis1["t"], dis1["disturbance"], fig_dir / "fig7_disturbance.png")
     files["fig7"] = "fig7_disturbance.png"
-    label = {"pid": "PID", "smc": "SMC", "msmc": "MSMC"}
-    error_figure({label[n.split("-")[0]]: outcomes[n].traces for n in FIG8_RUNS},
-                 "Fig. 8: tracking errors of the active motors under dis1",
-                 fig_dir / "fig8_errors_dis1.png")  # fmt: skip
-    files["fig8"] = "fig8_errors_dis1.png"
-    error_figure({n.split("-")[1]: outcomes[n].traces for n in FIG9_RUNS},
-                 "Fig. 9: MSMC tracking errors under dis0, dis1, dis2",
-                 fig_dir / "fig9_msmc_disturbances.png")  # fmt: skip
-    files["fig9"] = "fig9_msmc_disturbances.png"
-    _rmse_bar_figure({n: outcomes[n].metrics for n in outcomes if n != TORQUE_JOB},
-                     fig_dir / "rmse_bars.png")  # fmt: skip
+    for plant in PLANTS:
+        suffix = "" if plant == "nominal" else f"_{plant}"
+        runs8 = {LABEL[n.split("-")[0]]: traces[_on(n, plant)] for n in FIG8_RUNS}
+        error_figure(runs8, f"Fig. 8: tracking errors under {DIS1_WORDS}, {plant} plant, "
+                     f"seed {SEED}", fig_dir / f"fig8_errors_dis1{suffix}.png")  # fmt: skip
+        files[f"fig8 {plant}"] = f"fig8_errors_dis1{suffix}.png"
+        runs9 = {n.split("-")[1]: traces[_on(n, plant)] for n in FIG9_RUNS}
+        case_figure(runs9, f"Fig. 9: MSMC errors, dis0 / dis1 (variance 0.02 N^2 m^2) / "
+                    f"dis2 (dis1 + damping), {plant} plant, seed {SEED}",
+                    fig_dir / f"fig9_msmc_disturbances{suffix}.png")  # fmt: skip
+        files[f"fig9 {plant}"] = f"fig9_msmc_disturbances{suffix}.png"
+    rmse_bar_figure(statistics, fig_dir / "rmse_bars.png")
     files["rmse"] = "rmse_bars.png"
+    if damping:
+        from trimule_mj.experiments.damping import damping_figure
+
+        damping_figure(damping, fig_dir / "fig9_damping.png")
+        files["damping"] = "fig9_damping.png"
     return files

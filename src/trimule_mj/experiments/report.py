@@ -11,17 +11,13 @@ import numpy as np
 
 from trimule_mj.control import GainSet
 from trimule_mj.experiments.case_study import (
-    FIG8_RUNS,
-    FIG9_RUNS,
     PAPER_MSMC_MAX_ABS_ERR_RAD,
     PAPER_MSMC_RMSE_RAD,
     PAPER_SMC_RMSE_RAD,
     PAPER_WORST,
     QUICK_DURATION,
     QUICK_TORQUE_DT,
-    RUNS,
     SEED,
-    TORQUE_JOB,
     VARIANT,
     run_name,
 )
@@ -30,29 +26,30 @@ from trimule_mj.parameters import TRIMULE
 from trimule_mj.sim.torque_check import PLANTS
 
 TABLE_EXPLANATION = """\
-Each row is one closed-loop run along the S path: controller, disturbance case, seed 0.
-Errors are e = theta - theta_r of the three active motors in motor-angle coordinates
-(rad; theta_i = 2 pi q_i / p, so 1 rad of motor angle is {mm_per_rad:.3f} mm of limb length),
-over every control tick of the run (1 kHz, the start included).
+Each row is one case on one plant; each cell is the mean over the case's seeds with its 95 %
+confidence interval in brackets (Student t, n - 1 degrees of freedom). Errors are
+e = theta - theta_r of the three active motors in motor-angle coordinates (rad;
+theta_i = 2 pi q_i / p, so 1 rad of motor angle is {mm_per_rad:.3f} mm of limb length), over
+every control tick of the run (1 kHz, the start included).
 
-- *RMSE e1, e2, e3*: root-mean-square error of each motor (rad).
 - *RMSE all*: the root-mean-square over the three motors together (rad),
   sqrt(mean(e1^2 + e2^2 + e3^2) / 3); this is the number set against the paper's single RMSE.
 - *max abs e*: the largest |e| of any of the three motors at any tick (rad), against the
-  paper's bound for MSMC.
+  paper's bound for MSMC (0.02 rad).
 - *chattering*: total variation of each motor's torque per second after the first
   {skip:g} s, averaged over the three motors (N m/s); smaller is smoother.
-- *paper*: what the paper states for that controller and case (Section 5): it prints two
-  RMSE values (SMC 0.039 rad, MSMC 0.011 rad, under its N(0, 0.02) disturbance), a bound on
-  MSMC's maximum error (0.02 rad), that PID is the worst, and, for Fig. 9, only that the
-  three disturbance cases differ little. A dash means the paper gives no number there.
+- *tip RMSE*, *contour RMSE / max*, *axis RMSE*: the tool tip against the reference tip at
+  the same instant, the tool tip's distance from the reference curve (what the workpiece
+  shows) and the tool axis's tilt (µm, µm, µrad; docs/metrics.md).
 
-dis0 is no disturbance; dis1 is white-noise torque N(0, 0.02) (variance 0.02 N^2 m^2) on
-each active motor, drawn at the control rate from the seed; dis2 (the paper's "dis 3") is
-dis1 plus viscous damping in the plant that the controllers' model does not know. The paper's
+dis0 is no disturbance; dis1 is white-noise torque N(0, 0.02), a variance of 0.02 N^2 m^2
+(standard deviation 0.141 N m), on each active motor, drawn at the control rate from the seed;
+dis2 (the paper's "dis 3") is dis1 plus viscous damping in the plant that the controllers'
+model does not know (0.01 N m s/rad per motor, 0.5 N m s/rad per wrist hinge). The paper's
 plant (Simscape) and its gains are not ours, so absolute values are expected to differ; the
 orderings and ratios are what the reading below compares.
 """
+
 
 def versions() -> dict[str, str]:
     """Versions of what produced the numbers."""
@@ -184,7 +181,7 @@ def _vec(values: Sequence[float] | np.ndarray) -> str:
 
 def _gain_lines(gains: dict[str, GainSet]) -> list[str]:
     lines = []
-    for c in CONTROLLERS:
+    for c in gains:
         g = gains[c]
         lines.append(f"- **{c}**: `{g.source}` (format version {g.version})")
         for part, table in (("active", g.active), ("wrist", g.wrist)):
@@ -193,31 +190,6 @@ def _gain_lines(gains: dict[str, GainSet]) -> list[str]:
                 for k, v in table.items()
             )
             lines.append(f"  - {part}: {values}")
-    return lines
-
-
-def _paper_cell(name: str) -> str:
-    return {
-        "pid-dis1": "worst of the three",
-        "smc-dis1": f"RMSE {PAPER_SMC_RMSE_RAD}",
-        "msmc-dis1": f"RMSE {PAPER_MSMC_RMSE_RAD}, max abs e < {PAPER_MSMC_MAX_ABS_ERR_RAD}",
-    }.get(name, "-")
-
-
-def metrics_table(runs: dict[str, dict[str, Any]]) -> list[str]:
-    """The report's Markdown table of tracking metrics (rad, N m/s) beside the paper's."""
-    head = ("| run | controller | disturbance | RMSE e1 (rad) | RMSE e2 (rad) | RMSE e3 (rad) "
-            "| RMSE all (rad) | max abs e (rad) | chattering (N m/s) | paper (rad) |")  # fmt: skip
-    lines = [head, "|" + "---|" * 10]
-    for controller, disturbance in RUNS:
-        name = run_name(controller, disturbance)
-        m = runs[name]
-        lines.append(
-            f"| {name} | {controller} | {disturbance} | "
-            + " | ".join(_fmt(v) for v in m["rmse_rad"])
-            + f" | {_fmt(m['rmse_rad_all'])} | {_fmt(max(m['max_abs_err_rad']))}"
-            f" | {_fmt(mean(m['chattering']))} | {_paper_cell(name)} |"
-        )
     return lines
 
 
@@ -233,65 +205,111 @@ def torque_table(summary: dict[str, dict[str, dict[str, Any]]]) -> list[str]:
     return lines
 
 
+def _fig9_ratio(summary: dict[str, Any], plant: str) -> str:
+    r = summary["reading"][plant]["msmc_rmse_over_dis1"]
+    return f"{r['dis0']:.2g} and {r['dis2']:.2g}"
+
+
 def write_report(path: Path, summary: dict[str, Any], gains: dict[str, GainSet],
-                 figures: dict[str, str], sentences: list[str]) -> None:  # fmt: skip
-    """report.md of a finished reproduction."""
+                 figures: dict[str, str], sentences: dict[str, list[str]],
+                 out: Path) -> None:  # fmt: skip
+    """report.md of a finished reproduction; ``out`` is the output folder as the user named it
+    (the commands the report suggests are relative to the folder reproduce ran in)."""
+    from trimule_mj.experiments.report_sections import (
+        claims_section,
+        damping_section,
+        extended_table,
+        seed_table,
+    )
+
     quick = summary["quick"]
-    runs = summary["runs"]
     v = summary["versions"]
     horizon = f"{QUICK_DURATION:g} s (quick mode)" if quick else "the whole 16 s S path"
+    n = summary["seeds"]
+    cmd = "trimule reproduce" + (" --quick" if quick else "")
     L: list[str] = [
-        "# Reproduction of the case study of Zhao et al. 2024 (Section 5, Figs. 6-9)",
-        "",
-        f"Generated by `trimule reproduce{' --quick' if quick else ''}` in "
-        f"{summary['wall_time_s']:.1f} s of wall time with {summary['workers']} worker "
-        "processes.",
-    ]
+        "# Reproduction of the case study of Zhao et al. 2024 (Section 5, Figs. 6-9)", "",
+        f"Generated by `{cmd}` in {summary['wall_time_s']:.1f} s of wall time with "
+        f"{summary['workers']} worker processes: {summary['jobs']} jobs, "
+        f"{summary['job_cpu_time_s_total']:.0f} s of CPU time in the jobs and "
+        f"{summary['parent_cpu_time_s']:.0f} s in the parent process (outputs, recordings, "
+        "figures); the wall time exceeds their share of the cores when the machine is shared.",
+    ]  # fmt: skip
     if quick:
-        L += ["", f"**Quick mode**: runs stop after {QUICK_DURATION:g} s and the torque check "
-              f"samples the path every {QUICK_TORQUE_DT:g} s. The numbers check the pipeline; "
-              "they are not the reproduction."]  # fmt: skip
+        L += ["", f"**Quick mode**: runs stop after {QUICK_DURATION:g} s, {n} seeds, and the "
+              f"torque check samples the path every {QUICK_TORQUE_DT:g} s. The numbers check "
+              "the pipeline; they are not the reproduction."]  # fmt: skip
     L += ["", "## What was run", "",
-          f"On the bundled plant (`models/trimule.xml`) along the paper's S path, controller "
-          f"model variant `{VARIANT}`, horizon {horizon}, seed {SEED} for every run:", ""]
-    L.append(f"- `{TORQUE_JOB}` (Fig. 6): analytic against plant driving torque along the path, "
-             f"sampled every {summary['torque_check_dt_s']:g} s, for the plants "
-             f"{', '.join(PLANTS)} and the model variants exact and paper "
-             f"({summary['job_wall_time_s'][TORQUE_JOB]:.1f} s).")  # fmt: skip
-    for controller, disturbance in RUNS:
-        name = run_name(controller, disturbance)
-        use = ["Fig. 7" if disturbance == "dis1" else "", "Fig. 8" if name in FIG8_RUNS else "",
-               "Fig. 9" if name in FIG9_RUNS else ""]  # fmt: skip
-        L.append(f"- `{name}`: {controller} under {disturbance} ({', '.join(u for u in use if u)};"
-                 f" {summary['job_wall_time_s'][name]:.1f} s): "
-                 f"[`runs/{name}/metrics.json`](runs/{name}/metrics.json), "
-                 f"`runs/{name}/traces.npz`, [`runs/{name}/run.rrd`](runs/{name}/run.rrd) "
-                 f"(`trimule view runs/{name}/run.rrd`).")  # fmt: skip
+          f"Both plants, `nominal` (the axisymmetric plant the analytic model describes) and "
+          f"`cad` (motors beside the screws, products of inertia, off-axis centres of mass), "
+          f"along the paper's S path, controller model variant `{VARIANT}`, horizon {horizon}. "
+          f"Each of the paper's noisy cases (dis1, dis2) runs seeds 0..{n - 1} on each plant; "
+          "seed s draws the same noise for every law, so comparisons are paired by seed. dis0 "
+          "draws no noise: its one run stands for every seed (a zero-width interval). The "
+          f"extended table (every law under every disturbance, nominal plant) runs seed {SEED} "
+          f"only, to keep the job within its time budget. The figures and `runs/<name>/` "
+          f"(metrics.json, traces.npz, run.rrd) are seed {SEED}'s; the other seeds' metrics "
+          "are in summary.json (`seed_metrics`, `statistics`).", ""]  # fmt: skip
+    view = out / "runs" / "msmc-dis1" / "run.rrd"
+    L += [f"Open a run's recording with `trimule view {view}` (paths relative to the folder "
+          "`trimule reproduce` ran in; any run name of the tables works in place of "
+          "`msmc-dis1`).", ""]  # fmt: skip
     same = summary["dis1_disturbance_identical"]
-    L += ["", f"The three dis1 runs share seed {SEED}; their disturbance sequences are "
-          + ("identical" if same else "NOT identical (unexpected)") + ", so Fig. 7 is the "
-          "sequence every dis1 run saw."]  # fmt: skip
-    L += ["", "### Versions", "", "| package | version |", "|---|---|"]
-    L += [f"| {k} | {val} |" for k, val in v.items()]
-    L += ["", "### Gain files", ""] + _gain_lines(gains)
-    L += ["", "## Tracking: the table", ""] + metrics_table(runs)
+    L += [f"The dis1 runs of seed {SEED} share one disturbance sequence: "
+          + ("identical" if same else "NOT identical (unexpected)") + "; Fig. 7 shows it.", ""]
+    L += claims_section(summary)
+    L += ["## Tracking over seeds: the paper's cases", ""] + seed_table(summary)
     L += ["", TABLE_EXPLANATION.format(mm_per_rad=1e3 / TRIMULE.screw_ratio,
                                        skip=summary["chatter_skip_s"])]  # fmt: skip
-    L += ["### Reading the table", "", " ".join(sentences), ""]
-    L += [f"![RMSE per run](figures/{figures['rmse']})", ""]
-    L += ["## Figures", "",
-          "### Fig. 7: the imposed disturbance", "", f"![Fig. 7](figures/{figures['fig7']})", "",
-          "### Fig. 8: PID, SMC and MSMC under dis1", "", f"![Fig. 8](figures/{figures['fig8']})",
-          "", "### Fig. 9: MSMC under dis0, dis1, dis2", "",
-          f"![Fig. 9](figures/{figures['fig9']})", ""]  # fmt: skip
+    for plant, s in sentences.items():
+        L += [f"### Reading the table: {plant} plant (seed means)", "", " ".join(s), ""]
+    L += [f"![RMSE per run](figures/{figures['rmse']})", "",
+          "*RMSE bars: the seed mean per case and plant with its 95 % interval; the dashed "
+          "marks are the paper's SMC and MSMC values, an order of magnitude above ours.*", ""]
+    L += ["## Extended table: every law, every disturbance (nominal plant, seed 0)", ""]
+    L += extended_table(summary["runs"])
+    L += ["", "## Figures", "", "### Fig. 7: the imposed disturbance", "",
+          f"![Fig. 7](figures/{figures['fig7']})", "",
+          "*Fig. 7: the white-noise torque every dis1 run of seed 0 adds to each motor; its "
+          "standard deviation is sqrt(0.02) = 0.141 N m.*", "",
+          "### Fig. 8: PID, SMC and MSMC under dis1", "",
+          "| nominal plant | cad plant |", "|---|---|",
+          f"| ![Fig. 8 nominal](figures/{figures['fig8 nominal']}) "
+          f"| ![Fig. 8 cad](figures/{figures['fig8 cad']}) |", "",
+          "*Fig. 8: left column the whole run with its start transient, right column the "
+          "same errors after 0.5 s on their own scale, where MSMC's band is the narrowest "
+          "and PID's the widest.*", "",
+          "### Fig. 9: MSMC under dis0, dis1, dis2", "",
+          "| nominal plant | cad plant |", "|---|---|",
+          f"| ![Fig. 9 nominal](figures/{figures['fig9 nominal']}) "
+          f"| ![Fig. 9 cad](figures/{figures['fig9 cad']}) |", "",
+          "*Fig. 9: one column per case, each panel on its own scale so every case is "
+          "visible; MSMC's seed-mean RMSE under dis0 and dis2 is "
+          + ", ".join(f"{_fig9_ratio(summary, p)} ({p})" for p in summary["plants"])
+          + " times its dis1 RMSE.*", ""]  # fmt: skip
+    L += damping_section(summary, figures)
     L += ["## Fig. 6: the torque check", "",
           "The driving torque of the three motors from the analytic model (eq. 40) against the "
-          "plant's closed-chain inverse dynamics along the commanded path. `locked_wrist` holds "
-          "the wrist still so the model's assumptions hold; `full` lets the wrist follow its "
-          "commands, whose relative motion the model's lumped wrist does not see.", ""]
-    L += torque_table(summary["torque_check"])
-    L.append("")
+          "plant's closed-chain inverse dynamics along the commanded path, nominal plant left "
+          "and cad plant right. `locked_wrist` holds the wrist still so the model's assumptions "
+          "hold; `full` lets the wrist follow its commands, whose relative motion the model's "
+          "lumped wrist does not see. The dotted lines are the path's tangent points (t = "
+          + ", ".join(f"{t:.3g}" for t in summary.get("tangent_times_s", [])) + " s) where "
+          "the curvature jumps between the S path's arcs and lines: the centripetal "
+          "acceleration, and with it the torque, steps there.", ""]  # fmt: skip
+    for plant in summary["torque_check"]:
+        L += [f"**{plant} plant**", ""] + torque_table(summary["torque_check"][plant]) + [""]
     for key, name in figures.items():
         if key.startswith("fig6"):
-            L += [f"![{key}](figures/{name})", ""]
-    path.write_text("\n".join(L))
+            _, wrist, variant = key.split()
+            worst = {p: max(summary["torque_check"][p][wrist][variant]["max_abs_diff_Nm"])
+                     for p in summary["torque_check"]}  # fmt: skip
+            L += [f"![{key}](figures/{name})", "",
+                  f"*Fig. 6, wrist {wrist.replace('_', ' ')}, {variant} model: the torque "
+                  "curves kink at the dotted tangent points, where the curvature jumps; the "
+                  "residual rows (plant minus analytic, own scale per motor) reach at most "
+                  + ", ".join(f"{w:.2g} N m ({p})" for p, w in worst.items()) + ".*", ""]
+    L += ["## Versions", "", "| package | version |", "|---|---|"]
+    L += [f"| {k} | {val} |" for k, val in v.items()]
+    L += ["", "## Gain files", ""] + _gain_lines(gains)
+    path.write_text("\n".join(L) + "\n")

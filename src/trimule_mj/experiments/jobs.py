@@ -1,0 +1,191 @@
+"""The jobs of ``trimule reproduce``: their list, the worker's entry point and the runner loop.
+
+Each job is a torque check of one plant or one closed-loop run (law, disturbance, seed, plant);
+:func:`run_jobs` hands them to :func:`trimule_mj.experiments.runner.run_tasks` and writes each
+seed-0 run's outputs as it arrives.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from trimule_mj.control import load_gains
+from trimule_mj.errors import SimulationError, TriMuleError
+from trimule_mj.experiments.case_study import (
+    EXTENDED_RUNS,
+    QUICK_DURATION,
+    QUICK_TORQUE_DT,
+    RUNS,
+    SEED,
+    VARIANT,
+    run_name,
+    torque_job,
+)
+from trimule_mj.names import PLANTS
+from trimule_mj.sim.torque_check import TORQUE_DT
+
+
+@dataclass(frozen=True)
+class Job:
+    """One unit of work for a worker process.
+
+    Attributes:
+        name: run name (``pid-dis1``, ``pid-dis1-cad``, ...) or a torque check's.
+        kind: "run" or "torques".
+        controller, disturbance, seed, duration: the run's spec (duration None: whole path).
+        gains_path: the gain file the worker loads (validated beforehand).
+        torque_dt: sampling step of the torque check (s).
+        plant: the simulated plant, :data:`trimule_mj.names.PLANTS`.
+    """
+
+    name: str
+    kind: str
+    controller: str = ""
+    disturbance: str = ""
+    seed: int = SEED
+    duration: float | None = None
+    gains_path: str = ""
+    torque_dt: float = TORQUE_DT
+    plant: str = "nominal"
+
+
+@dataclass
+class JobOutcome:
+    """What a worker sends back: a run's result, or a torque check.
+
+    ``result`` keeps its traces only for seed 0 (the figures and ``runs/<name>/``); the other
+    seeds send their metrics alone. The parent writes the outputs, so that workers of a remote
+    scheduler need no access to the output directory.
+    """
+
+    name: str
+    seed: int
+    wall_time_s: float
+    cpu_time_s: float
+    result: Any = None
+    check: Any = None
+
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """The run's metrics ({} for a torque check)."""
+        return {} if self.result is None else self.result.metrics
+
+    @property
+    def traces(self) -> dict[str, np.ndarray]:
+        """The run's traces ({} for a torque check and seeds other than 0)."""
+        return {} if self.result is None else self.result.traces
+
+
+def case_seeds(disturbance: str, seeds: int) -> range:
+    """The seeds a case runs: dis0 draws no noise, so one run stands for every seed."""
+    return range(1) if disturbance == "dis0" else range(seeds)
+
+
+def job_list(gain_paths: dict[str, Path], quick: bool, seeds: int) -> list[Job]:
+    """The case study's jobs, longest first: the torque checks of both plants, the seed-0 runs
+    (the paper's cases on both plants, then the extended table), then the other seeds."""
+    duration = QUICK_DURATION if quick else None
+    dt = QUICK_TORQUE_DT if quick else TORQUE_DT
+    jobs = [Job(torque_job(p), "torques", torque_dt=dt, plant=p) for p in PLANTS]
+    cases = [(c, d, p) for p in PLANTS for c, d in RUNS]
+    cases += [(c, d, "nominal") for c, d in EXTENDED_RUNS if (c, d) not in RUNS]
+    later: list[Job] = []
+    for controller, disturbance, plant in cases:
+        for seed in case_seeds(disturbance, seeds if (controller, disturbance) in RUNS else 1):
+            job = Job(run_name(controller, disturbance, plant), "run", controller, disturbance,
+                      seed, duration, str(gain_paths[controller]), plant=plant)  # fmt: skip
+            (jobs if seed == SEED else later).append(job)
+    return jobs + later
+
+
+def run_job(job: Job) -> JobOutcome:
+    """Do one job in this process (the workers' entry point)."""
+    from trimule_mj.experiments.runner import RUN_LOCK, process_robot, process_s_path
+    from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+    from trimule_mj.sim.torque_check import torque_check
+
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    robot, trajectory = process_robot(), process_s_path()
+    if job.kind == "torques":
+        check = torque_check(robot, trajectory, dt=job.torque_dt,
+                             plant=None if job.plant == "nominal" else job.plant)
+        return JobOutcome(job.name, job.seed, time.perf_counter() - wall0,
+                          time.process_time() - cpu0, check=check)  # fmt: skip
+    gains = load_gains(job.gains_path, job.controller)
+    spec = RunSpec(job.controller, job.disturbance, job.seed, VARIANT, job.duration, gains,
+                   job.name, plant=job.plant)  # fmt: skip
+    with RUN_LOCK:
+        result = run_closed_loop(robot, trajectory, spec)
+    if job.seed != SEED:
+        result.traces = {}
+    return JobOutcome(job.name, job.seed, time.perf_counter() - wall0,
+                      time.process_time() - cpu0, result=result)  # fmt: skip
+
+
+def write_run(outcome: JobOutcome, runs_dir: Path, plant: str) -> None:
+    """Write a seed-0 run's metrics.json, traces.npz and run.rrd into ``runs_dir/<name>``."""
+    from trimule_mj.experiments.runner import process_robot, process_s_path
+    from trimule_mj.plant.robot import plant_model
+    from trimule_mj.sim.outputs import write_run_outputs
+
+    model = process_robot().model if plant == "nominal" else plant_model(plant=plant)
+    tips = process_s_path().tool_tip(outcome.traces["t"][::40])
+    write_run_outputs(outcome.result, runs_dir / outcome.name, model, tips)
+
+
+def run_jobs(
+    jobs: Sequence[Job], workers: int, runs_dir: Path, scheduler: str | None = None
+) -> dict[tuple[str, int], JobOutcome]:
+    """Run ``jobs`` (:func:`trimule_mj.experiments.runner.run_tasks`) with a progress bar on
+    stderr, writing each seed-0 run's outputs into ``runs_dir`` as it arrives.
+
+    Returns:
+        {(name, seed): outcome}.
+
+    Raises:
+        SimulationError: the first job that failed, named, with its reason; the jobs not yet
+            started are cancelled and the running ones terminated.
+        TriMuleError: the scheduler cannot be reached.
+    """
+    from tqdm import tqdm
+
+    from trimule_mj.experiments.runner import run_tasks
+
+    outcomes: dict[tuple[str, int], JobOutcome] = {}
+    keys = [f"trimule-reproduce-{j.name}-seed{j.seed}-{os.getpid()}-{time.time_ns()}"
+            for j in jobs]  # fmt: skip
+    with tqdm(total=len(jobs), desc="reproduce", unit="job", file=sys.stderr) as bar:
+        for done in run_tasks(run_job, jobs, workers=None if scheduler else workers,
+                              scheduler=scheduler, keys=keys):  # fmt: skip
+            job = jobs[done.index]
+            if done.error is not None:
+                raise _job_failure(job, done.error) from done.error
+            outcome = done.value
+            assert outcome is not None
+            if job.kind == "run" and job.seed == SEED:
+                write_run(outcome, runs_dir, job.plant)
+            outcomes[(job.name, job.seed)] = outcome
+            bar.set_postfix_str(f"{job.name} seed {job.seed}", refresh=False)
+            bar.update()
+    return outcomes
+
+
+def _job_failure(job: Job, exc: BaseException) -> TriMuleError:
+    from trimule_mj.experiments.runner import describe_failure
+
+    what = "run" if job.kind == "run" else "job"
+    label = f"{job.name} (seed {job.seed})" if job.kind == "run" else job.name
+    message = describe_failure(exc)
+    if isinstance(exc, TriMuleError):
+        if job.name not in message:
+            message = f"{what} {label} failed: {message}"
+        return type(exc)(message)
+    return SimulationError(f"{what} {label} failed: {message}")
