@@ -48,37 +48,53 @@ def _mark_tangents(ax: Axes, tangent_times: Sequence[float]) -> None:
         ax.axvline(t, color="grey", lw=0.6, ls=":")
 
 
-def torque_figure(checks: Mapping[str, Any], wrist: str, variant: str,
-                  tangent_times: Sequence[float], path: Path) -> None:  # fmt: skip
+def torque_figure(t: np.ndarray, plant: np.ndarray, analytic: np.ndarray, title: str,
+                  path: Path) -> None:  # fmt: skip
+    """One plant's torque check (``trimule torques``): plant and analytic driving torque of
+    the three motors (N m) and their residual on its own scale per motor."""
+    torque_comparison_figure({"": (t, plant, analytic)}, (), title, path)
+
+
+def torque_comparison_figure(
+    columns: Mapping[str, tuple[np.ndarray, np.ndarray, np.ndarray]],
+    tangent_times: Sequence[float],
+    title: str,
+    path: Path,
+) -> None:
     """Fig. 6: plant and analytic driving torque of the three motors (N m), and their
-    residual on its own scale per motor, one column per plant; tangent points dotted."""
-    fig = Figure(figsize=(12, 11), layout="constrained")
-    axes = fig.subplots(6, len(checks), sharex=True, squeeze=False)
-    for j, (plant, check) in enumerate(checks.items()):
-        tau_p = check.plant[wrist]
-        tau_a = check.analytic[(wrist, variant)]
+    residual on its own scale per motor, one column per plant; tangent points dotted.
+
+    Args:
+        columns: {plant label: (t (s), plant torque (n, 3) N m, analytic torque (n, 3) N m)}.
+        tangent_times: times (s) to mark; () marks none.
+        title: the figure's title. path: the PNG.
+    """
+    fig = Figure(figsize=(6 * len(columns), 11), layout="constrained")
+    axes = fig.subplots(6, len(columns), sharex=True, squeeze=False)
+    for j, (label, (t, tau_p, tau_a)) in enumerate(columns.items()):
         for i in range(3):
             ax = axes[i, j]
-            ax.plot(check.t, tau_p[:, i], lw=2.0, color="tab:blue", label="MuJoCo plant")
-            ax.plot(check.t, tau_a[:, i], "--", lw=1.2, color="tab:red", label="analytic model")
+            ax.plot(t, tau_p[:, i], lw=2.0, color="tab:blue", label="MuJoCo plant")
+            ax.plot(t, tau_a[:, i], "--", lw=1.2, color="tab:red", label="analytic model")
             ax.set_ylabel(f"{MOTORS[i]} torque (N m)")
             r = axes[3 + i, j]
-            r.plot(check.t, tau_p[:, i] - tau_a[:, i], lw=0.9, color="black",
-                   label="plant - analytic")  # fmt: skip
+            r.plot(t, tau_p[:, i] - tau_a[:, i], lw=0.9, color="black",
+                   label="plant - analytic (own scale per motor)")  # fmt: skip
             r.set_ylabel(f"{MOTORS[i]} residual (N m)")
-        axes[0, j].set_title(f"{plant} plant")
+        if label:
+            axes[0, j].set_title(f"{label} plant")
         for ax in axes[:, j]:
             _mark_tangents(ax, tangent_times)
             ax.grid(alpha=0.3)
         axes[-1, j].set_xlabel("t (s)")
-    axes[3, 0].plot([], [], color="black", label="plant - analytic (own scale per motor)")
-    axes[3, 0].plot([], [], color="grey", ls=":", label="tangent points (curvature jumps)")
-    handles = axes[0, 0].get_legend_handles_labels()
-    extra = axes[3, 0].get_legend_handles_labels()
-    fig.legend(handles[0] + extra[0][1:], handles[1] + extra[1][1:],
-               loc="outside lower center", ncol=4, frameon=False)  # fmt: skip
-    fig.suptitle(f"Fig. 6: S path driving torque, wrist {wrist.replace('_', ' ')}, "
-                 f"{variant} model")  # fmt: skip
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    extra_h, extra_l = axes[3, 0].get_legend_handles_labels()
+    handles, labels = handles + extra_h, labels + extra_l
+    if len(tangent_times):
+        handles.append(axes[0, 0].axvline(np.nan, color="grey", lw=0.6, ls=":"))
+        labels.append("tangent points (curvature jumps)")
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, frameon=False)
+    fig.suptitle(title)
     _save(fig, path)
 
 
@@ -198,7 +214,11 @@ def write_figures(
     first = next(iter(checks.values()))
     for wrist, variant in first.analytic:
         name = f"fig6_torque_{wrist}_{variant}.png"
-        torque_figure(checks, wrist, variant, tangent_times, fig_dir / name)
+        columns = {p: (c.t, c.plant[wrist], c.analytic[(wrist, variant)])
+                   for p, c in checks.items()}  # fmt: skip
+        torque_comparison_figure(columns, tangent_times,
+                                 f"Fig. 6: S path driving torque, wrist "
+                                 f"{wrist.replace('_', ' ')}, {variant} model", fig_dir / name)
         files[f"fig6 {wrist} {variant}"] = name
     dis1 = traces["msmc-dis1"]
     disturbance_figure(dis1["t"], dis1["disturbance"], fig_dir / "fig7_disturbance.png")
