@@ -113,7 +113,7 @@ def test_cli_run_bad_gain_file_names_the_key(tmp_path: Path) -> None:
     out = tmp_path / "run"
     proc = _cli("run", "--gains", str(bad), "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 2
-    expected = f"active.delta must be positive, got [{-delta[0]}, {delta[1]}, {delta[2]}]"
+    expected = f"active.delta = [{-delta[0]}, {delta[1]}, {delta[2]}]: expected 3 positive numbers"
     assert expected in proc.stderr
     assert not out.exists()
 
