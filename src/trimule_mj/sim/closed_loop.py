@@ -143,33 +143,37 @@ def _law_and_wrist(spec: RunSpec, gains: GainSet) -> tuple[Any, WristPID]:
     return (built if spec.law is None else spec.law), wrist
 
 
-def run_closed_loop(
-    robot: Robot,
-    trajectory: Trajectory,
-    spec: RunSpec,
-    plant_params: TriMuleParameters | None = None,
-) -> RunResult:
-    """Simulate the plant under ``spec``'s law along ``trajectory``.
+@dataclass
+class PreparedRun:
+    """A run ready to step: its plant, MjData at the trajectory's first state, and arrays.
 
-    Args:
-        robot: the robot; its analytic model feeds the law.
-        trajectory: the reference (starts at its t = 0 point, at rest).
-        spec: law, disturbance, seed, variant, duration, gains.
-        plant_params: parameters of the simulated plant (default: the robot's own). The
-            law's analytic model keeps ``robot.params``: it does not know the difference
-            (uncertainty studies). The disturbance's damping goes into a copy of the plant
-            model, never into the robot's.
-
-    Returns:
-        The run's traces and metrics.
-
-    Raises:
-        InputError: a bad spec (before anything runs).
-        SimulationError: the run diverged, or the law failed (the message names the run,
-            the law, the time and the reason); the control callback is removed either way.
+    ``icfg``, ``consts``, ``schedule``, ``rows`` and ``work`` are the tick's arrays
+    (:mod:`trimule_mj.control.plant_io`); ``tick`` the law's compiled tick (None for a
+    Python law, whose tick is ``python_tick``).
     """
+
+    spec: RunSpec
+    law: Any
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    tick: Any
+    python_tick: Any
+    icfg: np.ndarray
+    consts: np.ndarray
+    schedule: np.ndarray
+    rows: np.ndarray
+    work: np.ndarray
+    n_ticks: int
+    n_steps: int
+    t: np.ndarray
+    reference: tuple[np.ndarray, np.ndarray, np.ndarray]
+    disturbance: Any
+
+
+def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
+                plant_params: TriMuleParameters | None = None) -> PreparedRun:  # fmt: skip
+    """Everything of :func:`run_closed_loop` before the first physics step (same arguments)."""
     gains, duration = validate_spec(spec, trajectory)
-    wall0 = time.perf_counter()
     params = robot.params if plant_params is None else plant_params
     if spec.plant == "nominal" and params == robot.params:
         plant = robot
@@ -224,47 +228,60 @@ def run_closed_loop(
     schedule = io.pack_schedule(ref, ref_dot, ref_ddot, disturbance.motor_torque,
                                 disturbance.tool_force)
     rows = np.zeros((n_ticks, io.COL_QPOS + model.nq))
-    # MjData's arrays never move: their views are taken once, not at every tick.
-    args = (data.qpos, data.qvel, data.site_xpos, data.xipos, data.ctrl, data.qfrc_applied,
-            data.xfrc_applied, icfg, consts, schedule, rows, work)  # fmt: skip
-    state: dict[str, Any] = {"tick": -1, "status": io.OK, "time": 0.0, "why": ""}
-
-    def control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        if d is not data or state["status"] != io.OK:
-            return
-        k = int(round(d.time / dt))
-        if k == state["tick"] or k >= n_ticks:
-            return
-        state["tick"] = k
-        try:
-            status = run(k, *args)
-        except LawFailure as exc:
-            status, state["why"] = io.BAD_TORQUE, str(exc)
-        except Exception as exc:  # a compiled law's own raise, or a law that is no function
-            status, state["why"] = io.BAD_TORQUE, f"raised {type(exc).__name__}: {exc}"
-        if status != io.OK:
-            state["status"], state["time"] = status, d.time
-            if status == io.BAD_TORQUE and not state["why"]:
-                tau = work[io.K_OUT + OUT_TAU : io.K_OUT + OUT_TAU + 3]
-                state["why"] = f"returned non-finite torques {tau.tolist()} N m"
-
     n_steps = n_ticks * steps_per_tick
+    tick = run if isinstance(law, CompiledLaw) else None
+    return PreparedRun(spec, law, model, data, tick, run, icfg, consts, schedule, rows, work,
+                       n_ticks, n_steps, t, (ref, ref_dot, ref_ddot), disturbance)  # fmt: skip
+
+
+def run_closed_loop(
+    robot: Robot,
+    trajectory: Trajectory,
+    spec: RunSpec,
+    plant_params: TriMuleParameters | None = None,
+    native: bool | None = None,
+) -> RunResult:
+    """Simulate the plant under ``spec``'s law along ``trajectory``.
+
+    Args:
+        robot: the robot; its analytic model feeds the law.
+        trajectory: the reference (starts at its t = 0 point, at rest).
+        spec: law, disturbance, seed, variant, duration, gains.
+        plant_params: parameters of the simulated plant (default: the robot's own). The
+            law's analytic model keeps ``robot.params``: it does not know the difference
+            (uncertainty studies). The disturbance's damping goes into a copy of the plant
+            model, never into the robot's.
+
+    Returns:
+        The run's traces and metrics.
+
+    Raises:
+        InputError: a bad spec (before anything runs).
+        SimulationError: the run diverged, or the law failed (the message names the run,
+            the law, the time and the reason); the control callback is removed either way.
+    """
+    wall0 = time.perf_counter()
+    prepared = prepare_run(robot, trajectory, spec, plant_params)
+    if native is None:
+        native = prepared.tick is not None
+    if native and prepared.tick is None:
+        raise InputError(f"law {law_name(prepared.law)!r} is Python: it runs in the Python "
+                         "callback (native=True needs a compiled law)")  # fmt: skip
+    if native:
+        from trimule_mj.control.native import NativeRun
+
+        session = NativeRun(prepared.tick, prepared.data, prepared.icfg, prepared.consts,
+                            prepared.schedule, prepared.rows, prepared.work, CONTROL_DT)
+    law, rows, work = prepared.law, prepared.rows, prepared.work
+    t, (ref, ref_dot, ref_ddot) = prepared.t, prepared.reference
+    disturbance = prepared.disturbance
     step0 = time.perf_counter()
-    mujoco.set_mjcb_control(control)
     try:
-        done = 0
-        while done < n_steps:
-            chunk = min(CHECK_EVERY, n_steps - done)
-            mujoco.mj_step(model, data, chunk)
-            done += chunk
-            if state["status"] == io.BAD_TORQUE:
-                raise SimulationError(f"run {spec.label()} failed: law {law_name(law)!r} "
-                                      f"{state['why']} at t = {state['time']:.3f} s")  # fmt: skip
-            reason = _tick_failure(state, rows) or _plant_failure(data)
-            if reason:
-                raise SimulationError(f"run {spec.label()} diverged: {reason}")
+        if native:
+            step_native(prepared, session)
+        else:
+            step_python(prepared)
     finally:
-        mujoco.set_mjcb_control(None)
         if isinstance(law, CompiledLaw):
             law.state[:] = work[io.K_LAW_STATE :]
     stepping_wall = time.perf_counter() - step0
@@ -289,7 +306,13 @@ def run_closed_loop(
             f"run {spec.label()} diverged: loops opened by {np.max(traces['loop_closure']):.3e} m"
         )
     metrics = compute_metrics(traces, spec, sim_wall)
+    # The user-visible run: spec to metrics, the metrics' own arithmetic included.
+    wall = time.perf_counter() - wall0
+    metrics["wall_time_s"] = float(wall)
+    metrics["realtime_factor"] = float(metrics["sim_time_s"] / wall)
+    metrics["setup_wall_s"] = float(step0 - wall0)
     metrics["stepping_wall_s"] = float(stepping_wall)
+    metrics["native_callback"] = bool(native)
     return RunResult(spec, traces, metrics)
 
 
@@ -312,15 +335,92 @@ def _reference(trajectory: Trajectory, n_ticks: int, dt: float) -> tuple[np.ndar
     return cache[(n_ticks, dt)]
 
 
-def _tick_failure(state: dict[str, Any], rows: np.ndarray) -> str:
-    if state["status"] == io.DIVERGED:
-        k = int(round(state["time"] / CONTROL_DT))
+def _tick_failure(status: int, fail_time: float, rows: np.ndarray) -> str:
+    if status == io.DIVERGED:
+        k = int(round(fail_time / CONTROL_DT))
         last = rows[max(k - 1, 0), io.COL_THETA : io.COL_THETA + 3]
-        return (f"|e| beyond {DIVERGENCE_LIMIT} rad on a motor at t = {state['time']:.3f} s; "
+        return (f"|e| beyond {DIVERGENCE_LIMIT} rad on a motor at t = {fail_time:.3f} s; "
                 f"last motor angles {np.round(last, 3).tolist()} rad")  # fmt: skip
-    if state["status"] == io.FK_FAILED:
-        return f"forward kinematics of the encoder angles failed at t = {state['time']:.3f} s"
-    return ""
+    if status == io.FK_FAILED:
+        return f"forward kinematics of the encoder angles failed at t = {fail_time:.3f} s"
+    return f"tick status {status} at t = {fail_time:.3f} s"
+
+def _failure(spec: RunSpec, law: Any, status: int, fail_time: float, why: str,
+             rows: np.ndarray, work: np.ndarray) -> SimulationError:  # fmt: skip
+    """The SimulationError of a tick that returned ``status`` at ``fail_time`` (s)."""
+    if status == io.BAD_TORQUE:
+        if not why:
+            tau = work[io.K_OUT + OUT_TAU : io.K_OUT + OUT_TAU + 3]
+            why = f"returned non-finite torques {tau.tolist()} N m"
+        return SimulationError(f"run {spec.label()} failed: law {law_name(law)!r} {why} "
+                               f"at t = {fail_time:.3f} s")  # fmt: skip
+    return SimulationError(f"run {spec.label()} diverged: "
+                           f"{_tick_failure(status, fail_time, rows)}")  # fmt: skip
+
+
+def step_native(prepared: PreparedRun, session: Any) -> None:
+    """Step with the law in the native callback (``session``: the run's
+    :class:`~trimule_mj.control.native.NativeRun`); raises SimulationError on a failure."""
+    model, data, n_steps = prepared.model, prepared.data, prepared.n_steps
+    spec, law, rows, work = prepared.spec, prepared.law, prepared.rows, prepared.work
+    with session as run:
+        done = 0
+        while done < n_steps:
+            chunk = min(CHECK_EVERY, n_steps - done)
+            mujoco.mj_step(model, data, chunk)
+            done += chunk
+            if run.status != io.OK:
+                raise _failure(spec, law, run.status, run.fail_time, "", rows, work)
+            reason = _plant_failure(data)
+            if reason:
+                raise SimulationError(f"run {spec.label()} diverged: {reason}")
+
+
+def step_python(prepared: PreparedRun) -> None:
+    """Step with the law's tick in a Python callback; raises SimulationError on a failure."""
+    model, data = prepared.model, prepared.data
+    n_steps, n_ticks = prepared.n_steps, prepared.n_ticks
+    spec, law, rows, work, run = (prepared.spec, prepared.law, prepared.rows, prepared.work,
+                                  prepared.python_tick)  # fmt: skip
+    icfg, consts, schedule = prepared.icfg, prepared.consts, prepared.schedule
+    dt = CONTROL_DT
+    # MjData's arrays never move: their views are taken once, not at every tick.
+    args = (data.qpos, data.qvel, data.site_xpos, data.xipos, data.ctrl, data.qfrc_applied,
+            data.xfrc_applied, icfg, consts, schedule, rows, work)  # fmt: skip
+    state: dict[str, Any] = {"tick": -1, "status": io.OK, "time": 0.0, "why": ""}
+
+    def control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if d is not data or state["status"] != io.OK:
+            return
+        k = int(round(d.time / dt))
+        if k == state["tick"] or k >= n_ticks:
+            return
+        state["tick"] = k
+        try:
+            status = run(k, *args)
+        except LawFailure as exc:
+            status, state["why"] = io.BAD_TORQUE, str(exc)
+        except Exception as exc:  # a compiled law's own raise, or a law that is no function
+            status, state["why"] = io.BAD_TORQUE, f"raised {type(exc).__name__}: {exc}"
+        if status != io.OK:
+            state["status"], state["time"] = status, d.time
+
+    mujoco.set_mjcb_control(control)
+    try:
+        done = 0
+        while done < n_steps:
+            chunk = min(CHECK_EVERY, n_steps - done)
+            mujoco.mj_step(model, data, chunk)
+            done += chunk
+            if state["status"] != io.OK:
+                raise _failure(spec, law, state["status"], state["time"], state["why"], rows,
+                               work)  # fmt: skip
+            reason = _plant_failure(data)
+            if reason:
+                raise SimulationError(f"run {spec.label()} diverged: {reason}")
+    finally:
+        mujoco.set_mjcb_control(None)
+
 
 
 def _plant_failure(data: mujoco.MjData) -> str:

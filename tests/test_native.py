@@ -1,0 +1,136 @@
+"""The native control callback: the Python callback's traces bit for bit, failures, isolation."""
+
+from __future__ import annotations
+
+import threading
+
+import mujoco
+import numpy as np
+import pytest
+from numba import njit
+
+import trimule_mj as tm
+from trimule_mj.control import bundled_gains_path, load_gains
+from trimule_mj.control import native
+from trimule_mj.control import plant_io as io
+from trimule_mj.control.observation import OUT_TAU
+from trimule_mj.names import DISTURBANCES, LAWS
+from trimule_mj.sim.closed_loop import (
+    CONTROL_DT,
+    RunSpec,
+    prepare_run,
+    run_closed_loop,
+    step_native,
+)
+
+
+@pytest.fixture(scope="module")
+def s_path() -> tm.Trajectory:
+    return tm.s_path()
+
+
+def _same_bits(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:
+    assert a.keys() == b.keys()
+    for key in a:
+        x, y = np.ascontiguousarray(a[key]), np.ascontiguousarray(b[key])
+        assert x.shape == y.shape and x.dtype == y.dtype, key
+        assert np.array_equal(x.view(np.uint8), y.view(np.uint8)), key
+
+
+@pytest.mark.parametrize("disturbance", DISTURBANCES)
+@pytest.mark.parametrize("controller", LAWS)
+def test_native_traces_equal_the_python_callbacks_bit_for_bit(robot, s_path, controller: str,
+                                                              disturbance: str) -> None:  # fmt: skip
+    spec = RunSpec(controller, disturbance, 7, duration=0.25)
+    fast = run_closed_loop(robot, s_path, spec)
+    slow = run_closed_loop(robot, s_path, spec, native=False)
+    assert fast.metrics["native_callback"] and not slow.metrics["native_callback"]
+    _same_bits(fast.traces, slow.traces)
+    assert mujoco.get_mjcb_control() is None
+
+
+@njit(cache=True, error_model="numpy")
+def _late_nan(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
+    out[OUT_TAU] = 0.0 if obs[0] < gains[0] else np.nan
+    out[OUT_TAU + 1] = 0.0
+    out[OUT_TAU + 2] = 0.0
+
+
+def test_failing_tick_raises_the_same_error_and_unsets_the_callback(robot, s_path) -> None:
+    law = tm.NumbaLaw(_late_nan, [0.05], name="late_nan")
+    spec = RunSpec(law=law, disturbance="dis0", duration=0.2, name="bad")
+    messages = []
+    for use_native in (True, False):
+        with pytest.raises(tm.SimulationError) as info:
+            run_closed_loop(robot, s_path, spec, native=use_native)
+        assert mujoco.get_mjcb_control() is None
+        messages.append(str(info.value))
+    assert messages[0] == messages[1]
+    assert "law 'late_nan' returned non-finite torques [nan, 0.0, 0.0] N m at t = 0.05" in (
+        messages[0]
+    )
+
+
+def test_divergence_from_the_native_callback_names_the_tick(robot, s_path) -> None:
+    gains = load_gains(bundled_gains_path("pid")).with_active(kp=[1e-6] * 3, ki=[0.0] * 3,
+                                                              kd=[1e-6] * 3)  # fmt: skip
+    spec = RunSpec("pid", "dis0", 0, duration=1.0, gains=gains, name="limp")
+    messages = []
+    for use_native in (True, False):
+        with pytest.raises(tm.SimulationError, match=r"run limp diverged: \|e\| beyond") as info:
+            run_closed_loop(robot, s_path, spec, native=use_native)
+        messages.append(str(info.value))
+        assert mujoco.get_mjcb_control() is None
+    assert messages[0] == messages[1]
+
+
+def _session(prepared):  # noqa: ANN001, ANN202
+    return native.NativeRun(prepared.tick, prepared.data, prepared.icfg, prepared.consts,
+                            prepared.schedule, prepared.rows, prepared.work, CONTROL_DT)
+
+
+def test_two_runs_stepped_alternately_each_get_their_own_traces(robot, s_path) -> None:
+    specs = [RunSpec("msmc", "dis1", 1, duration=0.2), RunSpec("pid", "dis2", 2, duration=0.2)]
+    alone = [run_closed_loop(robot, s_path, spec).traces for spec in specs]
+    runs = [prepare_run(robot, s_path, spec) for spec in specs]
+    stranger = mujoco.MjData(robot.model)
+    missed = native.misses()
+    with _session(runs[0]) as a, _session(runs[1]) as b:
+        assert mujoco.get_mjcb_control() is not None
+        for _ in range(runs[0].n_steps // 10):
+            for run in runs:
+                mujoco.mj_step(run.model, run.data, 10)
+        mujoco.mj_step(robot.model, stranger, 3)  # nobody's: left alone, counted
+        assert a.status == b.status == 0
+    assert mujoco.get_mjcb_control() is None
+    assert native.misses() == missed + 3
+    assert not np.any(stranger.ctrl) and not np.any(stranger.qfrc_applied)
+    for run, traces in zip(runs, alone, strict=True):
+        assert np.array_equal(run.rows[:, io.COL_THETA : io.COL_THETA + 5], traces["theta"])
+        assert np.array_equal(run.rows[:, io.COL_TAU : io.COL_TAU + 5], traces["tau"])
+
+
+def test_runs_in_threads_with_separate_mjdata_match_sequential_runs(robot, s_path) -> None:
+    specs = [RunSpec(law, "dis1", 3, duration=0.3) for law in ("msmc", "smc", "ctc")]
+    alone = [run_closed_loop(robot, s_path, spec).traces for spec in specs]
+    got: dict[int, dict[str, np.ndarray]] = {}
+
+    def work(i: int) -> None:
+        got[i] = run_closed_loop(robot, s_path, specs[i]).traces
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(len(specs))]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    for i, traces in enumerate(alone):
+        _same_bits(got[i], traces)
+    assert mujoco.get_mjcb_control() is None
+
+
+def test_step_native_unsets_the_callback_when_the_run_fails(robot, s_path) -> None:
+    law = tm.NumbaLaw(_late_nan, [0.02], name="late_nan")
+    prepared = prepare_run(robot, s_path, RunSpec(law=law, disturbance="dis0", duration=0.1))
+    with pytest.raises(tm.SimulationError, match="non-finite torques"):
+        step_native(prepared, _session(prepared))
+    assert mujoco.get_mjcb_control() is None
