@@ -8,12 +8,9 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from trimule_mj.argtypes import int_at_least, out_dir, out_file, positive_seconds
 from trimule_mj.errors import InputError, TriMuleError
 from trimule_mj.names import DISTURBANCES, LAWS, PLANTS, TORQUE_PLANTS, VARIANTS
-from trimule_mj.sim.torque_check import TORQUE_DT
 
 if TYPE_CHECKING:
     from trimule_mj.path.toolpath import Trajectory
@@ -54,6 +51,8 @@ def torque_step_bounds(dt: float, trajectory: Trajectory, variants: Sequence[str
     Raises:
         InputError: naming ``--dt``, the value and the bound.
     """
+    import numpy as np
+
     from trimule_mj.argtypes import FLOAT_BYTES, check_memory
 
     shortest = float(np.min(np.diff(trajectory.key_times)))
@@ -164,8 +163,30 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``trimule`` and its subcommands."""
+def _torques_arguments(p: argparse.ArgumentParser) -> None:
+    from trimule_mj.sim.torque_check import TORQUE_DT
+
+    p.add_argument("--out", default="out/torques", type=out_dir("torques"),
+                   help="output directory (default out/torques)")  # fmt: skip
+    p.add_argument("--variant", choices=VARIANTS, default=None,
+                   help="model variant (default: both)")  # fmt: skip
+    p.add_argument("--dt", type=positive_seconds, default=TORQUE_DT,
+                   help=f"sampling step along the path in s (default {TORQUE_DT})")  # fmt: skip
+    p.add_argument("--plant", choices=PLANTS, default="nominal",
+                   help="simulated plant: nominal (axisymmetric links, as the model) or cad "
+                   "(motors beside the screws, off-axis masses; default nominal)")  # fmt: skip
+    p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of ``trimule`` and its subcommands.
+
+    Args:
+        only: give only this subcommand its arguments (the others are listed with their
+            help, and their modules are not imported: ``trimule --help`` stays fast); None
+            builds every subcommand.
+    """
+    full = only is None
     parser = argparse.ArgumentParser(
         prog="trimule", description="TriMule hybrid robot: S-path reproduction of Zhao et al. 2024."
     )
@@ -177,16 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_path)
 
     p = sub.add_parser("torques", help="Fig. 6: analytic against plant driving torque (S path)")
-    p.add_argument("--out", default="out/torques", type=out_dir("torques"),
-                   help="output directory (default out/torques)")  # fmt: skip
-    p.add_argument("--variant", choices=VARIANTS, default=None,
-                   help="model variant (default: both)")  # fmt: skip
-    p.add_argument("--dt", type=positive_seconds, default=TORQUE_DT,
-                   help=f"sampling step along the path in s (default {TORQUE_DT})")  # fmt: skip
-    p.add_argument("--plant", choices=PLANTS, default="nominal",
-                   help="simulated plant: nominal (axisymmetric links, as the model) or cad "
-                   "(motors beside the screws, off-axis masses; default nominal)")  # fmt: skip
-    p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
+    if full or only == "torques":
+        _torques_arguments(p)
+
     p.set_defaults(func=_cmd_torques)
 
     p = sub.add_parser("view", help="open recordings (.rrd) in the Rerun viewer, side by side")
@@ -222,17 +236,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
     p.set_defaults(func=_cmd_run)
 
-    from trimule_mj.experiments import reproduce
-
     p = sub.add_parser("reproduce", help="the paper's case study: report, figures, table")
-    reproduce.add_arguments(p)
-    p.set_defaults(func=reproduce.main_reproduce)
+    if full or only == "reproduce":
+        from trimule_mj.experiments import reproduce
 
-    from trimule_mj.experiments import study
+        reproduce.add_arguments(p)
+        p.set_defaults(func=reproduce.main_reproduce)
 
     p = sub.add_parser("study", help="Monte-Carlo robustness study on Dask: table, figures, worst")
-    study.add_arguments(p)
-    p.set_defaults(func=study.main_study)
+    if full or only == "study":
+        from trimule_mj.experiments import study
+
+        study.add_arguments(p)
+        p.set_defaults(func=study.main_study)
 
     p = sub.add_parser("bench", help="measure floor, closed loop, model and reproduce costs")
     p.add_argument("--quick", action="store_true", help="short horizons (CI); asserts nothing")
@@ -247,8 +263,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``trimule`` console script."""
     from trimule_mj.outputs import output_command
 
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(only=next((w for w in words if not w.startswith("-")), ""))
+    args = parser.parse_args(words)
     func: Callable[[argparse.Namespace], int] = args.func
     try:
         with output_command(args.command):
