@@ -147,14 +147,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     import json
 
-    from trimule_mj.experiments.bench import run_benchmarks
+    from trimule_mj.experiments.bench import format_table, run_benchmarks
     from trimule_mj.outputs import atomic_write_text, check_out_file
 
     if args.json:
         check_out_file(args.json, "--json")
     result = run_benchmarks(quick=args.quick, reproduce=not args.no_reproduce)
     text = json.dumps(result, indent=2)
-    print(text)
+    print(format_table(result))
     if args.json:
         try:
             atomic_write_text(Path(args.json), text + "\n")
@@ -253,7 +253,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="measure floor, closed loop, model and reproduce costs")
     p.add_argument("--quick", action="store_true", help="short horizons (CI); asserts nothing")
     p.add_argument("--json", default=None, type=out_file,
-                   help="also write the JSON to this file")  # fmt: skip
+                   help="also write every measurement as JSON to this file")  # fmt: skip
     p.add_argument("--no-reproduce", action="store_true", help="skip timing trimule reproduce")
     p.set_defaults(func=_cmd_bench)
     return parser

@@ -1,14 +1,18 @@
 """Benchmarks of the costs that matter, measured side by side in one process (``trimule bench``).
 
-(a) the floor: MuJoCo stepping the plant with constant ctrl through ``mujoco.rollout``;
-(b) the MSMC closed-loop S-path run (dis1, the real controller in the callback);
-(c) one evaluation of forward kinematics + (M_J, C_J, G_J) from encoder values, beside the
-    numpy reference for the ratio; (d) the batched analytic torque over the S path samples;
-(e) the wall time of ``trimule reproduce``; the cost of writing a run's Rerun recording
-against the run's own wall time (``recording_overhead``); and (f) the cost of one control tick
-(physics step included) under every built-in law, a Python user law and a compiled user law
-(``tick_us``). Nothing here asserts a time: CI
-runs ``--quick`` only to keep the benchmark working.
+Every ratio compares two measurements of the same run, interleaved and best-of-N (the machine
+may be shared): (a) the floor: ``mujoco.rollout`` stepping the same plant in C from the run's
+first state with the run's own applied torques (ctrl and the disturbance's qfrc_applied, so
+the loops stay closed and the trajectory is the run's: ``floor_replay_max_dq`` says how far
+the replay strays, 0 when bit-identical); (b) the MSMC closed loop per physics step, from the
+native callback and from the Python callback; (c) the user-visible run (``wall_time_s``:
+spec to metrics) against the floor, with its setup share; (d) one evaluation of forward
+kinematics + (M_J, C_J, G_J) timed inside compiled code, and from Python, beside the numpy
+reference; (e) the batched analytic torque; (f) one control tick under each law, a Python
+user law and a compiled user law; (g) the robustness study's throughput, runs per second on
+one core (a tiny study in quick mode); the cost of writing a run's Rerun recording
+(``recording_wall_s``) and of ``trimule reproduce``. Nothing here asserts a time: CI runs
+``--quick`` only to keep the benchmark working.
 """
 
 from __future__ import annotations
@@ -28,16 +32,23 @@ import numpy as np
 from numba import njit
 
 import trimule_mj
+from trimule_mj.control import plant_io as io
 from trimule_mj.control.base import NumbaLaw
 from trimule_mj.control.observation import O_E, O_E_DOT, O_G_J, O_M_J, OUT_TAU, Observation
 from trimule_mj.model import dynamics as dyn
 from trimule_mj.model import kinematics as kin
-from trimule_mj.model.compiled import FastModel
+from trimule_mj.model.compiled import FastModel, model_terms_from_encoders
 from trimule_mj.names import LAWS
-from trimule_mj.sim.closed_loop import RunSpec, clear_reference_cache, run_closed_loop
+from trimule_mj.sim.closed_loop import (
+    RunSpec,
+    clear_reference_cache,
+    prepare_run,
+    run_closed_loop,
+)
 from trimule_mj.sim.torque_check import analytic_torques
 
-
+BENCH_SPEC = RunSpec("msmc", "dis1", 0, name="bench")
+"""The measured run (its duration set by the mode): dis1 puts no force on the tool."""
 def _best(fn: Callable[[], object], repeats: int) -> float:
     best = float("inf")
     for _ in range(repeats):
@@ -94,9 +105,10 @@ def _gravity_pd_kernel(obs: np.ndarray, gains: np.ndarray, state: np.ndarray,
 
 
 def tick_costs(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, duration: float,
-               repeats: int) -> dict[str, float]:  # fmt: skip
-    """(f) best us per control tick (one physics step, the callback and the law) per law."""
-    laws: dict[str, Any] = {name: name for name in LAWS}
+               repeats: int, quick: bool = False) -> dict[str, float]:  # fmt: skip
+    """(f) best us per control tick (one physics step, the callback and the law) per law
+    (quick mode: MSMC and the two user laws)."""
+    laws: dict[str, Any] = {name: name for name in (("msmc",) if quick else LAWS)}
     laws["python_user_law"] = _PythonGravityPD()
     laws["compiled_user_law"] = NumbaLaw(_gravity_pd_kernel, [100.0], uses_model=True,
                                          name="compiled_user_law")  # fmt: skip
@@ -112,37 +124,118 @@ def tick_costs(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, duration: f
     return out
 
 
+def floor_replay(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, spec: RunSpec,
+                 traces: dict[str, np.ndarray]) -> tuple[Callable[[], Any], float]:  # fmt: skip
+    """(a) The floor of ``spec``'s run: a rollout of its plant from its first state with its
+    applied ctrl and qfrc_applied per step. Returns (the timed rollout, the largest |qpos|
+    difference from the run's trace, rad or m)."""
+    prepared = prepare_run(robot, path, spec)
+    model, data = prepared.model, prepared.data
+    if np.any(prepared.schedule[:, io.S_TOOL_FORCE : io.S_TOOL_FORCE + 3]):
+        raise ValueError("the floor replays runs without a tool force")
+    steps_per_tick = prepared.n_steps // prepared.n_ticks
+    n = prepared.n_steps
+    qfrc = np.zeros((prepared.n_ticks, model.nv))
+    dofs = prepared.icfg[io.I_DOF_ADR : io.I_DOF_ADR + 3]
+    scale = prepared.consts[io.F_SCALE : io.F_SCALE + 3]
+    qfrc[:, dofs] = scale * prepared.schedule[:, io.S_DIST : io.S_DIST + 3]
+    control = np.repeat(np.hstack([traces["tau"], qfrc]), steps_per_tick, axis=0)[None]
+    control_spec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.empty(mujoco.mj_stateSize(model, full))
+    mujoco.mj_getState(model, data, state0, full)
+    run = lambda: mujoco.rollout.rollout(model, data, state0[None], control,  # noqa: E731
+                                         control_spec=control_spec)  # fmt: skip
+    states = run()[0][0]
+    qpos = states[steps_per_tick - 1 :: steps_per_tick, 1 : 1 + model.nq]
+    replay = float(np.max(np.abs(qpos[:-1] - traces["qpos"][1:]))) if n > 1 else 0.0
+    return run, replay
+
+
+@njit(cache=True, error_model="numpy")
+def _model_loop(theta: np.ndarray, theta_dot: np.ndarray, exact: bool, pvec: np.ndarray,
+                r_state: np.ndarray, M: np.ndarray, C: np.ndarray,
+                G: np.ndarray) -> int:  # fmt: skip
+    """model_terms_from_encoders along the samples (warm-started as in the loop)."""
+    total = 0
+    for k in range(theta.shape[0]):
+        total += model_terms_from_encoders(theta[k, :3], theta_dot[k, :3], theta[k, 3],
+                                           theta[k, 4], exact, pvec, r_state, M, C, G)  # fmt: skip
+    return total
+
+
+def model_eval_native_us(fast: FastModel, theta: np.ndarray, theta_dot: np.ndarray,
+                         repeats: int) -> float:  # fmt: skip
+    """(d) us per FK + (M_J, C_J, G_J) call from compiled code, along encoder samples."""
+    M, C, G = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
+    pvec, exact = fast.parameter_vector, fast.variant == "exact"
+    r0 = np.array(fast.r_A, dtype=float)
+
+    def loop() -> None:
+        _model_loop(theta, theta_dot, exact, pvec, r0.copy(), M, C, G)
+
+    loop()
+    return 1e6 * _best(loop, repeats) / len(theta)
+
+
+def study_runs_per_s(quick: bool) -> tuple[float, int]:
+    """(g) The robustness study's points run one after another on one core: (runs/s, runs).
+    Quick mode: its first 3 points for 0.2 s each."""
+    from trimule_mj.experiments.study.execution import run_point
+    from trimule_mj.experiments.study.spec import expand_points, load_study
+
+    points = expand_points(load_study("robustness"))
+    if quick:
+        points = [dict(p, duration_s=0.2) for p in points[:3]]
+    t0 = time.perf_counter()
+    for point in points:
+        run_point(point)
+    return len(points) / (time.perf_counter() - t0), len(points)
+
+
 def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any]:
-    """All measurements as the JSON document ``trimule bench`` prints."""
+    """All measurements as the JSON document ``trimule bench --json`` writes."""
     robot = trimule_mj.load_robot()
     path = trimule_mj.s_path()
     duration = 2.0 if quick else path.duration
-    repeats = 1 if quick else 3
+    repeats = 2 if quick else 5
     n_steps = int(round(duration / robot.model.opt.timestep))
     ref, ref_dot, ref_ddot = path.sample(np.arange(0.0, path.duration, 0.001))
-
-    floor = floor_us_per_step(robot, ref[0], n_steps, repeats)
-    spec = RunSpec("msmc", "dis1", 0, duration=duration, name="bench")
-    run_closed_loop(robot, path, RunSpec("msmc", "dis1", 0, duration=0.05))  # compile/cache
-    runs = []
-    for _ in range(repeats):
+    spec = RunSpec(BENCH_SPEC.controller, BENCH_SPEC.disturbance, BENCH_SPEC.seed,
+                   duration=duration, name=BENCH_SPEC.name)  # fmt: skip
+    short = RunSpec(spec.controller, spec.disturbance, spec.seed, duration=0.05)
+    run_closed_loop(robot, path, short)  # compile / load the caches
+    run_closed_loop(robot, path, short, native=False)
+    first = run_closed_loop(robot, path, spec)
+    floor_run, replay = floor_replay(robot, path, spec, first.traces)
+    floor_run()
+    floors, natives, pythons = [], [], []
+    for _ in range(repeats):  # interleaved: the three see the same machine load
+        t0 = time.perf_counter()
+        floor_run()
+        floors.append(time.perf_counter() - t0)
         clear_reference_cache()  # every measured run samples its own reference
-        result = run_closed_loop(robot, path, spec)
-        runs.append(result.metrics)
-    t_record = _recording_wall(robot, path, result, repeats)
-    ticks = tick_costs(robot, path, duration, repeats)
-    fastest = min(runs, key=lambda m: m["wall_time_s"])
-    stepping = min(m["stepping_wall_s"] for m in runs)
-    closed = 1e6 * stepping / n_steps
+        natives.append(run_closed_loop(robot, path, spec).metrics)
+        clear_reference_cache()
+        pythons.append(run_closed_loop(robot, path, spec, native=False).metrics)
+    floor = 1e6 * min(floors) / n_steps
+    fastest = min(natives, key=lambda m: m["wall_time_s"])
+    closed = 1e6 * min(m["stepping_wall_s"] for m in natives) / n_steps
+    closed_py = 1e6 * min(m["stepping_wall_s"] for m in pythons) / n_steps
+    run_us = 1e6 * fastest["wall_time_s"] / n_steps
+    t_record = _recording_wall(robot, path, first, repeats)
+    ticks = tick_costs(robot, path, duration, repeats, quick)
 
     fast = FastModel(robot.params, "exact")
-    samples = ref[:: 1 if not quick else 10]
-    rates = ref_dot[:: 1 if not quick else 10]
+    every = 10 if quick else 1
+    samples, rates = ref[::every], ref_dot[::every]
+    s = robot.params.screw_ratio
+    scale = np.array([s, s, s, 1.0, 1.0])
+    t_native = model_eval_native_us(fast, samples * scale, rates * scale, repeats)
     fast.terms(samples[0], rates[0])
     t_fast = _best(lambda: [fast.terms(samples[k], rates[k]) for k in range(len(samples))],
                    repeats) / len(samples)  # fmt: skip
     n_ref = 30 if quick else 200
-    s = robot.params.screw_ratio
 
     def reference() -> None:
         r_A = None
@@ -151,18 +244,27 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
             dyn.joint_space_terms_at(r_A, rates[k, :3], samples[k, 3], samples[k, 4])
 
     t_ref = _best(reference, repeats) / n_ref
-    batch = slice(None, None, 1 if not quick else 10)
+    batch = slice(None, None, every)
     t_batch = _best(lambda: analytic_torques(robot, ref[batch], ref_dot[batch], ref_ddot[batch]),
                     repeats)  # fmt: skip
+    study_rate, study_runs = study_runs_per_s(quick)
     out: dict[str, Any] = {
         "quick": quick,
+        "repeats": repeats,
+        "simulated_s": duration,
         "floor_us_per_step": floor,
+        "floor_replay_max_dq": replay,
         "closed_loop_us_per_step": closed,
         "step_cost_ratio": closed / floor,
+        "python_callback_us_per_step": closed_py,
+        "python_callback_ratio": closed_py / floor,
+        "run_us_per_step": run_us,
+        "run_ratio": run_us / floor,
         "closed_loop_wall_s": fastest["wall_time_s"],
-        "closed_loop_setup_s": fastest["wall_time_s"] - fastest["stepping_wall_s"],
-        "simulated_s": duration,
+        "closed_loop_setup_s": fastest["setup_wall_s"],
+        "setup_share": fastest["setup_wall_s"] / fastest["wall_time_s"],
         "realtime_factor": duration / fastest["wall_time_s"],
+        "model_eval_native_us": t_native,
         "model_eval_us": 1e6 * t_fast,
         "model_eval_reference_us": 1e6 * t_ref,
         "model_eval_speedup": t_ref / t_fast,
@@ -171,6 +273,8 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
         "recording_overhead": t_record / fastest["wall_time_s"],
         "reproduce_wall_s": _reproduce_wall(quick) if reproduce else None,
         "tick_us": ticks,
+        "study_runs_per_s_per_core": study_rate,
+        "study_runs": study_runs,
         "versions": {
             "trimule_mj": trimule_mj.__version__, "mujoco": mujoco.__version__,
             "numpy": np.__version__, "python": platform.python_version(),
@@ -179,6 +283,42 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
                     "cpu_count": os.cpu_count()},
     }  # fmt: skip
     return out
+
+
+def format_table(out: dict[str, Any]) -> str:
+    """The benchmark as a readable table: each cost and its ratio to its reference."""
+    floor = out["floor_us_per_step"]
+    rows = [
+        ("MuJoCo floor (rollout, same plant and torques)", f"{floor:.2f} us/step", "1.00x"),
+        ("closed loop, native callback", f"{out['closed_loop_us_per_step']:.2f} us/step",
+         f"{out['step_cost_ratio']:.2f}x floor"),
+        ("closed loop, Python callback", f"{out['python_callback_us_per_step']:.2f} us/step",
+         f"{out['python_callback_ratio']:.2f}x floor"),
+        ("user-visible run (wall_time_s)", f"{out['run_us_per_step']:.2f} us/step",
+         f"{out['run_ratio']:.2f}x floor"),
+        ("  of which reference + setup", f"{out['closed_loop_setup_s'] * 1e3:.1f} ms",
+         f"{100 * out['setup_share']:.1f} % of the run"),
+        ("model evaluation, in compiled code", f"{out['model_eval_native_us']:.2f} us/call",
+         f"{out['model_eval_reference_us'] / out['model_eval_native_us']:.0f}x numpy"),
+        ("model evaluation, from Python", f"{out['model_eval_us']:.2f} us/call",
+         f"{out['model_eval_speedup']:.0f}x numpy"),
+    ]  # fmt: skip
+    for name, us in out["tick_us"].items():
+        rows.append((f"tick: {name}", f"{us:.2f} us/tick", f"{us / floor:.2f}x floor"))
+    rows += [
+        ("robustness study", f"{out['study_runs_per_s_per_core']:.2f} runs/s/core",
+         f"{out['study_runs']} runs"),
+        ("Rerun recording of the run", f"{out['recording_wall_s']:.3f} s",
+         f"{out['recording_overhead']:.2f}x the run"),
+    ]  # fmt: skip
+    if out["reproduce_wall_s"] is not None:
+        rows.append(("trimule reproduce", f"{out['reproduce_wall_s']:.1f} s", ""))
+    width = max(len(r[0]) for r in rows)
+    mode = "quick" if out["quick"] else "full"
+    lines = [f"trimule bench ({mode}: {out['simulated_s']:g} s of the S path, best of "
+             f"{out['repeats']}, interleaved; replay error {out['floor_replay_max_dq']:.1e})"]
+    lines += [f"{a:<{width}}  {b:>18}  {c}" for a, b, c in rows]
+    return "\n".join(lines)
 
 
 def _recording_wall(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, result: Any,
