@@ -230,8 +230,7 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
     every = 10 if quick else 1
     samples, rates = ref[::every], ref_dot[::every]
     s = robot.params.screw_ratio
-    scale = np.array([s, s, s, 1.0, 1.0])
-    t_native = model_eval_native_us(fast, samples * scale, rates * scale, repeats)
+    t_native = model_eval_native_us(fast, samples, rates, repeats)
     fast.terms(samples[0], rates[0])
     t_fast = _best(lambda: [fast.terms(samples[k], rates[k]) for k in range(len(samples))],
                    repeats) / len(samples)  # fmt: skip

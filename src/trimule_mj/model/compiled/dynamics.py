@@ -13,7 +13,6 @@ from numba import njit
 from trimule_mj.model.compiled.kinematics import (
     fk_solve,
     geometry,
-    geometry_workspace,
     platform_point,
     spin_matrix,
     wrist_frames,
@@ -104,10 +103,14 @@ def joint_space_terms_fast(
     if r_A.shape[0] != 3 or theta_dot.shape[0] < 3 or pvec.shape[0] != N_PARAMS:
         raise ValueError("joint_space_terms_fast: r_A, theta_dot need 3 entries, pvec N_PARAMS")
     # Position level (module_kinematics at v_A = 0).
-    w4, R, K4, S4, Jw4, ag, w, q, JvA, J, K, S, Jw, Rl, tmp = geometry_workspace()
-    # Rate-level work arrays, as views of two allocations.
-    mats = np.empty((21, 3, 3))
-    vecs = np.empty((7, 3))
+    # One allocation for every intermediate: geometry's 23 matrices (w4 and q in the
+    # vector rows), 21 rate-level matrices and 7 vectors.
+    m = np.empty((47, 3, 3))
+    R, K4, S4, Jw4, ag, w, JvA, J = m[0], m[1], m[2], m[3], m[4], m[5], m[6:9], m[9]
+    K, S, Jw, Rl, tmp = m[10:13], m[13:16], m[16:19], m[19:22], m[22]
+    mats = m[23:44]
+    w4, q = m[44, 0], m[44, 1]
+    vecs = (m[44, 2], m[45, 0], m[45, 1], m[45, 2], m[46, 0], m[46, 1], m[46, 2])
     Jinv, K4d, S4d, Jw4d, Jdot, JvAd, Kd, Sd = (mats[0], mats[1], mats[2], mats[3], mats[4],
                                                  mats[5], mats[6], mats[7])  # fmt: skip
     Jwd, Jv, Jvd, t1, RC, RAb, M_A, Bm = (mats[8], mats[9], mats[10], mats[11], mats[12],

@@ -63,20 +63,15 @@ def spin_matrix(
 
 
 @njit(**JIT)
-def geometry(
+def limb_geometry(
     r: np.ndarray, exact: bool, pvec: np.ndarray, w4: np.ndarray, R: np.ndarray,
     K4: np.ndarray, S4: np.ndarray, Jw4: np.ndarray, ag: np.ndarray, w: np.ndarray,
-    q: np.ndarray, JvA: np.ndarray, J: np.ndarray, K: np.ndarray, S: np.ndarray,
-    Jw: np.ndarray, Rl: np.ndarray, tmp: np.ndarray,
+    q: np.ndarray, JvA: np.ndarray, J: np.ndarray, tmp: np.ndarray,
 ) -> float:  # fmt: skip
-    """Position level of kinematics.module_kinematics (all that does not depend on v_A).
+    """The part of :func:`geometry` the Newton FK needs: limb lengths q and J of eq. (8).
 
-    At r (m) for the variant ``exact``; returns q4 (m).
-
-    Outputs: w4 (3,), R, K4, S4 = [w4 x]/q4, Jw4 (3, 3); per limb i (rows / first index):
-    a_g (3, 3), w (3, 3), q (3,), J_vAi (3, 3, 3), J (3, 3) of eq. (8), K_i, S_i, J_wi,
-    R_i (3, 3, 3 each). ``tmp`` is a (3, 3) scratch. K_i is computed with w_dot = 0 (its
-    derivative is recomputed at the rate level).
+    At r (m); returns q4 (m). Outputs w4, R, K4, S4, Jw4, a_g, w, q, J_vAi, J as in
+    :func:`geometry` (which calls this, so both compute them with the same arithmetic).
     """
     q4 = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
     for j in range(3):
@@ -108,9 +103,30 @@ def geometry(
         # Eq. (8): J[i] = w_i^T J_vAi.
         for b in range(3):
             J[i, b] = w[i, 0] * JvA[i, 0, b] + w[i, 1] * JvA[i, 1, b] + w[i, 2] * JvA[i, 2, b]
+    return q4
+
+
+@njit(**JIT)
+def geometry(
+    r: np.ndarray, exact: bool, pvec: np.ndarray, w4: np.ndarray, R: np.ndarray,
+    K4: np.ndarray, S4: np.ndarray, Jw4: np.ndarray, ag: np.ndarray, w: np.ndarray,
+    q: np.ndarray, JvA: np.ndarray, J: np.ndarray, K: np.ndarray, S: np.ndarray,
+    Jw: np.ndarray, Rl: np.ndarray, tmp: np.ndarray,
+) -> float:  # fmt: skip
+    """Position level of kinematics.module_kinematics (all that does not depend on v_A).
+
+    At r (m) for the variant ``exact``; returns q4 (m).
+
+    Outputs: w4 (3,), R, K4, S4 = [w4 x]/q4, Jw4 (3, 3); per limb i (rows / first index):
+    a_g (3, 3), w (3, 3), q (3,), J_vAi (3, 3, 3), J (3, 3) of eq. (8), K_i, S_i, J_wi,
+    R_i (3, 3, 3 each). ``tmp`` is a (3, 3) scratch. K_i is computed with w_dot = 0 (its
+    derivative is recomputed at the rate level).
+    """
+    q4 = limb_geometry(r, exact, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, tmp)
+    for i in range(3):
         # Eq. (11): J_wi = K_i S_i J_vAi with S_i = [w_i x] / q_i.
         spin_matrix(w[i], w[i], exact, K[i], tmp)
-        skew(w[i], 1.0 / qi, S[i])
+        skew(w[i], 1.0 / q[i], S[i])
         mat_mul(K[i], S[i], tmp)
         mat_mul(tmp, JvA[i], Jw[i])
         hooke_rotation(w[i], Rl[i])
@@ -133,11 +149,14 @@ def fk_solve(q0: float, q1: float, q2: float, r: np.ndarray, pvec: np.ndarray) -
     Same loop as kinematics.forward_module. Returns the number of Newton updates (>= 0) or
     STATUS_NOT_CONVERGED (r then holds the last iterate).
     """
-    w4, R, K4, S4, Jw4, ag, w, q, JvA, J, K, S, Jw, Rl, tmp = geometry_workspace()
-    Jinv = np.empty((3, 3))
+    # One allocation for the scratch: only the limb lengths and J are needed here.
+    m = np.empty((14, 3, 3))
+    w4, q = m[13, 0], m[13, 1]
+    R, K4, S4, Jw4, ag, w, JvA, J, tmp, Jinv = (m[0], m[1], m[2], m[3], m[4], m[5], m[6:9],
+                                                 m[9], m[10], m[11])  # fmt: skip
     tol = pvec[P_FK_TOLERANCE]
     max_iterations = int(pvec[P_FK_MAX_ITERATIONS])
-    geometry(r, True, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, K, S, Jw, Rl, tmp)
+    limb_geometry(r, True, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, tmp)
     e0, e1, e2 = q[0] - q0, q[1] - q1, q[2] - q2
     for it in range(max_iterations):
         if max(abs(e0), abs(e1), abs(e2)) < tol:
@@ -147,7 +166,7 @@ def fk_solve(q0: float, q1: float, q2: float, r: np.ndarray, pvec: np.ndarray) -
             r[j] -= Jinv[j, 0] * e0 + Jinv[j, 1] * e1 + Jinv[j, 2] * e2
         if not (math.isfinite(r[0]) and math.isfinite(r[1]) and math.isfinite(r[2])):
             return STATUS_NOT_CONVERGED
-        geometry(r, True, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, K, S, Jw, Rl, tmp)
+        limb_geometry(r, True, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, tmp)
         e0, e1, e2 = q[0] - q0, q[1] - q1, q[2] - q2
     if max(abs(e0), abs(e1), abs(e2)) < tol:
         return max_iterations
