@@ -10,8 +10,7 @@ import pytest
 from numba import njit
 
 import trimule_mj as tm
-from trimule_mj.control import bundled_gains_path, load_gains
-from trimule_mj.control import native
+from trimule_mj.control import bundled_gains_path, load_gains, native
 from trimule_mj.control import plant_io as io
 from trimule_mj.control.observation import OUT_TAU
 from trimule_mj.names import DISTURBANCES, LAWS
@@ -39,8 +38,9 @@ def _same_bits(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:
 
 @pytest.mark.parametrize("disturbance", DISTURBANCES)
 @pytest.mark.parametrize("controller", LAWS)
-def test_native_traces_equal_the_python_callbacks_bit_for_bit(robot, s_path, controller: str,
-                                                              disturbance: str) -> None:  # fmt: skip
+def test_native_traces_equal_the_python_callbacks_bit_for_bit(
+    robot, s_path, controller: str, disturbance: str
+) -> None:
     spec = RunSpec(controller, disturbance, 7, duration=0.25)
     fast = run_closed_loop(robot, s_path, spec)
     slow = run_closed_loop(robot, s_path, spec, native=False)
