@@ -110,7 +110,13 @@ K_G_J = K_C_J + 9
 """3 entries: G_J scratch."""
 K_WRIST_INTEGRAL = K_G_J + 3
 """2 entries: the wrist PID's integrators (rad s)."""
-K_LAW_STATE = K_WRIST_INTEGRAL + 2
+K_TAU = K_WRIST_INTEGRAL + 2
+"""5 entries: the drive torques scratch (N m) (no allocation in the tick)."""
+K_WRIST_E = K_TAU + 5
+"""2 entries: the wrist errors scratch (rad)."""
+K_WRIST_E_DOT = K_WRIST_E + 2
+"""2 entries: the wrist error rates scratch (rad/s)."""
+K_LAW_STATE = K_WRIST_E_DOT + 2
 """The law's state vector, to the end of ``work``."""
 
 S_REF = 0
@@ -194,11 +200,11 @@ def actuate(k: int, qpos: np.ndarray, site_xpos: np.ndarray, xipos: np.ndarray,
     for j in range(3):
         if not math.isfinite(out[OUT_TAU + j]):
             return BAD_TORQUE
-    tau = np.empty(5)
+    tau = work[K_TAU : K_TAU + 5]
     for j in range(3):
         tau[j] = out[OUT_TAU + j]
-    e = np.empty(2)
-    e_dot = np.empty(2)
+    e = work[K_WRIST_E : K_WRIST_E + 2]
+    e_dot = work[K_WRIST_E_DOT : K_WRIST_E_DOT + 2]
     for j in range(2):
         e[j] = rows[k, COL_THETA + 3 + j] - schedule[k, S_REF + 3 + j]
         e_dot[j] = rows[k, COL_THETA_DOT + 3 + j] - schedule[k, S_REF_DOT + 3 + j]
