@@ -27,11 +27,13 @@ are cached on disk; a user kernel's is compiled once per process.
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import struct
 import sys
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import llvmlite.binding as llvm
@@ -204,25 +206,43 @@ _CFUNCS: dict[Any, CFunc] = {}
 _COMPILE_LOCK = threading.Lock()
 _NOTICE_GIVEN: list[bool] = []
 
-COLD_COMPILE_S = 15
-"""What compiling the controller from a cold cache took (s) on two shared cores, for the notice."""
+COLD_COMPILE_S = 20
+"""Wall time (s) of the first run with a cold cache, measured on two shared cores (the notice's
+estimate: the dispatcher, every built-in tick, the plant kernels and the model compile)."""
+
+
+def _sources_digest() -> str:
+    """A hash of the sources compiled into the dispatcher: the control and compiled-model
+    packages (numba checks only the dispatcher's own file, not what it inlines)."""
+    if not _DIGEST:
+        h = hashlib.sha256()
+        for package in (Path(__file__).parent, Path(__file__).parents[1] / "model" / "compiled"):
+            for source in sorted(package.glob("*.py")):
+                h.update(source.name.encode())
+                h.update(source.read_bytes())
+        _DIGEST.append(h.hexdigest())
+    return _DIGEST[0]
+
+
+_DIGEST: list[str] = []
 
 
 def _compile(pyfunc: Callable[..., Any], sig: Any, cache: bool) -> CFunc:
-    """A C function from ``pyfunc``: loaded from numba's cache when warm, else compiled, with
-    a notice on stderr (a cold cache takes seconds, a warm one milliseconds)."""
+    """A C function from ``pyfunc``; with ``cache``, loaded from numba's cache when warm (and
+    the sources it inlines unchanged), else compiled with a notice on stderr (a cold cache
+    takes seconds, a warm one milliseconds)."""
     cf = CFunc(pyfunc, normalize_signature(sig), {}, {"error_model": "numpy"})
     if cache:
         cf.enable_caching()
         numba_cf: Any = cf  # numba's cache API is not typed
+        files = numba_cf._cache._cache_file
+        files._source_stamp = (files._source_stamp, _sources_digest())
         warm = numba_cf._cache.load_overload(numba_cf._sig,
                                              numba_cf._targetdescr.target_context) is not None
-    else:
-        warm = False
-    if not warm and not _NOTICE_GIVEN:
-        _NOTICE_GIVEN.append(True)
-        print(f"compiling the controller (first run only, ~{COLD_COMPILE_S} s)",
-              file=sys.stderr, flush=True)  # fmt: skip
+        if not warm and not _NOTICE_GIVEN:
+            _NOTICE_GIVEN.append(True)
+            print(f"compiling the controller (first run only, ~{COLD_COMPILE_S} s)",
+                  file=sys.stderr, flush=True)  # fmt: skip
     cf.compile()
     return cf
 
