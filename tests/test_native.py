@@ -42,9 +42,11 @@ def test_native_traces_equal_the_python_callbacks_bit_for_bit(
     robot, s_path, controller: str, disturbance: str
 ) -> None:
     spec = RunSpec(controller, disturbance, 7, duration=0.25)
+    before = native.registrations()
     fast = run_closed_loop(robot, s_path, spec)
+    assert native.registrations() == before + 1  # the built-in law ran natively
     slow = run_closed_loop(robot, s_path, spec, native=False)
-    assert fast.metrics["native_callback"] and not slow.metrics["native_callback"]
+    assert native.registrations() == before + 1
     _same_bits(fast.traces, slow.traces)
     assert mujoco.get_mjcb_control() is None
 

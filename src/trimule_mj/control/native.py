@@ -336,6 +336,14 @@ _LOCK = threading.Lock()
 _ACTIVE: list[int] = [0]
 
 
+def registrations() -> int:
+    """Runs registered with the native callback so far in this process."""
+    return _REGISTRATIONS[0]
+
+
+_REGISTRATIONS: list[int] = [0]
+
+
 def misses() -> int:
     """Callback calls so far from mjData that no run had registered (left untouched)."""
     return int(_TABLE[H_MISSES])
@@ -408,6 +416,7 @@ class NativeRun:
             if _ACTIVE[0] == 0:
                 mujoco.set_mjcb_control(self.dispatch.ctypes)
             _ACTIVE[0] += 1
+            _REGISTRATIONS[0] += 1
         return self
 
     def __exit__(self, *exc: object) -> None:

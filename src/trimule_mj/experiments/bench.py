@@ -223,6 +223,8 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
     closed = 1e6 * min(m["stepping_wall_s"] for m in natives) / n_steps
     closed_py = 1e6 * min(m["stepping_wall_s"] for m in pythons) / n_steps
     run_us = 1e6 * fastest["wall_time_s"] / n_steps
+    # Reference sampling, model setup and the metrics: all of the run but the stepping.
+    setup = fastest["wall_time_s"] - fastest["stepping_wall_s"]
     t_record = _recording_wall(robot, path, first, repeats)
     ticks = tick_costs(robot, path, duration, repeats, quick)
 
@@ -260,8 +262,8 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
         "run_us_per_step": run_us,
         "run_ratio": run_us / floor,
         "closed_loop_wall_s": fastest["wall_time_s"],
-        "closed_loop_setup_s": fastest["setup_wall_s"],
-        "setup_share": fastest["setup_wall_s"] / fastest["wall_time_s"],
+        "closed_loop_setup_s": setup,
+        "setup_share": setup / fastest["wall_time_s"],
         "realtime_factor": duration / fastest["wall_time_s"],
         "model_eval_native_us": t_native,
         "model_eval_us": 1e6 * t_fast,
@@ -295,7 +297,7 @@ def format_table(out: dict[str, Any]) -> str:
          f"{out['python_callback_ratio']:.2f}x floor"),
         ("user-visible run (wall_time_s)", f"{out['run_us_per_step']:.2f} us/step",
          f"{out['run_ratio']:.2f}x floor"),
-        ("  of which reference + setup", f"{out['closed_loop_setup_s'] * 1e3:.1f} ms",
+        ("  of which reference, setup, metrics", f"{out['closed_loop_setup_s'] * 1e3:.1f} ms",
          f"{100 * out['setup_share']:.1f} % of the run"),
         ("model evaluation, in compiled code", f"{out['model_eval_native_us']:.2f} us/call",
          f"{out['model_eval_reference_us'] / out['model_eval_native_us']:.0f}x numpy"),

@@ -310,9 +310,7 @@ def run_closed_loop(
     wall = time.perf_counter() - wall0
     metrics["wall_time_s"] = float(wall)
     metrics["realtime_factor"] = float(metrics["sim_time_s"] / wall)
-    metrics["setup_wall_s"] = float(step0 - wall0)
     metrics["stepping_wall_s"] = float(stepping_wall)
-    metrics["native_callback"] = bool(native)
     return RunResult(spec, traces, metrics)
 
 
