@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import struct
 import sys
 import threading
 import time
@@ -41,13 +40,13 @@ import mujoco
 import numpy as np
 from llvmlite import ir
 from numba import carray, njit, types
-from numba.core import cgutils
 from numba.core.ccallback import CFunc
 from numba.core.sigutils import normalize_signature
 from numba.extending import intrinsic
 
 from trimule_mj.control import plant_io as io
 from trimule_mj.control import tick as ticks
+from trimule_mj.control.mjdata_access import address, call_row_tick, pointer, verified_time_offset
 
 _SYMBOL = "trimule_mj_native_table_v1"
 """The external symbol holding the table's address (bump the suffix when the layout changes)."""
@@ -88,38 +87,6 @@ def _table_address(typingctx: Any) -> Any:
     return types.int64(), codegen
 
 
-@intrinsic
-def _pointer(typingctx: Any, address: Any) -> Any:
-    """int64 -> void*."""
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        return builder.inttoptr(args[0], cgutils.voidptr_t)
-
-    return types.voidptr(types.int64), codegen
-
-
-@intrinsic
-def _address(typingctx: Any, pointer: Any) -> Any:
-    """void* -> int64."""
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        return builder.ptrtoint(args[0], ir.IntType(64))
-
-    return types.int64(types.voidptr), codegen
-
-
-@intrinsic
-def _call_row_tick(typingctx: Any, function: Any, row: Any, k: Any) -> Any:
-    """Call the C function ``int64 f(int64 row, int64 k)`` at address ``function``."""
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        i64 = ir.IntType(64)
-        fnty = ir.FunctionType(i64, [i64, i64])
-        return builder.call(builder.inttoptr(args[0], fnty.as_pointer()), [args[1], args[2]])
-
-    return types.int64(types.int64, types.int64, types.int64), codegen
-
-
 _ND = np.ndarray
 
 
@@ -127,20 +94,20 @@ _ND = np.ndarray
 def _views(row_address: int) -> tuple[_ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND,
                                       _ND]:  # fmt: skip
     """The run's arrays, in the tick's argument order, from the row at ``row_address``."""
-    row = carray(_pointer(row_address), (N_COLUMNS,), np.int64)  # type: ignore[call-arg]
+    row = carray(pointer(row_address), (N_COLUMNS,), np.int64)  # type: ignore[call-arg]
     f64 = np.float64
-    return (carray(_pointer(row[R_QPOS]), (row[R_NQ],), f64),
-            carray(_pointer(row[R_QVEL]), (row[R_NV],), f64),
-            carray(_pointer(row[R_SITE_XPOS]), (row[R_NSITE], 3), f64),
-            carray(_pointer(row[R_XIPOS]), (row[R_NBODY], 3), f64),
-            carray(_pointer(row[R_CTRL]), (row[R_NU],), f64),
-            carray(_pointer(row[R_QFRC]), (row[R_NV],), f64),
-            carray(_pointer(row[R_XFRC]), (row[R_NBODY], 6), f64),
-            carray(_pointer(row[R_ICFG]), (row[R_NICFG],), np.int64),
-            carray(_pointer(row[R_CONSTS]), (row[R_NCONSTS],), f64),
-            carray(_pointer(row[R_SCHEDULE]), (row[R_NTICKS], row[R_NSCHEDULE]), f64),
-            carray(_pointer(row[R_ROWS]), (row[R_NTICKS], row[R_NCOLS]), f64),
-            carray(_pointer(row[R_WORK]), (row[R_NWORK],), f64))  # fmt: skip
+    return (carray(pointer(row[R_QPOS]), (row[R_NQ],), f64),
+            carray(pointer(row[R_QVEL]), (row[R_NV],), f64),
+            carray(pointer(row[R_SITE_XPOS]), (row[R_NSITE], 3), f64),
+            carray(pointer(row[R_XIPOS]), (row[R_NBODY], 3), f64),
+            carray(pointer(row[R_CTRL]), (row[R_NU],), f64),
+            carray(pointer(row[R_QFRC]), (row[R_NV],), f64),
+            carray(pointer(row[R_XFRC]), (row[R_NBODY], 6), f64),
+            carray(pointer(row[R_ICFG]), (row[R_NICFG],), np.int64),
+            carray(pointer(row[R_CONSTS]), (row[R_NCONSTS],), f64),
+            carray(pointer(row[R_SCHEDULE]), (row[R_NTICKS], row[R_NSCHEDULE]), f64),
+            carray(pointer(row[R_ROWS]), (row[R_NTICKS], row[R_NCOLS]), f64),
+            carray(pointer(row[R_WORK]), (row[R_NWORK],), f64))  # fmt: skip
 
 
 def _dispatch(m: Any, d: Any) -> None:
@@ -148,11 +115,11 @@ def _dispatch(m: Any, d: Any) -> None:
     base: int = _table_address()  # type: ignore[call-arg]
     if base == 0:
         return
-    header = carray(_pointer(base), (HEADER,), np.int64)
+    header = carray(pointer(base), (HEADER,), np.int64)
     n_rows = header[H_NROWS]
-    table = carray(_pointer(base + 8 * HEADER), (n_rows, N_COLUMNS), np.int64)
-    floats = carray(_pointer(base + 8 * HEADER), (n_rows, N_COLUMNS), np.float64)
-    key = _address(d)
+    table = carray(pointer(base + 8 * HEADER), (n_rows, N_COLUMNS), np.int64)
+    floats = carray(pointer(base + 8 * HEADER), (n_rows, N_COLUMNS), np.float64)
+    key = address(d)
     r = -1
     for i in range(n_rows):
         if table[i, R_KEY] == key:
@@ -197,7 +164,7 @@ def _run_tick(law: int, function: int, row: int, k: int) -> int:
         return ticks.bl_smc_tick(k, *_views(row))
     if law == 5:
         return ticks.st_smc_tick(k, *_views(row))
-    return _call_row_tick(function, row, k)  # type: ignore[call-arg]
+    return call_row_tick(function, row, k)  # type: ignore[call-arg]
 
 
 _ROW_SIG = types.int64(types.int64, types.int64)
@@ -271,62 +238,6 @@ def row_tick(tick: Any) -> CFunc | None:
     return _cfunc(tick, lambda: _compile(user_row, _ROW_SIG, cache=False))
 
 
-def _time_offset() -> int:
-    """Byte offset of ``time`` in mjData, from MuJoCo's introspection tables (C layout)."""
-    from mujoco.introspect import enums, structs
-
-    scalars = {"mjtNum": ctypes.c_double, "double": ctypes.c_double, "float": ctypes.c_float,
-               "int": ctypes.c_int, "unsigned int": ctypes.c_uint, "mjtSize": ctypes.c_int64,
-               "size_t": ctypes.c_size_t, "uintptr_t": ctypes.c_size_t,
-               "mjtBool": ctypes.c_ubyte, "mjtByte": ctypes.c_ubyte, "char": ctypes.c_char,
-               "unsigned char": ctypes.c_ubyte, "uint64_t": ctypes.c_uint64,
-               "int64_t": ctypes.c_int64}  # fmt: skip
-    built: dict[str, Any] = {}
-
-    def ctype(t: Any) -> Any:
-        kind = type(t).__name__
-        if kind == "PointerType":
-            return ctypes.c_void_p
-        if kind == "ArrayType":
-            c = ctype(t.inner_type)
-            for n in reversed(t.extents):
-                c = c * n
-            return c
-        if t.name in scalars:
-            return scalars[t.name]
-        if t.name in enums.ENUMS:
-            return ctypes.c_int
-        return compound(t.name)
-
-    def compound(name: str) -> Any:
-        if name not in built:
-            fields = [(f.name, ctype(f.type)) for f in structs.STRUCTS[name].fields]
-            built[name] = type(name, (ctypes.Structure,), {"_fields_": fields})
-        return built[name]
-
-    return int(compound("mjData").time.offset)
-
-
-_TIME_OFFSET: list[int] = []
-
-
-def _verified_time_offset(data: mujoco.MjData) -> int:
-    """The offset of ``time``, checked on ``data``: two sentinels must read back through it."""
-    if not _TIME_OFFSET:
-        _TIME_OFFSET.append(_time_offset())
-    offset = _TIME_OFFSET[0]
-    saved = data.time
-    try:
-        for sentinel in (struct.unpack("<d", bytes.fromhex("0123456789abcdc0"))[0], -1.25e-77):
-            data.time = sentinel
-            if ctypes.c_double.from_address(data._address + offset).value != sentinel:
-                raise RuntimeError(f"mjData.time is not at byte {offset} in mujoco "
-                                   f"{mujoco.__version__}")  # fmt: skip
-    finally:
-        data.time = saved
-    return offset
-
-
 _TABLE = np.zeros(HEADER + MAX_RUNS * N_COLUMNS, dtype=np.int64)
 _TABLE[H_NROWS] = MAX_RUNS
 _ROWS = _TABLE[HEADER:].reshape(MAX_RUNS, N_COLUMNS)
@@ -376,7 +287,7 @@ class NativeRun:
         self._tick = tick
         self.row_tick = row_tick(tick)
         self.dispatch = dispatcher()
-        self.time_offset = _verified_time_offset(data)
+        self.time_offset = verified_time_offset(data)
         self._keep = (data, icfg, consts, schedule, rows, work)
         self._dt = dt
         self.slot = -1

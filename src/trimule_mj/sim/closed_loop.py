@@ -24,9 +24,8 @@ from trimule_mj.argtypes import check_duration, check_memory
 from trimule_mj.control import GainSet, bundled_gains_path, load_gains
 from trimule_mj.control import plant_io as io
 from trimule_mj.control.base import CompiledLaw
-from trimule_mj.control.observation import OUT_TAU
 from trimule_mj.control.pid import WristPID
-from trimule_mj.control.tick import LawFailure, PythonTick, compiled_tick
+from trimule_mj.control.tick import PythonTick, compiled_tick
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.model.compiled import FastModel
 from trimule_mj.names import check_plant, check_variant
@@ -36,9 +35,18 @@ from trimule_mj.plant.disturbance import check_disturbance, make_disturbance
 from trimule_mj.plant.probe import CONNECT_SITES
 from trimule_mj.plant.robot import Robot, plant_model
 from trimule_mj.sim.metrics import CHATTER_SKIP, CONTROL_DT, chattering_index, compute_metrics
+from trimule_mj.sim.stepping import (
+    CHECK_EVERY,
+    DIVERGENCE_LIMIT,
+    law_name,
+    step_native,
+    step_python,
+)
 
 __all__ = [
     "CHATTER_SKIP",
+    "CHECK_EVERY",
+    "DIVERGENCE_LIMIT",
     "CONTROL_DT",
     "RunResult",
     "RunSpec",
@@ -46,16 +54,15 @@ __all__ = [
     "clear_reference_cache",
     "compute_metrics",
     "law_name",
+    "prepare_run",
     "run_closed_loop",
+    "step_native",
+    "step_python",
     "validate_spec",
 ]
 
-DIVERGENCE_LIMIT = 50.0
-"""A run whose |e| on any motor exceeds this (rad of motor angle, 80 mm of limb) has diverged."""
 CLOSURE_LIMIT = 1.0e-3
 """A run whose loops open by more than this (m) has diverged."""
-CHECK_EVERY = 100
-"""Physics steps between divergence checks."""
 WRIST_GAINS_OF = "msmc"
 """Whose bundled [wrist] table a law object without a gain file gets (every file's is equal)."""
 
@@ -105,11 +112,6 @@ class RunResult:
     metrics: dict[str, Any] = field(default_factory=dict)
     recording: Path | None = None
     """The run's Rerun recording, if one was written (:func:`trimule_mj.sim.api.simulate`)."""
-
-
-def law_name(law: Any) -> str:
-    """A law's ``name``, else its function's or class's name."""
-    return str(getattr(law, "name", "") or getattr(law, "__name__", "") or type(law).__name__)
 
 
 def resolve_gains(spec: RunSpec) -> GainSet:
@@ -331,99 +333,3 @@ def _reference(trajectory: Trajectory, n_ticks: int, dt: float) -> tuple[np.ndar
             a.setflags(write=False)
         cache[(n_ticks, dt)] = arrays
     return cache[(n_ticks, dt)]
-
-
-def _tick_failure(status: int, fail_time: float, rows: np.ndarray) -> str:
-    if status == io.DIVERGED:
-        k = int(round(fail_time / CONTROL_DT))
-        last = rows[max(k - 1, 0), io.COL_THETA : io.COL_THETA + 3]
-        return (f"|e| beyond {DIVERGENCE_LIMIT} rad on a motor at t = {fail_time:.3f} s; "
-                f"last motor angles {np.round(last, 3).tolist()} rad")  # fmt: skip
-    if status == io.FK_FAILED:
-        return f"forward kinematics of the encoder angles failed at t = {fail_time:.3f} s"
-    return f"tick status {status} at t = {fail_time:.3f} s"
-
-def _failure(spec: RunSpec, law: Any, status: int, fail_time: float, why: str,
-             rows: np.ndarray, work: np.ndarray) -> SimulationError:  # fmt: skip
-    """The SimulationError of a tick that returned ``status`` at ``fail_time`` (s)."""
-    if status == io.BAD_TORQUE:
-        if not why:
-            tau = work[io.K_OUT + OUT_TAU : io.K_OUT + OUT_TAU + 3]
-            why = f"returned non-finite torques {tau.tolist()} N m"
-        return SimulationError(f"run {spec.label()} failed: law {law_name(law)!r} {why} "
-                               f"at t = {fail_time:.3f} s")  # fmt: skip
-    return SimulationError(f"run {spec.label()} diverged: "
-                           f"{_tick_failure(status, fail_time, rows)}")  # fmt: skip
-
-
-def step_native(prepared: PreparedRun, session: Any) -> None:
-    """Step with the law in the native callback (``session``: the run's
-    :class:`~trimule_mj.control.native.NativeRun`); raises SimulationError on a failure."""
-    model, data, n_steps = prepared.model, prepared.data, prepared.n_steps
-    spec, law, rows, work = prepared.spec, prepared.law, prepared.rows, prepared.work
-    with session as run:
-        done = 0
-        while done < n_steps:
-            chunk = min(CHECK_EVERY, n_steps - done)
-            mujoco.mj_step(model, data, chunk)
-            done += chunk
-            if run.status != io.OK:
-                raise _failure(spec, law, run.status, run.fail_time, "", rows, work)
-            reason = _plant_failure(data)
-            if reason:
-                raise SimulationError(f"run {spec.label()} diverged: {reason}")
-
-
-def step_python(prepared: PreparedRun) -> None:
-    """Step with the law's tick in a Python callback; raises SimulationError on a failure."""
-    model, data = prepared.model, prepared.data
-    n_steps, n_ticks = prepared.n_steps, prepared.n_ticks
-    spec, law, rows, work, run = (prepared.spec, prepared.law, prepared.rows, prepared.work,
-                                  prepared.python_tick)  # fmt: skip
-    icfg, consts, schedule = prepared.icfg, prepared.consts, prepared.schedule
-    dt = CONTROL_DT
-    # MjData's arrays never move: their views are taken once, not at every tick.
-    args = (data.qpos, data.qvel, data.site_xpos, data.xipos, data.ctrl, data.qfrc_applied,
-            data.xfrc_applied, icfg, consts, schedule, rows, work)  # fmt: skip
-    state: dict[str, Any] = {"tick": -1, "status": io.OK, "time": 0.0, "why": ""}
-
-    def control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        if d is not data or state["status"] != io.OK:
-            return
-        k = int(round(d.time / dt))
-        if k == state["tick"] or k >= n_ticks:
-            return
-        state["tick"] = k
-        try:
-            status = run(k, *args)
-        except LawFailure as exc:
-            status, state["why"] = io.BAD_TORQUE, str(exc)
-        except Exception as exc:  # a compiled law's own raise, or a law that is no function
-            status, state["why"] = io.BAD_TORQUE, f"raised {type(exc).__name__}: {exc}"
-        if status != io.OK:
-            state["status"], state["time"] = status, d.time
-
-    mujoco.set_mjcb_control(control)
-    try:
-        done = 0
-        while done < n_steps:
-            chunk = min(CHECK_EVERY, n_steps - done)
-            mujoco.mj_step(model, data, chunk)
-            done += chunk
-            if state["status"] != io.OK:
-                raise _failure(spec, law, state["status"], state["time"], state["why"], rows,
-                               work)  # fmt: skip
-            reason = _plant_failure(data)
-            if reason:
-                raise SimulationError(f"run {spec.label()} diverged: {reason}")
-    finally:
-        mujoco.set_mjcb_control(None)
-
-
-
-def _plant_failure(data: mujoco.MjData) -> str:
-    if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-        return f"MuJoCo reported a bad acceleration at t = {data.time:.3f} s"
-    if not np.all(np.isfinite(data.qpos)):
-        return f"non-finite state at t = {data.time:.3f} s"
-    return ""
