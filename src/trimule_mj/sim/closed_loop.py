@@ -24,9 +24,8 @@ from trimule_mj.argtypes import check_duration, check_memory
 from trimule_mj.control import GainSet, bundled_gains_path, load_gains
 from trimule_mj.control import plant_io as io
 from trimule_mj.control.base import CompiledLaw
-from trimule_mj.control.observation import OUT_TAU
 from trimule_mj.control.pid import WristPID
-from trimule_mj.control.tick import LawFailure, PythonTick, compiled_tick
+from trimule_mj.control.tick import PythonTick, compiled_tick
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.model.compiled import FastModel
 from trimule_mj.names import check_plant, check_variant
@@ -36,9 +35,18 @@ from trimule_mj.plant.disturbance import check_disturbance, make_disturbance
 from trimule_mj.plant.probe import CONNECT_SITES
 from trimule_mj.plant.robot import Robot, plant_model
 from trimule_mj.sim.metrics import CHATTER_SKIP, CONTROL_DT, chattering_index, compute_metrics
+from trimule_mj.sim.stepping import (
+    CHECK_EVERY,
+    DIVERGENCE_LIMIT,
+    law_name,
+    step_native,
+    step_python,
+)
 
 __all__ = [
     "CHATTER_SKIP",
+    "CHECK_EVERY",
+    "DIVERGENCE_LIMIT",
     "CONTROL_DT",
     "RunResult",
     "RunSpec",
@@ -46,16 +54,15 @@ __all__ = [
     "clear_reference_cache",
     "compute_metrics",
     "law_name",
+    "prepare_run",
     "run_closed_loop",
+    "step_native",
+    "step_python",
     "validate_spec",
 ]
 
-DIVERGENCE_LIMIT = 50.0
-"""A run whose |e| on any motor exceeds this (rad of motor angle, 80 mm of limb) has diverged."""
 CLOSURE_LIMIT = 1.0e-3
 """A run whose loops open by more than this (m) has diverged."""
-CHECK_EVERY = 100
-"""Physics steps between divergence checks."""
 WRIST_GAINS_OF = "msmc"
 """Whose bundled [wrist] table a law object without a gain file gets (every file's is equal)."""
 
@@ -107,11 +114,6 @@ class RunResult:
     """The run's Rerun recording, if one was written (:func:`trimule_mj.sim.api.simulate`)."""
 
 
-def law_name(law: Any) -> str:
-    """A law's ``name``, else its function's or class's name."""
-    return str(getattr(law, "name", "") or getattr(law, "__name__", "") or type(law).__name__)
-
-
 def resolve_gains(spec: RunSpec) -> GainSet:
     """The spec's gains, or the bundled ones of its controller, checked against the controller."""
     if spec.gains is None:
@@ -143,33 +145,37 @@ def _law_and_wrist(spec: RunSpec, gains: GainSet) -> tuple[Any, WristPID]:
     return (built if spec.law is None else spec.law), wrist
 
 
-def run_closed_loop(
-    robot: Robot,
-    trajectory: Trajectory,
-    spec: RunSpec,
-    plant_params: TriMuleParameters | None = None,
-) -> RunResult:
-    """Simulate the plant under ``spec``'s law along ``trajectory``.
+@dataclass
+class PreparedRun:
+    """A run ready to step: its plant, MjData at the trajectory's first state, and arrays.
 
-    Args:
-        robot: the robot; its analytic model feeds the law.
-        trajectory: the reference (starts at its t = 0 point, at rest).
-        spec: law, disturbance, seed, variant, duration, gains.
-        plant_params: parameters of the simulated plant (default: the robot's own). The
-            law's analytic model keeps ``robot.params``: it does not know the difference
-            (uncertainty studies). The disturbance's damping goes into a copy of the plant
-            model, never into the robot's.
-
-    Returns:
-        The run's traces and metrics.
-
-    Raises:
-        InputError: a bad spec (before anything runs).
-        SimulationError: the run diverged, or the law failed (the message names the run,
-            the law, the time and the reason); the control callback is removed either way.
+    ``icfg``, ``consts``, ``schedule``, ``rows`` and ``work`` are the tick's arrays
+    (:mod:`trimule_mj.control.plant_io`); ``tick`` the law's compiled tick (None for a
+    Python law, whose tick is ``python_tick``).
     """
+
+    spec: RunSpec
+    law: Any
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    tick: Any
+    python_tick: Any
+    icfg: np.ndarray
+    consts: np.ndarray
+    schedule: np.ndarray
+    rows: np.ndarray
+    work: np.ndarray
+    n_ticks: int
+    n_steps: int
+    t: np.ndarray
+    reference: tuple[np.ndarray, np.ndarray, np.ndarray]
+    disturbance: Any
+
+
+def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
+                plant_params: TriMuleParameters | None = None) -> PreparedRun:  # fmt: skip
+    """Everything of :func:`run_closed_loop` before the first physics step (same arguments)."""
     gains, duration = validate_spec(spec, trajectory)
-    wall0 = time.perf_counter()
     params = robot.params if plant_params is None else plant_params
     if spec.plant == "nominal" and params == robot.params:
         plant = robot
@@ -224,47 +230,60 @@ def run_closed_loop(
     schedule = io.pack_schedule(ref, ref_dot, ref_ddot, disturbance.motor_torque,
                                 disturbance.tool_force)
     rows = np.zeros((n_ticks, io.COL_QPOS + model.nq))
-    # MjData's arrays never move: their views are taken once, not at every tick.
-    args = (data.qpos, data.qvel, data.site_xpos, data.xipos, data.ctrl, data.qfrc_applied,
-            data.xfrc_applied, icfg, consts, schedule, rows, work)  # fmt: skip
-    state: dict[str, Any] = {"tick": -1, "status": io.OK, "time": 0.0, "why": ""}
-
-    def control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        if d is not data or state["status"] != io.OK:
-            return
-        k = int(round(d.time / dt))
-        if k == state["tick"] or k >= n_ticks:
-            return
-        state["tick"] = k
-        try:
-            status = run(k, *args)
-        except LawFailure as exc:
-            status, state["why"] = io.BAD_TORQUE, str(exc)
-        except Exception as exc:  # a compiled law's own raise, or a law that is no function
-            status, state["why"] = io.BAD_TORQUE, f"raised {type(exc).__name__}: {exc}"
-        if status != io.OK:
-            state["status"], state["time"] = status, d.time
-            if status == io.BAD_TORQUE and not state["why"]:
-                tau = work[io.K_OUT + OUT_TAU : io.K_OUT + OUT_TAU + 3]
-                state["why"] = f"returned non-finite torques {tau.tolist()} N m"
-
     n_steps = n_ticks * steps_per_tick
+    tick = run if isinstance(law, CompiledLaw) else None
+    return PreparedRun(spec, law, model, data, tick, run, icfg, consts, schedule, rows, work,
+                       n_ticks, n_steps, t, (ref, ref_dot, ref_ddot), disturbance)  # fmt: skip
+
+
+def run_closed_loop(
+    robot: Robot,
+    trajectory: Trajectory,
+    spec: RunSpec,
+    plant_params: TriMuleParameters | None = None,
+    native: bool | None = None,
+) -> RunResult:
+    """Simulate the plant under ``spec``'s law along ``trajectory``.
+
+    Args:
+        robot: the robot; its analytic model feeds the law.
+        trajectory: the reference (starts at its t = 0 point, at rest).
+        spec: law, disturbance, seed, variant, duration, gains.
+        plant_params: parameters of the simulated plant (default: the robot's own). The
+            law's analytic model keeps ``robot.params``: it does not know the difference
+            (uncertainty studies). The disturbance's damping goes into a copy of the plant
+            model, never into the robot's.
+
+    Returns:
+        The run's traces and metrics.
+
+    Raises:
+        InputError: a bad spec (before anything runs).
+        SimulationError: the run diverged, or the law failed (the message names the run,
+            the law, the time and the reason); the control callback is removed either way.
+    """
+    wall0 = time.perf_counter()
+    prepared = prepare_run(robot, trajectory, spec, plant_params)
+    if native is None:
+        native = prepared.tick is not None
+    if native and prepared.tick is None:
+        raise InputError(f"law {law_name(prepared.law)!r} is Python: it runs in the Python "
+                         "callback (native=True needs a compiled law)")  # fmt: skip
+    if native:
+        from trimule_mj.control.native import NativeRun
+
+        session = NativeRun(prepared.tick, prepared.data, prepared.icfg, prepared.consts,
+                            prepared.schedule, prepared.rows, prepared.work, CONTROL_DT)
+    law, rows, work = prepared.law, prepared.rows, prepared.work
+    t, (ref, ref_dot, ref_ddot) = prepared.t, prepared.reference
+    disturbance = prepared.disturbance
     step0 = time.perf_counter()
-    mujoco.set_mjcb_control(control)
     try:
-        done = 0
-        while done < n_steps:
-            chunk = min(CHECK_EVERY, n_steps - done)
-            mujoco.mj_step(model, data, chunk)
-            done += chunk
-            if state["status"] == io.BAD_TORQUE:
-                raise SimulationError(f"run {spec.label()} failed: law {law_name(law)!r} "
-                                      f"{state['why']} at t = {state['time']:.3f} s")  # fmt: skip
-            reason = _tick_failure(state, rows) or _plant_failure(data)
-            if reason:
-                raise SimulationError(f"run {spec.label()} diverged: {reason}")
+        if native:
+            step_native(prepared, session)
+        else:
+            step_python(prepared)
     finally:
-        mujoco.set_mjcb_control(None)
         if isinstance(law, CompiledLaw):
             law.state[:] = work[io.K_LAW_STATE :]
     stepping_wall = time.perf_counter() - step0
@@ -288,7 +307,11 @@ def run_closed_loop(
         raise SimulationError(
             f"run {spec.label()} diverged: loops opened by {np.max(traces['loop_closure']):.3e} m"
         )
-    metrics = compute_metrics(traces, spec, sim_wall, model, trajectory)
+    metrics = compute_metrics(traces, spec, sim_wall, prepared.model, trajectory)
+    # The user-visible run: spec to metrics, the metrics' own arithmetic included.
+    wall = time.perf_counter() - wall0
+    metrics["wall_time_s"] = float(wall)
+    metrics["realtime_factor"] = float(metrics["sim_time_s"] / wall)
     metrics["stepping_wall_s"] = float(stepping_wall)
     return RunResult(spec, traces, metrics)
 
@@ -310,22 +333,3 @@ def _reference(trajectory: Trajectory, n_ticks: int, dt: float) -> tuple[np.ndar
             a.setflags(write=False)
         cache[(n_ticks, dt)] = arrays
     return cache[(n_ticks, dt)]
-
-
-def _tick_failure(state: dict[str, Any], rows: np.ndarray) -> str:
-    if state["status"] == io.DIVERGED:
-        k = int(round(state["time"] / CONTROL_DT))
-        last = rows[max(k - 1, 0), io.COL_THETA : io.COL_THETA + 3]
-        return (f"|e| beyond {DIVERGENCE_LIMIT} rad on a motor at t = {state['time']:.3f} s; "
-                f"last motor angles {np.round(last, 3).tolist()} rad")  # fmt: skip
-    if state["status"] == io.FK_FAILED:
-        return f"forward kinematics of the encoder angles failed at t = {state['time']:.3f} s"
-    return ""
-
-
-def _plant_failure(data: mujoco.MjData) -> str:
-    if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-        return f"MuJoCo reported a bad acceleration at t = {data.time:.3f} s"
-    if not np.all(np.isfinite(data.qpos)):
-        return f"non-finite state at t = {data.time:.3f} s"
-    return ""
