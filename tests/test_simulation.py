@@ -183,3 +183,31 @@ def test_dis2_damping_values_on_the_plant_copy(robot) -> None:
     others = np.setdiff1d(np.arange(model.nv), robot.actuated_dof)
     assert np.all(model.dof_damping[others] == 0)
     assert MOTOR_DAMPING == 0.01 and WRIST_DAMPING == 0.5  # docs/specification.md section 6
+
+
+def test_every_mujoco_warning_is_counted_and_any_fails_the_run(
+    robot: tm.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from trimule_mj.sim import stepping
+    from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+
+    spec = RunSpec("msmc", "dis1", 0, duration=0.3)
+    result = run_closed_loop(robot, tm.s_path(), spec)
+    names = {w.name for w in stepping.WARNINGS}
+    assert "mjWARN_BADCTRL" in names and "mjWARN_INERTIA" in names and len(names) >= 7
+    assert result.metrics["mujoco_warnings"] == {w.name: 0 for w in stepping.WARNINGS}
+    # A warning other than the bad acceleration (here: a bad control, as MuJoCo would count
+    # it) ends the run, named.
+    real = stepping.mujoco_warnings
+
+    def one_bad_ctrl(data: object) -> dict[str, int]:
+        counts = real(data)  # type: ignore[arg-type]
+        counts["mjWARN_BADCTRL"] = 1
+        return counts
+
+    monkeypatch.setattr(stepping, "mujoco_warnings", one_bad_ctrl)
+    with pytest.raises(tm.SimulationError, match=r"MuJoCo raised mjWARN_BADCTRL \(1 time\)"):
+        run_closed_loop(robot, tm.s_path(), spec)
+    import mujoco
+
+    assert mujoco.get_mjcb_control() is None

@@ -39,6 +39,7 @@ from trimule_mj.sim.stepping import (
     CHECK_EVERY,
     DIVERGENCE_LIMIT,
     law_name,
+    mujoco_warnings,
     step_native,
     step_python,
 )
@@ -308,6 +309,8 @@ def run_closed_loop(
             f"run {spec.label()} diverged: loops opened by {np.max(traces['loop_closure']):.3e} m"
         )
     metrics = compute_metrics(traces, spec, sim_wall, prepared.model, trajectory)
+    # Every MuJoCo warning of the run, by name (all zero: any of them fails the run).
+    metrics["mujoco_warnings"] = mujoco_warnings(prepared.data)
     # The user-visible run: spec to metrics, the metrics' own arithmetic included.
     wall = time.perf_counter() - wall0
     metrics["wall_time_s"] = float(wall)

@@ -121,9 +121,20 @@ def step_python(prepared: PreparedRun) -> None:
 
 
 
+WARNINGS = tuple(w for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING")
+"""Every MuJoCo warning (``mjtWarning``): a run that raises any of them has failed."""
+
+
+def mujoco_warnings(data: mujoco.MjData) -> dict[str, int]:
+    """How often each MuJoCo warning was raised on ``data`` (``mjWARN_BADQACC``: 0, ...)."""
+    return {w.name: int(data.warning[w].number) for w in WARNINGS}
+
+
 def _plant_failure(data: mujoco.MjData) -> str:
-    if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
-        return f"MuJoCo reported a bad acceleration at t = {data.time:.3f} s"
+    raised = {name: n for name, n in mujoco_warnings(data).items() if n}
+    if raised:
+        names = ", ".join(f"{name} ({n} time{'s' if n > 1 else ''})" for name, n in raised.items())
+        return f"MuJoCo raised {names} by t = {data.time:.3f} s"
     if not np.all(np.isfinite(data.qpos)):
         return f"non-finite state at t = {data.time:.3f} s"
     return ""

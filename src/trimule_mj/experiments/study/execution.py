@@ -74,7 +74,8 @@ def point_columns(point: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def flatten_metrics(metrics: Mapping[str, Any]) -> dict[str, Any]:
-    """metrics.json as flat columns: motor lists get .1 .2 .3, wrist lists .C .A."""
+    """metrics.json as flat columns: motor lists get .1 .2 .3, wrist lists .C .A, tables
+    (``mujoco_warnings``) their keys."""
     out: dict[str, Any] = {}
     for key, value in metrics.items():
         if key in METRIC_SKIP:
@@ -88,6 +89,9 @@ def flatten_metrics(metrics: Mapping[str, Any]) -> dict[str, Any]:
                 suffixes = [str(i) for i in range(len(value))]
             for suffix, v in zip(suffixes, value, strict=False):
                 out[f"{key}.{suffix}"] = float(v)
+        elif isinstance(value, Mapping):  # mujoco_warnings: one column per warning
+            for name, v in value.items():
+                out[f"{key}.{name}"] = float(v)
         else:
             out[key] = value
     return out
