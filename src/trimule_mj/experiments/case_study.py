@@ -55,3 +55,7 @@ PAPER_SMC_RMSE_RAD = 0.039
 PAPER_MSMC_RMSE_RAD = 0.011
 PAPER_MSMC_MAX_ABS_ERR_RAD = 0.02
 PAPER_WORST = "pid"
+
+ROBUST_SPREAD = 1.5
+"""Our reading of Fig. 9's "relatively small" difference: MSMC's RMSE under dis0, dis1 and
+dis2 within this factor of each other (the paper gives no number)."""

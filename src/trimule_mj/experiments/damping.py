@@ -18,7 +18,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from trimule_mj.experiments.report import ROBUST_SPREAD
+from trimule_mj.experiments.case_study import ROBUST_SPREAD
 from trimule_mj.experiments.seeds import mean_ci
 from trimule_mj.names import LAWS
 

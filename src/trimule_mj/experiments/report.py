@@ -17,6 +17,7 @@ from trimule_mj.experiments.case_study import (
     PAPER_WORST,
     QUICK_DURATION,
     QUICK_TORQUE_DT,
+    ROBUST_SPREAD,
     SEED,
     VARIANT,
     run_name,
@@ -77,9 +78,6 @@ def mean(values: Sequence[float]) -> float:
     return float(np.mean(values))
 
 
-ROBUST_SPREAD = 1.5
-"""The reading of Fig. 9's "relatively small" difference: MSMC's RMSE under dis0, dis1 and
-dis2 within this factor of each other (the project's issue states it so)."""
 
 
 def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str], dict[str, Any]]:

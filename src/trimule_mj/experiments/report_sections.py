@@ -11,10 +11,10 @@ from trimule_mj.experiments.case_study import (
     PAPER_MSMC_MAX_ABS_ERR_RAD,
     PAPER_MSMC_RMSE_RAD,
     PAPER_SMC_RMSE_RAD,
+    ROBUST_SPREAD,
     RUNS,
     run_name,
 )
-from trimule_mj.experiments.report import ROBUST_SPREAD
 from trimule_mj.experiments.seeds import CONFIDENCE, scalar_metrics
 from trimule_mj.names import DISTURBANCES, LAWS
 
