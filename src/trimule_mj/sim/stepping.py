@@ -43,6 +43,7 @@ def _tick_failure(status: int, fail_time: float, rows: np.ndarray) -> str:
         return f"forward kinematics of the encoder angles failed at t = {fail_time:.3f} s"
     return f"tick status {status} at t = {fail_time:.3f} s"
 
+
 def _failure(spec: RunSpec, law: Any, status: int, fail_time: float, why: str,
              rows: np.ndarray, work: np.ndarray) -> SimulationError:  # fmt: skip
     """The SimulationError of a tick that returned ``status`` at ``fail_time`` (s)."""
@@ -56,28 +57,36 @@ def _failure(spec: RunSpec, law: Any, status: int, fail_time: float, why: str,
                            f"{_tick_failure(status, fail_time, rows)}")  # fmt: skip
 
 
+def _step_in_chunks(prepared: PreparedRun, tick_failure: Any) -> None:
+    """Step the run's ``n_steps`` physics steps in chunks of :data:`CHECK_EVERY`; after each,
+    raise ``tick_failure()`` (a SimulationError, or None while the ticks are fine), then the
+    plant's own failure."""
+    model, data, n_steps = prepared.model, prepared.data, prepared.n_steps
+    done = 0
+    while done < n_steps:
+        chunk = min(CHECK_EVERY, n_steps - done)
+        mujoco.mj_step(model, data, chunk)
+        done += chunk
+        failure = tick_failure()
+        if failure is not None:
+            raise failure
+        reason = _plant_failure(data)
+        if reason:
+            raise SimulationError(f"run {prepared.spec.label()} diverged: {reason}")
+
+
 def step_native(prepared: PreparedRun, session: Any) -> None:
     """Step with the law in the native callback (``session``: the run's
     :class:`~trimule_mj.control.native.NativeRun`); raises SimulationError on a failure."""
-    model, data, n_steps = prepared.model, prepared.data, prepared.n_steps
     spec, law, rows, work = prepared.spec, prepared.law, prepared.rows, prepared.work
     with session as run:
-        done = 0
-        while done < n_steps:
-            chunk = min(CHECK_EVERY, n_steps - done)
-            mujoco.mj_step(model, data, chunk)
-            done += chunk
-            if run.status != io.OK:
-                raise _failure(spec, law, run.status, run.fail_time, "", rows, work)
-            reason = _plant_failure(data)
-            if reason:
-                raise SimulationError(f"run {spec.label()} diverged: {reason}")
+        _step_in_chunks(prepared, lambda: None if run.status == io.OK else _failure(
+            spec, law, run.status, run.fail_time, "", rows, work))  # fmt: skip
 
 
 def step_python(prepared: PreparedRun) -> None:
     """Step with the law's tick in a Python callback; raises SimulationError on a failure."""
-    model, data = prepared.model, prepared.data
-    n_steps, n_ticks = prepared.n_steps, prepared.n_ticks
+    data, n_ticks = prepared.data, prepared.n_ticks
     spec, law, rows, work, run = (prepared.spec, prepared.law, prepared.rows, prepared.work,
                                   prepared.python_tick)  # fmt: skip
     icfg, consts, schedule = prepared.icfg, prepared.consts, prepared.schedule
@@ -105,20 +114,10 @@ def step_python(prepared: PreparedRun) -> None:
 
     mujoco.set_mjcb_control(control)
     try:
-        done = 0
-        while done < n_steps:
-            chunk = min(CHECK_EVERY, n_steps - done)
-            mujoco.mj_step(model, data, chunk)
-            done += chunk
-            if state["status"] != io.OK:
-                raise _failure(spec, law, state["status"], state["time"], state["why"], rows,
-                               work)  # fmt: skip
-            reason = _plant_failure(data)
-            if reason:
-                raise SimulationError(f"run {spec.label()} diverged: {reason}")
+        _step_in_chunks(prepared, lambda: None if state["status"] == io.OK else _failure(
+            spec, law, state["status"], state["time"], state["why"], rows, work))  # fmt: skip
     finally:
         mujoco.set_mjcb_control(None)
-
 
 
 WARNINGS = tuple(w for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING")
