@@ -11,10 +11,13 @@ for (tau, lambda) at a loop-consistent (qpos, qvel, qacc).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import mujoco
 import numpy as np
 import numpy.typing as npt
 
+from trimule_mj.errors import InputError
 from trimule_mj.plant.robot import Robot
 
 CONNECT_SITES = (("A1_limb", "A1_platform"), ("A2_limb", "A2_platform"), ("A3_limb", "A3_platform"))
@@ -109,3 +112,51 @@ def loop_closure_residual(data: mujoco.MjData, site_ids: np.ndarray) -> float:
     """Largest distance (m) between paired sites (rows of ``site_ids``) in ``data``."""
     x = data.site_xpos
     return float(np.max(np.linalg.norm(x[site_ids[:, 0]] - x[site_ids[:, 1]], axis=1)))
+
+
+def kinematics_of_rows(
+    model: mujoco.MjModel, qpos_rows: npt.ArrayLike, sites: Sequence[int] = ()
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """MuJoCo's forward kinematics (``mj_kinematics``) of every row of ``qpos_rows``.
+
+    On a scratch MjData, row by row (about 1.5 us a row for the TriMule, copies included).
+
+    Args:
+        model: the compiled model.
+        qpos_rows: (K, nq) joint positions (m, rad; quaternions for free and ball joints).
+        sites: ids of the sites whose frames to return.
+
+    Returns:
+        xpos (K, nbody, 3) (m), xquat (K, nbody, 4) (w, x, y, z), site_xpos (K, len(sites), 3)
+        (m) and site_xmat (K, len(sites), 3, 3) (rotation, columns the site's axes), all in
+        the world frame.
+
+    Raises:
+        InputError: ``qpos_rows`` is not (K, nq).
+    """
+    qpos_rows = np.asarray(qpos_rows, dtype=np.float64)
+    if qpos_rows.ndim != 2 or qpos_rows.shape[1] != model.nq:
+        raise InputError(f"qpos rows must be (N, {model.nq}), got {qpos_rows.shape}")
+    site_ids = np.asarray(list(sites), dtype=int)
+    data = mujoco.MjData(model)
+    # Each row's results are kept as bytes: a C buffer's tobytes() is the cheapest copy there
+    # is from Python (a numpy slice assignment per row costs over twice as much), and the
+    # views of MjData are fetched once (each attribute access builds a new numpy view).
+    d_qpos = data.qpos
+    outputs = [data.xpos, data.xquat] + ([data.site_xpos, data.site_xmat] if len(site_ids) else [])
+    rows: list[list[bytes]] = [[] for _ in outputs]
+    copies = [(keep.append, out.tobytes) for keep, out in zip(rows, outputs, strict=True)]
+    kinematics = mujoco.mj_kinematics
+    for q in qpos_rows:
+        d_qpos[:] = q
+        kinematics(model, data)
+        for keep, copy in copies:
+            keep(copy())
+    k = len(qpos_rows)
+    xpos = np.frombuffer(bytearray().join(rows[0])).reshape(k, model.nbody, 3)
+    xquat = np.frombuffer(bytearray().join(rows[1])).reshape(k, model.nbody, 4)
+    if len(site_ids):
+        site_xpos = np.frombuffer(bytearray().join(rows[2])).reshape(k, model.nsite, 3)[:, site_ids]
+        site_xmat = np.frombuffer(bytearray().join(rows[3])).reshape(k, model.nsite, 3, 3)
+        return xpos, xquat, site_xpos, site_xmat[:, site_ids]
+    return xpos, xquat, np.empty((k, 0, 3)), np.empty((k, 0, 3, 3))

@@ -13,6 +13,7 @@ import numpy as np
 import rerun as rr
 
 from trimule_mj.errors import InputError
+from trimule_mj.plant.probe import kinematics_of_rows
 from trimule_mj.record.chunks import decimation_indices, time_column
 from trimule_mj.record.scene import body_entity, xyzw
 
@@ -23,54 +24,15 @@ POSE_RATE_HZ = 100.0
 def body_poses(
     model: mujoco.MjModel, qpos_rows: np.ndarray, sites: Sequence[int] = ()
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """World poses of every body and positions of ``sites`` at each row of ``qpos_rows``.
-
-    ``mujoco.mj_kinematics`` on a scratch MjData, row by row (about 1.5 us a row for the
-    TriMule, copies included: the 1,601 rows of a 16 s run logged at 100 Hz take 2-3 ms).
-
-    Args:
-        model: the compiled model.
-        qpos_rows: (K, nq) joint positions (m, rad; quaternions for free and ball joints).
-        sites: ids of the sites whose positions to return.
-
-    Returns:
-        xpos (K, nbody, 3) (m), xquat (K, nbody, 4) (w, x, y, z), site_xpos (K, len(sites), 3)
-        (m), all in the world frame.
+    """World poses of every body and positions of ``sites`` at each row of ``qpos_rows``:
+    xpos (K, nbody, 3) (m), xquat (K, nbody, 4) (w, x, y, z), site_xpos (K, len(sites), 3)
+    (m), from :func:`trimule_mj.plant.probe.kinematics_of_rows` (the 1,601 rows of a 16 s run
+    logged at 100 Hz take 2-3 ms).
 
     Raises:
         InputError: ``qpos_rows`` is not (K, nq).
     """
-    qpos_rows = np.asarray(qpos_rows, dtype=np.float64)
-    if qpos_rows.ndim != 2 or qpos_rows.shape[1] != model.nq:
-        raise InputError(f"qpos rows must be (N, {model.nq}), got {qpos_rows.shape}")
-    site_ids = np.asarray(list(sites), dtype=int)
-    data = mujoco.MjData(model)
-    # Each row's results are kept as bytes: a C buffer's tobytes() is the cheapest copy there
-    # is from Python (a numpy slice assignment per row costs over twice as much), and the
-    # views of MjData are fetched once (each attribute access builds a new numpy view).
-    d_qpos, d_xpos, d_xquat, d_site = data.qpos, data.xpos, data.xquat, data.site_xpos
-    pos_rows: list[bytes] = []
-    quat_rows: list[bytes] = []
-    site_rows: list[bytes] = []
-    keep_pos, keep_quat, keep_site = pos_rows.append, quat_rows.append, site_rows.append
-    pos_bytes, quat_bytes, site_bytes = d_xpos.tobytes, d_xquat.tobytes, d_site.tobytes
-    want_sites = len(site_ids) > 0
-    kinematics = mujoco.mj_kinematics
-    for q in qpos_rows:
-        d_qpos[:] = q
-        kinematics(model, data)
-        keep_pos(pos_bytes())
-        keep_quat(quat_bytes())
-        if want_sites:
-            keep_site(site_bytes())
-    k = len(qpos_rows)
-    xpos = np.frombuffer(bytearray().join(pos_rows)).reshape(k, model.nbody, 3)
-    xquat = np.frombuffer(bytearray().join(quat_rows)).reshape(k, model.nbody, 4)
-    if want_sites:
-        all_sites = np.frombuffer(bytearray().join(site_rows)).reshape(k, model.nsite, 3)
-        site_xpos = all_sites[:, site_ids]
-    else:
-        site_xpos = np.empty((k, 0, 3))
+    xpos, xquat, site_xpos, _ = kinematics_of_rows(model, qpos_rows, sites)
     return xpos, xquat, site_xpos
 
 

@@ -14,6 +14,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from trimule_mj.path.motion import Trajectory
+from trimule_mj.plant.probe import kinematics_of_rows
 
 TIP_SITE = "tool_tip"
 """The plant's tool-tip site; the tool axis is its frame's z axis (spindle towards tip)."""
@@ -27,8 +28,8 @@ CONTOUR_CANDIDATES = 4
 def plant_tool_tip(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Tool-tip position (m) and tool axis (unit) of each recorded plant state.
 
-    MuJoCo's own forward kinematics (``mj_kinematics``) of every row of ``qpos`` on a scratch
-    MjData, read at the site :data:`TIP_SITE`.
+    MuJoCo's own forward kinematics of every row of ``qpos``
+    (:func:`trimule_mj.plant.probe.kinematics_of_rows`), read at the site :data:`TIP_SITE`.
 
     Args:
         model: the plant model the states belong to.
@@ -37,16 +38,9 @@ def plant_tool_tip(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray,
     Returns:
         (tip, axis): (n, 3) positions in the world frame (m) and (n, 3) unit tool axes.
     """
-    data = mujoco.MjData(model)
-    site = model.site(TIP_SITE).id
-    n = len(qpos)
-    tip = np.empty((n, 3))
-    axis = np.empty((n, 3))
-    for k in range(n):
-        data.qpos[:] = qpos[k]
-        mujoco.mj_kinematics(model, data)
-        tip[k] = data.site_xpos[site]
-        axis[k] = data.site_xmat[site].reshape(3, 3)[:, 2]
+    _, _, site_xpos, site_xmat = kinematics_of_rows(model, qpos, [model.site(TIP_SITE).id])
+    tip = site_xpos[:, 0]
+    axis = site_xmat[:, 0, :, 2]
     return tip, axis
 
 
