@@ -115,7 +115,8 @@ def loop_closure_residual(data: mujoco.MjData, site_ids: np.ndarray) -> float:
 
 
 def kinematics_of_rows(
-    model: mujoco.MjModel, qpos_rows: npt.ArrayLike, sites: Sequence[int] = ()
+    model: mujoco.MjModel, qpos_rows: npt.ArrayLike, sites: Sequence[int] = (),
+    bodies: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """MuJoCo's forward kinematics (``mj_kinematics``) of every row of ``qpos_rows``.
 
@@ -125,6 +126,7 @@ def kinematics_of_rows(
         model: the compiled model.
         qpos_rows: (K, nq) joint positions (m, rad; quaternions for free and ball joints).
         sites: ids of the sites whose frames to return.
+        bodies: whether to copy out the bodies' poses (else xpos, xquat come back empty).
 
     Returns:
         xpos (K, nbody, 3) (m), xquat (K, nbody, 4) (w, x, y, z), site_xpos (K, len(sites), 3)
@@ -143,7 +145,9 @@ def kinematics_of_rows(
     # is from Python (a numpy slice assignment per row costs over twice as much), and the
     # views of MjData are fetched once (each attribute access builds a new numpy view).
     d_qpos = data.qpos
-    outputs = [data.xpos, data.xquat] + ([data.site_xpos, data.site_xmat] if len(site_ids) else [])
+    want_sites = len(site_ids) > 0
+    outputs = ([data.xpos, data.xquat] if bodies else []) + (
+        [data.site_xpos, data.site_xmat] if want_sites else [])  # fmt: skip
     rows: list[list[bytes]] = [[] for _ in outputs]
     copies = [(keep.append, out.tobytes) for keep, out in zip(rows, outputs, strict=True)]
     kinematics = mujoco.mj_kinematics
@@ -153,10 +157,12 @@ def kinematics_of_rows(
         for keep, copy in copies:
             keep(copy())
     k = len(qpos_rows)
-    xpos = np.frombuffer(bytearray().join(rows[0])).reshape(k, model.nbody, 3)
-    xquat = np.frombuffer(bytearray().join(rows[1])).reshape(k, model.nbody, 4)
-    if len(site_ids):
-        site_xpos = np.frombuffer(bytearray().join(rows[2])).reshape(k, model.nsite, 3)[:, site_ids]
-        site_xmat = np.frombuffer(bytearray().join(rows[3])).reshape(k, model.nsite, 3, 3)
-        return xpos, xquat, site_xpos, site_xmat[:, site_ids]
-    return xpos, xquat, np.empty((k, 0, 3)), np.empty((k, 0, 3, 3))
+    stacked = iter([np.frombuffer(bytearray().join(r)).reshape(k, *out.shape)
+                    for r, out in zip(rows, outputs, strict=True)])  # fmt: skip
+    xpos, xquat = (next(stacked), next(stacked)) if bodies else (
+        np.empty((k, 0, 3)), np.empty((k, 0, 4)))  # fmt: skip
+    if not want_sites:
+        return xpos, xquat, np.empty((k, 0, 3)), np.empty((k, 0, 3, 3))
+    site_xpos = next(stacked)[:, site_ids]
+    site_xmat = next(stacked).reshape(k, model.nsite, 3, 3)[:, site_ids]
+    return xpos, xquat, site_xpos, site_xmat

@@ -38,7 +38,8 @@ def plant_tool_tip(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray,
     Returns:
         (tip, axis): (n, 3) positions in the world frame (m) and (n, 3) unit tool axes.
     """
-    _, _, site_xpos, site_xmat = kinematics_of_rows(model, qpos, [model.site(TIP_SITE).id])
+    _, _, site_xpos, site_xmat = kinematics_of_rows(model, qpos, [model.site(TIP_SITE).id],
+                                                    bodies=False)  # fmt: skip
     tip = site_xpos[:, 0]
     axis = site_xmat[:, 0, :, 2]
     return tip, axis
