@@ -15,7 +15,6 @@ import trimule_mj as tm
 from trimule_mj.errors import InputError
 from trimule_mj.names import PLANTS
 from trimule_mj.plant.cad import CAD_PLANT, Solid, composite, cored
-from trimule_mj.plant.probe import PlantProbe
 from trimule_mj.plant.robot import plant_model
 from trimule_mj.sim.torque_check import torque_check
 
@@ -128,23 +127,8 @@ def test_composite_is_the_parallel_axis_theorem() -> None:
         cored(tm.TRIMULE.rod, (0, 0, 0), (Solid("x", "box", (0.1, 0.1, 0.1), 2.0, (0, 0, 0)),))
 
 
-def test_cad_plant_simulates_one_second_of_small_random_control_cleanly() -> None:
-    robot = tm.load_robot(plant="cad")
-    m = robot.model
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
-    probe = PlantProbe(robot)
-    probe.set_state(d.qpos.copy())
-    hold, _ = probe.inverse_dynamics(np.zeros(m.nv))
-    rng = np.random.default_rng(7)
-    worst = 0.0
-    for _ in range(round(1.0 / m.opt.timestep)):
-        d.ctrl[:] = hold + rng.normal(scale=0.05, size=m.nu)
-        mujoco.mj_step(m, d)
-        worst = max(worst, probe.loop_closure(d.qpos))
-    assert np.all(d.warning.number == 0), d.warning.number
-    assert np.all(np.isfinite(d.qpos))
-    assert worst < 1e-6, worst  # the nominal plant's closure bound (test_model_file.py)
+# The cad plant's one second of small random control: tests/test_model_file.py, with the
+# model files.
 
 
 def test_cad_plant_torque_gap_is_the_measured_one(cad_check) -> None:

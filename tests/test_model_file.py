@@ -120,11 +120,12 @@ def _hold_torques(robot: tm.Robot, qpos: np.ndarray) -> np.ndarray:
     return tau
 
 
-@pytest.mark.parametrize("name", MODEL_FILES)
+@pytest.mark.parametrize("name", [*MODEL_FILES, "cad plant"])
 def test_one_second_of_small_random_control_raises_no_warning(name: str) -> None:
-    # Menagerie's model test, for every model file: compile, one second from the home
-    # keyframe under small random control, and no MuJoCo warning.
-    robot = tm.load_robot(repo_models_dir() / name)
+    # Menagerie's model test, for every model file and the in-memory cad plant: compile, one
+    # second from the home keyframe under small random control, and no MuJoCo warning.
+    robot = (tm.load_robot(plant="cad") if name == "cad plant"
+             else tm.load_robot(repo_models_dir() / name))  # fmt: skip
     m = robot.model
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
