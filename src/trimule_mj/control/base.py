@@ -56,6 +56,7 @@ from trimule_mj.control.observation import (
     Observation,
     observation_vector,
 )
+from trimule_mj.jit import JIT
 
 
 @dataclass
@@ -188,7 +189,7 @@ def observation_to_vector(obs: Observation) -> np.ndarray:
     return v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def model_torque(obs: np.ndarray, acc: np.ndarray, tau_out: np.ndarray) -> None:
     """tau = M_J acc + C_J theta_dot + G_J (N m) from the model slots of ``obs``.
 

@@ -8,6 +8,7 @@ from numba import njit
 
 from trimule_mj.control.base import CompiledLaw, model_torque
 from trimule_mj.control.observation import O_E, O_E_DOT, O_THETA_R_DDOT, OUT_EPS, OUT_S, OUT_TAU
+from trimule_mj.jit import JIT
 
 G_C = 0
 """3 entries: sliding-surface slopes C (1/s)."""
@@ -21,7 +22,7 @@ N_GAINS = 12
 """Length of the boundary-layer law's gain vector."""
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def bl_smc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """The boundary-layer kernel (no state): s and the fixed epsilon go to the trace."""
     acc = np.empty(3)

@@ -8,6 +8,7 @@ from numba import njit
 
 from trimule_mj.control.base import CompiledLaw, model_torque
 from trimule_mj.control.observation import O_E, O_E_DOT, O_THETA_R_DDOT, OUT_TAU
+from trimule_mj.jit import JIT
 
 G_KP = 0
 """3 entries: position gains K_p (1/s^2): acceleration per rad of error."""
@@ -17,7 +18,7 @@ N_GAINS = 6
 """Length of the computed-torque law's gain vector."""
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def ctc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """The computed-torque kernel (no state; s and epsilon stay NaN)."""
     acc = np.empty(3)

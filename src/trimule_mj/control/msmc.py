@@ -10,6 +10,7 @@ from numba import njit
 
 from trimule_mj.control.observation import O_E, O_E_DOT, OUT_EPS, OUT_S
 from trimule_mj.control.smc import SMC, sliding_torque
+from trimule_mj.jit import JIT
 
 G_C = 0
 """3 entries: sliding-surface slopes C (1/s)."""
@@ -23,7 +24,7 @@ N_GAINS = 12
 """Length of MSMC's gain vector."""
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def msmc_epsilon(e: np.ndarray, s: np.ndarray, h: np.ndarray, delta: np.ndarray,
                  eps_out: np.ndarray) -> None:  # fmt: skip
     """Eq. (52): eps_i = h_i |e_i| / (1 + |e_i|) exp(-delta_i |s_i|) (rad/s^2)."""
@@ -32,7 +33,7 @@ def msmc_epsilon(e: np.ndarray, s: np.ndarray, h: np.ndarray, delta: np.ndarray,
         eps_out[i] = h[i] * ae / (1.0 + ae) * math.exp(-delta[i] * abs(s[i]))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def msmc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """MSMC's kernel: s (eq. 42), epsilon from eq. (52), then eq. (48) (no state)."""
     for i in range(3):

@@ -3,13 +3,14 @@
 MuJoCo calls one C function, ``mjcb_control(const mjModel*, mjData*)``, for every mjData of
 the process. :data:`dispatch` is that function, compiled by numba: it finds the run the
 ``mjData*`` belongs to in a process-wide int64 table (one row per registered run, columns
-``R_*``: the ``mjData*`` as key, the address of the law's row tick, the addresses and sizes
-of the run's MjData arrays and of its ``icfg``, ``consts``, ``schedule``, ``rows`` and
-``work``, the last tick, the status), computes the tick index from ``d->time`` exactly as the
-Python callback does, and calls the law's row tick through its address. A row tick is a
-small C function ``int64(row_address, k)`` that rebuilds the run's arrays from the row and
-calls the law's compiled tick (:mod:`trimule_mj.control.tick`) on them: the same machine code
-the Python callback calls, so the traces are the same bit for bit.
+``R_*``: the ``mjData*`` as key, the law, the addresses and sizes of the run's MjData arrays
+and of its ``icfg``, ``consts``, ``schedule``, ``rows`` and ``work``, the last tick, the
+status), computes the tick index from ``d->time`` exactly as the Python callback does, and
+runs the tick: a built-in law's through :func:`~trimule_mj.control.tick.builtin_tick` with
+the law's number, a user law's through the address of its row tick, a small C function
+``int64(row_address, k)`` that rebuilds the run's arrays from the row and calls the law's
+compiled tick on them. Either is the same machine code the Python callback calls, so the
+traces are the same bit for bit.
 
 MjData's arrays never move, so their addresses are read once per run from ``.ctypes.data``;
 only ``d->time`` is read through the struct, at the offset of MuJoCo's own introspection
@@ -20,19 +21,17 @@ MuJoCo: failures are status codes in the run's row, which the Python side turns 
 
 numba bakes a global's value into cached machine code, so the compiled dispatcher finds the
 table through one external symbol (bound to this process's cell before any code loads), and
-row ticks get the row address as an argument. The built-in laws' row ticks and the dispatcher
-are cached on disk; a user kernel's is compiled once per process.
+row ticks get the row address as an argument. The dispatcher, with the built-in tick in it,
+is cached on disk; a user kernel's row tick is compiled once per process.
 """
 
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import sys
 import threading
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import llvmlite.binding as llvm
@@ -47,6 +46,7 @@ from numba.extending import intrinsic
 from trimule_mj.control import plant_io as io
 from trimule_mj.control import tick as ticks
 from trimule_mj.control.mjdata_access import address, call_row_tick, pointer, verified_time_offset
+from trimule_mj.jit import JIT
 
 _SYMBOL = "trimule_mj_native_table_v1"
 """The external symbol holding the table's address (bump the suffix when the layout changes)."""
@@ -90,7 +90,7 @@ def _table_address(typingctx: Any) -> Any:
 _ND = np.ndarray
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def _views(row_address: int) -> tuple[_ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND,
                                       _ND]:  # fmt: skip
     """The run's arrays, in the tick's argument order, from the row at ``row_address``."""
@@ -144,26 +144,12 @@ def _dispatch(m: Any, d: Any) -> None:
         floats[r, R_FAIL_TIME] = t
 
 
-BUILTIN_LAWS = (ticks.pid_tick, ticks.smc_tick, ticks.msmc_tick, ticks.ctc_tick,
-                ticks.bl_smc_tick, ticks.st_smc_tick)
-"""The built-in laws' ticks, by their number in ``R_LAW`` (-1: the row tick at ``R_TICK``)."""
-
-
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def _run_tick(law: int, function: int, row: int, k: int) -> int:
-    """Tick k of the run at ``row``: a built-in law's tick, else the row tick at ``function``."""
-    if law == 0:
-        return ticks.pid_tick(k, *_views(row))
-    if law == 1:
-        return ticks.smc_tick(k, *_views(row))
-    if law == 2:
-        return ticks.msmc_tick(k, *_views(row))
-    if law == 3:
-        return ticks.ctc_tick(k, *_views(row))
-    if law == 4:
-        return ticks.bl_smc_tick(k, *_views(row))
-    if law == 5:
-        return ticks.st_smc_tick(k, *_views(row))
+    """Tick k of the run at ``row``: built-in law number ``law`` (>= 0), else the row tick at
+    ``function``."""
+    if law >= 0:
+        return ticks.builtin_tick(law, k, *_views(row))
     return call_row_tick(function, row, k)  # type: ignore[call-arg]
 
 
@@ -178,32 +164,14 @@ COLD_COMPILE_S = 20
 estimate: the dispatcher, every built-in tick, the plant kernels and the model compile)."""
 
 
-def _sources_digest() -> str:
-    """A hash of the sources compiled into the dispatcher: the control and compiled-model
-    packages (numba checks only the dispatcher's own file, not what it inlines)."""
-    if not _DIGEST:
-        h = hashlib.sha256()
-        for package in (Path(__file__).parent, Path(__file__).parents[1] / "model" / "compiled"):
-            for source in sorted(package.glob("*.py")):
-                h.update(source.name.encode())
-                h.update(source.read_bytes())
-        _DIGEST.append(h.hexdigest())
-    return _DIGEST[0]
-
-
-_DIGEST: list[str] = []
-
-
 def _compile(pyfunc: Callable[..., Any], sig: Any, cache: bool) -> CFunc:
-    """A C function from ``pyfunc``; with ``cache``, loaded from numba's cache when warm (and
-    the sources it inlines unchanged), else compiled with a notice on stderr (a cold cache
-    takes seconds, a warm one milliseconds)."""
-    cf = CFunc(pyfunc, normalize_signature(sig), {}, {"error_model": "numpy"})
+    """A C function from ``pyfunc``; with ``cache``, loaded from numba's cache when warm (the
+    stamp of :mod:`trimule_mj.jit` covers every source it inlines), else compiled with a notice
+    on stderr (a cold cache takes seconds, a warm one milliseconds)."""
+    cf = CFunc(pyfunc, normalize_signature(sig), {}, {"error_model": JIT["error_model"]})
     if cache:
         cf.enable_caching()
         numba_cf: Any = cf  # numba's cache API is not typed
-        files = numba_cf._cache._cache_file
-        files._source_stamp = (files._source_stamp, _sources_digest())
         warm = numba_cf._cache.load_overload(numba_cf._sig,
                                              numba_cf._targetdescr.target_context) is not None
         if not warm and not _NOTICE_GIVEN:
@@ -229,7 +197,7 @@ def dispatcher() -> CFunc:
 def row_tick(tick: Any) -> CFunc | None:
     """A user law's row tick, compiled once per process; None for a built-in law's tick (the
     dispatcher calls those directly)."""
-    if tick in BUILTIN_LAWS:
+    if isinstance(tick, ticks.BuiltinTick):
         return None
 
     def user_row(row: int, k: int) -> int:
@@ -301,7 +269,7 @@ class NativeRun:
                        (R_SCHEDULE, schedule), (R_ROWS, rows), (R_WORK, work)):  # fmt: skip
             row[col] = a.ctypes.data
         if self.row_tick is None:
-            row[R_LAW], row[R_TICK] = BUILTIN_LAWS.index(self._tick), 0
+            row[R_LAW], row[R_TICK] = self._tick.law, 0
         else:
             row[R_LAW], row[R_TICK] = -1, int(self.row_tick.address or 0)
         row[R_NQ], row[R_NV], row[R_NU] = len(data.qpos), len(data.qvel), len(data.ctrl)

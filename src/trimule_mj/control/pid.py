@@ -8,6 +8,7 @@ from numba import njit
 
 from trimule_mj.control.base import CompiledLaw
 from trimule_mj.control.observation import O_DT, O_E, O_E_DOT, OUT_TAU
+from trimule_mj.jit import JIT
 
 G_KP = 0
 """3 entries: proportional gains (N m/rad)."""
@@ -32,7 +33,7 @@ N_WRIST_GAINS = 7
 """Length of the wrist PID's gain vector."""
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def pid_torque(
     e: np.ndarray,
     e_dot: np.ndarray,
@@ -57,7 +58,7 @@ def pid_torque(
         tau_out[i] = -(kp[i] * e[i] + ki[i] * integral[i] + kd[i] * e_dot[i])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def pid_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """The PID's kernel: :func:`pid_torque` on the motors; ``state`` is the (3,) integral."""
     pid_torque(obs[O_E : O_E + 3], obs[O_E_DOT : O_E_DOT + 3], state, gains[G_KP : G_KP + 3],

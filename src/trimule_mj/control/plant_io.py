@@ -47,6 +47,7 @@ from trimule_mj.control.observation import (
     OUT_TAU,
 )
 from trimule_mj.control.pid import N_WRIST_GAINS, W_INTEGRAL_LIMIT, W_KD, W_KI, W_KP, pid_torque
+from trimule_mj.jit import JIT
 from trimule_mj.model.compiled import N_PARAMS, model_terms_from_encoders
 
 COL_THETA = 0
@@ -142,10 +143,15 @@ BAD_TORQUE = 3
 """Status: the law returned a non-finite torque (the plant was not driven with it)."""
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def sense(k: int, qpos: np.ndarray, qvel: np.ndarray, icfg: np.ndarray, consts: np.ndarray,
           schedule: np.ndarray, rows: np.ndarray, work: np.ndarray) -> int:  # fmt: skip
-    """Encoders -> trace row k (angles, rates) and the observation vector; OK or a failure."""
+    """Encoders -> trace row k (angles, rates) and the observation vector; OK or a failure.
+
+    The law's output vector is set to NaN first: what a law leaves unwritten stays NaN.
+    """
+    for i in range(N_OUT):
+        work[K_OUT + i] = np.nan
     obs = work[K_OBS : K_OBS + N_OBS]
     dt = consts[F_DT]
     for j in range(5):
@@ -190,7 +196,7 @@ def sense(k: int, qpos: np.ndarray, qvel: np.ndarray, icfg: np.ndarray, consts: 
     return OK
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def actuate(k: int, qpos: np.ndarray, site_xpos: np.ndarray, xipos: np.ndarray,
             ctrl: np.ndarray, qfrc_applied: np.ndarray, xfrc_applied: np.ndarray,
             icfg: np.ndarray, consts: np.ndarray, schedule: np.ndarray, rows: np.ndarray,

@@ -8,6 +8,7 @@ from numba import njit
 
 from trimule_mj.control.base import CompiledLaw, model_torque
 from trimule_mj.control.observation import O_E, O_E_DOT, O_THETA_R_DDOT, OUT_EPS, OUT_S, OUT_TAU
+from trimule_mj.jit import JIT
 
 G_C = 0
 """3 entries: sliding-surface slopes C (1/s)."""
@@ -19,7 +20,7 @@ N_GAINS = 9
 """Length of SMC's gain vector."""
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def sliding_torque(obs: np.ndarray, C: np.ndarray, k: np.ndarray, eps: np.ndarray,
                    out: np.ndarray) -> None:  # fmt: skip
     """Eq. (48) with a given switching gain: s into ``out[OUT_S:]``, tau into ``out[OUT_TAU:]``.
@@ -38,7 +39,7 @@ def sliding_torque(obs: np.ndarray, C: np.ndarray, k: np.ndarray, eps: np.ndarra
     model_torque(obs, acc, out[OUT_TAU : OUT_TAU + 3])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def smc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """SMC's kernel: eq. (48) with the fixed epsilon of the gains (no state)."""
     for i in range(3):

@@ -10,6 +10,7 @@ from numba import njit
 
 from trimule_mj.control.base import CompiledLaw, model_torque
 from trimule_mj.control.observation import O_DT, O_E, O_E_DOT, O_THETA_R_DDOT, OUT_S, OUT_TAU
+from trimule_mj.jit import JIT
 
 G_C = 0
 """3 entries: sliding-surface slopes C (1/s)."""
@@ -28,7 +29,7 @@ N_STATE = 3
 """Length of the super-twisting law's state."""
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def st_smc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """The super-twisting kernel: uses z, then steps it by forward Euler over one period."""
     acc = np.empty(3)

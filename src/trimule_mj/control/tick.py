@@ -8,7 +8,7 @@ the law's kernel on views of the run's arrays, then
          icfg, consts, schedule, rows, work) -> status
 
 (arrays as in :mod:`~trimule_mj.control.plant_io`). The built-in laws' ticks are written out
-below, one line of law each, so that numba caches them on disk (it cannot cache a function
+in one function, :func:`builtin_tick`, which numba caches on disk (it cannot cache a function
 that receives another compiled function as a value); a user's kernel gets the same tick
 compiled once per process by :func:`compiled_tick`. A Python law's tick
 (:class:`PythonTick`) makes the same two plant calls with the law's ``__call__`` in between,
@@ -38,118 +38,62 @@ from trimule_mj.control.plant_io import (
 )
 from trimule_mj.control.smc import smc_law
 from trimule_mj.control.st_smc import st_smc_law
-
-_JIT: dict[str, Any] = {"cache": True, "error_model": "numpy"}
-
-
-@njit(**_JIT)
-def _begin(k: int, qpos: np.ndarray, qvel: np.ndarray, icfg: np.ndarray, consts: np.ndarray,
-           schedule: np.ndarray, rows: np.ndarray, work: np.ndarray) -> int:  # fmt: skip
-    """:func:`sense`, then the output vector set to NaN (what a law leaves unwritten stays NaN)."""
-    status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
-    for i in range(N_OUT):
-        work[K_OUT + i] = np.nan
-    return status
-
+from trimule_mj.jit import JIT
 
 _ND = np.ndarray
 
+BUILTIN_LAWS = (pid_law, smc_law, msmc_law, ctc_law, bl_smc_law, st_smc_law)
+"""The built-in law kernels, by their number in :func:`builtin_tick`."""
 
-@njit(**_JIT)
-def pid_tick(
-    k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND, qfrc_applied: _ND,
-    xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND, rows: _ND, work: _ND,
+
+@njit(**JIT)
+def builtin_tick(
+    law: int, k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND,
+    qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND, rows: _ND,
+    work: _ND,
 ) -> int:  # fmt: skip
-    """The tick of the PID."""
-    status = _begin(k, qpos, qvel, icfg, consts, schedule, rows, work)
+    """The tick of built-in law number ``law`` (of :data:`BUILTIN_LAWS`).
+
+    One compiled function for all six laws: the plant kernels and the model are compiled
+    into it once, not once per law.
+    """
+    status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
     if status != OK:
         return status
-    pid_law(work[K_OBS : K_OBS + N_OBS], consts[F_LAW_GAINS:], work[K_LAW_STATE:],
-            work[K_OUT : K_OUT + N_OUT])  # fmt: skip
+    obs, gains = work[K_OBS : K_OBS + N_OBS], consts[F_LAW_GAINS:]
+    state, out = work[K_LAW_STATE:], work[K_OUT : K_OUT + N_OUT]
+    if law == 0:
+        pid_law(obs, gains, state, out)
+    elif law == 1:
+        smc_law(obs, gains, state, out)
+    elif law == 2:
+        msmc_law(obs, gains, state, out)
+    elif law == 3:
+        ctc_law(obs, gains, state, out)
+    elif law == 4:
+        bl_smc_law(obs, gains, state, out)
+    elif law == 5:
+        st_smc_law(obs, gains, state, out)
     return actuate(k, qpos, site_xpos, xipos, ctrl, qfrc_applied, xfrc_applied, icfg, consts,
                    schedule, rows, work)  # fmt: skip
 
 
-@njit(**_JIT)
-def smc_tick(
-    k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND, qfrc_applied: _ND,
-    xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND, rows: _ND, work: _ND,
-) -> int:  # fmt: skip
-    """The tick of SMC."""
-    status = _begin(k, qpos, qvel, icfg, consts, schedule, rows, work)
-    if status != OK:
-        return status
-    smc_law(work[K_OBS : K_OBS + N_OBS], consts[F_LAW_GAINS:], work[K_LAW_STATE:],
-            work[K_OUT : K_OUT + N_OUT])  # fmt: skip
-    return actuate(k, qpos, site_xpos, xipos, ctrl, qfrc_applied, xfrc_applied, icfg, consts,
-                   schedule, rows, work)  # fmt: skip
+class BuiltinTick:
+    """A built-in law's tick: ``tick(k, qpos, ..., work) -> status`` calls :func:`builtin_tick`
+    with the law's number (``law``), which the native callback passes on directly."""
+
+    def __init__(self, law: int) -> None:
+        self.law = law
+
+    def __call__(self, k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND,
+                 qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND,
+                 rows: _ND, work: _ND) -> int:  # fmt: skip
+        return int(builtin_tick(self.law, k, qpos, qvel, site_xpos, xipos, ctrl, qfrc_applied,
+                                xfrc_applied, icfg, consts, schedule, rows, work))  # fmt: skip
 
 
-@njit(**_JIT)
-def msmc_tick(
-    k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND, qfrc_applied: _ND,
-    xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND, rows: _ND, work: _ND,
-) -> int:  # fmt: skip
-    """The tick of MSMC."""
-    status = _begin(k, qpos, qvel, icfg, consts, schedule, rows, work)
-    if status != OK:
-        return status
-    msmc_law(work[K_OBS : K_OBS + N_OBS], consts[F_LAW_GAINS:], work[K_LAW_STATE:],
-            work[K_OUT : K_OUT + N_OUT])  # fmt: skip
-    return actuate(k, qpos, site_xpos, xipos, ctrl, qfrc_applied, xfrc_applied, icfg, consts,
-                   schedule, rows, work)  # fmt: skip
-
-
-@njit(**_JIT)
-def ctc_tick(
-    k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND, qfrc_applied: _ND,
-    xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND, rows: _ND, work: _ND,
-) -> int:  # fmt: skip
-    """The tick of computed-torque control."""
-    status = _begin(k, qpos, qvel, icfg, consts, schedule, rows, work)
-    if status != OK:
-        return status
-    ctc_law(work[K_OBS : K_OBS + N_OBS], consts[F_LAW_GAINS:], work[K_LAW_STATE:],
-            work[K_OUT : K_OUT + N_OUT])  # fmt: skip
-    return actuate(k, qpos, site_xpos, xipos, ctrl, qfrc_applied, xfrc_applied, icfg, consts,
-                   schedule, rows, work)  # fmt: skip
-
-
-@njit(**_JIT)
-def bl_smc_tick(
-    k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND, qfrc_applied: _ND,
-    xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND, rows: _ND, work: _ND,
-) -> int:  # fmt: skip
-    """The tick of boundary-layer SMC."""
-    status = _begin(k, qpos, qvel, icfg, consts, schedule, rows, work)
-    if status != OK:
-        return status
-    bl_smc_law(work[K_OBS : K_OBS + N_OBS], consts[F_LAW_GAINS:], work[K_LAW_STATE:],
-            work[K_OUT : K_OUT + N_OUT])  # fmt: skip
-    return actuate(k, qpos, site_xpos, xipos, ctrl, qfrc_applied, xfrc_applied, icfg, consts,
-                   schedule, rows, work)  # fmt: skip
-
-
-@njit(**_JIT)
-def st_smc_tick(
-    k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND, qfrc_applied: _ND,
-    xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND, rows: _ND, work: _ND,
-) -> int:  # fmt: skip
-    """The tick of super-twisting SMC."""
-    status = _begin(k, qpos, qvel, icfg, consts, schedule, rows, work)
-    if status != OK:
-        return status
-    st_smc_law(work[K_OBS : K_OBS + N_OBS], consts[F_LAW_GAINS:], work[K_LAW_STATE:],
-            work[K_OUT : K_OUT + N_OUT])  # fmt: skip
-    return actuate(k, qpos, site_xpos, xipos, ctrl, qfrc_applied, xfrc_applied, icfg, consts,
-                   schedule, rows, work)  # fmt: skip
-
-
-BUILTIN_TICKS = {
-    pid_law: pid_tick, smc_law: smc_tick, msmc_law: msmc_tick, ctc_law: ctc_tick,
-    bl_smc_law: bl_smc_tick, st_smc_law: st_smc_tick,
-}  # fmt: skip
-"""The cached tick of each built-in law kernel."""
+BUILTIN_TICKS = {kernel: BuiltinTick(law) for law, kernel in enumerate(BUILTIN_LAWS)}
+"""The tick of each built-in law kernel."""
 
 _TICKS: dict[Any, Any] = {}
 
@@ -169,7 +113,7 @@ def compiled_tick(kernel: Any) -> Any:
         def tick(k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND,
                  qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND,
                  rows: _ND, work: _ND) -> int:  # fmt: skip
-            status = _begin(k, qpos, qvel, icfg, consts, schedule, rows, work)
+            status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
             if status != OK:
                 return status
             kernel(work[K_OBS : K_OBS + N_OBS], consts[F_LAW_GAINS:], work[K_LAW_STATE:],
@@ -201,7 +145,7 @@ class PythonTick:
                  qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND,
                  rows: _ND, work: _ND) -> int:  # fmt: skip
         """Run tick k; returns the plant's status, raises LawFailure if the law misbehaves."""
-        status = _begin(k, qpos, qvel, icfg, consts, schedule, rows, work)
+        status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
         if status != OK:
             return int(status)
         obs = Observation.from_vector(work[K_OBS : K_OBS + N_OBS], self.uses_model)

@@ -35,6 +35,7 @@ import trimule_mj
 from trimule_mj.control import plant_io as io
 from trimule_mj.control.base import NumbaLaw
 from trimule_mj.control.observation import O_E, O_E_DOT, O_G_J, O_M_J, OUT_TAU, Observation
+from trimule_mj.jit import JIT
 from trimule_mj.model import dynamics as dyn
 from trimule_mj.model import kinematics as kin
 from trimule_mj.model.compiled import FastModel, model_terms_from_encoders
@@ -94,7 +95,7 @@ class _PythonGravityPD:
         return obs.G_J - np.diag(obs.M_J) * (w * w * obs.e + 2.0 * w * obs.e_dot)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def _gravity_pd_kernel(obs: np.ndarray, gains: np.ndarray, state: np.ndarray,
                        out: np.ndarray) -> None:  # fmt: skip
     """The same law as a compiled user kernel (gains: w)."""
@@ -152,7 +153,7 @@ def floor_replay(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, spec: Run
     return run, replay
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**JIT)
 def _model_loop(theta: np.ndarray, theta_dot: np.ndarray, exact: bool, pvec: np.ndarray,
                 r_state: np.ndarray, M: np.ndarray, C: np.ndarray,
                 G: np.ndarray) -> int:  # fmt: skip

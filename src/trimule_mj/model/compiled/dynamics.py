@@ -7,12 +7,16 @@ scalar loops over fixed 3 x 3 arrays. Units: m, rad, s, kg, N m.
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
+import math
 
+import numpy as np
+from numba import carray, njit
+
+from trimule_mj.jit import JIT
 from trimule_mj.model.compiled.kinematics import (
-    fk_solve,
-    geometry,
+    fk_newton,
+    limb_frames,
+    limb_geometry,
     platform_point,
     spin_matrix,
     wrist_frames,
@@ -35,7 +39,16 @@ from trimule_mj.model.compiled.layout import (
     P_ROTOR_MASS,
     P_SCREW_RATIO,
 )
-from trimule_mj.model.compiled.linalg import JIT, inv3, mat_mul, mat_vec, skew, skew_mul
+from trimule_mj.model.compiled.linalg import (
+    inv3,
+    mat_mul,
+    mat_vec,
+    skew,
+    skew_mul,
+    stack_3,
+    stack_14x9,
+    stack_47x9,
+)
 
 
 @njit(**JIT)
@@ -102,10 +115,33 @@ def joint_space_terms_fast(
     """
     if r_A.shape[0] != 3 or theta_dot.shape[0] < 3 or pvec.shape[0] != N_PARAMS:
         raise ValueError("joint_space_terms_fast: r_A, theta_dot need 3 entries, pvec N_PARAMS")
-    # Position level (module_kinematics at v_A = 0).
-    # One allocation for every intermediate: geometry's 23 matrices (w4 and q in the
-    # vector rows), 21 rate-level matrices and 7 vectors.
-    m = np.empty((47, 3, 3))
+    # terms_in starts with the Newton FK: handed r_A's own limb lengths, it stops before the
+    # first update (residual 0) with r_A unchanged, so one compiled body serves both entries.
+    m = carray(stack_14x9(), (14, 3, 3))
+    q = m[13, 1]
+    limb_geometry(r_A, True, pvec, m[13, 0], m[0], m[1], m[2], m[3], m[4], m[5], q, m[6:9],
+                  m[9], m[10])  # fmt: skip
+    r = carray(stack_3(), (3,))
+    r[0], r[1], r[2] = r_A[0], r_A[1], r_A[2]
+    terms_in(r, theta_dot, theta_c, theta_a, exact, pvec, q[0], q[1], q[2], M_out, C_out, G_out)
+
+
+@njit(**JIT)
+def terms_in(
+    r_A: np.ndarray, theta_dot: np.ndarray, theta_c: float, theta_a: float, exact: bool,
+    pvec: np.ndarray, q0: float, q1: float, q2: float, M_out: np.ndarray, C_out: np.ndarray,
+    G_out: np.ndarray,
+) -> int:  # fmt: skip
+    """The Newton FK to limb lengths q0..q2 (m) from the warm start r_A (overwritten with the
+    solution), then :func:`joint_space_terms_fast` there.
+
+    Returns the FK's status; on an FK failure nothing else is computed. The FK runs in the
+    terms' own scratch and leaves it holding the exact variant's limb geometry at the
+    solution, which the exact variant then uses as is.
+    """
+    # One stack scratch for every intermediate: the position level's 22 matrices and tmp
+    # (w4 and q in the vector rows), 21 rate-level matrices and 7 vectors.
+    m = carray(stack_47x9(), (47, 3, 3))
     R, K4, S4, Jw4, ag, w, JvA, J = m[0], m[1], m[2], m[3], m[4], m[5], m[6:9], m[9]
     K, S, Jw, Rl, tmp = m[10:13], m[13:16], m[16:19], m[19:22], m[22]
     mats = m[23:44]
@@ -117,10 +153,18 @@ def joint_space_terms_fast(
                                           mats[13], mats[14], mats[15])  # fmt: skip
     scratch = mats[16:21]  # [0]: [w x] J_w; [1:]: add_body's scratch
     v, w4d, omega, gA, vAi, wd, c = vecs[0], vecs[1], vecs[2], vecs[3], vecs[4], vecs[5], vecs[6]
+    status = fk_newton(q0, q1, q2, r_A, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, tmp, Jinv)
+    if status < 0:
+        return status
+    # Position level (module_kinematics at v_A = 0).
+    if exact:
+        q4 = math.sqrt(r_A[0] * r_A[0] + r_A[1] * r_A[1] + r_A[2] * r_A[2])
+    else:
+        q4 = limb_geometry(r_A, exact, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, tmp)
+    limb_frames(exact, w, q, JvA, K, S, Jw, Rl, tmp)
     M_A[:] = 0.0
     Bm[:] = 0.0
     gA[:] = 0.0
-    q4 = geometry(r_A, exact, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, K, S, Jw, Rl, tmp)
 
     # v_A = J^-1 theta_dot / s.
     s = pvec[P_SCREW_RATIO]
@@ -261,6 +305,7 @@ def joint_space_terms_fast(
             M_out[a, b] = (m_ab + (rotor if a == b else 0.0)) / s2
             C_out[a, b] = c_ab / s2
         G_out[a] = (Jinv[0, a] * gA[0] + Jinv[1, a] * gA[1] + Jinv[2, a] * gA[2]) / s
+    return status
 
 
 @njit(**JIT)
@@ -282,13 +327,13 @@ def model_terms_from_encoders(
     if theta3.shape[0] < 3 or r_state.shape[0] != 3 or pvec.shape[0] != N_PARAMS:
         raise ValueError("model_terms_from_encoders: theta3, r_state need 3 entries, pvec N_PARAMS")
     s = pvec[P_SCREW_RATIO]
-    r = np.empty(3)
+    r = carray(stack_3(), (3,))
     r[0], r[1], r[2] = r_state[0], r_state[1], r_state[2]
-    status = fk_solve(theta3[0] / s, theta3[1] / s, theta3[2] / s, r, pvec)
+    status = terms_in(r, theta_dot3, theta_c, theta_a, exact, pvec, theta3[0] / s,
+                      theta3[1] / s, theta3[2] / s, M_out, C_out, G_out)  # fmt: skip
     if status < 0:
         return status
     r_state[0], r_state[1], r_state[2] = r[0], r[1], r[2]
-    joint_space_terms_fast(r, theta_dot3, theta_c, theta_a, exact, pvec, M_out, C_out, G_out)
     return status
 
 

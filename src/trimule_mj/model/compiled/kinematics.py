@@ -9,8 +9,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import carray, njit
 
+from trimule_mj.jit import JIT
 from trimule_mj.model.compiled.layout import (
     N_PARAMS,
     P_BASE_POINTS,
@@ -19,15 +20,23 @@ from trimule_mj.model.compiled.layout import (
     P_PLATFORM_POINTS,
     STATUS_NOT_CONVERGED,
 )
-from trimule_mj.model.compiled.linalg import JIT, inv3, mat_mul, skew, skew_mul
+from trimule_mj.model.compiled.linalg import inv3, mat_mul, skew, skew_mul, stack_14x9
 
 
 @njit(**JIT)
 def hooke_rotation(w: np.ndarray, R: np.ndarray) -> None:
-    """R = Rx(a) Ry(b), (a, b) the Hooke angles of the unit vector w (rotations.hooke_rotation)."""
-    a = math.atan2(-w[1], w[2])
-    b = math.asin(max(-1.0, min(1.0, w[0])))
-    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    """R = Rx(a) Ry(b), (a, b) the Hooke angles of the unit vector w (rotations.hooke_rotation).
+
+    With a = atan2(-w_y, w_z) and b = asin(w_x), the cosines and sines are algebraic in w:
+    cos b = n = sqrt(w_y^2 + w_z^2), cos a = w_z / n, sin a = -w_y / n, sin b = w_x (a = 0
+    when n = 0, as atan2(0, 0) = 0); no trigonometric call is needed.
+    """
+    n = math.sqrt(w[1] * w[1] + w[2] * w[2])
+    if n > 0.0:
+        ca, sa = w[2] / n, -w[1] / n
+    else:
+        ca, sa = 1.0, 0.0
+    sb, cb = max(-1.0, min(1.0, w[0])), n
     R[0, 0] = cb
     R[0, 1] = 0.0
     R[0, 2] = sb
@@ -68,10 +77,12 @@ def limb_geometry(
     K4: np.ndarray, S4: np.ndarray, Jw4: np.ndarray, ag: np.ndarray, w: np.ndarray,
     q: np.ndarray, JvA: np.ndarray, J: np.ndarray, tmp: np.ndarray,
 ) -> float:  # fmt: skip
-    """The part of :func:`geometry` the Newton FK needs: limb lengths q and J of eq. (8).
+    """Position level of kinematics.module_kinematics, the part the Newton FK needs too.
 
-    At r (m); returns q4 (m). Outputs w4, R, K4, S4, Jw4, a_g, w, q, J_vAi, J as in
-    :func:`geometry` (which calls this, so both compute them with the same arithmetic).
+    At r (m) for the variant ``exact``; returns q4 (m). Outputs: w4 (3,), R, K4, S4 =
+    [w4 x]/q4, Jw4 (3, 3); per limb i (rows / first index): a_g (3, 3), w (3, 3), q (3,),
+    J_vAi (3, 3, 3) and J (3, 3) of eq. (8). ``tmp`` is a (3, 3) scratch. The limbs' own
+    frames follow in :func:`limb_frames`.
     """
     q4 = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
     for j in range(3):
@@ -107,22 +118,13 @@ def limb_geometry(
 
 
 @njit(**JIT)
-def geometry(
-    r: np.ndarray, exact: bool, pvec: np.ndarray, w4: np.ndarray, R: np.ndarray,
-    K4: np.ndarray, S4: np.ndarray, Jw4: np.ndarray, ag: np.ndarray, w: np.ndarray,
-    q: np.ndarray, JvA: np.ndarray, J: np.ndarray, K: np.ndarray, S: np.ndarray,
+def limb_frames(
+    exact: bool, w: np.ndarray, q: np.ndarray, JvA: np.ndarray, K: np.ndarray, S: np.ndarray,
     Jw: np.ndarray, Rl: np.ndarray, tmp: np.ndarray,
-) -> float:  # fmt: skip
-    """Position level of kinematics.module_kinematics (all that does not depend on v_A).
-
-    At r (m) for the variant ``exact``; returns q4 (m).
-
-    Outputs: w4 (3,), R, K4, S4 = [w4 x]/q4, Jw4 (3, 3); per limb i (rows / first index):
-    a_g (3, 3), w (3, 3), q (3,), J_vAi (3, 3, 3), J (3, 3) of eq. (8), K_i, S_i, J_wi,
-    R_i (3, 3, 3 each). ``tmp`` is a (3, 3) scratch. K_i is computed with w_dot = 0 (its
-    derivative is recomputed at the rate level).
-    """
-    q4 = limb_geometry(r, exact, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, tmp)
+) -> None:  # fmt: skip
+    """The limbs' frames from :func:`limb_geometry`'s w, q and J_vAi: K_i, S_i, J_wi (eq. 11)
+    and R_i, (3, 3, 3) each; ``tmp`` is a (3, 3) scratch. K_i is computed with w_dot = 0 (its
+    derivative is recomputed at the rate level)."""
     for i in range(3):
         # Eq. (11): J_wi = K_i S_i J_vAi with S_i = [w_i x] / q_i.
         spin_matrix(w[i], w[i], exact, K[i], tmp)
@@ -130,16 +132,6 @@ def geometry(
         mat_mul(K[i], S[i], tmp)
         mat_mul(tmp, JvA[i], Jw[i])
         hooke_rotation(w[i], Rl[i])
-    return q4
-
-
-@njit(**JIT)
-def geometry_workspace() -> tuple[np.ndarray, ...]:
-    """The arrays geometry writes, as views of two allocations (w4, R, ..., Rl, tmp)."""
-    m = np.empty((23, 3, 3))
-    v = np.empty((2, 3))
-    return (v[0], m[0], m[1], m[2], m[3], m[4], m[5], v[1], m[6:9], m[9], m[10:13],
-            m[13:16], m[16:19], m[19:22], m[22])  # fmt: skip
 
 
 @njit(**JIT)
@@ -149,11 +141,24 @@ def fk_solve(q0: float, q1: float, q2: float, r: np.ndarray, pvec: np.ndarray) -
     Same loop as kinematics.forward_module. Returns the number of Newton updates (>= 0) or
     STATUS_NOT_CONVERGED (r then holds the last iterate).
     """
-    # One allocation for the scratch: only the limb lengths and J are needed here.
-    m = np.empty((14, 3, 3))
-    w4, q = m[13, 0], m[13, 1]
-    R, K4, S4, Jw4, ag, w, JvA, J, tmp, Jinv = (m[0], m[1], m[2], m[3], m[4], m[5], m[6:9],
-                                                 m[9], m[10], m[11])  # fmt: skip
+    # Stack scratch: only the limb lengths and J are needed here.
+    m = carray(stack_14x9(), (14, 3, 3))
+    return fk_newton(q0, q1, q2, r, pvec, m[13, 0], m[0], m[1], m[2], m[3], m[4], m[5],
+                     m[13, 1], m[6:9], m[9], m[10], m[11])  # fmt: skip
+
+
+@njit(**JIT)
+def fk_newton(
+    q0: float, q1: float, q2: float, r: np.ndarray, pvec: np.ndarray, w4: np.ndarray,
+    R: np.ndarray, K4: np.ndarray, S4: np.ndarray, Jw4: np.ndarray, ag: np.ndarray,
+    w: np.ndarray, q: np.ndarray, JvA: np.ndarray, J: np.ndarray, tmp: np.ndarray,
+    Jinv: np.ndarray,
+) -> int:  # fmt: skip
+    """:func:`fk_solve` in the caller's arrays (those of :func:`limb_geometry`, and Jinv).
+
+    On success they hold ``limb_geometry(r, True, ...)`` at the returned r: a caller that needs
+    the exact variant's geometry there (the model terms) need not compute it again.
+    """
     tol = pvec[P_FK_TOLERANCE]
     max_iterations = int(pvec[P_FK_MAX_ITERATIONS])
     limb_geometry(r, True, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, tmp)

@@ -9,10 +9,12 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
-JIT: dict[str, Any] = {"cache": True, "error_model": "numpy", "nogil": True}
-"""Options of every compiled kernel: cached on disk, numpy's float semantics, no GIL."""
+from trimule_mj.jit import JIT
 
 
 @njit(**JIT)
@@ -74,3 +76,30 @@ def inv3(A: np.ndarray, out: np.ndarray) -> float:
     out[2, 2] = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) * inv_det
     return det
 
+
+
+
+def stack_buffer(n: int) -> Any:
+    """A compiled function ``() -> float64*`` giving ``n`` doubles on the caller's stack.
+
+    ``carray(stack_n(), shape)`` is a scratch array for the kernel that calls it: no heap
+    allocation, no reference count (views of it cost nothing), and LLVM may keep its entries
+    in registers. It lives until that kernel returns, so it must never be returned or stored.
+    """
+
+    @intrinsic
+    def buffer(typingctx: Any) -> Any:
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            return cgutils.alloca_once(builder, ir.DoubleType(), size=n)
+
+        return types.CPointer(types.float64)(), codegen
+
+    return buffer
+
+
+stack_3 = stack_buffer(3)
+"""Scratch of 3 doubles (a warm-start copy)."""
+stack_14x9 = stack_buffer(14 * 9)
+"""Scratch of 14 3 x 3 matrices (the Newton FK's)."""
+stack_47x9 = stack_buffer(47 * 9)
+"""Scratch of 47 3 x 3 matrices (the model terms')."""
