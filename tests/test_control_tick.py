@@ -60,8 +60,8 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         xfrc = np.zeros((robot.model.nbody, 6))
         warm = work[io.K_R_STATE : io.K_R_STATE + 3].copy()  # both FK solves start from it
         probe.set_state(qpos, qvel)
-        status = run(k, qpos, qvel, probe.data.site_xpos, probe.data.xipos, ctrl, qfrc, xfrc,
-                     icfg, consts, schedule, rows, work)  # fmt: skip
+        status = run(k, qpos, qvel, probe.data.site_xpos, probe.data.site_xmat, probe.data.xipos,
+                     ctrl, qfrc, xfrc, icfg, consts, schedule, rows, work)  # fmt: skip
         # The tool force acts at the tool tip: the same generalized force as mj_applyFT.
         qfrc_ft = np.zeros(robot.model.nv)
         mujoco.mj_applyFT(robot.model, probe.data, tool_force[k], np.zeros(3),
@@ -89,6 +89,10 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         np.testing.assert_array_equal(qfrc[robot.actuated_dof[:3]], s * dist[k])
         np.testing.assert_allclose(rows[k, io.COL_TAU : io.COL_TAU + 5], ctrl, rtol=0)
         assert rows[k, io.COL_CLOSURE] == probe.loop_closure() < 1e-10
+        # The tool tip and axis of this state, as MuJoCo's kinematics put them.
+        site = probe.data.site("tool_tip")
+        assert np.array_equal(rows[k, io.COL_TIP : io.COL_TIP + 3], site.xpos)
+        assert np.array_equal(rows[k, io.COL_AXIS : io.COL_AXIS + 3], site.xmat.reshape(3, 3)[:, 2])
         np.testing.assert_allclose(rows[k, io.COL_THETA : io.COL_THETA + 5], theta, rtol=1e-15)
         if controller != "pid":
             np.testing.assert_allclose(rows[k, io.COL_S : io.COL_S + 3], out.s, rtol=1e-12,
@@ -122,8 +126,9 @@ def test_torques_saturate_at_the_drive_limits(robot) -> None:
     schedule = io.pack_schedule(ref, np.zeros((1, 5)), np.zeros((1, 5)), np.zeros((1, 3)),
                                 np.zeros((1, 3)))  # fmt: skip
     status = compiled_tick(law.kernel)(
-        0, qpos, qvel, probe.data.site_xpos, probe.data.xipos, ctrl, np.zeros(robot.model.nv),
-        np.zeros((robot.model.nbody, 6)), icfg, consts, schedule, rows, work,
+        0, qpos, qvel, probe.data.site_xpos, probe.data.site_xmat, probe.data.xipos, ctrl,
+        np.zeros(robot.model.nv), np.zeros((robot.model.nbody, 6)), icfg, consts, schedule, rows,
+        work,
     )  # fmt: skip
     assert status == io.OK
     # e > 0 on motors 1, 3 and theta_C pushes the torque negative, and the other way round.

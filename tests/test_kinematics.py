@@ -275,3 +275,39 @@ def test_a_batch_of_poses_is_the_single_pose_code_broadcast() -> None:
     for k in range(len(tips)):
         np.testing.assert_allclose(theta[k], inverse_kinematics(tips[k], axes[k]), rtol=0,
                                    atol=1e-12)  # fmt: skip
+
+
+def test_compiled_screen_clears_only_valid_poses_and_most_of_them() -> None:
+    from trimule_mj.model.compiled.layout import pack_parameters
+    from trimule_mj.model.compiled.limits import first_uncleared_pose, screen_bounds
+
+    rng = np.random.default_rng(11)
+    r = np.array([0.0, 0.0, 0.6]) + rng.uniform(-0.25, 0.25, size=(400, 3))
+    pvec = pack_parameters(tm.TRIMULE)
+    bounds = screen_bounds(tm.TRIMULE, limits.JACOBIAN_CONDITION_LIMIT)
+    ok = limits.module_poses_ok(r, tm.TRIMULE)
+    cleared = np.array([first_uncleared_pose(r[k : k + 1], pvec, bounds) < 0 for k in range(400)])
+    assert not np.any(cleared & ~ok)  # never clears a pose the definition rejects
+    # Off the margin it clears all the valid ones (a pose within 1e-9 of a limit is rare).
+    np.testing.assert_array_equal(cleared, ok)
+    assert 50 < ok.sum() < 350  # both kinds are in the sample
+    # Along a batch it reports the first pose it does not clear.
+    assert first_uncleared_pose(r, pvec, bounds) == int(np.flatnonzero(~ok)[0])
+    # A pose exactly at a limit (the stroke's end) goes to the definition, not cleared.
+    q4 = tm.TRIMULE.q4_max
+    assert first_uncleared_pose(np.array([[0.0, 0.0, q4]]), pvec, bounds) == 0
+
+
+def test_sampled_reference_raises_the_definitions_error_through_the_screen() -> None:
+    # Samples 0..199 inside, the rest pushed past the stroke: the first bad one is named.
+    axis = np.array([0.0, -1.0, 0.0])
+    centre = np.array([0.0, -tm.TRIMULE.tool_length, 0.8835])
+    tips = np.repeat(centre[None], 300, axis=0)
+    tips[:, 2] += np.linspace(0.0, 0.3, 300)
+    rho, w4, _ = kin.tool_to_passive_limb(tips, np.broadcast_to(axis, tips.shape))
+    ok = limits.module_poses_ok((rho - tm.TRIMULE.l4)[:, None] * w4)
+    first_bad = int(np.flatnonzero(~ok)[0])
+    assert 0 < first_bad < 299
+    zeros = np.zeros_like(tips)
+    with pytest.raises(tm.WorkspaceError, match=rf"^sample {first_bad} \(tool tip"):
+        joint_motion(tips, zeros, zeros, axis)

@@ -48,7 +48,7 @@ from trimule_mj.control import tick as ticks
 from trimule_mj.control.mjdata_access import address, call_row_tick, pointer, verified_time_offset
 from trimule_mj.jit import JIT
 
-_SYMBOL = "trimule_mj_native_table_v1"
+_SYMBOL = "trimule_mj_native_table_v2"
 """The external symbol holding the table's address (bump the suffix when the layout changes)."""
 _CELL = ctypes.c_int64(0)
 llvm.add_symbol(_SYMBOL, ctypes.addressof(_CELL))
@@ -64,10 +64,10 @@ H_LAST_MISS = 3
 HEADER = 8
 """Words of the header."""
 
-(R_KEY, R_TICK, R_QPOS, R_QVEL, R_SITE_XPOS, R_XIPOS, R_CTRL, R_QFRC, R_XFRC, R_ICFG,
- R_CONSTS, R_SCHEDULE, R_ROWS, R_WORK, R_NQ, R_NV, R_NU, R_NSITE, R_NBODY, R_NICFG,
+(R_KEY, R_TICK, R_QPOS, R_QVEL, R_SITE_XPOS, R_SITE_XMAT, R_XIPOS, R_CTRL, R_QFRC, R_XFRC,
+ R_ICFG, R_CONSTS, R_SCHEDULE, R_ROWS, R_WORK, R_NQ, R_NV, R_NU, R_NSITE, R_NBODY, R_NICFG,
  R_NCONSTS, R_NTICKS, R_NCOLS, R_NSCHEDULE, R_NWORK, R_DT, R_LAST_TICK, R_STATUS,
- R_FAIL_TIME, R_CALLS, R_LAW) = range(31)  # fmt: skip
+ R_FAIL_TIME, R_CALLS, R_LAW) = range(32)  # fmt: skip
 N_COLUMNS = 32
 """Words per row (``R_DT`` and ``R_FAIL_TIME`` hold float64 bits)."""
 MAX_RUNS = 64
@@ -92,13 +92,14 @@ _ND = np.ndarray
 
 @njit(**JIT)
 def _views(row_address: int) -> tuple[_ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND,
-                                      _ND]:  # fmt: skip
+                                      _ND, _ND]:  # fmt: skip
     """The run's arrays, in the tick's argument order, from the row at ``row_address``."""
     row = carray(pointer(row_address), (N_COLUMNS,), np.int64)  # type: ignore[call-arg]
     f64 = np.float64
     return (carray(pointer(row[R_QPOS]), (row[R_NQ],), f64),
             carray(pointer(row[R_QVEL]), (row[R_NV],), f64),
             carray(pointer(row[R_SITE_XPOS]), (row[R_NSITE], 3), f64),
+            carray(pointer(row[R_SITE_XMAT]), (row[R_NSITE], 9), f64),
             carray(pointer(row[R_XIPOS]), (row[R_NBODY], 3), f64),
             carray(pointer(row[R_CTRL]), (row[R_NU],), f64),
             carray(pointer(row[R_QFRC]), (row[R_NV],), f64),
@@ -264,8 +265,9 @@ class NativeRun:
         data, icfg, consts, schedule, rows, work = self._keep
         row = np.zeros(N_COLUMNS, dtype=np.int64)
         for col, a in ((R_QPOS, data.qpos), (R_QVEL, data.qvel), (R_SITE_XPOS, data.site_xpos),
-                       (R_XIPOS, data.xipos), (R_CTRL, data.ctrl), (R_QFRC, data.qfrc_applied),
-                       (R_XFRC, data.xfrc_applied), (R_ICFG, icfg), (R_CONSTS, consts),
+                       (R_SITE_XMAT, data.site_xmat), (R_XIPOS, data.xipos), (R_CTRL, data.ctrl),
+                       (R_QFRC, data.qfrc_applied), (R_XFRC, data.xfrc_applied), (R_ICFG, icfg),
+                       (R_CONSTS, consts),
                        (R_SCHEDULE, schedule), (R_ROWS, rows), (R_WORK, work)):  # fmt: skip
             row[col] = a.ctypes.data
         if self.row_tick is None:

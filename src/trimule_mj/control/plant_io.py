@@ -62,7 +62,11 @@ COL_TAU = 16
 """5 columns: the saturated torques sent to the drives (N m)."""
 COL_CLOSURE = 21
 """Loop-closure residual (m): the largest distance between the paired A_i sites."""
-COL_QPOS = 22
+COL_TIP = 22
+"""3 columns: the plant's tool-tip position (m), the site of ``I_TOOL_SITE`` (metrics only)."""
+COL_AXIS = 25
+"""3 columns: the plant's tool axis, that site's z axis (unit; metrics only)."""
+COL_QPOS = 28
 """qpos of the plant (nq columns): recorded for the viewer only."""
 
 I_QPOS_ADR = 0
@@ -197,11 +201,16 @@ def sense(k: int, qpos: np.ndarray, qvel: np.ndarray, icfg: np.ndarray, consts: 
 
 
 @njit(**JIT)
-def actuate(k: int, qpos: np.ndarray, site_xpos: np.ndarray, xipos: np.ndarray,
+def actuate(k: int, qpos: np.ndarray, site_xpos: np.ndarray, site_xmat: np.ndarray,
+            xipos: np.ndarray,
             ctrl: np.ndarray, qfrc_applied: np.ndarray, xfrc_applied: np.ndarray,
             icfg: np.ndarray, consts: np.ndarray, schedule: np.ndarray, rows: np.ndarray,
             work: np.ndarray) -> int:  # fmt: skip
-    """The law's output -> wrist PID, saturation, ctrl, disturbance, tool force, trace row k."""
+    """The law's output -> wrist PID, saturation, ctrl, disturbance, tool force, trace row k.
+
+    The trace row also takes the plant's tool tip and axis from MuJoCo's own kinematics of
+    this state (``site_xpos``, ``site_xmat``): what the metrics judge, never seen by a law.
+    """
     out = work[K_OUT : K_OUT + N_OUT]
     for j in range(3):
         if not math.isfinite(out[OUT_TAU + j]):
@@ -239,6 +248,9 @@ def actuate(k: int, qpos: np.ndarray, site_xpos: np.ndarray, xipos: np.ndarray,
         qfrc_applied[icfg[I_DOF_ADR + j]] = consts[F_SCALE + j] * schedule[k, S_DIST + j]
         rows[k, COL_S + j] = out[OUT_S + j]
         rows[k, COL_EPS + j] = out[OUT_EPS + j]
+    for j in range(3):
+        rows[k, COL_TIP + j] = site_xpos[site, j]
+        rows[k, COL_AXIS + j] = site_xmat[site, 3 * j + 2]
     for j in range(qpos.shape[0]):
         rows[k, COL_QPOS + j] = qpos[j]
     worst = 0.0

@@ -4,7 +4,7 @@ A compiled law's tick is one machine-code call: :func:`~trimule_mj.control.plant
 the law's kernel on views of the run's arrays, then
 :func:`~trimule_mj.control.plant_io.actuate`. Every tick function has the signature
 
-    tick(k, qpos, qvel, site_xpos, xipos, ctrl, qfrc_applied, xfrc_applied,
+    tick(k, qpos, qvel, site_xpos, site_xmat, xipos, ctrl, qfrc_applied, xfrc_applied,
          icfg, consts, schedule, rows, work) -> status
 
 (arrays as in :mod:`~trimule_mj.control.plant_io`). The built-in laws' ticks are written out
@@ -48,9 +48,9 @@ BUILTIN_LAWS = (pid_law, smc_law, msmc_law, ctc_law, bl_smc_law, st_smc_law)
 
 @njit(**JIT)
 def builtin_tick(
-    law: int, k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND,
-    qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND, rows: _ND,
-    work: _ND,
+    law: int, k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, site_xmat: _ND, xipos: _ND,
+    ctrl: _ND, qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND,
+    rows: _ND, work: _ND,
 ) -> int:  # fmt: skip
     """The tick of built-in law number ``law`` (of :data:`BUILTIN_LAWS`).
 
@@ -74,8 +74,8 @@ def builtin_tick(
         bl_smc_law(obs, gains, state, out)
     elif law == 5:
         st_smc_law(obs, gains, state, out)
-    return actuate(k, qpos, site_xpos, xipos, ctrl, qfrc_applied, xfrc_applied, icfg, consts,
-                   schedule, rows, work)  # fmt: skip
+    return actuate(k, qpos, site_xpos, site_xmat, xipos, ctrl, qfrc_applied, xfrc_applied, icfg,
+                   consts, schedule, rows, work)  # fmt: skip
 
 
 class BuiltinTick:
@@ -85,11 +85,12 @@ class BuiltinTick:
     def __init__(self, law: int) -> None:
         self.law = law
 
-    def __call__(self, k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND,
-                 qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND,
-                 rows: _ND, work: _ND) -> int:  # fmt: skip
-        return int(builtin_tick(self.law, k, qpos, qvel, site_xpos, xipos, ctrl, qfrc_applied,
-                                xfrc_applied, icfg, consts, schedule, rows, work))  # fmt: skip
+    def __call__(self, k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, site_xmat: _ND,
+                 xipos: _ND, ctrl: _ND, qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND,
+                 consts: _ND, schedule: _ND, rows: _ND, work: _ND) -> int:  # fmt: skip
+        return int(builtin_tick(self.law, k, qpos, qvel, site_xpos, site_xmat, xipos, ctrl,
+                                qfrc_applied, xfrc_applied, icfg, consts, schedule, rows,
+                                work))  # fmt: skip
 
 
 BUILTIN_TICKS = {kernel: BuiltinTick(law) for law, kernel in enumerate(BUILTIN_LAWS)}
@@ -110,16 +111,16 @@ def compiled_tick(kernel: Any) -> Any:
     if kernel not in _TICKS:
 
         @njit(error_model="numpy")
-        def tick(k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND,
-                 qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND,
-                 rows: _ND, work: _ND) -> int:  # fmt: skip
+        def tick(k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, site_xmat: _ND, xipos: _ND,
+                 ctrl: _ND, qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND,
+                 schedule: _ND, rows: _ND, work: _ND) -> int:  # fmt: skip
             status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
             if status != OK:
                 return status
             kernel(work[K_OBS : K_OBS + N_OBS], consts[F_LAW_GAINS:], work[K_LAW_STATE:],
                    work[K_OUT : K_OUT + N_OUT])  # fmt: skip
-            return actuate(k, qpos, site_xpos, xipos, ctrl, qfrc_applied, xfrc_applied, icfg,
-                           consts, schedule, rows, work)  # fmt: skip
+            return actuate(k, qpos, site_xpos, site_xmat, xipos, ctrl, qfrc_applied,
+                           xfrc_applied, icfg, consts, schedule, rows, work)  # fmt: skip
 
         _TICKS[kernel] = tick
     return _TICKS[kernel]
@@ -141,9 +142,9 @@ class PythonTick:
         self.law = law
         self.uses_model = uses_model
 
-    def __call__(self, k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, xipos: _ND, ctrl: _ND,
-                 qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND,
-                 rows: _ND, work: _ND) -> int:  # fmt: skip
+    def __call__(self, k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, site_xmat: _ND,
+                 xipos: _ND, ctrl: _ND, qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND,
+                 consts: _ND, schedule: _ND, rows: _ND, work: _ND) -> int:  # fmt: skip
         """Run tick k; returns the plant's status, raises LawFailure if the law misbehaves."""
         status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
         if status != OK:
@@ -162,5 +163,5 @@ class PythonTick:
         if not np.all(np.isfinite(tau)):
             raise LawFailure(f"returned non-finite torques {tau.tolist()} N m")
         work[K_OUT + OUT_TAU : K_OUT + OUT_TAU + 3] = tau
-        return int(actuate(k, qpos, site_xpos, xipos, ctrl, qfrc_applied, xfrc_applied, icfg,
-                           consts, schedule, rows, work))  # fmt: skip
+        return int(actuate(k, qpos, site_xpos, site_xmat, xipos, ctrl, qfrc_applied,
+                           xfrc_applied, icfg, consts, schedule, rows, work))  # fmt: skip

@@ -17,7 +17,13 @@ from trimule_mj.model.kinematics import (
     passive_limb_pose,
     tool_to_passive_limb,
 )
-from trimule_mj.model.limits import check_module_pose, check_wrist, module_poses_ok, wrist_ok
+from trimule_mj.model.limits import (
+    JACOBIAN_CONDITION_LIMIT,
+    check_module_pose,
+    check_wrist,
+    module_poses_ok,
+    wrist_ok,
+)
 from trimule_mj.model.rotations import link_spin
 from trimule_mj.model.wrist import wrist_angles
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
@@ -40,9 +46,19 @@ def _check_samples(
     r_A: np.ndarray, theta_c: np.ndarray, theta_a: np.ndarray, tips: np.ndarray,
     params: TriMuleParameters,
 ) -> None:  # fmt: skip
-    """Raise for the first of N samples beyond a limit, naming the sample and its tool tip."""
-    bad = np.flatnonzero(~module_poses_ok(r_A, params))
-    if bad.size:
+    """Raise for the first of N samples beyond a limit, naming the sample and its tool tip.
+
+    The compiled screen clears the samples that are inside every module limit by a margin;
+    from the first it does not clear on, :func:`module_poses_ok` (the definition) decides.
+    """
+    # numba loads here, on the first reference sampled, not when the package is imported.
+    from trimule_mj.model.compiled.layout import pack_parameters
+    from trimule_mj.model.compiled.limits import first_uncleared_pose, screen_bounds
+
+    first = first_uncleared_pose(np.ascontiguousarray(r_A, dtype=float), pack_parameters(params),
+                                 screen_bounds(params, JACOBIAN_CONDITION_LIMIT))  # fmt: skip
+    bad = np.flatnonzero(~module_poses_ok(r_A[first:], params)) + first if first >= 0 else []
+    if len(bad):
         k = int(bad[0])
         check_module_pose(r_A[k], params, _sample_where(k, tips[k]))
     bad = np.flatnonzero(~wrist_ok(theta_c, theta_a, params))

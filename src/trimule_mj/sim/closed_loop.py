@@ -308,7 +308,8 @@ def run_closed_loop(
         raise SimulationError(
             f"run {spec.label()} diverged: loops opened by {np.max(traces['loop_closure']):.3e} m"
         )
-    metrics = compute_metrics(traces, spec, sim_wall, prepared.model, trajectory)
+    tip_axis = (rows[:, io.COL_TIP : io.COL_TIP + 3], rows[:, io.COL_AXIS : io.COL_AXIS + 3])
+    metrics = compute_metrics(traces, spec, sim_wall, prepared.model, trajectory, tip_axis)
     # Every MuJoCo warning of the run, by name (all zero: any of them fails the run).
     metrics["mujoco_warnings"] = mujoco_warnings(prepared.data)
     # The user-visible run: spec to metrics, the metrics' own arithmetic included.

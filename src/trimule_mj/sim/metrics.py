@@ -35,6 +35,7 @@ def compute_metrics(
     wall: float,
     model: mujoco.MjModel | None = None,
     trajectory: Trajectory | None = None,
+    tip_axis: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> dict[str, Any]:
     """The metrics of metrics.json from a run's traces (rad, N m/s, m, s; µm, µrad).
 
@@ -49,6 +50,9 @@ def compute_metrics(
         wall: the run's wall time (s).
         model: the plant model the qpos trace belongs to; None: no tool-tip metrics.
         trajectory: the run's reference; None: no tool-tip metrics.
+        tip_axis: the plant's tool tip (n, 3) (m) and tool axis (n, 3) as the run recorded
+            them at every tick; None: computed from the qpos trace
+            (:func:`trimule_mj.sim.tooltip.plant_tool_tip`, the same kinematics).
     """
     e = traces["e"]
     t = traces["t"]
@@ -72,7 +76,7 @@ def compute_metrics(
     if model is not None and trajectory is not None and "qpos" in traces:
         from trimule_mj.sim.tooltip import plant_tool_tip, tool_tip_metrics
 
-        tip, axis = plant_tool_tip(model, traces["qpos"])
+        tip, axis = plant_tool_tip(model, traces["qpos"]) if tip_axis is None else tip_axis
         tip_metrics, tip_r = tool_tip_metrics(tip, axis, t, trajectory)
         metrics.update(tip_metrics)
         traces["tip"], traces["tip_r"] = tip, tip_r

@@ -92,8 +92,8 @@ def step_python(prepared: PreparedRun) -> None:
     icfg, consts, schedule = prepared.icfg, prepared.consts, prepared.schedule
     dt = CONTROL_DT
     # MjData's arrays never move: their views are taken once, not at every tick.
-    args = (data.qpos, data.qvel, data.site_xpos, data.xipos, data.ctrl, data.qfrc_applied,
-            data.xfrc_applied, icfg, consts, schedule, rows, work)  # fmt: skip
+    args = (data.qpos, data.qvel, data.site_xpos, data.site_xmat, data.xipos, data.ctrl,
+            data.qfrc_applied, data.xfrc_applied, icfg, consts, schedule, rows, work)  # fmt: skip
     state: dict[str, Any] = {"tick": -1, "status": io.OK, "time": 0.0, "why": ""}
 
     def control(m: mujoco.MjModel, d: mujoco.MjData) -> None:

@@ -52,22 +52,39 @@ from trimule_mj.model.compiled.linalg import (
 
 
 @njit(**JIT)
-def add_body(
-    m: float, diag_index: int, R_b: np.ndarray, Jv: np.ndarray, Jvd: np.ndarray,
-    Jw: np.ndarray, Jwd: np.ndarray, v: np.ndarray, exact: bool, pvec: np.ndarray,
-    M_A: np.ndarray, B: np.ndarray, gA: np.ndarray, tmp: np.ndarray,
+def add_translation(
+    m: float, Jv: np.ndarray, Jvd: np.ndarray, pvec: np.ndarray, M_A: np.ndarray,
+    B: np.ndarray, gA: np.ndarray,
 ) -> None:  # fmt: skip
-    """Add one body's share to M_A, B and g_A (dynamics.joint_space_terms_at's loop).
+    """Add a body's translational share to M_A, B and g_A (dynamics.joint_space_terms_at's
+    loop): m J_v^T J_v, m J_v^T J_v_dot and -m J_v^T g, for mass m (kg) and the Jacobians J_v,
+    J_v_dot that map v_A to its centre-of-mass velocity."""
+    mg = m * pvec[P_GRAVITY]
+    for a in range(3):
+        for b in range(3):
+            M_A[a, b] += m * (Jv[0, a] * Jv[0, b] + Jv[1, a] * Jv[1, b] + Jv[2, a] * Jv[2, b])
+            B[a, b] += m * (Jv[0, a] * Jvd[0, b] + Jv[1, a] * Jvd[1, b] + Jv[2, a] * Jvd[2, b])
+        # g_A -= m J_v^T g with g = (0, -|g|, 0).
+        gA[a] += mg * Jv[1, a]
 
-    Mass m (kg), principal inertia pvec[diag_index : diag_index + 3] in the body frame R_b;
-    J_v, J_v_dot, J_w, J_w_dot map v_A to the centre-of-mass velocity and angular velocity.
+
+@njit(**JIT)
+def add_rotation(
+    d0: float, d1: float, d2: float, R_b: np.ndarray, Jw: np.ndarray, Jwd: np.ndarray,
+    v: np.ndarray, exact: bool, M_A: np.ndarray, B: np.ndarray, tmp: np.ndarray,
+) -> None:  # fmt: skip
+    """Add the rotational share to M_A and B: J_w^T I J_w and J_w^T (I J_w_dot + [omega x] I
+    J_w), omega = J_w v_A (the gyroscopic term in the exact variant only).
+
+    I = R_b diag(d0, d1, d2) R_b^T (kg m^2) is the inertia about the centre of mass in the
+    frame R_b. Bodies that share R_b and J_w (the two links of a limb; the passive link and the
+    platform) enter once with their principal inertias summed: the share is linear in I.
     ``tmp`` is a (4, 3, 3) scratch.
     """
     I = tmp[0]  # noqa: E741 - I is the inertia, as in the paper
     IJw = tmp[1]
     IJwd = tmp[2]
     gyro = tmp[3]
-    d0, d1, d2 = pvec[diag_index], pvec[diag_index + 1], pvec[diag_index + 2]
     for a in range(3):
         x0, x1, x2 = R_b[a, 0] * d0, R_b[a, 1] * d1, R_b[a, 2] * d2
         for b in range(3):
@@ -75,7 +92,6 @@ def add_body(
     mat_mul(I, Jw, IJw)
     mat_mul(I, Jwd, IJwd)
     if exact:
-        # Gyroscopic term J_w^T [omega x] I J_w with omega = J_w v_A.
         o0 = Jw[0, 0] * v[0] + Jw[0, 1] * v[1] + Jw[0, 2] * v[2]
         o1 = Jw[1, 0] * v[0] + Jw[1, 1] * v[1] + Jw[1, 2] * v[2]
         o2 = Jw[2, 0] * v[0] + Jw[2, 1] * v[1] + Jw[2, 2] * v[2]
@@ -88,18 +104,10 @@ def add_body(
         for a in range(3):
             for b in range(3):
                 gyro[a, b] = IJwd[a, b]
-    mg = m * pvec[P_GRAVITY]
     for a in range(3):
         for b in range(3):
-            M_A[a, b] += m * (Jv[0, a] * Jv[0, b] + Jv[1, a] * Jv[1, b] + Jv[2, a] * Jv[2, b]) + (
-                Jw[0, a] * IJw[0, b] + Jw[1, a] * IJw[1, b] + Jw[2, a] * IJw[2, b]
-            )
-            B[a, b] += m * (Jv[0, a] * Jvd[0, b] + Jv[1, a] * Jvd[1, b] + Jv[2, a] * Jvd[2, b]) + (
-                Jw[0, a] * gyro[0, b] + Jw[1, a] * gyro[1, b] + Jw[2, a] * gyro[2, b]
-            )
-        # g_A -= m J_v^T g with g = (0, -|g|, 0).
-        gA[a] += mg * Jv[1, a]
-
+            M_A[a, b] += Jw[0, a] * IJw[0, b] + Jw[1, a] * IJw[1, b] + Jw[2, a] * IJw[2, b]
+            B[a, b] += Jw[0, a] * gyro[0, b] + Jw[1, a] * gyro[1, b] + Jw[2, a] * gyro[2, b]
 
 
 @njit(**JIT)
@@ -151,7 +159,7 @@ def terms_in(
                                                  mats[5], mats[6], mats[7])  # fmt: skip
     Jwd, Jv, Jvd, t1, RC, RAb, M_A, Bm = (mats[8], mats[9], mats[10], mats[11], mats[12],
                                           mats[13], mats[14], mats[15])  # fmt: skip
-    scratch = mats[16:21]  # [0]: [w x] J_w; [1:]: add_body's scratch
+    scratch = mats[16:21]  # [0]: [w x] J_w; [1:]: add_rotation's scratch
     v, w4d, omega, gA, vAi, wd, c = vecs[0], vecs[1], vecs[2], vecs[3], vecs[4], vecs[5], vecs[6]
     status = fk_newton(q0, q1, q2, r_A, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, tmp, Jinv)
     if status < 0:
@@ -237,8 +245,7 @@ def terms_in(
             for b in range(3):
                 Jv[a, b] = -d_osc * wxJw[a, b]
                 Jvd[a, b] = -d_osc * tmp[a, b]
-        add_body(pvec[P_OSC], P_OSC + 1, Rl[i], Jv, Jvd, Jw[i], Jwd, v, exact, pvec,
-                  M_A, Bm, gA, scratch[1:])  # fmt: skip
+        add_translation(pvec[P_OSC], Jv, Jvd, pvec, M_A, Bm, gA)
         # Stretchable link, eq. (19): D_i = b_i + (q_i - d_i) w_i.
         lever = d_rod - qi
         for a in range(3):
@@ -248,8 +255,11 @@ def terms_in(
                     wd[a] * J[i, b] + wi[a] * Jdot[i, b] - qi_dot * wxJw[a, b]
                     + lever * tmp[a, b]
                 )  # fmt: skip
-        add_body(pvec[P_ROD], P_ROD + 1, Rl[i], Jv, Jvd, Jw[i], Jwd, v, exact, pvec,
-                  M_A, Bm, gA, scratch[1:])  # fmt: skip
+        add_translation(pvec[P_ROD], Jv, Jvd, pvec, M_A, Bm, gA)
+        # Both links turn with J_wi in the frame R_i.
+        add_rotation(pvec[P_OSC + 1] + pvec[P_ROD + 1], pvec[P_OSC + 2] + pvec[P_ROD + 2],
+                     pvec[P_OSC + 3] + pvec[P_ROD + 3], Rl[i], Jw[i], Jwd, v, exact, M_A, Bm,
+                     scratch[1:])  # fmt: skip
 
     # Passive link, eq. (17): D4 = (q4 - d4) w4.
     lever4 = pvec[P_D4] - q4
@@ -264,26 +274,31 @@ def terms_in(
                 w4d[a] * w4[b] + w4[a] * w4d[b] - q4_dot * wxJw[a, b]
                 + lever4 * (tmp[a, b] + t1[a, b])
             )  # fmt: skip
-    add_body(pvec[P_PASSIVE], P_PASSIVE + 1, R, Jv, Jvd, Jw4, Jw4d, v, exact, pvec,
-              M_A, Bm, gA, scratch[1:])  # fmt: skip
+    add_translation(pvec[P_PASSIVE], Jv, Jvd, pvec, M_A, Bm, gA)
 
     # Platform and the wrist lumped on it (assumption 4).
     wrist_frames(R, theta_c, theta_a, RC, RAb)
     l4 = pvec[P_L4]
     c[:] = 0.0
     platform_point(c, omega, Jw4, Jw4d, Jv, Jvd)
-    add_body(pvec[P_PLATFORM], P_PLATFORM + 1, R, Jv, Jvd, Jw4, Jw4d, v, exact, pvec,
-              M_A, Bm, gA, scratch[1:])  # fmt: skip
+    add_translation(pvec[P_PLATFORM], Jv, Jvd, pvec, M_A, Bm, gA)
+    # The passive link and the platform turn with J_w4 in the frame R.
+    add_rotation(pvec[P_PASSIVE + 1] + pvec[P_PLATFORM + 1],
+                 pvec[P_PASSIVE + 2] + pvec[P_PLATFORM + 2],
+                 pvec[P_PASSIVE + 3] + pvec[P_PLATFORM + 3], R, Jw4, Jw4d, v, exact, M_A, Bm,
+                 scratch[1:])  # fmt: skip
     for j in range(3):
         c[j] = l4 * R[j, 2] - pvec[P_C_AXIS_COM] * w4[j]
     platform_point(c, omega, Jw4, Jw4d, Jv, Jvd)
-    add_body(pvec[P_C_AXIS], P_C_AXIS + 1, RC, Jv, Jvd, Jw4, Jw4d, v, exact, pvec,
-              M_A, Bm, gA, scratch[1:])  # fmt: skip
+    add_translation(pvec[P_C_AXIS], Jv, Jvd, pvec, M_A, Bm, gA)
+    add_rotation(pvec[P_C_AXIS + 1], pvec[P_C_AXIS + 2], pvec[P_C_AXIS + 3], RC, Jw4, Jw4d, v,
+                 exact, M_A, Bm, scratch[1:])  # fmt: skip
     for j in range(3):
         c[j] = l4 * R[j, 2] + pvec[P_A_AXIS_COM] * RAb[j, 2]
     platform_point(c, omega, Jw4, Jw4d, Jv, Jvd)
-    add_body(pvec[P_A_AXIS], P_A_AXIS + 1, RAb, Jv, Jvd, Jw4, Jw4d, v, exact, pvec,
-              M_A, Bm, gA, scratch[1:])  # fmt: skip
+    add_translation(pvec[P_A_AXIS], Jv, Jvd, pvec, M_A, Bm, gA)
+    add_rotation(pvec[P_A_AXIS + 1], pvec[P_A_AXIS + 2], pvec[P_A_AXIS + 3], RAb, Jw4, Jw4d, v,
+                 exact, M_A, Bm, scratch[1:])  # fmt: skip
 
     # Eq. (40): M_J = (J^-T M_A J^-1 + M_m) / s^2, C_J = J^-T (B - M_A J^-1 J_dot) J^-1 / s^2,
     # G_J = J^-T g_A / s.
