@@ -11,7 +11,7 @@ import pytest
 from trimule_mj.path.motion import s_path
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 from trimule_mj.sim.outputs import write_run_outputs
-from trimule_mj.sim.tooltip import axis_angle, distance_to_polyline
+from trimule_mj.sim.tooltip import axis_angle
 
 
 @pytest.fixture(scope="module")
@@ -70,20 +70,46 @@ def test_contour_error_against_brute_force_on_the_path(written_run) -> None:
     assert abs(metrics["contour_max_um"] * 1e-6 - np.max(dist)) < 1e-9
 
 
-def test_distance_to_polyline_on_a_circle() -> None:
-    phi = np.linspace(0.0, np.pi, 20001)
-    radius = 0.05
-    circle = np.column_stack([radius * np.cos(phi), radius * np.sin(phi), np.zeros_like(phi)])
+def test_exact_distance_to_arcs_and_lines() -> None:
+    from trimule_mj.path.geometry import Arc, Line
+
     rng = np.random.default_rng(1)
-    angles = rng.uniform(0.2, np.pi - 0.2, 200)
-    offsets = rng.uniform(-2e-4, 2e-4, 200)
-    z = rng.uniform(-1e-4, 1e-4, 200)
-    r = radius + offsets
-    points = np.column_stack([r * np.cos(angles), r * np.sin(angles), z])
-    expected = np.hypot(offsets, z)
-    # The chords sit inside the circle by at most their sag, radius (1 - cos(dphi / 2)).
-    sag = radius * (1.0 - np.cos(0.5 * (phi[1] - phi[0])))
-    np.testing.assert_allclose(distance_to_polyline(points, circle), expected, atol=sag + 1e-15)
+    for sweep in (2.5, -2.5):
+        arc = Arc((0.01, -0.02), 0.05, 0.3, sweep)
+        # Points along rays through the arc: the radial offset is the distance.
+        turned = rng.uniform(0.01, 2.49, 200)
+        phi = 0.3 + np.sign(sweep) * turned
+        r = 0.05 + rng.uniform(-2e-3, 2e-3, 200)
+        points = np.asarray(arc.center) + r[:, None] * np.column_stack([np.cos(phi), np.sin(phi)])
+        np.testing.assert_allclose(arc.distance(points), np.abs(r - 0.05), atol=1e-15)
+        # Beyond either end: the nearer end point.
+        phi_out = 0.3 + np.sign(sweep) * rng.uniform(2.6, 6.2, 200)
+        points = np.asarray(arc.center) + 0.05 * np.column_stack([np.cos(phi_out), np.sin(phi_out)])
+        ends = np.stack([arc.point_at_angle(arc.start_angle), arc.point_at_angle(arc.end_angle)])
+        brute = np.min(np.linalg.norm(points[:, None] - ends[None], axis=2), axis=1)
+        np.testing.assert_allclose(arc.distance(points), brute, rtol=1e-12)
+    line = Line((0.0, 0.0), (0.03, 0.04))
+    pts = np.array([[0.015, 0.02], [0.0, 0.01], [-0.03, -0.04], [0.06, 0.08]])
+    np.testing.assert_allclose(line.distance(pts), [0.0, 0.006, 0.05, 0.05], atol=1e-15)
+
+
+def test_contour_distance_against_a_dense_sampling_of_the_path() -> None:
+    # Points near the S path, in and out of its plane: the exact distance against the closest
+    # of 200 000 curve points (their spacing bounds the brute force's own error).
+    trajectory = s_path()
+    rng = np.random.default_rng(2)
+    s = rng.uniform(0.0, trajectory.length, 100)
+    base = trajectory.to_global(trajectory.path.evaluate(s)[0])
+    points = base + rng.normal(scale=1e-4, size=base.shape)
+    dense_s = np.linspace(0.0, trajectory.length, 200_001)
+    dense = trajectory.to_global(trajectory.path.evaluate(dense_s)[0])
+    spacing = trajectory.length / 200_000
+    brute = np.array([np.min(np.linalg.norm(dense - p, axis=1)) for p in points])
+    exact = trajectory.contour_distance(points)
+    assert np.all(exact <= brute + 1e-15)
+    # The nearest sample is within half a spacing of the closest point.
+    assert np.all(brute - exact <= spacing / 2)
+    assert np.median(brute - exact) < 1e-8
 
 
 def test_axis_angle() -> None:

@@ -198,16 +198,17 @@ def test_every_mujoco_warning_is_counted_and_any_fails_the_run(
     assert result.metrics["mujoco_warnings"] == {w.name: 0 for w in stepping.WARNINGS}
     # A warning other than the bad acceleration (here: a bad control, as MuJoCo would count
     # it) ends the run, named.
-    real = stepping.mujoco_warnings
+    import mujoco
 
-    def one_bad_ctrl(data: object) -> dict[str, int]:
-        counts = real(data)  # type: ignore[arg-type]
-        counts["mjWARN_BADCTRL"] = 1
-        return counts
+    real_step = mujoco.mj_step
 
-    monkeypatch.setattr(stepping, "mujoco_warnings", one_bad_ctrl)
+    def step_with_bad_ctrl(m: mujoco.MjModel, d: mujoco.MjData, nstep: int = 1) -> None:
+        real_step(m, d, nstep)
+        d.warning[mujoco.mjtWarning.mjWARN_BADCTRL].number = 1  # MuJoCo's own counter
+
+    monkeypatch.setattr(stepping.mujoco, "mj_step", step_with_bad_ctrl)
     with pytest.raises(tm.SimulationError, match=r"MuJoCo raised mjWARN_BADCTRL \(1 time\)"):
         run_closed_loop(robot, tm.s_path(), spec)
-    import mujoco
+    monkeypatch.undo()
 
     assert mujoco.get_mjcb_control() is None

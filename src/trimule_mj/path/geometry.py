@@ -49,6 +49,8 @@ class Segment(Protocol):
 
     def tangent_at(self, u: float) -> np.ndarray: ...
 
+    def distance(self, points: np.ndarray) -> np.ndarray: ...
+
 
 @dataclass(frozen=True)
 class Line:
@@ -86,6 +88,13 @@ class Line:
     def tangent_at(self, u: float) -> np.ndarray:
         """Unit tangent (2,) at arc length ``u``."""
         return self.direction
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        """Distance (m) of each point (N, 2) to the segment: to the foot of the perpendicular,
+        clamped to the ends."""
+        a, d = np.asarray(self.start), self.direction
+        u = np.clip((points - a) @ d, 0.0, self.length)
+        return np.linalg.norm(points - (a + u[:, None] * d), axis=1)
 
 
 @dataclass(frozen=True)
@@ -145,6 +154,19 @@ class Arc:
     def tangent_at(self, u: float) -> np.ndarray:
         """Unit tangent (2,) at arc length ``u``."""
         return self.evaluate(np.array([u]))[1][0]
+
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        """Distance (m) of each point (N, 2) to the arc: abs(|x - c| - R) where the ray from the
+        centre through x crosses the arc, else the distance to the nearer end."""
+        rel = points - np.asarray(self.center)
+        rho = np.linalg.norm(rel, axis=1)
+        theta = np.arctan2(rel[:, 1], rel[:, 0])
+        turned = np.mod(math.copysign(1.0, self.sweep) * (theta - self.start_angle), 2 * math.pi)
+        ends = np.minimum(
+            np.linalg.norm(points - self.point_at_angle(self.start_angle), axis=1),
+            np.linalg.norm(points - self.point_at_angle(self.end_angle), axis=1),
+        )
+        return np.where(turned <= abs(self.sweep), np.abs(rho - self.radius), ends)
 
 
 def segment_label(i: int, segment: Segment) -> str:
@@ -232,6 +254,12 @@ class ToolPath:
             if mask.any():
                 p[mask], d1[mask], d2[mask] = seg.evaluate(sv[mask] - self.cumulative[i])
         return p, d1, d2
+
+    def distance(self, points: npt.ArrayLike) -> np.ndarray:
+        """Distance (m) of each point (N, 2) of the path plane to the whole path: the least of
+        the segments' exact distances (no sampling of the curve)."""
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        return np.min([seg.distance(pts) for seg in self.segments], axis=0)
 
     def points(self, n_per_segment: int = 200) -> np.ndarray:
         """Points (M, 2) along the path, ``n_per_segment`` per segment including its ends (m)."""

@@ -169,6 +169,17 @@ class Trajectory:
         """Map path-frame points (N, 2) (x', z') to the global frame (N, 3), eq. (58)."""
         return self.origin + np.atleast_2d(np.asarray(points, dtype=float)) @ self._plane
 
+    def contour_distance(self, points: npt.ArrayLike) -> np.ndarray:
+        """Distance (m) of each global point (N, 3) to the path's curve, the contour error.
+
+        Exact: the point's offset from the path plane and, in the plane, its distance to the
+        nearest segment (:meth:`ToolPath.distance`), combined as sqrt(out^2 + in^2).
+        """
+        rel = np.atleast_2d(np.asarray(points, dtype=float)) - self.origin
+        in_plane = rel @ self._plane.T  # (x', z') coordinates: the rows of _plane are orthonormal
+        out = np.linalg.norm(rel - in_plane @ self._plane, axis=1)
+        return np.hypot(out, self.path.distance(in_plane))
+
     def _times(self, t: npt.ArrayLike) -> np.ndarray:
         t = np.atleast_1d(np.asarray(t, dtype=float))
         if t.ndim != 1:
@@ -227,8 +238,14 @@ class Trajectory:
             WorkspaceError: a command outside a joint or stroke limit.
             SingularityError: a pose at or near a singularity.
         """
+        return self.sample_with_tip(t)[:3]
+
+    def sample_with_tip(
+        self, t: npt.ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`sample`, and the tool tip (N, 3) (m) it was computed from (``tool_tip(t)``)."""
         tip, vel, acc = self.cartesian(t)
-        return joint_motion(tip, vel, acc, self.tool_axis, self.params)
+        return (*joint_motion(tip, vel, acc, self.tool_axis, self.params), tip)
 
     def joint_limit_margins(self, n_samples: int = 1601) -> np.ndarray:
         """Smallest joint-limit margin per joint (5,) (rad) over ``n_samples`` uniform times.

@@ -171,6 +171,7 @@ class PreparedRun:
     t: np.ndarray
     reference: tuple[np.ndarray, np.ndarray, np.ndarray]
     disturbance: Any
+    reference_tip: np.ndarray
 
 
 def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
@@ -196,7 +197,7 @@ def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
     check_memory(3 * 8 * n_ticks * (io.COL_QPOS + model.nq), f"{n_ticks} control ticks",
                  f"duration = {duration!r} s")  # fmt: skip
     t = np.arange(n_ticks) * dt
-    ref, ref_dot, ref_ddot = _reference(trajectory, n_ticks, dt)
+    ref, ref_dot, ref_ddot, tip_r = _reference(trajectory, n_ticks, dt)
     tip_vel = trajectory.cartesian(t)[1] if spec.disturbance == "cut" else None
     disturbance = make_disturbance(spec.disturbance, t, spec.seed, tip_vel, trajectory.tool_axis)
     disturbance.apply_to_model(model, plant)
@@ -234,7 +235,8 @@ def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
     n_steps = n_ticks * steps_per_tick
     tick = run if isinstance(law, CompiledLaw) else None
     return PreparedRun(spec, law, model, data, tick, run, icfg, consts, schedule, rows, work,
-                       n_ticks, n_steps, t, (ref, ref_dot, ref_ddot), disturbance)  # fmt: skip
+                       n_ticks, n_steps, t, (ref, ref_dot, ref_ddot), disturbance,
+                       tip_r)  # fmt: skip
 
 
 def run_closed_loop(
@@ -309,7 +311,8 @@ def run_closed_loop(
             f"run {spec.label()} diverged: loops opened by {np.max(traces['loop_closure']):.3e} m"
         )
     tip_axis = (rows[:, io.COL_TIP : io.COL_TIP + 3], rows[:, io.COL_AXIS : io.COL_AXIS + 3])
-    metrics = compute_metrics(traces, spec, sim_wall, prepared.model, trajectory, tip_axis)
+    metrics = compute_metrics(traces, spec, sim_wall, prepared.model, trajectory, tip_axis,
+                              prepared.reference_tip)  # fmt: skip
     # Every MuJoCo warning of the run, by name (all zero: any of them fails the run).
     metrics["mujoco_warnings"] = mujoco_warnings(prepared.data)
     # The user-visible run: spec to metrics, the metrics' own arithmetic included.
@@ -329,10 +332,11 @@ def clear_reference_cache() -> None:
 
 
 def _reference(trajectory: Trajectory, n_ticks: int, dt: float) -> tuple[np.ndarray, ...]:
-    """theta_r and its rates at the ticks, sampled once per trajectory and tick grid."""
+    """theta_r and its rates at the ticks, and the reference tool tip there (m), sampled once
+    per trajectory and tick grid."""
     cache = _REFERENCES.setdefault(trajectory, {})
     if (n_ticks, dt) not in cache:
-        arrays = trajectory.sample(np.arange(n_ticks) * dt)
+        arrays = trajectory.sample_with_tip(np.arange(n_ticks) * dt)
         for a in arrays:
             a.setflags(write=False)
         cache[(n_ticks, dt)] = arrays

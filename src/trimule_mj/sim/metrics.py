@@ -36,6 +36,7 @@ def compute_metrics(
     model: mujoco.MjModel | None = None,
     trajectory: Trajectory | None = None,
     tip_axis: tuple[np.ndarray, np.ndarray] | None = None,
+    tip_r: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """The metrics of metrics.json from a run's traces (rad, N m/s, m, s; µm, µrad).
 
@@ -53,6 +54,8 @@ def compute_metrics(
         tip_axis: the plant's tool tip (n, 3) (m) and tool axis (n, 3) as the run recorded
             them at every tick; None: computed from the qpos trace
             (:func:`trimule_mj.sim.tooltip.plant_tool_tip`, the same kinematics).
+        tip_r: the reference tool tip at the ticks (n, 3) (m), as sampled with the reference;
+            None: ``trajectory.tool_tip(t)``.
     """
     e = traces["e"]
     t = traces["t"]
@@ -77,7 +80,7 @@ def compute_metrics(
         from trimule_mj.sim.tooltip import plant_tool_tip, tool_tip_metrics
 
         tip, axis = plant_tool_tip(model, traces["qpos"]) if tip_axis is None else tip_axis
-        tip_metrics, tip_r = tool_tip_metrics(tip, axis, t, trajectory)
+        tip_metrics, tip_r = tool_tip_metrics(tip, axis, t, trajectory, tip_r)
         metrics.update(tip_metrics)
         traces["tip"], traces["tip_r"] = tip, tip_r
     return metrics

@@ -130,6 +130,8 @@ def mujoco_warnings(data: mujoco.MjData) -> dict[str, int]:
 
 
 def _plant_failure(data: mujoco.MjData) -> str:
+    if not data.warning.number.any() and np.isfinite(data.qpos).all():
+        return ""  # the check after every chunk: one look at the warning counters
     raised = {name: n for name, n in mujoco_warnings(data).items() if n}
     if raised:
         names = ", ".join(f"{name} ({n} time{'s' if n > 1 else ''})" for name, n in raised.items())

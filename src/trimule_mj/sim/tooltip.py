@@ -1,4 +1,4 @@
-"""The tool tip of a run: the plant's from its recorded joint positions, against the path's.
+"""The tool tip of a run: the plant's as the ticks recorded it, against the path's.
 
 Machining judges a run by where the tool went, not by the motor angles: the error of the tip
 against the reference tip at the same instant, its distance from the reference curve (the
@@ -7,22 +7,14 @@ contour error, what the workpiece shows) and the tilt of the tool axis. See docs
 
 from __future__ import annotations
 
-import weakref
-
 import mujoco
 import numpy as np
-from scipy.spatial import cKDTree
 
 from trimule_mj.path.motion import Trajectory
 from trimule_mj.plant.probe import kinematics_of_rows
 
 TIP_SITE = "tool_tip"
 """The plant's tool-tip site; the tool axis is its frame's z axis (spindle towards tip)."""
-CONTOUR_STEP = 1.0e-4
-"""Time step of the reference polyline for the contour error (s): a tenth of the control
-period, so its chords sit within round-off of the curve at the path's speeds."""
-CONTOUR_CANDIDATES = 4
-"""Nearest polyline vertices whose adjacent segments are searched for the closest point."""
 
 
 def plant_tool_tip(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -45,54 +37,6 @@ def plant_tool_tip(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray,
     return tip, axis
 
 
-def reference_polyline(trajectory: Trajectory, step: float = CONTOUR_STEP) -> np.ndarray:
-    """The reference tool-tip curve sampled every ``step`` seconds over the whole path (m)."""
-    n = int(np.ceil(trajectory.duration / step)) + 1
-    t = np.linspace(trajectory.start_time, trajectory.end_time, n)
-    return trajectory.tool_tip(t)
-
-
-_POLYLINES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def _cached_polyline(trajectory: Trajectory) -> tuple[np.ndarray, cKDTree]:
-    """The trajectory's reference polyline and its k-d tree, built once per trajectory."""
-    if trajectory not in _POLYLINES:
-        polyline = reference_polyline(trajectory)
-        _POLYLINES[trajectory] = (polyline, cKDTree(polyline))
-    return _POLYLINES[trajectory]
-
-
-def distance_to_polyline(
-    points: np.ndarray, polyline: np.ndarray, tree: cKDTree | None = None
-) -> np.ndarray:
-    """Distance (m) of each point to the polyline through ``polyline``'s vertices.
-
-    The closest point is searched on the segments next to the :data:`CONTOUR_CANDIDATES`
-    nearest vertices (a k-d tree over the vertices).
-
-    Args:
-        points: (n, 3) points (m). polyline: (m, 3) vertices in order, m >= 2 (m).
-        tree: a k-d tree over ``polyline`` (built here if None).
-    """
-    tree = cKDTree(polyline) if tree is None else tree
-    k = min(CONTOUR_CANDIDATES, len(polyline))
-    _, nearest = tree.query(points, k=k)
-    nearest = np.asarray(nearest).reshape(len(points), k)
-    best = np.full(len(points), np.inf)
-    last = len(polyline) - 2
-    for column in range(k):
-        for shift in (-1, 0):
-            seg = np.clip(nearest[:, column] + shift, 0, last)
-            a, b = polyline[seg], polyline[seg + 1]
-            ab = b - a
-            length2 = np.einsum("ij,ij->i", ab, ab)
-            u = np.einsum("ij,ij->i", points - a, ab) / np.where(length2 > 0, length2, 1.0)
-            foot = a + np.clip(u, 0.0, 1.0)[:, None] * ab
-            best = np.minimum(best, np.linalg.norm(points - foot, axis=1))
-    return best
-
-
 def axis_angle(axis: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """Angle (rad) between each unit axis (n, 3) and the reference axis (3,) or (n, 3).
 
@@ -103,20 +47,22 @@ def axis_angle(axis: np.ndarray, reference: np.ndarray) -> np.ndarray:
     return np.arctan2(cross, np.einsum("ij,ij->i", axis, ref))
 
 
-def tool_tip_metrics(tip: np.ndarray, axis: np.ndarray, t: np.ndarray,
-                     trajectory: Trajectory) -> tuple[dict[str, float], np.ndarray]:  # fmt: skip
+def tool_tip_metrics(tip: np.ndarray, axis: np.ndarray, t: np.ndarray, trajectory: Trajectory,
+                     tip_r: np.ndarray | None = None,
+                     ) -> tuple[dict[str, float], np.ndarray]:  # fmt: skip
     """The tool-tip metrics of a run (µm, µrad) and the reference tip (n, 3) (m).
 
     Args:
         tip: (n, 3) plant tool tip (m). axis: (n, 3) plant tool axis. t: (n,) tick times (s).
         trajectory: the reference: ``tool_tip(t)`` and ``tool_axis``.
+        tip_r: ``trajectory.tool_tip(t)`` if already sampled (n, 3) (m), else None.
 
     Returns:
         ({tip_rmse_um, tip_max_um, contour_rmse_um, contour_max_um, axis_rmse_urad}, tip_r).
     """
-    tip_r = trajectory.tool_tip(t)
+    tip_r = trajectory.tool_tip(t) if tip_r is None else tip_r
     position = np.linalg.norm(tip - tip_r, axis=1)
-    contour = distance_to_polyline(tip, *_cached_polyline(trajectory))
+    contour = trajectory.contour_distance(tip)
     tilt = axis_angle(axis, trajectory.tool_axis)
     metrics = {
         "tip_rmse_um": float(1e6 * np.sqrt(np.mean(position**2))),
