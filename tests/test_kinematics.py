@@ -311,3 +311,40 @@ def test_sampled_reference_raises_the_definitions_error_through_the_screen() -> 
     zeros = np.zeros_like(tips)
     with pytest.raises(tm.WorkspaceError, match=rf"^sample {first_bad} \(tool tip"):
         joint_motion(tips, zeros, zeros, axis)
+
+
+def test_compiled_joint_motion_equals_the_reference() -> None:
+    from trimule_mj.model.compiled.joint_motion import joint_motion_fast
+
+    # The S path at the control rate, and a random tool motion on a circle with the wrist
+    # tilted (the reference's finite-difference test's motion family).
+    path = tm.s_path()
+    t = np.arange(0.0, path.duration, 0.001)
+    motions = [(*path.cartesian(t), path.tool_axis)]
+    rng = np.random.default_rng(5)
+    centre = np.array([0.0, -tm.TRIMULE.tool_length, 0.8835])
+    ts = np.linspace(0.0, 2.0, 2001)
+    w, ph = 3.0, rng.uniform(0, 2 * np.pi)
+    e1, e2 = np.array([0.03, 0.0, 0.0]), np.array([0.0, 0.01, 0.03])
+    tip = centre + np.outer(np.cos(w * ts + ph), e1) + np.outer(np.sin(w * ts + ph), e2)
+    vel = w * (-np.outer(np.sin(w * ts + ph), e1) + np.outer(np.cos(w * ts + ph), e2))
+    acc = -(w**2) * (tip - centre)
+    motions.append((tip, vel, acc, np.array([0.1, -1.0, 0.05])))
+    for C, C_dot, C_ddot, axis in motions:
+        ref = joint_motion(C, C_dot, C_ddot, axis)
+        fast = joint_motion_fast(C, C_dot, C_ddot, axis)
+        for a, b in zip(ref, fast, strict=True):
+            for j in range(5):  # column by column: the wrist's scale is not the motors'
+                assert _rel(b[:, j], a[:, j]) < 1e-14, j
+    # Its errors are the reference's, from the same checks.
+    tips = np.repeat(centre[None], 300, axis=0)
+    tips[:, 2] += np.linspace(0.0, 0.3, 300)
+    zeros = np.zeros_like(tips)
+    down = np.array([0.0, -1.0, 0.0])
+    with pytest.raises(tm.WorkspaceError) as expected:
+        joint_motion(tips, zeros, zeros, down)
+    with pytest.raises(tm.WorkspaceError) as got:
+        joint_motion_fast(tips, zeros, zeros, down)
+    assert str(got.value) == str(expected.value)
+    with pytest.raises(tm.WorkspaceError, match="not finite"):
+        joint_motion_fast(tips + np.nan, zeros, zeros, down)

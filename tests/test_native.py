@@ -136,3 +136,22 @@ def test_step_native_unsets_the_callback_when_the_run_fails(robot, s_path) -> No
     with pytest.raises(tm.SimulationError, match="non-finite torques"):
         step_native(prepared, _session(prepared))
     assert mujoco.get_mjcb_control() is None
+
+
+def test_the_first_run_of_a_cold_cache_announces_the_compile(tmp_path) -> None:
+    # A fresh kernel cache: the first run compiles and says so on stderr, once; the second
+    # loads the cache and says nothing.
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    command = [sys.executable, "-m", "trimule_mj.cli", "run", "--duration", "0.01", "--no-rrd"]
+    first = subprocess.run([*command, "--out", str(tmp_path / "a")], env=env,
+                           capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert first.returncode == 0, first.stderr
+    assert first.stderr.count("compiling the controller (first run only, ~") == 1
+    second = subprocess.run([*command, "--out", str(tmp_path / "b")], env=env,
+                            capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert second.returncode == 0, second.stderr
+    assert "compiling" not in second.stderr

@@ -159,26 +159,46 @@ _DISPATCH_SIG = types.void(types.voidptr, types.voidptr)
 _CFUNCS: dict[Any, CFunc] = {}
 _COMPILE_LOCK = threading.Lock()
 _NOTICE_GIVEN: list[bool] = []
+_CHECKED: dict[Any, CFunc] = {}
 
 COLD_COMPILE_S = 20
 """Wall time (s) of the first run with a cold cache, measured on two shared cores (the notice's
 estimate: the dispatcher, every built-in tick, the plant kernels and the model compile)."""
 
 
-def _compile(pyfunc: Callable[..., Any], sig: Any, cache: bool) -> CFunc:
-    """A C function from ``pyfunc``; with ``cache``, loaded from numba's cache when warm (the
-    stamp of :mod:`trimule_mj.jit` covers every source it inlines), else compiled with a notice
-    on stderr (a cold cache takes seconds, a warm one milliseconds)."""
+def _cached_cfunc(pyfunc: Callable[..., Any], sig: Any) -> tuple[CFunc, bool]:
+    """``pyfunc`` as a disk-cached C function, not compiled yet, and whether its cache is warm
+    (the stamp of :mod:`trimule_mj.jit` covers every source it inlines)."""
     cf = CFunc(pyfunc, normalize_signature(sig), {}, {"error_model": JIT["error_model"]})
+    cf.enable_caching()
+    numba_cf: Any = cf  # numba's cache API is not typed
+    warm = numba_cf._cache.load_overload(numba_cf._sig,
+                                         numba_cf._targetdescr.target_context) is not None
+    return cf, warm
+
+
+def announce_cold_compile() -> None:
+    """Say on stderr, once per process and before any kernel compiles, that this first run
+    compiles the controller: when the dispatcher's cache is cold, every kernel's is (they share
+    the package stamp), and the compile takes seconds where a warm load takes milliseconds."""
+    if _NOTICE_GIVEN or _dispatch in _CFUNCS:
+        return
+    cf, warm = _cached_cfunc(_dispatch, _DISPATCH_SIG)
+    _CHECKED[_dispatch] = cf  # compiled (or loaded) by dispatcher(), not checked again
+    if not warm:
+        _NOTICE_GIVEN.append(True)
+        print(f"compiling the controller (first run only, ~{COLD_COMPILE_S} s)",
+              file=sys.stderr, flush=True)  # fmt: skip
+
+
+def _compile(pyfunc: Callable[..., Any], sig: Any, cache: bool) -> CFunc:
+    """A C function from ``pyfunc``; with ``cache``, loaded from numba's cache when warm, else
+    compiled after the notice of :func:`announce_cold_compile`."""
     if cache:
-        cf.enable_caching()
-        numba_cf: Any = cf  # numba's cache API is not typed
-        warm = numba_cf._cache.load_overload(numba_cf._sig,
-                                             numba_cf._targetdescr.target_context) is not None
-        if not warm and not _NOTICE_GIVEN:
-            _NOTICE_GIVEN.append(True)
-            print(f"compiling the controller (first run only, ~{COLD_COMPILE_S} s)",
-                  file=sys.stderr, flush=True)  # fmt: skip
+        announce_cold_compile()
+        cf = _CHECKED.pop(pyfunc, None) or _cached_cfunc(pyfunc, sig)[0]
+    else:
+        cf = CFunc(pyfunc, normalize_signature(sig), {}, {"error_model": JIT["error_model"]})
     cf.compile()
     return cf
 

@@ -42,7 +42,7 @@ def _sample_where(k: int, tip: np.ndarray) -> str:
     return f"sample {k} (tool tip {np.round(tip * 1e3, 4).tolist()} mm)"
 
 
-def _check_samples(
+def check_samples(
     r_A: np.ndarray, theta_c: np.ndarray, theta_a: np.ndarray, tips: np.ndarray,
     params: TriMuleParameters,
 ) -> None:  # fmt: skip
@@ -96,7 +96,7 @@ def inverse_kinematics(
         check_module_pose(r_A, params)
         check_wrist(theta_c, theta_a, params)
     elif check:
-        _check_samples(r_A, theta_c, theta_a, np.asarray(tool_tip, dtype=float), params)
+        check_samples(r_A, theta_c, theta_a, np.asarray(tool_tip, dtype=float), params)
     q = limb_directions(pose, params)[1]
     return np.concatenate([params.screw_ratio * q, theta_c[..., None], theta_a[..., None]], -1)
 
@@ -164,7 +164,7 @@ def joint_motion(
     y_ddot = _transpose_times(pose.R, -np.cross(omega_dot, t) - np.cross(omega, z))
     theta_c, theta_a = wrist_angles(y)
     if check:
-        _check_samples(r_A, theta_c, theta_a, C, params)
+        check_samples(r_A, theta_c, theta_a, C, params)
     sa = np.sin(theta_a)
     ta_dot = -y_dot[:, 2] / sa
     ta_ddot = -(y_ddot[:, 2] + np.cos(theta_a) * ta_dot**2) / sa

@@ -27,7 +27,6 @@ import numpy.typing as npt
 from scipy.interpolate import BSpline, make_interp_spline
 
 from trimule_mj.errors import InputError
-from trimule_mj.model.joint_motion import joint_motion
 from trimule_mj.model.limits import limit_margins
 from trimule_mj.model.rotations import rot_x
 from trimule_mj.parameters import S_PATH, TRIMULE, SPathParameters, TriMuleParameters
@@ -231,8 +230,8 @@ class Trajectory:
         """Joint commands theta_r, theta_r_dot, theta_r_ddot, each (N, 5) in joint order.
 
         :data:`~trimule_mj.names.JOINT_NAMES` order: motor angles (rad, rad/s, rad/s^2) then
-        theta_C, theta_A, from
-        :func:`trimule_mj.model.joint_motion.joint_motion` (inverse kinematics and Jacobians).
+        theta_C, theta_A, from :func:`trimule_mj.model.joint_motion.joint_motion` (inverse
+        kinematics and Jacobians; compiled, see :meth:`sample_with_tip`).
 
         Raises:
             WorkspaceError: a command outside a joint or stroke limit.
@@ -243,9 +242,16 @@ class Trajectory:
     def sample_with_tip(
         self, t: npt.ArrayLike
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`sample`, and the tool tip (N, 3) (m) it was computed from (``tool_tip(t)``)."""
+        """:meth:`sample`, and the tool tip (N, 3) (m) it was computed from (``tool_tip(t)``).
+
+        The joint motion is the compiled transcription of
+        :func:`~trimule_mj.model.joint_motion.joint_motion` (the tests hold the two to 1e-14
+        relative), with the same limit checks.
+        """
+        from trimule_mj.model.compiled.joint_motion import joint_motion_fast
+
         tip, vel, acc = self.cartesian(t)
-        return (*joint_motion(tip, vel, acc, self.tool_axis, self.params), tip)
+        return (*joint_motion_fast(tip, vel, acc, self.tool_axis, self.params), tip)
 
     def joint_limit_margins(self, n_samples: int = 1601) -> np.ndarray:
         """Smallest joint-limit margin per joint (5,) (rad) over ``n_samples`` uniform times.

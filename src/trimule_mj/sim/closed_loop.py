@@ -178,6 +178,9 @@ def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
                 plant_params: TriMuleParameters | None = None) -> PreparedRun:  # fmt: skip
     """Everything of :func:`run_closed_loop` before the first physics step (same arguments)."""
     gains, duration = validate_spec(spec, trajectory)
+    from trimule_mj.control.native import announce_cold_compile
+
+    announce_cold_compile()  # before the first kernel compiles (the reference's)
     params = robot.params if plant_params is None else plant_params
     if spec.plant == "nominal" and params == robot.params:
         plant = robot
