@@ -564,3 +564,14 @@ def test_write_path_outputs_leaves_nothing_on_failure(
     with pytest.raises(InputError, match="holds files that trimule did not write"):
         path_outputs.write_path_outputs(traj, existing, dt=0.05)
     assert [p.name for p in existing.iterdir()] == ["keep.txt"]
+
+
+def test_motion_evaluates_the_b_spline_motion_law() -> None:
+    # motion() evaluates the power-basis copy of the motion law; the B-spline is the definition.
+    path = s_path()
+    t = np.linspace(path.start_time, path.end_time, 4001)[1:-1]
+    s, sd, sdd = path.motion(t)
+    for value, spline in ((s, path.motion_law), (sd, path.motion_law.derivative(1)),
+                          (sdd, path.motion_law.derivative(2))):  # fmt: skip
+        ref = spline(t)
+        assert np.max(np.abs(value - ref)) < 1e-13 * np.max(np.abs(ref))

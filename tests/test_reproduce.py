@@ -73,7 +73,9 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
     for plant in PLANTS:
         assert set(summary["torque_check"][plant]) == set(WRIST_MODES)
     for name, metrics in summary["runs"].items():
-        assert metrics == json.loads((out / "runs" / name / "metrics.json").read_text())
+        on_disk = json.loads((out / "runs" / name / "metrics.json").read_text())
+        assert on_disk.pop("recording_wall_s") > 0.0  # the run's file adds its recording's cost
+        assert metrics == on_disk
         assert metrics["sim_time_s"] == pytest.approx(1.0)
         assert metrics["plant"] == ("cad" if name.endswith("-cad") else "nominal")
         traces = np.load(out / "runs" / name / "traces.npz")
@@ -85,7 +87,7 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
     assert summary["dis1_disturbance_identical"] is True
 
 
-TIME_KEYS = ("wall_time_s", "realtime_factor", "stepping_wall_s")
+TIME_KEYS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s")
 
 
 def test_reproduce_on_a_dask_scheduler_gives_the_local_numbers(

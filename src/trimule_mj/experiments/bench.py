@@ -6,7 +6,8 @@ first state with the run's own applied torques (ctrl and the disturbance's qfrc_
 the loops stay closed and the trajectory is the run's: ``floor_replay_max_dq`` says how far
 the replay strays, 0 when bit-identical); (b) the MSMC closed loop per physics step, from the
 native callback and from the Python callback; (c) the user-visible run (``wall_time_s``:
-spec to metrics) against the floor, with its setup share; (d) one evaluation of forward
+spec to metrics) against the floor, with its shares of reference sampling and setup (spec
+to the first step) and of the metrics; (d) one evaluation of forward
 kinematics + (M_J, C_J, G_J) timed inside compiled code, and from Python, beside the numpy
 reference; (e) the batched analytic torque; (f) one control tick under each law, a Python
 user law and a compiled user law; (g) the robustness study's throughput, runs per second on
@@ -224,8 +225,9 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
     closed = 1e6 * min(m["stepping_wall_s"] for m in natives) / n_steps
     closed_py = 1e6 * min(m["stepping_wall_s"] for m in pythons) / n_steps
     run_us = 1e6 * fastest["wall_time_s"] / n_steps
-    # Reference sampling, model setup and the metrics: all of the run but the stepping.
-    setup = fastest["wall_time_s"] - fastest["stepping_wall_s"]
+    # Reference sampling and setup (spec to the first step), and the metrics after the last.
+    setup = fastest["setup_wall_s"]
+    after = fastest["wall_time_s"] - fastest["stepping_wall_s"] - setup
     t_record = _recording_wall(robot, path, first, repeats)
     ticks = tick_costs(robot, path, duration, repeats, quick)
 
@@ -265,6 +267,8 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
         "closed_loop_wall_s": fastest["wall_time_s"],
         "closed_loop_setup_s": setup,
         "setup_share": setup / fastest["wall_time_s"],
+        "closed_loop_metrics_s": after,
+        "metrics_share": after / fastest["wall_time_s"],
         "realtime_factor": duration / fastest["wall_time_s"],
         "model_eval_native_us": t_native,
         "model_eval_us": 1e6 * t_fast,
@@ -298,8 +302,10 @@ def format_table(out: dict[str, Any]) -> str:
          f"{out['python_callback_ratio']:.2f}x floor"),
         ("user-visible run (wall_time_s)", f"{out['run_us_per_step']:.2f} us/step",
          f"{out['run_ratio']:.2f}x floor"),
-        ("  of which reference, setup, metrics", f"{out['closed_loop_setup_s'] * 1e3:.1f} ms",
+        ("  of which reference and setup", f"{out['closed_loop_setup_s'] * 1e3:.1f} ms",
          f"{100 * out['setup_share']:.1f} % of the run"),
+        ("  of which metrics", f"{out['closed_loop_metrics_s'] * 1e3:.1f} ms",
+         f"{100 * out['metrics_share']:.1f} % of the run"),
         ("model evaluation, in compiled code", f"{out['model_eval_native_us']:.2f} us/call",
          f"{out['model_eval_reference_us'] / out['model_eval_native_us']:.0f}x numpy"),
         ("model evaluation, from Python", f"{out['model_eval_us']:.2f} us/call",

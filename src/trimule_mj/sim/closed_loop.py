@@ -323,6 +323,8 @@ def run_closed_loop(
     metrics["wall_time_s"] = float(wall)
     metrics["realtime_factor"] = float(metrics["sim_time_s"] / wall)
     metrics["stepping_wall_s"] = float(stepping_wall)
+    # Spec to the first physics step: the reference sampling and the run's setup.
+    metrics["setup_wall_s"] = float(step0 - wall0)
     return RunResult(spec, traces, metrics)
 
 

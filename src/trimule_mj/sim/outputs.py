@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import mujoco
@@ -25,6 +26,8 @@ def write_run_outputs(
 ) -> list[Path]:
     """Write metrics.json, traces.npz and (given the plant ``model``) run.rrd, all or nothing.
 
+    With a recording, metrics.json also holds its cost, ``recording_wall_s`` (s).
+
     Args:
         result: the finished run.
         out_dir: its directory.
@@ -32,14 +35,18 @@ def write_run_outputs(
         reference_tip: (M, 3) reference tool-tip points (m) to draw; None draws none.
     """
     names = ["metrics.json", "traces.npz"]
+    metrics = dict(result.metrics)
     with staged_output(out_dir) as tmp:
-        write_json(tmp / "metrics.json", result.metrics)
-        save_npz(tmp / "traces.npz", {k: result.traces[k] for k in TRACE_KEYS
-                                      if k in result.traces})  # fmt: skip
         if model is not None:
             from trimule_mj.record import write_run_recording
 
+            t0 = time.perf_counter()
             write_run_recording(tmp / "run.rrd", result.traces, result.metrics, model,
                                 result.spec.label(), reference_tip=reference_tip)  # fmt: skip
+            # Apart from the run's wall_time_s, which ends with the metrics.
+            metrics["recording_wall_s"] = time.perf_counter() - t0
             names.append("run.rrd")
+        write_json(tmp / "metrics.json", metrics)
+        save_npz(tmp / "traces.npz", {k: result.traces[k] for k in TRACE_KEYS
+                                      if k in result.traces})  # fmt: skip
     return [out_dir / n for n in names]

@@ -36,11 +36,14 @@ def screen_bounds(params: TriMuleParameters, cond_limit: float) -> np.ndarray:
 
 
 @njit(**JIT)
-def _angles_clear(w0: float, w1: float, w2: float, limit: float) -> bool:
-    """Both Hooke angles of the unit vector w (rotations.hooke_angles) inside +/-limit."""
-    a = math.atan2(-w1, w2)
-    b = math.asin(max(-1.0, min(1.0, w0)))
-    return abs(a) < limit and abs(b) < limit
+def _angles_clear(w0: float, w1: float, w2: float, tan_lim: float, sin_lim: float) -> bool:
+    """Both Hooke angles of the unit vector w inside the limit, without a trigonometric call.
+
+    With a = atan2(-w_y, w_z) and b = asin(w_x) (rotations.hooke_angles) and a limit below
+    pi / 2: |a| < lim exactly when w_z > 0 and |w_y| < tan(lim) w_z, and |b| < lim exactly
+    when |w_x| < sin(lim) (both functions increase on (-pi/2, pi/2)).
+    """
+    return w2 > 0.0 and abs(w1) < tan_lim * w2 and abs(w0) < sin_lim
 
 
 @njit(**JIT)
@@ -61,17 +64,20 @@ def first_uncleared_pose(r_A: np.ndarray, pvec: np.ndarray, bounds: np.ndarray) 
                                                  m[9], m[10], m[11])  # fmt: skip
     d = SCREEN_MARGIN
     lim = bounds[B_HOOKE] - d
+    if not 0.0 < lim < 0.5 * math.pi:
+        return 0  # no trig-free test: every pose goes to the definition
+    tan_lim, sin_lim = math.tan(lim), math.sin(lim)
     cond_limit = bounds[B_COND] * (1.0 - d)
     for k in range(r_A.shape[0]):
         q4 = limb_geometry(r_A[k], True, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, tmp)
         if not (bounds[B_Q4_MIN] + d < q4 < bounds[B_Q4_MAX] - d):
             return k
-        if not _angles_clear(w4[0], w4[1], w4[2], lim):
+        if not _angles_clear(w4[0], w4[1], w4[2], tan_lim, sin_lim):
             return k
         for i in range(3):
             if not (bounds[B_LIMB_MIN] + d < q[i] < bounds[B_LIMB_MAX] - d):
                 return k
-            if not _angles_clear(w[i, 0], w[i, 1], w[i, 2], lim):
+            if not _angles_clear(w[i, 0], w[i, 1], w[i, 2], tan_lim, sin_lim):
                 return k
         inv3(J, Jinv)
         fro, fro_inv = 0.0, 0.0
