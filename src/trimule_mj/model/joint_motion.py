@@ -67,6 +67,21 @@ def check_samples(
         check_wrist(theta_c[k], theta_a[k], params, _sample_where(k, tips[k]))
 
 
+def motion_inputs(
+    tip: npt.ArrayLike, tip_vel: npt.ArrayLike, tip_acc: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A tool-tip motion as three C-contiguous (N, 3) float arrays (m, m/s, m/s^2).
+
+    Raises:
+        WorkspaceError: any entry is not finite.
+    """
+    C, C_dot, C_ddot = (np.ascontiguousarray(np.atleast_2d(np.asarray(x, dtype=float)))
+                        for x in (tip, tip_vel, tip_acc))  # fmt: skip
+    if not (np.all(np.isfinite(C)) and np.all(np.isfinite(C_dot)) and np.all(np.isfinite(C_ddot))):
+        raise WorkspaceError("tool-tip motion is not finite")
+    return C, C_dot, C_ddot
+
+
 def inverse_kinematics(
     tool_tip: npt.ArrayLike,
     tool_axis: npt.ArrayLike,
@@ -130,11 +145,7 @@ def joint_motion(
     Returns:
         (theta, theta_dot, theta_ddot), each (N, 5): rad, rad/s, rad/s^2.
     """
-    C = np.atleast_2d(np.asarray(tip, dtype=float))
-    C_dot = np.atleast_2d(np.asarray(tip_vel, dtype=float))
-    C_ddot = np.atleast_2d(np.asarray(tip_acc, dtype=float))
-    if not (np.all(np.isfinite(C)) and np.all(np.isfinite(C_dot)) and np.all(np.isfinite(C_ddot))):
-        raise WorkspaceError("tool-tip motion is not finite")
+    C, C_dot, C_ddot = motion_inputs(tip, tip_vel, tip_acc)
     rho1, w4, t = tool_to_passive_limb(C, np.broadcast_to(np.asarray(axis), C.shape), params)
     q4 = rho1 - params.l4
     pose = passive_limb_pose(q4, w4)

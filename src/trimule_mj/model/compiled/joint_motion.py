@@ -145,13 +145,9 @@ def joint_motion_fast(
     """:func:`trimule_mj.model.joint_motion.joint_motion`, compiled: same arguments, results
     and errors (rad, rad/s, rad/s^2, each (N, 5); WorkspaceError / SingularityError naming the
     first bad sample, from the reference's own checks)."""
-    from trimule_mj.model.joint_motion import check_samples
+    from trimule_mj.model.joint_motion import check_samples, motion_inputs
 
-    C = np.ascontiguousarray(np.atleast_2d(np.asarray(tip, dtype=float)))
-    C_dot = np.ascontiguousarray(np.atleast_2d(np.asarray(tip_vel, dtype=float)))
-    C_ddot = np.ascontiguousarray(np.atleast_2d(np.asarray(tip_acc, dtype=float)))
-    if not (np.all(np.isfinite(C)) and np.all(np.isfinite(C_dot)) and np.all(np.isfinite(C_ddot))):
-        raise WorkspaceError("tool-tip motion is not finite")
+    C, C_dot, C_ddot = motion_inputs(tip, tip_vel, tip_acc)
     t = np.asarray(axis, dtype=float).reshape(3)
     norm = float(np.linalg.norm(t))
     if not (math.isfinite(norm) and norm >= 1e-9):
