@@ -87,7 +87,8 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
     assert summary["dis1_disturbance_identical"] is True
 
 
-TIME_KEYS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s")
+TIME_KEYS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s",
+             "startup_s")
 
 
 def test_reproduce_on_a_dask_scheduler_gives_the_local_numbers(

@@ -78,8 +78,12 @@ def test_cli_run_writes_metrics_and_traces(tmp_path: Path) -> None:
     metrics = json.loads((out / "metrics.json").read_text())
     keys = {"controller", "disturbance", "seed", "rmse_rad", "rmse_rad_all", "max_abs_err_rad",
             "wrist_rmse_rad", "chattering", "loop_closure_max_m", "sim_time_s", "wall_time_s",
-            "realtime_factor"}  # fmt: skip
+            "realtime_factor", "setup_wall_s", "stepping_wall_s", "startup_s",
+            "recording_wall_s"}  # fmt: skip
     assert keys <= set(metrics)
+    # The run's parts: set-up and stepping inside wall_time_s; start-up and recording outside.
+    assert 0 < metrics["setup_wall_s"] + metrics["stepping_wall_s"] < metrics["wall_time_s"]
+    assert metrics["startup_s"] >= 0 and metrics["recording_wall_s"] > 0
     assert (metrics["controller"], metrics["disturbance"], metrics["seed"]) == ("smc", "dis2", 4)
     traces = np.load(out / "traces.npz")
     assert traces["t"].shape == (200,)

@@ -25,7 +25,7 @@ from trimule_mj.control import GainSet, bundled_gains_path, load_gains
 from trimule_mj.control import plant_io as io
 from trimule_mj.control.base import CompiledLaw
 from trimule_mj.control.pid import WristPID
-from trimule_mj.control.tick import PythonTick, compiled_tick
+from trimule_mj.control.tick import BUILTIN_TICKS, PythonTick, compiled_tick
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.model.compiled import FastModel
 from trimule_mj.names import check_plant, check_variant
@@ -178,9 +178,6 @@ def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
                 plant_params: TriMuleParameters | None = None) -> PreparedRun:  # fmt: skip
     """Everything of :func:`run_closed_loop` before the first physics step (same arguments)."""
     gains, duration = validate_spec(spec, trajectory)
-    from trimule_mj.control.native import announce_cold_compile
-
-    announce_cold_compile()  # before the first kernel compiles (the reference's)
     params = robot.params if plant_params is None else plant_params
     if spec.plant == "nominal" and params == robot.params:
         plant = robot
@@ -268,6 +265,8 @@ def run_closed_loop(
         SimulationError: the run diverged, or the law failed (the message names the run,
             the law, the time and the reason); the control callback is removed either way.
     """
+    validate_spec(spec, trajectory)  # a bad spec fails before any kernel loads
+    startup = load_kernels(robot, trajectory, spec)
     wall0 = time.perf_counter()
     prepared = prepare_run(robot, trajectory, spec, plant_params)
     if native is None:
@@ -325,7 +324,39 @@ def run_closed_loop(
     metrics["stepping_wall_s"] = float(stepping_wall)
     # Spec to the first physics step: the reference sampling and the run's setup.
     metrics["setup_wall_s"] = float(step0 - wall0)
+    # Before the spec: this process loading (or, on a cold cache, compiling) the kernels.
+    metrics["startup_s"] = float(startup)
     return RunResult(spec, traces, metrics)
+
+
+BUILTIN_TICK = next(iter(BUILTIN_TICKS.values()))
+"""A built-in law's tick: the six share one compiled function, in the native callback."""
+
+
+def load_kernels(robot: Robot, trajectory: Trajectory, spec: RunSpec) -> float:
+    """Load every compiled kernel a run of ``spec`` calls, from numba's disk cache (compiled
+    there first on a cold cache, announced on stderr): the process's start-up, which a run's
+    ``wall_time_s`` leaves out and ``startup_s`` reports. Returns the seconds it took (about
+    0.3 s in a fresh process, microseconds once loaded).
+
+    Loaded: the reference's kernels, the start state's FK, the model's and, for a compiled
+    law, the native callback with the law's tick (a user kernel's is compiled here, once per
+    process) and the verified offset of ``mjData.time``. A Python law runs in the Python
+    callback, whose plant kernels load at its first tick.
+    """
+    from trimule_mj.control import native
+    from trimule_mj.control.mjdata_access import verified_time_offset
+
+    t0 = time.perf_counter()
+    native.announce_cold_compile()
+    theta = trajectory.sample_with_tip(np.zeros(1))[0]
+    robot.plant_state(theta[0], np.zeros(5))  # the compiled FK of the start state
+    FastModel(robot.params, spec.variant)
+    law = spec.law
+    if law is None or isinstance(law, CompiledLaw):
+        native.warm(compiled_tick(law.kernel) if law is not None else BUILTIN_TICK)
+        verified_time_offset(mujoco.MjData(robot.model))  # MuJoCo's introspection, once
+    return time.perf_counter() - t0
 
 
 _REFERENCES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

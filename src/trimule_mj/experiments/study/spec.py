@@ -32,7 +32,8 @@ NO_COM_OFFSET = ("platform",)
 """Parts whose centre of mass cannot be offset (``parts = ["all"]`` skips them)."""
 MAX_POINTS = 100_000
 """Largest study accepted (a guard against a grid that explodes combinatorially)."""
-TIME_COLUMNS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s")
+TIME_COLUMNS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s",
+                "startup_s")
 """Metric columns that measure wall time: they differ between two runs of the same point."""
 MOTOR_SUFFIXES = ("1", "2", "3")
 WRIST_SUFFIXES = ("C", "A")
@@ -44,7 +45,7 @@ METRIC_COLUMNS = (
     "wrist_rmse_rad.C", "wrist_rmse_rad.A",
     "chattering.1", "chattering.2", "chattering.3",
     "loop_closure_max_m", "sim_time_s", "wall_time_s", "realtime_factor", "stepping_wall_s",
-    "setup_wall_s",
+    "setup_wall_s", "startup_s",
 )  # fmt: skip
 """The metrics of metrics.json flattened (lists get a motor or wrist suffix)."""
 METRIC_SKIP = ("controller", "disturbance", "seed", "variant", "plant")
