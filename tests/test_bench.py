@@ -16,11 +16,15 @@ def test_quick_benchmark_reports_every_measurement() -> None:
     assert out["step_cost_ratio"] == out["closed_loop_us_per_step"] / out["floor_us_per_step"]
     assert set(out["versions"]) >= {"trimule_mj", "mujoco", "numpy", "python"}
     for key in ("python_callback_ratio", "run_ratio", "model_eval_native_us",
-                "study_runs_per_s_per_core", "setup_share", "metrics_share"):  # fmt: skip
+                "study_runs_per_s_per_core", "setup_share", "metrics_share",
+                "fresh_run_ratio", "fresh_run_setup_share"):  # fmt: skip
         assert math.isfinite(out[key]) and out[key] > 0, key
     # The floor replays the run itself: same plant, first state and applied torques.
     assert out["floor_replay_max_dq"] == 0.0
     assert out["run_ratio"] >= out["step_cost_ratio"] * (1 - out["setup_share"]) * 0.5
     assert out["setup_share"] + out["metrics_share"] < 1.0
+    fresh = out["fresh_run"]
+    assert fresh["setup_wall_s"] + fresh["stepping_wall_s"] < fresh["wall_time_s"]
+    assert fresh["wall_time_s"] + fresh["startup_s"] < fresh["process_s"]
     table = format_table(out)
     assert "native callback" in table and "robustness study" in table

@@ -7,7 +7,8 @@ the loops stay closed and the trajectory is the run's: ``floor_replay_max_dq`` s
 the replay strays, 0 when bit-identical); (b) the MSMC closed loop per physics step, from the
 native callback and from the Python callback; (c) the user-visible run (``wall_time_s``:
 spec to metrics) against the floor, with its shares of reference sampling and setup (spec
-to the first step) and of the metrics; (d) one evaluation of forward
+to the first step) and of the metrics, in this process and in a fresh ``trimule run`` process
+(its ``startup_s``, the kernels' loading, apart); (d) one evaluation of forward
 kinematics + (M_J, C_J, G_J) timed inside compiled code, and from Python, beside the numpy
 reference; (e) the batched analytic torque; (f) one control tick under each law, a Python
 user law and a compiled user law; (g) the robustness study's throughput, runs per second on
@@ -18,6 +19,7 @@ one core (a tiny study in quick mode); the cost of writing a run's Rerun recordi
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import subprocess
@@ -25,6 +27,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -252,6 +255,7 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
     t_batch = _best(lambda: analytic_torques(robot, ref[batch], ref_dot[batch], ref_ddot[batch]),
                     repeats)  # fmt: skip
     study_rate, study_runs = study_runs_per_s(quick)
+    fresh = fresh_run(duration, repeats)
     out: dict[str, Any] = {
         "quick": quick,
         "repeats": repeats,
@@ -270,6 +274,10 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
         "closed_loop_metrics_s": after,
         "metrics_share": after / fastest["wall_time_s"],
         "realtime_factor": duration / fastest["wall_time_s"],
+        "fresh_run": fresh,
+        "fresh_run_ratio": 1e6 * fresh["wall_time_s"] / n_steps / floor,
+        "fresh_run_setup_share": fresh["setup_wall_s"] / fresh["wall_time_s"],
+        "fresh_run_realtime_factor": duration / fresh["wall_time_s"],
         "model_eval_native_us": t_native,
         "model_eval_us": 1e6 * t_fast,
         "model_eval_reference_us": 1e6 * t_ref,
@@ -306,6 +314,13 @@ def format_table(out: dict[str, Any]) -> str:
          f"{100 * out['setup_share']:.1f} % of the run"),
         ("  of which metrics", f"{out['closed_loop_metrics_s'] * 1e3:.1f} ms",
          f"{100 * out['metrics_share']:.1f} % of the run"),
+        ("trimule run, fresh process (wall_time_s)",
+         f"{out['fresh_run']['wall_time_s'] * 1e3:.1f} ms",
+         f"{out['fresh_run_ratio']:.2f}x floor, realtime x{out['fresh_run_realtime_factor']:.0f}"),
+        ("  of which reference and setup", f"{out['fresh_run']['setup_wall_s'] * 1e3:.1f} ms",
+         f"{100 * out['fresh_run_setup_share']:.1f} % of the run"),
+        ("  before it: kernels loaded (startup_s)", f"{out['fresh_run']['startup_s']:.3f} s",
+         f"process {out['fresh_run']['process_s']:.2f} s in all"),
         ("model evaluation, in compiled code", f"{out['model_eval_native_us']:.2f} us/call",
          f"{out['model_eval_reference_us'] / out['model_eval_native_us']:.0f}x numpy"),
         ("model evaluation, from Python", f"{out['model_eval_us']:.2f} us/call",
@@ -342,6 +357,30 @@ def _recording_wall(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, result
         return _best(lambda: write_run_recording(f"{tmp}/{next(names)}.rrd", result.traces,
                                                  result.metrics, robot.model, "bench",
                                                  reference_tip=tips), repeats)  # fmt: skip
+
+
+def fresh_run(duration: float, repeats: int) -> dict[str, float]:
+    """(c') ``trimule run`` of the benchmark's spec in fresh processes, as a user starts it:
+    the metrics.json of the run with the least ``wall_time_s`` (its ``startup_s`` apart), and
+    the whole process's wall time (s) beside it."""
+    best: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(repeats):
+            cmd = [sys.executable, "-m", "trimule_mj.cli", "run", "--controller",
+                   BENCH_SPEC.controller, "--disturbance", BENCH_SPEC.disturbance, "--seed",
+                   str(BENCH_SPEC.seed), "--duration", repr(duration), "--no-rrd", "--out",
+                   f"{tmp}/{k}"]  # fmt: skip
+            t0 = time.perf_counter()
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            process = time.perf_counter() - t0
+            if proc.returncode != 0:
+                raise RuntimeError(f"trimule run failed during the benchmark: {proc.stderr[-500:]}")
+            metrics = json.loads(Path(f"{tmp}/{k}/metrics.json").read_text())
+            if not best or metrics["wall_time_s"] < best["wall_time_s"]:
+                best = {key: float(metrics[key]) for key in
+                        ("wall_time_s", "setup_wall_s", "stepping_wall_s", "startup_s")}
+                best["process_s"] = process
+    return best
 
 
 def _reproduce_wall(quick: bool) -> float | None:
