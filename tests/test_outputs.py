@@ -217,6 +217,8 @@ def test_a_json_file_option_is_checked(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="--json .*is a kernel interface"):
         check_out_file("/proc/bench.json", "--json")
     assert check_out_file(tmp_path / "b.json", "--json") == tmp_path / "b.json"
+    (tmp_path / "b.json").write_text("{}")  # an earlier result: replaced, not refused
+    assert check_out_file(tmp_path / "b.json", "--json") == tmp_path / "b.json"
 
 
 def test_a_second_writer_is_refused_at_once_naming_the_first(tmp_path: Path) -> None:

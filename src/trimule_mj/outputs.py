@@ -114,13 +114,16 @@ def _filesystem_type(path: Path) -> str | None:
     return kind
 
 
-def check_out_path(path: str | os.PathLike[str], option: str = "--out") -> Path:
+def check_out_path(
+    path: str | os.PathLike[str], option: str = "--out", folder: bool = True
+) -> Path:
     """``path`` as an absolute folder path that a command can create, checked without side effects.
 
     Refused (InputError naming ``option`` and the value): an empty name; a name or path longer
     than the filesystem allows (less the room of the temporary names beside it); a path
     through an existing file; a kernel interface (/proc, /sys, /dev); a place where folders
-    cannot be created (read-only or no permission); an existing file or symbolic link.
+    cannot be created (read-only or no permission); a symbolic link; with ``folder``, an
+    existing file (a file's path, ``folder=False``, may name one: it is replaced).
 
     Returns:
         The absolute path (``..`` folded, symbolic links above it kept).
@@ -170,7 +173,7 @@ def check_out_path(path: str | os.PathLike[str], option: str = "--out") -> Path:
     if out.is_symlink():
         raise InputError(f"{label}: is a symbolic link; give the folder it points to "
                          f"({os.path.realpath(out)})")  # fmt: skip
-    if os.path.lexists(out) and not out.is_dir():
+    if folder and os.path.lexists(out) and not out.is_dir():
         raise InputError(f"{label}: exists and is not a folder")
     return out
 
@@ -223,7 +226,7 @@ def check_out_dir(
 def check_out_file(path: str | os.PathLike[str], option: str) -> Path:
     """``path`` as a file a command can write at its end, checked before any work."""
     text = os.fspath(path)
-    out = check_out_path(path, option)
+    out = check_out_path(path, option, folder=False)
     if out.is_dir():
         raise InputError(f"{_label(option, text)}: is a folder; expected a file name")
     if out.exists() and not os.access(out, os.W_OK):
