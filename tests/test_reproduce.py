@@ -209,7 +209,8 @@ def test_reading_of_a_paper_like_table() -> None:
     assert "PID has the largest RMSE, as in the paper, though not the largest max |e|." in text
     assert "MSMC's RMSE is 3.55 times smaller than SMC's (paper: 0.039 -> 0.011 rad, 3.55" in text
     assert "SMC's RMSE is 1 times the paper's 0.039 rad and MSMC's 1 times" in text
-    assert "MSMC's largest |e| is 0.02 rad, within the paper's bound of 0.02 rad." in text
+    assert ("MSMC's largest |e| (its worst motor's max |e|, mean over the seeds) is 0.02 rad, "
+            "within the paper's bound of 0.02 rad.") in text
     assert "MSMC's chattering index is 0.25 of SMC's (below it: a smoother drive torque" in text
     assert "dis0 is 0.909 times dis1's and dis2 1.18 times" in text
     assert "the largest (dis2) 1.3 times the smallest (dis0)" in text

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -279,6 +280,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+COMPILING_COMMANDS = ("run", "reproduce", "study", "torques", "bench", "path")
+"""Subcommands that call compiled kernels: on a cold cache they say first that they compile."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``trimule`` console script."""
     from trimule_mj.outputs import output_command
@@ -287,9 +292,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser(only=next((w for w in words if not w.startswith("-")), ""))
     args = parser.parse_args(words)
     func: Callable[[argparse.Namespace], int] = args.func
+    quiet_workers = args.command in COMPILING_COMMANDS
     try:
         with output_command(args.command):
-            return func(args)
+            if quiet_workers:
+                from trimule_mj.control.native import ANNOUNCED_ENV, announce_cold_compile
+
+                announce_cold_compile()  # before any kernel compiles, here or in a worker
+                before = os.environ.get(ANNOUNCED_ENV)
+                os.environ[ANNOUNCED_ENV] = "1"  # the workers this command starts stay quiet
+            try:
+                return func(args)
+            finally:
+                if quiet_workers:
+                    if before is None:
+                        os.environ.pop(ANNOUNCED_ENV, None)
+                    else:
+                        os.environ[ANNOUNCED_ENV] = before
     except InputError as exc:
         print(f"trimule {args.command}: error: {exc}", file=sys.stderr)
         return 2

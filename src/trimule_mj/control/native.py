@@ -28,6 +28,7 @@ is cached on disk; a user kernel's row tick is compiled once per process.
 from __future__ import annotations
 
 import ctypes
+import os
 import sys
 import threading
 import time
@@ -159,6 +160,9 @@ _DISPATCH_SIG = types.void(types.voidptr, types.voidptr)
 _CFUNCS: dict[Any, CFunc] = {}
 _COMPILE_LOCK = threading.Lock()
 _NOTICE_GIVEN: list[bool] = []
+ANNOUNCED_ENV = "TRIMULE_MJ_COMPILE_CHECKED"
+"""Set by the command line once it has checked the cache (and said so if cold): the workers it
+starts inherit it and stay quiet."""
 _CHECKED: dict[Any, CFunc] = {}
 
 COLD_COMPILE_S = 20
@@ -181,7 +185,7 @@ def announce_cold_compile() -> None:
     """Say on stderr, once per process and before any kernel compiles, that this first run
     compiles the controller: when the dispatcher's cache is cold, every kernel's is (they share
     the package stamp), and the compile takes seconds where a warm load takes milliseconds."""
-    if _NOTICE_GIVEN or _dispatch in _CFUNCS:
+    if _NOTICE_GIVEN or _dispatch in _CFUNCS or os.environ.get(ANNOUNCED_ENV):
         return
     cf, warm = _cached_cfunc(_dispatch, _DISPATCH_SIG)
     _CHECKED[_dispatch] = cf  # compiled (or loaded) by dispatcher(), not checked again

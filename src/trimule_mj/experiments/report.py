@@ -52,6 +52,10 @@ orderings and ratios are what the reading below compares.
 """
 
 
+WRIST_LABELS = {"locked_wrist": "wrist locked", "full": "wrist moving"}
+"""How the torque check's two wrist modes read in a caption."""
+
+
 def versions() -> dict[str, str]:
     """Versions of what produced the numbers."""
     import matplotlib
@@ -145,7 +149,8 @@ def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str],
     s.append(f"In absolute terms SMC's RMSE is {facts['smc_rmse_over_paper']:.2g} times the "
              f"paper's {PAPER_SMC_RMSE_RAD} rad and MSMC's {facts['msmc_rmse_over_paper']:.2g} "
              f"times the paper's {PAPER_MSMC_RMSE_RAD} rad.")  # fmt: skip
-    s.append(f"MSMC's largest |e| is {peak['msmc']:.3g} rad, "
+    s.append(f"MSMC's largest |e| (its worst motor's max |e|, mean over the seeds) is "
+             f"{peak['msmc']:.3g} rad, "
              + ("within" if facts["msmc_within_paper_bound"] else "beyond")
              + f" the paper's bound of {PAPER_MSMC_MAX_ABS_ERR_RAD} rad.")  # fmt: skip
     ratio = facts["msmc_over_smc_chattering"]
@@ -303,7 +308,7 @@ def write_report(path: Path, summary: dict[str, Any], gains: dict[str, GainSet],
             worst = {p: max(summary["torque_check"][p][wrist][variant]["max_abs_diff_Nm"])
                      for p in summary["torque_check"]}  # fmt: skip
             L += [f"![{key}](figures/{name})", "",
-                  f"*Fig. 6, wrist {wrist.replace('_', ' ')}, {variant} model: the torque "
+                  f"*Fig. 6, {WRIST_LABELS.get(wrist, wrist)}, {variant} model: the torque "
                   "curves kink at the dotted tangent points, where the curvature jumps; the "
                   "residual rows (plant minus analytic, own scale per motor) reach at most "
                   + ", ".join(f"{w:.2g} N m ({p})" for p, w in worst.items()) + ".*", ""]

@@ -273,11 +273,12 @@ def main_reproduce(args: argparse.Namespace) -> int:
         for c, d in RUNS:
             name = run_name(c, d, plant)
             st = stats[name]
+            n = st["rmse_rad_all"]["n"]
             print(f"{name:>14}: rmse_rad_all {st['rmse_rad_all']['mean']:.4g} rad, max |e| "
                   f"{st['max_abs_err_rad']['mean']:.4g} rad, chattering "
                   f"{st['chattering']['mean']:.4g} N m/s, contour "
-                  f"{st['contour_rmse_um']['mean']:.3g} um (mean of "
-                  f"{st['rmse_rad_all']['n']} seeds)")  # fmt: skip
+                  f"{st['contour_rmse_um']['mean']:.3g} um (mean of {n} seed"
+                  f"{'s' if n != 1 else ''})")  # fmt: skip
     print(f"wrote {Path(out) / 'report.md'} in {summary['wall_time_s']:.1f} s")
     return 0
 

@@ -147,8 +147,9 @@ class Arc:
         u = np.asarray(u, dtype=float)
         sigma = math.copysign(1.0, self.sweep)
         phi = self.start_angle + sigma * u / self.radius
-        radial = np.stack([np.cos(phi), np.sin(phi)], axis=-1)
-        along = sigma * np.stack([-np.sin(phi), np.cos(phi)], axis=-1)
+        c, s = np.cos(phi), np.sin(phi)
+        radial = np.stack([c, s], axis=-1)
+        along = sigma * np.stack([-s, c], axis=-1)
         return np.asarray(self.center) + self.radius * radial, along, -radial / self.radius
 
     def tangent_at(self, u: float) -> np.ndarray:

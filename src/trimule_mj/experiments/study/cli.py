@@ -17,10 +17,11 @@ from trimule_mj.experiments.study.spec import load_study
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``trimule study SPEC [--out DIR] [--scheduler ADDRESS] [--workers N]``."""
     from trimule_mj.argtypes import int_at_least
+    from trimule_mj.experiments.study.spec import bundled_studies_dir
 
+    bundled = ", ".join(sorted(p.stem for p in bundled_studies_dir().glob("*.toml")))
     parser.add_argument("spec", metavar="SPEC",
-                        help="study spec (TOML), or the name of a bundled study: "
-                             "robustness, small")  # fmt: skip
+                        help=f"study spec (TOML), or the name of a bundled study: {bundled}")
     parser.add_argument("--out", default=None,
                         help="study directory (default out/studies/<name>); re-running into "
                              "it runs only the points not yet finished")  # fmt: skip
