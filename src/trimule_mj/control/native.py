@@ -166,14 +166,20 @@ starts inherit it and stay quiet."""
 _CHECKED: dict[Any, CFunc] = {}
 
 COLD_COMPILE_S = 20
-"""Wall time (s) of the first run with a cold cache, measured on two shared cores (the notice's
-estimate: the dispatcher, every built-in tick, the plant kernels and the model compile)."""
+"""Wall time (s) of the first run with a cold cache on two shared cores, rounded up (the notice's
+estimate: the reference and model kernels, the built-in tick, the plant kernels and the
+dispatcher compile; 15-17 s measured on a quiet machine)."""
+
+
+def _new_cfunc(pyfunc: Callable[..., Any], sig: Any) -> CFunc:
+    """``pyfunc`` as a C function of signature ``sig``, not compiled yet."""
+    return CFunc(pyfunc, normalize_signature(sig), {}, {"error_model": JIT["error_model"]})
 
 
 def _cached_cfunc(pyfunc: Callable[..., Any], sig: Any) -> tuple[CFunc, bool]:
     """``pyfunc`` as a disk-cached C function, not compiled yet, and whether its cache is warm
     (the stamp of :mod:`trimule_mj.jit` covers every source it inlines)."""
-    cf = CFunc(pyfunc, normalize_signature(sig), {}, {"error_model": JIT["error_model"]})
+    cf = _new_cfunc(pyfunc, sig)
     cf.enable_caching()
     numba_cf: Any = cf  # numba's cache API is not typed
     warm = numba_cf._cache.load_overload(numba_cf._sig,
@@ -202,7 +208,7 @@ def _compile(pyfunc: Callable[..., Any], sig: Any, cache: bool) -> CFunc:
         announce_cold_compile()
         cf = _CHECKED.pop(pyfunc, None) or _cached_cfunc(pyfunc, sig)[0]
     else:
-        cf = CFunc(pyfunc, normalize_signature(sig), {}, {"error_model": JIT["error_model"]})
+        cf = _new_cfunc(pyfunc, sig)
     cf.compile()
     return cf
 

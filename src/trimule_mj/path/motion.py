@@ -119,7 +119,6 @@ class Trajectory:
         )
         """s(t), the arc length along the path (m) as a B-spline in time (s)."""
         self._speed_law = self.motion_law.derivative(1)
-        self._accel_law = self.motion_law.derivative(2)
         # The same spline in the power basis, for evaluation: one interval search and Horner's
         # rule per sample, ~8x faster than three B-spline calls (within 2e-14 of them).
         self._motion_pp = PPoly.from_spline(self.motion_law)

@@ -25,7 +25,7 @@ from trimule_mj.control import GainSet, bundled_gains_path, load_gains
 from trimule_mj.control import plant_io as io
 from trimule_mj.control.base import CompiledLaw
 from trimule_mj.control.pid import WristPID
-from trimule_mj.control.tick import BUILTIN_TICKS, PythonTick, compiled_tick
+from trimule_mj.control.tick import PythonTick, compiled_tick
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.model.compiled import FastModel
 from trimule_mj.names import check_plant, check_variant
@@ -329,10 +329,6 @@ def run_closed_loop(
     return RunResult(spec, traces, metrics)
 
 
-BUILTIN_TICK = next(iter(BUILTIN_TICKS.values()))
-"""A built-in law's tick: the six share one compiled function, in the native callback."""
-
-
 def load_kernels(robot: Robot, trajectory: Trajectory, spec: RunSpec) -> float:
     """Load every compiled kernel a run of ``spec`` calls, from numba's disk cache (compiled
     there first on a cold cache, announced on stderr): the process's start-up, which a run's
@@ -348,15 +344,31 @@ def load_kernels(robot: Robot, trajectory: Trajectory, spec: RunSpec) -> float:
     from trimule_mj.control.mjdata_access import verified_time_offset
 
     t0 = time.perf_counter()
-    native.announce_cold_compile()
-    theta = trajectory.sample_with_tip(np.zeros(1))[0]
-    robot.plant_state(theta[0], np.zeros(5))  # the compiled FK of the start state
-    FastModel(robot.params, spec.variant)
     law = spec.law
-    if law is None or isinstance(law, CompiledLaw):
-        native.warm(compiled_tick(law.kernel) if law is not None else BUILTIN_TICK)
+    kernel = law.kernel if isinstance(law, CompiledLaw) else None
+    key = ("tick", kernel if kernel is not None else "builtin" if law is None else "python")
+    if key in _LOADED:
+        return time.perf_counter() - t0
+    native.announce_cold_compile()
+    if "reference" not in _LOADED:
+        theta = trajectory.sample_with_tip(np.zeros(1))[0]
+        robot.plant_state(theta[0], np.zeros(5))  # the compiled FK of the start state
+        FastModel(robot.params, spec.variant)
+        _LOADED.add("reference")
+    if law is None or kernel is not None:
+        if kernel is None:
+            native.dispatcher()  # the built-in laws' tick is compiled into it
+        else:
+            native.warm(compiled_tick(kernel))
         verified_time_offset(mujoco.MjData(robot.model))  # MuJoCo's introspection, once
+    _LOADED.add(key)
     return time.perf_counter() - t0
+
+
+_LOADED: set[Any] = set()
+"""What :func:`load_kernels` has loaded in this process: the reference and model kernels, and
+the tick of each law kernel ("builtin": the built-in laws' native callback; "python": a
+Python law, which needs none)."""
 
 
 _REFERENCES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

@@ -77,14 +77,13 @@ def inv3(A: np.ndarray, out: np.ndarray) -> float:
     return det
 
 
-
-
 def stack_buffer(n: int) -> Any:
     """A compiled function ``() -> float64*`` giving ``n`` doubles on the caller's stack.
 
     ``carray(stack_n(), shape)`` is a scratch array for the kernel that calls it: no heap
-    allocation, no reference count (views of it cost nothing), and LLVM may keep its entries
-    in registers. It lives until that kernel returns, so it must never be returned or stored.
+    allocation and no memory to count references to (its views carry a null meminfo), and
+    LLVM may keep its entries in registers. It lives until that kernel returns, so it must
+    never be returned or stored.
     """
 
     @intrinsic
