@@ -332,8 +332,9 @@ def run_closed_loop(
 def load_kernels(robot: Robot, trajectory: Trajectory, spec: RunSpec) -> float:
     """Load every compiled kernel a run of ``spec`` calls, from numba's disk cache (compiled
     there first on a cold cache, announced on stderr): the process's start-up, which a run's
-    ``wall_time_s`` leaves out and ``startup_s`` reports. Returns the seconds it took (about
-    0.3 s in a fresh process, microseconds once loaded).
+    ``wall_time_s`` leaves out and ``startup_s`` reports. Returns the seconds it took (0.2-0.3 s
+    in a fresh process, less when the command line has checked the cache first, microseconds
+    once loaded).
 
     Loaded: the reference's kernels, the start state's FK, the model's and, for a compiled
     law, the native callback with the law's tick (a user kernel's is compiled here, once per
