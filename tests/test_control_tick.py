@@ -9,13 +9,13 @@ from conftest import random_tool_poses
 
 import trimule_mj as tm
 from trimule_mj.control import bundled_gains_path, load_gains
-from trimule_mj.control import plant_io as io
-from trimule_mj.control.tick import compiled_tick
 from trimule_mj.model import dynamics as dyn
 from trimule_mj.model import kinematics as kin
 from trimule_mj.model.compiled import FastModel
 from trimule_mj.names import LAWS
 from trimule_mj.plant.probe import CONNECT_SITES, PlantProbe
+from trimule_mj.sim import plant_side as io
+from trimule_mj.sim.ticks import compiled_tick
 
 
 @pytest.mark.parametrize("controller", LAWS)
@@ -39,7 +39,7 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
     law, wrist = gains.build()
     fast_law, fast_wrist = gains.build()
     fast = FastModel(p, variant)
-    rows = np.zeros((n, io.COL_QPOS + robot.model.nq))
+    rows = io.TRACE.new(robot.model.nq, rows=n)
     probe = PlantProbe(robot)
     site_pairs = np.array([[robot.model.site(a).id, robot.model.site(b).id]
                            for a, b in CONNECT_SITES])  # fmt: skip
@@ -58,7 +58,7 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         qpos, qvel = robot.plant_state(joints, rates)
         ctrl, qfrc = np.zeros(5), np.zeros(robot.model.nv)
         xfrc = np.zeros((robot.model.nbody, 6))
-        warm = work[io.K_R_STATE : io.K_R_STATE + 3].copy()  # both FK solves start from it
+        warm = io.WORK.view(work, "r_state").copy()  # both FK solves start from it
         probe.set_state(qpos, qvel)
         status = run(k, qpos, qvel, probe.data.site_xpos, probe.data.site_xmat, probe.data.xipos,
                      ctrl, qfrc, xfrc, icfg, consts, schedule, rows, work)  # fmt: skip
@@ -87,17 +87,17 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         scale_tau = np.max(np.abs(tau))
         worst = max(worst, float(np.max(np.abs(ctrl - tau)) / scale_tau))
         np.testing.assert_array_equal(qfrc[robot.actuated_dof[:3]], s * dist[k])
-        np.testing.assert_allclose(rows[k, io.COL_TAU : io.COL_TAU + 5], ctrl, rtol=0)
-        assert rows[k, io.COL_CLOSURE] == probe.loop_closure() < 1e-10
+        np.testing.assert_allclose(io.TRACE.view(rows, "tau")[k], ctrl, rtol=0)
+        assert io.TRACE.view(rows, "loop_closure")[k] == probe.loop_closure() < 1e-10
         # The tool tip and axis of this state, as MuJoCo's kinematics put them.
         site = probe.data.site("tool_tip")
-        assert np.array_equal(rows[k, io.COL_TIP : io.COL_TIP + 3], site.xpos)
-        assert np.array_equal(rows[k, io.COL_AXIS : io.COL_AXIS + 3], site.xmat.reshape(3, 3)[:, 2])
-        np.testing.assert_allclose(rows[k, io.COL_THETA : io.COL_THETA + 5], theta, rtol=1e-15)
+        assert np.array_equal(io.TRACE.view(rows, "tip")[k], site.xpos)
+        assert np.array_equal(io.TRACE.view(rows, "axis")[k], site.xmat.reshape(3, 3)[:, 2])
+        np.testing.assert_allclose(io.TRACE.view(rows, "theta")[k], theta, rtol=1e-15)
         if controller != "pid":
-            np.testing.assert_allclose(rows[k, io.COL_S : io.COL_S + 3], out.s, rtol=1e-12,
+            np.testing.assert_allclose(io.TRACE.view(rows, "s")[k], out.s, rtol=1e-12,
                                        atol=1e-12)  # fmt: skip
-            np.testing.assert_allclose(rows[k, io.COL_EPS : io.COL_EPS + 3], out.epsilon,
+            np.testing.assert_allclose(io.TRACE.view(rows, "epsilon")[k], out.epsilon,
                                        rtol=1e-12)  # fmt: skip
     assert worst < 1e-12, worst
 
@@ -116,7 +116,7 @@ def test_torques_saturate_at_the_drive_limits(robot) -> None:
     probe.set_state(qpos, qvel)
     ctrl = np.zeros(5)
     fast = FastModel(p, "exact")
-    rows = np.zeros((1, io.COL_QPOS + robot.model.nq))
+    rows = io.TRACE.new(robot.model.nq, rows=1)
     pairs = np.array([[robot.model.site(a).id, robot.model.site(b).id] for a, b in CONNECT_SITES])
     tool_site, tool_body = robot.model.site("tool_tip").id, robot.model.body("a_axis").id
     icfg = io.pack_config(adr[:5], adr[5:], tool_site, tool_body, True, True, pairs)

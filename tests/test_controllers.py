@@ -52,7 +52,7 @@ def test_msmc_epsilon_limits_of_eq52() -> None:
 
 
 def test_pid_law_by_hand_with_clamped_integrator() -> None:
-    law = PID(kp=[2.0] * 3, ki=[10.0] * 3, kd=[0.5] * 3, integral_limit=1.0)
+    law = PID(kp=[2.0] * 3, ki=[10.0] * 3, kd=[0.5] * 3, integral_limit_Nm=1.0)
     out = law.compute(E, E_DOT, THETA_DOT, REF_DDOT, None, 0.01)
     # integral = e dt = (0.001, -0.002, 0); tau = -(2 e + 10 integral + 0.5 e_dot)
     np.testing.assert_allclose(out.tau, -(2 * E + 10 * E * 0.01 + 0.5 * E_DOT), rtol=1e-14)

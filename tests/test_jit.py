@@ -7,8 +7,8 @@ import hashlib
 from numba.core import caching
 
 from trimule_mj import jit
-from trimule_mj.control import tick
 from trimule_mj.model.compiled import dynamics
+from trimule_mj.sim import ticks as tick
 
 
 def _locator(dispatcher: object) -> caching._CacheLocator:

@@ -10,10 +10,11 @@ import pytest
 from numba import njit
 
 import trimule_mj as tm
-from trimule_mj.control import bundled_gains_path, load_gains, native
-from trimule_mj.control import plant_io as io
-from trimule_mj.control.observation import OUT_TAU
+from trimule_mj.control import bundled_gains_path, load_gains
+from trimule_mj.control.observation import OUT
 from trimule_mj.names import DISTURBANCES, LAWS
+from trimule_mj.sim import native
+from trimule_mj.sim import plant_side as io
 from trimule_mj.sim.closed_loop import (
     CONTROL_DT,
     RunSpec,
@@ -53,9 +54,9 @@ def test_native_traces_equal_the_python_callbacks_bit_for_bit(
 
 @njit(cache=True, error_model="numpy")
 def _late_nan(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
-    out[OUT_TAU] = 0.0 if obs[0] < gains[0] else np.nan
-    out[OUT_TAU + 1] = 0.0
-    out[OUT_TAU + 2] = 0.0
+    out[OUT.tau] = 0.0 if obs[0] < gains[0] else np.nan
+    out[OUT.tau + 1] = 0.0
+    out[OUT.tau + 2] = 0.0
 
 
 def test_failing_tick_raises_the_same_error_and_unsets_the_callback(robot, s_path) -> None:
@@ -108,8 +109,8 @@ def test_two_runs_stepped_alternately_each_get_their_own_traces(robot, s_path) -
     assert native.misses() == missed + 3
     assert not np.any(stranger.ctrl) and not np.any(stranger.qfrc_applied)
     for run, traces in zip(runs, alone, strict=True):
-        assert np.array_equal(run.rows[:, io.COL_THETA : io.COL_THETA + 5], traces["theta"])
-        assert np.array_equal(run.rows[:, io.COL_TAU : io.COL_TAU + 5], traces["tau"])
+        assert np.array_equal(io.TRACE.view(run.rows, "theta"), traces["theta"])
+        assert np.array_equal(io.TRACE.view(run.rows, "tau"), traces["tau"])
 
 
 def test_runs_in_threads_with_separate_mjdata_match_sequential_runs(robot, s_path) -> None:

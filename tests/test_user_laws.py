@@ -16,18 +16,7 @@ from numba import njit
 
 import trimule_mj as tm
 from trimule_mj.control import bundled_gains_path, load_gains
-from trimule_mj.control.observation import (
-    O_C_J,
-    O_E,
-    O_E_DOT,
-    O_G_J,
-    O_M_J,
-    O_THETA_DOT,
-    O_THETA_R_DDOT,
-    OUT_EPS,
-    OUT_S,
-    OUT_TAU,
-)
+from trimule_mj.control.observation import OUT, O
 from trimule_mj.names import LAWS
 
 REPO = Path(__file__).resolve().parents[1]
@@ -64,21 +53,21 @@ def user_msmc(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.nda
     """MSMC by a user: gains (C, k, h, delta), three each; eq. (42), eq. (52), eq. (48)."""
     acc = np.empty(3)
     for i in range(3):
-        e, e_dot = obs[O_E + i], obs[O_E_DOT + i]
+        e, e_dot = obs[O.e + i], obs[O.e_dot + i]
         s = gains[i] * e + e_dot
         ae = abs(e)
         eps = gains[6 + i] * ae / (1.0 + ae) * math.exp(-gains[9 + i] * abs(s))
         sgn = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
-        acc[i] = obs[O_THETA_R_DDOT + i] - eps * sgn - gains[3 + i] * s - gains[i] * e_dot
-        out[OUT_S + i] = s
-        out[OUT_EPS + i] = eps
+        acc[i] = obs[O.theta_r_ddot + i] - eps * sgn - gains[3 + i] * s - gains[i] * e_dot
+        out[OUT.s + i] = s
+        out[OUT.epsilon + i] = eps
     for i in range(3):
         tau = 0.0
         for j in range(3):
-            tau += obs[O_M_J + 3 * i + j] * acc[j]
+            tau += obs[O.M_J + 3 * i + j] * acc[j]
         for j in range(3):
-            tau += obs[O_C_J + 3 * i + j] * obs[O_THETA_DOT + j]
-        out[OUT_TAU + i] = tau + obs[O_G_J + i]
+            tau += obs[O.C_J + 3 * i + j] * obs[O.theta_dot + j]
+        out[OUT.tau + i] = tau + obs[O.G_J + i]
 
 
 def _assert_same_traces(a: tm.RunResult, b: tm.RunResult, skip: tuple[str, ...] = ()) -> None:

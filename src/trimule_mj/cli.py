@@ -296,7 +296,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with output_command(args.command):
             if quiet_workers:
-                from trimule_mj.control.native import ANNOUNCED_ENV, announce_cold_compile
+                from trimule_mj.sim.native import ANNOUNCED_ENV, announce_cold_compile
 
                 announce_cold_compile()  # before any kernel compiles, here or in a worker
                 before = os.environ.get(ANNOUNCED_ENV)

@@ -15,10 +15,43 @@ stamp is chosen when the decorator runs.
 from __future__ import annotations
 
 import hashlib
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+import numba
 from numba.core import caching
+
+TESTED = {"numba": (0, 68), "llvmlite": (0, 50), "mujoco": (4, 1)}
+"""The (major, minor) releases the native callback and the cache locator were tested on: the
+ranges pyproject.toml pins. Both reach into internals of numba (the cache locator list, the
+CFunc cache API) and of MuJoCo (the byte offset of mjData.time); :func:`check_versions` and
+:func:`trimule_mj.sim.native.self_check` turn a mismatch into a clear error."""
+
+
+def versions() -> dict[str, str]:
+    """The installed versions of the packages of :data:`TESTED`."""
+    return {name: metadata.version(name) for name in TESTED}
+
+
+def describe_versions() -> str:
+    """"numba 0.68.1, llvmlite 0.50.0, mujoco 4.1.0 (tested: numba 0.68.x, ...)"."""
+    have = ", ".join(f"{k} {v}" for k, v in versions().items())
+    tested = ", ".join(f"{k} {a}.{b}.x" for k, (a, b) in TESTED.items())
+    return f"{have} (tested: {tested})"
+
+
+def check_versions() -> None:
+    """Raise :class:`~trimule_mj.errors.TriMuleError` naming the versions if an installed
+    numba, llvmlite or mujoco is outside the tested minor release."""
+    from trimule_mj.errors import TriMuleError
+
+    for name, want in TESTED.items():
+        have = tuple(int(x) for x in metadata.version(name).split(".")[:2])
+        if have != want:
+            raise TriMuleError(f"the compiled control loop reaches into {name} internals and "
+                               f"was tested on another release: {describe_versions()}; "
+                               f"install the versions pyproject.toml pins")  # fmt: skip
 
 JIT: dict[str, Any] = {"cache": True, "error_model": "numpy", "nogil": True}
 """Options of every compiled kernel: cached on disk, numpy's float semantics (a division by
@@ -80,6 +113,10 @@ class PackageSourcesLocator(caching._CacheLocator):
         return None
 
 
-_LOCATORS: list[Any] = caching.CacheImpl._locator_classes
+_LOCATORS: list[Any] | None = getattr(caching.CacheImpl, "_locator_classes", None)
+if not isinstance(_LOCATORS, list):  # numba's internals moved: refuse rather than run stale code
+    check_versions()
+    raise ImportError(f"numba {numba.__version__} has no CacheImpl._locator_classes list, which "
+                      f"trimule_mj's kernel cache extends ({describe_versions()})")  # fmt: skip
 if PackageSourcesLocator not in _LOCATORS:
     _LOCATORS.insert(0, PackageSourcesLocator)

@@ -2,17 +2,27 @@
 
 from __future__ import annotations
 
+from trimule_mj.control.registry import REGISTRY
 from trimule_mj.errors import InputError
 
-CONTROLLERS = ("pid", "smc", "msmc")
-"""The paper's three laws of the active motors, in the paper's order (worst first)."""
+LAWS: tuple[str, ...] = tuple(REGISTRY)
+"""Every built-in law of the active motors, in the registry's order
+(:mod:`trimule_mj.control.registry`; each is declared in its own file)."""
 
-BASELINES = ("ctc", "bl_smc", "st_smc")
-"""Baselines the paper does not compare against: computed-torque control, boundary-layer SMC
-and super-twisting SMC."""
 
-LAWS = CONTROLLERS + BASELINES
-"""Every built-in law of the active motors, with a bundled gain file each."""
+def __getattr__(name: str) -> tuple[str, ...]:
+    """CONTROLLERS (the paper's three laws of the active motors, in the paper's order, worst
+    first) and BASELINES (the laws the paper does not compare against), read from each law's
+    declaration (``paper``) on first use: the declarations load numba, the names above do not."""
+    if name in ("CONTROLLERS", "BASELINES"):
+        from trimule_mj.control.registry import law_class
+
+        paper = name == "CONTROLLERS"
+        value = tuple(law for law in LAWS if law_class(law).paper == paper)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'trimule_mj.names' has no attribute {name!r}")
+
 
 DISTURBANCES = ("dis0", "dis1", "dis2", "cut")
 """Disturbance cases: none, motor noise, noise + unmodelled damping (the paper's "dis 3"), and
@@ -48,16 +58,6 @@ def _check(kind: str, name: object, allowed: tuple[str, ...]) -> str:
     if name not in allowed:
         raise InputError(f"unknown {kind} {name!r}; expected one of {list(allowed)}")
     return str(name)
-
-
-def check_controller(name: object) -> str:
-    """Return ``name`` if it is one of :data:`CONTROLLERS`, else raise InputError naming it."""
-    return _check("controller", name, CONTROLLERS)
-
-
-def check_law(name: object) -> str:
-    """Return ``name`` if it is one of :data:`LAWS`, else raise InputError naming it."""
-    return _check("law", name, LAWS)
 
 
 def check_disturbance(name: object) -> str:

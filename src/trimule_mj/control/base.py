@@ -1,4 +1,5 @@
-"""The law interface: a Python law (``reset`` + ``__call__(obs)``) or a compiled one (a kernel).
+"""The law interface: a Python law (``reset`` + ``__call__(obs)``), a compiled one (a kernel),
+and the declaration every built-in law is written as.
 
 Two kinds of law drive the three active motors, and the package gives both the same plant side
 (encoders, model evaluation, wrist PID, saturation, disturbances, traces, failure checks):
@@ -14,49 +15,32 @@ Two kinds of law drive the three active motors, and the package gives both the s
       def kernel(obs, gains, state, out):  # float64[::1] each, returns None
           ...
 
-  ``obs`` is the observation vector (slots ``O_*`` of :mod:`trimule_mj.control.observation`),
-  ``gains`` the law's packed gains (its own named layout), ``state`` its internal state
-  (integrators; zeroed by ``reset``), ``out`` the output vector: torques in
-  ``out[OUT_TAU:OUT_TAU + 3]`` (N m), optionally s and epsilon for the trace. Arrays only, no
-  Python objects: the kernel runs inside the compiled tick, and a native (``@cfunc``) control
-  callback can call it the same way.
+  ``obs`` is the observation vector (offsets ``O`` of :mod:`trimule_mj.control.observation`),
+  ``gains`` the law's packed gains (its own layout), ``state`` its internal state
+  (integrators; zeroed by ``reset``), ``out`` the output vector: torques at ``out[OUT.tau:]``
+  (N m), optionally s and epsilon for the trace. Arrays only, no Python objects: the kernel
+  runs inside the compiled tick, and the native control callback calls it the same way.
 
-Every built-in law (PID, SMC, MSMC and the baselines) is a :class:`CompiledLaw` and is also a
-Python law: calling it on an Observation runs its kernel.
+A **built-in law** is one :class:`BuiltinLaw` subclass in a file of its own under
+``trimule_mj/control/``: its name, its gains (a :class:`~trimule_mj.layout.Layout` of
+:class:`Gain` s: shape, unit, bounds), its state, its kernel, its docstring and how its bundled
+gains are designed. The registry (:mod:`trimule_mj.control.registry`) lists it once; the
+name lists, the gain-file validation, the compiled dispatch and the gain design read it.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from trimule_mj.control.observation import (
-    N_OBS,
-    N_OUT,
-    O_C_J,
-    O_DT,
-    O_E,
-    O_E_DOT,
-    O_G_J,
-    O_M_J,
-    O_T,
-    O_THETA,
-    O_THETA_DOT,
-    O_THETA_R,
-    O_THETA_R_DDOT,
-    O_THETA_R_DOT,
-    OUT_EPS,
-    OUT_S,
-    OUT_TAU,
-    Observation,
-    observation_vector,
-)
+from trimule_mj.control.observation import OUT, OUTPUT, O, Observation, observation_vector
 from trimule_mj.jit import JIT
+from trimule_mj.layout import Layout, Slot
 
 
 @dataclass
@@ -109,21 +93,21 @@ class CompiledLaw(Law):
 
     @abstractmethod
     def gain_vector(self) -> np.ndarray:
-        """The gains packed in the layout the kernel reads (the law module's ``G_*`` slots)."""
+        """The gains packed in the layout the kernel reads."""
 
     def reset(self) -> None:
         """Zero the kernel's state (integrators)."""
         self.state = np.zeros(self.state_size)
 
     def step(self, obs: np.ndarray) -> np.ndarray:
-        """Run the kernel once on an observation vector; returns the (N_OUT,) output vector."""
-        out = np.full(N_OUT, np.nan)
+        """Run the kernel once on an observation vector; returns the output vector."""
+        out = OUTPUT.new(fill=np.nan)
         self.kernel(np.ascontiguousarray(obs, dtype=float), self.gain_vector(), self.state, out)
         return out
 
     def __call__(self, obs: Observation) -> np.ndarray:
         """(3,) motor torques (N m): the kernel run on ``obs``."""
-        return self.step(observation_to_vector(obs))[OUT_TAU : OUT_TAU + 3].copy()
+        return OUTPUT.view(self.step(obs.to_vector()), "tau").copy()
 
     def compute(
         self,
@@ -139,9 +123,8 @@ class CompiledLaw(Law):
         obs = observation_vector(np.asarray(e, float), np.asarray(e_dot, float),
                                  np.asarray(theta_dot, float), np.asarray(theta_r_ddot, float),
                                  terms, dt)  # fmt: skip
-        out = self.step(obs)
-        return ControlOutput(out[OUT_TAU : OUT_TAU + 3].copy(), out[OUT_S : OUT_S + 3].copy(),
-                             out[OUT_EPS : OUT_EPS + 3].copy())  # fmt: skip
+        out = OUTPUT.unpack(self.step(obs))
+        return ControlOutput(out["tau"].copy(), out["s"].copy(), out["epsilon"].copy())
 
 
 class NumbaLaw(CompiledLaw):
@@ -174,19 +157,102 @@ class NumbaLaw(CompiledLaw):
         return self._gains
 
 
-def observation_to_vector(obs: Observation) -> np.ndarray:
-    """The observation vector (slots ``O_*``) of an Observation; NaN model slots if absent."""
-    v = np.full(N_OBS, np.nan)
-    v[O_T], v[O_DT] = obs.t, obs.dt
-    for slot, x in ((O_THETA, obs.theta), (O_THETA_DOT, obs.theta_dot), (O_THETA_R, obs.theta_r),
-                    (O_THETA_R_DOT, obs.theta_r_dot), (O_THETA_R_DDOT, obs.theta_r_ddot),
-                    (O_E, obs.e), (O_E_DOT, obs.e_dot)):  # fmt: skip
-        v[slot : slot + 3] = x
-    if obs.M_J is not None and obs.C_J is not None and obs.G_J is not None:
-        v[O_M_J : O_M_J + 9] = np.ravel(obs.M_J)
-        v[O_C_J : O_C_J + 9] = np.ravel(obs.C_J)
-        v[O_G_J : O_G_J + 3] = obs.G_J
-    return v
+@dataclass(frozen=True)
+class Gain(Slot):
+    """A gain of a built-in law: a :class:`~trimule_mj.layout.Slot` with its bound.
+
+    Attributes:
+        positive: True if the gain must be > 0, False if >= 0 (the gain-file check).
+    """
+
+    positive: bool = True
+
+
+def gain(name: str, shape: int | tuple[int, ...], unit: str, doc: str,
+         positive: bool = True) -> Gain:  # fmt: skip
+    """A :class:`Gain`; ``shape`` 3 for one value per motor, () for one scalar."""
+    return Gain(name, (shape,) if isinstance(shape, int) else tuple(shape), unit, doc, positive)
+
+
+@dataclass(frozen=True)
+class DesignInputs:
+    """What a law's :meth:`BuiltinLaw.design` builds its gains from
+    (:func:`trimule_mj.control.design.design_inputs`).
+
+    Attributes:
+        bandwidth: the closed-loop pole every law gets (rad/s).
+        pid_motors: the PID's kp (N m/rad), ki (N m/(rad s)), kd (N m s/rad) on the motors'
+            identified inertia.
+        surface: the sliding laws' C and k (1/s), both at the bandwidth.
+        motor_torque_limit: the drives' torque limit (N m).
+    """
+
+    bandwidth: float
+    pid_motors: dict[str, np.ndarray]
+    surface: dict[str, np.ndarray]
+    motor_torque_limit: float
+
+
+NO_STATE = Layout("state", [])
+"""The state layout of a law without state."""
+
+
+class BuiltinLaw(CompiledLaw):
+    """A built-in law, declared in one class: the registry, the gain files, the dispatch and
+    the gain design read these class attributes.
+
+    Class attributes a subclass sets:
+        name: the law's name (:data:`trimule_mj.names.LAWS`, the gain file's ``controller``).
+        paper: True for the paper's three laws (PID, SMC, MSMC), False for a baseline.
+        summary: one line on what the law is (the gain file's header).
+        uses_model: whether its kernel reads M_J, C_J, G_J.
+        kernel: its compiled kernel, ``staticmethod(kernel)``.
+        gains: the :class:`~trimule_mj.layout.Layout` of its :class:`Gain` s, in the order
+            its kernel reads them (offsets ``gains.at``); the gain file's ``[active]`` keys.
+        state_layout: the layout of its state (integrators), :data:`NO_STATE` if it has none.
+
+    Instances take the gains by position (in ``gains`` order) or by name; ``law.C`` reads one.
+    """
+
+    paper: ClassVar[bool] = False
+    summary: ClassVar[str] = ""
+    gains: ClassVar[Layout]
+    state_layout: ClassVar[Layout] = NO_STATE
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        names = self.gains.names
+        if len(args) > len(names):
+            raise TypeError(f"{type(self).__name__} takes {len(names)} gains {list(names)}")
+        given = dict(zip(names, args, strict=False))
+        for key, value in kwargs.items():
+            if key not in names or key in given:
+                raise TypeError(f"{type(self).__name__}: unexpected or repeated gain {key!r}; "
+                                f"its gains are {list(names)}")  # fmt: skip
+            given[key] = value
+        missing = [n for n in names if n not in given]
+        if missing:
+            raise TypeError(f"{type(self).__name__}: missing gains {missing}")
+        self.gain_values: dict[str, Any] = {}
+        for s in self.gains:
+            v = np.asarray(given[s.name], dtype=float)
+            self.gain_values[s.name] = float(v) if not s.shape else v.reshape(s.shape)
+        self.state_size = self.state_layout.size
+        CompiledLaw.__init__(self)
+
+    def __getattr__(self, key: str) -> Any:
+        values = self.__dict__.get("gain_values", {})
+        if key in values:
+            return values[key]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {key!r}")
+
+    def gain_vector(self) -> np.ndarray:
+        """The gains packed in :attr:`gains` order (the kernel's layout)."""
+        return self.gains.pack(self.gain_values)
+
+    @classmethod
+    @abstractmethod
+    def design(cls, d: DesignInputs) -> dict[str, Any]:
+        """The bundled gains, by :attr:`gains` name, from the design inputs (docs/tuning.md)."""
 
 
 @njit(**JIT)
@@ -197,7 +263,7 @@ def model_torque(obs: np.ndarray, acc: np.ndarray, tau_out: np.ndarray) -> None:
 
     .. math:: \\tau = M_J a + C_J \\dot\\theta + G_J
     """
-    m, c, g, td = O_M_J, O_C_J, O_G_J, O_THETA_DOT
+    m, c, g, td = O.M_J, O.C_J, O.G_J, O.theta_dot
     for i in range(3):
         tau_out[i] = (
             obs[m + 3 * i] * acc[0] + obs[m + 3 * i + 1] * acc[1] + obs[m + 3 * i + 2] * acc[2]
@@ -205,3 +271,6 @@ def model_torque(obs: np.ndarray, acc: np.ndarray, tau_out: np.ndarray) -> None:
             + obs[c + 3 * i + 2] * obs[td + 2]
             + obs[g + i]
         )  # fmt: skip
+
+
+__all__ = ["OUT", "BuiltinLaw", "CompiledLaw", "ControlOutput", "Gain", "Law", "NumbaLaw"]

@@ -2,43 +2,50 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
-import numpy.typing as npt
-from numba import njit
+from numba import carray, njit
 
-from trimule_mj.control.base import CompiledLaw, model_torque
-from trimule_mj.control.observation import O_E, O_E_DOT, O_THETA_R_DDOT, OUT_EPS, OUT_S, OUT_TAU
+from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain, model_torque
+from trimule_mj.control.observation import OUT, O
+from trimule_mj.control.smc import C_GAIN, K_GAIN
 from trimule_mj.jit import JIT
+from trimule_mj.layout import Layout
+from trimule_mj.model.compiled.linalg import stack_3
 
-G_C = 0
-"""3 entries: sliding-surface slopes C (1/s)."""
-G_K = 3
-"""3 entries: exponential reaching gains k (1/s)."""
-G_EPSILON = 6
-"""3 entries: switching gains epsilon (rad/s^2)."""
-G_PHI = 9
-"""3 entries: boundary-layer half-widths phi (rad/s, in units of s)."""
-N_GAINS = 12
-"""Length of the boundary-layer law's gain vector."""
+BL_SMC_EPSILON = 4000.0
+"""Boundary-layer SMC's switching gain (rad/s^2): the grid search of docs/tuning.md."""
+BL_SMC_PHI = 3.0
+"""Boundary-layer SMC's half-width phi (rad/s): the grid search of docs/tuning.md."""
+
+GAINS = Layout("bl_smc_gains", [
+    C_GAIN,
+    K_GAIN,
+    gain("epsilon", 3, "rad/s^2", "switching gain"),
+    gain("phi", 3, "rad/s", "boundary-layer half-width, in units of s"),
+])  # fmt: skip
+"""The boundary-layer law's gains, in the order its kernel reads them."""
+G = GAINS.at
 
 
 @njit(**JIT)
 def bl_smc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """The boundary-layer kernel (no state): s and the fixed epsilon go to the trace."""
-    acc = np.empty(3)
+    acc = carray(stack_3(), (3,))  # scratch on the stack: no allocation per tick
     for i in range(3):
-        c, e_dot = gains[G_C + i], obs[O_E_DOT + i]
-        s = c * obs[O_E + i] + e_dot
-        ratio = s / gains[G_PHI + i]
+        c, e_dot = gains[G.C + i], obs[O.e_dot + i]
+        s = c * obs[O.e + i] + e_dot
+        ratio = s / gains[G.phi + i]
         sat = min(max(ratio, -1.0), 1.0)
-        eps = gains[G_EPSILON + i]
-        out[OUT_S + i] = s
-        out[OUT_EPS + i] = eps
-        acc[i] = obs[O_THETA_R_DDOT + i] - eps * sat - gains[G_K + i] * s - c * e_dot
-    model_torque(obs, acc, out[OUT_TAU : OUT_TAU + 3])
+        eps = gains[G.epsilon + i]
+        out[OUT.s + i] = s
+        out[OUT.epsilon + i] = eps
+        acc[i] = obs[O.theta_r_ddot + i] - eps * sat - gains[G.k + i] * s - c * e_dot
+    model_torque(obs, acc, out[OUT.tau : OUT.tau + 3])
 
 
-class BoundaryLayerSMC(CompiledLaw):
+class BoundaryLayerSMC(BuiltinLaw):
     """Eq. (48) with a boundary layer of half-width phi around the sliding surface:
 
     .. math:: \\tau = M_J[\\ddot\\theta^r - \\epsilon\\,\\mathrm{sat}(s/\\phi) - k s - C\\dot e]
@@ -48,19 +55,17 @@ class BoundaryLayerSMC(CompiledLaw):
     Outside the layer (|s| > phi) it is SMC; inside, the switching term is the linear gain
     epsilon / phi on s, so the torque is continuous and the error settles in the layer.
 
-    Args:
-        C, k: (3,) as SMC's (1/s). epsilon: (3,) rad/s^2. phi: (3,) rad/s.
+    Gains: C, k (3,) as SMC's (1/s); epsilon (3,) rad/s^2; phi (3,) rad/s.
     """
 
     name = "bl_smc"
+    summary = "Boundary-layer SMC: eq. (48) with sat(s / phi) for sgn(s)."
     uses_model = True
     kernel = staticmethod(bl_smc_law)
+    gains = GAINS
 
-    def __init__(self, C: npt.ArrayLike, k: npt.ArrayLike, epsilon: npt.ArrayLike,
-                 phi: npt.ArrayLike) -> None:  # fmt: skip
-        self.C, self.k = np.asarray(C, dtype=float), np.asarray(k, dtype=float)
-        self.epsilon, self.phi = np.asarray(epsilon, dtype=float), np.asarray(phi, dtype=float)
-        super().__init__()
-
-    def gain_vector(self) -> np.ndarray:  # noqa: D102
-        return np.r_[self.C, self.k, self.epsilon, self.phi]
+    @classmethod
+    def design(cls, d: DesignInputs) -> dict[str, Any]:
+        """C = k = BANDWIDTH; epsilon and phi from the grid search of docs/tuning.md."""
+        return {**d.surface, "epsilon": np.full(3, BL_SMC_EPSILON),
+                "phi": np.full(3, BL_SMC_PHI)}  # fmt: skip

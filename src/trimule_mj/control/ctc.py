@@ -2,33 +2,36 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
-import numpy.typing as npt
-from numba import njit
+from numba import carray, njit
 
-from trimule_mj.control.base import CompiledLaw, model_torque
-from trimule_mj.control.observation import O_E, O_E_DOT, O_THETA_R_DDOT, OUT_TAU
+from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain, model_torque
+from trimule_mj.control.observation import OUT, O
 from trimule_mj.jit import JIT
+from trimule_mj.layout import Layout
+from trimule_mj.model.compiled.linalg import stack_3
 
-G_KP = 0
-"""3 entries: position gains K_p (1/s^2): acceleration per rad of error."""
-G_KD = 3
-"""3 entries: rate gains K_d (1/s)."""
-N_GAINS = 6
-"""Length of the computed-torque law's gain vector."""
+GAINS = Layout("ctc_gains", [
+    gain("kp", 3, "1/s^2", "K_p = C k: acceleration per rad of error"),
+    gain("kd", 3, "1/s", "K_d = C + k"),
+])  # fmt: skip
+"""The computed-torque law's gains, in the order its kernel reads them."""
+G = GAINS.at
 
 
 @njit(**JIT)
 def ctc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """The computed-torque kernel (no state; s and epsilon stay NaN)."""
-    acc = np.empty(3)
+    acc = carray(stack_3(), (3,))  # scratch on the stack: no allocation per tick
     for i in range(3):
-        acc[i] = (obs[O_THETA_R_DDOT + i] - gains[G_KD + i] * obs[O_E_DOT + i]
-                  - gains[G_KP + i] * obs[O_E + i])  # fmt: skip
-    model_torque(obs, acc, out[OUT_TAU : OUT_TAU + 3])
+        acc[i] = (obs[O.theta_r_ddot + i] - gains[G.kd + i] * obs[O.e_dot + i]
+                  - gains[G.kp + i] * obs[O.e + i])  # fmt: skip
+    model_torque(obs, acc, out[OUT.tau : OUT.tau + 3])
 
 
-class ComputedTorque(CompiledLaw):
+class ComputedTorque(BuiltinLaw):
     """Computed-torque control (model-based PD), with M_J, C_J, G_J of the analytic model:
 
     .. math:: \\tau = M_J(\\ddot\\theta^r - K_d \\dot e - K_p e) + C_J\\dot\\theta + G_J
@@ -37,17 +40,17 @@ class ComputedTorque(CompiledLaw):
     K_p = C k put its poles at -C and -k, the sliding-mode laws' linear part (eq. 48 with
     epsilon = 0): this is SMC without its switching term.
 
-    Args:
-        kp: (3,) K_p (1/s^2); kd: (3,) K_d (1/s).
+    Gains: kp (3,) K_p (1/s^2); kd (3,) K_d (1/s).
     """
 
     name = "ctc"
+    summary = "Computed-torque control: poles at -C and -k, no switching term."
     uses_model = True
     kernel = staticmethod(ctc_law)
+    gains = GAINS
 
-    def __init__(self, kp: npt.ArrayLike, kd: npt.ArrayLike) -> None:
-        self.kp, self.kd = np.asarray(kp, dtype=float), np.asarray(kd, dtype=float)
-        super().__init__()
-
-    def gain_vector(self) -> np.ndarray:  # noqa: D102
-        return np.r_[self.kp, self.kd]
+    @classmethod
+    def design(cls, d: DesignInputs) -> dict[str, Any]:
+        """K_p = C k and K_d = C + k with C = k = BANDWIDTH: the sliding laws' poles."""
+        w = d.bandwidth
+        return {"kp": np.full(3, w * w), "kd": np.full(3, w + w)}

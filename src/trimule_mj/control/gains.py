@@ -1,19 +1,12 @@
 """Gain files: versioned TOML under ``controllers/``, validated before any run starts.
 
-Format (units in the keys' comments of each bundled file)::
+Format::
 
     version = 1                 # format version of this file
-    controller = "msmc"         # pid | smc | msmc | ctc | bl_smc | st_smc
+    controller = "msmc"         # a built-in law's name (trimule_mj.names.LAWS)
     [active]                    # the three active motors, motor-angle coordinates
-    C = [c1, c2, c3]            # smc, msmc: sliding-surface slope (1/s)
-    k = [k1, k2, k3]            # smc, msmc: exponential reaching gain (1/s)
-    epsilon = [...]             # smc: fixed switching gain (rad/s^2)
-    h = [...]                   # msmc: eq. (52) gain (rad/s^2)
-    delta = [...]               # msmc: eq. (52) decay (s/rad)
-    kp = [...]; ki = [...]; kd = [...]; integral_limit_Nm = 20.0    # pid
-    kp = [...] (1/s^2); kd = [...] (1/s)                            # ctc
-    C, k, epsilon as smc; phi = [...] (rad/s)                        # bl_smc
-    C, k as smc; k1 = [...] (rad^0.5/s^1.5); k2 = [...] (rad/s^3)    # st_smc
+    C = [c1, c2, c3]            # the law's gains: the keys, shapes, units and bounds are the
+    ...                         # law's declaration (its ``gains`` layout, docs/laws.md)
     [wrist]                     # theta_C, theta_A: PID under every controller
     kp = [.., ..]; ki = [.., ..]; kd = [.., ..]; integral_limit_Nm = 50.0
 """
@@ -26,28 +19,14 @@ from typing import Any
 
 import numpy as np
 
-from trimule_mj.control.base import CompiledLaw
-from trimule_mj.control.bl_smc import BoundaryLayerSMC
-from trimule_mj.control.ctc import ComputedTorque
-from trimule_mj.control.msmc import MSMC
-from trimule_mj.control.pid import PID, WristPID
-from trimule_mj.control.smc import SMC
-from trimule_mj.control.st_smc import SuperTwistingSMC
+from trimule_mj.control.base import BuiltinLaw, Gain
+from trimule_mj.control.pid import WRIST_GAINS, WristPID
+from trimule_mj.control.registry import REGISTRY, law_class
 from trimule_mj.errors import InputError
+from trimule_mj.layout import Layout
 from trimule_mj.tomlfile import TomlReader, read_toml
 
 FORMAT_VERSION = 1
-
-# Per law: key -> (length, strictly positive?). Non-strict keys must be >= 0.
-_ACTIVE_KEYS: dict[str, dict[str, tuple[int, bool]]] = {
-    "pid": {"kp": (3, True), "ki": (3, False), "kd": (3, True), "integral_limit_Nm": (0, True)},
-    "smc": {"C": (3, True), "k": (3, True), "epsilon": (3, True)},
-    "msmc": {"C": (3, True), "k": (3, True), "h": (3, True), "delta": (3, True)},
-    "ctc": {"kp": (3, True), "kd": (3, True)},
-    "bl_smc": {"C": (3, True), "k": (3, True), "epsilon": (3, True), "phi": (3, True)},
-    "st_smc": {"C": (3, True), "k": (3, True), "k1": (3, True), "k2": (3, True)},
-}
-_WRIST_KEYS = {"kp": (2, True), "ki": (2, False), "kd": (2, True), "integral_limit_Nm": (0, True)}
 
 
 def repo_gains_dir() -> Path:
@@ -55,16 +34,37 @@ def repo_gains_dir() -> Path:
     return Path(__file__).resolve().parents[3] / "controllers"
 
 
+def _check_law(controller: str) -> None:
+    if controller not in REGISTRY:
+        raise InputError(f"unknown controller {controller!r}; expected one of {list(REGISTRY)}")
+
+
 def bundled_gains_path(controller: str) -> Path:
-    """The bundled gain file of a law (:data:`trimule_mj.names.LAWS`)."""
-    if controller not in _ACTIVE_KEYS:
-        raise InputError(f"unknown controller {controller!r}; expected one of {list(_ACTIVE_KEYS)}")
+    """The bundled gain file of a law (:data:`trimule_mj.names.LAWS`); it may not exist for a
+    law added without one (:func:`bundled_gains` then designs the gains)."""
+    _check_law(controller)
     from importlib import resources
 
     packaged = resources.files("trimule_mj") / "gains" / f"{controller}.toml"
     if packaged.is_file():
         return Path(str(packaged))
     return repo_gains_dir() / f"{controller}.toml"
+
+
+def bundled_gains(controller: str) -> GainSet:
+    """The bundled gains of a built-in law: its gain file, or, for a law registered without
+    one, the gains its declaration designs (:mod:`trimule_mj.control.design`; a test keeps
+    every bundled file equal to its design)."""
+    path = bundled_gains_path(controller)
+    if path.is_file():
+        return load_gains(path, controller)
+    import tomllib
+
+    from trimule_mj.control.design import gain_file_text
+    from trimule_mj.plant.robot import load_robot
+
+    text = gain_file_text(law_class(controller), load_robot())
+    return parse_gains(tomllib.loads(text), f"the designed gains of {controller} (no {path})")
 
 
 @dataclass(frozen=True)
@@ -85,18 +85,10 @@ class GainSet:
     source: str
     version: int = FORMAT_VERSION
 
-    def build(self) -> tuple[CompiledLaw, WristPID]:
+    def build(self) -> tuple[BuiltinLaw, WristPID]:
         """Fresh law objects (no state shared between runs)."""
-        a, w = self.active, self.wrist
-        laws = {
-            "pid": lambda: PID(a["kp"], a["ki"], a["kd"], a["integral_limit_Nm"]),
-            "smc": lambda: SMC(a["C"], a["k"], a["epsilon"]),
-            "msmc": lambda: MSMC(a["C"], a["k"], a["h"], a["delta"]),
-            "ctc": lambda: ComputedTorque(a["kp"], a["kd"]),
-            "bl_smc": lambda: BoundaryLayerSMC(a["C"], a["k"], a["epsilon"], a["phi"]),
-            "st_smc": lambda: SuperTwistingSMC(a["C"], a["k"], a["k1"], a["k2"]),
-        }
-        law: CompiledLaw = laws[self.controller]()
+        w = self.wrist
+        law = law_class(self.controller)(**self.active)
         return law, WristPID(w["kp"], w["ki"], w["kd"], w["integral_limit_Nm"])
 
     def with_active(self, **overrides: Any) -> GainSet:
@@ -115,20 +107,21 @@ def plain_table(d: dict[str, Any]) -> dict[str, Any]:
     return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in d.items()}
 
 
-def _check_table(
-    r: TomlReader, table: Any, spec: dict[str, tuple[int, bool]], where: str
-) -> dict[str, Any]:
-    r.table(table, where, spec, required=tuple(spec))
+def _check_table(r: TomlReader, table: Any, layout: Layout, where: str) -> dict[str, Any]:
+    """The gains of ``table`` checked against a law's gain layout: every key, its length and
+    its bound (each :class:`~trimule_mj.control.base.Gain`'s ``positive``)."""
+    r.table(table, where, layout.names, required=layout.names)
     out: dict[str, Any] = {}
-    for key, (length, strict) in spec.items():
-        name = f"{where}.{key}"
-        value = table[key]
+    for s in layout:
+        name, value = f"{where}.{s.name}", table[s.name]
+        length = s.size if s.shape else 0
         values = r.numbers(value, name, length) if length else [r.number(value, name)]
+        strict = s.positive if isinstance(s, Gain) else True
         need = "positive" if strict else "non-negative"
         if any((strict and x <= 0) or x < 0 for x in values):
             shape = f"{length} {need} numbers" if length else f"a {need} number"
             raise r.fail(name, value, f"expected {shape}")
-        out[key] = np.array(values, dtype=float) if length else values[0]
+        out[s.name] = np.array(values, dtype=float) if length else values[0]
     return out
 
 
@@ -144,10 +137,10 @@ def parse_gains(data: dict[str, Any], source: str) -> GainSet:
     if data["version"] != FORMAT_VERSION:
         raise r.fail("version", data["version"], f"expected {FORMAT_VERSION} (not supported)")
     controller = data["controller"]
-    if not isinstance(controller, str) or controller not in _ACTIVE_KEYS:
-        raise r.fail("controller", controller, f"expected one of {list(_ACTIVE_KEYS)}")
-    active = _check_table(r, data["active"], _ACTIVE_KEYS[controller], "active")
-    wrist = _check_table(r, data["wrist"], _WRIST_KEYS, "wrist")
+    if not isinstance(controller, str) or controller not in REGISTRY:
+        raise r.fail("controller", controller, f"expected one of {list(REGISTRY)}")
+    active = _check_table(r, data["active"], law_class(controller).gains, "active")
+    wrist = _check_table(r, data["wrist"], WRIST_GAINS, "wrist")
     return GainSet(controller, active, wrist, source, data["version"])
 
 

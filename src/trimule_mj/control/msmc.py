@@ -3,25 +3,30 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
-import numpy.typing as npt
 from numba import njit
 
-from trimule_mj.control.observation import O_E, O_E_DOT, OUT_EPS, OUT_S
-from trimule_mj.control.smc import SMC, sliding_torque
+from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain
+from trimule_mj.control.observation import OUT, O
+from trimule_mj.control.smc import C_GAIN, K_GAIN, sliding_torque
 from trimule_mj.jit import JIT
+from trimule_mj.layout import Layout
 
-G_C = 0
-"""3 entries: sliding-surface slopes C (1/s)."""
-G_K = 3
-"""3 entries: exponential reaching gains k (1/s)."""
-G_H = 6
-"""3 entries: eq. (52)'s gains h (rad/s^2)."""
-G_DELTA = 9
-"""3 entries: eq. (52)'s decay rates delta (s/rad)."""
-N_GAINS = 12
-"""Length of MSMC's gain vector."""
+MSMC_H = 4.0e5
+"""MSMC's h of eq. (52) (rad/s^2): the best RMSE of the grid search in docs/tuning.md."""
+MSMC_DELTA = 0.03
+"""MSMC's delta of eq. (52) (s/rad): the best RMSE of the grid search in docs/tuning.md."""
+
+GAINS = Layout("msmc_gains", [
+    C_GAIN,
+    K_GAIN,
+    gain("h", 3, "rad/s^2", "eq. (52) gain"),
+    gain("delta", 3, "s/rad", "eq. (52) decay"),
+])  # fmt: skip
+"""MSMC's gains, in the order its kernel reads them."""
+G = GAINS.at
 
 
 @njit(**JIT)
@@ -37,14 +42,14 @@ def msmc_epsilon(e: np.ndarray, s: np.ndarray, h: np.ndarray, delta: np.ndarray,
 def msmc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """MSMC's kernel: s (eq. 42), epsilon from eq. (52), then eq. (48) (no state)."""
     for i in range(3):
-        out[OUT_S + i] = gains[G_C + i] * obs[O_E + i] + obs[O_E_DOT + i]
-    eps = out[OUT_EPS : OUT_EPS + 3]
-    msmc_epsilon(obs[O_E : O_E + 3], out[OUT_S : OUT_S + 3], gains[G_H : G_H + 3],
-                 gains[G_DELTA : G_DELTA + 3], eps)  # fmt: skip
-    sliding_torque(obs, gains[G_C : G_C + 3], gains[G_K : G_K + 3], eps, out)
+        out[OUT.s + i] = gains[G.C + i] * obs[O.e + i] + obs[O.e_dot + i]
+    eps = out[OUT.epsilon : OUT.epsilon + 3]
+    msmc_epsilon(obs[O.e : O.e + 3], out[OUT.s : OUT.s + 3], gains[G.h : G.h + 3],
+                 gains[G.delta : G.delta + 3], eps)  # fmt: skip
+    sliding_torque(obs, gains[G.C : G.C + 3], gains[G.k : G.k + 3], eps, out)
 
 
-class MSMC(SMC):
+class MSMC(BuiltinLaw):
     """Eq. (48) with epsilon from the system state (eq. 52):
 
     .. math:: \\epsilon_i = \\frac{h_i |e_i|}{1 + |e_i|} e^{-\\delta_i |s_i|}
@@ -52,26 +57,25 @@ class MSMC(SMC):
     Far from the surface (|s| large) epsilon vanishes and the reaching is exponential (eq. 49);
     on it (s -> 0) epsilon -> h|e|/(1+|e|), which itself vanishes with the error.
 
-    Args:
-        C, k: as for :class:`SMC` (1/s); the same values as SMC's for a fair comparison.
-        h: (3,) gains h_i (rad/s^2).
-        delta: (3,) decay rates delta_i (s/rad).
+    Gains: C, k as SMC's (1/s), the same values for a fair comparison; h (3,) gains h_i
+    (rad/s^2); delta (3,) decay rates delta_i (s/rad).
     """
 
     name = "msmc"
+    paper = True
+    summary = "MSMC (eq. 48 with the self-adaptive epsilon of eq. 52)."
+    uses_model = True
     kernel = staticmethod(msmc_law)
-
-    def __init__(
-        self, C: npt.ArrayLike, k: npt.ArrayLike, h: npt.ArrayLike, delta: npt.ArrayLike
-    ) -> None:
-        super().__init__(C, k, np.zeros(3))
-        self.h, self.delta = np.asarray(h, dtype=float), np.asarray(delta, dtype=float)
+    gains = GAINS
 
     def epsilon(self, e: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Eq. (52) (rad/s^2) for errors e (rad) and sliding variable s (rad/s)."""
-        out = np.empty(len(self.h))
-        msmc_epsilon(np.asarray(e, float), np.asarray(s, float), self.h, self.delta, out)
+        h, delta = self.gain_values["h"], self.gain_values["delta"]
+        out = np.empty(len(h))
+        msmc_epsilon(np.asarray(e, float), np.asarray(s, float), h, delta, out)
         return out
 
-    def gain_vector(self) -> np.ndarray:  # noqa: D102
-        return np.r_[self.C, self.k, self.h, self.delta]
+    @classmethod
+    def design(cls, d: DesignInputs) -> dict[str, Any]:
+        """C = k = BANDWIDTH; h and delta from the grid search of docs/tuning.md."""
+        return {**d.surface, "h": np.full(3, MSMC_H), "delta": np.full(3, MSMC_DELTA)}

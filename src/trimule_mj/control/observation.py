@@ -1,57 +1,57 @@
-"""What a law sees at one tick (the observation vector) and what it returns (the output vector).
+"""What a law sees at one tick (the observation) and what it returns (the output).
 
-Both are flat float64 arrays with named slots, as ``model/compiled.py``'s ``P_*`` are: a
-compiled law reads ``obs[O_E + i]`` and writes ``out[OUT_TAU + i]``, a Python law gets the same
-numbers as an :class:`Observation` of named (3,) arrays. Everything is in motor-angle
-coordinates of the three active motors (theta_i = 2 pi q_i / p): rad, rad/s, rad/s^2, N m.
+Both are flat float64 vectors declared once, as :class:`~trimule_mj.layout.Layout` s: a
+compiled law reads ``obs[O.e + i]`` or ``obs[O.M_J + 3 * i + j]`` and writes
+``out[OUT.tau + i]`` (``O`` and ``OUT`` are the layouts' offsets); a Python law gets the same
+numbers as an :class:`Observation` of named arrays. Everything is in motor-angle coordinates
+of the three active motors (theta_i = 2 pi q_i / p): rad, rad/s, rad/s^2, N m.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-O_T = 0
-"""Time of the tick (s)."""
-O_DT = 1
-"""Control period (s)."""
-O_THETA = 2
-"""3 entries: encoder angles theta (rad)."""
-O_THETA_DOT = 5
-"""3 entries: encoder rates theta_dot (rad/s)."""
-O_THETA_R = 8
-"""3 entries: reference theta_r (rad)."""
-O_THETA_R_DOT = 11
-"""3 entries: reference rate (rad/s)."""
-O_THETA_R_DDOT = 14
-"""3 entries: reference acceleration (rad/s^2)."""
-O_E = 17
-"""3 entries: e = theta - theta_r (rad), eq. (43)."""
-O_E_DOT = 20
-"""3 entries: e_dot = theta_dot - theta_r_dot (rad/s)."""
-O_M_J = 23
-"""9 entries, row-major: M_J (kg m^2) of the analytic model; NaN for a law without a model."""
-O_C_J = 32
-"""9 entries, row-major: C_J (kg m^2/s); NaN for a law without a model."""
-O_G_J = 41
-"""3 entries: G_J (N m); NaN for a law without a model."""
-N_OBS = 44
-"""Length of the observation vector."""
+from trimule_mj.layout import Layout, slot
 
-OUT_TAU = 0
-"""3 entries: the law's motor torques (N m), before the package saturates them."""
-OUT_S = 3
-"""3 entries: the sliding variable (rad/s) for the trace; NaN (left as given) if none."""
-OUT_EPS = 6
-"""3 entries: the switching gain in use (rad/s^2) for the trace; NaN (left as given) if none."""
-N_OUT = 9
+OBS = Layout("obs", [
+    slot("t", (), "s", "time of the tick"),
+    slot("dt", (), "s", "control period"),
+    slot("theta", 3, "rad", "encoder angles theta"),
+    slot("theta_dot", 3, "rad/s", "encoder rates theta_dot"),
+    slot("theta_r", 3, "rad", "reference theta_r"),
+    slot("theta_r_dot", 3, "rad/s", "reference rate"),
+    slot("theta_r_ddot", 3, "rad/s^2", "reference acceleration"),
+    slot("e", 3, "rad", "e = theta - theta_r, eq. (43)"),
+    slot("e_dot", 3, "rad/s", "e_dot = theta_dot - theta_r_dot"),
+    slot("M_J", (3, 3), "kg m^2", "the analytic model's M_J (row-major); NaN without a model"),
+    slot("C_J", (3, 3), "kg m^2/s", "the analytic model's C_J; NaN without a model"),
+    slot("G_J", 3, "N m", "the analytic model's G_J; NaN without a model"),
+])  # fmt: skip
+"""The observation vector of one tick."""
+O = OBS.at  # noqa: E741 - short, as the kernels read it: obs[O.e + i]
+"""Offsets of the observation's slots (``O.e``, ``O.M_J``, ...), for compiled code."""
+N_OBS = OBS.size
+"""Length of the observation vector."""
+MODEL_SLOTS = ("M_J", "C_J", "G_J")
+"""The slots a law sees only when it declares ``uses_model = True``."""
+
+OUTPUT = Layout("out", [
+    slot("tau", 3, "N m", "the law's motor torques, before the package saturates them"),
+    slot("s", 3, "rad/s", "the sliding variable, for the trace; NaN (as given) if none"),
+    slot("epsilon", 3, "rad/s^2", "the switching gain in use, for the trace; NaN if none"),
+])  # fmt: skip
+"""The output vector of one tick."""
+OUT = OUTPUT.at
+"""Offsets of the output's slots (``OUT.tau``, ``OUT.s``, ``OUT.epsilon``)."""
+N_OUT = OUTPUT.size
 """Length of the output vector."""
 
 
 @dataclass(frozen=True)
 class Observation:
-    """One tick as a Python law sees it: named (3,) views into the observation vector.
+    """One tick as a Python law sees it: named read-only arrays of the observation's slots.
 
     Attributes:
         t: time (s); dt: control period (s).
@@ -80,16 +80,20 @@ class Observation:
         """Read-only copies of the slots of ``obs`` (a law cannot write into the plant's side)."""
         v = np.array(obs, dtype=float)
         v.setflags(write=False)
-        model = (
-            (v[O_M_J : O_M_J + 9].reshape(3, 3), v[O_C_J : O_C_J + 9].reshape(3, 3),
-             v[O_G_J : O_G_J + 3])
-            if with_model
-            else (None, None, None)
-        )  # fmt: skip
-        return cls(float(v[O_T]), float(v[O_DT]), v[O_THETA : O_THETA + 3],
-                   v[O_THETA_DOT : O_THETA_DOT + 3], v[O_THETA_R : O_THETA_R + 3],
-                   v[O_THETA_R_DOT : O_THETA_R_DOT + 3], v[O_THETA_R_DDOT : O_THETA_R_DDOT + 3],
-                   v[O_E : O_E + 3], v[O_E_DOT : O_E_DOT + 3], *model)  # fmt: skip
+        values: dict[str, object] = {}
+        for s in OBS:
+            if s.name in MODEL_SLOTS and not with_model:
+                continue
+            view = OBS.view(v, s.name)
+            values[s.name] = float(view) if not s.shape else view
+        return cls(**values)  # type: ignore[arg-type]
+
+    def to_vector(self) -> np.ndarray:
+        """The observation vector of this Observation; NaN model slots if absent."""
+        given = {f.name: getattr(self, f.name) for f in fields(self)}
+        if any(given[name] is None for name in MODEL_SLOTS):
+            given = {k: v for k, v in given.items() if k not in MODEL_SLOTS}
+        return OBS.pack(given, fill=np.nan)
 
 
 def observation_vector(
@@ -105,20 +109,13 @@ def observation_vector(
     """An observation vector from a state given by errors (for tests and worked examples).
 
     theta_r defaults to zero (then theta = e); theta_r_dot is theta_dot - e_dot. Units as the
-    slots above.
+    slots of :data:`OBS`.
     """
-    obs = np.full(N_OBS, np.nan)
     ref = np.zeros(3) if theta_r is None else np.asarray(theta_r, dtype=float)
-    obs[O_T], obs[O_DT] = t, dt
-    obs[O_THETA_R : O_THETA_R + 3] = ref
-    obs[O_E : O_E + 3] = e
-    obs[O_E_DOT : O_E_DOT + 3] = e_dot
-    obs[O_THETA : O_THETA + 3] = ref + np.asarray(e, dtype=float)
-    obs[O_THETA_DOT : O_THETA_DOT + 3] = theta_dot
-    obs[O_THETA_R_DOT : O_THETA_R_DOT + 3] = np.asarray(theta_dot) - np.asarray(e_dot)
-    obs[O_THETA_R_DDOT : O_THETA_R_DDOT + 3] = theta_r_ddot
+    e, theta_dot = np.asarray(e, dtype=float), np.asarray(theta_dot, dtype=float)
+    values = {"t": t, "dt": dt, "theta": ref + e, "theta_dot": theta_dot, "theta_r": ref,
+              "theta_r_dot": theta_dot - np.asarray(e_dot, dtype=float),
+              "theta_r_ddot": theta_r_ddot, "e": e, "e_dot": e_dot}  # fmt: skip
     if terms is not None:
-        obs[O_M_J : O_M_J + 9] = np.ravel(terms[0])
-        obs[O_C_J : O_C_J + 9] = np.ravel(terms[1])
-        obs[O_G_J : O_G_J + 3] = terms[2]
-    return obs
+        values.update(zip(MODEL_SLOTS, terms, strict=True))
+    return OBS.pack(values, fill=np.nan)

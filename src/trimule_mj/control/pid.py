@@ -2,35 +2,39 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from trimule_mj.control.base import CompiledLaw
-from trimule_mj.control.observation import O_DT, O_E, O_E_DOT, OUT_TAU
+from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain
+from trimule_mj.control.observation import OUT, O
 from trimule_mj.jit import JIT
+from trimule_mj.layout import Layout, slot
 
-G_KP = 0
-"""3 entries: proportional gains (N m/rad)."""
-G_KI = 3
-"""3 entries: integral gains (N m/(rad s))."""
-G_KD = 6
-"""3 entries: derivative gains (N m s/rad)."""
-G_INTEGRAL_LIMIT = 9
-"""Anti-windup bound on |K_i integral(e)| (N m)."""
-N_GAINS = 10
-"""Length of the PID's gain vector."""
+GAINS = Layout("pid_gains", [
+    gain("kp", 3, "N m/rad", "proportional gain"),
+    gain("ki", 3, "N m/(rad s)", "integral gain", positive=False),
+    gain("kd", 3, "N m s/rad", "derivative gain"),
+    gain("integral_limit_Nm", (), "N m", "anti-windup bound on |K_i integral(e)|"),
+])  # fmt: skip
+"""The PID's gains, in the order its kernel reads them."""
+G = GAINS.at
 
-W_KP = 0
-"""2 entries of the wrist's gain vector: proportional gains (N m/rad)."""
-W_KI = 2
-"""2 entries: integral gains (N m/(rad s))."""
-W_KD = 4
-"""2 entries: derivative gains (N m s/rad)."""
-W_INTEGRAL_LIMIT = 6
-"""Anti-windup bound (N m)."""
-N_WRIST_GAINS = 7
-"""Length of the wrist PID's gain vector."""
+STATE = Layout("pid_state", [slot("integral", 3, "rad s", "the integrators of e")])
+"""The PID's state."""
+
+WRIST_GAINS = Layout("wrist_gains", [
+    gain("kp", 2, "N m/rad", "proportional gain"),
+    gain("ki", 2, "N m/(rad s)", "integral gain", positive=False),
+    gain("kd", 2, "N m s/rad", "derivative gain"),
+    gain("integral_limit_Nm", (), "N m", "anti-windup bound"),
+])  # fmt: skip
+"""The wrist PID's gains (theta_C, theta_A), the gain files' ``[wrist]`` table."""
+W = WRIST_GAINS.at
+N_WRIST_GAINS = WRIST_GAINS.size
+"""Length of the wrist gain vector."""
 
 
 @njit(**JIT)
@@ -61,38 +65,35 @@ def pid_torque(
 @njit(**JIT)
 def pid_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """The PID's kernel: :func:`pid_torque` on the motors; ``state`` is the (3,) integral."""
-    pid_torque(obs[O_E : O_E + 3], obs[O_E_DOT : O_E_DOT + 3], state, gains[G_KP : G_KP + 3],
-               gains[G_KI : G_KI + 3], gains[G_KD : G_KD + 3], gains[G_INTEGRAL_LIMIT],
-               obs[O_DT], out[OUT_TAU : OUT_TAU + 3])  # fmt: skip
+    pid_torque(obs[O.e : O.e + 3], obs[O.e_dot : O.e_dot + 3], state, gains[G.kp : G.kp + 3],
+               gains[G.ki : G.ki + 3], gains[G.kd : G.kd + 3], gains[G.integral_limit_Nm],
+               obs[O.dt], out[OUT.tau : OUT.tau + 3])  # fmt: skip
 
 
-class PID(CompiledLaw):
+class PID(BuiltinLaw):
     """PID on each active motor: no model, the paper's baseline.
 
-    Args:
-        kp: (3,) N m/rad; ki: (3,) N m/(rad s); kd: (3,) N m s/rad.
-        integral_limit: anti-windup bound on |K_i integral(e)| (N m).
+    Gains: kp (3,) N m/rad; ki (3,) N m/(rad s); kd (3,) N m s/rad; integral_limit_Nm, the
+    anti-windup bound on |K_i integral(e)| (N m).
     """
 
     name = "pid"
+    paper = True
+    summary = "PID on each motor, tuned by pole placement on the identified inertia."
     uses_model = False
     kernel = staticmethod(pid_law)
-    state_size = 3
-
-    def __init__(
-        self, kp: npt.ArrayLike, ki: npt.ArrayLike, kd: npt.ArrayLike, integral_limit: float
-    ) -> None:
-        self.kp, self.ki, self.kd = (np.asarray(x, dtype=float) for x in (kp, ki, kd))
-        self.integral_limit = float(integral_limit)
-        super().__init__()
+    gains = GAINS
+    state_layout = STATE
 
     @property
     def integral(self) -> np.ndarray:
         """The integrators (rad s): the kernel's state."""
-        return self.state
+        return STATE.view(self.state, "integral")
 
-    def gain_vector(self) -> np.ndarray:  # noqa: D102
-        return np.r_[self.kp, self.ki, self.kd, self.integral_limit]
+    @classmethod
+    def design(cls, d: DesignInputs) -> dict[str, Any]:
+        """A triple pole at -BANDWIDTH on the identified inertia (docs/tuning.md)."""
+        return {**d.pid_motors, "integral_limit_Nm": d.motor_torque_limit}
 
 
 class WristPID:
@@ -120,5 +121,6 @@ class WristPID:
         return out
 
     def kernel_gains(self) -> np.ndarray:
-        """The gain vector in the ``W_*`` layout the plant kernel reads."""
-        return np.r_[self.kp, self.ki, self.kd, self.integral_limit]
+        """The gain vector in the :data:`WRIST_GAINS` layout the plant kernel reads."""
+        return WRIST_GAINS.pack({"kp": self.kp, "ki": self.ki, "kd": self.kd,
+                                 "integral_limit_Nm": self.integral_limit})  # fmt: skip

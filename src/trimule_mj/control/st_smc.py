@@ -3,49 +3,54 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
-import numpy.typing as npt
-from numba import njit
+from numba import carray, njit
 
-from trimule_mj.control.base import CompiledLaw, model_torque
-from trimule_mj.control.observation import O_DT, O_E, O_E_DOT, O_THETA_R_DDOT, OUT_S, OUT_TAU
+from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain, model_torque
+from trimule_mj.control.observation import OUT, O
+from trimule_mj.control.smc import C_GAIN, K_GAIN
 from trimule_mj.jit import JIT
+from trimule_mj.layout import Layout, slot
+from trimule_mj.model.compiled.linalg import stack_3
 
-G_C = 0
-"""3 entries: sliding-surface slopes C (1/s)."""
-G_K = 3
-"""3 entries: linear reaching gains k (1/s)."""
-G_K1 = 6
-"""3 entries: the square-root gain k_1 (rad^(1/2)/s^(3/2))."""
-G_K2 = 9
-"""3 entries: the integral gain k_2 (rad/s^3)."""
-N_GAINS = 12
-"""Length of the super-twisting law's gain vector."""
+ST_SMC_K1 = 1000.0
+"""Super-twisting SMC's square-root gain k_1 (rad^(1/2)/s^(3/2)): the grid search."""
+ST_SMC_K2 = 1.0e5
+"""Super-twisting SMC's integral gain k_2 (rad/s^3): the grid search of docs/tuning.md."""
 
-S_Z = 0
-"""3 entries of the state: the integral term z (rad/s^2)."""
-N_STATE = 3
-"""Length of the super-twisting law's state."""
+GAINS = Layout("st_smc_gains", [
+    C_GAIN,
+    K_GAIN,
+    gain("k1", 3, "rad^0.5/s^1.5", "square-root gain"),
+    gain("k2", 3, "rad/s^3", "integral gain"),
+])  # fmt: skip
+"""The super-twisting law's gains, in the order its kernel reads them."""
+G = GAINS.at
+
+STATE = Layout("st_smc_state", [slot("z", 3, "rad/s^2", "the integral term z")])
+"""The super-twisting law's state."""
+Z = STATE.at
 
 
 @njit(**JIT)
 def st_smc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """The super-twisting kernel: uses z, then steps it by forward Euler over one period."""
-    acc = np.empty(3)
-    dt = obs[O_DT]
+    acc = carray(stack_3(), (3,))  # scratch on the stack: no allocation per tick
+    dt = obs[O.dt]
     for i in range(3):
-        c, e_dot = gains[G_C + i], obs[O_E_DOT + i]
-        s = c * obs[O_E + i] + e_dot
+        c, e_dot = gains[G.C + i], obs[O.e_dot + i]
+        s = c * obs[O.e + i] + e_dot
         sgn = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
-        out[OUT_S + i] = s
-        v = -gains[G_K1 + i] * math.sqrt(abs(s)) * sgn + state[S_Z + i]
-        acc[i] = obs[O_THETA_R_DDOT + i] + v - gains[G_K + i] * s - c * e_dot
-        state[S_Z + i] -= gains[G_K2 + i] * sgn * dt
-    model_torque(obs, acc, out[OUT_TAU : OUT_TAU + 3])
+        out[OUT.s + i] = s
+        v = -gains[G.k1 + i] * math.sqrt(abs(s)) * sgn + state[Z.z + i]
+        acc[i] = obs[O.theta_r_ddot + i] + v - gains[G.k + i] * s - c * e_dot
+        state[Z.z + i] -= gains[G.k2 + i] * sgn * dt
+    model_torque(obs, acc, out[OUT.tau : OUT.tau + 3])
 
 
-class SuperTwistingSMC(CompiledLaw):
+class SuperTwistingSMC(BuiltinLaw):
     """The super-twisting algorithm (Levant) on s = C e + e_dot, with SMC's linear term:
 
     .. math:: \\tau = M_J[\\ddot\\theta^r + v - k s - C\\dot e] + C_J\\dot\\theta + G_J,
@@ -56,20 +61,17 @@ class SuperTwistingSMC(CompiledLaw):
     in finite time against a perturbation whose rate is bounded by L when k_2 > L and k_1 is
     large enough (k_1 = 1.5 sqrt(L), k_2 = 1.1 L is the textbook choice).
 
-    Args:
-        C, k: (3,) as SMC's (1/s). k1: (3,) rad^(1/2)/s^(3/2). k2: (3,) rad/s^3.
+    Gains: C, k (3,) as SMC's (1/s); k1 (3,) rad^(1/2)/s^(3/2); k2 (3,) rad/s^3.
     """
 
     name = "st_smc"
+    summary = "Super-twisting SMC on the surface of eq. (42)."
     uses_model = True
     kernel = staticmethod(st_smc_law)
-    state_size = N_STATE
+    gains = GAINS
+    state_layout = STATE
 
-    def __init__(self, C: npt.ArrayLike, k: npt.ArrayLike, k1: npt.ArrayLike,
-                 k2: npt.ArrayLike) -> None:  # fmt: skip
-        self.C, self.k = np.asarray(C, dtype=float), np.asarray(k, dtype=float)
-        self.k1, self.k2 = np.asarray(k1, dtype=float), np.asarray(k2, dtype=float)
-        super().__init__()
-
-    def gain_vector(self) -> np.ndarray:  # noqa: D102
-        return np.r_[self.C, self.k, self.k1, self.k2]
+    @classmethod
+    def design(cls, d: DesignInputs) -> dict[str, Any]:
+        """C = k = BANDWIDTH; k1 and k2 from the grid search of docs/tuning.md."""
+        return {**d.surface, "k1": np.full(3, ST_SMC_K1), "k2": np.full(3, ST_SMC_K2)}

@@ -6,13 +6,13 @@ import hashlib
 import importlib.util
 import math
 import sys
-import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from trimule_mj.errors import InputError
+from trimule_mj.tomlfile import read_toml
 
 
 def load_user_law(spec: str, gains_path: str | Path | None = None) -> Any:
@@ -65,14 +65,7 @@ def read_law_gains(path: str | Path) -> dict[str, Any]:
         InputError: unreadable file, bad TOML, another top-level key, a non-finite value.
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"gain file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read gain file {path}: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: not valid TOML: {exc}") from None
+    data = read_toml(path, "gain file")
     unknown = sorted(set(data) - {"active"})
     if unknown:
         raise InputError(f"{path}: unknown key {unknown[0]} (a user law's file has [active])")

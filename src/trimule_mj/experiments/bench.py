@@ -36,14 +36,14 @@ import numpy as np
 from numba import njit
 
 import trimule_mj
-from trimule_mj.control import plant_io as io
 from trimule_mj.control.base import NumbaLaw
-from trimule_mj.control.observation import O_E, O_E_DOT, O_G_J, O_M_J, OUT_TAU, Observation
+from trimule_mj.control.observation import OUT, O, Observation
 from trimule_mj.jit import JIT
 from trimule_mj.model import dynamics as dyn
 from trimule_mj.model import kinematics as kin
 from trimule_mj.model.compiled import FastModel, model_terms_from_encoders
 from trimule_mj.names import LAWS
+from trimule_mj.sim import plant_side as io
 from trimule_mj.sim.closed_loop import (
     RunSpec,
     clear_reference_cache,
@@ -105,8 +105,8 @@ def _gravity_pd_kernel(obs: np.ndarray, gains: np.ndarray, state: np.ndarray,
     """The same law as a compiled user kernel (gains: w)."""
     w = gains[0]
     for i in range(3):
-        pd = w * w * obs[O_E + i] + 2.0 * w * obs[O_E_DOT + i]
-        out[OUT_TAU + i] = obs[O_G_J + i] - obs[O_M_J + 4 * i] * pd
+        pd = w * w * obs[O.e + i] + 2.0 * w * obs[O.e_dot + i]
+        out[OUT.tau + i] = obs[O.G_J + i] - obs[O.M_J + 4 * i] * pd
 
 
 def tick_costs(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, duration: float,
@@ -136,14 +136,14 @@ def floor_replay(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, spec: Run
     difference from the run's trace, rad or m)."""
     prepared = prepare_run(robot, path, spec)
     model, data = prepared.model, prepared.data
-    if np.any(prepared.schedule[:, io.S_TOOL_FORCE : io.S_TOOL_FORCE + 3]):
+    if np.any(io.SCHEDULE.view(prepared.schedule, "tool_force")):
         raise ValueError("the floor replays runs without a tool force")
     steps_per_tick = prepared.n_steps // prepared.n_ticks
     n = prepared.n_steps
     qfrc = np.zeros((prepared.n_ticks, model.nv))
-    dofs = prepared.icfg[io.I_DOF_ADR : io.I_DOF_ADR + 3]
-    scale = prepared.consts[io.F_SCALE : io.F_SCALE + 3]
-    qfrc[:, dofs] = scale * prepared.schedule[:, io.S_DIST : io.S_DIST + 3]
+    dofs = io.ICFG.view(prepared.icfg, "dof_adr")[:3]
+    scale = io.CONSTS.view(prepared.consts, "scale")[:3]
+    qfrc[:, dofs] = scale * io.SCHEDULE.view(prepared.schedule, "dist")
     control = np.repeat(np.hstack([traces["tau"], qfrc]), steps_per_tick, axis=0)[None]
     control_spec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED
     full = mujoco.mjtState.mjSTATE_FULLPHYSICS

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from trimule_mj.argtypes import int_at_least, out_dir
-from trimule_mj.control import GainSet, bundled_gains_path, load_gains
+from trimule_mj.control import GainSet, bundled_gains, bundled_gains_path, load_gains
 from trimule_mj.control.gains import plain_table
 from trimule_mj.errors import InputError, TriMuleError
 from trimule_mj.experiments.case_study import (
@@ -91,7 +91,8 @@ def validate_inputs(gain_paths: dict[str, Path], jobs: Sequence[Job]) -> dict[st
     from trimule_mj.path.motion import s_path
     from trimule_mj.sim.closed_loop import RunSpec, validate_spec
 
-    gains = {c: load_gains(p, c) for c, p in gain_paths.items()}
+    gains = {c: load_gains(p, c) if p.is_file() else bundled_gains(c)
+             for c, p in gain_paths.items()}
     trajectory = s_path()
     for job in jobs:
         if job.kind == "run":

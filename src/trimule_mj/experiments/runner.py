@@ -81,9 +81,9 @@ def process_s_path() -> Trajectory:
 @functools.cache
 def process_gains(controller: str) -> GainSet:
     """The bundled gains of ``controller``, read once per process."""
-    from trimule_mj.control import bundled_gains_path, load_gains
+    from trimule_mj.control import bundled_gains
 
-    return load_gains(bundled_gains_path(controller), controller)
+    return bundled_gains(controller)
 
 
 # ----------------------------------------------------------------------------- local workers

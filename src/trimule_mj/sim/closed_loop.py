@@ -2,7 +2,7 @@
 
 The law sees only what the drives' encoders see: the angles and rates of the three active
 motors (motor angles theta_i = 2 pi q_i / p), and the analytic model's M_J, C_J, G_J if it
-asks. The package owns the plant side (:mod:`trimule_mj.control.plant_io`): encoders, the
+asks. The package owns the plant side (:mod:`trimule_mj.sim.plant_side`): encoders, the
 model evaluation, the wrist PID, saturation at the drive limits, disturbances (on the plant
 only), the milling force, traces, loop-closure and divergence checks. The law runs at the
 control rate with a zero-order hold over physics steps.
@@ -13,28 +13,25 @@ from __future__ import annotations
 import copy
 import time
 import weakref
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from trimule_mj.argtypes import check_duration, check_memory
-from trimule_mj.control import GainSet, bundled_gains_path, load_gains
-from trimule_mj.control import plant_io as io
+from trimule_mj.argtypes import check_memory
 from trimule_mj.control.base import CompiledLaw
+from trimule_mj.control.gains import GainSet
 from trimule_mj.control.pid import WristPID
-from trimule_mj.control.tick import PythonTick, compiled_tick
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.model.compiled import FastModel
-from trimule_mj.names import check_plant, check_variant
 from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.path.motion import Trajectory
-from trimule_mj.plant.disturbance import check_disturbance, make_disturbance
+from trimule_mj.plant.disturbance import make_disturbance
 from trimule_mj.plant.probe import CONNECT_SITES
 from trimule_mj.plant.robot import Robot, plant_model
+from trimule_mj.sim import plant_side as io
 from trimule_mj.sim.metrics import CHATTER_SKIP, CONTROL_DT, chattering_index, compute_metrics
+from trimule_mj.sim.spec import PreparedRun, RunResult, RunSpec, resolve_gains, validate_spec
 from trimule_mj.sim.stepping import (
     CHECK_EVERY,
     DIVERGENCE_LIMIT,
@@ -43,12 +40,14 @@ from trimule_mj.sim.stepping import (
     step_native,
     step_python,
 )
+from trimule_mj.sim.ticks import PythonTick, compiled_tick
 
 __all__ = [
     "CHATTER_SKIP",
     "CHECK_EVERY",
     "DIVERGENCE_LIMIT",
     "CONTROL_DT",
+    "PreparedRun",
     "RunResult",
     "RunSpec",
     "chattering_index",
@@ -56,6 +55,7 @@ __all__ = [
     "compute_metrics",
     "law_name",
     "prepare_run",
+    "resolve_gains",
     "run_closed_loop",
     "step_native",
     "step_python",
@@ -64,114 +64,11 @@ __all__ = [
 
 CLOSURE_LIMIT = 1.0e-3
 """A run whose loops open by more than this (m) has diverged."""
-WRIST_GAINS_OF = "msmc"
-"""Whose bundled [wrist] table a law object without a gain file gets (every file's is equal)."""
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """What to run.
-
-    Attributes:
-        controller: a built-in law's name (:data:`trimule_mj.names.LAWS`), or a user law's.
-        disturbance: "dis0", "dis1", "dis2" or "cut".
-        seed: seed of every random draw of the run.
-        variant: analytic model variant for the controller, "exact" or "paper".
-        duration: simulated time (s); None runs the whole trajectory.
-        gains: validated gains; None takes the bundled file of the controller. With ``law``
-            given, only its [wrist] table is used.
-        name: a label for messages and outputs.
-        law: a law object (built-in with other gains, or a user's); None builds the
-            controller's from ``gains``.
-        plant: the simulated plant's kind, :data:`trimule_mj.names.PLANTS`: "nominal" (the
-            axisymmetric plant the analytic model describes) or "cad" (motors beside the
-            screws, off-axis centres of mass: :mod:`trimule_mj.plant.cad`). The law's model
-            is the nominal analytic one either way.
-    """
-
-    controller: str = "msmc"
-    disturbance: str = "dis1"
-    seed: int = 0
-    variant: str = "exact"
-    duration: float | None = None
-    gains: GainSet | None = None
-    name: str = ""
-    law: Any = None
-    plant: str = "nominal"
-
-    def label(self) -> str:
-        """The run's name, or controller/disturbance/seed."""
-        return self.name or f"{self.controller}-{self.disturbance}-seed{self.seed}"
-
-
-@dataclass
-class RunResult:
-    """Traces (one row per control tick) and metrics of a finished run."""
-
-    spec: RunSpec
-    traces: dict[str, np.ndarray]
-    metrics: dict[str, Any] = field(default_factory=dict)
-    recording: Path | None = None
-    """The run's Rerun recording, if one was written (:func:`trimule_mj.sim.api.simulate`)."""
-
-
-def resolve_gains(spec: RunSpec) -> GainSet:
-    """The spec's gains, or the bundled ones of its controller, checked against the controller."""
-    if spec.gains is None:
-        which = WRIST_GAINS_OF if spec.law is not None else spec.controller
-        return load_gains(bundled_gains_path(which), which)
-    if spec.law is None and spec.gains.controller != spec.controller:
-        raise InputError(
-            f"gains from {spec.gains.source} are for {spec.gains.controller!r}, "
-            f"not {spec.controller!r}"
-        )
-    return spec.gains
-
-
-def validate_spec(spec: RunSpec, trajectory: Trajectory) -> tuple[GainSet, float]:
-    """Check a spec before any work: returns (gains, duration). Raises InputError."""
-    check_variant(spec.variant)
-    gains = resolve_gains(spec)
-    check_disturbance(spec.disturbance)
-    check_plant(spec.plant)
-    duration = trajectory.duration if spec.duration is None else spec.duration
-    duration = check_duration(duration, "duration", CONTROL_DT)
-    if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or spec.seed < 0:
-        raise InputError(f"seed must be a non-negative integer, got {spec.seed!r}")
-    return gains, duration
 
 
 def _law_and_wrist(spec: RunSpec, gains: GainSet) -> tuple[Any, WristPID]:
     built, wrist = gains.build()
     return (built if spec.law is None else spec.law), wrist
-
-
-@dataclass
-class PreparedRun:
-    """A run ready to step: its plant, MjData at the trajectory's first state, and arrays.
-
-    ``icfg``, ``consts``, ``schedule``, ``rows`` and ``work`` are the tick's arrays
-    (:mod:`trimule_mj.control.plant_io`); ``tick`` the law's compiled tick (None for a
-    Python law, whose tick is ``python_tick``).
-    """
-
-    spec: RunSpec
-    law: Any
-    model: mujoco.MjModel
-    data: mujoco.MjData
-    tick: Any
-    python_tick: Any
-    icfg: np.ndarray
-    consts: np.ndarray
-    schedule: np.ndarray
-    rows: np.ndarray
-    work: np.ndarray
-    n_ticks: int
-    n_steps: int
-    t: np.ndarray
-    reference: tuple[np.ndarray, np.ndarray, np.ndarray]
-    disturbance: Any
-    reference_tip: np.ndarray
 
 
 def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
@@ -194,7 +91,7 @@ def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
     n_ticks = int(round(duration / dt))
     # The trace buffer, the traces made from it and the reference schedule: about three
     # float64 rows of the buffer's width per tick, held at once.
-    check_memory(3 * 8 * n_ticks * (io.COL_QPOS + model.nq), f"{n_ticks} control ticks",
+    check_memory(3 * 8 * n_ticks * (io.TRACE.size + model.nq), f"{n_ticks} control ticks",
                  f"duration = {duration!r} s")  # fmt: skip
     t = np.arange(n_ticks) * dt
     ref, ref_dot, ref_ddot, tip_r = _reference(trajectory, n_ticks, dt)
@@ -231,7 +128,7 @@ def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
     work = io.pack_work(fast.r_A, wrist.integral, law_state)
     schedule = io.pack_schedule(ref, ref_dot, ref_ddot, disturbance.motor_torque,
                                 disturbance.tool_force)
-    rows = np.zeros((n_ticks, io.COL_QPOS + model.nq))
+    rows = io.TRACE.new(model.nq, rows=n_ticks)
     n_steps = n_ticks * steps_per_tick
     tick = run if isinstance(law, CompiledLaw) else None
     return PreparedRun(spec, law, model, data, tick, run, icfg, consts, schedule, rows, work,
@@ -275,7 +172,7 @@ def run_closed_loop(
         raise InputError(f"law {law_name(prepared.law)!r} is Python: it runs in the Python "
                          "callback (native=True needs a compiled law)")  # fmt: skip
     if native:
-        from trimule_mj.control.native import NativeRun
+        from trimule_mj.sim.native import NativeRun
 
         session = NativeRun(prepared.tick, prepared.data, prepared.icfg, prepared.consts,
                             prepared.schedule, prepared.rows, prepared.work, CONTROL_DT)
@@ -290,19 +187,12 @@ def run_closed_loop(
             step_python(prepared)
     finally:
         if isinstance(law, CompiledLaw):
-            law.state[:] = work[io.K_LAW_STATE :]
+            law.state[:] = io.WORK.view(work, "law_state")
     stepping_wall = time.perf_counter() - step0
     sim_wall = time.perf_counter() - wall0
 
-    tr = {
-        "theta": rows[:, io.COL_THETA : io.COL_THETA + 5],
-        "theta_dot": rows[:, io.COL_THETA_DOT : io.COL_THETA_DOT + 5],
-        "s": rows[:, io.COL_S : io.COL_S + 3],
-        "epsilon": rows[:, io.COL_EPS : io.COL_EPS + 3],
-        "tau": rows[:, io.COL_TAU : io.COL_TAU + 5],
-        "qpos": rows[:, io.COL_QPOS :],
-        "loop_closure": rows[:, io.COL_CLOSURE],
-    }
+    tr = io.TRACE.unpack(rows, ("theta", "theta_dot", "s", "epsilon", "tau", "qpos",
+                                "loop_closure"))  # fmt: skip
     traces = {
         "t": t, "theta_r": ref, "theta_r_dot": ref_dot, "theta_r_ddot": ref_ddot,
         **tr, "e": tr["theta"] - ref, "e_dot": tr["theta_dot"] - ref_dot,
@@ -312,7 +202,7 @@ def run_closed_loop(
         raise SimulationError(
             f"run {spec.label()} diverged: loops opened by {np.max(traces['loop_closure']):.3e} m"
         )
-    tip_axis = (rows[:, io.COL_TIP : io.COL_TIP + 3], rows[:, io.COL_AXIS : io.COL_AXIS + 3])
+    tip_axis = (io.TRACE.view(rows, "tip"), io.TRACE.view(rows, "axis"))
     metrics = compute_metrics(traces, spec, sim_wall, prepared.model, trajectory, tip_axis,
                               prepared.reference_tip)  # fmt: skip
     # Every MuJoCo warning of the run, by name (all zero: any of them fails the run).
@@ -341,8 +231,7 @@ def load_kernels(robot: Robot, trajectory: Trajectory, spec: RunSpec) -> float:
     process) and the verified offset of ``mjData.time``. A Python law runs in the Python
     callback, whose plant kernels load at its first tick.
     """
-    from trimule_mj.control import native
-    from trimule_mj.control.mjdata_access import verified_time_offset
+    from trimule_mj.sim import native
 
     t0 = time.perf_counter()
     law = spec.law
@@ -361,7 +250,7 @@ def load_kernels(robot: Robot, trajectory: Trajectory, spec: RunSpec) -> float:
             native.dispatcher()  # the built-in laws' tick is compiled into it
         else:
             native.warm(compiled_tick(kernel))
-        verified_time_offset(mujoco.MjData(robot.model))  # MuJoCo's introspection, once
+        native.self_check(mujoco.MjData(robot.model))  # the internals it relies on, once
     _LOADED.add(key)
     return time.perf_counter() - t0
 

@@ -1,26 +1,24 @@
 """Stepping a prepared closed-loop run: the law in the native or the Python control callback.
 
 Both step MuJoCo in chunks of :data:`CHECK_EVERY` physics steps and, after each chunk, turn
-the tick's status (:mod:`trimule_mj.control.plant_io`) and the plant's state into a
+the tick's status (:mod:`trimule_mj.sim.plant_side`) and the plant's state into a
 :class:`~trimule_mj.errors.SimulationError` naming the run, the law, the time and the reason;
 the control callback is removed either way.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import mujoco
 import numpy as np
 
-from trimule_mj.control import plant_io as io
-from trimule_mj.control.observation import OUT_TAU
-from trimule_mj.control.tick import LawFailure
+from trimule_mj.control.observation import OUTPUT
 from trimule_mj.errors import SimulationError
+from trimule_mj.sim import plant_side as io
 from trimule_mj.sim.metrics import CONTROL_DT
-
-if TYPE_CHECKING:
-    from trimule_mj.sim.closed_loop import PreparedRun, RunSpec
+from trimule_mj.sim.spec import PreparedRun, RunSpec
+from trimule_mj.sim.ticks import LawFailure, first_class_quiet
 
 DIVERGENCE_LIMIT = 50.0
 """A run whose |e| on any motor exceeds this (rad of motor angle, 80 mm of limb) has diverged."""
@@ -36,7 +34,7 @@ def law_name(law: Any) -> str:
 def _tick_failure(status: int, fail_time: float, rows: np.ndarray) -> str:
     if status == io.DIVERGED:
         k = int(round(fail_time / CONTROL_DT))
-        last = rows[max(k - 1, 0), io.COL_THETA : io.COL_THETA + 3]
+        last = io.TRACE.view(rows, "theta")[max(k - 1, 0), :3]
         return (f"|e| beyond {DIVERGENCE_LIMIT} rad on a motor at t = {fail_time:.3f} s; "
                 f"last motor angles {np.round(last, 3).tolist()} rad")  # fmt: skip
     if status == io.FK_FAILED:
@@ -49,7 +47,7 @@ def _failure(spec: RunSpec, law: Any, status: int, fail_time: float, why: str,
     """The SimulationError of a tick that returned ``status`` at ``fail_time`` (s)."""
     if status == io.BAD_TORQUE:
         if not why:
-            tau = work[io.K_OUT + OUT_TAU : io.K_OUT + OUT_TAU + 3]
+            tau = OUTPUT.view(io.WORK.view(work, "out"), "tau")
             why = f"returned non-finite torques {tau.tolist()} N m"
         return SimulationError(f"run {spec.label()} failed: law {law_name(law)!r} {why} "
                                f"at t = {fail_time:.3f} s")  # fmt: skip
@@ -77,7 +75,7 @@ def _step_in_chunks(prepared: PreparedRun, tick_failure: Any) -> None:
 
 def step_native(prepared: PreparedRun, session: Any) -> None:
     """Step with the law in the native callback (``session``: the run's
-    :class:`~trimule_mj.control.native.NativeRun`); raises SimulationError on a failure."""
+    :class:`~trimule_mj.sim.native.NativeRun`); raises SimulationError on a failure."""
     spec, law, rows, work = prepared.spec, prepared.law, prepared.rows, prepared.work
     with session as run:
         _step_in_chunks(prepared, lambda: None if run.status == io.OK else _failure(
@@ -114,8 +112,9 @@ def step_python(prepared: PreparedRun) -> None:
 
     mujoco.set_mjcb_control(control)
     try:
-        _step_in_chunks(prepared, lambda: None if state["status"] == io.OK else _failure(
-            spec, law, state["status"], state["time"], state["why"], rows, work))  # fmt: skip
+        with first_class_quiet():  # a built-in tick's first call may compile it
+            _step_in_chunks(prepared, lambda: None if state["status"] == io.OK else _failure(
+                spec, law, state["status"], state["time"], state["why"], rows, work))  # fmt: skip
     finally:
         mujoco.set_mjcb_control(None)
 

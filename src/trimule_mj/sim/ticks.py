@@ -1,49 +1,53 @@
 """One control tick: the plant kernels around a law, compiled together or with Python between.
 
-A compiled law's tick is one machine-code call: :func:`~trimule_mj.control.plant_io.sense`,
+A compiled law's tick is one machine-code call: :func:`~trimule_mj.sim.plant_side.sense`,
 the law's kernel on views of the run's arrays, then
-:func:`~trimule_mj.control.plant_io.actuate`. Every tick function has the signature
+:func:`~trimule_mj.sim.plant_side.actuate`. Every tick function has the signature
 
     tick(k, qpos, qvel, site_xpos, site_xmat, xipos, ctrl, qfrc_applied, xfrc_applied,
          icfg, consts, schedule, rows, work) -> status
 
-(arrays as in :mod:`~trimule_mj.control.plant_io`). The built-in laws' ticks are written out
-in one function, :func:`builtin_tick`, which numba caches on disk (it cannot cache a function
-that receives another compiled function as a value); a user's kernel gets the same tick
-compiled once per process by :func:`compiled_tick`. A Python law's tick
-(:class:`PythonTick`) makes the same two plant calls with the law's ``__call__`` in between,
-and checks what it returns.
+(arrays as in :mod:`~trimule_mj.sim.plant_side`). The built-in laws share one function,
+:func:`builtin_tick`, which calls the kernel of law number ``law`` of the registry
+(:mod:`trimule_mj.control.registry`) and which numba caches on disk (it cannot cache a
+function that receives another compiled function as an argument, but it can one that finds
+them in a global tuple); a user's kernel gets the same tick compiled once per process by
+:func:`compiled_tick`. A Python law's tick (:class:`PythonTick`) makes the same two plant calls
+with the law's ``__call__`` in between, and checks what it returns.
 """
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import literal_unroll, njit
+from numba.core.errors import NumbaExperimentalFeatureWarning
 
-from trimule_mj.control.bl_smc import bl_smc_law
-from trimule_mj.control.ctc import ctc_law
-from trimule_mj.control.msmc import msmc_law
-from trimule_mj.control.observation import N_OBS, N_OUT, OUT_TAU, Observation
-from trimule_mj.control.pid import pid_law
-from trimule_mj.control.plant_io import (
-    F_LAW_GAINS,
-    K_LAW_STATE,
-    K_OBS,
-    K_OUT,
-    OK,
-    actuate,
-    sense,
-)
-from trimule_mj.control.smc import smc_law
-from trimule_mj.control.st_smc import st_smc_law
+from trimule_mj.control.observation import N_OBS, N_OUT, OUTPUT, Observation
+from trimule_mj.control.registry import law_classes
 from trimule_mj.jit import JIT
+from trimule_mj.sim.plant_side import OK, F, K, actuate, sense
 
 _ND = np.ndarray
 
-BUILTIN_LAWS = (pid_law, smc_law, msmc_law, ctc_law, bl_smc_law, st_smc_law)
-"""The built-in law kernels, by their number in :func:`builtin_tick`."""
+BUILTIN_LAWS = tuple(law.kernel for law in law_classes())
+"""The built-in law kernels, by their number in :func:`builtin_tick` (the registry's order)."""
+
+
+
+@contextmanager
+def first_class_quiet() -> Iterator[None]:
+    """Within this block, numba's warning that first-class function types are experimental
+    is not shown: typing the tuple of kernels goes through them on every cold compile of
+    :func:`builtin_tick`, whose calls are direct (inlined) all the same."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "First-class function type feature is experimental",
+                                NumbaExperimentalFeatureWarning)  # fmt: skip
+        yield
 
 
 @njit(**JIT)
@@ -54,26 +58,20 @@ def builtin_tick(
 ) -> int:  # fmt: skip
     """The tick of built-in law number ``law`` (of :data:`BUILTIN_LAWS`).
 
-    One compiled function for all six laws: the plant kernels and the model are compiled
-    into it once, not once per law.
+    One compiled function for every built-in law: the plant kernels and the model are compiled
+    into it once, not once per law; the loop over the kernels is unrolled at compile time, so
+    each law's kernel is a direct call.
     """
     status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
     if status != OK:
         return status
-    obs, gains = work[K_OBS : K_OBS + N_OBS], consts[F_LAW_GAINS:]
-    state, out = work[K_LAW_STATE:], work[K_OUT : K_OUT + N_OUT]
-    if law == 0:
-        pid_law(obs, gains, state, out)
-    elif law == 1:
-        smc_law(obs, gains, state, out)
-    elif law == 2:
-        msmc_law(obs, gains, state, out)
-    elif law == 3:
-        ctc_law(obs, gains, state, out)
-    elif law == 4:
-        bl_smc_law(obs, gains, state, out)
-    elif law == 5:
-        st_smc_law(obs, gains, state, out)
+    obs, gains = work[K.obs : K.obs + N_OBS], consts[F.law_gains :]
+    state, out = work[K.law_state :], work[K.out : K.out + N_OUT]
+    number = 0
+    for kernel in literal_unroll(BUILTIN_LAWS):
+        if number == law:
+            kernel(obs, gains, state, out)
+        number += 1
     return actuate(k, qpos, site_xpos, site_xmat, xipos, ctrl, qfrc_applied, xfrc_applied, icfg,
                    consts, schedule, rows, work)  # fmt: skip
 
@@ -117,8 +115,8 @@ def compiled_tick(kernel: Any) -> Any:
             status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
             if status != OK:
                 return status
-            kernel(work[K_OBS : K_OBS + N_OBS], consts[F_LAW_GAINS:], work[K_LAW_STATE:],
-                   work[K_OUT : K_OUT + N_OUT])  # fmt: skip
+            kernel(work[K.obs : K.obs + N_OBS], consts[F.law_gains :], work[K.law_state :],
+                   work[K.out : K.out + N_OUT])  # fmt: skip
             return actuate(k, qpos, site_xpos, site_xmat, xipos, ctrl, qfrc_applied,
                            xfrc_applied, icfg, consts, schedule, rows, work)  # fmt: skip
 
@@ -149,7 +147,7 @@ class PythonTick:
         status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
         if status != OK:
             return int(status)
-        obs = Observation.from_vector(work[K_OBS : K_OBS + N_OBS], self.uses_model)
+        obs = Observation.from_vector(work[K.obs : K.obs + N_OBS], self.uses_model)
         try:
             tau = self.law(obs)
         except Exception as exc:  # the law's own error, whatever it is, ends the run
@@ -162,6 +160,6 @@ class PythonTick:
             raise LawFailure(f"returned an array of shape {tau.shape}, expected (3,)")
         if not np.all(np.isfinite(tau)):
             raise LawFailure(f"returned non-finite torques {tau.tolist()} N m")
-        work[K_OUT + OUT_TAU : K_OUT + OUT_TAU + 3] = tau
+        OUTPUT.view(work[K.out : K.out + N_OUT], "tau")[:] = tau
         return int(actuate(k, qpos, site_xpos, site_xmat, xipos, ctrl, qfrc_applied,
                            xfrc_applied, icfg, consts, schedule, rows, work))  # fmt: skip

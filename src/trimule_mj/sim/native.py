@@ -3,10 +3,10 @@
 MuJoCo calls one C function, ``mjcb_control(const mjModel*, mjData*)``, for every mjData of
 the process. :data:`dispatch` is that function, compiled by numba: it finds the run the
 ``mjData*`` belongs to in a process-wide int64 table (one row per registered run, columns
-``R_*``: the ``mjData*`` as key, the law, the addresses and sizes of the run's MjData arrays
+of :data:`ROW`: the ``mjData*`` as key, the law, the addresses and sizes of the run's MjData arrays
 and of its ``icfg``, ``consts``, ``schedule``, ``rows`` and ``work``, the last tick, the
 status), computes the tick index from ``d->time`` exactly as the Python callback does, and
-runs the tick: a built-in law's through :func:`~trimule_mj.control.tick.builtin_tick` with
+runs the tick: a built-in law's through :func:`~trimule_mj.sim.ticks.builtin_tick` with
 the law's number, a user law's through the address of its row tick, a small C function
 ``int64(row_address, k)`` that rebuilds the run's arrays from the row and calls the law's
 compiled tick on them. Either is the same machine code the Python callback calls, so the
@@ -44,10 +44,11 @@ from numba.core.ccallback import CFunc
 from numba.core.sigutils import normalize_signature
 from numba.extending import intrinsic
 
-from trimule_mj.control import plant_io as io
-from trimule_mj.control import tick as ticks
-from trimule_mj.control.mjdata_access import address, call_row_tick, pointer, verified_time_offset
 from trimule_mj.jit import JIT
+from trimule_mj.layout import Layout, slot
+from trimule_mj.sim import plant_side as io
+from trimule_mj.sim import ticks
+from trimule_mj.sim.mjdata_access import address, call_row_tick, pointer, verified_time_offset
 
 _SYMBOL = "trimule_mj_native_table_v2"
 """The external symbol holding the table's address (bump the suffix when the layout changes)."""
@@ -65,12 +66,44 @@ H_LAST_MISS = 3
 HEADER = 8
 """Words of the header."""
 
-(R_KEY, R_TICK, R_QPOS, R_QVEL, R_SITE_XPOS, R_SITE_XMAT, R_XIPOS, R_CTRL, R_QFRC, R_XFRC,
- R_ICFG, R_CONSTS, R_SCHEDULE, R_ROWS, R_WORK, R_NQ, R_NV, R_NU, R_NSITE, R_NBODY, R_NICFG,
- R_NCONSTS, R_NTICKS, R_NCOLS, R_NSCHEDULE, R_NWORK, R_DT, R_LAST_TICK, R_STATUS,
- R_FAIL_TIME, R_CALLS, R_LAW) = range(32)  # fmt: skip
-N_COLUMNS = 32
-"""Words per row (``R_DT`` and ``R_FAIL_TIME`` hold float64 bits)."""
+ROW = Layout("native_row", [
+    slot("key", (), "", "the run's mjData* (0: a free row); published last, retracted first"),
+    slot("tick", (), "", "a user law's row tick (C function address), 0 for a built-in law"),
+    slot("qpos", (), "", "address of data.qpos"),
+    slot("qvel", (), "", "address of data.qvel"),
+    slot("site_xpos", (), "", "address of data.site_xpos"),
+    slot("site_xmat", (), "", "address of data.site_xmat"),
+    slot("xipos", (), "", "address of data.xipos"),
+    slot("ctrl", (), "", "address of data.ctrl"),
+    slot("qfrc", (), "", "address of data.qfrc_applied"),
+    slot("xfrc", (), "", "address of data.xfrc_applied"),
+    slot("icfg", (), "", "address of icfg"),
+    slot("consts", (), "", "address of consts"),
+    slot("schedule", (), "", "address of schedule"),
+    slot("rows", (), "", "address of the trace rows"),
+    slot("work", (), "", "address of work"),
+    slot("nq", (), "", "nq"),
+    slot("nv", (), "", "nv"),
+    slot("nu", (), "", "nu"),
+    slot("nsite", (), "", "nsite"),
+    slot("nbody", (), "", "nbody"),
+    slot("nicfg", (), "", "entries of icfg"),
+    slot("nconsts", (), "", "entries of consts"),
+    slot("nticks", (), "", "ticks of the run (rows)"),
+    slot("ncols", (), "", "columns of the trace rows"),
+    slot("nschedule", (), "", "columns of the schedule"),
+    slot("nwork", (), "", "entries of work"),
+    slot("dt", (), "s", "control period (float64 bits)"),
+    slot("last_tick", (), "", "the last tick index run (-1 before the first)"),
+    slot("status", (), "", "the run's status (plant_side.OK or a failure)"),
+    slot("fail_time", (), "s", "d->time of the failed tick (float64 bits)"),
+    slot("calls", (), "", "ticks run"),
+    slot("law", (), "", "built-in law number, -1 for a user law"),
+], dtype=np.int64)  # fmt: skip
+"""One registered run in the native table (``dt`` and ``fail_time`` hold float64 bits)."""
+R = ROW.at
+N_COLUMNS = ROW.size
+"""Words per row."""
 MAX_RUNS = 64
 """Runs registered at once in one process (threads)."""
 
@@ -97,19 +130,19 @@ def _views(row_address: int) -> tuple[_ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _N
     """The run's arrays, in the tick's argument order, from the row at ``row_address``."""
     row = carray(pointer(row_address), (N_COLUMNS,), np.int64)  # type: ignore[call-arg]
     f64 = np.float64
-    return (carray(pointer(row[R_QPOS]), (row[R_NQ],), f64),
-            carray(pointer(row[R_QVEL]), (row[R_NV],), f64),
-            carray(pointer(row[R_SITE_XPOS]), (row[R_NSITE], 3), f64),
-            carray(pointer(row[R_SITE_XMAT]), (row[R_NSITE], 9), f64),
-            carray(pointer(row[R_XIPOS]), (row[R_NBODY], 3), f64),
-            carray(pointer(row[R_CTRL]), (row[R_NU],), f64),
-            carray(pointer(row[R_QFRC]), (row[R_NV],), f64),
-            carray(pointer(row[R_XFRC]), (row[R_NBODY], 6), f64),
-            carray(pointer(row[R_ICFG]), (row[R_NICFG],), np.int64),
-            carray(pointer(row[R_CONSTS]), (row[R_NCONSTS],), f64),
-            carray(pointer(row[R_SCHEDULE]), (row[R_NTICKS], row[R_NSCHEDULE]), f64),
-            carray(pointer(row[R_ROWS]), (row[R_NTICKS], row[R_NCOLS]), f64),
-            carray(pointer(row[R_WORK]), (row[R_NWORK],), f64))  # fmt: skip
+    return (carray(pointer(row[R.qpos]), (row[R.nq],), f64),
+            carray(pointer(row[R.qvel]), (row[R.nv],), f64),
+            carray(pointer(row[R.site_xpos]), (row[R.nsite], 3), f64),
+            carray(pointer(row[R.site_xmat]), (row[R.nsite], 9), f64),
+            carray(pointer(row[R.xipos]), (row[R.nbody], 3), f64),
+            carray(pointer(row[R.ctrl]), (row[R.nu],), f64),
+            carray(pointer(row[R.qfrc]), (row[R.nv],), f64),
+            carray(pointer(row[R.xfrc]), (row[R.nbody], 6), f64),
+            carray(pointer(row[R.icfg]), (row[R.nicfg],), np.int64),
+            carray(pointer(row[R.consts]), (row[R.nconsts],), f64),
+            carray(pointer(row[R.schedule]), (row[R.nticks], row[R.nschedule]), f64),
+            carray(pointer(row[R.rows]), (row[R.nticks], row[R.ncols]), f64),
+            carray(pointer(row[R.work]), (row[R.nwork],), f64))  # fmt: skip
 
 
 def _dispatch(m: Any, d: Any) -> None:
@@ -124,26 +157,26 @@ def _dispatch(m: Any, d: Any) -> None:
     key = address(d)
     r = -1
     for i in range(n_rows):
-        if table[i, R_KEY] == key:
+        if table[i, R.key] == key:
             r = i
             break
     if r < 0:
         header[H_MISSES] += 1
         header[H_LAST_MISS] = key
         return
-    if table[r, R_STATUS] != io.OK:
+    if table[r, R.status] != io.OK:
         return
     offset = header[H_TIME_OFFSET] // 8
     t = carray(d, (offset + 1,), np.float64)[offset]
-    k = int(round(t / floats[r, R_DT]))
-    if k == table[r, R_LAST_TICK] or k >= table[r, R_NTICKS]:
+    k = int(round(t / floats[r, R.dt]))
+    if k == table[r, R.last_tick] or k >= table[r, R.nticks]:
         return
-    table[r, R_LAST_TICK] = k
-    table[r, R_CALLS] += 1
-    status = _run_tick(table[r, R_LAW], table[r, R_TICK], base + 8 * (HEADER + N_COLUMNS * r), k)
+    table[r, R.last_tick] = k
+    table[r, R.calls] += 1
+    status = _run_tick(table[r, R.law], table[r, R.tick], base + 8 * (HEADER + N_COLUMNS * r), k)
     if status != io.OK:
-        table[r, R_STATUS] = status
-        floats[r, R_FAIL_TIME] = t
+        table[r, R.status] = status
+        floats[r, R.fail_time] = t
 
 
 @njit(**JIT)
@@ -209,7 +242,8 @@ def _compile(pyfunc: Callable[..., Any], sig: Any, cache: bool) -> CFunc:
         cf = _CHECKED.pop(pyfunc, None) or _cached_cfunc(pyfunc, sig)[0]
     else:
         cf = _new_cfunc(pyfunc, sig)
-    cf.compile()
+    with ticks.first_class_quiet():
+        cf.compile()
     return cf
 
 
@@ -267,9 +301,9 @@ class NativeRun:
     whatever happened inside.
 
     Args:
-        tick: the law's compiled tick (:func:`trimule_mj.control.tick.compiled_tick`).
+        tick: the law's compiled tick (:func:`trimule_mj.sim.ticks.compiled_tick`).
         data: the run's MjData.
-        icfg, consts, schedule, rows, work: the run's arrays (:mod:`~.plant_io`), kept alive
+        icfg, consts, schedule, rows, work: the run's arrays (:mod:`~.plant_side`), kept alive
             by this object while registered.
         dt: control period (s).
     """
@@ -294,36 +328,36 @@ class NativeRun:
     def _row(self) -> np.ndarray:
         data, icfg, consts, schedule, rows, work = self._keep
         row = np.zeros(N_COLUMNS, dtype=np.int64)
-        for col, a in ((R_QPOS, data.qpos), (R_QVEL, data.qvel), (R_SITE_XPOS, data.site_xpos),
-                       (R_SITE_XMAT, data.site_xmat), (R_XIPOS, data.xipos), (R_CTRL, data.ctrl),
-                       (R_QFRC, data.qfrc_applied), (R_XFRC, data.xfrc_applied), (R_ICFG, icfg),
-                       (R_CONSTS, consts),
-                       (R_SCHEDULE, schedule), (R_ROWS, rows), (R_WORK, work)):  # fmt: skip
+        for col, a in ((R.qpos, data.qpos), (R.qvel, data.qvel), (R.site_xpos, data.site_xpos),
+                       (R.site_xmat, data.site_xmat), (R.xipos, data.xipos), (R.ctrl, data.ctrl),
+                       (R.qfrc, data.qfrc_applied), (R.xfrc, data.xfrc_applied), (R.icfg, icfg),
+                       (R.consts, consts),
+                       (R.schedule, schedule), (R.rows, rows), (R.work, work)):  # fmt: skip
             row[col] = a.ctypes.data
         if self.row_tick is None:
-            row[R_LAW], row[R_TICK] = self._tick.law, 0
+            row[R.law], row[R.tick] = self._tick.law, 0
         else:
-            row[R_LAW], row[R_TICK] = -1, int(self.row_tick.address or 0)
-        row[R_NQ], row[R_NV], row[R_NU] = len(data.qpos), len(data.qvel), len(data.ctrl)
-        row[R_NSITE], row[R_NBODY] = len(data.site_xpos), len(data.xipos)
-        row[R_NICFG], row[R_NCONSTS], row[R_NWORK] = len(icfg), len(consts), len(work)
-        row[R_NTICKS], row[R_NCOLS] = rows.shape
-        row[R_NSCHEDULE] = schedule.shape[1]
-        row[R_LAST_TICK] = -1
-        row[R_STATUS] = io.OK
-        row.view(np.float64)[R_DT] = self._dt
+            row[R.law], row[R.tick] = -1, int(self.row_tick.address or 0)
+        row[R.nq], row[R.nv], row[R.nu] = len(data.qpos), len(data.qvel), len(data.ctrl)
+        row[R.nsite], row[R.nbody] = len(data.site_xpos), len(data.xipos)
+        row[R.nicfg], row[R.nconsts], row[R.nwork] = len(icfg), len(consts), len(work)
+        row[R.nticks], row[R.ncols] = rows.shape
+        row[R.nschedule] = schedule.shape[1]
+        row[R.last_tick] = -1
+        row[R.status] = io.OK
+        row.view(np.float64)[R.dt] = self._dt
         return row
 
     def __enter__(self) -> NativeRun:
         row = self._row()
         with _LOCK:
-            free = np.flatnonzero(_ROWS[:, R_KEY] == 0)
+            free = np.flatnonzero(_ROWS[:, R.key] == 0)
             if free.size == 0:
                 raise RuntimeError(f"more than {MAX_RUNS} native runs at once")
             self.slot = int(free[0])
             _ROWS[self.slot, 1:] = row[1:]
             _TABLE[H_TIME_OFFSET] = self.time_offset
-            _ROWS[self.slot, R_KEY] = self._keep[0]._address  # published last
+            _ROWS[self.slot, R.key] = self._keep[0]._address  # published last
             if _ACTIVE[0] == 0:
                 mujoco.set_mjcb_control(self.dispatch.ctypes)
             _ACTIVE[0] += 1
@@ -332,8 +366,8 @@ class NativeRun:
 
     def __exit__(self, *exc: object) -> None:
         with _LOCK:
-            _ROWS[self.slot, R_KEY] = 0  # retracted first
-            self.final_status, self.final_calls = self.status, int(_ROWS[self.slot, R_CALLS])
+            _ROWS[self.slot, R.key] = 0  # retracted first
+            self.final_status, self.final_calls = self.status, int(_ROWS[self.slot, R.calls])
             _ROWS[self.slot, 1:] = 0
             _ACTIVE[0] -= 1
             if _ACTIVE[0] == 0:
@@ -341,18 +375,72 @@ class NativeRun:
 
     @property
     def status(self) -> int:
-        """The run's status (``plant_io.OK`` or the failure of its failed tick)."""
-        return int(_ROWS[self.slot, R_STATUS])
+        """The run's status (``plant_side.OK`` or the failure of its failed tick)."""
+        return int(_ROWS[self.slot, R.status])
 
     @property
     def fail_time(self) -> float:
         """``d->time`` (s) of the failed tick."""
-        return float(_FLOATS[self.slot, R_FAIL_TIME])
+        return float(_FLOATS[self.slot, R.fail_time])
 
     @property
     def last_tick(self) -> int:
         """The last tick index run (-1 before the first)."""
-        return int(_ROWS[self.slot, R_LAST_TICK])
+        return int(_ROWS[self.slot, R.last_tick])
+
+
+_SELF_CHECKED: list[bool] = []
+
+
+def self_check(data: mujoco.MjData, offsets: Any = None) -> None:
+    """Check, once per process, the internals the native callback relies on; raise
+    :class:`~trimule_mj.errors.TriMuleError` naming the versions on any mismatch (never a
+    crash or wrong numbers later).
+
+    Checked: numba, llvmlite and mujoco are the tested minor releases
+    (:data:`trimule_mj.jit.TESTED`); numba's CFunc keeps the cache API :func:`_cached_cfunc`
+    uses; ``mjData.time`` reads back through the offset from MuJoCo's introspection
+    (``data``, sentinels); and the compiled row reader sees exactly the arrays, shapes and
+    addresses the Python side wrote into a row of :data:`ROW` (the table's layout agrees on
+    both sides of the call). ``offsets`` replaces the row offsets the Python side writes with
+    (:data:`R`; tests give a wrong one to see the check fail).
+    """
+    if _SELF_CHECKED:
+        return
+    from trimule_mj.errors import TriMuleError
+    from trimule_mj.jit import check_versions, describe_versions
+
+    check_versions()
+    probe = _new_cfunc(_dispatch, _DISPATCH_SIG)
+    missing = [a for a in ("enable_caching", "_cache", "_sig", "_targetdescr", "compile")
+               if not hasattr(probe, a)]  # fmt: skip
+    probe.enable_caching()
+    if missing or not hasattr(getattr(probe, "_cache", None), "load_overload"):
+        raise TriMuleError(f"numba's CFunc lacks {missing or ['_cache.load_overload']}, which the "
+                           f"native callback's cache uses ({describe_versions()})")  # fmt: skip
+    try:
+        verified_time_offset(data)
+    except RuntimeError as exc:
+        raise TriMuleError(f"{exc} ({describe_versions()})") from None
+    arrays = [np.zeros(n) for n in (3, 4)] + [np.zeros((5, 3)), np.zeros((5, 9)),
+              np.zeros((6, 3)), np.zeros(2), np.zeros(4), np.zeros((6, 6)),
+              np.zeros(7, dtype=np.int64), np.zeros(8), np.zeros((9, 2)), np.zeros((9, 10)),
+              np.zeros(11)]  # fmt: skip
+    row = np.zeros(N_COLUMNS, dtype=np.int64)
+    r = R if offsets is None else offsets
+    for col, a in zip((r.qpos, r.qvel, r.site_xpos, r.site_xmat, r.xipos, r.ctrl, r.qfrc,
+                       r.xfrc, r.icfg, r.consts, r.schedule, r.rows, r.work), arrays,
+                      strict=True):  # fmt: skip
+        row[col] = a.ctypes.data
+    row[r.nq], row[r.nv], row[r.nu], row[r.nsite], row[r.nbody] = 3, 4, 2, 5, 6
+    row[r.nicfg], row[r.nconsts], row[r.nwork] = 7, 8, 11
+    row[r.nticks], row[r.ncols], row[r.nschedule] = 9, 10, 2
+    seen = _views(int(row.ctypes.data))
+    for a, b in zip(arrays, seen, strict=True):
+        if a.shape != b.shape or a.dtype != b.dtype or a.ctypes.data != b.ctypes.data:
+            raise TriMuleError(f"the native table's row layout disagrees between Python and "
+                               f"compiled code ({describe_versions()})")  # fmt: skip
+    _SELF_CHECKED.append(True)
 
 
 def warm(tick: Any) -> float:

@@ -1,6 +1,6 @@
 """Reaching mjData from machine code: pointer casts, indirect calls and the ``time`` field.
 
-numba intrinsics for the native control callback (:mod:`trimule_mj.control.native`), and the
+numba intrinsics for the native control callback (:mod:`trimule_mj.sim.native`), and the
 byte offset of ``mjData.time`` from MuJoCo's own introspection tables, verified on a live
 MjData with sentinels (the offset moved between MuJoCo 4.0 and 4.1; nothing is guessed).
 """

@@ -1,0 +1,58 @@
+"""The built-in laws: one registration line each, in the order of their compiled dispatch.
+
+A law is declared in a file of its own under ``trimule_mj/control/`` as a
+:class:`~trimule_mj.control.base.BuiltinLaw` subclass (name, gains, state, kernel, docstring,
+gain design). Adding one takes that file and one line here; the name lists
+(:mod:`trimule_mj.names`), the gain-file validation, the compiled dispatch and the gain design
+all read the class. The table names the class by module path so that reading the names costs
+nothing (the command line parses without loading numba).
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from trimule_mj.control.base import BuiltinLaw
+
+REGISTRY: dict[str, str] = {
+    "pid": "trimule_mj.control.pid:PID",
+    "smc": "trimule_mj.control.smc:SMC",
+    "msmc": "trimule_mj.control.msmc:MSMC",
+    "ctc": "trimule_mj.control.ctc:ComputedTorque",
+    "bl_smc": "trimule_mj.control.bl_smc:BoundaryLayerSMC",
+    "st_smc": "trimule_mj.control.st_smc:SuperTwistingSMC",
+}
+"""Law name -> ``module:Class`` of its declaration; the position is its dispatch number."""
+
+_CLASSES: dict[str, type[BuiltinLaw]] = {}
+
+
+def law_class(name: str) -> type[BuiltinLaw]:
+    """The declaration of built-in law ``name`` (imported on first use).
+
+    Raises:
+        KeyError: ``name`` is not registered.
+        TypeError: the registered class is not a BuiltinLaw or declares another name.
+    """
+    if name not in _CLASSES:
+        from trimule_mj.control.base import BuiltinLaw
+
+        module, _, attr = REGISTRY[name].partition(":")
+        cls = getattr(importlib.import_module(module), attr)
+        if not (isinstance(cls, type) and issubclass(cls, BuiltinLaw)) or cls.name != name:
+            raise TypeError(f"registry entry {name!r} -> {REGISTRY[name]} is not a BuiltinLaw "
+                            f"named {name!r}")  # fmt: skip
+        _CLASSES[name] = cls
+    return _CLASSES[name]
+
+
+def law_classes() -> tuple[type[BuiltinLaw], ...]:
+    """Every built-in law's declaration, in dispatch order."""
+    return tuple(law_class(name) for name in REGISTRY)
+
+
+def law_number(name: str) -> int:
+    """The dispatch number of built-in law ``name`` (its position in :data:`REGISTRY`)."""
+    return list(REGISTRY).index(name)

@@ -1,0 +1,123 @@
+"""What a closed-loop run is: its spec (:class:`RunSpec`), its result (:class:`RunResult`),
+and the arrays of a run ready to step (:class:`PreparedRun`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from trimule_mj.argtypes import check_duration
+from trimule_mj.control.gains import GainSet, bundled_gains
+from trimule_mj.errors import InputError
+from trimule_mj.names import check_plant, check_variant
+from trimule_mj.path.motion import Trajectory
+from trimule_mj.plant.disturbance import check_disturbance
+from trimule_mj.sim.metrics import CONTROL_DT
+
+WRIST_GAINS_OF = "msmc"
+"""Whose bundled [wrist] table a law object without a gain file gets (every file's is equal)."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What to run.
+
+    Attributes:
+        controller: a built-in law's name (:data:`trimule_mj.names.LAWS`), or a user law's.
+        disturbance: "dis0", "dis1", "dis2" or "cut".
+        seed: seed of every random draw of the run.
+        variant: analytic model variant for the controller, "exact" or "paper".
+        duration: simulated time (s); None runs the whole trajectory.
+        gains: validated gains; None takes the bundled file of the controller. With ``law``
+            given, only its [wrist] table is used.
+        name: a label for messages and outputs.
+        law: a law object (built-in with other gains, or a user's); None builds the
+            controller's from ``gains``.
+        plant: the simulated plant's kind, :data:`trimule_mj.names.PLANTS`: "nominal" (the
+            axisymmetric plant the analytic model describes) or "cad" (motors beside the
+            screws, off-axis centres of mass: :mod:`trimule_mj.plant.cad`). The law's model
+            is the nominal analytic one either way.
+    """
+
+    controller: str = "msmc"
+    disturbance: str = "dis1"
+    seed: int = 0
+    variant: str = "exact"
+    duration: float | None = None
+    gains: GainSet | None = None
+    name: str = ""
+    law: Any = None
+    plant: str = "nominal"
+
+    def label(self) -> str:
+        """The run's name, or controller/disturbance/seed."""
+        return self.name or f"{self.controller}-{self.disturbance}-seed{self.seed}"
+
+
+@dataclass
+class RunResult:
+    """Traces (one row per control tick) and metrics of a finished run."""
+
+    spec: RunSpec
+    traces: dict[str, np.ndarray]
+    metrics: dict[str, Any] = field(default_factory=dict)
+    recording: Path | None = None
+    """The run's Rerun recording, if one was written (:func:`trimule_mj.sim.api.simulate`)."""
+
+
+def resolve_gains(spec: RunSpec) -> GainSet:
+    """The spec's gains, or the bundled ones of its controller, checked against the controller."""
+    if spec.gains is None:
+        which = WRIST_GAINS_OF if spec.law is not None else spec.controller
+        return bundled_gains(which)
+    if spec.law is None and spec.gains.controller != spec.controller:
+        raise InputError(
+            f"gains from {spec.gains.source} are for {spec.gains.controller!r}, "
+            f"not {spec.controller!r}"
+        )
+    return spec.gains
+
+
+def validate_spec(spec: RunSpec, trajectory: Trajectory) -> tuple[GainSet, float]:
+    """Check a spec before any work: returns (gains, duration). Raises InputError."""
+    check_variant(spec.variant)
+    gains = resolve_gains(spec)
+    check_disturbance(spec.disturbance)
+    check_plant(spec.plant)
+    duration = trajectory.duration if spec.duration is None else spec.duration
+    duration = check_duration(duration, "duration", CONTROL_DT)
+    if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or spec.seed < 0:
+        raise InputError(f"seed must be a non-negative integer, got {spec.seed!r}")
+    return gains, duration
+
+
+@dataclass
+class PreparedRun:
+    """A run ready to step: its plant, MjData at the trajectory's first state, and arrays.
+
+    ``icfg``, ``consts``, ``schedule``, ``rows`` and ``work`` are the tick's arrays
+    (:mod:`trimule_mj.sim.plant_side`); ``tick`` the law's compiled tick (None for a
+    Python law, whose tick is ``python_tick``).
+    """
+
+    spec: RunSpec
+    law: Any
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    tick: Any
+    python_tick: Any
+    icfg: np.ndarray
+    consts: np.ndarray
+    schedule: np.ndarray
+    rows: np.ndarray
+    work: np.ndarray
+    n_ticks: int
+    n_steps: int
+    t: np.ndarray
+    reference: tuple[np.ndarray, np.ndarray, np.ndarray]
+    disturbance: Any
+    reference_tip: np.ndarray

@@ -1,0 +1,156 @@
+"""A built-in law is one file and one registration line: a throwaway law added to a copy of the
+source tree runs through ``tm.simulate``, ``trimule run --controller`` and a study, with no
+other file edited.
+
+The copy gets its own numba cache (the built-in tick recompiles with the new law in its
+dispatch), so this test costs one cold compile, about 20-40 s on two cores.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+REGISTRY_LINE = '    "throwaway": "trimule_mj.control.throwaway:Throwaway",\n'
+"""The one line the registry needs (after the last built-in law's)."""
+
+THROWAWAY = textwrap.dedent('''
+    """A throwaway law: model-based PD with a bias, to show what adding a law takes."""
+
+    from __future__ import annotations
+
+    from typing import Any
+
+    import numpy as np
+    from numba import njit
+
+    from trimule_mj.control.base import BuiltinLaw, gain, model_torque
+    from trimule_mj.control.observation import O, OUT
+    from trimule_mj.jit import JIT
+    from trimule_mj.layout import Layout, slot
+
+    GAINS = Layout("throwaway_gains", [
+        gain("wn", 3, "rad/s", "natural frequency"),
+        gain("zeta", (), "", "damping ratio"),
+    ])
+    G = GAINS.at
+    STATE = Layout("throwaway_state", [slot("ticks", (), "", "ticks run")])
+
+
+    @njit(**JIT)
+    def throwaway_law(obs, gains, state, out):
+        acc = np.empty(3)
+        for i in range(3):
+            w = gains[G.wn + i]
+            acc[i] = (obs[O.theta_r_ddot + i] - 2.0 * gains[G.zeta] * w * obs[O.e_dot + i]
+                      - w * w * obs[O.e + i])
+        model_torque(obs, acc, out[OUT.tau : OUT.tau + 3])
+        state[0] += 1.0
+
+
+    class Throwaway(BuiltinLaw):
+        """Model-based PD: tau = M_J (theta_r_ddot - 2 zeta wn e_dot - wn^2 e) + C_J theta_dot
+        + G_J."""
+
+        name = "throwaway"
+        summary = "A throwaway model-based PD."
+        uses_model = True
+        kernel = staticmethod(throwaway_law)
+        gains = GAINS
+        state_layout = STATE
+
+        @classmethod
+        def design(cls, d: Any) -> dict[str, Any]:
+            return {"wn": np.full(3, d.bandwidth), "zeta": 1.0}
+''')
+
+STUDY = textwrap.dedent("""
+    name = "throwaway"
+    controllers = ["throwaway", "msmc"]
+    disturbances = ["dis1"]
+    seeds = [0]
+    duration_s = 0.2
+
+    [uncertainty]
+    mode = "random"
+    samples = 1
+    seed = 7
+    mass_scale = { parts = ["all"], range = [0.9, 1.1] }
+""")
+
+SIMULATE = textwrap.dedent("""
+    import json
+    import numpy as np
+    import trimule_mj as tm
+    from trimule_mj.names import BASELINES, LAWS
+    from trimule_mj.sim import native
+
+    before = native.registrations()
+    r = tm.simulate("throwaway", disturbance="dis0", duration=0.2)
+    law = tm.simulate("msmc", disturbance="dis0", duration=0.2)
+    print(json.dumps({
+        "laws": list(LAWS), "baselines": list(BASELINES),
+        "native_runs": native.registrations() - before,
+        "rmse": r.metrics["rmse_rad_all"], "msmc_rmse": law.metrics["rmse_rad_all"],
+        "tau_differs": bool(np.any(r.traces["tau"][1:, :3] != law.traces["tau"][1:, :3])),
+        "s_is_nan": bool(np.isnan(r.traces["s"]).all()),
+    }))
+""")
+
+
+@pytest.fixture(scope="module")
+def tree(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A copy of the source tree with the throwaway law's file and its registration line."""
+    root = tmp_path_factory.mktemp("added-law")
+    for part in ("src", "models", "controllers", "studies"):
+        shutil.copytree(REPO / part, root / part,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))  # fmt: skip
+    control = root / "src" / "trimule_mj" / "control"
+    (control / "throwaway.py").write_text(THROWAWAY)
+    registry = control / "registry.py"
+    text = registry.read_text()
+    anchor = '    "st_smc": "trimule_mj.control.st_smc:SuperTwistingSMC",\n'
+    assert anchor in text
+    registry.write_text(text.replace(anchor, anchor + REGISTRY_LINE))
+    (root / "throwaway.toml").write_text(STUDY)
+    return root
+
+
+def _run(tree: Path, *args: str) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": str(tree / "src"), "NUMBA_CACHE_DIR": str(tree / "cache")}
+    env.pop("TRIMULE_MJ_COMPILE_CHECKED", None)
+    return subprocess.run([sys.executable, *args], cwd=tree, env=env, capture_output=True,
+                          text=True, timeout=600)  # fmt: skip
+
+
+def test_an_added_law_runs_through_simulate(tree: Path) -> None:
+    done = _run(tree, "-c", SIMULATE)
+    assert done.returncode == 0, done.stderr[-3000:]
+    facts = json.loads(done.stdout.strip().splitlines()[-1])
+    assert facts["laws"][-1] == "throwaway" and "throwaway" in facts["baselines"]
+    assert facts["native_runs"] == 2  # the added law runs in the native callback, as built-ins do
+    assert facts["tau_differs"] and facts["s_is_nan"]
+    # A critically damped PD at the same bandwidth as MSMC's surface tracks as well to within
+    # a factor of a few (dis0 measured 2026-12-18: both below 1e-4 rad).
+    assert 0.0 < facts["rmse"] < 10 * facts["msmc_rmse"] + 1e-6
+
+
+def test_an_added_law_runs_from_the_command_line_and_in_a_study(tree: Path) -> None:
+    cli = "from trimule_mj.cli import main; import sys; sys.exit(main())"
+    run = _run(tree, "-c", cli, "run", "--controller", "throwaway", "--duration", "0.2",
+               "--out", str(tree / "out" / "run"))  # fmt: skip
+    assert run.returncode == 0, run.stderr[-3000:]
+    metrics = json.loads((tree / "out" / "run" / "metrics.json").read_text())
+    assert metrics["controller"] == "throwaway" and metrics["rmse_rad_all"] > 0
+    study = _run(tree, "-c", cli, "study", "throwaway.toml", "--out", str(tree / "out" / "st"),
+                 "--workers", "1")  # fmt: skip
+    assert study.returncode == 0, study.stderr[-3000:]
+    assert "throwaway" in study.stdout + study.stderr
