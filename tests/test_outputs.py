@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -182,6 +183,7 @@ def test_an_empty_folder_is_taken(tmp_path: Path) -> None:
         (None, "/proc/trimule-out", "kernel interface"),
         (None, "/sys/trimule-out", "kernel interface"),
         (None, "/dev/null", "kernel interface"),
+        ("proclink", "plink/out", "/proc is a kernel interface"),
         ("link", "alink", "is a symbolic link"),
     ],
 )
@@ -194,6 +196,8 @@ def test_bad_output_paths_are_refused_before_anything(
     if make == "link":
         (tmp_path / "real").mkdir()
         (tmp_path / "alink").symlink_to(tmp_path / "real")
+    if make == "proclink":  # a kernel interface reached through a link is one too
+        (tmp_path / "plink").symlink_to("/proc")
     before = sorted(p.name for p in tmp_path.iterdir())
     with pytest.raises(InputError, match=match) as info:
         check_out_dir(value, "test")
@@ -201,6 +205,19 @@ def test_bad_output_paths_are_refused_before_anything(
     with pytest.raises(InputError, match=match):
         _write(value, "x")
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+@pytest.mark.skipif(not Path("/dev/shm").is_dir(), reason="no /dev/shm")
+def test_shared_memory_is_the_one_place_under_dev_taken(tmp_path: Path) -> None:
+    out = Path("/dev/shm") / f"trimule-test-{os.getpid()}" / "out"
+    assert check_out_dir(out, "test") == out
+    try:
+        _write(out, "one")
+        assert (out / "a.txt").read_text() == "one" and _beside(out) == []
+    finally:
+        shutil.rmtree(out.parent, ignore_errors=True)
+    with pytest.raises(InputError, match="/dev is a kernel interface"):
+        check_out_dir("/dev/shmx/out", "test")
 
 
 def test_an_unwritable_place_is_refused(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

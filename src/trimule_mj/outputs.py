@@ -19,8 +19,6 @@ import json
 import os
 import secrets
 import shutil
-import signal
-import threading
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
@@ -29,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from trimule_mj.errors import InputError
+from trimule_mj.signals import signals_blocked, signals_raise
 
 MARKER = ".trimule-output"
 """File in every output folder: JSON ``{"command": ...}``, the command that wrote it."""
@@ -36,15 +35,10 @@ TOKEN_BYTES = 4
 """Random bytes (hex in names) that keep two temporary names of one process apart."""
 PID_MAX = 2**22
 """Largest PID Linux hands out (``/proc/sys/kernel/pid_max`` can be raised no higher)."""
-PSEUDO_FILESYSTEMS = frozenset({
-    "proc", "sysfs", "devtmpfs", "devpts", "cgroup", "cgroup2", "debugfs", "tracefs",
-    "securityfs", "pstore", "bpf", "configfs", "fusectl", "mqueue", "binfmt_misc", "efivarfs",
-})  # fmt: skip
-"""Kernel interfaces that look like folders: writing there is never an output."""
-PSEUDO_ROOTS = (Path("/proc"), Path("/sys"), Path("/dev"))
-"""Where those live even when the mount table says otherwise (a container's /dev is tmpfs)."""
+KERNEL_ROOTS = (Path("/proc"), Path("/sys"), Path("/dev"))
+"""Kernel interfaces that look like folders, refused by path (see :func:`check_out_path`)."""
 SHARED_MEMORY = Path("/dev/shm")
-"""The one ordinary folder under /dev."""
+"""The one ordinary folder under /dev (a tmpfs any process may write)."""
 
 _COMMAND: contextvars.ContextVar[str] = contextvars.ContextVar("trimule_command", default="trimule")
 
@@ -95,23 +89,16 @@ def _existing_ancestor(path: Path) -> Path:
     return p
 
 
-def _filesystem_type(path: Path) -> str | None:
-    """The type of the filesystem holding ``path`` (from /proc/self/mountinfo), or None."""
-    try:
-        lines = Path("/proc/self/mountinfo").read_text().splitlines()
-    except OSError:
-        return None
-    real, best, kind = os.path.realpath(path), "", None
-    for line in lines:
-        fields = line.split(" - ", 1)
-        left = fields[0].split()
-        if len(fields) != 2 or len(left) < 5:
+def _kernel_root(out: Path) -> Path | None:
+    """The kernel interface (/proc, /sys, /dev but /dev/shm) ``out`` lies in, or None; as
+    written and with its symbolic links resolved."""
+    for p in (out, Path(os.path.realpath(out))):
+        if p == SHARED_MEMORY or SHARED_MEMORY in p.parents:
             continue
-        mount = left[4].replace("\\040", " ")
-        inside = real == mount or real.startswith(mount.rstrip("/") + "/")
-        if inside and len(mount) >= len(best):
-            best, kind = mount, fields[1].split()[0]
-    return kind
+        for root in KERNEL_ROOTS:
+            if p == root or root in p.parents:
+                return root
+    return None
 
 
 def check_out_path(
@@ -121,7 +108,8 @@ def check_out_path(
 
     Refused (InputError naming ``option`` and the value): an empty name; a name or path longer
     than the filesystem allows (less the room of the temporary names beside it); a path
-    through an existing file; a kernel interface (/proc, /sys, /dev); a place where folders
+    through an existing file; a kernel interface (under /proc, /sys or /dev but /dev/shm,
+    also through a symbolic link); a place where folders
     cannot be created (read-only or no permission); a symbolic link; with ``folder``, an
     existing file (a file's path, ``folder=False``, may name one: it is replaced).
 
@@ -157,15 +145,14 @@ def check_out_path(
                          f"for the filesystem's {path_max}")  # fmt: skip
     if not ancestor.is_dir():
         raise InputError(f"{label}: {ancestor} is a file, not a folder")
-    under = [r for r in PSEUDO_ROOTS if out == r or r in out.parents]
-    fs = _filesystem_type(ancestor)
-    if (under and not (out == SHARED_MEMORY or SHARED_MEMORY in out.parents)) or (
-        fs in PSEUDO_FILESYSTEMS
-    ):
-        where = under[0] if under else ancestor
-        what = f" ({fs} filesystem)" if fs in PSEUDO_FILESYSTEMS else ""
-        raise InputError(f"{label}: {where} is a kernel interface{what}, not a place for "
-                         "output files")  # fmt: skip
+    # By path, not by probing: root passes os.access() and statvfs() in /proc and /sys alike,
+    # and /dev is an ordinary writable tmpfs in most containers, where staging beside
+    # /dev/null would rename the device aside. Only these three places hold kernel
+    # interfaces on Linux; one mounted elsewhere fails cleanly at the lock file.
+    root = _kernel_root(out)
+    if root is not None:
+        raise InputError(f"{label}: {root} is a kernel interface, not a place for output "
+                         "files")  # fmt: skip
     read_only = bool(os.statvfs(ancestor).f_flag & os.ST_RDONLY)
     if read_only or not os.access(ancestor, os.W_OK | os.X_OK):
         why = "read-only filesystem" if read_only else "permission denied"
@@ -321,38 +308,6 @@ def recover(out: Path) -> None:
 # ----------------------------------------------------------------------------- staging
 
 
-@contextmanager
-def signals_raise() -> Iterator[None]:
-    """SIGTERM and SIGHUP raise SystemExit (so cleanup runs) in the main thread, for the block."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum: int, frame: object) -> None:
-        raise SystemExit(128 + signum)
-
-    saved = {}
-    for sig in (signal.SIGTERM, signal.SIGHUP):
-        if signal.getsignal(sig) is signal.SIG_DFL:
-            saved[sig] = signal.signal(sig, handler)
-    try:
-        yield
-    finally:
-        for sig, old in saved.items():
-            signal.signal(sig, old)
-
-
-@contextmanager
-def _signals_blocked() -> Iterator[None]:
-    """No signal handler runs inside the block (between the renames that swap an output)."""
-    sigs = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
 def make_parents(folder: Path, option: str, out: Path) -> list[Path]:
     """Create ``folder`` and its missing ancestors; returns those created, outermost first."""
     missing = []
@@ -435,7 +390,7 @@ def staged_output(
                                  f"{exc.strerror or exc}") from None  # fmt: skip
             (tmp / MARKER).write_text(json.dumps({"command": command}) + "\n")
             yield tmp
-            with _signals_blocked():
+            with signals_blocked():
                 _swap_in(tmp, out)
             tmp = None
     except BaseException:

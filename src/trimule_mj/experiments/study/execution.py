@@ -42,9 +42,9 @@ from trimule_mj.outputs import (
     make_parents,
     output_lock,
     remove_empty,
-    signals_raise,
 )
 from trimule_mj.plant.robot import Robot
+from trimule_mj.signals import signals_raise
 from trimule_mj.tomlfile import is_int
 
 # ----------------------------------------------------------------------------- one point
