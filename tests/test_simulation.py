@@ -216,3 +216,42 @@ def test_every_mujoco_warning_is_counted_and_any_fails_the_run(
     monkeypatch.undo()
 
     assert mujoco.get_mjcb_control() is None
+
+
+@pytest.mark.parametrize("plant", ["nominal", "cad"])
+def test_cli_run_loads_the_robot_once_validates_once_and_records_the_simulated_plant(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, plant: str
+) -> None:
+    from trimule_mj import cli
+    from trimule_mj.plant.robot import plant_model
+    from trimule_mj.sim import closed_loop, outputs
+
+    calls = {"load_robot": 0, "validate_spec": 0}
+    real_load, real_validate = tm.load_robot, closed_loop.validate_spec
+
+    def load_robot(*args, **kwargs):
+        calls["load_robot"] += 1
+        return real_load(*args, **kwargs)
+
+    def validate_spec(*args, **kwargs):
+        calls["validate_spec"] += 1
+        return real_validate(*args, **kwargs)
+
+    recorded = []
+    monkeypatch.setattr(tm, "load_robot", load_robot)
+    monkeypatch.setattr(closed_loop, "validate_spec", validate_spec)
+    monkeypatch.setattr(outputs, "write_run_outputs", lambda result, out, model, tips:
+                        recorded.append(model))  # fmt: skip
+    spec = closed_loop.RunSpec("pid", "dis0", 0, duration=0.01, plant=plant)
+    closed_loop.run_closed_loop(real_load(), tm.s_path(), spec)
+    by_the_run = calls["validate_spec"]  # what run_closed_loop itself checks
+    calls["validate_spec"] = 0
+    argv = ["run", "--controller", "pid", "--disturbance", "dis0", "--duration", "0.01",
+            "--plant", plant, "--out", str(tmp_path / "run")]  # fmt: skip
+    assert cli.main(argv) == 0
+    assert calls == {"load_robot": 1, "validate_spec": by_the_run}
+    (model,) = recorded
+    expected = real_load().model if plant == "nominal" else plant_model(tm.TRIMULE, "cad")
+    assert model.nbody == expected.nbody
+    np.testing.assert_array_equal(model.body_ipos, expected.body_ipos)
+    np.testing.assert_array_equal(model.body_mass, expected.body_mass)

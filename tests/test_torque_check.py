@@ -54,3 +54,29 @@ def test_cli_torques_writes_the_numbers_the_check_computes(tmp_path: Path, check
     for png in out.glob("*.png"):
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
     assert len(list(out.glob("torques_*.png"))) == 4
+
+
+def test_torque_step_bounds_refuse_a_sparse_or_oversized_step(
+    check, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from trimule_mj import argtypes
+    from trimule_mj.errors import InputError
+    from trimule_mj.experiments.torque_bounds import (
+        MIN_STEPS_PER_SEGMENT,
+        floats_per_sample,
+        torque_step_bounds,
+    )
+
+    path = tm.s_path()
+    shortest = float(np.min(np.diff(path.key_times)))
+    torque_step_bounds(shortest / MIN_STEPS_PER_SEGMENT, path, ("exact",))  # the largest step
+    with pytest.raises(InputError, match=r"^--dt 2\.0: expected at most .* holds 2 steps"):
+        torque_step_bounds(2.0, path, ("exact",))
+    # The layout covers what the check returns: t, and each plant's and variant's torques.
+    n = len(check.t)
+    held = n + sum(a.size for a in [*check.plant.values(), *check.analytic.values()])
+    assert floats_per_sample(2) == 60 and held <= n * floats_per_sample(2)
+    monkeypatch.setattr(argtypes, "available_memory", lambda: 60 * 8 * 1000)
+    torque_step_bounds(path.duration / 998, path, ("exact", "paper"))  # 999 samples fit
+    with pytest.raises(InputError, match=r"^--dt .*: the torque check's 1e\+03 samples would"):
+        torque_step_bounds(path.duration / 1000, path, ("exact", "paper"))  # 1001 do not

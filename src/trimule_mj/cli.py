@@ -7,19 +7,13 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from trimule_mj.argtypes import int_at_least, out_dir, out_file, positive_seconds
 from trimule_mj.errors import InputError, TriMuleError
-from trimule_mj.names import DISTURBANCES, LAWS, PLANTS, TORQUE_PLANTS, VARIANTS
-
-if TYPE_CHECKING:
-    from trimule_mj.path.toolpath import Trajectory
+from trimule_mj.names import DISTURBANCES, LAWS, PLANTS, VARIANTS
 
 PATH_DT = 0.001
 """Sampling step of ``trimule path``'s table and plots (s)."""
-MIN_STEPS_PER_SEGMENT = 2
-"""Torque-check steps in the shortest path segment: its start, middle and end are sampled."""
 
 
 def _cmd_path(args: argparse.Namespace) -> int:
@@ -45,35 +39,10 @@ def _cmd_path(args: argparse.Namespace) -> int:
     return 0
 
 
-def torque_step_bounds(dt: float, trajectory: Trajectory, variants: Sequence[str]) -> None:
-    """Refuse a torque-check step that samples a path segment too sparsely or needs more
-    memory than there is (``dt`` in s).
-
-    Raises:
-        InputError: naming ``--dt``, the value and the bound.
-    """
-    import numpy as np
-
-    from trimule_mj.argtypes import FLOAT_BYTES, check_memory
-
-    shortest = float(np.min(np.diff(trajectory.key_times)))
-    largest = shortest / MIN_STEPS_PER_SEGMENT
-    if dt > largest:
-        raise InputError(
-            f"--dt {dt!r}: expected at most {largest:.4g} s, so that the shortest segment of "
-            f"the path ({shortest:.4g} s) holds {MIN_STEPS_PER_SEGMENT} steps"
-        )
-    n = trajectory.duration / dt + 1
-    # What the check holds per sample: t; theta and its rates (5 joints each), their per-plant
-    # copies; the plant torques and each variant's analytic torques (3 motors); FK's platform
-    # position and the compiled call's contiguous inputs (3 + 3 + 1 + 1).
-    floats = 1 + 2 * 3 * 5 + len(TORQUE_PLANTS) * 3 * (1 + len(variants)) + 3 + 8
-    check_memory(n * floats * FLOAT_BYTES, f"the torque check's {n:.3g} samples", f"--dt {dt!r}")
-
-
 def _cmd_torques(args: argparse.Namespace) -> int:
     from trimule_mj import load_robot, s_path
     from trimule_mj.experiments.figures import torque_figure
+    from trimule_mj.experiments.torque_bounds import torque_step_bounds
     from trimule_mj.outputs import save_npz, staged_output, write_json
     from trimule_mj.sim.torque_check import torque_check
 
@@ -125,7 +94,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from trimule_mj import load_robot, s_path
     from trimule_mj.control import load_gains
     from trimule_mj.control.user import load_user_law
-    from trimule_mj.sim.closed_loop import RunSpec, law_name, run_closed_loop, validate_spec
+    from trimule_mj.plant.robot import plant_model
+    from trimule_mj.sim.closed_loop import RunSpec, law_name, run_closed_loop
     from trimule_mj.sim.outputs import write_run_outputs
 
     if args.law_gains and not args.law:
@@ -142,9 +112,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         spec = RunSpec(controller, args.disturbance, args.seed, args.variant, args.duration,
                        gains, plant=args.plant)  # fmt: skip
     trajectory = s_path()
-    validate_spec(spec, trajectory)
-    result = run_closed_loop(load_robot(), trajectory, spec)
-    model = None if args.no_rrd else load_robot(plant=args.plant).model
+    robot = load_robot()
+    result = run_closed_loop(robot, trajectory, spec)  # validates the spec before any work
+    model = None  # the recording draws the simulated plant: the robot's, or the cad plant
+    if not args.no_rrd:
+        model = robot.model if args.plant == "nominal" else plant_model(robot.params, args.plant)
     tips = None if args.no_rrd else trajectory.tool_tip(result.traces["t"][::40])
     write_run_outputs(result, Path(args.out), model, tips)
     m = result.metrics
