@@ -33,6 +33,12 @@ samples = 2
 seed = 3
 mass_scale = { parts = ["all"], range = [0.8, 1.2] }
 """
+DAMPED = """
+[uncertainty]
+mode = "grid"
+levels = 2
+motor_damping = { range = [1e-5, 1e-2], spacing = "log", with_zero = true }
+"""
 LIMP_PID = """
 [gains.pid]   # cannot hold the platform: diverges within 0.3 s
 kp = [1e-6, 1e-6, 1e-6]
@@ -125,6 +131,24 @@ def cluster():
             ["[uncertainty]", "no dimension"],
         ),
         (BASE.replace("duration_s = 0.3", "duration_s = 99.0"), ["duration_s", "99.0"]),
+        (
+            BASE + UNCERTAIN.replace('mass_scale = { parts = ["all"], range = [0.8, 1.2] }',
+                                     "pitch_scale = { range = [0.0, 1.0] }"),
+            ["uncertainty.pitch_scale.range = [0.0, 1.0]: the pitch must stay positive"],
+        ),
+        (
+            BASE + DAMPED.replace("[1e-5, 1e-2]", "[-1.0, 1.0]"),
+            ["uncertainty.motor_damping.range = [-1.0, 1.0]: a damping cannot be negative"],
+        ),
+        (
+            BASE + DAMPED.replace('"log"', '"cubic"'),
+            ["uncertainty.motor_damping.spacing = 'cubic': expected one of ['linear', 'log']"],
+        ),
+        (
+            BASE + DAMPED.replace("true", "1"),
+            ["uncertainty.motor_damping.with_zero = 1: expected true or false"],
+        ),
+        (BASE + UNCERTAIN.replace('mode = "random"\n', ""), ["missing key uncertainty.mode"]),
     ],
 )
 def test_spec_errors_name_the_key_and_the_value(tmp_path, text, fragments) -> None:
@@ -244,6 +268,10 @@ def test_local_cluster_table_equals_the_points_run_here(tmp_path) -> None:
               "loop_closure_max_m", "sim_time_s", "wall_time_s"):  # fmt: skip
         assert c in columns, c
     here = [st.run_point(p) for p in points]
+    # The metric columns are a run's metrics (sim.metrics.RUN_METRICS) flattened, in order.
+    assert [c for c in columns if c in st.METRIC_COLUMNS] == list(st.METRIC_COLUMNS)
+    for local in here:
+        assert all(isinstance(local[c], float) for c in st.METRIC_COLUMNS)
     for row, local in zip(rows, here, strict=True):
         assert row["status"] == "ok" and row["error"] == ""
         assert comparable(row, columns) == comparable(local, columns)  # bit for bit
@@ -381,8 +409,8 @@ def test_a_study_runs_baselines_a_user_law_and_the_cad_plant(tmp_path: Path) -> 
 @pytest.mark.parametrize(
     ("extra", "fragments"),
     [
-        ('law = "missing.py:X"\n', ["law = 'missing.py:X'", "cannot be loaded"]),
-        ('law = "laws/gpd.py:Nope"\n', ["law = 'laws/gpd.py:Nope'", "Nope"]),
+        ('law = "missing.py:X"\n', ["law = 'missing.py:X'", "cannot be loaded", "not found"]),
+        ('law = "laws/gpd.py:1x"\n', ["law = 'laws/gpd.py:1x'", "NAME a Python name"]),
         ("law = 3\n", ["law = 3", "FILE.py:NAME"]),
         ('plant = "steel"\n', ["plant = 'steel'", "nominal"]),
     ],
@@ -396,6 +424,63 @@ def test_bad_law_or_plant_in_a_spec_is_named(
         st.load_study(write_spec(tmp_path, BASE + extra))
     for fragment in fragments:
         assert fragment in str(info.value), (fragment, str(info.value))
+
+
+BOOBY_TRAPPED_LAW = """
+from pathlib import Path
+Path(__file__).with_name("ran").write_text("the law file ran")
+raise RuntimeError("this law does not import")
+"""
+
+
+@pytest.mark.parametrize(
+    ("law", "fragments"),
+    [
+        ("laws/trap.py:Law", ["RuntimeError", "this law does not import"]),
+        ("laws/gpd.py:Nope", ["defines no 'Nope'"]),
+    ],
+)
+def test_a_user_law_is_loaded_when_the_study_starts_not_while_parsing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], law: str, fragments: list[str]
+) -> None:
+    (tmp_path / "laws").mkdir()
+    (tmp_path / "laws" / "gpd.py").write_text(USER_LAW)
+    (tmp_path / "laws" / "trap.py").write_text(BOOBY_TRAPPED_LAW)
+    spec_path = write_spec(tmp_path, BASE + f'law = "{law}"\n')
+    spec = st.load_study(spec_path)  # the form and the file only: no user code ran
+    assert not (tmp_path / "laws" / "ran").exists()
+    assert spec.laws == {law: f"{(tmp_path / law.split(':')[0]).resolve()}:{law.split(':')[1]}"}
+    out = tmp_path / "out"
+    with pytest.raises(InputError) as info:
+        st.run_study(spec_path, out, workers=1, progress=False)
+    message = str(info.value)
+    assert message.startswith(f"{spec_path}: law = {law!r}: cannot be loaded: "), message
+    for fragment in fragments:
+        assert fragment in message, (fragment, message)
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["laws", "spec.toml"]
+    # The command line: exit 2, the same one-line message, nothing run or written.
+    parser = argparse.ArgumentParser()
+    st.add_arguments(parser)
+    args = parser.parse_args([str(spec_path), "--out", str(out), "--no-progress"])
+    assert st.main_study(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"trimule study: error: {message}") and not out.exists()
+
+
+def test_the_schema_is_the_documented_format() -> None:
+    from trimule_mj.experiments.study import spec as spec_module
+
+    docs = (REPO / "docs" / "studies.md").read_text()
+    tables = [spec_module.STUDY, spec_module.UNCERTAINTY, spec_module.SEEDS_TABLE,
+              spec_module.PART_DIMENSION, spec_module.UNCERTAINTY["motor_damping"].fields]
+    for table in tables:
+        assert table is not None
+        for key, field in table.items():
+            assert f"{key} " in docs or f"{key} =" in docs or f"`{key}`" in docs, key
+            assert field.doc, key
+    assert set(spec_module.UNCERTAINTY) - {"mode", "samples", "seed", "levels"} == set(
+        st.spec.UNCERTAINTY_KINDS
+    )
 
 
 def test_damping_study_runs_from_its_bundled_spec(tmp_path) -> None:

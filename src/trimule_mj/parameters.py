@@ -10,6 +10,7 @@ al. 2024 plus the quantities the paper leaves out.
 from __future__ import annotations
 
 import math
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -225,3 +226,73 @@ def perturb_parameters(
         raise InputError(f"pitch_scale = {pitch_scale!r} must be positive")
     changes["pitch"] = params.pitch * pitch_scale
     return replace(params, **changes)  # type: ignore[arg-type]  # values typed per field above
+
+
+PER_PART_KINDS = ("mass_scale", "inertia_scale", "com_offset_m")
+"""Perturbations of one part each; a flattened value's key is ``KIND.PART``."""
+
+
+def link_extent(params: TriMuleParameters, part: str) -> tuple[str, float]:
+    """The field locating ``part``'s centre of mass and the length (m) of link it can lie on.
+
+    The centre of mass stays between the link's two ends in every pose: an active limb's
+    oscillating and stretchable links within its shortest length (``limb_min``), the passive
+    link within ``q4_min``, the A-axis body from P to the tool tip (``l5 + l6``), the C-axis
+    body from P to A (``l4``).
+    """
+    lengths = {"osc": params.limb_min, "rod": params.limb_min, "passive": params.q4_min,
+               "a_axis": params.l5 + params.l6, "c_axis": params.l4}  # fmt: skip
+    return _COM_FIELDS[part], lengths[part]
+
+
+def com_offset_range(params: TriMuleParameters, part: str) -> tuple[float, float]:
+    """The offsets (m) of ``part``'s centre of mass along its link that keep it on the link:
+    from minus its nominal distance to the link's length less that distance."""
+    field_name, length = link_extent(params, part)
+    nominal = float(getattr(params, field_name))
+    return -nominal, length - nominal
+
+
+def check_com_offsets(params: TriMuleParameters, part: str, low: float, high: float) -> None:
+    """Refuse centre-of-mass offsets of ``part`` in ``[low, high]`` (m) that leave its link.
+
+    Raises:
+        InputError: saying the allowed range (m), the nominal distance and the link's length.
+    """
+    from trimule_mj.errors import InputError
+
+    field_name, length = link_extent(params, part)
+    least, most = com_offset_range(params, part)
+    if not (least <= low and high <= most):
+        raise InputError(f"moves the centre of mass of {part!r} off its link: offsets from the "
+                         f"nominal {field_name} = {float(getattr(params, field_name))} m must "
+                         f"lie in [{least:.4g}, {most:.4g}] m (the link is {length:.4g} m "
+                         "long)")  # fmt: skip
+
+
+def perturb(
+    params: TriMuleParameters, values: Mapping[str, float], skip: Collection[str] = ()
+) -> TriMuleParameters:
+    """``params`` perturbed by flattened values: ``{"mass_scale.osc": 1.1,
+    "com_offset_m.rod": 0.002, "pitch_scale": 0.999, ...}`` (factors; offsets in m), through
+    :func:`perturb_parameters`. Keys whose kind is in ``skip`` are left out (a study's
+    ``motor_damping`` changes the plant's model, not its parameters).
+
+    Raises:
+        InputError: an unknown key or part, or a value :func:`perturb_parameters` refuses.
+    """
+    from trimule_mj.errors import InputError
+
+    groups: dict[str, dict[str, float]] = {k: {} for k in PER_PART_KINDS}
+    pitch = 1.0
+    for column, value in values.items():
+        kind, _, part = column.partition(".")
+        if kind == "pitch_scale" and not part:
+            pitch = float(value)
+        elif kind in groups and part:
+            groups[kind][part] = float(value)
+        elif kind not in skip:
+            raise InputError(f"unknown uncertainty column {column!r}")
+    return perturb_parameters(params, mass_scale=groups["mass_scale"],
+                              inertia_scale=groups["inertia_scale"],
+                              com_offset=groups["com_offset_m"], pitch_scale=pitch)  # fmt: skip

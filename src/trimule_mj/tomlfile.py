@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import tomllib
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -65,6 +67,40 @@ def is_number(x: object) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
 
 
+@dataclass(frozen=True)
+class Key:
+    """One key of a TOML table: what it holds, its bounds and what it means. A table's keys
+    (a mapping of name to Key) are its schema; :meth:`TomlReader.fields` derives every check
+    from it, and the docs describe the same keys.
+
+    Kinds and their checks (the message's "expected ..." in parentheses, or ``expected``):
+
+    - ``"string"``: a string, a full match of ``pattern`` if given ("a string");
+    - ``"integer"``: an int, not a bool, at least ``minimum`` (default 0);
+    - ``"number"``: a finite int or float, not a bool, > 0 with ``positive``;
+    - ``"bool"``: true or false;
+    - ``"choice"``: one of ``choices``;
+    - ``"names"``: a non-empty list of distinct names, each one of ``choices``;
+    - ``"range"``: ``[low, high]``, two finite numbers, low <= high; with ``positive`` low > 0,
+      with ``minimum`` low >= minimum (``expected`` then says why);
+    - ``"table"``: a table, checked against ``fields`` if given;
+    - ``"any"``: no check here: the reader's own code checks it.
+    """
+
+    kind: str
+    doc: str
+    required: bool = False
+    default: Any = None
+    """Filled in by :meth:`TomlReader.fields` when the key is absent (None: left absent)."""
+    unit: str = ""
+    minimum: float | None = None
+    positive: bool = False
+    choices: Sequence[str] = ()
+    pattern: str = ""
+    expected: str = ""
+    fields: Mapping[str, Key] | None = None
+
+
 def _join(key: str, sub: str) -> str:
     return f"{key}.{sub}" if key else sub
 
@@ -104,6 +140,68 @@ class TomlReader:
             if k not in value:
                 raise self.missing(_join(key, k))
         return value
+
+    def fields(self, value: Any, key: str, schema: Mapping[str, Key]) -> dict[str, Any]:
+        """``value`` as a table of ``schema``'s keys, each checked as its :class:`Key` says.
+
+        Returns:
+            The checked values (ranges as (low, high) floats, numbers as floats), absent keys
+            with a default filled in.
+        """
+        table = self.table(value, key, schema, [k for k, f in schema.items() if f.required])
+        out: dict[str, Any] = {}
+        for name, spec in schema.items():
+            if name in table:
+                out[name] = self.check(table[name], _join(key, name), spec)
+            elif spec.default is not None:
+                out[name] = spec.default
+        return out
+
+    def check(self, value: Any, key: str, spec: Key) -> Any:
+        """``value`` of ``key`` checked against ``spec`` (:class:`Key`); returns it checked."""
+        kind = spec.kind
+        if kind == "any":
+            return value
+        if kind == "table":
+            if spec.fields is not None:
+                return self.fields(value, key, spec.fields)
+            return self.table(value, key, value if isinstance(value, dict) else ())
+        if kind == "string":
+            if not isinstance(value, str) or (spec.pattern
+                                              and not re.fullmatch(spec.pattern, value)):
+                raise self.fail(key, value, spec.expected or "expected a string")
+            return value
+        if kind == "integer":
+            return self.integer(value, key, minimum=int(spec.minimum or 0))
+        if kind == "number":
+            if spec.expected and not (is_number(value) and (value > 0 or not spec.positive)):
+                raise self.fail(key, value, spec.expected)
+            return self.number(value, key, positive=spec.positive)
+        if kind == "bool":
+            if not isinstance(value, bool):
+                raise self.fail(key, value, "expected true or false")
+            return value
+        if kind == "choice":
+            if not isinstance(value, str) or value not in spec.choices:
+                raise self.fail(key, value, f"expected one of {list(spec.choices)}")
+            return value
+        if kind == "names":
+            return self.names(value, key, spec.choices)
+        if kind == "range":
+            return self.range(value, key, spec)
+        raise ValueError(f"unknown kind {kind!r} of key {key}")  # a schema's own error
+
+    def range(self, value: Any, key: str, spec: Key) -> tuple[float, float]:
+        """``[low, high]``: two finite numbers, low <= high, low within ``spec``'s bound."""
+        if not isinstance(value, list) or len(value) != 2 or not all(is_number(x) for x in value):
+            raise self.fail(key, value, "expected a list of two finite numbers [low, high]")
+        low, high = float(value[0]), float(value[1])
+        if low > high:
+            raise self.fail(key, value, "low end above high end")
+        if (spec.positive and low <= 0) or (spec.minimum is not None and low < spec.minimum):
+            bound = "> 0" if spec.positive else f">= {spec.minimum}"
+            raise self.fail(key, value, spec.expected or f"expected low {bound}")
+        return low, high
 
     def number(
         self,

@@ -39,11 +39,11 @@ from trimule_mj.experiments.study.spec import (
     expand_points,
     load_study,
     parse_study,
-    perturb,
     point_id,
     resolve_spec_path,
     uncertainty_samples,
 )
+from trimule_mj.parameters import perturb
 
 __all__ = [
     "METRIC_COLUMNS",

@@ -27,12 +27,12 @@ from trimule_mj.experiments.study.spec import (
     FORMAT_VERSION,
     METRIC_SKIP,
     MOTOR_SUFFIXES,
+    PLANT_MODEL_KINDS,
     WRIST_SUFFIXES,
     StudySpec,
     canonical_json,
     expand_points,
     load_study,
-    perturb,
     resolve_spec_path,
 )
 from trimule_mj.outputs import (
@@ -43,9 +43,10 @@ from trimule_mj.outputs import (
     output_lock,
     remove_empty,
 )
+from trimule_mj.parameters import perturb
 from trimule_mj.plant.robot import Robot
 from trimule_mj.signals import signals_raise
-from trimule_mj.tomlfile import is_int
+from trimule_mj.tomlfile import TomlReader, is_int
 
 # ----------------------------------------------------------------------------- one point
 
@@ -54,6 +55,22 @@ def _user_law(spec: str) -> Any:
     from trimule_mj.control.user import load_user_law
 
     return load_user_law(spec)
+
+
+def load_laws(spec: StudySpec) -> None:
+    """Load each user law of ``spec`` once, in this process, before any point runs: parsing
+    the spec runs no user code, so this is where a law that does not import, a NAME its file
+    does not define, or a class that fails to build stops the study (exit 2, nothing run).
+
+    Raises:
+        InputError: ``SPEC: law = 'FILE.py:NAME': cannot be loaded: <the reason>``.
+    """
+    r = TomlReader(spec.source)
+    for item, resolved in spec.laws.items():
+        try:
+            _user_law(resolved)
+        except InputError as exc:
+            raise r.fail("law", item, f"cannot be loaded: {exc}") from None
 
 
 def point_columns(point: Mapping[str, Any]) -> dict[str, Any]:
@@ -124,7 +141,7 @@ def run_point(point: Mapping[str, Any]) -> dict[str, Any]:
     with RUN_LOCK:
         robot = process_robot()
         try:
-            plant = perturb(robot.params, point["uncertainty"])
+            plant = perturb(robot.params, point["uncertainty"], skip=PLANT_MODEL_KINDS)
             gains = None
             if point["gains"]:
                 gains = process_gains(point["controller"]).with_active(**point["gains"])
@@ -221,7 +238,8 @@ def execute_study(
         progress: show a tqdm bar (done, failed) on stderr.
 
     Raises:
-        InputError: a bad spec or option, or a directory holding another spec (nothing runs).
+        InputError: a bad spec or option, a user law that cannot be loaded
+            (:func:`load_laws`), or a directory holding another spec (nothing runs).
         TriMuleError: the cluster could not be started or reached.
     """
     spec = load_study(spec_path)
@@ -231,6 +249,7 @@ def execute_study(
         raise InputError(f"workers = {workers!r} sizes the local cluster only; it cannot be "
                          f"used with scheduler = {scheduler!r}")  # fmt: skip
     out = check_out_path(out_dir, "--out")
+    load_laws(spec)  # the user's code runs here first, before any folder is made
     spec_text = resolve_spec_path(spec_path).read_bytes().decode("utf-8")  # checked by load_study
     points = expand_points(spec)
     created = make_parents(out.parent, "--out", out)

@@ -6,7 +6,6 @@ import hashlib
 import itertools
 import json
 import os
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -17,7 +16,15 @@ import numpy as np
 
 from trimule_mj.errors import InputError
 from trimule_mj.names import DISTURBANCES, LAWS, PLANTS, VARIANTS
-from trimule_mj.tomlfile import INT64_MAX, TomlReader, is_number, read_toml
+from trimule_mj.parameters import (
+    PART_NAMES,
+    TRIMULE,
+    TriMuleParameters,
+    check_com_offsets,
+    perturb,
+)
+from trimule_mj.sim.metrics import RUN_METRICS
+from trimule_mj.tomlfile import INT64_MAX, Key, TomlReader, is_number, read_toml
 
 FORMAT_VERSION = 1
 """Version of the study directory layout (``study.json``)."""
@@ -25,7 +32,6 @@ UNCERTAINTY_KINDS = (
     "mass_scale", "inertia_scale", "com_offset_m", "pitch_scale", "motor_damping",
 )  # fmt: skip
 """The uncertainty dimensions, in the order samples are drawn and columns are written."""
-PER_PART_KINDS = ("mass_scale", "inertia_scale", "com_offset_m")
 PLANT_MODEL_KINDS = ("motor_damping",)
 """Kinds that change the plant's MuJoCo model, not its parameters: they stand alone."""
 NO_COM_OFFSET = ("platform",)
@@ -37,21 +43,81 @@ TIME_COLUMNS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall
 """Metric columns that measure wall time: they differ between two runs of the same point."""
 MOTOR_SUFFIXES = ("1", "2", "3")
 WRIST_SUFFIXES = ("C", "A")
-_TOP_KEYS = ("name", "controllers", "law", "disturbances", "seeds", "duration_s", "variant",
-             "plant", "uncertainty", "gains")  # fmt: skip
-METRIC_COLUMNS = (
-    "rmse_rad.1", "rmse_rad.2", "rmse_rad.3", "rmse_rad_all",
-    "max_abs_err_rad.1", "max_abs_err_rad.2", "max_abs_err_rad.3",
-    "wrist_rmse_rad.C", "wrist_rmse_rad.A",
-    "chattering.1", "chattering.2", "chattering.3",
-    "loop_closure_max_m", "sim_time_s", "wall_time_s", "realtime_factor", "stepping_wall_s",
-    "setup_wall_s", "startup_s",
-)  # fmt: skip
-"""The metrics of metrics.json flattened (lists get a motor or wrist suffix)."""
+SUFFIXES = {"motor": MOTOR_SUFFIXES, "wrist": WRIST_SUFFIXES}
+"""Column suffixes of a metric's list, by what it runs over (:data:`RUN_METRICS`)."""
+METRIC_COLUMNS = tuple(
+    column
+    for key, over in RUN_METRICS
+    for column in ([f"{key}.{x}" for x in SUFFIXES[over]] if over else [key])
+)
+"""The metrics of metrics.json (:data:`trimule_mj.sim.metrics.RUN_METRICS`) flattened: lists
+get a motor or wrist suffix."""
 METRIC_SKIP = ("controller", "disturbance", "seed", "variant", "plant")
 """Keys of metrics.json that repeat the point's own columns."""
 POINT_KEYS = ("id", "controller", "disturbance", "seed", "sample", "variant", "plant", "duration_s")
-_NAME_RE = re.compile(r"^[A-Za-z0-9_.-]+$")
+
+# ----------------------------------------------------------------------------- the schema
+# Every key of a spec, its type, bounds and meaning (docs/studies.md says the same); the
+# checks of one key are derived from these tables (TomlReader.fields). What the code below
+# adds is what one key cannot say alone: keys that depend on the mode, the plant each range
+# makes, the law files and the gain files.
+
+_PARTS = Key("any", 'the parts perturbed: names of trimule_mj.parameters.PART_NAMES, or ["all"]',
+             required=True)  # fmt: skip
+PART_DIMENSION = {
+    "parts": _PARTS,
+    "range": Key("range", "[low, high] of the perturbation", required=True),
+}
+"""A per-part uncertainty dimension: ``{ parts = [...], range = [low, high] }``."""
+UNCERTAINTY = {
+    "mode": Key("choice", "how plants are made: drawn at random, or every grid combination",
+                required=True, choices=("random", "grid")),
+    "samples": Key("integer", "random mode: number of plants drawn", minimum=1),
+    "seed": Key("integer", "random mode: seed of numpy's default_rng drawing the plants"),
+    "levels": Key("integer", "grid mode: values per dimension", minimum=1),
+    "mass_scale": Key("table", "factor on each part's mass", fields=PART_DIMENSION),
+    "inertia_scale": Key("table", "factor on each part's three principal inertias",
+                         fields=PART_DIMENSION),
+    "com_offset_m": Key("table", "shift of each part's centre of mass along its link",
+                        unit="m", fields=PART_DIMENSION),
+    "pitch_scale": Key("table", "factor on the ball-screw pitch", fields={
+        "range": Key("range", "[low, high] of the factor", required=True, positive=True,
+                     expected="the pitch must stay positive")}),
+    "motor_damping": Key("table", "viscous damping added to each active motor",
+                         unit="N m s/rad", fields={
+        "range": Key("range", "[low, high] of the damping", required=True, unit="N m s/rad",
+                     minimum=0.0, expected="a damping cannot be negative"),
+        "spacing": Key("choice", "grid mode: levels on np.linspace or np.geomspace",
+                       default="linear", choices=("linear", "log")),
+        "with_zero": Key("bool", "grid mode: also the undamped plant, first", default=False),
+    }),
+}  # fmt: skip
+"""The ``[uncertainty]`` table; the dimension keys are :data:`UNCERTAINTY_KINDS`."""
+SEEDS_TABLE = {
+    "count": Key("integer", "number of seeds", required=True, minimum=1),
+    "start": Key("integer", "the first seed", default=0),
+}
+"""``seeds = { count = N, start = S }``: seeds S, S + 1, ..., S + N - 1."""
+STUDY = {
+    "name": Key("string", "the study's name", required=True, pattern=r"[A-Za-z0-9_.-]+",
+                expected="expected a non-empty string of letters, digits, '_', '.', '-'"),
+    "controllers": Key("names", "built-in laws", required=True, choices=LAWS),
+    "law": Key("any", 'user laws: "FILE.py:NAME" or a list of them, FILE relative to the spec'),
+    "disturbances": Key("names", "disturbances", required=True, choices=tuple(DISTURBANCES)),
+    "seeds": Key("any", "run seeds: a list of integers, or a table (SEEDS_TABLE)",
+                 required=True),
+    "duration_s": Key("number", "simulated time of each run (default: the whole path)",
+                      unit="s", positive=True, expected="expected a positive number of seconds"),
+    "variant": Key("choice", "the controllers' analytic model variant", default="exact",
+                   choices=VARIANTS),
+    "plant": Key("choice", "the simulated plant", default="nominal", choices=PLANTS),
+    "uncertainty": Key("table", "the plants (without it: the nominal plant only)",
+                       fields=UNCERTAINTY),
+    "gains": Key("table", "per built-in law, active-gain overrides", default={},
+                 fields={c: Key("table", f"active gains replacing {c}'s bundled ones")
+                         for c in LAWS}),
+}  # fmt: skip
+"""The top level of a spec."""
 
 # ----------------------------------------------------------------------------- the spec
 
@@ -165,14 +231,10 @@ def canonical_json(obj: Any) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
-def _part_names() -> tuple[str, ...]:
-    from trimule_mj.parameters import PART_NAMES
-
-    return tuple(PART_NAMES)
-
-
 def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
-    """Validate a parsed study document (see ``docs/studies.md``) before any run.
+    """Validate a parsed study document (see ``docs/studies.md``) before any run. No user code
+    runs: a user law's file must exist, and is loaded when the study starts
+    (:func:`trimule_mj.experiments.study.execution.load_laws`).
 
     Raises:
         InputError: naming the key and the value of the first problem found.
@@ -181,57 +243,38 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
     from trimule_mj.sim.metrics import CONTROL_DT
 
     r = TomlReader(source)
-    r.table(dict(data), "", _TOP_KEYS, ("name", "controllers", "disturbances", "seeds"))
-    name = data["name"]
-    if not isinstance(name, str) or not _NAME_RE.match(name):
-        raise r.fail("name", name, "expected a non-empty string of letters, digits, '_', '.', '-'")
-    controllers = r.names(data["controllers"], "controllers", LAWS)
-    laws = _parse_laws(r, data.get("law"), source)
-    controllers = (*controllers, *laws)
-    plant = data.get("plant", "nominal")
-    if plant not in PLANTS:
-        raise r.fail("plant", plant, f"expected one of {list(PLANTS)}")
-    disturbances = r.names(data["disturbances"], "disturbances", tuple(DISTURBANCES))
-    seeds = _parse_seeds(r, data["seeds"])
-
+    doc = r.fields(dict(data), "", STUDY)
+    laws = _parse_laws(r, doc.get("law"), source)
+    controllers = (*doc["controllers"], *laws)
+    seeds = _parse_seeds(r, doc["seeds"])
     path_duration = float(s_path().duration)
-    if "duration_s" in data:
-        duration = data["duration_s"]
-        if not is_number(duration) or duration <= 0:
-            raise r.fail("duration_s", duration, "expected a positive number of seconds")
-        if duration < CONTROL_DT:
-            raise r.fail("duration_s", duration,
-                         f"expected at least one control tick ({CONTROL_DT} s)")  # fmt: skip
-        if duration > path_duration:
-            raise r.fail("duration_s", duration, f"exceeds the S path's {path_duration} s")
-        duration = float(duration)
-    else:
-        duration = path_duration
-    variant = data.get("variant", "exact")
-    if variant not in VARIANTS:
-        raise r.fail("variant", variant, f"expected one of {list(VARIANTS)}")
-
-    mode, samples, sample_seed, levels, dims = _parse_uncertainty(r, data.get("uncertainty"))
+    duration = doc.get("duration_s", path_duration)
+    if duration < CONTROL_DT:
+        raise r.fail("duration_s", duration,
+                     f"expected at least one control tick ({CONTROL_DT} s)")  # fmt: skip
+    if duration > path_duration:
+        raise r.fail("duration_s", duration, f"exceeds the S path's {path_duration} s")
+    mode, samples, sample_seed, levels, dims = _parse_uncertainty(r, doc.get("uncertainty"))
+    plant = doc["plant"]
     if plant != "nominal" and any(d.kind in PLANT_MODEL_KINDS for d in dims):
         raise r.fail("plant", plant, "expected \"nominal\" with uncertainty.motor_damping "
                      "(the damping is added to the nominal plant's model)")  # fmt: skip
-    gains = _parse_gains(r, data.get("gains", {}), controllers)
-    spec = StudySpec(name, controllers, disturbances, seeds, duration, variant, mode, samples,
-                     sample_seed, levels, dims, gains, source, laws, plant)  # fmt: skip
+    gains = _parse_gains(r, doc["gains"], controllers)
+    spec = StudySpec(doc["name"], controllers, doc["disturbances"], seeds, duration,
+                     doc["variant"], mode, samples, sample_seed, levels, dims, gains, source,
+                     laws, plant)  # fmt: skip
     if spec.n_points > MAX_POINTS:
         raise InputError(
             f"{source}: the study has {spec.n_points} points ({len(controllers)} controllers x "
-            f"{len(disturbances)} disturbances x {len(seeds)} seeds x {samples} samples), more "
-            f"than {MAX_POINTS}; lower uncertainty.levels or uncertainty.samples"
+            f"{len(spec.disturbances)} disturbances x {len(seeds)} seeds x {samples} samples), "
+            f"more than {MAX_POINTS}; lower uncertainty.levels or uncertainty.samples"
         )
     return spec
 
 
 def _parse_laws(r: TomlReader, value: Any, source: str) -> dict[str, str]:
-    """``law = "FILE.py:NAME"`` (or a list of them), FILE relative to the spec's folder: each
-    is loaded here once, so that a missing file or name stops the study before any run."""
-    from trimule_mj.control.user import load_user_law
-
+    """``law = "FILE.py:NAME"`` (or a list of them), FILE relative to the spec's folder: the
+    form and the file are checked here; the file runs only when the study starts."""
     if value is None:
         return {}
     items = [value] if isinstance(value, str) else value
@@ -241,26 +284,21 @@ def _parse_laws(r: TomlReader, value: Any, source: str) -> dict[str, str]:
     laws: dict[str, str] = {}
     for item in items:
         file, sep, name = item.rpartition(":")
-        if not sep or not file or not name:
-            raise r.fail("law", item, 'expected "FILE.py:NAME"')
-        resolved = f"{(base / file).resolve()}:{name}"
-        try:
-            load_user_law(resolved)
-        except InputError as exc:
-            raise r.fail("law", item, f"cannot be loaded: {exc}") from None
+        if not sep or not file or not name.isidentifier():
+            raise r.fail("law", item, 'expected "FILE.py:NAME", NAME a Python name')
+        path = (base / file).resolve()
+        if not path.is_file():
+            raise r.fail("law", item, f"cannot be loaded: law file not found: {path}")
         if item in laws or item in LAWS:
             raise r.fail("law", item, "expected a name not already in the study")
-        laws[item] = resolved
+        laws[item] = f"{path}:{name}"
     return laws
 
 
 def _parse_seeds(r: TomlReader, value: Any) -> tuple[int, ...]:
     if isinstance(value, dict):
-        r.table(value, "seeds", ("count", "start"))
-        if "count" not in value:
-            raise r.fail("seeds", value, "a seeds table needs count (and optionally start)")
-        count = r.integer(value["count"], "seeds.count", minimum=1)
-        start = r.integer(value.get("start", 0), "seeds.start")
+        table = r.fields(value, "seeds", SEEDS_TABLE)
+        count, start = table["count"], table["start"]
         if start + count - 1 > INT64_MAX:
             raise r.fail("seeds", value, f"the last seed, start + count - 1 = "
                          f"{start + count - 1}, exceeds {INT64_MAX}")  # fmt: skip
@@ -277,36 +315,32 @@ def _parse_seeds(r: TomlReader, value: Any) -> tuple[int, ...]:
 
 
 def _parse_uncertainty(
-    r: TomlReader, table: Any
+    r: TomlReader, table: Mapping[str, Any] | None
 ) -> tuple[str, int, int | None, int | None, tuple[Dimension, ...]]:
+    """The checked ``[uncertainty]`` table (:data:`UNCERTAINTY`): what its mode needs."""
     if table is None:
         return "none", 1, None, None, ()
-    r.table(table, "uncertainty", ("mode", "samples", "seed", "levels", *UNCERTAINTY_KINDS))
-    mode = table.get("mode")
-    if mode not in ("random", "grid"):
-        raise r.fail("uncertainty.mode", mode, "expected 'random' or 'grid'")
+    mode = table["mode"]
     other = {"random": ("levels",), "grid": ("samples", "seed")}[mode]
     for key in other:
         if key in table:
             raise r.fail(f"uncertainty.{key}", table[key], f"does not apply to mode = {mode!r}")
-    dims = _parse_dimensions(r, table)
+    dims = _dimensions(r, table)
     if not dims:
         raise InputError(f"{r.source}: [uncertainty] with mode = {mode!r} names no dimension; "
                          f"give at least one of {list(UNCERTAINTY_KINDS)} (or drop the table "
                          "for the nominal plant)")  # fmt: skip
-    if mode == "random" and any(d.spacing != "linear" or d.with_zero for d in dims):
-        raise r.fail("uncertainty.motor_damping", table.get("motor_damping"),
-                     "spacing and with_zero apply to mode = 'grid' only")  # fmt: skip
     if mode == "random":
+        if any(d.spacing != "linear" or d.with_zero for d in dims):
+            raise r.fail("uncertainty.motor_damping", table.get("motor_damping"),
+                         "spacing and with_zero apply to mode = 'grid' only")  # fmt: skip
         for key in ("samples", "seed"):
             if key not in table:
                 raise r.missing(f"uncertainty.{key}", "mode = 'random'")
-        samples = r.integer(table["samples"], "uncertainty.samples", minimum=1)
-        seed = r.integer(table["seed"], "uncertainty.seed")
-        return mode, samples, seed, None, dims
+        return mode, table["samples"], table["seed"], None, dims
     if "levels" not in table:
         raise r.missing("uncertainty.levels", "mode = 'grid'")
-    levels = r.integer(table["levels"], "uncertainty.levels", minimum=1)
+    levels = table["levels"]
     count = int(np.prod([len(d.axis(levels)) for d in dims]))
     if count > MAX_POINTS:
         raise r.fail("uncertainty.levels", levels,
@@ -315,127 +349,59 @@ def _parse_uncertainty(
     return mode, count, None, levels, dims
 
 
-def _parse_range(r: TomlReader, value: Any, key: str) -> tuple[float, float]:
-    if not isinstance(value, list) or len(value) != 2 or not all(is_number(x) for x in value):
-        raise r.fail(key, value, "expected a list of two finite numbers [low, high]")
-    low, high = float(value[0]), float(value[1])
-    if low > high:
-        raise r.fail(key, value, "low end above high end")
-    return low, high
-
-
-def _parse_dimensions(r: TomlReader, table: Mapping[str, Any]) -> tuple[Dimension, ...]:
-    from trimule_mj.parameters import TRIMULE
-
-    parts_all = _part_names()
+def _dimensions(r: TomlReader, table: Mapping[str, Any]) -> tuple[Dimension, ...]:
+    """The dimensions of the checked ``[uncertainty]`` table, in drawing order; every range
+    end, alone and all together, must make a valid plant."""
     dims: list[Dimension] = []
     for kind in UNCERTAINTY_KINDS:
         if kind not in table:
             continue
-        key = f"uncertainty.{kind}"
-        sub = table[kind]
+        sub, key = table[kind], f"uncertainty.{kind}"
+        low, high = sub["range"]
         if kind == "motor_damping":
-            dims.append(_damping_dimension(r, sub, key))
-            continue
-        if kind == "pitch_scale":
-            r.table(sub, key, ("range",))
-            if "range" not in sub:
-                raise r.missing(f"{key}.range")
-            low, high = _parse_range(r, sub["range"], f"{key}.range")
-            if low <= 0:
-                raise r.fail(f"{key}.range", sub["range"], "the pitch must stay positive")
+            if sub["spacing"] == "log" and low <= 0:
+                raise r.fail(f"{key}.range", [low, high], "a log spacing needs low > 0")
+            dims.append(Dimension(kind, None, low, high, sub["spacing"], sub["with_zero"]))
+        elif kind == "pitch_scale":
             dims.append(Dimension(kind, None, low, high))
-            continue
-        r.table(sub, key, ("parts", "range"))
-        for need in ("parts", "range"):
-            if need not in sub:
-                raise r.missing(f"{key}.{need}")
-        parts_value = sub["parts"]
-        if parts_value == ["all"]:
-            parts = tuple(
-                p for p in parts_all if not (kind == "com_offset_m" and p in NO_COM_OFFSET)
-            )
-        elif isinstance(parts_value, list) and "all" in parts_value:
-            raise r.fail(f"{key}.parts", parts_value, '"all" stands alone: parts = ["all"]')
         else:
-            parts = r.names(parts_value, f"{key}.parts", parts_all)
-            if kind == "com_offset_m":
-                for p in parts:
-                    if p in NO_COM_OFFSET:
-                        raise r.fail(f"{key}.parts", parts_value,
-                                     f"the centre of mass of {p!r} cannot be offset")  # fmt: skip
-        low, high = _parse_range(r, sub["range"], f"{key}.range")
-        for p in sorted(parts, key=parts_all.index):
-            if kind == "com_offset_m":
-                _check_com_range(r, TRIMULE, p, f"{key}.range", [low, high])
-            dims.append(Dimension(kind, p, low, high))
+            for part in _parts(r, sub["parts"], kind, f"{key}.parts"):
+                if kind == "com_offset_m":
+                    try:
+                        check_com_offsets(TRIMULE, part, low, high)
+                    except InputError as exc:
+                        raise r.fail(f"{key}.range", [low, high], str(exc)) from None
+                dims.append(Dimension(kind, part, low, high))
     if any(d.kind in PLANT_MODEL_KINDS for d in dims) and len(dims) > 1:
         raise InputError(f"{r.source}: uncertainty.motor_damping stands alone: it changes the "
                          "plant model, the other kinds its parameters")  # fmt: skip
-    # Every range end, alone and all together, must give a valid plant.
     for d in dims:
-        if d.kind in PLANT_MODEL_KINDS:
-            continue
-        for end in (d.low, d.high):
-            _check_plant(r, TRIMULE, {d.column: end},
-                         f"uncertainty.{d.kind}.range", [d.low, d.high])  # fmt: skip
-    for label, pick in (("lower", 0), ("upper", 1)):
-        corner = {d.column: (d.low, d.high)[pick] for d in dims}
-        if len(dims) > 1:
-            _check_plant(r, TRIMULE, corner, "uncertainty",
-                         f"every range at its {label} end")  # fmt: skip
+        if d.kind not in PLANT_MODEL_KINDS:
+            for end in (d.low, d.high):
+                _check_plant(r, TRIMULE, {d.column: end},
+                             f"uncertainty.{d.kind}.range", [d.low, d.high])  # fmt: skip
+    if len(dims) > 1:
+        for label, pick in (("lower", 0), ("upper", 1)):
+            corner = {d.column: (d.low, d.high)[pick] for d in dims}
+            _check_plant(r, TRIMULE, corner, "uncertainty", f"every range at its {label} end")
     return tuple(dims)
 
 
-def _damping_dimension(r: TomlReader, sub: Any, key: str) -> Dimension:
-    """``motor_damping = { range = [low, high], spacing = "log", with_zero = true }``."""
-    r.table(sub, key, ("range", "spacing", "with_zero"))
-    if "range" not in sub:
-        raise r.missing(f"{key}.range")
-    low, high = _parse_range(r, sub["range"], f"{key}.range")
-    if low < 0:
-        raise r.fail(f"{key}.range", sub["range"], "a damping cannot be negative")
-    spacing = sub.get("spacing", "linear")
-    if spacing not in ("linear", "log"):
-        raise r.fail(f"{key}.spacing", spacing, "expected 'linear' or 'log'")
-    if spacing == "log" and low <= 0:
-        raise r.fail(f"{key}.range", sub["range"], "a log spacing needs low > 0")
-    with_zero = sub.get("with_zero", False)
-    if not isinstance(with_zero, bool):
-        raise r.fail(f"{key}.with_zero", with_zero, "expected true or false")
-    return Dimension("motor_damping", None, low, high, spacing, with_zero)
-
-
-def link_extent(params: Any, part: str) -> tuple[str, float]:
-    """The field locating ``part``'s centre of mass and the length of link it can lie on (m).
-
-    The centre of mass stays between the link's two ends in every pose: an active limb's
-    oscillating and stretchable links within its shortest length (``limb_min``), the passive
-    link within ``q4_min``, the A-axis body from P to the tool tip (``l5 + l6``), the C-axis
-    body from P to A (``l4``).
-    """
-    extents = {
-        "osc": ("d_osc", params.limb_min),
-        "rod": ("d_rod", params.limb_min),
-        "passive": ("d4", params.q4_min),
-        "a_axis": ("a_axis_com", params.l5 + params.l6),
-        "c_axis": ("c_axis_com", params.l4),
-    }
-    return extents[part]
-
-
-def _check_com_range(r: TomlReader, params: Any, part: str, key: str, shown: Any) -> None:
-    field, length = link_extent(params, part)
-    nominal = float(getattr(params, field))
-    low, high = -nominal, length - nominal
-    if not (low <= shown[0] and shown[1] <= high):
-        raise r.fail(key, shown, f"moves the centre of mass of {part!r} off its link: offsets "
-                     f"from the nominal {field} = {nominal} m must lie in [{low:.4g}, "
-                     f"{high:.4g}] m (the link is {length:.4g} m long)")  # fmt: skip
+def _parts(r: TomlReader, value: Any, kind: str, key: str) -> tuple[str, ...]:
+    """The parts a per-part dimension names, in :data:`PART_NAMES` order."""
+    if value == ["all"]:
+        return tuple(p for p in PART_NAMES if not (kind == "com_offset_m" and p in NO_COM_OFFSET))
+    if isinstance(value, list) and "all" in value:
+        raise r.fail(key, value, '"all" stands alone: parts = ["all"]')
+    parts = r.names(value, key, PART_NAMES)
+    for p in parts:
+        if kind == "com_offset_m" and p in NO_COM_OFFSET:
+            raise r.fail(key, value, f"the centre of mass of {p!r} cannot be offset")
+    return tuple(sorted(parts, key=PART_NAMES.index))
 
 
 def _check_plant(
-    r: TomlReader, params: Any, values: Mapping[str, float], key: str, shown: Any
+    r: TomlReader, params: TriMuleParameters, values: Mapping[str, float], key: str, shown: Any
 ) -> None:
     try:
         perturb(params, values)
@@ -443,43 +409,19 @@ def _check_plant(
         raise r.fail(key, shown, f"makes an invalid plant: {exc}") from None
 
 
-def perturb(params: Any, values: Mapping[str, float]) -> Any:
-    """``params`` perturbed by flattened uncertainty values (``{"mass_scale.osc": 1.1, ...}``)."""
-    from trimule_mj.parameters import perturb_parameters
-
-    groups: dict[str, dict[str, float]] = {k: {} for k in PER_PART_KINDS}
-    pitch = 1.0
-    for column, value in values.items():
-        kind, _, part = column.partition(".")
-        if kind == "pitch_scale":
-            pitch = float(value)
-        elif kind in groups and part:
-            groups[kind][part] = float(value)
-        elif kind in PLANT_MODEL_KINDS:
-            continue
-        else:
-            raise InputError(f"unknown uncertainty column {column!r}")
-    return perturb_parameters(params, mass_scale=groups["mass_scale"],
-                              inertia_scale=groups["inertia_scale"],
-                              com_offset=groups["com_offset_m"], pitch_scale=pitch)  # fmt: skip
-
-
 def _parse_gains(
-    r: TomlReader, table: Any, controllers: Sequence[str]
+    r: TomlReader, table: Mapping[str, Any], controllers: Sequence[str]
 ) -> dict[str, dict[str, Any]]:
+    """The checked ``[gains]`` table: each law's overrides, validated as its gain file's."""
     from trimule_mj.control import bundled_gains_path, load_gains
 
-    r.table(table, "gains", LAWS)
     out: dict[str, dict[str, Any]] = {}
-    for c in LAWS:
-        if c not in table:
-            continue
-        overrides = table[c]
+    for c, overrides in table.items():
         if c not in controllers:
             raise r.fail(
                 f"gains.{c}", overrides, f"{c!r} is not in controllers = {list(controllers)}"
             )
-        if not isinstance(overrides, dict) or not overrides:
+        if not overrides:
             raise r.fail(f"gains.{c}", overrides, "expected a non-empty table of active gains")
         plain: dict[str, Any] = {}
         for key, value in overrides.items():
