@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import trimule_mj as tm
+from trimule_mj.errors import InputError
 from trimule_mj.parameters import perturb_parameters
 from trimule_mj.plant.disturbance import MILLING, NOISE_VARIANCE, make_disturbance, milling_force
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
@@ -67,3 +68,20 @@ def test_perturbation_rejects_bad_parts_and_values() -> None:
     p = perturb_parameters(tm.TRIMULE, inertia_scale={"a_axis": 2.0})
     assert p.a_axis.inertia == tuple(2 * i for i in tm.TRIMULE.a_axis.inertia)
     assert dataclasses.replace(p, a_axis=tm.TRIMULE.a_axis) == tm.TRIMULE
+
+
+def test_flattened_perturbation_and_centre_of_mass_bounds() -> None:
+    from trimule_mj.parameters import check_com_offsets, com_offset_range, perturb
+
+    p = tm.TRIMULE
+    assert com_offset_range(p, "rod") == (-p.d_rod, p.limb_min - p.d_rod)
+    assert com_offset_range(p, "a_axis") == (-p.a_axis_com, p.l5 + p.l6 - p.a_axis_com)
+    check_com_offsets(p, "rod", -p.d_rod, p.limb_min - p.d_rod)  # the link's two ends
+    with pytest.raises(InputError, match=r"centre of mass of 'rod' off its link: .* d_rod ="):
+        check_com_offsets(p, "rod", 0.0, p.limb_min)
+    q = perturb(p, {"mass_scale.osc": 1.5, "com_offset_m.rod": 0.01, "pitch_scale": 0.5,
+                    "motor_damping": 1e-3}, skip=("motor_damping",))  # fmt: skip
+    assert q == perturb_parameters(p, mass_scale={"osc": 1.5}, com_offset={"rod": 0.01},
+                                   pitch_scale=0.5)  # fmt: skip
+    with pytest.raises(InputError, match="unknown uncertainty column 'motor_damping'"):
+        perturb(p, {"motor_damping": 1e-3})
