@@ -147,7 +147,6 @@ def test_the_first_run_of_a_cold_cache_announces_the_compile(tmp_path) -> None:
     import sys
 
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
-    env.pop("TRIMULE_MJ_COMPILE_CHECKED", None)
     command = [sys.executable, "-m", "trimule_mj.cli", "run", "--duration", "0.01", "--no-rrd"]
     first = subprocess.run([*command, "--out", str(tmp_path / "a")], env=env,
                            capture_output=True, text=True, timeout=300)  # fmt: skip

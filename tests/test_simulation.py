@@ -244,12 +244,12 @@ def test_cli_run_loads_the_robot_once_validates_once_and_records_the_simulated_p
                         recorded.append(model))  # fmt: skip
     spec = closed_loop.RunSpec("pid", "dis0", 0, duration=0.01, plant=plant)
     closed_loop.run_closed_loop(real_load(), tm.s_path(), spec)
-    by_the_run = calls["validate_spec"]  # what run_closed_loop itself checks
+    assert calls["validate_spec"] == 1  # a run checks its spec once
     calls["validate_spec"] = 0
     argv = ["run", "--controller", "pid", "--disturbance", "dis0", "--duration", "0.01",
             "--plant", plant, "--out", str(tmp_path / "run")]  # fmt: skip
     assert cli.main(argv) == 0
-    assert calls == {"load_robot": 1, "validate_spec": by_the_run}
+    assert calls == {"load_robot": 1, "validate_spec": 1}
     (model,) = recorded
     expected = real_load().model if plant == "nominal" else plant_model(tm.TRIMULE, "cad")
     assert model.nbody == expected.nbody

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -264,23 +263,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser(only=next((w for w in words if not w.startswith("-")), ""))
     args = parser.parse_args(words)
     func: Callable[[argparse.Namespace], int] = args.func
-    quiet_workers = args.command in COMPILING_COMMANDS
     try:
         with output_command(args.command):
-            if quiet_workers:
-                from trimule_mj.sim.native import ANNOUNCED_ENV, announce_cold_compile
+            if args.command in COMPILING_COMMANDS:
+                from trimule_mj.sim.native import announce_cold_compile
 
-                announce_cold_compile()  # before any kernel compiles, here or in a worker
-                before = os.environ.get(ANNOUNCED_ENV)
-                os.environ[ANNOUNCED_ENV] = "1"  # the workers this command starts stay quiet
-            try:
-                return func(args)
-            finally:
-                if quiet_workers:
-                    if before is None:
-                        os.environ.pop(ANNOUNCED_ENV, None)
-                    else:
-                        os.environ[ANNOUNCED_ENV] = before
+                # Before any kernel compiles, here or in a worker (whose initialiser learns
+                # that this process has checked, and keeps it quiet).
+                announce_cold_compile()
+            return func(args)
     except InputError as exc:
         print(f"trimule {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -89,8 +89,13 @@ def process_gains(controller: str) -> GainSet:
 # ----------------------------------------------------------------------------- local workers
 
 
-def _die_with_parent(parent: int) -> None:
-    """Worker initialiser: end this process when ``parent`` goes (kill -9 included)."""
+def _worker_start(parent: int, notice_checked: bool) -> None:
+    """Worker initialiser: end this process when ``parent`` goes (kill -9 included), and keep
+    quiet about a cold compile if the parent has already checked the cache (and said so)."""
+    if notice_checked:
+        from trimule_mj.sim.native import quiet_compile_notice
+
+        quiet_compile_notice()
     if sys.platform.startswith("linux"):
         try:
             libc = ctypes.CDLL(None, use_errno=True)
@@ -109,12 +114,20 @@ def _die_with_parent(parent: int) -> None:
     threading.Thread(target=watch, name="trimule-parent-watch", daemon=True).start()
 
 
+def _notice_checked() -> bool:
+    """Whether this process has checked the kernel cache for the cold-compile notice (then its
+    workers need not say it again); False where the native callback was never loaded."""
+    native = sys.modules.get("trimule_mj.sim.native")
+    return bool(native is not None and native.compile_notice_checked())
+
+
 def _local(
     fn: Callable[[T], R], tasks: Sequence[T], workers: int
 ) -> Iterator[Outcome[R]]:
     context = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(max_workers=max(1, min(workers, len(tasks))), mp_context=context,
-                               initializer=_die_with_parent, initargs=(os.getpid(),))  # fmt: skip
+                               initializer=_worker_start,
+                               initargs=(os.getpid(), _notice_checked()))  # fmt: skip
     pending: set[Future[R]] = set()
     try:
         index: dict[Future[R], int] = {pool.submit(fn, t): i for i, t in enumerate(tasks)}

@@ -72,9 +72,11 @@ def _law_and_wrist(spec: RunSpec, gains: GainSet) -> tuple[Any, WristPID]:
 
 
 def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
-                plant_params: TriMuleParameters | None = None) -> PreparedRun:  # fmt: skip
-    """Everything of :func:`run_closed_loop` before the first physics step (same arguments)."""
-    gains, duration = validate_spec(spec, trajectory)
+                plant_params: TriMuleParameters | None = None,
+                validated: tuple[GainSet, float] | None = None) -> PreparedRun:  # fmt: skip
+    """Everything of :func:`run_closed_loop` before the first physics step (same arguments;
+    ``validated`` is what :func:`validate_spec` returned for ``spec``, if it ran already)."""
+    gains, duration = validate_spec(spec, trajectory) if validated is None else validated
     params = robot.params if plant_params is None else plant_params
     if spec.plant == "nominal" and params == robot.params:
         plant = robot
@@ -162,10 +164,10 @@ def run_closed_loop(
         SimulationError: the run diverged, or the law failed (the message names the run,
             the law, the time and the reason); the control callback is removed either way.
     """
-    validate_spec(spec, trajectory)  # a bad spec fails before any kernel loads
+    validated = validate_spec(spec, trajectory)  # a bad spec fails before any kernel loads
     startup = load_kernels(robot, trajectory, spec)
     wall0 = time.perf_counter()
-    prepared = prepare_run(robot, trajectory, spec, plant_params)
+    prepared = prepare_run(robot, trajectory, spec, plant_params, validated)
     if native is None:
         native = prepared.tick is not None
     if native and prepared.tick is None:

@@ -28,7 +28,6 @@ is cached on disk; a user kernel's row tick is compiled once per process.
 from __future__ import annotations
 
 import ctypes
-import os
 import sys
 import threading
 import time
@@ -193,9 +192,8 @@ _DISPATCH_SIG = types.void(types.voidptr, types.voidptr)
 _CFUNCS: dict[Any, CFunc] = {}
 _COMPILE_LOCK = threading.Lock()
 _NOTICE_GIVEN: list[bool] = []
-ANNOUNCED_ENV = "TRIMULE_MJ_COMPILE_CHECKED"
-"""Set by the command line once it has checked the cache (and said so if cold): the workers it
-starts inherit it and stay quiet."""
+_QUIET: list[bool] = []
+"""Set in a worker whose parent has checked the cache (and said so if cold)."""
 _CHECKED: dict[Any, CFunc] = {}
 
 COLD_COMPILE_S = 20
@@ -220,11 +218,21 @@ def _cached_cfunc(pyfunc: Callable[..., Any], sig: Any) -> tuple[CFunc, bool]:
     return cf, warm
 
 
+def quiet_compile_notice() -> None:
+    """This process (a worker of one that has checked the cache) says nothing of a compile."""
+    _QUIET.append(True)
+
+
+def compile_notice_checked() -> bool:
+    """Whether this process has checked the cache for the notice (or was told to keep quiet)."""
+    return bool(_NOTICE_GIVEN or _QUIET or _dispatch in _CHECKED or _dispatch in _CFUNCS)
+
+
 def announce_cold_compile() -> None:
     """Say on stderr, once per process and before any kernel compiles, that this first run
     compiles the controller: when the dispatcher's cache is cold, every kernel's is (they share
     the package stamp), and the compile takes seconds where a warm load takes milliseconds."""
-    if _NOTICE_GIVEN or _dispatch in _CFUNCS or os.environ.get(ANNOUNCED_ENV):
+    if compile_notice_checked():
         return
     cf, warm = _cached_cfunc(_dispatch, _DISPATCH_SIG)
     _CHECKED[_dispatch] = cf  # compiled (or loaded) by dispatcher(), not checked again
