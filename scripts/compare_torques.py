@@ -25,8 +25,9 @@ from trimule_mj.sim.torque_check import PLANTS, TORQUE_DT, torque_check
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true",
-                        help=f"sample the path every 0.1 s instead of {TORQUE_DT} s")  # fmt: skip
+    parser.add_argument(
+        "--quick", action="store_true", help=f"sample the path every 0.1 s instead of {TORQUE_DT} s"
+    )
     parser.add_argument("--out", default="out/torques_example", help="output directory")
     args = parser.parse_args()
 
@@ -43,9 +44,11 @@ def main() -> int:
     check = torque_check(robot, path, dt=0.1 if args.quick else TORQUE_DT)
     for plant, by_variant in check.summary().items():
         for variant, m in by_variant.items():
-            print(f"{plant:>12} plant, {variant:<5} model: rms diff "
-                  f"{np.array2string(np.array(m['rms_diff_Nm']), precision=3)} N m, "
-                  f"peak {np.array2string(np.array(m['peak_torque_Nm']), precision=3)} N m")
+            print(
+                f"{plant:>12} plant, {variant:<5} model: rms diff "
+                f"{np.array2string(np.array(m['rms_diff_Nm']), precision=3)} N m, "
+                f"peak {np.array2string(np.array(m['peak_torque_Nm']), precision=3)} N m"
+            )
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -55,8 +58,13 @@ def main() -> int:
         header += [f"{plant}_plant_tau{i + 1}_Nm" for i in range(3)]
         columns.append(check.analytic[(plant, "exact")])
         header += [f"{plant}_exact_tau{i + 1}_Nm" for i in range(3)]
-    np.savetxt(out / "torques.csv", np.column_stack(columns), delimiter=",",
-               header=",".join(header), comments="")  # fmt: skip
+    np.savetxt(
+        out / "torques.csv",
+        np.column_stack(columns),
+        delimiter=",",
+        header=",".join(header),
+        comments="",
+    )
     print(f"wrote {out / 'torques.csv'}")
     return 0
 

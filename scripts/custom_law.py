@@ -40,9 +40,11 @@ def main() -> None:
     duration = 1.0 if args.quick else None  # None: the whole 16 s path
     for law in (GravityPD(), "msmc"):
         m = tm.simulate(law, disturbance="dis1", seed=0, duration=duration).metrics
-        print(f"{m['controller']:>10}: rmse {m['rmse_rad_all']:.5f} rad, "
-              f"max |e| {max(m['max_abs_err_rad']):.5f} rad, "
-              f"chattering {np.mean(m['chattering']):.1f} N m/s")
+        print(
+            f"{m['controller']:>10}: rmse {m['rmse_rad_all']:.5f} rad, "
+            f"max |e| {max(m['max_abs_err_rad']):.5f} rad, "
+            f"chattering {np.mean(m['chattering']):.1f} N m/s"
+        )
 
 
 if __name__ == "__main__":

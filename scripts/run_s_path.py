@@ -45,11 +45,19 @@ def main() -> int:
         result = run_closed_loop(robot, path, spec)  # raises SimulationError if it diverges
         m = result.metrics
         metrics[controller] = m
-        print(f"{controller:>10} {m['rmse_rad_all']:11.3e} {max(m['max_abs_err_rad']):14.3e} "
-              f"{np.mean(m['chattering']):19.4g}")
+        print(
+            f"{controller:>10} {m['rmse_rad_all']:11.3e} {max(m['max_abs_err_rad']):14.3e} "
+            f"{np.mean(m['chattering']):19.4g}"
+        )
         tr = result.traces
-        np.savez(out / f"{controller}_traces.npz", t=tr["t"], e=tr["e"], tau=tr["tau"],
-                 theta=tr["theta"], theta_r=tr["theta_r"])  # fmt: skip
+        np.savez(
+            out / f"{controller}_traces.npz",
+            t=tr["t"],
+            e=tr["e"],
+            tau=tr["tau"],
+            theta=tr["theta"],
+            theta_r=tr["theta_r"],
+        )
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     print(f"wrote {out}")
     return 0

@@ -41,11 +41,15 @@ def _same_on_three(point: Point) -> dict[str, list[float]]:
 GRIDS: dict[str, tuple[dict[str, list[float]], Callable[[Point], dict[str, list[float]]]]] = {
     "smc": ({"epsilon": [125.0 * 2**i for i in range(8)]}, _same_on_three),
     "msmc": ({"h": [1e5 * 2**i for i in range(7)], "delta": [0.03, 0.1, 0.3]}, _same_on_three),
-    "bl_smc": ({"epsilon": [125.0 * 2**i for i in range(8)],
-                "phi": [0.1, 0.3, 1.0, 3.0, 10.0]}, _same_on_three),
-    "st_smc": ({"k1": [125.0 * 2**i for i in range(8)], "k2": [1e3, 1e4, 1e5, 1e6]},
-               _same_on_three),
-}  # fmt: skip
+    "bl_smc": (
+        {"epsilon": [125.0 * 2**i for i in range(8)], "phi": [0.1, 0.3, 1.0, 3.0, 10.0]},
+        _same_on_three,
+    ),
+    "st_smc": (
+        {"k1": [125.0 * 2**i for i in range(8)], "k2": [1e3, 1e4, 1e5, 1e6]},
+        _same_on_three,
+    ),
+}
 
 
 def search(controller: str, duration: float | None) -> Point:
@@ -68,9 +72,11 @@ def search(controller: str, duration: float | None) -> Point:
                 break
             worst = max(worst, m["rmse_rad_all"])
             chat = sum(m["chattering"]) / 3
-            print(f"{controller} {point} {case}: rmse_rad_all {m['rmse_rad_all']:.6f} rad, "
-                  f"max|e| {max(m['max_abs_err_rad']):.5f} rad, chattering {chat:.1f} N m/s",
-                  flush=True)  # fmt: skip
+            print(
+                f"{controller} {point} {case}: rmse_rad_all {m['rmse_rad_all']:.6f} rad, "
+                f"max|e| {max(m['max_abs_err_rad']):.5f} rad, chattering {chat:.1f} N m/s",
+                flush=True,
+            )
         rmse[values] = worst
     gain_values = list(grid.values())[0]
     qualified = {}
@@ -82,20 +88,32 @@ def search(controller: str, duration: float | None) -> Point:
                 qualified[values] = r
     best = min(qualified, key=qualified.__getitem__)
     point = dict(zip(grid, best, strict=True))
-    label = "chosen" if duration is None else (
-        f"SMOKE TEST ONLY ({duration:g} s horizon, not gains for use): would choose")
-    print(f"{label} {controller}: {point} (worst rmse_rad_all {qualified[best]:.6f} rad; without "
-          f"the margin rule {min(rmse.values()):.6f} rad)")  # fmt: skip
+    label = (
+        "chosen"
+        if duration is None
+        else (f"SMOKE TEST ONLY ({duration:g} s horizon, not gains for use): would choose")
+    )
+    print(
+        f"{label} {controller}: {point} (worst rmse_rad_all {qualified[best]:.6f} rad; without "
+        f"the margin rule {min(rmse.values()):.6f} rad)"
+    )
     return point
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true",
-                        help="smoke test: 2 s horizon instead of 16 s; its result checks the "
-                             "script, it is not a set of gains for use")  # fmt: skip
-    parser.add_argument("--law", action="append", choices=list(GRIDS),
-                        help="search only this law (repeatable; default: all)")  # fmt: skip
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="smoke test: 2 s horizon instead of 16 s; its result checks the "
+        "script, it is not a set of gains for use",
+    )
+    parser.add_argument(
+        "--law",
+        action="append",
+        choices=list(GRIDS),
+        help="search only this law (repeatable; default: all)",
+    )
     args = parser.parse_args()
     duration = 2.0 if args.quick else None
     for law in args.law or list(GRIDS):

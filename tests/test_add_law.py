@@ -111,8 +111,9 @@ def tree(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A copy of the source tree with the throwaway law's file and its registration line."""
     root = tmp_path_factory.mktemp("added-law")
     for part in ("src", "models", "controllers", "studies"):
-        shutil.copytree(REPO / part, root / part,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))  # fmt: skip
+        shutil.copytree(
+            REPO / part, root / part, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc")
+        )
     control = root / "src" / "trimule_mj" / "control"
     (control / "throwaway.py").write_text(THROWAWAY)
     registry = control / "registry.py"
@@ -126,8 +127,9 @@ def tree(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def _run(tree: Path, *args: str) -> subprocess.CompletedProcess[str]:
     env = {**os.environ, "PYTHONPATH": str(tree / "src"), "NUMBA_CACHE_DIR": str(tree / "cache")}
-    return subprocess.run([sys.executable, *args], cwd=tree, env=env, capture_output=True,
-                          text=True, timeout=600)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, *args], cwd=tree, env=env, capture_output=True, text=True, timeout=600
+    )
 
 
 def test_an_added_law_runs_through_simulate(tree: Path) -> None:
@@ -144,12 +146,31 @@ def test_an_added_law_runs_through_simulate(tree: Path) -> None:
 
 def test_an_added_law_runs_from_the_command_line_and_in_a_study(tree: Path) -> None:
     cli = "from trimule_mj.cli import main; import sys; sys.exit(main())"
-    run = _run(tree, "-c", cli, "run", "--controller", "throwaway", "--duration", "0.2",
-               "--out", str(tree / "out" / "run"))  # fmt: skip
+    run = _run(
+        tree,
+        "-c",
+        cli,
+        "run",
+        "--controller",
+        "throwaway",
+        "--duration",
+        "0.2",
+        "--out",
+        str(tree / "out" / "run"),
+    )
     assert run.returncode == 0, run.stderr[-3000:]
     metrics = json.loads((tree / "out" / "run" / "metrics.json").read_text())
     assert metrics["controller"] == "throwaway" and metrics["rmse_rad_all"] > 0
-    study = _run(tree, "-c", cli, "study", "throwaway.toml", "--out", str(tree / "out" / "st"),
-                 "--workers", "1")  # fmt: skip
+    study = _run(
+        tree,
+        "-c",
+        cli,
+        "study",
+        "throwaway.toml",
+        "--out",
+        str(tree / "out" / "st"),
+        "--workers",
+        "1",
+    )
     assert study.returncode == 0, study.stderr[-3000:]
     assert "throwaway" in study.stdout + study.stderr

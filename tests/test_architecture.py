@@ -43,8 +43,10 @@ def import_time_imports(path: Path) -> set[str]:
 
 def graph() -> dict[str, set[str]]:
     modules = {module_name(p): p for p in PACKAGE.rglob("*.py")}
-    return {name: {m for m in import_time_imports(p) if m in modules and m != name}
-            for name, p in modules.items()}  # fmt: skip
+    return {
+        name: {m for m in import_time_imports(p) if m in modules and m != name}
+        for name, p in modules.items()
+    }
 
 
 def test_no_import_cycle() -> None:

@@ -9,15 +9,29 @@ from trimule_mj.experiments.bench import format_table, run_benchmarks
 
 def test_quick_benchmark_reports_every_measurement() -> None:
     out = run_benchmarks(quick=True, reproduce=False)
-    for key in ("floor_us_per_step", "closed_loop_us_per_step", "step_cost_ratio",
-                "realtime_factor", "model_eval_us", "batched_samples_per_s",
-                "recording_wall_s", "recording_overhead"):  # fmt: skip
+    for key in (
+        "floor_us_per_step",
+        "closed_loop_us_per_step",
+        "step_cost_ratio",
+        "realtime_factor",
+        "model_eval_us",
+        "batched_samples_per_s",
+        "recording_wall_s",
+        "recording_overhead",
+    ):
         assert math.isfinite(out[key]) and out[key] > 0, key
     assert out["step_cost_ratio"] == out["closed_loop_us_per_step"] / out["floor_us_per_step"]
     assert set(out["versions"]) >= {"trimule_mj", "mujoco", "numpy", "python"}
-    for key in ("python_callback_ratio", "run_ratio", "model_eval_native_us",
-                "study_runs_per_s_per_core", "setup_share", "metrics_share",
-                "fresh_run_ratio", "fresh_run_setup_share"):  # fmt: skip
+    for key in (
+        "python_callback_ratio",
+        "run_ratio",
+        "model_eval_native_us",
+        "study_runs_per_s_per_core",
+        "setup_share",
+        "metrics_share",
+        "fresh_run_ratio",
+        "fresh_run_setup_share",
+    ):
         assert math.isfinite(out[key]) and out[key] > 0, key
     # The floor replays the run itself: same plant, first state and applied torques.
     assert out["floor_replay_max_dq"] == 0.0

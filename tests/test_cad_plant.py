@@ -46,14 +46,37 @@ def test_cad_plant_has_the_nominal_structure(models) -> None:
     for count in ("nq", "nv", "nu", "nbody", "njnt", "neq", "nsite"):
         assert getattr(cad, count) == getattr(nominal, count), count
     # Same tree, joints, sites, loop closures and drives, name for name.
-    same = ("body_parentid", "body_pos", "body_quat", "jnt_type", "jnt_axis", "jnt_range",
-            "jnt_bodyid", "dof_armature", "dof_damping", "site_pos", "site_bodyid", "eq_type",
-            "eq_obj1id", "eq_obj2id", "eq_data", "eq_solref", "eq_solimp", "actuator_gear",
-            "actuator_trnid", "actuator_ctrlrange")  # fmt: skip
+    same = (
+        "body_parentid",
+        "body_pos",
+        "body_quat",
+        "jnt_type",
+        "jnt_axis",
+        "jnt_range",
+        "jnt_bodyid",
+        "dof_armature",
+        "dof_damping",
+        "site_pos",
+        "site_bodyid",
+        "eq_type",
+        "eq_obj1id",
+        "eq_obj2id",
+        "eq_data",
+        "eq_solref",
+        "eq_solimp",
+        "actuator_gear",
+        "actuator_trnid",
+        "actuator_ctrlrange",
+    )
     for name in same:
         assert np.array_equal(getattr(cad, name), getattr(nominal, name)), name
-    for kind, n in (("body", cad.nbody), ("joint", cad.njnt), ("site", cad.nsite),
-                    ("equality", cad.neq), ("actuator", cad.nu)):  # fmt: skip
+    for kind, n in (
+        ("body", cad.nbody),
+        ("joint", cad.njnt),
+        ("site", cad.nsite),
+        ("equality", cad.neq),
+        ("actuator", cad.nu),
+    ):
         names = [getattr(cad, kind)(k).name for k in range(n)]
         assert names == [getattr(nominal, kind)(k).name for k in range(n)], kind
     # Only the stated bodies' inertials differ, and one visual geom is added per solid.
@@ -171,8 +194,20 @@ def test_cad_gap_is_gravity_not_inertia() -> None:
 
 def test_cli_torques_cad_writes_the_cad_check(tmp_path: Path, cad_check) -> None:
     out = tmp_path / "tq"
-    cmd = [sys.executable, "-m", "trimule_mj.cli", "torques", "--plant", "cad", "--dt", str(DT),
-           "--variant", "exact", "--out", str(out)]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "trimule_mj.cli",
+        "torques",
+        "--plant",
+        "cad",
+        "--dt",
+        str(DT),
+        "--variant",
+        "exact",
+        "--out",
+        str(out),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert "cad plant, locked_wrist / exact" in proc.stdout, proc.stdout
@@ -180,6 +215,7 @@ def test_cli_torques_cad_writes_the_cad_check(tmp_path: Path, cad_check) -> None
     expected = cad_check.summary()
     for mode in ("locked_wrist", "full"):
         for key in ("rms_diff_Nm", "max_abs_diff_Nm", "peak_torque_Nm", "rel_rms"):
-            np.testing.assert_allclose(written[mode]["exact"][key], expected[mode]["exact"][key],
-                                       rtol=1e-9, atol=1e-15)  # fmt: skip
+            np.testing.assert_allclose(
+                written[mode]["exact"][key], expected[mode]["exact"][key], rtol=1e-9, atol=1e-15
+            )
     assert (out / "torques.rrd").stat().st_size > 0  # the recorder takes the cad model

@@ -41,12 +41,21 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
     fast = FastModel(p, variant)
     rows = io.TRACE.new(robot.model.nq, rows=n)
     probe = PlantProbe(robot)
-    site_pairs = np.array([[robot.model.site(a).id, robot.model.site(b).id]
-                           for a, b in CONNECT_SITES])  # fmt: skip
-    icfg = io.pack_config(adr[:5], adr[5:], tool_site, tool_body, fast_law.uses_model,
-                          variant == "exact", site_pairs)  # fmt: skip
-    consts = io.pack_constants(scale, limits, 50.0, 1e-3, fast_wrist.kernel_gains(),
-                               fast.parameter_vector, fast_law.gain_vector())  # fmt: skip
+    site_pairs = np.array(
+        [[robot.model.site(a).id, robot.model.site(b).id] for a, b in CONNECT_SITES]
+    )
+    icfg = io.pack_config(
+        adr[:5], adr[5:], tool_site, tool_body, fast_law.uses_model, variant == "exact", site_pairs
+    )
+    consts = io.pack_constants(
+        scale,
+        limits,
+        50.0,
+        1e-3,
+        fast_wrist.kernel_gains(),
+        fast.parameter_vector,
+        fast_law.gain_vector(),
+    )
     work = io.pack_work(fast.r_A, np.zeros(2), fast_law.state)
     schedule = io.pack_schedule(ref, ref_dot, ref_ddot, dist, tool_force)
     run = compiled_tick(fast_law.kernel)
@@ -60,12 +69,33 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         xfrc = np.zeros((robot.model.nbody, 6))
         warm = io.WORK.view(work, "r_state").copy()  # both FK solves start from it
         probe.set_state(qpos, qvel)
-        status = run(k, qpos, qvel, probe.data.site_xpos, probe.data.site_xmat, probe.data.xipos,
-                     ctrl, qfrc, xfrc, icfg, consts, schedule, rows, work)  # fmt: skip
+        status = run(
+            k,
+            qpos,
+            qvel,
+            probe.data.site_xpos,
+            probe.data.site_xmat,
+            probe.data.xipos,
+            ctrl,
+            qfrc,
+            xfrc,
+            icfg,
+            consts,
+            schedule,
+            rows,
+            work,
+        )
         # The tool force acts at the tool tip: the same generalized force as mj_applyFT.
         qfrc_ft = np.zeros(robot.model.nv)
-        mujoco.mj_applyFT(robot.model, probe.data, tool_force[k], np.zeros(3),
-                          probe.data.site("tool_tip").xpos, tool_body, qfrc_ft)  # fmt: skip
+        mujoco.mj_applyFT(
+            robot.model,
+            probe.data,
+            tool_force[k],
+            np.zeros(3),
+            probe.data.site("tool_tip").xpos,
+            tool_body,
+            qfrc_ft,
+        )
         J = np.zeros((3, robot.model.nv))
         mujoco.mj_jacBody(robot.model, probe.data, J, None, tool_body)
         Jr = np.zeros((3, robot.model.nv))
@@ -95,10 +125,8 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         assert np.array_equal(io.TRACE.view(rows, "axis")[k], site.xmat.reshape(3, 3)[:, 2])
         np.testing.assert_allclose(io.TRACE.view(rows, "theta")[k], theta, rtol=1e-15)
         if controller != "pid":
-            np.testing.assert_allclose(io.TRACE.view(rows, "s")[k], out.s, rtol=1e-12,
-                                       atol=1e-12)  # fmt: skip
-            np.testing.assert_allclose(io.TRACE.view(rows, "epsilon")[k], out.epsilon,
-                                       rtol=1e-12)  # fmt: skip
+            np.testing.assert_allclose(io.TRACE.view(rows, "s")[k], out.s, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(io.TRACE.view(rows, "epsilon")[k], out.epsilon, rtol=1e-12)
     assert worst < 1e-12, worst
 
 
@@ -120,16 +148,29 @@ def test_torques_saturate_at_the_drive_limits(robot) -> None:
     pairs = np.array([[robot.model.site(a).id, robot.model.site(b).id] for a, b in CONNECT_SITES])
     tool_site, tool_body = robot.model.site("tool_tip").id, robot.model.body("a_axis").id
     icfg = io.pack_config(adr[:5], adr[5:], tool_site, tool_body, True, True, pairs)
-    consts = io.pack_constants(scale, limits, 50.0, 1e-3, wrist.kernel_gains(),
-                               fast.parameter_vector, law.gain_vector())  # fmt: skip
+    consts = io.pack_constants(
+        scale, limits, 50.0, 1e-3, wrist.kernel_gains(), fast.parameter_vector, law.gain_vector()
+    )
     work = io.pack_work(fast.r_A, np.zeros(2), law.state)
-    schedule = io.pack_schedule(ref, np.zeros((1, 5)), np.zeros((1, 5)), np.zeros((1, 3)),
-                                np.zeros((1, 3)))  # fmt: skip
+    schedule = io.pack_schedule(
+        ref, np.zeros((1, 5)), np.zeros((1, 5)), np.zeros((1, 3)), np.zeros((1, 3))
+    )
     status = compiled_tick(law.kernel)(
-        0, qpos, qvel, probe.data.site_xpos, probe.data.site_xmat, probe.data.xipos, ctrl,
-        np.zeros(robot.model.nv), np.zeros((robot.model.nbody, 6)), icfg, consts, schedule, rows,
+        0,
+        qpos,
+        qvel,
+        probe.data.site_xpos,
+        probe.data.site_xmat,
+        probe.data.xipos,
+        ctrl,
+        np.zeros(robot.model.nv),
+        np.zeros((robot.model.nbody, 6)),
+        icfg,
+        consts,
+        schedule,
+        rows,
         work,
-    )  # fmt: skip
+    )
     assert status == io.OK
     # e > 0 on motors 1, 3 and theta_C pushes the torque negative, and the other way round.
     np.testing.assert_array_equal(ctrl, limits * np.array([-1, 1, -1, -1, 1]))

@@ -45,8 +45,9 @@ def test_msmc_epsilon_limits_of_eq52() -> None:
     far = law.epsilon(e, np.full(3, 1e3))
     assert np.all(far < 1e-200)  # |s| -> infinity: epsilon -> 0, reaching is exponential
     near = law.epsilon(e, np.full(3, 1e-12))
-    np.testing.assert_allclose(near, np.array([7.0, 8.0, 9.0]) * np.abs(e) / (1 + np.abs(e)),
-                               rtol=1e-11)  # fmt: skip
+    np.testing.assert_allclose(
+        near, np.array([7.0, 8.0, 9.0]) * np.abs(e) / (1 + np.abs(e)), rtol=1e-11
+    )
     assert np.all(np.diff([law.epsilon(e, np.full(3, s))[0] for s in (0, 0.1, 1, 10)]) < 0)
     np.testing.assert_array_equal(law.epsilon(np.zeros(3), np.zeros(3)), 0.0)
 
@@ -91,17 +92,32 @@ integral_limit_Nm = 5.0
     ("edit", "message"),
     [
         (("k = [2.0, 2.0, 2.0]\n", ""), r"missing key active\.k"),
-        (("k = [2.0, 2.0, 2.0]", "k = [2.0, -2.0, 2.0]"), r"active\.k = \[2\.0, -2\.0, 2\.0\]: expected 3 positive numbers"),
-        (("C = [1.0, 1.0, 1.0]", "C = [1.0, 0.0, 1.0]"), r"active\.C = \[1\.0, 0\.0, 1\.0\]: expected 3 positive numbers"),
-        (("epsilon = [3.0, 3.0, 3.0]", "epsilon = [3.0, 3.0]"), r"active\.epsilon = \[3\.0, 3\.0\]: expected a list of 3 finite numbers"),
-        (("ki = [0.0, 0.0]", "ki = [0.0, -1.0]"), r"wrist\.ki = \[0\.0, -1\.0\]: expected 2 non-negative numbers"),
-        (("kd = [1.0, 1.0]", "kd = [1.0, \"x\"]"), r"wrist\.kd = \[1\.0, 'x'\]: expected a list of 2 finite numbers"),
+        (
+            ("k = [2.0, 2.0, 2.0]", "k = [2.0, -2.0, 2.0]"),
+            r"active\.k = \[2\.0, -2\.0, 2\.0\]: expected 3 positive numbers",
+        ),
+        (
+            ("C = [1.0, 1.0, 1.0]", "C = [1.0, 0.0, 1.0]"),
+            r"active\.C = \[1\.0, 0\.0, 1\.0\]: expected 3 positive numbers",
+        ),
+        (
+            ("epsilon = [3.0, 3.0, 3.0]", "epsilon = [3.0, 3.0]"),
+            r"active\.epsilon = \[3\.0, 3\.0\]: expected a list of 3 finite numbers",
+        ),
+        (
+            ("ki = [0.0, 0.0]", "ki = [0.0, -1.0]"),
+            r"wrist\.ki = \[0\.0, -1\.0\]: expected 2 non-negative numbers",
+        ),
+        (
+            ("kd = [1.0, 1.0]", 'kd = [1.0, "x"]'),
+            r"wrist\.kd = \[1\.0, 'x'\]: expected a list of 2 finite numbers",
+        ),
         (("epsilon", "epsilom"), r"unknown key active\.epsilom \(= \[3\.0, 3\.0, 3\.0\]\)"),
         (("version = 1", "version = 2"), r"version = 2: expected 1 \(not supported\)"),
-        (("controller = \"smc\"", "controller = \"lqr\""), r"controller = 'lqr': expected one of"),
+        (('controller = "smc"', 'controller = "lqr"'), r"controller = 'lqr': expected one of"),
         (("[active]", "[active"), r"not valid TOML"),
     ],
-)  # fmt: skip
+)
 def test_bad_gain_files_name_the_key_and_value(tmp_path: Path, edit, message: str) -> None:
     path = tmp_path / "gains.toml"
     path.write_text(GOOD.replace(*edit, 1))

@@ -48,8 +48,12 @@ def test_cut_force_peaks_at_the_tooth_passing_frequency() -> None:
 def test_perturbed_plant_reaches_the_plant_only() -> None:
     robot = tm.load_robot()
     path = tm.s_path()
-    heavy = perturb_parameters(robot.params, mass_scale={"platform": 1.2, "osc": 0.8},
-                               com_offset={"passive": 0.01}, pitch_scale=1.0005)  # fmt: skip
+    heavy = perturb_parameters(
+        robot.params,
+        mass_scale={"platform": 1.2, "osc": 0.8},
+        com_offset={"passive": 0.01},
+        pitch_scale=1.0005,
+    )
     spec = RunSpec("msmc", "dis0", 0, duration=0.5)
     nominal = run_closed_loop(robot, path, spec)
     off = run_closed_loop(robot, path, spec, plant_params=heavy)
@@ -79,9 +83,18 @@ def test_flattened_perturbation_and_centre_of_mass_bounds() -> None:
     check_com_offsets(p, "rod", -p.d_rod, p.limb_min - p.d_rod)  # the link's two ends
     with pytest.raises(InputError, match=r"centre of mass of 'rod' off its link: .* d_rod ="):
         check_com_offsets(p, "rod", 0.0, p.limb_min)
-    q = perturb(p, {"mass_scale.osc": 1.5, "com_offset_m.rod": 0.01, "pitch_scale": 0.5,
-                    "motor_damping": 1e-3}, skip=("motor_damping",))  # fmt: skip
-    assert q == perturb_parameters(p, mass_scale={"osc": 1.5}, com_offset={"rod": 0.01},
-                                   pitch_scale=0.5)  # fmt: skip
+    q = perturb(
+        p,
+        {
+            "mass_scale.osc": 1.5,
+            "com_offset_m.rod": 0.01,
+            "pitch_scale": 0.5,
+            "motor_damping": 1e-3,
+        },
+        skip=("motor_damping",),
+    )
+    assert q == perturb_parameters(
+        p, mass_scale={"osc": 1.5}, com_offset={"rod": 0.01}, pitch_scale=0.5
+    )
     with pytest.raises(InputError, match="unknown uncertainty column 'motor_damping'"):
         perturb(p, {"motor_damping": 1e-3})

@@ -84,8 +84,9 @@ def test_mass_matrix_is_symmetric_positive_definite_over_the_workspace() -> None
     rng = np.random.default_rng(12)
     for r_A, _ in random_platform_states(200, seed=12):
         for variant in VARIANTS:
-            M = dyn.joint_space_terms_at(r_A, np.zeros(3), rng.uniform(-3, 3),
-                                         rng.uniform(0.2, 2.3), variant).M_J  # fmt: skip
+            M = dyn.joint_space_terms_at(
+                r_A, np.zeros(3), rng.uniform(-3, 3), rng.uniform(0.2, 2.3), variant
+            ).M_J
             np.testing.assert_allclose(M, M.T, rtol=1e-12, atol=0)
             assert np.linalg.eigvalsh(M).min() > 0
             # The rotor alone is I_m on the diagonal: the model adds on top of it.
@@ -104,8 +105,12 @@ def test_gravity_torque_is_the_gradient_of_the_plant_potential(robot: tm.Robot) 
     for r_A, _ in random_platform_states(20, seed=13):
         joints = np.r_[S * kin.limb_lengths(r_A), 0.4, 1.3]
         G = dyn.joint_space_terms_at(r_A, np.zeros(3), 0.4, 1.3).G_J
-        grad = np.array([(potential(joints + h * e) - potential(joints - h * e)) / (2 * h)
-                         for e in np.eye(5)[:3]])  # fmt: skip
+        grad = np.array(
+            [
+                (potential(joints + h * e) - potential(joints - h * e)) / (2 * h)
+                for e in np.eye(5)[:3]
+            ]
+        )
         assert np.max(np.abs(G - grad)) / np.max(np.abs(G)) < 1e-6
 
 

@@ -52,20 +52,35 @@ def test_pack_parameters_layout() -> None:
     p = fm.pack_parameters(P)
     lo = layout
     assert p.shape == (lo.N_PARAMS,) and p.dtype == np.float64
-    np.testing.assert_array_equal(p[lo.P_BASE_POINTS : lo.P_BASE_POINTS + 9],
-                                  np.ravel(P.base_points))  # fmt: skip
-    np.testing.assert_array_equal(p[lo.P_PLATFORM_POINTS : lo.P_PLATFORM_POINTS + 9],
-                                  np.ravel(P.platform_points))  # fmt: skip
+    np.testing.assert_array_equal(
+        p[lo.P_BASE_POINTS : lo.P_BASE_POINTS + 9], np.ravel(P.base_points)
+    )
+    np.testing.assert_array_equal(
+        p[lo.P_PLATFORM_POINTS : lo.P_PLATFORM_POINTS + 9], np.ravel(P.platform_points)
+    )
     assert p[lo.P_SCREW_RATIO] == P.screw_ratio
     assert p[lo.P_ROTOR_MASS] == P.reflected_rotor_mass
     assert p[lo.P_FK_TOLERANCE] == kin.FK_TOLERANCE
-    for index, part in ((lo.P_OSC, P.osc), (lo.P_ROD, P.rod), (lo.P_PASSIVE, P.passive),
-                        (lo.P_PLATFORM, P.platform), (lo.P_C_AXIS, P.c_axis),
-                        (lo.P_A_AXIS, P.a_axis)):  # fmt: skip
+    for index, part in (
+        (lo.P_OSC, P.osc),
+        (lo.P_ROD, P.rod),
+        (lo.P_PASSIVE, P.passive),
+        (lo.P_PLATFORM, P.platform),
+        (lo.P_C_AXIS, P.c_axis),
+        (lo.P_A_AXIS, P.a_axis),
+    ):
         assert tuple(p[index : index + 4]) == (part.mass, *part.inertia)
     # The named slots tile the vector without overlap.
-    sizes = {"P_BASE_POINTS": 9, "P_PLATFORM_POINTS": 9, "P_OSC": 4, "P_ROD": 4,
-             "P_PASSIVE": 4, "P_PLATFORM": 4, "P_C_AXIS": 4, "P_A_AXIS": 4}  # fmt: skip
+    sizes = {
+        "P_BASE_POINTS": 9,
+        "P_PLATFORM_POINTS": 9,
+        "P_OSC": 4,
+        "P_ROD": 4,
+        "P_PASSIVE": 4,
+        "P_PLATFORM": 4,
+        "P_C_AXIS": 4,
+        "P_A_AXIS": 4,
+    }
     used = []
     for name in dir(layout):
         if name.startswith("P_"):
@@ -112,8 +127,9 @@ def test_model_terms_from_encoders_equal_reference_fk_plus_terms(states, variant
     for r_A, theta_dot, theta_c, theta_a in states[:100]:
         theta = S * kin.limb_lengths(r_A)
         guess = r_state.copy()
-        status = fm.model_terms_from_encoders(theta, theta_dot, theta_c, theta_a,
-                                              variant == "exact", p, r_state, M, C, G)  # fmt: skip
+        status = fm.model_terms_from_encoders(
+            theta, theta_dot, theta_c, theta_a, variant == "exact", p, r_state, M, C, G
+        )
         assert status >= 0
         r_ref = kin.forward_module(theta / S, guess)
         assert np.max(np.abs(r_state - r_ref)) < 1e-12
@@ -135,8 +151,9 @@ def test_fast_model_terms_along_states(states, variant: str) -> None:
         assert all(a is b for a, b in zip(out, first, strict=True))
         np.testing.assert_allclose(model.r_A, r_A, rtol=0, atol=1e-11)
         ref = dyn.joint_space_terms_at(model.r_A, theta_dot, theta_c, theta_a, variant)
-        worst = max(worst, *(_rel(a, b) for a, b in zip(out, (ref.M_J, ref.C_J, ref.G_J),
-                                                          strict=True)))  # fmt: skip
+        worst = max(
+            worst, *(_rel(a, b) for a, b in zip(out, (ref.M_J, ref.C_J, ref.G_J), strict=True))
+        )
     assert worst < REL, worst
     # Lists are accepted too.
     r_A, theta_dot, theta_c, theta_a = states[0]
@@ -153,8 +170,9 @@ def test_torques_batch_equals_the_reference(states, variant: str) -> None:
     theta_c = np.array([s[2] for s in states])
     theta_a = np.array([s[3] for s in states])
     theta_ddot = S * rng.normal(scale=0.5, size=theta_dot.shape)
-    tau = fm.torques_batch(r_A, theta_dot, theta_ddot, theta_c, theta_a, variant == "exact",
-                           fm.pack_parameters())  # fmt: skip
+    tau = fm.torques_batch(
+        r_A, theta_dot, theta_ddot, theta_c, theta_a, variant == "exact", fm.pack_parameters()
+    )
     assert tau.shape == (len(states), 3)
     for k in range(len(states)):
         ref = dyn.joint_space_terms_at(r_A[k], theta_dot[k], theta_c[k], theta_a[k], variant)
@@ -178,8 +196,9 @@ def test_perturbed_parameters_need_no_recompilation(states, variant: str) -> Non
         assert _rel(G, nominal.G_J) > 0.1
         fm.joint_space_terms_fast(r_A, theta_dot, theta_c, theta_a, exact, p_nominal, M, C, G)
         assert _rel(G, nominal.G_J) < REL
-        Mh, _, Gh = model.terms(np.r_[S * kin.limb_lengths(r_A), theta_c, theta_a],
-                                np.r_[theta_dot, 0.0, 0.0])  # fmt: skip
+        Mh, _, Gh = model.terms(
+            np.r_[S * kin.limb_lengths(r_A), theta_c, theta_a], np.r_[theta_dot, 0.0, 0.0]
+        )
         assert max(_rel(Mh, ref.M_J), _rel(Gh, ref.G_J)) < 1e-11
 
 
@@ -211,8 +230,9 @@ def test_unknown_variant_and_bad_shapes_raise_value_error() -> None:
         model.terms(np.zeros(3), np.zeros(5))
     M, C, G = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
     with pytest.raises(ValueError):
-        fm.joint_space_terms_fast(np.zeros(2), np.zeros(3), 0.0, 1.0, True,
-                                  fm.pack_parameters(), M, C, G)  # fmt: skip
+        fm.joint_space_terms_fast(
+            np.zeros(2), np.zeros(3), 0.0, 1.0, True, fm.pack_parameters(), M, C, G
+        )
 
 
 def test_batched_forward_kinematics_is_the_warm_started_chain(states) -> None:
@@ -224,8 +244,9 @@ def test_batched_forward_kinematics_is_the_warm_started_chain(states) -> None:
         guess, status = fm.forward_kinematics_fast(q[k], guess, p)
         assert status >= 0
         np.testing.assert_array_equal(r[k], guess)
-    np.testing.assert_array_equal(fm.forward_kinematics(q[3], CENTRE, p),
-                                  fm.forward_kinematics_fast(q[3], CENTRE, p)[0])  # fmt: skip
+    np.testing.assert_array_equal(
+        fm.forward_kinematics(q[3], CENTRE, p), fm.forward_kinematics_fast(q[3], CENTRE, p)[0]
+    )
     q[7] = [0.2, 1.5, 0.2]  # unreachable, as in the test below
     with pytest.raises(tm.ConvergenceError, match=r"did not converge .* sample 7 of 50"):
         fm.forward_kinematics(q, CENTRE, p)

@@ -35,8 +35,11 @@ from trimule_mj.tomlfile import read_toml
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 S_PATH_FILE = SRC / "trimule_mj" / "path" / "data" / "s_path.toml"
-FEW = settings(max_examples=15, deadline=None,
-               suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+FEW = settings(
+    max_examples=15,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
 
 
 class Validated(Exception):
@@ -66,9 +69,12 @@ def toml_value(v: Any) -> str:
 
 def toml_text(doc: dict[str, Any]) -> str:
     """``doc`` as TOML: scalars first, then tables and arrays of tables (one level)."""
-    lines = [f'"{k}" = {toml_value(v)}' for k, v in doc.items()
-             if not isinstance(v, dict) and not (isinstance(v, list) and v
-                                                 and all(isinstance(x, dict) for x in v))]
+    lines = [
+        f'"{k}" = {toml_value(v)}'
+        for k, v in doc.items()
+        if not isinstance(v, dict)
+        and not (isinstance(v, list) and v and all(isinstance(x, dict) for x in v))
+    ]
     for k, v in doc.items():
         if isinstance(v, dict):
             lines.append(f'["{k}"]')
@@ -86,15 +92,20 @@ NUMBERS = st.one_of(
     st.integers(min_value=-(2**63), max_value=2**63 - 1),
 )
 SCALARS = st.one_of(NUMBERS, st.booleans(), st.text(max_size=8))
-VALUES = st.one_of(SCALARS, st.lists(SCALARS, max_size=4),
-                   st.dictionaries(st.text(max_size=6), SCALARS, max_size=3))
+VALUES = st.one_of(
+    SCALARS,
+    st.lists(SCALARS, max_size=4),
+    st.dictionaries(st.text(max_size=6), SCALARS, max_size=3),
+)
 
 
 @st.composite
 def corrupted(draw: st.DrawFn, doc: dict[str, Any]) -> bytes:
     """``doc`` (a valid document) unchanged or with one to three corruptions, as file bytes."""
-    doc = {k: (dict(v) if isinstance(v, dict) else list(v) if isinstance(v, list) else v)
-           for k, v in doc.items()}  # fmt: skip
+    doc = {
+        k: (dict(v) if isinstance(v, dict) else list(v) if isinstance(v, list) else v)
+        for k, v in doc.items()
+    }
     for _ in range(draw(st.integers(0, 3))):
         keys = list(doc)
         op = draw(st.sampled_from(["replace", "delete", "extra", "inner"]))
@@ -106,8 +117,13 @@ def corrupted(draw: st.DrawFn, doc: dict[str, Any]) -> bytes:
             doc[draw(st.text(min_size=1, max_size=8))] = draw(VALUES)
         elif op == "inner":
             tables = [k for k in keys if isinstance(doc[k], dict) and doc[k]]
-            arrays = [k for k in keys if isinstance(doc[k], list) and doc[k]
-                      and all(isinstance(x, dict) and x for x in doc[k])]  # fmt: skip
+            arrays = [
+                k
+                for k in keys
+                if isinstance(doc[k], list)
+                and doc[k]
+                and all(isinstance(x, dict) and x for x in doc[k])
+            ]
             if tables:
                 t = doc[draw(st.sampled_from(tables))]
                 t[draw(st.sampled_from(list(t)))] = draw(VALUES)
@@ -166,9 +182,10 @@ def test_gain_files_are_accepted_or_refused_by_name(data: st.DataObject) -> None
 @FEW
 @given(data=st.data())
 def test_path_files_are_exit_0_or_2_and_leave_nothing(
-    data: st.DataObject, monkeypatch_session: pytest.MonkeyPatch,
+    data: st.DataObject,
+    monkeypatch_session: pytest.MonkeyPatch,
     capsys: pytest.CaptureFixture[str],
-) -> None:  # fmt: skip
+) -> None:
     valid = tomllib.loads(S_PATH_FILE.read_text())
     with file_with(data.draw(corrupted(valid)), "path.toml") as path:
         out = path.parent / "out"
@@ -205,12 +222,26 @@ def test_read_toml_names_the_file_and_the_byte(tmp_path: Path) -> None:
     [
         ({"duration_s": 0.0001}, r"duration_s = 0.0001: expected at least one control tick"),
         ({"seeds": {"start": 2**63 - 2, "count": 3}}, r"exceeds 9223372036854775807"),
-        ({"uncertainty": {"mode": "grid", "levels": 2,
-                          "com_offset_m": {"parts": ["rod"], "range": [0.0, 100.0]}}},
-         r"moves the centre of mass of 'rod' off its link"),  # fmt: skip
-        ({"uncertainty": {"mode": "grid", "levels": 2,
-                          "mass_scale": {"parts": ["osc"], "range": [-1.0, 1.0]}}},
-         r"makes an invalid plant"),  # fmt: skip
+        (
+            {
+                "uncertainty": {
+                    "mode": "grid",
+                    "levels": 2,
+                    "com_offset_m": {"parts": ["rod"], "range": [0.0, 100.0]},
+                }
+            },
+            r"moves the centre of mass of 'rod' off its link",
+        ),
+        (
+            {
+                "uncertainty": {
+                    "mode": "grid",
+                    "levels": 2,
+                    "mass_scale": {"parts": ["osc"], "range": [-1.0, 1.0]},
+                }
+            },
+            r"makes an invalid plant",
+        ),
     ],
 )
 def test_study_specs_meaningless_to_run_are_refused(
@@ -227,9 +258,11 @@ def test_study_specs_meaningless_to_run_are_refused(
 # ----------------------------------------------------------------------------- options
 
 OPTION_TEXT = st.one_of(
-    NUMBERS.map(str), st.integers(-5, 10**12).map(str), st.text(max_size=6),
+    NUMBERS.map(str),
+    st.integers(-5, 10**12).map(str),
+    st.text(max_size=6),
     st.sampled_from(["nan", "inf", "-inf", "1e400", "0x10", " 3 ", "1_000", "", "-0"]),
-)  # fmt: skip
+)
 
 
 @pytest.fixture(scope="module")
@@ -263,13 +296,17 @@ def _options() -> list[tuple[str, Callable[[str, Path], list[str]]]]:
 
 
 @pytest.mark.parametrize(("name", "argv"), _options(), ids=[n for n, _ in _options()])
-@settings(max_examples=8, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+@settings(
+    max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(value=OPTION_TEXT)
 def test_every_option_value_is_accepted_or_exit_2(
-    name: str, argv: Callable[[str, Path], list[str]], value: str,
-    monkeypatch_session: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
-) -> None:  # fmt: skip
+    name: str,
+    argv: Callable[[str, Path], list[str]],
+    value: str,
+    monkeypatch_session: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     with tempfile.TemporaryDirectory() as d:
         cwd = os.getcwd()
         os.chdir(d)
@@ -321,9 +358,13 @@ def _semaphores(pid: int) -> set[str]:
 def test_kill_9_of_reproduce_leaves_no_process_no_semaphore_no_partial(tmp_path: Path) -> None:
     out = tmp_path / "rep"
     env = {**os.environ, "PYTHONPATH": str(SRC)}
-    proc = subprocess.Popen([sys.executable, "-m", "trimule_mj.cli", "reproduce", "--jobs", "2",
-                             "--out", str(out)], env=env, cwd=tmp_path,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "trimule_mj.cli", "reproduce", "--jobs", "2", "--out", str(out)],
+        env=env,
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         # Mid-run: the first finished job is written into the partial folder, so both workers
         # are past their start-up (a worker still importing the package notices its parent's
@@ -347,8 +388,23 @@ def test_kill_9_of_reproduce_leaves_no_process_no_semaphore_no_partial(tmp_path:
     time.sleep(0.2)
     assert not [s for s in sems if os.path.exists(s)], "a semaphore outlived it"
     # The next run into the same --out removes what the killed one left beside it.
-    run = subprocess.run([sys.executable, "-m", "trimule_mj.cli", "torques", "--dt", "1",
-                          "--no-rrd", "--out", str(out)], env=env, cwd=tmp_path,
-                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "trimule_mj.cli",
+            "torques",
+            "--dt",
+            "1",
+            "--no-rrd",
+            "--out",
+            str(out),
+        ],
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]

@@ -37,8 +37,10 @@ def test_ik_fk_round_trip(robot: tm.Robot) -> None:
         worst_ang = max(worst_ang, float(np.max(np.abs(frames.tool_axis - axis))))
         # The limb lengths of the FK solution reproduce the motor angles.
         q = kin.limb_lengths(pose.r_A)
-        worst_pos = max(worst_pos, float(np.max(np.abs(q * tm.TRIMULE.screw_ratio - joints[:3])))
-        / tm.TRIMULE.screw_ratio)
+        worst_pos = max(
+            worst_pos,
+            float(np.max(np.abs(q * tm.TRIMULE.screw_ratio - joints[:3]))) / tm.TRIMULE.screw_ratio,
+        )
     assert worst_pos < 1e-10 and worst_ang < 1e-10, (worst_pos, worst_ang)
 
 
@@ -177,8 +179,10 @@ def test_paper_variant_derivatives_are_the_printed_ones_not_the_true_ones() -> N
     # the time derivative of the printed J along a real motion. Pin the size of that gap.
     r, v = random_platform_states(1, seed=8)[0]
     mk = kin.module_kinematics(r, v, "paper")
-    fd = (kin.module_kinematics(r + H * v, None, "paper").J_wi
-          - kin.module_kinematics(r - H * v, None, "paper").J_wi) / (2 * H)  # fmt: skip
+    fd = (
+        kin.module_kinematics(r + H * v, None, "paper").J_wi
+        - kin.module_kinematics(r - H * v, None, "paper").J_wi
+    ) / (2 * H)
     gap = _rel(mk.J_wi_dot, fd)
     assert 1e-4 < gap < 1e-1, gap
 
@@ -263,18 +267,34 @@ def test_a_batch_of_poses_is_the_single_pose_code_broadcast() -> None:
     batch = kin.module_kinematics(r, v)
     for k in range(len(r)):
         one = kin.module_kinematics(r[k], v[k])
-        for name in ("q", "w", "R", "J", "J_dot", "J_w4", "J_w4_dot", "J_wi", "J_wi_dot",
-                     "J_vi", "J_vi_dot", "J_vosc_dot", "J_v4", "J_v4_dot"):  # fmt: skip
+        for name in (
+            "q",
+            "w",
+            "R",
+            "J",
+            "J_dot",
+            "J_w4",
+            "J_w4_dot",
+            "J_wi",
+            "J_wi_dot",
+            "J_vi",
+            "J_vi_dot",
+            "J_vosc_dot",
+            "J_v4",
+            "J_v4_dot",
+        ):
             # Equal to round-off: numpy sums a stack and a single matrix product differently.
-            np.testing.assert_allclose(getattr(batch, name)[k], getattr(one, name),
-                                       rtol=0, atol=1e-13, err_msg=name)  # fmt: skip
+            np.testing.assert_allclose(
+                getattr(batch, name)[k], getattr(one, name), rtol=0, atol=1e-13, err_msg=name
+            )
     poses = random_tool_poses(20, seed=11)
     tips = np.array([tip for tip, _ in poses])
     axes = np.array([axis for _, axis in poses])
     theta = inverse_kinematics(tips, axes)
     for k in range(len(tips)):
-        np.testing.assert_allclose(theta[k], inverse_kinematics(tips[k], axes[k]), rtol=0,
-                                   atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose(
+            theta[k], inverse_kinematics(tips[k], axes[k]), rtol=0, atol=1e-12
+        )
 
 
 def test_compiled_screen_clears_only_valid_poses_and_most_of_them() -> None:

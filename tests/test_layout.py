@@ -70,8 +70,14 @@ def test_compiled_code_reads_the_offsets_python_writes() -> None:
         out[10] = obs[ob.O.dt]
 
     M = np.arange(9.0).reshape(3, 3) + 1
-    v = ob.observation_vector(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3),
-                              (M, 2 * M, np.array([7.0, 8.0, 9.0])), dt=0.004)  # fmt: skip
+    v = ob.observation_vector(
+        np.zeros(3),
+        np.zeros(3),
+        np.zeros(3),
+        np.zeros(3),
+        (M, 2 * M, np.array([7.0, 8.0, 9.0])),
+        dt=0.004,
+    )
     out = np.zeros(11)
     read(v, out)
     assert out[:9].tolist() == M.ravel().tolist() and out[9] == 9.0 and out[10] == 0.004

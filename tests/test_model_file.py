@@ -93,21 +93,31 @@ def test_connect_impedance_comes_from_the_default_class(robot: tm.Robot) -> None
 def test_compiled_inertia_matches_parameters(robot: tm.Robot) -> None:
     m, p = robot.model, tm.TRIMULE
     parts = {
-        "osc1": p.osc, "rod2": p.rod, "passive": p.passive, "platform": p.platform,
-        "a_axis": p.a_axis, "c_axis": p.c_axis,
-    }  # fmt: skip
+        "osc1": p.osc,
+        "rod2": p.rod,
+        "passive": p.passive,
+        "platform": p.platform,
+        "a_axis": p.a_axis,
+        "c_axis": p.c_axis,
+    }
     for body, part in parts.items():
         assert m.body(body).mass[0] == part.mass
         assert sorted(m.body(body).inertia) == sorted(part.inertia)
     coms = {
-        "osc1": (0, 0, p.d_osc), "rod3": (0, 0, -p.d_rod), "passive": (0, 0, -p.d4),
-        "platform": (0, 0, 0), "c_axis": (0, 0, -p.c_axis_com), "a_axis": (0, 0, p.a_axis_com),
-    }  # fmt: skip
+        "osc1": (0, 0, p.d_osc),
+        "rod3": (0, 0, -p.d_rod),
+        "passive": (0, 0, -p.d4),
+        "platform": (0, 0, 0),
+        "c_axis": (0, 0, -p.c_axis_com),
+        "a_axis": (0, 0, p.a_axis_com),
+    }
     for body, com in coms.items():
         np.testing.assert_array_equal(m.body(body).ipos, com)
         np.testing.assert_array_equal(m.body(body).iquat, [1, 0, 0, 0])  # axes not reordered
-        np.testing.assert_array_equal(m.body(body).inertia, parts.get(body, p.rod).inertia
-                                      if body != "rod3" else p.rod.inertia)  # fmt: skip
+        np.testing.assert_array_equal(
+            m.body(body).inertia,
+            parts.get(body, p.rod).inertia if body != "rod3" else p.rod.inertia,
+        )
     slide = m.joint("q1").dofadr[0]
     assert m.dof_armature[slide] == p.reflected_rotor_mass
     assert np.allclose(m.actuator_gear[:3, 0], p.screw_ratio, rtol=0, atol=0)
@@ -124,8 +134,11 @@ def _hold_torques(robot: tm.Robot, qpos: np.ndarray) -> np.ndarray:
 def test_one_second_of_small_random_control_raises_no_warning(name: str) -> None:
     # Menagerie's model test, for every model file and the in-memory cad plant: compile, one
     # second from the home keyframe under small random control, and no MuJoCo warning.
-    robot = (tm.load_robot(plant="cad") if name == "cad plant"
-             else tm.load_robot(repo_models_dir() / name))  # fmt: skip
+    robot = (
+        tm.load_robot(plant="cad")
+        if name == "cad plant"
+        else tm.load_robot(repo_models_dir() / name)
+    )
     m = robot.model
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)

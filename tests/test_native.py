@@ -69,14 +69,16 @@ def test_failing_tick_raises_the_same_error_and_unsets_the_callback(robot, s_pat
         assert mujoco.get_mjcb_control() is None
         messages.append(str(info.value))
     assert messages[0] == messages[1]
-    assert "law 'late_nan' returned non-finite torques [nan, 0.0, 0.0] N m at t = 0.05" in (
-        messages[0]
+    assert (
+        "law 'late_nan' returned non-finite torques [nan, 0.0, 0.0] N m at t = 0.05"
+        in (messages[0])
     )
 
 
 def test_divergence_from_the_native_callback_names_the_tick(robot, s_path) -> None:
-    gains = load_gains(bundled_gains_path("pid")).with_active(kp=[1e-6] * 3, ki=[0.0] * 3,
-                                                              kd=[1e-6] * 3)  # fmt: skip
+    gains = load_gains(bundled_gains_path("pid")).with_active(
+        kp=[1e-6] * 3, ki=[0.0] * 3, kd=[1e-6] * 3
+    )
     spec = RunSpec("pid", "dis0", 0, duration=1.0, gains=gains, name="limp")
     messages = []
     for use_native in (True, False):
@@ -88,8 +90,16 @@ def test_divergence_from_the_native_callback_names_the_tick(robot, s_path) -> No
 
 
 def _session(prepared):  # noqa: ANN001, ANN202
-    return native.NativeRun(prepared.tick, prepared.data, prepared.icfg, prepared.consts,
-                            prepared.schedule, prepared.rows, prepared.work, CONTROL_DT)
+    return native.NativeRun(
+        prepared.tick,
+        prepared.data,
+        prepared.icfg,
+        prepared.consts,
+        prepared.schedule,
+        prepared.rows,
+        prepared.work,
+        CONTROL_DT,
+    )
 
 
 def test_two_runs_stepped_alternately_each_get_their_own_traces(robot, s_path) -> None:
@@ -148,11 +158,21 @@ def test_the_first_run_of_a_cold_cache_announces_the_compile(tmp_path) -> None:
 
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
     command = [sys.executable, "-m", "trimule_mj.cli", "run", "--duration", "0.01", "--no-rrd"]
-    first = subprocess.run([*command, "--out", str(tmp_path / "a")], env=env,
-                           capture_output=True, text=True, timeout=300)  # fmt: skip
+    first = subprocess.run(
+        [*command, "--out", str(tmp_path / "a")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert first.returncode == 0, first.stderr
     assert first.stderr.count("compiling the controller (first run only, ~") == 1
-    second = subprocess.run([*command, "--out", str(tmp_path / "b")], env=env,
-                            capture_output=True, text=True, timeout=300)  # fmt: skip
+    second = subprocess.run(
+        [*command, "--out", str(tmp_path / "b")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert second.returncode == 0, second.stderr
     assert "compiling" not in second.stderr

@@ -122,8 +122,13 @@ def test_a_kill_between_the_renames_never_shows_a_mix(tmp_path: Path, kill_at: i
     out = tmp_path / "out"
     _write(out, "one")
     env = {**os.environ, "PYTHONPATH": str(SRC)}
-    proc = subprocess.run([sys.executable, "-c", KILLED_WRITER, str(out), str(kill_at)],
-                          env=env, capture_output=True, text=True, timeout=60)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", KILLED_WRITER, str(out), str(kill_at)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == -signal.SIGKILL, proc.stderr
     if out.exists():  # whichever output is there is one run's, whole
         texts = {(out / "a.txt").read_text(), (out / "sub" / "b.txt").read_text()}
@@ -250,11 +255,18 @@ def test_a_second_writer_is_refused_at_once_naming_the_first(tmp_path: Path) -> 
 def test_a_lock_of_a_killed_holder_is_free(tmp_path: Path) -> None:
     out = tmp_path / "out"
     holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time; from pathlib import Path; "
-         "from trimule_mj.outputs import output_lock\n"
-         "with output_lock(Path(sys.argv[1])):\n print('held', flush=True); time.sleep(60)",
-         str(out)], env={**os.environ, "PYTHONPATH": str(SRC)}, stdout=subprocess.PIPE, text=True,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-c",
+            "import sys, time; from pathlib import Path; "
+            "from trimule_mj.outputs import output_lock\n"
+            "with output_lock(Path(sys.argv[1])):\n print('held', flush=True); time.sleep(60)",
+            str(out),
+        ],
+        env={**os.environ, "PYTHONPATH": str(SRC)},
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert holder.stdout is not None and holder.stdout.readline().strip() == "held"
         with pytest.raises(InputError, match=rf"in use by process {holder.pid} \(.*python"):
@@ -270,13 +282,16 @@ def test_a_lock_of_a_killed_holder_is_free(tmp_path: Path) -> None:
 
 def test_sigterm_inside_the_block_removes_the_partial_folder(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    code = ("import os, signal, sys\nfrom pathlib import Path\nfrom trimule_mj import outputs\n"
-            "with outputs.staged_output(Path(sys.argv[1]), 'test') as tmp:\n"
-            "    (tmp / 'a.txt').write_text('x')\n"
-            "    os.kill(os.getpid(), signal.SIGTERM)\n"
-            "    signal.pause()\n")  # fmt: skip
+    code = (
+        "import os, signal, sys\nfrom pathlib import Path\nfrom trimule_mj import outputs\n"
+        "with outputs.staged_output(Path(sys.argv[1]), 'test') as tmp:\n"
+        "    (tmp / 'a.txt').write_text('x')\n"
+        "    os.kill(os.getpid(), signal.SIGTERM)\n"
+        "    signal.pause()\n"
+    )
     env = {**os.environ, "PYTHONPATH": str(SRC)}
-    proc = subprocess.run([sys.executable, "-c", code, str(out)], timeout=60, env=env,
-                          capture_output=True)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(out)], timeout=60, env=env, capture_output=True
+    )
     assert proc.returncode == 128 + signal.SIGTERM and b"Traceback" not in proc.stderr
     assert list(tmp_path.iterdir()) == []

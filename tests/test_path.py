@@ -253,9 +253,7 @@ def test_joint_rates_match_finite_differences(traj: Trajectory) -> None:
 
 def test_commands_inside_joint_limits(traj: Trajectory) -> None:
     margins = traj.joint_limit_margins(1601)
-    report = ", ".join(
-        f"{n} {m:.4g} rad" for n, m in zip(JOINT_NAMES, margins, strict=True)
-    )
+    report = ", ".join(f"{n} {m:.4g} rad" for n, m in zip(JOINT_NAMES, margins, strict=True))
     print(f"smallest joint-limit margins on the S path: {report}")
     print(
         "  (motor margins as limb length:",
@@ -571,7 +569,10 @@ def test_motion_evaluates_the_b_spline_motion_law() -> None:
     path = s_path()
     t = np.linspace(path.start_time, path.end_time, 4001)[1:-1]
     s, sd, sdd = path.motion(t)
-    for value, spline in ((s, path.motion_law), (sd, path.motion_law.derivative(1)),
-                          (sdd, path.motion_law.derivative(2))):  # fmt: skip
+    for value, spline in (
+        (s, path.motion_law),
+        (sd, path.motion_law.derivative(1)),
+        (sdd, path.motion_law.derivative(2)),
+    ):
         ref = spline(t)
         assert np.max(np.abs(value - ref)) < 1e-13 * np.max(np.abs(ref))

@@ -684,8 +684,22 @@ def test_view_command_line_binds_this_machine_unless_told(rrd, monkeypatch) -> N
     calls = _with_display(monkeypatch)
     grpc, web = _free_port(), _free_port()
     assert cli.main(["view", str(rrd), "--port", str(grpc)]) == 0
-    assert cli.main(["view", str(rrd), "--web", "--bind", "0.0.0.0", "--port", str(grpc),
-                     "--web-port", str(web)]) == 0  # fmt: skip
+    assert (
+        cli.main(
+            [
+                "view",
+                str(rrd),
+                "--web",
+                "--bind",
+                "0.0.0.0",
+                "--port",
+                str(grpc),
+                "--web-port",
+                str(web),
+            ]
+        )
+        == 0
+    )
     native, served = calls
     assert _flag(native, "--bind") == "127.0.0.1" and _flag(native, "--port") == str(grpc)
     assert "--web-viewer-port" not in native and native[-1] == str(rrd.resolve())
@@ -702,8 +716,7 @@ def test_view_refuses_a_busy_port_before_starting_the_viewer(rrd, monkeypatch, c
         assert cli.main(["view", str(rrd), "--port", str(port)]) == 2
         assert f"port {port} on 127.0.0.1 is in use (--port)" in capsys.readouterr().err
         free = str(_free_port())
-        assert cli.main(["view", str(rrd), "--web", "--port", free, "--web-port",
-                         str(port)]) == 2  # fmt: skip
+        assert cli.main(["view", str(rrd), "--web", "--port", free, "--web-port", str(port)]) == 2
         assert f"port {port} on 127.0.0.1 is in use (--web-port)" in capsys.readouterr().err
     assert cli.main(["view", str(rrd), "--port", "70000"]) == 2
     assert calls == []
@@ -726,13 +739,17 @@ def test_compare_recording_overlays_every_runs_errors_and_torques(rrd, run, robo
                 assert got.static["SeriesLines:names"] == name
     assert not data.under("world") and not data.under("joints")
     bp = read_blueprint(out)
-    views = {v["ViewBlueprint:display_name"]: k for k, v in bp.items()
-             if "ViewBlueprint:display_name" in v}  # fmt: skip
+    views = {
+        v["ViewBlueprint:display_name"]: k
+        for k, v in bp.items()
+        if "ViewBlueprint:display_name" in v
+    }
     for j in JOINT_NAMES:
         for leaf, unit in (("error", "mrad"), ("torque", "N m")):
             query = bp[f"{views[f'{j} {leaf} ({unit})']}/ViewContents"]["ViewContents:query"]
-            assert list(query) == [f"+ /runs/{r}/joints/{j}/{leaf}"
-                                   for r in ("msmc-dis1-seed0", "pid-b")]  # fmt: skip
+            assert list(query) == [
+                f"+ /runs/{r}/joints/{j}/{leaf}" for r in ("msmc-dis1-seed0", "pid-b")
+            ]
 
 
 def test_compare_refuses_what_is_not_two_runs(rrd, robot, tmp_path, monkeypatch, capsys) -> None:
@@ -744,10 +761,24 @@ def test_compare_refuses_what_is_not_two_runs(rrd, robot, tmp_path, monkeypatch,
     assert not (tmp_path / "c.rrd").exists()
     calls = _with_display(monkeypatch)
     out = tmp_path / "given.rrd"
-    assert cli.main(["view", "--compare", str(rrd), str(rrd), "--out", str(out),
-                     "--port", str(_free_port())]) == 0  # fmt: skip
+    assert (
+        cli.main(
+            [
+                "view",
+                "--compare",
+                str(rrd),
+                str(rrd),
+                "--out",
+                str(out),
+                "--port",
+                str(_free_port()),
+            ]
+        )
+        == 0
+    )
     assert calls[0][-1] == str(out.resolve())
     assert set(read_recording(out).under("runs")) >= {
-        "runs/msmc-dis1-seed0/joints/theta_1/error", "runs/msmc-dis1-seed0-2/joints/theta_1/error"
+        "runs/msmc-dis1-seed0/joints/theta_1/error",
+        "runs/msmc-dis1-seed0-2/joints/theta_1/error",
     }
     assert cli.main(["view", str(rrd), "--out", str(out)]) == 2

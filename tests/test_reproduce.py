@@ -27,9 +27,13 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 PAPER_NAMES = [run_name(c, d, p) for p in PLANTS for c, d in RUNS]
 RUN_NAMES = list(dict.fromkeys(PAPER_NAMES + [run_name(c, d) for c, d in EXTENDED_RUNS]))
 FIGURES = [f"fig6_torque_{p}_{v}.png" for p in WRIST_MODES for v in ("exact", "paper")] + [
-    "fig7_disturbance.png", "fig8_errors_dis1.png", "fig8_errors_dis1_cad.png",
-    "fig9_msmc_disturbances.png", "fig9_msmc_disturbances_cad.png", "rmse_bars.png",
-]  # fmt: skip
+    "fig7_disturbance.png",
+    "fig8_errors_dis1.png",
+    "fig8_errors_dis1_cad.png",
+    "fig9_msmc_disturbances.png",
+    "fig9_msmc_disturbances_cad.png",
+    "rmse_bars.png",
+]
 
 
 def _reproduce(*argv: str) -> int:
@@ -87,8 +91,7 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
     assert summary["dis1_disturbance_identical"] is True
 
 
-TIME_KEYS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s",
-             "startup_s")
+TIME_KEYS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s", "startup_s")
 
 
 def test_reproduce_on_a_dask_scheduler_gives_the_local_numbers(
@@ -97,10 +100,12 @@ def test_reproduce_on_a_dask_scheduler_gives_the_local_numbers(
     from distributed import LocalCluster
 
     out = tmp_path / "dask"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster:  # fmt: skip
-        assert _reproduce("--quick", "--scheduler", cluster.scheduler_address,
-                          "--out", str(out)) == 0  # fmt: skip
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        assert (
+            _reproduce("--quick", "--scheduler", cluster.scheduler_address, "--out", str(out)) == 0
+        )
     local = json.loads((quick_report / "summary.json").read_text())
     remote = json.loads((out / "summary.json").read_text())
     assert remote["scheduler"] == cluster.scheduler_address and remote["workers"] is None
@@ -147,8 +152,11 @@ def test_seed_statistics_equal_a_direct_computation(quick_report: Path) -> None:
         rmse = np.array([m["rmse_rad_all"] for m in per_seed])
         chatter = np.array([np.mean(m["chattering"]) for m in per_seed])
         contour = np.array([m["contour_rmse_um"] for m in per_seed])
-        for key, x in (("rmse_rad_all", rmse), ("chattering", chatter),
-                       ("contour_rmse_um", contour)):  # fmt: skip
+        for key, x in (
+            ("rmse_rad_all", rmse),
+            ("chattering", chatter),
+            ("contour_rmse_um", contour),
+        ):
             assert st[key]["n"] == len(x)
             assert st[key]["mean"] == pytest.approx(x.mean(), rel=1e-12)
             if len(x) > 1:
@@ -209,8 +217,10 @@ def test_reading_of_a_paper_like_table() -> None:
     assert "PID has the largest RMSE, as in the paper, though not the largest max |e|." in text
     assert "MSMC's RMSE is 3.55 times smaller than SMC's (paper: 0.039 -> 0.011 rad, 3.55" in text
     assert "SMC's RMSE is 1 times the paper's 0.039 rad and MSMC's 1 times" in text
-    assert ("MSMC's largest |e| (its worst motor's max |e|, mean over the seeds) is 0.02 rad, "
-            "within the paper's bound of 0.02 rad.") in text
+    assert (
+        "MSMC's largest |e| (its worst motor's max |e|, mean over the seeds) is 0.02 rad, "
+        "within the paper's bound of 0.02 rad."
+    ) in text
     assert "MSMC's chattering index is 0.25 of SMC's (below it: a smoother drive torque" in text
     assert "dis0 is 0.909 times dis1's and dis2 1.18 times" in text
     assert "the largest (dis2) 1.3 times the smallest (dis0)" in text
@@ -277,7 +287,11 @@ def test_example_script_runs_in_quick_mode(tmp_path: Path, script: str) -> None:
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     proc = subprocess.run(
         [sys.executable, str(REPO / "scripts" / script), "--quick", "--out", str(tmp_path / "o")],
-        capture_output=True, text=True, timeout=120, cwd=tmp_path, env=env,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+        env=env,
+    )
     assert proc.returncode == 0, proc.stderr
     assert any((tmp_path / "o").iterdir())

@@ -56,8 +56,9 @@ def test_dis2_damping_goes_into_a_copy_of_the_plant(robot, s_path) -> None:
 def test_diverging_gains_fail_cleanly_and_remove_the_callback(robot, s_path) -> None:
     # A limp PID cannot hold the platform: it falls under gravity until the error passes the
     # divergence bound (torque saturation keeps every stiff gain set bounded on this plant).
-    gains = load_gains(bundled_gains_path("pid")).with_active(kp=[1e-6] * 3, ki=[0.0] * 3,
-                                                              kd=[1e-6] * 3)  # fmt: skip
+    gains = load_gains(bundled_gains_path("pid")).with_active(
+        kp=[1e-6] * 3, ki=[0.0] * 3, kd=[1e-6] * 3
+    )
     spec = RunSpec("pid", "dis0", 0, duration=1.0, gains=gains, name="limp")
     message = r"run limp diverged: \|e\| beyond 50.0 rad .* at t = "
     with pytest.raises(tm.SimulationError, match=message):
@@ -66,20 +67,51 @@ def test_diverging_gains_fail_cleanly_and_remove_the_callback(robot, s_path) -> 
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "trimule_mj.cli", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "trimule_mj.cli", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def test_cli_run_writes_metrics_and_traces(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    proc = _cli("run", "--controller", "smc", "--disturbance", "dis2", "--seed", "4",
-                "--duration", "0.2", "--out", str(out), cwd=tmp_path)  # fmt: skip
+    proc = _cli(
+        "run",
+        "--controller",
+        "smc",
+        "--disturbance",
+        "dis2",
+        "--seed",
+        "4",
+        "--duration",
+        "0.2",
+        "--out",
+        str(out),
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads((out / "metrics.json").read_text())
-    keys = {"controller", "disturbance", "seed", "rmse_rad", "rmse_rad_all", "max_abs_err_rad",
-            "wrist_rmse_rad", "chattering", "loop_closure_max_m", "sim_time_s", "wall_time_s",
-            "realtime_factor", "setup_wall_s", "stepping_wall_s", "startup_s",
-            "recording_wall_s"}  # fmt: skip
+    keys = {
+        "controller",
+        "disturbance",
+        "seed",
+        "rmse_rad",
+        "rmse_rad_all",
+        "max_abs_err_rad",
+        "wrist_rmse_rad",
+        "chattering",
+        "loop_closure_max_m",
+        "sim_time_s",
+        "wall_time_s",
+        "realtime_factor",
+        "setup_wall_s",
+        "stepping_wall_s",
+        "startup_s",
+        "recording_wall_s",
+    }
     assert keys <= set(metrics)
     # The run's parts: set-up and stepping inside wall_time_s; start-up and recording outside.
     assert 0 < metrics["setup_wall_s"] + metrics["stepping_wall_s"] < metrics["wall_time_s"]
@@ -141,8 +173,11 @@ def test_cli_run_no_rrd_and_view(tmp_path: Path) -> None:
     out = tmp_path / "run"
     proc = _cli("run", "--duration", "0.1", "--no-rrd", "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in out.iterdir()) == [".trimule-output", "metrics.json",
-                                                     "traces.npz"]  # fmt: skip
+    assert sorted(p.name for p in out.iterdir()) == [
+        ".trimule-output",
+        "metrics.json",
+        "traces.npz",
+    ]
     proc = _cli("view", str(tmp_path / "missing.rrd"), cwd=tmp_path)
     assert proc.returncode == 2 and "missing.rrd" in proc.stderr
     assert "Traceback" not in proc.stderr
@@ -153,12 +188,12 @@ def test_metrics_on_synthetic_traces() -> None:
 
     t = np.arange(2000) * 1e-3
     e = np.zeros((2000, 5))
-    e[:, 0] = 0.01 * np.sin(2 * np.pi * t)          # rms 0.01 / sqrt(2)
-    e[500, 1] = -0.3                                # a negative peak
-    e[:, 3] = 2e-3                                  # wrist
+    e[:, 0] = 0.01 * np.sin(2 * np.pi * t)  # rms 0.01 / sqrt(2)
+    e[500, 1] = -0.3  # a negative peak
+    e[:, 3] = 2e-3  # wrist
     tau = np.zeros((2000, 5))
     tau[:, 0] = np.where((np.arange(2000) // 10) % 2, 1.0, -1.0)  # flips every 10 ms
-    tau[:100, 1] = 5.0 * np.arange(100)             # a ramp inside the skipped 0.5 s
+    tau[:100, 1] = 5.0 * np.arange(100)  # a ramp inside the skipped 0.5 s
     traces = {"t": t, "e": e, "tau": tau, "loop_closure": np.full(2000, 2e-8)}
     m = compute_metrics(traces, RunSpec("smc", "dis1", 0), wall=0.5)
     np.testing.assert_allclose(m["rmse_rad"][0], 0.01 / np.sqrt(2), rtol=1e-3)
@@ -181,8 +216,9 @@ def test_dis2_damping_values_on_the_plant_copy(robot) -> None:
     model = copy.copy(robot.model)
     make_disturbance("dis2", np.zeros(1), 0).apply_to_model(model, robot)
     s = robot.params.screw_ratio
-    np.testing.assert_allclose(model.dof_damping[robot.actuated_dof[:3]], MOTOR_DAMPING * s**2,
-                               rtol=1e-15)  # fmt: skip
+    np.testing.assert_allclose(
+        model.dof_damping[robot.actuated_dof[:3]], MOTOR_DAMPING * s**2, rtol=1e-15
+    )
     np.testing.assert_array_equal(model.dof_damping[robot.actuated_dof[3:]], WRIST_DAMPING)
     others = np.setdiff1d(np.arange(model.nv), robot.actuated_dof)
     assert np.all(model.dof_damping[others] == 0)
@@ -240,14 +276,26 @@ def test_cli_run_loads_the_robot_once_validates_once_and_records_the_simulated_p
     recorded = []
     monkeypatch.setattr(tm, "load_robot", load_robot)
     monkeypatch.setattr(closed_loop, "validate_spec", validate_spec)
-    monkeypatch.setattr(outputs, "write_run_outputs", lambda result, out, model, tips:
-                        recorded.append(model))  # fmt: skip
+    monkeypatch.setattr(
+        outputs, "write_run_outputs", lambda result, out, model, tips: recorded.append(model)
+    )
     spec = closed_loop.RunSpec("pid", "dis0", 0, duration=0.01, plant=plant)
     closed_loop.run_closed_loop(real_load(), tm.s_path(), spec)
     assert calls["validate_spec"] == 1  # a run checks its spec once
     calls["validate_spec"] = 0
-    argv = ["run", "--controller", "pid", "--disturbance", "dis0", "--duration", "0.01",
-            "--plant", plant, "--out", str(tmp_path / "run")]  # fmt: skip
+    argv = [
+        "run",
+        "--controller",
+        "pid",
+        "--disturbance",
+        "dis0",
+        "--duration",
+        "0.01",
+        "--plant",
+        plant,
+        "--out",
+        str(tmp_path / "run"),
+    ]
     assert cli.main(argv) == 0
     assert calls == {"load_robot": 1, "validate_spec": 1}
     (model,) = recorded

@@ -63,8 +63,9 @@ def cluster():
     """One 2-worker loopback cluster shared by the tests that pass its address."""
     from distributed import LocalCluster
 
-    c = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                     dashboard_address=None)  # fmt: skip
+    c = LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    )
     yield c
     c.close()
 
@@ -132,8 +133,11 @@ def cluster():
         ),
         (BASE.replace("duration_s = 0.3", "duration_s = 99.0"), ["duration_s", "99.0"]),
         (
-            BASE + UNCERTAIN.replace('mass_scale = { parts = ["all"], range = [0.8, 1.2] }',
-                                     "pitch_scale = { range = [0.0, 1.0] }"),
+            BASE
+            + UNCERTAIN.replace(
+                'mass_scale = { parts = ["all"], range = [0.8, 1.2] }',
+                "pitch_scale = { range = [0.0, 1.0] }",
+            ),
             ["uncertainty.pitch_scale.range = [0.0, 1.0]: the pitch must stay positive"],
         ),
         (
@@ -263,9 +267,21 @@ def test_local_cluster_table_equals_the_points_run_here(tmp_path) -> None:
     points = sorted(st.expand_points(spec), key=lambda p: p["id"])
     assert [r["id"] for r in rows] == [p["id"] for p in points]  # one row per point, by id
     columns = list(rows[0])
-    for c in ("status", "error", "controller", "sample", "mass_scale.osc", "pitch_scale",
-              "rmse_rad_all", "max_abs_err_rad.1", "wrist_rmse_rad.A", "chattering.3",
-              "loop_closure_max_m", "sim_time_s", "wall_time_s"):  # fmt: skip
+    for c in (
+        "status",
+        "error",
+        "controller",
+        "sample",
+        "mass_scale.osc",
+        "pitch_scale",
+        "rmse_rad_all",
+        "max_abs_err_rad.1",
+        "wrist_rmse_rad.A",
+        "chattering.3",
+        "loop_closure_max_m",
+        "sim_time_s",
+        "wall_time_s",
+    ):
         assert c in columns, c
     here = [st.run_point(p) for p in points]
     # The metric columns are a run's metrics (sim.metrics.RUN_METRICS) flattened, in order.
@@ -282,8 +298,13 @@ def test_local_cluster_table_equals_the_points_run_here(tmp_path) -> None:
     for c, r in zip(csv_rows, rows, strict=True):
         assert float(c["rmse_rad_all"]) == r["rmse_rad_all"]
         assert float(c["mass_scale.rod"]) == r["mass_scale.rod"]
-    for name in ("worst.md", "summary.json", "study.json", "figures/rmse_rad_all.png",
-                 "figures/max_abs_err_rad.png"):  # fmt: skip
+    for name in (
+        "worst.md",
+        "summary.json",
+        "study.json",
+        "figures/rmse_rad_all.png",
+        "figures/max_abs_err_rad.png",
+    ):
         assert (out / name).is_file(), name
     summary = json.loads((out / "summary.json").read_text())
     assert (summary["points"], summary["ok"], summary["failed"], summary["ran"]) == (6, 6, 0, 6)
@@ -292,8 +313,9 @@ def test_local_cluster_table_equals_the_points_run_here(tmp_path) -> None:
 def test_a_diverging_point_is_recorded_as_failed(tmp_path, cluster) -> None:
     spec = write_spec(tmp_path, BASE + UNCERTAIN + LIMP_PID)
     out = tmp_path / "limp"
-    rows = st.read_table(st.run_study(spec, out, scheduler=cluster.scheduler_address,
-                                      progress=False))  # fmt: skip
+    rows = st.read_table(
+        st.run_study(spec, out, scheduler=cluster.scheduler_address, progress=False)
+    )
     assert len(rows) == 4
     for row in rows:
         if row["controller"] == "pid":
@@ -331,8 +353,9 @@ def test_rerun_runs_only_the_missing_points(tmp_path, cluster) -> None:
     assert [comparable(r, columns) for r in second] == [comparable(r, columns) for r in first]
 
     # Another spec into the same directory is refused before anything runs.
-    other = write_spec(tmp_path, (BASE + UNCERTAIN).replace("samples = 2", "samples = 3"),
-                       "other.toml")  # fmt: skip
+    other = write_spec(
+        tmp_path, (BASE + UNCERTAIN).replace("samples = 2", "samples = 3"), "other.toml"
+    )
     with pytest.raises(InputError, match="spec hash"):
         st.run_study(other, out, scheduler=addr, progress=False)
     assert len(list((out / "points").glob("*.json"))) == 4
@@ -352,14 +375,30 @@ def test_command_line_exit_codes(tmp_path, cluster, capsys, monkeypatch) -> None
     assert "dis9" in capsys.readouterr().err
     assert not (tmp_path / "b").exists()
     good = write_spec(tmp_path, BASE + LIMP_PID, "good.toml")
-    args = parser.parse_args([str(good), "--out", str(tmp_path / "g"), "--scheduler",
-                              cluster.scheduler_address, "--no-progress"])  # fmt: skip
+    args = parser.parse_args(
+        [
+            str(good),
+            "--out",
+            str(tmp_path / "g"),
+            "--scheduler",
+            cluster.scheduler_address,
+            "--no-progress",
+        ]
+    )
     assert st.main_study(args) == 0  # some points failed, but the study ran
     printed = capsys.readouterr().out
     assert "1 failed" in printed and "2 points" in printed
     monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 1)
-    args = parser.parse_args([str(good), "--out", str(tmp_path / "u"), "--scheduler",
-                              "tcp://127.0.0.1:9", "--no-progress"])  # fmt: skip
+    args = parser.parse_args(
+        [
+            str(good),
+            "--out",
+            str(tmp_path / "u"),
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+            "--no-progress",
+        ]
+    )
     assert st.main_study(args) == 1  # nothing listens there
     assert "cannot reach the Dask scheduler at tcp://127.0.0.1:9" in capsys.readouterr().err
 
@@ -471,8 +510,13 @@ def test_the_schema_is_the_documented_format() -> None:
     from trimule_mj.experiments.study import spec as spec_module
 
     docs = (REPO / "docs" / "studies.md").read_text()
-    tables = [spec_module.STUDY, spec_module.UNCERTAINTY, spec_module.SEEDS_TABLE,
-              spec_module.PART_DIMENSION, spec_module.UNCERTAINTY["motor_damping"].fields]
+    tables = [
+        spec_module.STUDY,
+        spec_module.UNCERTAINTY,
+        spec_module.SEEDS_TABLE,
+        spec_module.PART_DIMENSION,
+        spec_module.UNCERTAINTY["motor_damping"].fields,
+    ]
     for table in tables:
         assert table is not None
         for key, field in table.items():
@@ -502,9 +546,13 @@ def test_damping_study_runs_from_its_bundled_spec(tmp_path) -> None:
     lines = [f"{k} = {json.dumps(v)}" for k, v in data.items() if k != "uncertainty"]
     u = data["uncertainty"]
     md = u["motor_damping"]
-    lines += ["[uncertainty]", f'mode = "{u["mode"]}"', f"levels = {u['levels']}",
-              f"motor_damping = {{ range = {md['range']}, spacing = \"{md['spacing']}\", "
-              f"with_zero = {str(md['with_zero']).lower()} }}"]  # fmt: skip
+    lines += [
+        "[uncertainty]",
+        f'mode = "{u["mode"]}"',
+        f"levels = {u['levels']}",
+        f'motor_damping = {{ range = {md["range"]}, spacing = "{md["spacing"]}", '
+        f"with_zero = {str(md['with_zero']).lower()} }}",
+    ]
     path = tmp_path / "tiny.toml"
     path.write_text("\n".join(lines) + "\n")
     table = st.run_study(path, tmp_path / "out", workers=2, progress=False)
@@ -524,10 +572,12 @@ def test_damping_study_runs_from_its_bundled_spec(tmp_path) -> None:
     s = robot.params.screw_ratio
     np.testing.assert_allclose(extra[robot.actuated_dof[:3]], 1e-2 * s**2, rtol=1e-12)
     assert np.count_nonzero(extra) == 3
-    direct = run_closed_loop(damped, runner.process_s_path(),
-                             RunSpec("ctc", "dis1", 0, duration=0.3))  # fmt: skip
+    direct = run_closed_loop(
+        damped, runner.process_s_path(), RunSpec("ctc", "dis1", 0, duration=0.3)
+    )
     assert direct.metrics["rmse_rad_all"] == here[("ctc", 1e-2)]
     ratios = damping_ratios(rows)
     assert ratios["ctc"]["damping"] == [1e-5, 1e-2]
-    np.testing.assert_allclose(ratios["ctc"]["ratio"][1], here[("ctc", 1e-2)]
-                               / here[("ctc", 0.0)], rtol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(
+        ratios["ctc"]["ratio"][1], here[("ctc", 1e-2)] / here[("ctc", 0.0)], rtol=1e-12
+    )

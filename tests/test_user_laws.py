@@ -40,12 +40,25 @@ class PythonSMC:
         for i in range(3):
             s = self.C[i] * obs.e[i] + obs.e_dot[i]
             sgn = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
-            acc[i] = (obs.theta_r_ddot[i] - self.epsilon[i] * sgn - self.k[i] * s
-                      - self.C[i] * obs.e_dot[i])  # fmt: skip
+            acc[i] = (
+                obs.theta_r_ddot[i]
+                - self.epsilon[i] * sgn
+                - self.k[i] * s
+                - self.C[i] * obs.e_dot[i]
+            )
         M, C, G, td = obs.M_J, obs.C_J, obs.G_J, obs.theta_dot
-        return np.array([M[i, 0] * acc[0] + M[i, 1] * acc[1] + M[i, 2] * acc[2]
-                         + C[i, 0] * td[0] + C[i, 1] * td[1] + C[i, 2] * td[2] + G[i]
-                         for i in range(3)])  # fmt: skip
+        return np.array(
+            [
+                M[i, 0] * acc[0]
+                + M[i, 1] * acc[1]
+                + M[i, 2] * acc[2]
+                + C[i, 0] * td[0]
+                + C[i, 1] * td[1]
+                + C[i, 2] * td[2]
+                + G[i]
+                for i in range(3)
+            ]
+        )
 
 
 @njit(error_model="numpy")
@@ -73,8 +86,9 @@ def user_msmc(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.nda
 def _assert_same_traces(a: tm.RunResult, b: tm.RunResult, skip: tuple[str, ...] = ()) -> None:
     for key in a.traces:
         if key not in skip:
-            np.testing.assert_allclose(a.traces[key], b.traces[key], rtol=1e-12, atol=1e-12,
-                                       err_msg=key)  # fmt: skip
+            np.testing.assert_allclose(
+                a.traces[key], b.traces[key], rtol=1e-12, atol=1e-12, err_msg=key
+            )
 
 
 def test_python_smc_equals_the_built_in_smc() -> None:
@@ -119,7 +133,7 @@ def test_every_built_in_law_runs_through_the_public_interface(name: str) -> None
     assert max(by_name.metrics["max_abs_err_rad"]) < 0.2
 
 
-BAD_LAWS = textwrap.dedent('''
+BAD_LAWS = textwrap.dedent("""
     import numpy as np
     from numba import njit
     import trimule_mj as tm
@@ -154,7 +168,7 @@ BAD_LAWS = textwrap.dedent('''
             self.kp, self.kd = kp, kd
         def __call__(self, obs):
             return -self.kp * obs.e - self.kd * obs.e_dot
-''')
+""")
 
 
 @pytest.fixture()
@@ -168,33 +182,50 @@ def bad_laws(tmp_path: Path) -> Path:
     ("name", "message"),
     [
         ("NOT_A_LAW", r"law 'int' raised TypeError: 'int' object is not callable at t = 0\.000 s"),
-        ("SHAPE", r"law 'late_shape' returned an array of shape \(4,\), expected \(3,\)"
-                  r" at t = 0\.050 s"),
-        ("NAN", r"law 'late_nan' returned non-finite torques \[nan, nan, nan\] N m"
-                r" at t = 0\.050 s"),
-        ("INF", r"law 'late_inf' returned non-finite torques \[0\.0, inf, 0\.0\] N m"
-                r" at t = 0\.050 s"),
+        (
+            "SHAPE",
+            r"law 'late_shape' returned an array of shape \(4,\), expected \(3,\)"
+            r" at t = 0\.050 s",
+        ),
+        (
+            "NAN",
+            r"law 'late_nan' returned non-finite torques \[nan, nan, nan\] N m"
+            r" at t = 0\.050 s",
+        ),
+        (
+            "INF",
+            r"law 'late_inf' returned non-finite torques \[0\.0, inf, 0\.0\] N m"
+            r" at t = 0\.050 s",
+        ),
         ("RAISES", r"law 'late_raises' raised RuntimeError: boom at t = 0\.050 s"),
-        ("COMPILED_NAN", r"law 'compiled_nan' returned non-finite torques \[nan, 0\.0, 0\.0\]"
-                         r" N m at t = 0\.050 s"),
+        (
+            "COMPILED_NAN",
+            r"law 'compiled_nan' returned non-finite torques \[nan, 0\.0, 0\.0\]"
+            r" N m at t = 0\.050 s",
+        ),
     ],
-)  # fmt: skip
-def test_a_bad_law_ends_the_run_and_unsets_the_callback(bad_laws: Path, name: str,
-                                                        message: str) -> None:  # fmt: skip
+)
+def test_a_bad_law_ends_the_run_and_unsets_the_callback(
+    bad_laws: Path, name: str, message: str
+) -> None:
     with pytest.raises(tm.SimulationError, match=r"run \S+ failed: " + message):
         tm.simulate(f"{bad_laws}:{name}", duration=0.3)
     assert mujoco.get_mjcb_control() is None
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "trimule_mj.cli", "run", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "trimule_mj.cli", "run", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def test_cli_bad_law_exits_1_and_writes_nothing(bad_laws: Path, tmp_path: Path) -> None:
     out = tmp_path / "run"
-    proc = _cli("--law", f"{bad_laws}:RAISES", "--duration", "0.2", "--out", str(out),
-                cwd=tmp_path)  # fmt: skip
+    proc = _cli("--law", f"{bad_laws}:RAISES", "--duration", "0.2", "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 1
     assert "law 'late_raises' raised RuntimeError: boom at t = 0.050 s" in proc.stderr
     assert "Traceback" not in proc.stderr
@@ -209,8 +240,9 @@ def test_cli_bad_law_exits_1_and_writes_nothing(bad_laws: Path, tmp_path: Path) 
         ("{bad}", "a user law is FILE.py:NAME"),
     ],
 )
-def test_cli_missing_law_file_or_name_exits_2(bad_laws: Path, tmp_path: Path, spec: str,
-                                              message: str) -> None:  # fmt: skip
+def test_cli_missing_law_file_or_name_exits_2(
+    bad_laws: Path, tmp_path: Path, spec: str, message: str
+) -> None:
     out = tmp_path / "run"
     proc = _cli("--law", spec.format(bad=bad_laws), "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 2
@@ -222,15 +254,26 @@ def test_cli_user_law_with_gain_file(bad_laws: Path, tmp_path: Path) -> None:
     gains = tmp_path / "pd.toml"
     gains.write_text("[active]\nkp = [20.0, 20.0, 20.0]\nkd = 0.2\n")
     out = tmp_path / "run"
-    proc = _cli("--law", f"{bad_laws}:Gains", "--law-gains", str(gains), "--duration", "0.2",
-                "--no-rrd", "--out", str(out), cwd=tmp_path)  # fmt: skip
+    proc = _cli(
+        "--law",
+        f"{bad_laws}:Gains",
+        "--law-gains",
+        str(gains),
+        "--duration",
+        "0.2",
+        "--no-rrd",
+        "--out",
+        str(out),
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     assert "gains_pd-dis1-seed0" in proc.stdout
     names = sorted(p.name for p in out.iterdir())
     assert names == [".trimule-output", "metrics.json", "traces.npz"]
     gains.write_text("[active]\nkp = [20.0, nan, 20.0]\n")
-    proc = _cli("--law", f"{bad_laws}:Gains", "--law-gains", str(gains), "--out", str(out),
-                cwd=tmp_path)  # fmt: skip
+    proc = _cli(
+        "--law", f"{bad_laws}:Gains", "--law-gains", str(gains), "--out", str(out), cwd=tmp_path
+    )
     assert proc.returncode == 2 and "active.kp must hold finite numbers" in proc.stderr
 
 
@@ -241,8 +284,13 @@ def test_simulate_records_on_request(tmp_path: Path) -> None:
 
 
 def test_custom_law_script_runs_in_quick_mode(tmp_path: Path) -> None:
-    proc = subprocess.run([sys.executable, str(REPO / "scripts" / "custom_law.py"), "--quick"],
-                          capture_output=True, text=True, timeout=300, cwd=tmp_path)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "scripts" / "custom_law.py"), "--quick"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+    )
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert lines[0].split(":")[0].strip() == "gravity_pd"
@@ -262,8 +310,9 @@ def test_cli_runs_the_baselines(tmp_path: Path, name: str) -> None:
     import json
 
     out = tmp_path / "run"
-    proc = _cli("--controller", name, "--duration", "0.1", "--no-rrd", "--out", str(out),
-                cwd=tmp_path)  # fmt: skip
+    proc = _cli(
+        "--controller", name, "--duration", "0.1", "--no-rrd", "--out", str(out), cwd=tmp_path
+    )
     assert proc.returncode == 0, proc.stderr
     assert json.loads((out / "metrics.json").read_text())["controller"] == name
 

@@ -76,8 +76,10 @@ def _orange(rgb: np.ndarray) -> np.ndarray:
 def _bands(column: tuple[float, float], top: float) -> list[tuple[float, float, float, float]]:
     """The interiors of the five stacked plots of a column (title bar and axis left out)."""
     h = (BOTTOM - top) / 5
-    return [(column[0], top + k * h + 0.35 * h, column[1], top + (k + 1) * h - 0.1 * h)
-            for k in range(5)]  # fmt: skip
+    return [
+        (column[0], top + k * h + 0.35 * h, column[1], top + (k + 1) * h - 0.1 * h)
+        for k in range(5)
+    ]
 
 
 def what_it_shows(png: bytes) -> dict[str, int]:

@@ -43,9 +43,18 @@ if TYPE_CHECKING:
 __version__ = "0.1.0"
 
 _LAZY = {
-    "trimule_mj.control": ("MSMC", "PID", "SMC", "BoundaryLayerSMC", "CompiledLaw",
-                           "ComputedTorque", "Law", "NumbaLaw", "Observation",
-                           "SuperTwistingSMC"),
+    "trimule_mj.control": (
+        "MSMC",
+        "PID",
+        "SMC",
+        "BoundaryLayerSMC",
+        "CompiledLaw",
+        "ComputedTorque",
+        "Law",
+        "NumbaLaw",
+        "Observation",
+        "SuperTwistingSMC",
+    ),
     "trimule_mj.control.user": ("load_user_law",),
     "trimule_mj.parameters": ("S_PATH", "TRIMULE", "SPathParameters", "TriMuleParameters"),
     "trimule_mj.path.files": ("load_path",),
@@ -54,7 +63,7 @@ _LAZY = {
     "trimule_mj.plant.robot": ("Robot", "load_robot"),
     "trimule_mj.sim.api": ("simulate",),
     "trimule_mj.sim.closed_loop": ("RunResult",),
-}  # fmt: skip
+}
 _MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
 
 

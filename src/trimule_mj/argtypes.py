@@ -98,8 +98,10 @@ def check_memory(nbytes: float, what: str, label: str) -> None:
     """
     avail = available_memory()
     if avail is not None and nbytes > avail:
-        raise InputError(f"{label}: {what} would need {nbytes / 2**30:.3g} GiB of memory, more "
-                         f"than the {avail / 2**30:.3g} GiB available")  # fmt: skip
+        raise InputError(
+            f"{label}: {what} would need {nbytes / 2**30:.3g} GiB of memory, more "
+            f"than the {avail / 2**30:.3g} GiB available"
+        )
 
 
 def check_duration(

@@ -28,11 +28,16 @@ def _cmd_path(args: argparse.Namespace) -> int:
     # The CSV's table: float64 columns, stacked once, then a list of Python floats per row.
     row_bytes = len(csv_header()) * (2 * FLOAT_BYTES + sys.getsizeof(0.0) + FLOAT_BYTES)
     samples = traj.duration / PATH_DT + 1
-    check_memory(samples * row_bytes, f"{samples:.3g} samples of the path every {PATH_DT} s",
-                 f"--file {args.file}")  # fmt: skip
+    check_memory(
+        samples * row_bytes,
+        f"{samples:.3g} samples of the path every {PATH_DT} s",
+        f"--file {args.file}",
+    )
     summary = write_path_outputs(traj, Path(args.out), dt=PATH_DT)
-    print(f"wrote {args.out}: path length {summary['length_mm']:.3f} mm, "
-          f"duration {summary['duration_s']:.2f} s")
+    print(
+        f"wrote {args.out}: path length {summary['length_mm']:.3f} mm, "
+        f"duration {summary['duration_s']:.2f} s"
+    )
     margins = summary["joint_limit_margins"]
     print("smallest joint-limit margins: " + ", ".join(f"{k} {v:.4g}" for k, v in margins.items()))
     return 0
@@ -63,9 +68,13 @@ def _cmd_torques(args: argparse.Namespace) -> int:
             write_torque_recording(tmp / "torques.rrd", check, robot.model)
         for (plant, variant), tau in check.analytic.items():
             mode = f"{which}{plant}" if which else f"{plant} plant"
-            torque_figure(check.t, check.plant[plant], tau,
-                          f"S path driving torque: {mode}, {variant} model",
-                          tmp / f"torques_{plant}_{variant}.png")  # fmt: skip
+            torque_figure(
+                check.t,
+                check.plant[plant],
+                tau,
+                f"S path driving torque: {mode}, {variant} model",
+                tmp / f"torques_{plant}_{variant}.png",
+            )
     for plant, by_variant in summary.items():
         for variant, m in by_variant.items():
             rel = ", ".join(f"{x:.3g}" for x in m["rel_rms"])
@@ -103,13 +112,27 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise InputError("--gains is a built-in law's file; a user law takes --law-gains")
     if args.law:
         law = load_user_law(args.law, args.law_gains)
-        spec = RunSpec(law_name(law), args.disturbance, args.seed, args.variant, args.duration,
-                       law=law, plant=args.plant)  # fmt: skip
+        spec = RunSpec(
+            law_name(law),
+            args.disturbance,
+            args.seed,
+            args.variant,
+            args.duration,
+            law=law,
+            plant=args.plant,
+        )
     else:
         controller = args.controller or "msmc"
         gains = load_gains(args.gains, controller) if args.gains else None
-        spec = RunSpec(controller, args.disturbance, args.seed, args.variant, args.duration,
-                       gains, plant=args.plant)  # fmt: skip
+        spec = RunSpec(
+            controller,
+            args.disturbance,
+            args.seed,
+            args.variant,
+            args.duration,
+            gains,
+            plant=args.plant,
+        )
     trajectory = s_path()
     robot = load_robot()
     result = run_closed_loop(robot, trajectory, spec)  # validates the spec before any work
@@ -119,8 +142,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     tips = None if args.no_rrd else trajectory.tool_tip(result.traces["t"][::40])
     write_run_outputs(result, Path(args.out), model, tips)
     m = result.metrics
-    print(f"{spec.label()}: rmse_rad_all {m['rmse_rad_all']:.5f} rad, max |e| "
-          f"{max(m['max_abs_err_rad']):.5f} rad, realtime x{m['realtime_factor']:.1f}")
+    print(
+        f"{spec.label()}: rmse_rad_all {m['rmse_rad_all']:.5f} rad, max |e| "
+        f"{max(m['max_abs_err_rad']):.5f} rad, realtime x{m['realtime_factor']:.1f}"
+    )
     print(f"wrote {args.out}")
     return 0
 
@@ -147,15 +172,28 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _torques_arguments(p: argparse.ArgumentParser) -> None:
     from trimule_mj.sim.torque_check import TORQUE_DT
 
-    p.add_argument("--out", default="out/torques", type=out_dir("torques"),
-                   help="output directory (default out/torques)")  # fmt: skip
-    p.add_argument("--variant", choices=VARIANTS, default=None,
-                   help="model variant (default: both)")  # fmt: skip
-    p.add_argument("--dt", type=positive_seconds, default=TORQUE_DT,
-                   help=f"sampling step along the path in s (default {TORQUE_DT})")  # fmt: skip
-    p.add_argument("--plant", choices=PLANTS, default="nominal",
-                   help="simulated plant: nominal (axisymmetric links, as the model) or cad "
-                   "(motors beside the screws, off-axis masses; default nominal)")  # fmt: skip
+    p.add_argument(
+        "--out",
+        default="out/torques",
+        type=out_dir("torques"),
+        help="output directory (default out/torques)",
+    )
+    p.add_argument(
+        "--variant", choices=VARIANTS, default=None, help="model variant (default: both)"
+    )
+    p.add_argument(
+        "--dt",
+        type=positive_seconds,
+        default=TORQUE_DT,
+        help=f"sampling step along the path in s (default {TORQUE_DT})",
+    )
+    p.add_argument(
+        "--plant",
+        choices=PLANTS,
+        default="nominal",
+        help="simulated plant: nominal (axisymmetric links, as the model) or cad "
+        "(motors beside the screws, off-axis masses; default nominal)",
+    )
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
 
 
@@ -173,8 +211,12 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("path", help="sample the reference trajectory, write CSV and plots")
-    p.add_argument("--out", default="out/path", type=out_dir("path"),
-                   help="output directory (default out/path)")  # fmt: skip
+    p.add_argument(
+        "--out",
+        default="out/path",
+        type=out_dir("path"),
+        help="output directory (default out/path)",
+    )
     p.add_argument("--file", default=None, help="a TOML path file instead of the paper's S path")
     p.set_defaults(func=_cmd_path)
 
@@ -187,44 +229,89 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     p = sub.add_parser("view", help="open recordings (.rrd) in the Rerun viewer, side by side")
     p.add_argument("paths", nargs="+", help="one or more .rrd files")
     p.add_argument("--web", action="store_true", help="serve the web viewer instead")
-    p.add_argument("--bind", default=None,
-                   help="address the viewer's servers listen on (default: this machine only)")
-    p.add_argument("--port", type=int_at_least(0), default=None,
-                   help="port of the viewer's gRPC server (default: rerun's)")
-    p.add_argument("--web-port", type=int_at_least(0), default=None,
-                   help="port of the web viewer, with --web (0: any; default: rerun's)")
-    p.add_argument("--compare", action="store_true",
-                   help="open one recording of the runs' joint errors and torques, overlaid "
-                   "per joint and named by run")
-    p.add_argument("--out", default=None,
-                   help="with --compare: the .rrd to write (default: a temporary file)")
+    p.add_argument(
+        "--bind",
+        default=None,
+        help="address the viewer's servers listen on (default: this machine only)",
+    )
+    p.add_argument(
+        "--port",
+        type=int_at_least(0),
+        default=None,
+        help="port of the viewer's gRPC server (default: rerun's)",
+    )
+    p.add_argument(
+        "--web-port",
+        type=int_at_least(0),
+        default=None,
+        help="port of the web viewer, with --web (0: any; default: rerun's)",
+    )
+    p.add_argument(
+        "--compare",
+        action="store_true",
+        help="open one recording of the runs' joint errors and torques, overlaid "
+        "per joint and named by run",
+    )
+    p.add_argument(
+        "--out", default=None, help="with --compare: the .rrd to write (default: a temporary file)"
+    )
     p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser("run", help="one closed-loop S-path run: metrics.json, traces.npz")
     # A user law is loaded (and may fail, exit 2) before anything runs.
     which = p.add_mutually_exclusive_group()
-    which.add_argument("--controller", choices=LAWS, default=None,
-                       help="a built-in law: the paper's pid, smc, msmc (default) or the "
-                       "baselines ctc, bl_smc, st_smc")  # fmt: skip
-    which.add_argument("--law", default=None, metavar="FILE.py:NAME",
-                       help="a user law: NAME in FILE.py (a law object, or a class)")
-    p.add_argument("--law-gains", default=None, metavar="FILE.toml",
-                   help="[active] table passed to the user law's class as keyword arguments")
-    p.add_argument("--disturbance", choices=DISTURBANCES, default="dis1",
-                   help="dis0 none, dis1 motor noise, dis2 dis1 + unmodelled damping, "
-                   "cut dis1 + milling force (default dis1)")  # fmt: skip
+    which.add_argument(
+        "--controller",
+        choices=LAWS,
+        default=None,
+        help="a built-in law: the paper's pid, smc, msmc (default) or the "
+        "baselines ctc, bl_smc, st_smc",
+    )
+    which.add_argument(
+        "--law",
+        default=None,
+        metavar="FILE.py:NAME",
+        help="a user law: NAME in FILE.py (a law object, or a class)",
+    )
+    p.add_argument(
+        "--law-gains",
+        default=None,
+        metavar="FILE.toml",
+        help="[active] table passed to the user law's class as keyword arguments",
+    )
+    p.add_argument(
+        "--disturbance",
+        choices=DISTURBANCES,
+        default="dis1",
+        help="dis0 none, dis1 motor noise, dis2 dis1 + unmodelled damping, "
+        "cut dis1 + milling force (default dis1)",
+    )
     p.add_argument("--seed", type=int_at_least(0), default=0, help="seed of every random draw")
-    p.add_argument("--gains", default=None,
-                   help="gain file (default controllers/<controller>.toml)")  # fmt: skip
-    p.add_argument("--variant", choices=VARIANTS, default="exact",
-                   help="analytic model variant the controller uses")  # fmt: skip
-    p.add_argument("--duration", type=positive_seconds, default=None,
-                   help="simulated time in s (default: the whole path, 16 s)")  # fmt: skip
-    p.add_argument("--plant", choices=PLANTS, default="nominal",
-                   help="simulated plant: nominal (axisymmetric links, as the model) or cad "
-                   "(motors beside the screws, off-axis masses; default nominal)")  # fmt: skip
-    p.add_argument("--out", default="out/run", type=out_dir("run"),
-                   help="output directory (default out/run)")
+    p.add_argument(
+        "--gains", default=None, help="gain file (default controllers/<controller>.toml)"
+    )
+    p.add_argument(
+        "--variant",
+        choices=VARIANTS,
+        default="exact",
+        help="analytic model variant the controller uses",
+    )
+    p.add_argument(
+        "--duration",
+        type=positive_seconds,
+        default=None,
+        help="simulated time in s (default: the whole path, 16 s)",
+    )
+    p.add_argument(
+        "--plant",
+        choices=PLANTS,
+        default="nominal",
+        help="simulated plant: nominal (axisymmetric links, as the model) or cad "
+        "(motors beside the screws, off-axis masses; default nominal)",
+    )
+    p.add_argument(
+        "--out", default="out/run", type=out_dir("run"), help="output directory (default out/run)"
+    )
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
     p.set_defaults(func=_cmd_run)
 
@@ -244,8 +331,12 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="measure floor, closed loop, model and reproduce costs")
     p.add_argument("--quick", action="store_true", help="short horizons (CI); asserts nothing")
-    p.add_argument("--json", default=None, type=out_file,
-                   help="also write every measurement as JSON to this file")  # fmt: skip
+    p.add_argument(
+        "--json",
+        default=None,
+        type=out_file,
+        help="also write every measurement as JSON to this file",
+    )
     p.add_argument("--no-reproduce", action="store_true", help="skip timing trimule reproduce")
     p.set_defaults(func=_cmd_bench)
     return parser
@@ -279,8 +370,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"trimule {args.command}: failed: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(f"trimule {args.command}: interrupted; nothing half-written was left",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"trimule {args.command}: interrupted; nothing half-written was left", file=sys.stderr
+        )
         return 130
 
 

@@ -35,7 +35,7 @@ def versions() -> dict[str, str]:
 
 
 def describe_versions() -> str:
-    """"numba 0.68.1, llvmlite 0.50.0, mujoco 4.1.0 (tested: numba 0.68.x, ...)"."""
+    """ "numba 0.68.1, llvmlite 0.50.0, mujoco 4.1.0 (tested: numba 0.68.x, ...)"."""
     have = ", ".join(f"{k} {v}" for k, v in versions().items())
     tested = ", ".join(f"{k} {a}.{b}.x" for k, (a, b) in TESTED.items())
     return f"{have} (tested: {tested})"
@@ -49,9 +49,12 @@ def check_versions() -> None:
     for name, want in TESTED.items():
         have = tuple(int(x) for x in metadata.version(name).split(".")[:2])
         if have != want:
-            raise TriMuleError(f"the compiled control loop reaches into {name} internals and "
-                               f"was tested on another release: {describe_versions()}; "
-                               f"install the versions pyproject.toml pins")  # fmt: skip
+            raise TriMuleError(
+                f"the compiled control loop reaches into {name} internals and "
+                f"was tested on another release: {describe_versions()}; "
+                f"install the versions pyproject.toml pins"
+            )
+
 
 JIT: dict[str, Any] = {"cache": True, "error_model": "numpy", "nogil": True}
 """Options of every compiled kernel: cached on disk, numpy's float semantics (a division by
@@ -116,7 +119,9 @@ class PackageSourcesLocator(caching._CacheLocator):
 _LOCATORS: list[Any] | None = getattr(caching.CacheImpl, "_locator_classes", None)
 if not isinstance(_LOCATORS, list):  # numba's internals moved: refuse rather than run stale code
     check_versions()
-    raise ImportError(f"numba {numba.__version__} has no CacheImpl._locator_classes list, which "
-                      f"trimule_mj's kernel cache extends ({describe_versions()})")  # fmt: skip
+    raise ImportError(
+        f"numba {numba.__version__} has no CacheImpl._locator_classes list, which "
+        f"trimule_mj's kernel cache extends ({describe_versions()})"
+    )
 if PackageSourcesLocator not in _LOCATORS:
     _LOCATORS.insert(0, PackageSourcesLocator)

@@ -70,8 +70,13 @@ class Layout:
         size: entries of the fixed slots (a buffer has at least this many).
     """
 
-    def __init__(self, name: str, slots: Sequence[Slot], tail: Slot | None = None,
-                 dtype: npt.DTypeLike = np.float64) -> None:  # fmt: skip
+    def __init__(
+        self,
+        name: str,
+        slots: Sequence[Slot],
+        tail: Slot | None = None,
+        dtype: npt.DTypeLike = np.float64,
+    ) -> None:
         names = [s.name for s in slots] + ([tail.name] if tail is not None else [])
         if len(set(names)) != len(names):
             raise ValueError(f"layout {name}: a slot name repeats in {names}")
@@ -134,8 +139,9 @@ class Layout:
         shape = (width,) if rows is None else (rows, width)
         return np.full(shape, fill, dtype=self.dtype)
 
-    def pack(self, values: Mapping[str, Any], fill: float = 0.0,
-             tail: npt.ArrayLike | None = None) -> np.ndarray:  # fmt: skip
+    def pack(
+        self, values: Mapping[str, Any], fill: float = 0.0, tail: npt.ArrayLike | None = None
+    ) -> np.ndarray:
         """A buffer with the given slots set (the rest ``fill``) and ``tail`` at the end.
 
         Raises:
@@ -149,8 +155,9 @@ class Layout:
                 raise KeyError(f"layout {self.name}: give the tail {name!r} as tail=")
             v = np.asarray(value, dtype=self.dtype).reshape(-1)
             if v.size != s.size:
-                raise ValueError(f"layout {self.name}: {name} takes {s.size} entries "
-                                 f"{s.shape}, got {v.size}")  # fmt: skip
+                raise ValueError(
+                    f"layout {self.name}: {name} takes {s.size} entries {s.shape}, got {v.size}"
+                )
             buf[self.span(name)] = v
         buf[self.size :] = tail_values
         return buf
@@ -163,11 +170,14 @@ class Layout:
 
     def markdown(self) -> str:
         """The layout as a Markdown table: offset, name, shape, unit, what it holds."""
-        lines = [f"`{self.name}` ({self.dtype.name}, {self.size} entries"
-                 f"{' + ' + self.tail.name if self.tail else ''}):", "",
-                 "| offset | slot | shape | unit | holds |", "|---|---|---|---|---|"]  # fmt: skip
+        lines = [
+            f"`{self.name}` ({self.dtype.name}, {self.size} entries"
+            f"{' + ' + self.tail.name if self.tail else ''}):",
+            "",
+            "| offset | slot | shape | unit | holds |",
+            "|---|---|---|---|---|",
+        ]
         for s in self.slots + ((self.tail,) if self.tail else ()):
             shape = "rest" if s is self.tail else (str(s.shape) if s.shape else "scalar")
-            lines.append(f"| {self._offsets[s.name]} | `{s.name}` | {shape} | {s.unit} | "
-                         f"{s.doc} |")  # fmt: skip
+            lines.append(f"| {self._offsets[s.name]} | `{s.name}` | {shape} | {s.unit} | {s.doc} |")
         return "\n".join(lines)

@@ -67,8 +67,11 @@ def _lock_name(name: str) -> str:
 
 def _name_room() -> int:
     token = "0" * (2 * TOKEN_BYTES)
-    return max(len(_partial_name("", PID_MAX, token)), len(_old_name("", PID_MAX, token)),
-               len(_lock_name("")))  # fmt: skip
+    return max(
+        len(_partial_name("", PID_MAX, token)),
+        len(_old_name("", PID_MAX, token)),
+        len(_lock_name("")),
+    )
 
 
 NAME_ROOM = _name_room()
@@ -119,8 +122,9 @@ def check_out_path(
     text = os.fspath(path)
     label = _label(option, text)
     if not text.strip():
-        raise InputError(f"{label}: expected a folder name (an empty one would mean the "
-                         "current folder)")  # fmt: skip
+        raise InputError(
+            f"{label}: expected a folder name (an empty one would mean the current folder)"
+        )
     if "\0" in text:
         raise InputError(f"{label}: a path cannot hold a NUL character")
     out = Path(os.path.abspath(text))
@@ -134,15 +138,21 @@ def check_out_path(
         name_max, path_max = 255, 4096
     for part in out.parts[1:]:
         if len(os.fsencode(part)) > name_max:
-            raise InputError(f"{label}: the name {part[:40]!r}... has {len(os.fsencode(part))} "
-                             f"bytes, more than the filesystem's {name_max}")  # fmt: skip
+            raise InputError(
+                f"{label}: the name {part[:40]!r}... has {len(os.fsencode(part))} "
+                f"bytes, more than the filesystem's {name_max}"
+            )
     if len(os.fsencode(out.name)) + NAME_ROOM > name_max:
-        raise InputError(f"{label}: the name has {len(os.fsencode(out.name))} bytes; at most "
-                         f"{name_max - NAME_ROOM} leave room for the temporary names beside it "
-                         f"(the filesystem allows {name_max})")  # fmt: skip
+        raise InputError(
+            f"{label}: the name has {len(os.fsencode(out.name))} bytes; at most "
+            f"{name_max - NAME_ROOM} leave room for the temporary names beside it "
+            f"(the filesystem allows {name_max})"
+        )
     if len(os.fsencode(str(out))) + NAME_ROOM >= path_max:
-        raise InputError(f"{label}: the path has {len(os.fsencode(str(out)))} bytes, too long "
-                         f"for the filesystem's {path_max}")  # fmt: skip
+        raise InputError(
+            f"{label}: the path has {len(os.fsencode(str(out)))} bytes, too long "
+            f"for the filesystem's {path_max}"
+        )
     if not ancestor.is_dir():
         raise InputError(f"{label}: {ancestor} is a file, not a folder")
     # By path, not by probing: root passes os.access() and statvfs() in /proc and /sys alike,
@@ -151,15 +161,15 @@ def check_out_path(
     # interfaces on Linux; one mounted elsewhere fails cleanly at the lock file.
     root = _kernel_root(out)
     if root is not None:
-        raise InputError(f"{label}: {root} is a kernel interface, not a place for output "
-                         "files")  # fmt: skip
+        raise InputError(f"{label}: {root} is a kernel interface, not a place for output files")
     read_only = bool(os.statvfs(ancestor).f_flag & os.ST_RDONLY)
     if read_only or not os.access(ancestor, os.W_OK | os.X_OK):
         why = "read-only filesystem" if read_only else "permission denied"
         raise InputError(f"{label}: cannot create folders in {ancestor} ({why})")
     if out.is_symlink():
-        raise InputError(f"{label}: is a symbolic link; give the folder it points to "
-                         f"({os.path.realpath(out)})")  # fmt: skip
+        raise InputError(
+            f"{label}: is a symbolic link; give the folder it points to ({os.path.realpath(out)})"
+        )
     if folder and os.path.lexists(out) and not out.is_dir():
         raise InputError(f"{label}: exists and is not a folder")
     return out
@@ -191,22 +201,28 @@ def check_out_dir(
         return out
     cwd = Path.cwd()
     if out == cwd or out in cwd.parents:
-        raise InputError(f"{label}: is the current folder or holds it; expected a folder of "
-                         "its own for the output")  # fmt: skip
+        raise InputError(
+            f"{label}: is the current folder or holds it; expected a folder of "
+            "its own for the output"
+        )
     written_by = marker_command(out)
     if written_by == command:
         return out
     if written_by is not None:
-        raise InputError(f"{label}: holds the output of trimule {written_by}, not of trimule "
-                         f"{command}; choose another folder")  # fmt: skip
+        raise InputError(
+            f"{label}: holds the output of trimule {written_by}, not of trimule "
+            f"{command}; choose another folder"
+        )
     try:
         entries = sorted(e.name for e in os.scandir(out))
     except OSError as exc:
         raise InputError(f"{label}: cannot list the folder: {exc.strerror or exc}") from None
     if entries:
         shown = ", ".join(entries[:3]) + (", ..." if len(entries) > 3 else "")
-        raise InputError(f"{label}: exists and holds files that trimule did not write ({shown}); "
-                         "choose a new or empty folder (it is left as it is)")  # fmt: skip
+        raise InputError(
+            f"{label}: exists and holds files that trimule did not write ({shown}); "
+            "choose a new or empty folder (it is left as it is)"
+        )
     return out
 
 
@@ -252,15 +268,19 @@ def output_lock(out: Path, option: str = "--out") -> Iterator[None]:
         try:
             fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666)
         except OSError as exc:
-            raise InputError(f"{option} {str(out)!r}: cannot create its lock file {lock_path}: "
-                             f"{exc.strerror or exc}") from None  # fmt: skip
+            raise InputError(
+                f"{option} {str(out)!r}: cannot create its lock file {lock_path}: "
+                f"{exc.strerror or exc}"
+            ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             holder = _holder(fd)
             os.close(fd)
-            raise InputError(f"{option} {str(out)!r}: in use by {holder}; wait for it to "
-                             "finish or choose another folder") from None  # fmt: skip
+            raise InputError(
+                f"{option} {str(out)!r}: in use by {holder}; wait for it to "
+                "finish or choose another folder"
+            ) from None
         # The file may have been removed (and another one locked) between open and flock.
         try:
             same = os.path.samestat(os.fstat(fd), os.stat(lock_path))
@@ -284,8 +304,11 @@ def output_lock(out: Path, option: str = "--out") -> Iterator[None]:
 def _leftovers(out: Path, kind: str) -> list[Path]:
     prefix = f".{out.name}-{kind}-"
     try:
-        return sorted(p for p in out.parent.iterdir() if p.name.startswith(prefix) and p.is_dir()
-                      and not p.is_symlink())  # fmt: skip
+        return sorted(
+            p
+            for p in out.parent.iterdir()
+            if p.name.startswith(prefix) and p.is_dir() and not p.is_symlink()
+        )
     except OSError:
         return []
 
@@ -321,8 +344,9 @@ def make_parents(folder: Path, option: str, out: Path) -> list[Path]:
             os.mkdir(p)
         except OSError as exc:
             remove_empty(created)
-            raise InputError(f"{option} {str(out)!r}: cannot create {p}: "
-                             f"{exc.strerror or exc}") from None  # fmt: skip
+            raise InputError(
+                f"{option} {str(out)!r}: cannot create {p}: {exc.strerror or exc}"
+            ) from None
         created.append(p)
     return created
 
@@ -386,8 +410,10 @@ def staged_output(
                 os.mkdir(tmp)
             except OSError as exc:
                 tmp = None
-                raise InputError(f"{option} {str(out)!r}: cannot create a folder beside it: "
-                                 f"{exc.strerror or exc}") from None  # fmt: skip
+                raise InputError(
+                    f"{option} {str(out)!r}: cannot create a folder beside it: "
+                    f"{exc.strerror or exc}"
+                ) from None
             (tmp / MARKER).write_text(json.dumps({"command": command}) + "\n")
             yield tmp
             with signals_blocked():

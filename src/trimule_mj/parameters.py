@@ -169,8 +169,13 @@ S_PATH = SPathParameters()
 PART_NAMES = ("osc", "rod", "passive", "platform", "a_axis", "c_axis")
 """The rigid parts of TriMuleParameters, as uncertainty studies name them."""
 
-_COM_FIELDS = {"osc": "d_osc", "rod": "d_rod", "passive": "d4", "a_axis": "a_axis_com",
-               "c_axis": "c_axis_com"}  # fmt: skip
+_COM_FIELDS = {
+    "osc": "d_osc",
+    "rod": "d_rod",
+    "passive": "d4",
+    "a_axis": "a_axis_com",
+    "c_axis": "c_axis_com",
+}
 
 
 def perturb_parameters(
@@ -200,8 +205,11 @@ def perturb_parameters(
 
     changes: dict[str, object] = {}
     parts = {name: getattr(params, name) for name in PART_NAMES}
-    for label, table in (("mass_scale", mass_scale), ("inertia_scale", inertia_scale),
-                         ("com_offset", com_offset)):  # fmt: skip
+    for label, table in (
+        ("mass_scale", mass_scale),
+        ("inertia_scale", inertia_scale),
+        ("com_offset", com_offset),
+    ):
         for name in table or {}:
             if name not in PART_NAMES or (label == "com_offset" and name not in _COM_FIELDS):
                 allowed = PART_NAMES if label != "com_offset" else tuple(_COM_FIELDS)
@@ -240,8 +248,13 @@ def link_extent(params: TriMuleParameters, part: str) -> tuple[str, float]:
     link within ``q4_min``, the A-axis body from P to the tool tip (``l5 + l6``), the C-axis
     body from P to A (``l4``).
     """
-    lengths = {"osc": params.limb_min, "rod": params.limb_min, "passive": params.q4_min,
-               "a_axis": params.l5 + params.l6, "c_axis": params.l4}  # fmt: skip
+    lengths = {
+        "osc": params.limb_min,
+        "rod": params.limb_min,
+        "passive": params.q4_min,
+        "a_axis": params.l5 + params.l6,
+        "c_axis": params.l4,
+    }
     return _COM_FIELDS[part], lengths[part]
 
 
@@ -264,10 +277,12 @@ def check_com_offsets(params: TriMuleParameters, part: str, low: float, high: fl
     field_name, length = link_extent(params, part)
     least, most = com_offset_range(params, part)
     if not (least <= low and high <= most):
-        raise InputError(f"moves the centre of mass of {part!r} off its link: offsets from the "
-                         f"nominal {field_name} = {float(getattr(params, field_name))} m must "
-                         f"lie in [{least:.4g}, {most:.4g}] m (the link is {length:.4g} m "
-                         "long)")  # fmt: skip
+        raise InputError(
+            f"moves the centre of mass of {part!r} off its link: offsets from the "
+            f"nominal {field_name} = {float(getattr(params, field_name))} m must "
+            f"lie in [{least:.4g}, {most:.4g}] m (the link is {length:.4g} m "
+            "long)"
+        )
 
 
 def perturb(
@@ -293,6 +308,10 @@ def perturb(
             groups[kind][part] = float(value)
         elif kind not in skip:
             raise InputError(f"unknown uncertainty column {column!r}")
-    return perturb_parameters(params, mass_scale=groups["mass_scale"],
-                              inertia_scale=groups["inertia_scale"],
-                              com_offset=groups["com_offset_m"], pitch_scale=pitch)  # fmt: skip
+    return perturb_parameters(
+        params,
+        mass_scale=groups["mass_scale"],
+        inertia_scale=groups["inertia_scale"],
+        com_offset=groups["com_offset_m"],
+        pitch_scale=pitch,
+    )

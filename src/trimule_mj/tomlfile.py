@@ -167,8 +167,9 @@ class TomlReader:
                 return self.fields(value, key, spec.fields)
             return self.table(value, key, value if isinstance(value, dict) else ())
         if kind == "string":
-            if not isinstance(value, str) or (spec.pattern
-                                              and not re.fullmatch(spec.pattern, value)):
+            if not isinstance(value, str) or (
+                spec.pattern and not re.fullmatch(spec.pattern, value)
+            ):
                 raise self.fail(key, value, spec.expected or "expected a string")
             return value
         if kind == "integer":

@@ -122,8 +122,19 @@ def view_in_chromium(
         ready: whether a screenshot (PNG bytes) shows what the caller waits for.
     """
     grpc, web, devtools = free_port(), free_port(), free_port()
-    serve = [*rerun_cmd, "--web-viewer", "--bind", "127.0.0.1", "--port", str(grpc),
-             "--web-viewer-port", str(web), "--renderer", "webgl", str(rrd)]  # fmt: skip
+    serve = [
+        *rerun_cmd,
+        "--web-viewer",
+        "--bind",
+        "127.0.0.1",
+        "--port",
+        str(grpc),
+        "--web-viewer-port",
+        str(web),
+        "--renderer",
+        "webgl",
+        str(rrd),
+    ]
     env = dict(os.environ, BROWSER="true")  # rerun must not open a browser of its own
     with (
         tempfile.TemporaryDirectory(prefix="trimule-chromium-") as profile,
@@ -131,15 +142,25 @@ def view_in_chromium(
     ):
         _wait_http(f"http://127.0.0.1:{web}/", 30)
         browser = [
-            chromium, "--headless", "--no-sandbox", "--use-angle=swiftshader",
-            "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist",
+            chromium,
+            "--headless",
+            "--no-sandbox",
+            "--use-angle=swiftshader",
+            "--enable-unsafe-swiftshader",
+            "--ignore-gpu-blocklist",
             "--disable-quic",
-            "--no-first-run", "--disable-background-networking", "--disable-component-update",
-            "--disable-sync", "--disable-default-apps", "--mute-audio",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--disable-default-apps",
+            "--mute-audio",
             f"--user-data-dir={profile}",
-            f"--window-size={WINDOW[0]},{WINDOW[1]}", f"--remote-debugging-port={devtools}",
-            "--remote-allow-origins=*", "about:blank",
-        ]  # fmt: skip
+            f"--window-size={WINDOW[0]},{WINDOW[1]}",
+            f"--remote-debugging-port={devtools}",
+            "--remote-allow-origins=*",
+            "about:blank",
+        ]
         with _process(browser, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL):
             _wait_http(f"http://127.0.0.1:{devtools}/json/version", 30)
             with urllib.request.urlopen(f"http://127.0.0.1:{devtools}/json/list") as r:
@@ -152,8 +173,11 @@ def view_in_chromium(
                 cdp.call("Page.enable")
                 cdp.call(
                     "Emulation.setDeviceMetricsOverride",
-                    width=WINDOW[0], height=WINDOW[1], deviceScaleFactor=1, mobile=False,
-                )  # fmt: skip
+                    width=WINDOW[0],
+                    height=WINDOW[1],
+                    deviceScaleFactor=1,
+                    mobile=False,
+                )
                 source = quote(f"rerun+http://127.0.0.1:{grpc}/proxy", safe="")
                 cdp.call(
                     "Page.navigate", url=f"http://127.0.0.1:{web}/?url={source}&renderer=webgl"

@@ -120,9 +120,14 @@ class CompiledLaw(Law):
     ) -> ControlOutput:
         """The law at a state given by errors e (rad), e_dot (rad/s), rates (rad/s), command
         accelerations (rad/s^2), model terms (M_J, C_J, G_J) or None, period dt (s)."""
-        obs = observation_vector(np.asarray(e, float), np.asarray(e_dot, float),
-                                 np.asarray(theta_dot, float), np.asarray(theta_r_ddot, float),
-                                 terms, dt)  # fmt: skip
+        obs = observation_vector(
+            np.asarray(e, float),
+            np.asarray(e_dot, float),
+            np.asarray(theta_dot, float),
+            np.asarray(theta_r_ddot, float),
+            terms,
+            dt,
+        )
         out = OUTPUT.unpack(self.step(obs))
         return ControlOutput(out["tau"].copy(), out["s"].copy(), out["epsilon"].copy())
 
@@ -168,8 +173,9 @@ class Gain(Slot):
     positive: bool = True
 
 
-def gain(name: str, shape: int | tuple[int, ...], unit: str, doc: str,
-         positive: bool = True) -> Gain:  # fmt: skip
+def gain(
+    name: str, shape: int | tuple[int, ...], unit: str, doc: str, positive: bool = True
+) -> Gain:
     """A :class:`Gain`; ``shape`` 3 for one value per motor, () for one scalar."""
     return Gain(name, (shape,) if isinstance(shape, int) else tuple(shape), unit, doc, positive)
 
@@ -226,8 +232,10 @@ class BuiltinLaw(CompiledLaw):
         given = dict(zip(names, args, strict=False))
         for key, value in kwargs.items():
             if key not in names or key in given:
-                raise TypeError(f"{type(self).__name__}: unexpected or repeated gain {key!r}; "
-                                f"its gains are {list(names)}")  # fmt: skip
+                raise TypeError(
+                    f"{type(self).__name__}: unexpected or repeated gain {key!r}; "
+                    f"its gains are {list(names)}"
+                )
             given[key] = value
         missing = [n for n in names if n not in given]
         if missing:
@@ -266,11 +274,14 @@ def model_torque(obs: np.ndarray, acc: np.ndarray, tau_out: np.ndarray) -> None:
     m, c, g, td = O.M_J, O.C_J, O.G_J, O.theta_dot
     for i in range(3):
         tau_out[i] = (
-            obs[m + 3 * i] * acc[0] + obs[m + 3 * i + 1] * acc[1] + obs[m + 3 * i + 2] * acc[2]
-            + obs[c + 3 * i] * obs[td] + obs[c + 3 * i + 1] * obs[td + 1]
+            obs[m + 3 * i] * acc[0]
+            + obs[m + 3 * i + 1] * acc[1]
+            + obs[m + 3 * i + 2] * acc[2]
+            + obs[c + 3 * i] * obs[td]
+            + obs[c + 3 * i + 1] * obs[td + 1]
             + obs[c + 3 * i + 2] * obs[td + 2]
             + obs[g + i]
-        )  # fmt: skip
+        )
 
 
 __all__ = ["OUT", "BuiltinLaw", "CompiledLaw", "ControlOutput", "Gain", "Law", "NumbaLaw"]

@@ -19,12 +19,15 @@ BL_SMC_EPSILON = 4000.0
 BL_SMC_PHI = 3.0
 """Boundary-layer SMC's half-width phi (rad/s): the grid search of docs/tuning.md."""
 
-GAINS = Layout("bl_smc_gains", [
-    C_GAIN,
-    K_GAIN,
-    gain("epsilon", 3, "rad/s^2", "switching gain"),
-    gain("phi", 3, "rad/s", "boundary-layer half-width, in units of s"),
-])  # fmt: skip
+GAINS = Layout(
+    "bl_smc_gains",
+    [
+        C_GAIN,
+        K_GAIN,
+        gain("epsilon", 3, "rad/s^2", "switching gain"),
+        gain("phi", 3, "rad/s", "boundary-layer half-width, in units of s"),
+    ],
+)
 """The boundary-layer law's gains, in the order its kernel reads them."""
 G = GAINS.at
 
@@ -67,5 +70,4 @@ class BoundaryLayerSMC(BuiltinLaw):
     @classmethod
     def design(cls, d: DesignInputs) -> dict[str, Any]:
         """C = k = BANDWIDTH; epsilon and phi from the grid search of docs/tuning.md."""
-        return {**d.surface, "epsilon": np.full(3, BL_SMC_EPSILON),
-                "phi": np.full(3, BL_SMC_PHI)}  # fmt: skip
+        return {**d.surface, "epsilon": np.full(3, BL_SMC_EPSILON), "phi": np.full(3, BL_SMC_PHI)}

@@ -13,10 +13,13 @@ from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout
 from trimule_mj.model.compiled.linalg import stack_3
 
-GAINS = Layout("ctc_gains", [
-    gain("kp", 3, "1/s^2", "K_p = C k: acceleration per rad of error"),
-    gain("kd", 3, "1/s", "K_d = C + k"),
-])  # fmt: skip
+GAINS = Layout(
+    "ctc_gains",
+    [
+        gain("kp", 3, "1/s^2", "K_p = C k: acceleration per rad of error"),
+        gain("kd", 3, "1/s", "K_d = C + k"),
+    ],
+)
 """The computed-torque law's gains, in the order its kernel reads them."""
 G = GAINS.at
 
@@ -26,8 +29,11 @@ def ctc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarr
     """The computed-torque kernel (no state; s and epsilon stay NaN)."""
     acc = carray(stack_3(), (3,))  # scratch on the stack: no allocation per tick
     for i in range(3):
-        acc[i] = (obs[O.theta_r_ddot + i] - gains[G.kd + i] * obs[O.e_dot + i]
-                  - gains[G.kp + i] * obs[O.e + i])  # fmt: skip
+        acc[i] = (
+            obs[O.theta_r_ddot + i]
+            - gains[G.kd + i] * obs[O.e_dot + i]
+            - gains[G.kp + i] * obs[O.e + i]
+        )
     model_torque(obs, acc, out[OUT.tau : OUT.tau + 3])
 
 

@@ -27,6 +27,7 @@ from trimule_mj.plant.robot import Robot
 BANDWIDTH = 100.0
 """Closed-loop pole (rad/s) of every law: time constant 10 ms, ten control periods."""
 
+
 def identified_inertias(robot: Robot) -> np.ndarray:
     """(5,) inertia each drive sees at the workspace centre (kg m^2, motor-angle coordinates).
 

@@ -132,8 +132,12 @@ def parse_gains(data: dict[str, Any], source: str) -> GainSet:
         InputError: naming the file, the key and the value of the first problem found.
     """
     r = TomlReader(source)
-    r.table(data, "", ("version", "controller", "active", "wrist"),
-            ("version", "controller", "active", "wrist"))  # fmt: skip
+    r.table(
+        data,
+        "",
+        ("version", "controller", "active", "wrist"),
+        ("version", "controller", "active", "wrist"),
+    )
     if data["version"] != FORMAT_VERSION:
         raise r.fail("version", data["version"], f"expected {FORMAT_VERSION} (not supported)")
     controller = data["controller"]

@@ -19,19 +19,23 @@ MSMC_H = 4.0e5
 MSMC_DELTA = 0.03
 """MSMC's delta of eq. (52) (s/rad): the best RMSE of the grid search in docs/tuning.md."""
 
-GAINS = Layout("msmc_gains", [
-    C_GAIN,
-    K_GAIN,
-    gain("h", 3, "rad/s^2", "eq. (52) gain"),
-    gain("delta", 3, "s/rad", "eq. (52) decay"),
-])  # fmt: skip
+GAINS = Layout(
+    "msmc_gains",
+    [
+        C_GAIN,
+        K_GAIN,
+        gain("h", 3, "rad/s^2", "eq. (52) gain"),
+        gain("delta", 3, "s/rad", "eq. (52) decay"),
+    ],
+)
 """MSMC's gains, in the order its kernel reads them."""
 G = GAINS.at
 
 
 @njit(**JIT)
-def msmc_epsilon(e: np.ndarray, s: np.ndarray, h: np.ndarray, delta: np.ndarray,
-                 eps_out: np.ndarray) -> None:  # fmt: skip
+def msmc_epsilon(
+    e: np.ndarray, s: np.ndarray, h: np.ndarray, delta: np.ndarray, eps_out: np.ndarray
+) -> None:
     """Eq. (52): eps_i = h_i |e_i| / (1 + |e_i|) exp(-delta_i |s_i|) (rad/s^2)."""
     for i in range(e.shape[0]):
         ae = abs(e[i])
@@ -44,8 +48,13 @@ def msmc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndar
     for i in range(3):
         out[OUT.s + i] = gains[G.C + i] * obs[O.e + i] + obs[O.e_dot + i]
     eps = out[OUT.epsilon : OUT.epsilon + 3]
-    msmc_epsilon(obs[O.e : O.e + 3], out[OUT.s : OUT.s + 3], gains[G.h : G.h + 3],
-                 gains[G.delta : G.delta + 3], eps)  # fmt: skip
+    msmc_epsilon(
+        obs[O.e : O.e + 3],
+        out[OUT.s : OUT.s + 3],
+        gains[G.h : G.h + 3],
+        gains[G.delta : G.delta + 3],
+        eps,
+    )
     sliding_torque(obs, gains[G.C : G.C + 3], gains[G.k : G.k + 3], eps, out)
 
 

@@ -15,20 +15,23 @@ import numpy as np
 
 from trimule_mj.layout import Layout, slot
 
-OBS = Layout("obs", [
-    slot("t", (), "s", "time of the tick"),
-    slot("dt", (), "s", "control period"),
-    slot("theta", 3, "rad", "encoder angles theta"),
-    slot("theta_dot", 3, "rad/s", "encoder rates theta_dot"),
-    slot("theta_r", 3, "rad", "reference theta_r"),
-    slot("theta_r_dot", 3, "rad/s", "reference rate"),
-    slot("theta_r_ddot", 3, "rad/s^2", "reference acceleration"),
-    slot("e", 3, "rad", "e = theta - theta_r, eq. (43)"),
-    slot("e_dot", 3, "rad/s", "e_dot = theta_dot - theta_r_dot"),
-    slot("M_J", (3, 3), "kg m^2", "the analytic model's M_J (row-major); NaN without a model"),
-    slot("C_J", (3, 3), "kg m^2/s", "the analytic model's C_J; NaN without a model"),
-    slot("G_J", 3, "N m", "the analytic model's G_J; NaN without a model"),
-])  # fmt: skip
+OBS = Layout(
+    "obs",
+    [
+        slot("t", (), "s", "time of the tick"),
+        slot("dt", (), "s", "control period"),
+        slot("theta", 3, "rad", "encoder angles theta"),
+        slot("theta_dot", 3, "rad/s", "encoder rates theta_dot"),
+        slot("theta_r", 3, "rad", "reference theta_r"),
+        slot("theta_r_dot", 3, "rad/s", "reference rate"),
+        slot("theta_r_ddot", 3, "rad/s^2", "reference acceleration"),
+        slot("e", 3, "rad", "e = theta - theta_r, eq. (43)"),
+        slot("e_dot", 3, "rad/s", "e_dot = theta_dot - theta_r_dot"),
+        slot("M_J", (3, 3), "kg m^2", "the analytic model's M_J (row-major); NaN without a model"),
+        slot("C_J", (3, 3), "kg m^2/s", "the analytic model's C_J; NaN without a model"),
+        slot("G_J", 3, "N m", "the analytic model's G_J; NaN without a model"),
+    ],
+)
 """The observation vector of one tick."""
 O = OBS.at  # noqa: E741 - short, as the kernels read it: obs[O.e + i]
 """Offsets of the observation's slots (``O.e``, ``O.M_J``, ...), for compiled code."""
@@ -37,11 +40,14 @@ N_OBS = OBS.size
 MODEL_SLOTS = ("M_J", "C_J", "G_J")
 """The slots a law sees only when it declares ``uses_model = True``."""
 
-OUTPUT = Layout("out", [
-    slot("tau", 3, "N m", "the law's motor torques, before the package saturates them"),
-    slot("s", 3, "rad/s", "the sliding variable, for the trace; NaN (as given) if none"),
-    slot("epsilon", 3, "rad/s^2", "the switching gain in use, for the trace; NaN if none"),
-])  # fmt: skip
+OUTPUT = Layout(
+    "out",
+    [
+        slot("tau", 3, "N m", "the law's motor torques, before the package saturates them"),
+        slot("s", 3, "rad/s", "the sliding variable, for the trace; NaN (as given) if none"),
+        slot("epsilon", 3, "rad/s^2", "the switching gain in use, for the trace; NaN if none"),
+    ],
+)
 """The output vector of one tick."""
 OUT = OUTPUT.at
 """Offsets of the output's slots (``OUT.tau``, ``OUT.s``, ``OUT.epsilon``)."""
@@ -113,9 +119,17 @@ def observation_vector(
     """
     ref = np.zeros(3) if theta_r is None else np.asarray(theta_r, dtype=float)
     e, theta_dot = np.asarray(e, dtype=float), np.asarray(theta_dot, dtype=float)
-    values = {"t": t, "dt": dt, "theta": ref + e, "theta_dot": theta_dot, "theta_r": ref,
-              "theta_r_dot": theta_dot - np.asarray(e_dot, dtype=float),
-              "theta_r_ddot": theta_r_ddot, "e": e, "e_dot": e_dot}  # fmt: skip
+    values = {
+        "t": t,
+        "dt": dt,
+        "theta": ref + e,
+        "theta_dot": theta_dot,
+        "theta_r": ref,
+        "theta_r_dot": theta_dot - np.asarray(e_dot, dtype=float),
+        "theta_r_ddot": theta_r_ddot,
+        "e": e,
+        "e_dot": e_dot,
+    }
     if terms is not None:
         values.update(zip(MODEL_SLOTS, terms, strict=True))
     return OBS.pack(values, fill=np.nan)

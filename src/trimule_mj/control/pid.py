@@ -13,24 +13,30 @@ from trimule_mj.control.observation import OUT, O
 from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout, slot
 
-GAINS = Layout("pid_gains", [
-    gain("kp", 3, "N m/rad", "proportional gain"),
-    gain("ki", 3, "N m/(rad s)", "integral gain", positive=False),
-    gain("kd", 3, "N m s/rad", "derivative gain"),
-    gain("integral_limit_Nm", (), "N m", "anti-windup bound on |K_i integral(e)|"),
-])  # fmt: skip
+GAINS = Layout(
+    "pid_gains",
+    [
+        gain("kp", 3, "N m/rad", "proportional gain"),
+        gain("ki", 3, "N m/(rad s)", "integral gain", positive=False),
+        gain("kd", 3, "N m s/rad", "derivative gain"),
+        gain("integral_limit_Nm", (), "N m", "anti-windup bound on |K_i integral(e)|"),
+    ],
+)
 """The PID's gains, in the order its kernel reads them."""
 G = GAINS.at
 
 STATE = Layout("pid_state", [slot("integral", 3, "rad s", "the integrators of e")])
 """The PID's state."""
 
-WRIST_GAINS = Layout("wrist_gains", [
-    gain("kp", 2, "N m/rad", "proportional gain"),
-    gain("ki", 2, "N m/(rad s)", "integral gain", positive=False),
-    gain("kd", 2, "N m s/rad", "derivative gain"),
-    gain("integral_limit_Nm", (), "N m", "anti-windup bound"),
-])  # fmt: skip
+WRIST_GAINS = Layout(
+    "wrist_gains",
+    [
+        gain("kp", 2, "N m/rad", "proportional gain"),
+        gain("ki", 2, "N m/(rad s)", "integral gain", positive=False),
+        gain("kd", 2, "N m s/rad", "derivative gain"),
+        gain("integral_limit_Nm", (), "N m", "anti-windup bound"),
+    ],
+)
 """The wrist PID's gains (theta_C, theta_A), the gain files' ``[wrist]`` table."""
 W = WRIST_GAINS.at
 N_WRIST_GAINS = WRIST_GAINS.size
@@ -65,9 +71,17 @@ def pid_torque(
 @njit(**JIT)
 def pid_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """The PID's kernel: :func:`pid_torque` on the motors; ``state`` is the (3,) integral."""
-    pid_torque(obs[O.e : O.e + 3], obs[O.e_dot : O.e_dot + 3], state, gains[G.kp : G.kp + 3],
-               gains[G.ki : G.ki + 3], gains[G.kd : G.kd + 3], gains[G.integral_limit_Nm],
-               obs[O.dt], out[OUT.tau : OUT.tau + 3])  # fmt: skip
+    pid_torque(
+        obs[O.e : O.e + 3],
+        obs[O.e_dot : O.e_dot + 3],
+        state,
+        gains[G.kp : G.kp + 3],
+        gains[G.ki : G.ki + 3],
+        gains[G.kd : G.kd + 3],
+        gains[G.integral_limit_Nm],
+        obs[O.dt],
+        out[OUT.tau : OUT.tau + 3],
+    )
 
 
 class PID(BuiltinLaw):
@@ -116,11 +130,21 @@ class WristPID:
     def torque(self, e: npt.ArrayLike, e_dot: npt.ArrayLike, dt: float) -> np.ndarray:
         """(2,) wrist torques (N m) for errors e (rad), e_dot (rad/s), period dt (s)."""
         out = np.empty_like(self.kp)
-        pid_torque(np.asarray(e, float), np.asarray(e_dot, float), self.integral, self.kp,
-                   self.ki, self.kd, self.integral_limit, dt, out)  # fmt: skip
+        pid_torque(
+            np.asarray(e, float),
+            np.asarray(e_dot, float),
+            self.integral,
+            self.kp,
+            self.ki,
+            self.kd,
+            self.integral_limit,
+            dt,
+            out,
+        )
         return out
 
     def kernel_gains(self) -> np.ndarray:
         """The gain vector in the :data:`WRIST_GAINS` layout the plant kernel reads."""
-        return WRIST_GAINS.pack({"kp": self.kp, "ki": self.ki, "kd": self.kd,
-                                 "integral_limit_Nm": self.integral_limit})  # fmt: skip
+        return WRIST_GAINS.pack(
+            {"kp": self.kp, "ki": self.ki, "kd": self.kd, "integral_limit_Nm": self.integral_limit}
+        )

@@ -42,8 +42,9 @@ def law_class(name: str) -> type[BuiltinLaw]:
         module, _, attr = REGISTRY[name].partition(":")
         cls = getattr(importlib.import_module(module), attr)
         if not (isinstance(cls, type) and issubclass(cls, BuiltinLaw)) or cls.name != name:
-            raise TypeError(f"registry entry {name!r} -> {REGISTRY[name]} is not a BuiltinLaw "
-                            f"named {name!r}")  # fmt: skip
+            raise TypeError(
+                f"registry entry {name!r} -> {REGISTRY[name]} is not a BuiltinLaw named {name!r}"
+            )
         _CLASSES[name] = cls
     return _CLASSES[name]
 

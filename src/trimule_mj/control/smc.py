@@ -27,8 +27,9 @@ G = GAINS.at
 
 
 @njit(**JIT)
-def sliding_torque(obs: np.ndarray, C: np.ndarray, k: np.ndarray, eps: np.ndarray,
-                   out: np.ndarray) -> None:  # fmt: skip
+def sliding_torque(
+    obs: np.ndarray, C: np.ndarray, k: np.ndarray, eps: np.ndarray, out: np.ndarray
+) -> None:
     """Eq. (48) with a given switching gain: s into ``out[OUT.s:]``, tau into ``out[OUT.tau:]``.
 
     .. math:: s = C e + \\dot e, \\qquad
@@ -50,8 +51,9 @@ def smc_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarr
     """SMC's kernel: eq. (48) with the fixed epsilon of the gains (no state)."""
     for i in range(3):
         out[OUT.epsilon + i] = gains[G.epsilon + i]
-    sliding_torque(obs, gains[G.C : G.C + 3], gains[G.k : G.k + 3],
-                   gains[G.epsilon : G.epsilon + 3], out)  # fmt: skip
+    sliding_torque(
+        obs, gains[G.C : G.C + 3], gains[G.k : G.k + 3], gains[G.epsilon : G.epsilon + 3], out
+    )
 
 
 class SMC(BuiltinLaw):

@@ -20,12 +20,15 @@ ST_SMC_K1 = 1000.0
 ST_SMC_K2 = 1.0e5
 """Super-twisting SMC's integral gain k_2 (rad/s^3): the grid search of docs/tuning.md."""
 
-GAINS = Layout("st_smc_gains", [
-    C_GAIN,
-    K_GAIN,
-    gain("k1", 3, "rad^0.5/s^1.5", "square-root gain"),
-    gain("k2", 3, "rad/s^3", "integral gain"),
-])  # fmt: skip
+GAINS = Layout(
+    "st_smc_gains",
+    [
+        C_GAIN,
+        K_GAIN,
+        gain("k1", 3, "rad^0.5/s^1.5", "square-root gain"),
+        gain("k2", 3, "rad/s^3", "integral gain"),
+    ],
+)
 """The super-twisting law's gains, in the order its kernel reads them."""
 G = GAINS.at
 

@@ -50,11 +50,14 @@ def load_user_law(spec: str, gains_path: str | Path | None = None) -> Any:
         try:
             return obj(**(kwargs or {}))
         except Exception as exc:
-            raise InputError(f"{path}:{name}({_show(kwargs)}) failed: "
-                             f"{type(exc).__name__}: {exc}") from None  # fmt: skip
+            raise InputError(
+                f"{path}:{name}({_show(kwargs)}) failed: {type(exc).__name__}: {exc}"
+            ) from None
     if kwargs is not None:
-        raise InputError(f"{path}:{name} is a law object, not a class or function that takes "
-                         f"the gains of {gains_path}")  # fmt: skip
+        raise InputError(
+            f"{path}:{name} is a law object, not a class or function that takes "
+            f"the gains of {gains_path}"
+        )
     return obj
 
 

@@ -54,6 +54,8 @@ from trimule_mj.sim.torque_check import analytic_torques
 
 BENCH_SPEC = RunSpec("msmc", "dis1", 0, name="bench")
 """The measured run (its duration set by the mode): dis1 puts no force on the tool."""
+
+
 def _best(fn: Callable[[], object], repeats: int) -> float:
     best = float("inf")
     for _ in range(repeats):
@@ -63,8 +65,9 @@ def _best(fn: Callable[[], object], repeats: int) -> float:
     return best
 
 
-def floor_us_per_step(robot: trimule_mj.Robot, joints0: np.ndarray, n_steps: int,
-                      repeats: int) -> float:  # fmt: skip
+def floor_us_per_step(
+    robot: trimule_mj.Robot, joints0: np.ndarray, n_steps: int, repeats: int
+) -> float:
     """(a) us per physics step of mujoco.rollout with constant (gravity-holding) ctrl."""
     from trimule_mj.plant.probe import PlantProbe
 
@@ -80,8 +83,11 @@ def floor_us_per_step(robot: trimule_mj.Robot, joints0: np.ndarray, n_steps: int
     mujoco.mj_getState(model, data, state0, spec)
     ctrl = np.tile(hold, (1, n_steps, 1))
     mujoco.rollout.rollout(model, data, state0[None], ctrl[:, :10])  # warm-up
-    return 1e6 * _best(lambda: mujoco.rollout.rollout(model, data, state0[None], ctrl),
-                       repeats) / n_steps  # fmt: skip
+    return (
+        1e6
+        * _best(lambda: mujoco.rollout.rollout(model, data, state0[None], ctrl), repeats)
+        / n_steps
+    )
 
 
 class _PythonGravityPD:
@@ -100,8 +106,9 @@ class _PythonGravityPD:
 
 
 @njit(**JIT)
-def _gravity_pd_kernel(obs: np.ndarray, gains: np.ndarray, state: np.ndarray,
-                       out: np.ndarray) -> None:  # fmt: skip
+def _gravity_pd_kernel(
+    obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray
+) -> None:
     """The same law as a compiled user kernel (gains: w)."""
     w = gains[0]
     for i in range(3):
@@ -109,28 +116,39 @@ def _gravity_pd_kernel(obs: np.ndarray, gains: np.ndarray, state: np.ndarray,
         out[OUT.tau + i] = obs[O.G_J + i] - obs[O.M_J + 4 * i] * pd
 
 
-def tick_costs(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, duration: float,
-               repeats: int, quick: bool = False) -> dict[str, float]:  # fmt: skip
+def tick_costs(
+    robot: trimule_mj.Robot,
+    path: trimule_mj.Trajectory,
+    duration: float,
+    repeats: int,
+    quick: bool = False,
+) -> dict[str, float]:
     """(f) best us per control tick (one physics step, the callback and the law) per law
     (quick mode: MSMC and the two user laws)."""
     laws: dict[str, Any] = {name: name for name in (("msmc",) if quick else LAWS)}
     laws["python_user_law"] = _PythonGravityPD()
-    laws["compiled_user_law"] = NumbaLaw(_gravity_pd_kernel, [100.0], uses_model=True,
-                                         name="compiled_user_law")  # fmt: skip
+    laws["compiled_user_law"] = NumbaLaw(
+        _gravity_pd_kernel, [100.0], uses_model=True, name="compiled_user_law"
+    )
     n_ticks = int(round(duration / 0.001))
     out = {}
     for name, law in laws.items():
         obj = None if isinstance(law, str) else law
         run_closed_loop(robot, path, RunSpec(name, "dis1", 0, duration=0.05, law=obj))  # compile
         spec = RunSpec(name, "dis1", 0, duration=duration, law=obj)
-        walls = [run_closed_loop(robot, path, spec).metrics["stepping_wall_s"]
-                 for _ in range(repeats)]  # fmt: skip
+        walls = [
+            run_closed_loop(robot, path, spec).metrics["stepping_wall_s"] for _ in range(repeats)
+        ]
         out[name] = 1e6 * min(walls) / n_ticks
     return out
 
 
-def floor_replay(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, spec: RunSpec,
-                 traces: dict[str, np.ndarray]) -> tuple[Callable[[], Any], float]:  # fmt: skip
+def floor_replay(
+    robot: trimule_mj.Robot,
+    path: trimule_mj.Trajectory,
+    spec: RunSpec,
+    traces: dict[str, np.ndarray],
+) -> tuple[Callable[[], Any], float]:
     """(a) The floor of ``spec``'s run: a rollout of its plant from its first state with its
     applied ctrl and qfrc_applied per step. Returns (the timed rollout, the largest |qpos|
     difference from the run's trace, rad or m)."""
@@ -149,8 +167,10 @@ def floor_replay(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, spec: Run
     full = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state0 = np.empty(mujoco.mj_stateSize(model, full))
     mujoco.mj_getState(model, data, state0, full)
-    run = lambda: mujoco.rollout.rollout(model, data, state0[None], control,  # noqa: E731
-                                         control_spec=control_spec)  # fmt: skip
+
+    def run() -> Any:
+        return mujoco.rollout.rollout(model, data, state0[None], control, control_spec=control_spec)
+
     states = run()[0][0]
     qpos = states[steps_per_tick - 1 :: steps_per_tick, 1 : 1 + model.nq]
     replay = float(np.max(np.abs(qpos[:-1] - traces["qpos"][1:]))) if n > 1 else 0.0
@@ -158,19 +178,28 @@ def floor_replay(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, spec: Run
 
 
 @njit(**JIT)
-def _model_loop(theta: np.ndarray, theta_dot: np.ndarray, exact: bool, pvec: np.ndarray,
-                r_state: np.ndarray, M: np.ndarray, C: np.ndarray,
-                G: np.ndarray) -> int:  # fmt: skip
+def _model_loop(
+    theta: np.ndarray,
+    theta_dot: np.ndarray,
+    exact: bool,
+    pvec: np.ndarray,
+    r_state: np.ndarray,
+    M: np.ndarray,
+    C: np.ndarray,
+    G: np.ndarray,
+) -> int:
     """model_terms_from_encoders along the samples (warm-started as in the loop)."""
     total = 0
     for k in range(theta.shape[0]):
-        total += model_terms_from_encoders(theta[k, :3], theta_dot[k, :3], theta[k, 3],
-                                           theta[k, 4], exact, pvec, r_state, M, C, G)  # fmt: skip
+        total += model_terms_from_encoders(
+            theta[k, :3], theta_dot[k, :3], theta[k, 3], theta[k, 4], exact, pvec, r_state, M, C, G
+        )
     return total
 
 
-def model_eval_native_us(fast: FastModel, theta: np.ndarray, theta_dot: np.ndarray,
-                         repeats: int) -> float:  # fmt: skip
+def model_eval_native_us(
+    fast: FastModel, theta: np.ndarray, theta_dot: np.ndarray, repeats: int
+) -> float:
     """(d) us per FK + (M_J, C_J, G_J) call from compiled code, along encoder samples."""
     M, C, G = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
     pvec, exact = fast.parameter_vector, fast.variant == "exact"
@@ -206,8 +235,13 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
     repeats = 2 if quick else 5
     n_steps = int(round(duration / robot.model.opt.timestep))
     ref, ref_dot, ref_ddot = path.sample(np.arange(0.0, path.duration, 0.001))
-    spec = RunSpec(BENCH_SPEC.controller, BENCH_SPEC.disturbance, BENCH_SPEC.seed,
-                   duration=duration, name=BENCH_SPEC.name)  # fmt: skip
+    spec = RunSpec(
+        BENCH_SPEC.controller,
+        BENCH_SPEC.disturbance,
+        BENCH_SPEC.seed,
+        duration=duration,
+        name=BENCH_SPEC.name,
+    )
     short = RunSpec(spec.controller, spec.disturbance, spec.seed, duration=0.05)
     run_closed_loop(robot, path, short)  # compile / load the caches
     run_closed_loop(robot, path, short, native=False)
@@ -240,8 +274,9 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
     s = robot.params.screw_ratio
     t_native = model_eval_native_us(fast, samples, rates, repeats)
     fast.terms(samples[0], rates[0])
-    t_fast = _best(lambda: [fast.terms(samples[k], rates[k]) for k in range(len(samples))],
-                   repeats) / len(samples)  # fmt: skip
+    t_fast = _best(
+        lambda: [fast.terms(samples[k], rates[k]) for k in range(len(samples))], repeats
+    ) / len(samples)
     n_ref = 30 if quick else 200
 
     def reference() -> None:
@@ -252,8 +287,9 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
 
     t_ref = _best(reference, repeats) / n_ref
     batch = slice(None, None, every)
-    t_batch = _best(lambda: analytic_torques(robot, ref[batch], ref_dot[batch], ref_ddot[batch]),
-                    repeats)  # fmt: skip
+    t_batch = _best(
+        lambda: analytic_torques(robot, ref[batch], ref_dot[batch], ref_ddot[batch]), repeats
+    )
     study_rate, study_runs = study_runs_per_s(quick)
     fresh = fresh_run(duration, repeats)
     out: dict[str, Any] = {
@@ -290,12 +326,17 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
         "study_runs_per_s_per_core": study_rate,
         "study_runs": study_runs,
         "versions": {
-            "trimule_mj": trimule_mj.__version__, "mujoco": mujoco.__version__,
-            "numpy": np.__version__, "python": platform.python_version(),
+            "trimule_mj": trimule_mj.__version__,
+            "mujoco": mujoco.__version__,
+            "numpy": np.__version__,
+            "python": platform.python_version(),
         },
-        "machine": {"platform": platform.platform(), "processor": platform.processor(),
-                    "cpu_count": os.cpu_count()},
-    }  # fmt: skip
+        "machine": {
+            "platform": platform.platform(),
+            "processor": platform.processor(),
+            "cpu_count": os.cpu_count(),
+        },
+    }
     return out
 
 
@@ -304,59 +345,112 @@ def format_table(out: dict[str, Any]) -> str:
     floor = out["floor_us_per_step"]
     rows = [
         ("MuJoCo floor (rollout, same plant and torques)", f"{floor:.2f} us/step", "1.00x"),
-        ("closed loop, native callback", f"{out['closed_loop_us_per_step']:.2f} us/step",
-         f"{out['step_cost_ratio']:.2f}x floor"),
-        ("closed loop, Python callback", f"{out['python_callback_us_per_step']:.2f} us/step",
-         f"{out['python_callback_ratio']:.2f}x floor"),
-        ("user-visible run (wall_time_s)", f"{out['run_us_per_step']:.2f} us/step",
-         f"{out['run_ratio']:.2f}x floor"),
-        ("  of which reference and setup", f"{out['closed_loop_setup_s'] * 1e3:.1f} ms",
-         f"{100 * out['setup_share']:.1f} % of the run"),
-        ("  of which metrics", f"{out['closed_loop_metrics_s'] * 1e3:.1f} ms",
-         f"{100 * out['metrics_share']:.1f} % of the run"),
-        ("trimule run, fresh process (wall_time_s)",
-         f"{out['fresh_run']['wall_time_s'] * 1e3:.1f} ms",
-         f"{out['fresh_run_ratio']:.2f}x floor, realtime x{out['fresh_run_realtime_factor']:.0f}"),
-        ("  of which reference and setup", f"{out['fresh_run']['setup_wall_s'] * 1e3:.1f} ms",
-         f"{100 * out['fresh_run_setup_share']:.1f} % of the run"),
-        ("  before it: kernels loaded (startup_s)", f"{out['fresh_run']['startup_s']:.3f} s",
-         f"process {out['fresh_run']['process_s']:.2f} s in all"),
-        ("model evaluation, in compiled code", f"{out['model_eval_native_us']:.2f} us/call",
-         f"{out['model_eval_reference_us'] / out['model_eval_native_us']:.0f}x numpy"),
-        ("model evaluation, from Python", f"{out['model_eval_us']:.2f} us/call",
-         f"{out['model_eval_speedup']:.0f}x numpy"),
-    ]  # fmt: skip
+        (
+            "closed loop, native callback",
+            f"{out['closed_loop_us_per_step']:.2f} us/step",
+            f"{out['step_cost_ratio']:.2f}x floor",
+        ),
+        (
+            "closed loop, Python callback",
+            f"{out['python_callback_us_per_step']:.2f} us/step",
+            f"{out['python_callback_ratio']:.2f}x floor",
+        ),
+        (
+            "user-visible run (wall_time_s)",
+            f"{out['run_us_per_step']:.2f} us/step",
+            f"{out['run_ratio']:.2f}x floor",
+        ),
+        (
+            "  of which reference and setup",
+            f"{out['closed_loop_setup_s'] * 1e3:.1f} ms",
+            f"{100 * out['setup_share']:.1f} % of the run",
+        ),
+        (
+            "  of which metrics",
+            f"{out['closed_loop_metrics_s'] * 1e3:.1f} ms",
+            f"{100 * out['metrics_share']:.1f} % of the run",
+        ),
+        (
+            "trimule run, fresh process (wall_time_s)",
+            f"{out['fresh_run']['wall_time_s'] * 1e3:.1f} ms",
+            f"{out['fresh_run_ratio']:.2f}x floor, "
+            f"realtime x{out['fresh_run_realtime_factor']:.0f}",
+        ),
+        (
+            "  of which reference and setup",
+            f"{out['fresh_run']['setup_wall_s'] * 1e3:.1f} ms",
+            f"{100 * out['fresh_run_setup_share']:.1f} % of the run",
+        ),
+        (
+            "  before it: kernels loaded (startup_s)",
+            f"{out['fresh_run']['startup_s']:.3f} s",
+            f"process {out['fresh_run']['process_s']:.2f} s in all",
+        ),
+        (
+            "model evaluation, in compiled code",
+            f"{out['model_eval_native_us']:.2f} us/call",
+            f"{out['model_eval_reference_us'] / out['model_eval_native_us']:.0f}x numpy",
+        ),
+        (
+            "model evaluation, from Python",
+            f"{out['model_eval_us']:.2f} us/call",
+            f"{out['model_eval_speedup']:.0f}x numpy",
+        ),
+    ]
     for name, us in out["tick_us"].items():
         rows.append((f"tick: {name}", f"{us:.2f} us/tick", f"{us / floor:.2f}x floor"))
     rows += [
-        ("robustness study", f"{out['study_runs_per_s_per_core']:.2f} runs/s/core",
-         f"{out['study_runs']} runs"),
-        ("Rerun recording of the run", f"{out['recording_wall_s']:.3f} s",
-         f"{out['recording_overhead']:.2f}x the run"),
-    ]  # fmt: skip
+        (
+            "robustness study",
+            f"{out['study_runs_per_s_per_core']:.2f} runs/s/core",
+            f"{out['study_runs']} runs",
+        ),
+        (
+            "Rerun recording of the run",
+            f"{out['recording_wall_s']:.3f} s",
+            f"{out['recording_overhead']:.2f}x the run",
+        ),
+    ]
     if out["reproduce_wall_s"] is not None:
         rows.append(("trimule reproduce", f"{out['reproduce_wall_s']:.1f} s", ""))
     width = max(len(r[0]) for r in rows)
     mode = "quick" if out["quick"] else "full"
-    lines = [f"trimule bench ({mode}: {out['simulated_s']:g} s of the S path, best of "
-             f"{out['repeats']}, interleaved; replay error {out['floor_replay_max_dq']:.1e})"]
+    lines = [
+        f"trimule bench ({mode}: {out['simulated_s']:g} s of the S path, best of "
+        f"{out['repeats']}, interleaved; replay error {out['floor_replay_max_dq']:.1e})"
+    ]
     lines += [f"{a:<{width}}  {b:>18}  {c}" for a, b, c in rows]
     return "\n".join(lines)
 
 
-def _recording_wall(robot: trimule_mj.Robot, path: trimule_mj.Trajectory, result: Any,
-                    repeats: int) -> float:  # fmt: skip
+def _recording_wall(
+    robot: trimule_mj.Robot, path: trimule_mj.Trajectory, result: Any, repeats: int
+) -> float:
     """Best wall time (s) of writing a run's Rerun recording (to a new file each time)."""
     from trimule_mj.record import write_run_recording
 
     tips = path.tool_tip(result.traces["t"][::40])
     with tempfile.TemporaryDirectory() as tmp:
-        write_run_recording(f"{tmp}/warm.rrd", result.traces, result.metrics, robot.model, "warm",
-                            reference_tip=tips)  # fmt: skip
+        write_run_recording(
+            f"{tmp}/warm.rrd",
+            result.traces,
+            result.metrics,
+            robot.model,
+            "warm",
+            reference_tip=tips,
+        )
         names = iter(range(10**6))
-        return _best(lambda: write_run_recording(f"{tmp}/{next(names)}.rrd", result.traces,
-                                                 result.metrics, robot.model, "bench",
-                                                 reference_tip=tips), repeats)  # fmt: skip
+        return _best(
+            lambda: write_run_recording(
+                f"{tmp}/{next(names)}.rrd",
+                result.traces,
+                result.metrics,
+                robot.model,
+                "bench",
+                reference_tip=tips,
+            ),
+            repeats,
+        )
 
 
 def fresh_run(duration: float, repeats: int) -> dict[str, float]:
@@ -366,10 +460,23 @@ def fresh_run(duration: float, repeats: int) -> dict[str, float]:
     best: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(repeats):
-            cmd = [sys.executable, "-m", "trimule_mj.cli", "run", "--controller",
-                   BENCH_SPEC.controller, "--disturbance", BENCH_SPEC.disturbance, "--seed",
-                   str(BENCH_SPEC.seed), "--duration", repr(duration), "--no-rrd", "--out",
-                   f"{tmp}/{k}"]  # fmt: skip
+            cmd = [
+                sys.executable,
+                "-m",
+                "trimule_mj.cli",
+                "run",
+                "--controller",
+                BENCH_SPEC.controller,
+                "--disturbance",
+                BENCH_SPEC.disturbance,
+                "--seed",
+                str(BENCH_SPEC.seed),
+                "--duration",
+                repr(duration),
+                "--no-rrd",
+                "--out",
+                f"{tmp}/{k}",
+            ]
             t0 = time.perf_counter()
             proc = subprocess.run(cmd, capture_output=True, text=True)
             process = time.perf_counter() - t0
@@ -377,8 +484,10 @@ def fresh_run(duration: float, repeats: int) -> dict[str, float]:
                 raise RuntimeError(f"trimule run failed during the benchmark: {proc.stderr[-500:]}")
             metrics = json.loads(Path(f"{tmp}/{k}/metrics.json").read_text())
             if not best or metrics["wall_time_s"] < best["wall_time_s"]:
-                best = {key: float(metrics[key]) for key in
-                        ("wall_time_s", "setup_wall_s", "stepping_wall_s", "startup_s")}
+                best = {
+                    key: float(metrics[key])
+                    for key in ("wall_time_s", "setup_wall_s", "stepping_wall_s", "startup_s")
+                }
                 best["process_s"] = process
     return best
 

@@ -61,8 +61,11 @@ def damping_ratios(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any
         lows: list[float] = []
         highs: list[float] = []
         for c in levels:
-            ratios = [r["rmse_rad_all"] / base[r["seed"]] for r in mine
-                      if r["motor_damping"] == c and r["seed"] in base]  # fmt: skip
+            ratios = [
+                r["rmse_rad_all"] / base[r["seed"]]
+                for r in mine
+                if r["motor_damping"] == c and r["seed"] in base
+            ]
             m, lo, hi = mean_ci(ratios)
             means.append(m)
             lows.append(lo)
@@ -102,8 +105,13 @@ def damping_figure(ratios: Mapping[str, Mapping[str, Any]], path: Path) -> None:
         lo, hi = (np.asarray(v) for v in r["ratio_ci95"])
         line = ax.plot(c, r["ratio"], "o-", lw=1.2, ms=3, label=law)[0]
         ax.fill_between(c, lo, hi, color=line.get_color(), alpha=0.15, lw=0)
-    ax.axhline(ROBUST_SPREAD, color="black", ls="--", lw=1,
-               label=f"ratio {ROBUST_SPREAD:g} (\"relatively small\")")  # fmt: skip
+    ax.axhline(
+        ROBUST_SPREAD,
+        color="black",
+        ls="--",
+        lw=1,
+        label=f'ratio {ROBUST_SPREAD:g} ("relatively small")',
+    )
     ax.axvline(0.01, color="grey", ls=":", lw=1, label="dis2's 0.01 N m s/rad")
     ax.set_xscale("log")
     ax.set_yscale("log")

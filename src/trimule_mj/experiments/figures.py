@@ -48,8 +48,9 @@ def _mark_tangents(ax: Axes, tangent_times: Sequence[float]) -> None:
         ax.axvline(t, color="grey", lw=0.6, ls=":")
 
 
-def torque_figure(t: np.ndarray, plant: np.ndarray, analytic: np.ndarray, title: str,
-                  path: Path) -> None:  # fmt: skip
+def torque_figure(
+    t: np.ndarray, plant: np.ndarray, analytic: np.ndarray, title: str, path: Path
+) -> None:
     """One plant's torque check (``trimule torques``): plant and analytic driving torque of
     the three motors (N m) and their residual on its own scale per motor."""
     torque_comparison_figure({"": (t, plant, analytic)}, (), title, path)
@@ -78,8 +79,13 @@ def torque_comparison_figure(
             ax.plot(t, tau_a[:, i], "--", lw=1.2, color="tab:red", label="analytic model")
             ax.set_ylabel(f"{MOTORS[i]} torque (N m)")
             r = axes[3 + i, j]
-            r.plot(t, tau_p[:, i] - tau_a[:, i], lw=0.9, color="black",
-                   label="plant - analytic (own scale per motor)")  # fmt: skip
+            r.plot(
+                t,
+                tau_p[:, i] - tau_a[:, i],
+                lw=0.9,
+                color="black",
+                label="plant - analytic (own scale per motor)",
+            )
             r.set_ylabel(f"{MOTORS[i]} residual (N m)")
         if label:
             axes[0, j].set_title(f"{label} plant")
@@ -111,8 +117,12 @@ def disturbance_figure(t: np.ndarray, torque: np.ndarray, path: Path) -> None:
     _save(fig, path)
 
 
-def error_figure(traces: Mapping[str, Mapping[str, np.ndarray]], title: str, path: Path,
-                 transient: float = TRANSIENT_S) -> None:  # fmt: skip
+def error_figure(
+    traces: Mapping[str, Mapping[str, np.ndarray]],
+    title: str,
+    path: Path,
+    transient: float = TRANSIENT_S,
+) -> None:
     """Fig. 8: tracking errors e1..e3 (rad) of several runs, the whole run (left) and after
     the start transient (right, own scale)."""
     fig = Figure(figsize=(12, 8), layout="constrained")
@@ -164,12 +174,25 @@ def rmse_bar_figure(statistics: Mapping[str, Mapping[str, Any]], path: Path) -> 
         mean = np.array([s["mean"] for s in stats])
         lo = np.array([s["ci95"][0] for s in stats])
         hi = np.array([s["ci95"][1] for s in stats])
-        ax.bar(x + (j - (len(PLANTS) - 1) / 2) * width, mean, width,
-               yerr=[mean - lo, hi - mean], capsize=3, label=f"{plant} plant")  # fmt: skip
+        ax.bar(
+            x + (j - (len(PLANTS) - 1) / 2) * width,
+            mean,
+            width,
+            yerr=[mean - lo, hi - mean],
+            capsize=3,
+            label=f"{plant} plant",
+        )
     for name, value in (("smc-dis1", PAPER_SMC_RMSE_RAD), ("msmc-dis1", PAPER_MSMC_RMSE_RAD)):
         k = names.index(name)
-        ax.hlines(value, k - 0.45, k + 0.45, colors="black", linestyles="--", lw=1.5,
-                  label="paper" if name == "smc-dis1" else "_nolegend_")  # fmt: skip
+        ax.hlines(
+            value,
+            k - 0.45,
+            k + 0.45,
+            colors="black",
+            linestyles="--",
+            lw=1.5,
+            label="paper" if name == "smc-dis1" else "_nolegend_",
+        )
     ax.set_yscale("log")
     ax.set_xticks(x, names)
     ax.set_xlabel("run (controller-disturbance)")
@@ -214,11 +237,15 @@ def write_figures(
     first = next(iter(checks.values()))
     for wrist, variant in first.analytic:
         name = f"fig6_torque_{wrist}_{variant}.png"
-        columns = {p: (c.t, c.plant[wrist], c.analytic[(wrist, variant)])
-                   for p, c in checks.items()}  # fmt: skip
-        torque_comparison_figure(columns, tangent_times,
-                                 f"Fig. 6: S path driving torque, wrist "
-                                 f"{wrist.replace('_', ' ')}, {variant} model", fig_dir / name)
+        columns = {
+            p: (c.t, c.plant[wrist], c.analytic[(wrist, variant)]) for p, c in checks.items()
+        }
+        torque_comparison_figure(
+            columns,
+            tangent_times,
+            f"Fig. 6: S path driving torque, wrist {wrist.replace('_', ' ')}, {variant} model",
+            fig_dir / name,
+        )
         files[f"fig6 {wrist} {variant}"] = name
     dis1 = traces["msmc-dis1"]
     disturbance_figure(dis1["t"], dis1["disturbance"], fig_dir / "fig7_disturbance.png")
@@ -226,13 +253,19 @@ def write_figures(
     for plant in PLANTS:
         suffix = "" if plant == "nominal" else f"_{plant}"
         runs8 = {LABEL[n.split("-")[0]]: traces[_on(n, plant)] for n in FIG8_RUNS}
-        error_figure(runs8, f"Fig. 8: tracking errors under {DIS1_WORDS}, {plant} plant, "
-                     f"seed {SEED}", fig_dir / f"fig8_errors_dis1{suffix}.png")  # fmt: skip
+        error_figure(
+            runs8,
+            f"Fig. 8: tracking errors under {DIS1_WORDS}, {plant} plant, seed {SEED}",
+            fig_dir / f"fig8_errors_dis1{suffix}.png",
+        )
         files[f"fig8 {plant}"] = f"fig8_errors_dis1{suffix}.png"
         runs9 = {n.split("-")[1]: traces[_on(n, plant)] for n in FIG9_RUNS}
-        case_figure(runs9, f"Fig. 9: MSMC errors, dis0 / dis1 (variance 0.02 N^2 m^2) / "
-                    f"dis2 (dis1 + damping), {plant} plant, seed {SEED}",
-                    fig_dir / f"fig9_msmc_disturbances{suffix}.png")  # fmt: skip
+        case_figure(
+            runs9,
+            f"Fig. 9: MSMC errors, dis0 / dis1 (variance 0.02 N^2 m^2) / "
+            f"dis2 (dis1 + damping), {plant} plant, seed {SEED}",
+            fig_dir / f"fig9_msmc_disturbances{suffix}.png",
+        )
         files[f"fig9 {plant}"] = f"fig9_msmc_disturbances{suffix}.png"
     rmse_bar_figure(statistics, fig_dir / "rmse_bars.png")
     files["rmse"] = "rmse_bars.png"

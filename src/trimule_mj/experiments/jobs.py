@@ -100,8 +100,16 @@ def job_list(gain_paths: dict[str, Path], quick: bool, seeds: int) -> list[Job]:
     later: list[Job] = []
     for controller, disturbance, plant in cases:
         for seed in case_seeds(disturbance, seeds if (controller, disturbance) in RUNS else 1):
-            job = Job(run_name(controller, disturbance, plant), "run", controller, disturbance,
-                      seed, duration, str(gain_paths[controller]), plant=plant)  # fmt: skip
+            job = Job(
+                run_name(controller, disturbance, plant),
+                "run",
+                controller,
+                disturbance,
+                seed,
+                duration,
+                str(gain_paths[controller]),
+                plant=plant,
+            )
             (jobs if seed == SEED else later).append(job)
     return jobs + later
 
@@ -115,19 +123,30 @@ def run_job(job: Job) -> JobOutcome:
     wall0, cpu0 = time.perf_counter(), time.process_time()
     robot, trajectory = process_robot(), process_s_path()
     if job.kind == "torques":
-        check = torque_check(robot, trajectory, dt=job.torque_dt,
-                             plant=None if job.plant == "nominal" else job.plant)
-        return JobOutcome(job.name, job.seed, time.perf_counter() - wall0,
-                          time.process_time() - cpu0, check=check)  # fmt: skip
+        check = torque_check(
+            robot, trajectory, dt=job.torque_dt, plant=None if job.plant == "nominal" else job.plant
+        )
+        return JobOutcome(
+            job.name, job.seed, time.perf_counter() - wall0, time.process_time() - cpu0, check=check
+        )
     gains = load_gains(job.gains_path, job.controller)
-    spec = RunSpec(job.controller, job.disturbance, job.seed, VARIANT, job.duration, gains,
-                   job.name, plant=job.plant)  # fmt: skip
+    spec = RunSpec(
+        job.controller,
+        job.disturbance,
+        job.seed,
+        VARIANT,
+        job.duration,
+        gains,
+        job.name,
+        plant=job.plant,
+    )
     with RUN_LOCK:
         result = run_closed_loop(robot, trajectory, spec)
     if job.seed != SEED:
         result.traces = {}
-    return JobOutcome(job.name, job.seed, time.perf_counter() - wall0,
-                      time.process_time() - cpu0, result=result)  # fmt: skip
+    return JobOutcome(
+        job.name, job.seed, time.perf_counter() - wall0, time.process_time() - cpu0, result=result
+    )
 
 
 def write_run(outcome: JobOutcome, runs_dir: Path, plant: str) -> None:
@@ -160,11 +179,11 @@ def run_jobs(
     from trimule_mj.experiments.runner import run_tasks
 
     outcomes: dict[tuple[str, int], JobOutcome] = {}
-    keys = [f"trimule-reproduce-{j.name}-seed{j.seed}-{os.getpid()}-{time.time_ns()}"
-            for j in jobs]  # fmt: skip
+    keys = [f"trimule-reproduce-{j.name}-seed{j.seed}-{os.getpid()}-{time.time_ns()}" for j in jobs]
     with tqdm(total=len(jobs), desc="reproduce", unit="job", file=sys.stderr) as bar:
-        for done in run_tasks(run_job, jobs, workers=None if scheduler else workers,
-                              scheduler=scheduler, keys=keys):  # fmt: skip
+        for done in run_tasks(
+            run_job, jobs, workers=None if scheduler else workers, scheduler=scheduler, keys=keys
+        ):
             job = jobs[done.index]
             if done.error is not None:
                 raise _job_failure(job, done.error) from done.error

@@ -82,8 +82,6 @@ def mean(values: Sequence[float]) -> float:
     return float(np.mean(values))
 
 
-
-
 def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str], dict[str, Any]]:
     """Plain-words reading of the metrics table, every statement computed from the numbers.
 
@@ -123,9 +121,11 @@ def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str],
     names = {"pid": "PID", "smc": "SMC", "msmc": "MSMC"}
     s: list[str] = []
     if quick:
-        s.append(f"Quick mode: every run covers only the first {QUICK_DURATION:g} s of the "
-                 "16 s path, so these numbers check the pipeline and are not comparable with "
-                 "the paper's.")  # fmt: skip
+        s.append(
+            f"Quick mode: every run covers only the first {QUICK_DURATION:g} s of the "
+            "16 s path, so these numbers check the pipeline and are not comparable with "
+            "the paper's."
+        )
     s.append(
         "Under dis1 the RMSE over the three motors is "
         + ", ".join(f"{names[c]} {rmse[c]:.3g} rad" for c in CONTROLLERS)
@@ -134,43 +134,62 @@ def read_table(runs: dict[str, dict[str, Any]], quick: bool) -> tuple[list[str],
         + f" (here {' > '.join(names[c] for c in order)})."
     )
     if order[0] == PAPER_WORST:
-        s.append("PID has the largest RMSE, as in the paper"
-                 + (" and also the largest max |e|." if facts["pid_worst_max_abs_err"]
-                    else ", though not the largest max |e|."))  # fmt: skip
+        s.append(
+            "PID has the largest RMSE, as in the paper"
+            + (
+                " and also the largest max |e|."
+                if facts["pid_worst_max_abs_err"]
+                else ", though not the largest max |e|."
+            )
+        )
     else:
         s.append(f"PID is not the worst here: {names[order[0]]} has the largest RMSE.")
     if improvement >= 1.0:
-        s.append(f"MSMC's RMSE is {improvement:.2f} times smaller than SMC's "
-                 f"(paper: {PAPER_SMC_RMSE_RAD} -> {PAPER_MSMC_RMSE_RAD} rad, "
-                 f"{paper_improvement:.2f} times).")  # fmt: skip
+        s.append(
+            f"MSMC's RMSE is {improvement:.2f} times smaller than SMC's "
+            f"(paper: {PAPER_SMC_RMSE_RAD} -> {PAPER_MSMC_RMSE_RAD} rad, "
+            f"{paper_improvement:.2f} times)."
+        )
     else:
-        s.append(f"MSMC's RMSE is {1.0 / improvement:.2f} times larger than SMC's, against "
-                 f"the paper's {paper_improvement:.2f} times smaller.")  # fmt: skip
-    s.append(f"In absolute terms SMC's RMSE is {facts['smc_rmse_over_paper']:.2g} times the "
-             f"paper's {PAPER_SMC_RMSE_RAD} rad and MSMC's {facts['msmc_rmse_over_paper']:.2g} "
-             f"times the paper's {PAPER_MSMC_RMSE_RAD} rad.")  # fmt: skip
-    s.append(f"MSMC's largest |e| (its worst motor's max |e|, mean over the seeds) is "
-             f"{peak['msmc']:.3g} rad, "
-             + ("within" if facts["msmc_within_paper_bound"] else "beyond")
-             + f" the paper's bound of {PAPER_MSMC_MAX_ABS_ERR_RAD} rad.")  # fmt: skip
+        s.append(
+            f"MSMC's RMSE is {1.0 / improvement:.2f} times larger than SMC's, against "
+            f"the paper's {paper_improvement:.2f} times smaller."
+        )
+    s.append(
+        f"In absolute terms SMC's RMSE is {facts['smc_rmse_over_paper']:.2g} times the "
+        f"paper's {PAPER_SMC_RMSE_RAD} rad and MSMC's {facts['msmc_rmse_over_paper']:.2g} "
+        f"times the paper's {PAPER_MSMC_RMSE_RAD} rad."
+    )
+    s.append(
+        f"MSMC's largest |e| (its worst motor's max |e|, mean over the seeds) is "
+        f"{peak['msmc']:.3g} rad, "
+        + ("within" if facts["msmc_within_paper_bound"] else "beyond")
+        + f" the paper's bound of {PAPER_MSMC_MAX_ABS_ERR_RAD} rad."
+    )
     ratio = facts["msmc_over_smc_chattering"]
-    s.append(f"MSMC's chattering index is {ratio:.2f} of SMC's ("
-             + ("below it: a smoother drive torque; the paper's \"much smoother\" is said of "
-                "its error curves" if ratio < 1.0
-                else "not below it: not smoother by this measure of the drive torque")
-             + f"); PID's is {chatter['pid']:.3g} N m/s against SMC's {chatter['smc']:.3g} "
-             f"and MSMC's {chatter['msmc']:.3g} N m/s.")  # fmt: skip
+    s.append(
+        f"MSMC's chattering index is {ratio:.2f} of SMC's ("
+        + (
+            'below it: a smoother drive torque; the paper\'s "much smoother" is said of '
+            "its error curves"
+            if ratio < 1.0
+            else "not below it: not smoother by this measure of the drive torque"
+        )
+        + f"); PID's is {chatter['pid']:.3g} N m/s against SMC's {chatter['smc']:.3g} "
+        f"and MSMC's {chatter['msmc']:.3g} N m/s."
+    )
     rel = {d: msmc_cases[d] / msmc_cases["dis1"] for d in ("dis0", "dis2")}
-    s.append("Across the disturbance cases MSMC's RMSE is "
-             + ", ".join(f"{msmc_cases[d]:.3g} rad ({d})" for d in PAPER_DISTURBANCES)
-             + f": dis0 is {rel['dis0']:.3g} times dis1's and dis2 {rel['dis2']:.3g} times, the "
-             f"largest ({hi}) {spread:.3g} times the smallest ({lo}); MSMC under dis2 is "
-             + ("above" if msmc_cases["dis2"] > rmse["pid"] else "below")
-             + f" PID under dis1 ({rmse['pid']:.3g} rad). The paper shows this spread only as "
-             "curves (Fig. 9) and calls the difference relatively small; taking that as the "
-             f"three within a factor of {ROBUST_SPREAD:g}, it is "
-             + ("reproduced here." if facts["msmc_cases_within_spread"]
-                else "not reproduced here."))  # fmt: skip
+    s.append(
+        "Across the disturbance cases MSMC's RMSE is "
+        + ", ".join(f"{msmc_cases[d]:.3g} rad ({d})" for d in PAPER_DISTURBANCES)
+        + f": dis0 is {rel['dis0']:.3g} times dis1's and dis2 {rel['dis2']:.3g} times, the "
+        f"largest ({hi}) {spread:.3g} times the smallest ({lo}); MSMC under dis2 is "
+        + ("above" if msmc_cases["dis2"] > rmse["pid"] else "below")
+        + f" PID under dis1 ({rmse['pid']:.3g} rad). The paper shows this spread only as "
+        "curves (Fig. 9) and calls the difference relatively small; taking that as the "
+        f"three within a factor of {ROBUST_SPREAD:g}, it is "
+        + ("reproduced here." if facts["msmc_cases_within_spread"] else "not reproduced here.")
+    )
     return s, facts
 
 
@@ -198,13 +217,18 @@ def _gain_lines(gains: dict[str, GainSet]) -> list[str]:
 
 def torque_table(summary: dict[str, dict[str, dict[str, Any]]]) -> list[str]:
     """The torque-check numbers per plant and model variant (N m, relative)."""
-    lines = ["| plant | model variant | rms diff (N m) | max abs diff (N m) | peak torque (N m) "
-             "| rms diff / peak |", "|" + "---|" * 6]  # fmt: skip
+    lines = [
+        "| plant | model variant | rms diff (N m) | max abs diff (N m) | peak torque (N m) "
+        "| rms diff / peak |",
+        "|" + "---|" * 6,
+    ]
     for plant in PLANTS:
         for variant, m in summary.get(plant, {}).items():
-            lines.append(f"| {plant} | {variant} | {_vec(m['rms_diff_Nm'])} | "
-                         f"{_vec(m['max_abs_diff_Nm'])} | {_vec(m['peak_torque_Nm'])} | "
-                         f"{_vec(m['rel_rms'])} |")  # fmt: skip
+            lines.append(
+                f"| {plant} | {variant} | {_vec(m['rms_diff_Nm'])} | "
+                f"{_vec(m['max_abs_diff_Nm'])} | {_vec(m['peak_torque_Nm'])} | "
+                f"{_vec(m['rel_rms'])} |"
+            )
     return lines
 
 
@@ -213,9 +237,14 @@ def _fig9_ratio(summary: dict[str, Any], plant: str) -> str:
     return f"{r['dis0']:.2g} and {r['dis2']:.2g}"
 
 
-def write_report(path: Path, summary: dict[str, Any], gains: dict[str, GainSet],
-                 figures: dict[str, str], sentences: dict[str, list[str]],
-                 out: Path) -> None:  # fmt: skip
+def write_report(
+    path: Path,
+    summary: dict[str, Any],
+    gains: dict[str, GainSet],
+    figures: dict[str, str],
+    sentences: dict[str, list[str]],
+    out: Path,
+) -> None:
     """report.md of a finished reproduction; ``out`` is the output folder as the user named it
     (the commands the report suggests are relative to the folder reproduce ran in)."""
     from trimule_mj.experiments.report_sections import (
@@ -231,87 +260,139 @@ def write_report(path: Path, summary: dict[str, Any], gains: dict[str, GainSet],
     n = summary["seeds"]
     cmd = "trimule reproduce" + (" --quick" if quick else "")
     L: list[str] = [
-        "# Reproduction of the case study of Zhao et al. 2024 (Section 5, Figs. 6-9)", "",
+        "# Reproduction of the case study of Zhao et al. 2024 (Section 5, Figs. 6-9)",
+        "",
         f"Generated by `{cmd}` in {summary['wall_time_s']:.1f} s of wall time with "
         f"{summary['workers']} worker processes: {summary['jobs']} jobs, "
         f"{summary['job_cpu_time_s_total']:.0f} s of CPU time in the jobs and "
         f"{summary['parent_cpu_time_s']:.0f} s in the parent process (outputs, recordings, "
         "figures); the wall time exceeds their share of the cores when the machine is shared.",
-    ]  # fmt: skip
+    ]
     if quick:
-        L += ["", f"**Quick mode**: runs stop after {QUICK_DURATION:g} s, {n} seeds, and the "
-              f"torque check samples the path every {QUICK_TORQUE_DT:g} s. The numbers check "
-              "the pipeline; they are not the reproduction."]  # fmt: skip
-    L += ["", "## What was run", "",
-          f"Both plants, `nominal` (the axisymmetric plant the analytic model describes) and "
-          f"`cad` (motors beside the screws, products of inertia, off-axis centres of mass), "
-          f"along the paper's S path, controller model variant `{VARIANT}`, horizon {horizon}. "
-          f"Each of the paper's noisy cases (dis1, dis2) runs seeds 0..{n - 1} on each plant; "
-          "seed s draws the same noise for every law, so comparisons are paired by seed. dis0 "
-          "draws no noise: its one run stands for every seed (a zero-width interval). The "
-          f"extended table (every law under every disturbance, nominal plant) runs seed {SEED} "
-          f"only, to keep the job within its time budget. The figures and `runs/<name>/` "
-          f"(metrics.json, traces.npz, run.rrd) are seed {SEED}'s; the other seeds' metrics "
-          "are in summary.json (`seed_metrics`, `statistics`).", ""]  # fmt: skip
+        L += [
+            "",
+            f"**Quick mode**: runs stop after {QUICK_DURATION:g} s, {n} seeds, and the "
+            f"torque check samples the path every {QUICK_TORQUE_DT:g} s. The numbers check "
+            "the pipeline; they are not the reproduction.",
+        ]
+    L += [
+        "",
+        "## What was run",
+        "",
+        f"Both plants, `nominal` (the axisymmetric plant the analytic model describes) and "
+        f"`cad` (motors beside the screws, products of inertia, off-axis centres of mass), "
+        f"along the paper's S path, controller model variant `{VARIANT}`, horizon {horizon}. "
+        f"Each of the paper's noisy cases (dis1, dis2) runs seeds 0..{n - 1} on each plant; "
+        "seed s draws the same noise for every law, so comparisons are paired by seed. dis0 "
+        "draws no noise: its one run stands for every seed (a zero-width interval). The "
+        f"extended table (every law under every disturbance, nominal plant) runs seed {SEED} "
+        f"only, to keep the job within its time budget. The figures and `runs/<name>/` "
+        f"(metrics.json, traces.npz, run.rrd) are seed {SEED}'s; the other seeds' metrics "
+        "are in summary.json (`seed_metrics`, `statistics`).",
+        "",
+    ]
     view = out / "runs" / "msmc-dis1" / "run.rrd"
-    L += [f"Open a run's recording with `trimule view {view}` (paths relative to the folder "
-          "`trimule reproduce` ran in; any run name of the tables works in place of "
-          "`msmc-dis1`).", ""]  # fmt: skip
+    L += [
+        f"Open a run's recording with `trimule view {view}` (paths relative to the folder "
+        "`trimule reproduce` ran in; any run name of the tables works in place of "
+        "`msmc-dis1`).",
+        "",
+    ]
     same = summary["dis1_disturbance_identical"]
-    L += [f"The dis1 runs of seed {SEED} share one disturbance sequence: "
-          + ("identical" if same else "NOT identical (unexpected)") + "; Fig. 7 shows it.", ""]
+    L += [
+        f"The dis1 runs of seed {SEED} share one disturbance sequence: "
+        + ("identical" if same else "NOT identical (unexpected)")
+        + "; Fig. 7 shows it.",
+        "",
+    ]
     L += claims_section(summary)
     L += ["## Tracking over seeds: the paper's cases", ""] + seed_table(summary)
-    L += ["", TABLE_EXPLANATION.format(mm_per_rad=1e3 / TRIMULE.screw_ratio,
-                                       skip=summary["chatter_skip_s"])]  # fmt: skip
+    L += [
+        "",
+        TABLE_EXPLANATION.format(
+            mm_per_rad=1e3 / TRIMULE.screw_ratio, skip=summary["chatter_skip_s"]
+        ),
+    ]
     for plant, s in sentences.items():
         L += [f"### Reading the table: {plant} plant (seed means)", "", " ".join(s), ""]
-    L += [f"![RMSE per run](figures/{figures['rmse']})", "",
-          "*RMSE bars: the seed mean per case and plant with its 95 % interval; the dashed "
-          "marks are the paper's SMC and MSMC values, an order of magnitude above ours.*", ""]
+    L += [
+        f"![RMSE per run](figures/{figures['rmse']})",
+        "",
+        "*RMSE bars: the seed mean per case and plant with its 95 % interval; the dashed "
+        "marks are the paper's SMC and MSMC values, an order of magnitude above ours.*",
+        "",
+    ]
     L += ["## Extended table: every law, every disturbance (nominal plant, seed 0)", ""]
     L += extended_table(summary["runs"])
-    L += ["", "## Figures", "", "### Fig. 7: the imposed disturbance", "",
-          f"![Fig. 7](figures/{figures['fig7']})", "",
-          "*Fig. 7: the white-noise torque every dis1 run of seed 0 adds to each motor; its "
-          "standard deviation is sqrt(0.02) = 0.141 N m.*", "",
-          "### Fig. 8: PID, SMC and MSMC under dis1", "",
-          "| nominal plant | cad plant |", "|---|---|",
-          f"| ![Fig. 8 nominal](figures/{figures['fig8 nominal']}) "
-          f"| ![Fig. 8 cad](figures/{figures['fig8 cad']}) |", "",
-          "*Fig. 8: left column the whole run with its start transient, right column the "
-          "same errors after 0.5 s on their own scale, where MSMC's band is the narrowest "
-          "and PID's the widest.*", "",
-          "### Fig. 9: MSMC under dis0, dis1, dis2", "",
-          "| nominal plant | cad plant |", "|---|---|",
-          f"| ![Fig. 9 nominal](figures/{figures['fig9 nominal']}) "
-          f"| ![Fig. 9 cad](figures/{figures['fig9 cad']}) |", "",
-          "*Fig. 9: one column per case, each panel on its own scale so every case is "
-          "visible; MSMC's seed-mean RMSE under dis0 and dis2 is "
-          + ", ".join(f"{_fig9_ratio(summary, p)} ({p})" for p in summary["plants"])
-          + " times its dis1 RMSE.*", ""]  # fmt: skip
+    L += [
+        "",
+        "## Figures",
+        "",
+        "### Fig. 7: the imposed disturbance",
+        "",
+        f"![Fig. 7](figures/{figures['fig7']})",
+        "",
+        "*Fig. 7: the white-noise torque every dis1 run of seed 0 adds to each motor; its "
+        "standard deviation is sqrt(0.02) = 0.141 N m.*",
+        "",
+        "### Fig. 8: PID, SMC and MSMC under dis1",
+        "",
+        "| nominal plant | cad plant |",
+        "|---|---|",
+        f"| ![Fig. 8 nominal](figures/{figures['fig8 nominal']}) "
+        f"| ![Fig. 8 cad](figures/{figures['fig8 cad']}) |",
+        "",
+        "*Fig. 8: left column the whole run with its start transient, right column the "
+        "same errors after 0.5 s on their own scale, where MSMC's band is the narrowest "
+        "and PID's the widest.*",
+        "",
+        "### Fig. 9: MSMC under dis0, dis1, dis2",
+        "",
+        "| nominal plant | cad plant |",
+        "|---|---|",
+        f"| ![Fig. 9 nominal](figures/{figures['fig9 nominal']}) "
+        f"| ![Fig. 9 cad](figures/{figures['fig9 cad']}) |",
+        "",
+        "*Fig. 9: one column per case, each panel on its own scale so every case is "
+        "visible; MSMC's seed-mean RMSE under dis0 and dis2 is "
+        + ", ".join(f"{_fig9_ratio(summary, p)} ({p})" for p in summary["plants"])
+        + " times its dis1 RMSE.*",
+        "",
+    ]
     L += damping_section(summary, figures)
-    L += ["## Fig. 6: the torque check", "",
-          "The driving torque of the three motors from the analytic model (eq. 40) against the "
-          "plant's closed-chain inverse dynamics along the commanded path, nominal plant left "
-          "and cad plant right. `locked_wrist` holds the wrist still so the model's assumptions "
-          "hold; `full` lets the wrist follow its commands, whose relative motion the model's "
-          "lumped wrist does not see. The dotted lines are the path's tangent points (t = "
-          + ", ".join(f"{t:.3g}" for t in summary.get("tangent_times_s", [])) + " s) where "
-          "the curvature jumps between the S path's arcs and lines: the centripetal "
-          "acceleration, and with it the torque, steps there.", ""]  # fmt: skip
+    L += [
+        "## Fig. 6: the torque check",
+        "",
+        "The driving torque of the three motors from the analytic model (eq. 40) against the "
+        "plant's closed-chain inverse dynamics along the commanded path, nominal plant left "
+        "and cad plant right. `locked_wrist` holds the wrist still so the model's assumptions "
+        "hold; `full` lets the wrist follow its commands, whose relative motion the model's "
+        "lumped wrist does not see. The dotted lines are the path's tangent points (t = "
+        + ", ".join(f"{t:.3g}" for t in summary.get("tangent_times_s", []))
+        + " s) where "
+        "the curvature jumps between the S path's arcs and lines: the centripetal "
+        "acceleration, and with it the torque, steps there.",
+        "",
+    ]
     for plant in summary["torque_check"]:
         L += [f"**{plant} plant**", ""] + torque_table(summary["torque_check"][plant]) + [""]
     for key, name in figures.items():
         if key.startswith("fig6"):
             _, wrist, variant = key.split()
-            worst = {p: max(summary["torque_check"][p][wrist][variant]["max_abs_diff_Nm"])
-                     for p in summary["torque_check"]}  # fmt: skip
-            L += [f"![{key}](figures/{name})", "",
-                  f"*Fig. 6, {WRIST_LABELS.get(wrist, wrist)}, {variant} model: the torque "
-                  "curves kink at the dotted tangent points, where the curvature jumps; the "
-                  "residual rows (plant minus analytic, own scale per motor) reach at most "
-                  + ", ".join(f"{w:.2g} N m ({p})" for p, w in worst.items()) + ".*", ""]
+            worst = {
+                p: max(summary["torque_check"][p][wrist][variant]["max_abs_diff_Nm"])
+                for p in summary["torque_check"]
+            }
+            L += [
+                f"![{key}](figures/{name})",
+                "",
+                f"*Fig. 6, {WRIST_LABELS.get(wrist, wrist)}, {variant} model: the torque "
+                "curves kink at the dotted tangent points, where the curvature jumps; the "
+                "residual rows (plant minus analytic, own scale per motor) reach at most "
+                + ", ".join(f"{w:.2g} N m ({p})" for p, w in worst.items())
+                + ".*",
+                "",
+            ]
     L += ["## Versions", "", "| package | version |", "|---|---|"]
     L += [f"| {k} | {val} |" for k, val in v.items()]
     L += ["", "## Gain files", ""] + _gain_lines(gains)

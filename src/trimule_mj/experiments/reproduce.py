@@ -80,8 +80,9 @@ def gain_files(gains_dir: str | os.PathLike[str] | None) -> dict[str, Path]:
         raise InputError(f"--gains-dir {folder}: not a directory")
     found = {c: folder / f"{c}.toml" for c in LAWS if (folder / f"{c}.toml").is_file()}
     if not found:
-        raise InputError(f"--gains-dir {folder}: holds none of "
-                         + ", ".join(f"{c}.toml" for c in LAWS))  # fmt: skip
+        raise InputError(
+            f"--gains-dir {folder}: holds none of " + ", ".join(f"{c}.toml" for c in LAWS)
+        )
     paths.update(found)
     return paths
 
@@ -91,25 +92,39 @@ def validate_inputs(gain_paths: dict[str, Path], jobs: Sequence[Job]) -> dict[st
     from trimule_mj.path.motion import s_path
     from trimule_mj.sim.closed_loop import RunSpec, validate_spec
 
-    gains = {c: load_gains(p, c) if p.is_file() else bundled_gains(c)
-             for c, p in gain_paths.items()}
+    gains = {
+        c: load_gains(p, c) if p.is_file() else bundled_gains(c) for c, p in gain_paths.items()
+    }
     trajectory = s_path()
     for job in jobs:
         if job.kind == "run":
-            validate_spec(RunSpec(job.controller, job.disturbance, job.seed, VARIANT,
-                                  job.duration, gains[job.controller], plant=job.plant),
-                          trajectory)  # fmt: skip
+            validate_spec(
+                RunSpec(
+                    job.controller,
+                    job.disturbance,
+                    job.seed,
+                    VARIANT,
+                    job.duration,
+                    gains[job.controller],
+                    plant=job.plant,
+                ),
+                trajectory,
+            )
     return gains
 
 
 # ----------------------------------------------------------------------------- outputs
 
 
-def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | None = None,
-              gains_dir: str | os.PathLike[str] | None = None,
-              scheduler: str | None = None, seeds: int | None = None,
-              damping_study: str | os.PathLike[str] | None = DAMPING_STUDY_DIR,
-              ) -> dict[str, Any]:  # fmt: skip
+def reproduce(
+    out_dir: str | os.PathLike[str],
+    quick: bool = False,
+    jobs: int | None = None,
+    gains_dir: str | os.PathLike[str] | None = None,
+    scheduler: str | None = None,
+    seeds: int | None = None,
+    damping_study: str | os.PathLike[str] | None = DAMPING_STUDY_DIR,
+) -> dict[str, Any]:
     """Run the case study and write its report into ``out_dir`` (all or nothing).
 
     Args:
@@ -156,20 +171,28 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
         run_jobs_ = [j for j in job_defs if j.kind == "run"]
         names = list(dict.fromkeys(j.name for j in run_jobs_))
         runs = {n: outcomes[(n, SEED)].metrics for n in names}
-        seed_metrics = {n: [outcomes[(j.name, j.seed)].metrics for j in run_jobs_
-                            if j.name == n] for n in names}  # fmt: skip
+        seed_metrics = {
+            n: [outcomes[(j.name, j.seed)].metrics for j in run_jobs_ if j.name == n] for n in names
+        }
         checks = {p: outcomes[(torque_job(p), SEED)].check for p in PLANTS}
         dis1 = [outcomes[(n, SEED)].traces["disturbance"] for n in names if "-dis1" in n]
         statistics = seed_statistics(seed_metrics)
-        tests = {p: ordering_tests(seed_metrics, "" if p == "nominal" else f"-{p}")
-                 for p in PLANTS}  # fmt: skip
-        means = {p: {run_name(c, d): _mean_metrics(seed_metrics[run_name(c, d, p)])
-                     for c, d in RUNS} for p in PLANTS}  # fmt: skip
+        tests = {p: ordering_tests(seed_metrics, "" if p == "nominal" else f"-{p}") for p in PLANTS}
+        means = {
+            p: {run_name(c, d): _mean_metrics(seed_metrics[run_name(c, d, p)]) for c, d in RUNS}
+            for p in PLANTS
+        }
         readings = {p: read_table(means[p], quick) for p in PLANTS}
         damping = None if damping_rows is None else damping_ratios(damping_rows)
-        figures = write_figures(checks, {n: outcomes[(n, SEED)].traces for n in names},
-                                runs, statistics, process_s_path().key_times[1:-1].tolist(),
-                                tmp / "figures", damping)  # fmt: skip
+        figures = write_figures(
+            checks,
+            {n: outcomes[(n, SEED)].traces for n in names},
+            runs,
+            statistics,
+            process_s_path().key_times[1:-1].tolist(),
+            tmp / "figures",
+            damping,
+        )
         for p, check in checks.items():
             suffix = "" if p == "nominal" else f"_{p}"
             arrays = {f"plant_{w}": v for w, v in check.plant.items()}
@@ -192,16 +215,23 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
             "ordering_tests": tests,
             "torque_check": {p: c.summary() for p, c in checks.items()},
             "reading": {p: r[1] for p, r in readings.items()},
-            "damping_study": None if damping is None else {
-                "folder": str(damping_study), "ratios": damping},
+            "damping_study": None
+            if damping is None
+            else {"folder": str(damping_study), "ratios": damping},
             "paper": {
                 "smc_rmse_rad": PAPER_SMC_RMSE_RAD,
                 "msmc_rmse_rad": PAPER_MSMC_RMSE_RAD,
                 "msmc_max_abs_err_rad_below": PAPER_MSMC_MAX_ABS_ERR_RAD,
                 "worst": PAPER_WORST,
             },
-            "gains": {c: {"path": str(p), "active": plain_table(gains[c].active),
-                          "wrist": plain_table(gains[c].wrist)} for c, p in gain_paths.items()},
+            "gains": {
+                c: {
+                    "path": str(p),
+                    "active": plain_table(gains[c].active),
+                    "wrist": plain_table(gains[c].wrist),
+                }
+                for c, p in gain_paths.items()
+            },
             "dis1_disturbance_identical": all(np.array_equal(dis1[0], d) for d in dis1[1:]),
             "versions": versions(),
             "workers": workers if scheduler is None else None,
@@ -209,19 +239,27 @@ def reproduce(out_dir: str | os.PathLike[str], quick: bool = False, jobs: int | 
             "jobs": len(job_defs),
             "job_wall_time_s": {f"{n}@seed{s}": o.wall_time_s for (n, s), o in outcomes.items()},
             "job_cpu_time_s_total": cpu,
-        }  # fmt: skip
+        }
         summary["parent_cpu_time_s"] = time.process_time() - cpu0
         summary["wall_time_s"] = time.perf_counter() - wall0
         write_json(tmp / "summary.json", summary)
-        write_report(tmp / "report.md", summary, gains, figures,
-                     {p: r[0] for p, r in readings.items()}, Path(out_dir))  # fmt: skip
+        write_report(
+            tmp / "report.md",
+            summary,
+            gains,
+            figures,
+            {p: r[0] for p, r in readings.items()},
+            Path(out_dir),
+        )
     return summary
 
 
 def _mean_metrics(per_seed: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """The seed mean of each metric that :func:`read_table` reads (lists elementwise)."""
-    return {k: np.mean([m[k] for m in per_seed], axis=0).tolist()
-            for k in ("rmse_rad_all", "max_abs_err_rad", "chattering")}  # fmt: skip
+    return {
+        k: np.mean([m[k] for m in per_seed], axis=0).tolist()
+        for k in ("rmse_rad_all", "max_abs_err_rad", "chattering")
+    }
 
 
 # ----------------------------------------------------------------------------- command line
@@ -229,24 +267,46 @@ def _mean_metrics(per_seed: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``trimule reproduce``."""
-    parser.add_argument("--out", default=None, type=out_dir("reproduce"),
-                        help=f"output directory (default {DEFAULT_OUT}, with --quick "
-                             f"{QUICK_OUT})")  # fmt: skip
-    parser.add_argument("--quick", action="store_true",
-                        help=f"short horizon for CI: {QUICK_DURATION:g} s runs, torque check "
-                        f"every {QUICK_TORQUE_DT:g} s, {QUICK_SEEDS} seeds (numbers not "
-                        "comparable with the paper)")  # fmt: skip
-    parser.add_argument("--seeds", type=int_at_least(1), default=None, metavar="N",
-                        help=f"seeds of each noisy case of the paper (default {SEEDS}, "
-                             f"{QUICK_SEEDS} with --quick)")  # fmt: skip
-    parser.add_argument("--jobs", type=int_at_least(1), default=os.cpu_count() or 1,
-                        help="local worker processes (default: all cores)")  # fmt: skip
-    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                        help="address of a running Dask scheduler to run the jobs on, e.g. "
-                             "tcp://127.0.0.1:8786 (default: local worker processes)")  # fmt: skip
-    parser.add_argument("--damping-study", default=str(DAMPING_STUDY_DIR), metavar="DIR",
-                        help="folder of a finished `trimule study damping`, read for Fig. 9's "
-                             f"damping sweep if present (default {DAMPING_STUDY_DIR})")  # fmt: skip
+    parser.add_argument(
+        "--out",
+        default=None,
+        type=out_dir("reproduce"),
+        help=f"output directory (default {DEFAULT_OUT}, with --quick {QUICK_OUT})",
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"short horizon for CI: {QUICK_DURATION:g} s runs, torque check "
+        f"every {QUICK_TORQUE_DT:g} s, {QUICK_SEEDS} seeds (numbers not "
+        "comparable with the paper)",
+    )
+    parser.add_argument(
+        "--seeds",
+        type=int_at_least(1),
+        default=None,
+        metavar="N",
+        help=f"seeds of each noisy case of the paper (default {SEEDS}, {QUICK_SEEDS} with --quick)",
+    )
+    parser.add_argument(
+        "--jobs",
+        type=int_at_least(1),
+        default=os.cpu_count() or 1,
+        help="local worker processes (default: all cores)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="address of a running Dask scheduler to run the jobs on, e.g. "
+        "tcp://127.0.0.1:8786 (default: local worker processes)",
+    )
+    parser.add_argument(
+        "--damping-study",
+        default=str(DAMPING_STUDY_DIR),
+        metavar="DIR",
+        help="folder of a finished `trimule study damping`, read for Fig. 9's "
+        f"damping sweep if present (default {DAMPING_STUDY_DIR})",
+    )
     # Testing only: a directory whose <law>.toml override the bundled gain files.
     parser.add_argument("--gains-dir", default=None, help=argparse.SUPPRESS)
 
@@ -255,8 +315,15 @@ def main_reproduce(args: argparse.Namespace) -> int:
     """Run ``trimule reproduce``: 0 on success, 2 on bad input, 1 on a failed run."""
     out = args.out or (QUICK_OUT if args.quick else DEFAULT_OUT)
     try:
-        summary = reproduce(out, args.quick, args.jobs, args.gains_dir, args.scheduler,
-                            args.seeds, args.damping_study)  # fmt: skip
+        summary = reproduce(
+            out,
+            args.quick,
+            args.jobs,
+            args.gains_dir,
+            args.scheduler,
+            args.seeds,
+            args.damping_study,
+        )
     except InputError as exc:
         print(f"trimule reproduce: error: {exc}", file=sys.stderr)
         return 2
@@ -264,10 +331,15 @@ def main_reproduce(args: argparse.Namespace) -> int:
         print(f"trimule reproduce: interrupted; nothing was written to {out}", file=sys.stderr)
         return 130
     except TriMuleError as exc:
-        kept = ("an earlier report there is kept as it was" if Path(out).exists()
-                else "it was not created")  # fmt: skip
-        print(f"trimule reproduce: failed: {exc}; nothing was written to {out} ({kept})",
-              file=sys.stderr)  # fmt: skip
+        kept = (
+            "an earlier report there is kept as it was"
+            if Path(out).exists()
+            else "it was not created"
+        )
+        print(
+            f"trimule reproduce: failed: {exc}; nothing was written to {out} ({kept})",
+            file=sys.stderr,
+        )
         return 1
     stats = summary["statistics"]
     for plant in summary["plants"]:
@@ -275,11 +347,13 @@ def main_reproduce(args: argparse.Namespace) -> int:
             name = run_name(c, d, plant)
             st = stats[name]
             n = st["rmse_rad_all"]["n"]
-            print(f"{name:>14}: rmse_rad_all {st['rmse_rad_all']['mean']:.4g} rad, max |e| "
-                  f"{st['max_abs_err_rad']['mean']:.4g} rad, chattering "
-                  f"{st['chattering']['mean']:.4g} N m/s, contour "
-                  f"{st['contour_rmse_um']['mean']:.3g} um (mean of {n} seed"
-                  f"{'s' if n != 1 else ''})")  # fmt: skip
+            print(
+                f"{name:>14}: rmse_rad_all {st['rmse_rad_all']['mean']:.4g} rad, max |e| "
+                f"{st['max_abs_err_rad']['mean']:.4g} rad, chattering "
+                f"{st['chattering']['mean']:.4g} N m/s, contour "
+                f"{st['contour_rmse_um']['mean']:.3g} um (mean of {n} seed"
+                f"{'s' if n != 1 else ''})"
+            )
     print(f"wrote {Path(out) / 'report.md'} in {summary['wall_time_s']:.1f} s")
     return 0
 

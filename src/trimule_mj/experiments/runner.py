@@ -121,13 +121,14 @@ def _notice_checked() -> bool:
     return bool(native is not None and native.compile_notice_checked())
 
 
-def _local(
-    fn: Callable[[T], R], tasks: Sequence[T], workers: int
-) -> Iterator[Outcome[R]]:
+def _local(fn: Callable[[T], R], tasks: Sequence[T], workers: int) -> Iterator[Outcome[R]]:
     context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=max(1, min(workers, len(tasks))), mp_context=context,
-                               initializer=_worker_start,
-                               initargs=(os.getpid(), _notice_checked()))  # fmt: skip
+    pool = ProcessPoolExecutor(
+        max_workers=max(1, min(workers, len(tasks))),
+        mp_context=context,
+        initializer=_worker_start,
+        initargs=(os.getpid(), _notice_checked()),
+    )
     pending: set[Future[R]] = set()
     try:
         index: dict[Future[R], int] = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
@@ -236,4 +237,3 @@ __all__ = [
     "process_s_path",
     "run_tasks",
 ]
-

@@ -27,8 +27,9 @@ def mean_ci(values: Sequence[float]) -> tuple[float, float, float]:
     m = float(np.mean(x))
     if len(x) < 2:
         return m, m, m
-    half = float(stats.t.ppf(0.5 + CONFIDENCE / 2, len(x) - 1) * np.std(x, ddof=1)
-                 / np.sqrt(len(x)))  # fmt: skip
+    half = float(
+        stats.t.ppf(0.5 + CONFIDENCE / 2, len(x) - 1) * np.std(x, ddof=1) / np.sqrt(len(x))
+    )
     return m, m - half, m + half
 
 
@@ -48,8 +49,11 @@ def paired_greater(a: Sequence[float], b: Sequence[float]) -> dict[str, Any]:
 
     x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     d = x - y
-    out: dict[str, Any] = {"n": len(d), "mean_diff": float(np.mean(d)),
-                                          "all_seeds": bool(np.all(d > 0))}  # fmt: skip
+    out: dict[str, Any] = {
+        "n": len(d),
+        "mean_diff": float(np.mean(d)),
+        "all_seeds": bool(np.all(d > 0)),
+    }
     if len(d) < 2 or np.all(d == d[0]):
         out["p_t"] = None
         out["p_wilcoxon"] = None
@@ -101,10 +105,13 @@ def ordering_tests(
         return [scalar_metrics(m)[key] for m in seed_metrics[f"{law}-dis1{plant_suffix}"]]
 
     return {
-        "rmse_pid_gt_smc": paired_greater(values("pid", "rmse_rad_all"),
-                                          values("smc", "rmse_rad_all")),
-        "rmse_smc_gt_msmc": paired_greater(values("smc", "rmse_rad_all"),
-                                           values("msmc", "rmse_rad_all")),
-        "chattering_smc_gt_msmc": paired_greater(values("smc", "chattering"),
-                                                 values("msmc", "chattering")),
-    }  # fmt: skip
+        "rmse_pid_gt_smc": paired_greater(
+            values("pid", "rmse_rad_all"), values("smc", "rmse_rad_all")
+        ),
+        "rmse_smc_gt_msmc": paired_greater(
+            values("smc", "rmse_rad_all"), values("msmc", "rmse_rad_all")
+        ),
+        "chattering_smc_gt_msmc": paired_greater(
+            values("smc", "chattering"), values("msmc", "chattering")
+        ),
+    }

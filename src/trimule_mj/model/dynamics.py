@@ -73,12 +73,39 @@ def body_terms(
     out: list[BodyTerm] = []
     for i in range(3):
         R_i = hooke_rotation(mk.w[i])
-        out.append(BodyTerm(f"osc{i + 1}", p.osc.mass, _world_inertia(R_i, p.osc.inertia),
-                            mk.J_vosc[i], mk.J_vosc_dot[i], mk.J_wi[i], mk.J_wi_dot[i]))
-        out.append(BodyTerm(f"rod{i + 1}", p.rod.mass, _world_inertia(R_i, p.rod.inertia),
-                            mk.J_vi[i], mk.J_vi_dot[i], mk.J_wi[i], mk.J_wi_dot[i]))
-    out.append(BodyTerm("passive", p.passive.mass, _world_inertia(mk.R, p.passive.inertia),
-                        mk.J_v4, mk.J_v4_dot, mk.J_w4, mk.J_w4_dot))
+        out.append(
+            BodyTerm(
+                f"osc{i + 1}",
+                p.osc.mass,
+                _world_inertia(R_i, p.osc.inertia),
+                mk.J_vosc[i],
+                mk.J_vosc_dot[i],
+                mk.J_wi[i],
+                mk.J_wi_dot[i],
+            )
+        )
+        out.append(
+            BodyTerm(
+                f"rod{i + 1}",
+                p.rod.mass,
+                _world_inertia(R_i, p.rod.inertia),
+                mk.J_vi[i],
+                mk.J_vi_dot[i],
+                mk.J_wi[i],
+                mk.J_wi_dot[i],
+            )
+        )
+    out.append(
+        BodyTerm(
+            "passive",
+            p.passive.mass,
+            _world_inertia(mk.R, p.passive.inertia),
+            mk.J_v4,
+            mk.J_v4_dot,
+            mk.J_w4,
+            mk.J_w4_dot,
+        )
+    )
     pose = kin.PlatformPose(mk.r_A, mk.R, mk.q4, mk.alpha, mk.beta, mk.w4)
     frames = wrist_frames(pose, theta_c, theta_a, p)
     P_off = frames.P - mk.r_A
@@ -89,9 +116,18 @@ def body_terms(
     )
     for name, part, offset, R_b in platform_bodies:
         J_c, J_c_dot = mk.platform_point_jacobian(offset)
-        out.append(BodyTerm(name, part.mass, _world_inertia(R_b, part.inertia),
-                            J_c, J_c_dot, mk.J_w4, mk.J_w4_dot))
-    return out  # fmt: skip
+        out.append(
+            BodyTerm(
+                name,
+                part.mass,
+                _world_inertia(R_b, part.inertia),
+                J_c,
+                J_c_dot,
+                mk.J_w4,
+                mk.J_w4_dot,
+            )
+        )
+    return out
 
 
 @dataclass(frozen=True)

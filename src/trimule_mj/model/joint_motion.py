@@ -43,9 +43,12 @@ def _sample_where(k: int, tip: np.ndarray) -> str:
 
 
 def check_samples(
-    r_A: np.ndarray, theta_c: np.ndarray, theta_a: np.ndarray, tips: np.ndarray,
+    r_A: np.ndarray,
+    theta_c: np.ndarray,
+    theta_a: np.ndarray,
+    tips: np.ndarray,
     params: TriMuleParameters,
-) -> None:  # fmt: skip
+) -> None:
     """Raise for the first of N samples beyond a limit, naming the sample and its tool tip.
 
     The compiled screen clears the samples that are inside every module limit by a margin;
@@ -55,8 +58,11 @@ def check_samples(
     from trimule_mj.model.compiled.layout import pack_parameters
     from trimule_mj.model.compiled.limits import first_uncleared_pose, screen_bounds
 
-    first = first_uncleared_pose(np.ascontiguousarray(r_A, dtype=float), pack_parameters(params),
-                                 screen_bounds(params, JACOBIAN_CONDITION_LIMIT))  # fmt: skip
+    first = first_uncleared_pose(
+        np.ascontiguousarray(r_A, dtype=float),
+        pack_parameters(params),
+        screen_bounds(params, JACOBIAN_CONDITION_LIMIT),
+    )
     bad = np.flatnonzero(~module_poses_ok(r_A[first:], params)) + first if first >= 0 else []
     if len(bad):
         k = int(bad[0])
@@ -75,8 +81,10 @@ def motion_inputs(
     Raises:
         WorkspaceError: any entry is not finite.
     """
-    C, C_dot, C_ddot = (np.ascontiguousarray(np.atleast_2d(np.asarray(x, dtype=float)))
-                        for x in (tip, tip_vel, tip_acc))  # fmt: skip
+    C, C_dot, C_ddot = (
+        np.ascontiguousarray(np.atleast_2d(np.asarray(x, dtype=float)))
+        for x in (tip, tip_vel, tip_acc)
+    )
     if not (np.all(np.isfinite(C)) and np.all(np.isfinite(C_dot)) and np.all(np.isfinite(C_ddot))):
         raise WorkspaceError("tool-tip motion is not finite")
     return C, C_dot, C_ddot

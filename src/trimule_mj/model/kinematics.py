@@ -272,12 +272,36 @@ def module_kinematics(
         + lever4 * (S4w_dot @ J_w4 + S4w @ J_w4_dot)
     )
     return ModuleKinematics(
-        variant=variant, r_A=r_A, v_A=v_A, q4=q4, w4=w4, R=pose.R, alpha=pose.alpha,
-        beta=pose.beta, a_g=a_g, q=q, w=w, J=J, J_w4=J_w4, J_wi=J_wi, J_vi=J_vi,
-        J_vosc=J_vosc, J_v4=J_v4, q_dot=q_dot, q4_dot=q4_dot, w4_dot=w4_dot, w_dot=w_dot,
-        omega_A=omega_A, omega_i=omega_i, J_dot=J_dot, J_w4_dot=J_w4_dot, J_wi_dot=J_wi_dot,
-        J_vi_dot=J_vi_dot, J_vosc_dot=J_vosc_dot, J_v4_dot=J_v4_dot,
-    )  # fmt: skip
+        variant=variant,
+        r_A=r_A,
+        v_A=v_A,
+        q4=q4,
+        w4=w4,
+        R=pose.R,
+        alpha=pose.alpha,
+        beta=pose.beta,
+        a_g=a_g,
+        q=q,
+        w=w,
+        J=J,
+        J_w4=J_w4,
+        J_wi=J_wi,
+        J_vi=J_vi,
+        J_vosc=J_vosc,
+        J_v4=J_v4,
+        q_dot=q_dot,
+        q4_dot=q4_dot,
+        w4_dot=w4_dot,
+        w_dot=w_dot,
+        omega_A=omega_A,
+        omega_i=omega_i,
+        J_dot=J_dot,
+        J_w4_dot=J_w4_dot,
+        J_wi_dot=J_wi_dot,
+        J_vi_dot=J_vi_dot,
+        J_vosc_dot=J_vosc_dot,
+        J_v4_dot=J_v4_dot,
+    )
 
 
 def link_rates(
@@ -341,9 +365,10 @@ def forward_module(
     if np.max(np.abs(residual)) < FK_TOLERANCE:
         return r
     raise convergence_error(
-        q, max_iterations,
+        q,
+        max_iterations,
         f"residual {np.max(np.abs(residual)):.3e} m from r_A = {start.tolist()} m",
-    )  # fmt: skip
+    )
 
 
 def tool_to_passive_limb(

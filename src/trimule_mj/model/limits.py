@@ -33,21 +33,29 @@ Check = tuple[np.ndarray, type[TriMuleError], Callable[[Index], str]]
 
 def _module_checks(mk: ModuleKinematics, params: TriMuleParameters) -> list[Check]:
     """The module's limits in the order they are reported: stroke, Hooke angles, limbs, cond."""
-    checks: list[Check] = [(
-        ~((mk.q4 >= params.q4_min) & (mk.q4 <= params.q4_max)),
-        WorkspaceError,
-        lambda k: (f"passive-limb length q4 = {float(mk.q4[k]):.6f} m is outside the stroke "
-                   f"[{params.q4_min}, {params.q4_max}] m"),
-    )]  # fmt: skip
+    checks: list[Check] = [
+        (
+            ~((mk.q4 >= params.q4_min) & (mk.q4 <= params.q4_max)),
+            WorkspaceError,
+            lambda k: (
+                f"passive-limb length q4 = {float(mk.q4[k]):.6f} m is outside the stroke "
+                f"[{params.q4_min}, {params.q4_max}] m"
+            ),
+        )
+    ]
     lim = params.hooke_limit
 
     def hooke_message(name: str, label: str, angle: np.ndarray) -> Callable[[Index], str]:
-        return lambda k: (f"{name} Hooke joint {label} angle {math.degrees(float(angle[k])):.3f} "
-                          f"deg is beyond the +/-{math.degrees(lim):.1f} deg limit")
+        return lambda k: (
+            f"{name} Hooke joint {label} angle {math.degrees(float(angle[k])):.3f} "
+            f"deg is beyond the +/-{math.degrees(lim):.1f} deg limit"
+        )
 
     def limb_message(i: int, q: np.ndarray) -> Callable[[Index], str]:
-        return lambda k: (f"limb {i + 1} length q{i + 1} = {float(q[k]):.6f} m is outside "
-                          f"[{params.limb_min}, {params.limb_max}] m")
+        return lambda k: (
+            f"limb {i + 1} length q{i + 1} = {float(q[k]):.6f} m is outside "
+            f"[{params.limb_min}, {params.limb_max}] m"
+        )
 
     a, b = hooke_angles(mk.w)
     hooke = [("passive limb", mk.alpha, mk.beta)]
@@ -59,16 +67,20 @@ def _module_checks(mk: ModuleKinematics, params: TriMuleParameters) -> list[Chec
             )
     for i in range(3):
         q = mk.q[..., i]
-        checks.append((
-            ~((q >= params.limb_min) & (q <= params.limb_max)), WorkspaceError, limb_message(i, q)
-        ))  # fmt: skip
+        checks.append(
+            (~((q >= params.limb_min) & (q <= params.limb_max)), WorkspaceError, limb_message(i, q))
+        )
     cond = np.linalg.cond(mk.J)
-    checks.append((
-        ~(cond < JACOBIAN_CONDITION_LIMIT),
-        SingularityError,
-        lambda k: (f"Jacobian J is near-singular: condition number {float(cond[k]):.3e} exceeds "
-                   f"{JACOBIAN_CONDITION_LIMIT:.0e}"),
-    ))  # fmt: skip
+    checks.append(
+        (
+            ~(cond < JACOBIAN_CONDITION_LIMIT),
+            SingularityError,
+            lambda k: (
+                f"Jacobian J is near-singular: condition number {float(cond[k]):.3e} exceeds "
+                f"{JACOBIAN_CONDITION_LIMIT:.0e}"
+            ),
+        )
+    )
     return checks
 
 
@@ -76,23 +88,33 @@ def _wrist_checks(
     theta_c: np.ndarray, theta_a: np.ndarray, params: TriMuleParameters
 ) -> list[Check]:
     """The wrist's limits in the order they are reported: singularity, theta_A, theta_C."""
-    return [(
-        np.abs(np.sin(theta_a)) < WRIST_SINGULARITY_SIN,
-        SingularityError,
-        lambda k: (f"wrist singularity: theta_A = {math.degrees(float(theta_a[k])):.4f} deg puts "
-                   f"the tool axis on the C axis (|sin theta_A| < {WRIST_SINGULARITY_SIN})"),
-    ), (
-        ~((theta_a >= params.theta_a_min) & (theta_a <= params.theta_a_max)),
-        WorkspaceError,
-        lambda k: (f"theta_A = {math.degrees(float(theta_a[k])):.3f} deg is outside "
-                   f"[{math.degrees(params.theta_a_min):.1f}, "
-                   f"{math.degrees(params.theta_a_max):.1f}] deg"),
-    ), (
-        np.abs(theta_c) > params.theta_c_limit,
-        WorkspaceError,
-        lambda k: (f"theta_C = {math.degrees(float(theta_c[k])):.3f} deg is beyond "
-                   f"+/-{math.degrees(params.theta_c_limit):.1f} deg"),
-    )]  # fmt: skip
+    return [
+        (
+            np.abs(np.sin(theta_a)) < WRIST_SINGULARITY_SIN,
+            SingularityError,
+            lambda k: (
+                f"wrist singularity: theta_A = {math.degrees(float(theta_a[k])):.4f} deg puts "
+                f"the tool axis on the C axis (|sin theta_A| < {WRIST_SINGULARITY_SIN})"
+            ),
+        ),
+        (
+            ~((theta_a >= params.theta_a_min) & (theta_a <= params.theta_a_max)),
+            WorkspaceError,
+            lambda k: (
+                f"theta_A = {math.degrees(float(theta_a[k])):.3f} deg is outside "
+                f"[{math.degrees(params.theta_a_min):.1f}, "
+                f"{math.degrees(params.theta_a_max):.1f}] deg"
+            ),
+        ),
+        (
+            np.abs(theta_c) > params.theta_c_limit,
+            WorkspaceError,
+            lambda k: (
+                f"theta_C = {math.degrees(float(theta_c[k])):.3f} deg is beyond "
+                f"+/-{math.degrees(params.theta_c_limit):.1f} deg"
+            ),
+        ),
+    ]
 
 
 def _raise_first(checks: list[Check], where: str) -> None:

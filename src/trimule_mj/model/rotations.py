@@ -128,8 +128,6 @@ def link_spin(
     nx, nx_dot = n[..., 0], n_dot[..., 0]
     omega = n + (k * nx)[..., None] * w
     omega_dot = (
-        n_dot
-        + (dk * w_dot[..., 0] * nx + k * nx_dot)[..., None] * w
-        + (k * nx)[..., None] * w_dot
+        n_dot + (dk * w_dot[..., 0] * nx + k * nx_dot)[..., None] * w + (k * nx)[..., None] * w_dot
     )
     return omega, omega_dot

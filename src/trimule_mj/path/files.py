@@ -85,8 +85,11 @@ def _parse_segment(r: TomlReader, i: int, table: Any) -> tuple[Segment, float]:
     else:
         start, end = _point(r, table, "start_mm", where), _point(r, table, "end_mm", where)
         if start == end:
-            raise r.fail(f"{where}.end_mm", table["end_mm"],
-                         "expected a point other than start_mm (zero length)")  # fmt: skip
+            raise r.fail(
+                f"{where}.end_mm",
+                table["end_mm"],
+                "expected a point other than start_mm (zero length)",
+            )
         seg = Line(start, end)
     return seg, end_time
 
@@ -189,4 +192,3 @@ def to_toml(trajectory: Trajectory) -> str:
 
 def _toml_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-

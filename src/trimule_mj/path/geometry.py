@@ -359,4 +359,3 @@ def mm_text(p: npt.ArrayLike) -> str:
     return (
         "(" + ", ".join(f"{1e3 * v:.6g}" for v in np.atleast_1d(np.asarray(p, dtype=float))) + ")"
     )
-

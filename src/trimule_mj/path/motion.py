@@ -284,4 +284,3 @@ def s_path(params: TriMuleParameters = TRIMULE, spath: SPathParameters = S_PATH)
         name="S path",
         spline_degree=spath.spline_degree,
     )
-

@@ -115,7 +115,9 @@ def loop_closure_residual(data: mujoco.MjData, site_ids: np.ndarray) -> float:
 
 
 def kinematics_of_rows(
-    model: mujoco.MjModel, qpos_rows: npt.ArrayLike, sites: Sequence[int] = (),
+    model: mujoco.MjModel,
+    qpos_rows: npt.ArrayLike,
+    sites: Sequence[int] = (),
     bodies: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """MuJoCo's forward kinematics (``mj_kinematics``) of every row of ``qpos_rows``.
@@ -147,7 +149,8 @@ def kinematics_of_rows(
     d_qpos = data.qpos
     want_sites = len(site_ids) > 0
     outputs = ([data.xpos, data.xquat] if bodies else []) + (
-        [data.site_xpos, data.site_xmat] if want_sites else [])  # fmt: skip
+        [data.site_xpos, data.site_xmat] if want_sites else []
+    )
     rows: list[list[bytes]] = [[] for _ in outputs]
     copies = [(keep.append, out.tobytes) for keep, out in zip(rows, outputs, strict=True)]
     kinematics = mujoco.mj_kinematics
@@ -157,10 +160,15 @@ def kinematics_of_rows(
         for keep, copy in copies:
             keep(copy())
     k = len(qpos_rows)
-    stacked = iter([np.frombuffer(bytearray().join(r)).reshape(k, *out.shape)
-                    for r, out in zip(rows, outputs, strict=True)])  # fmt: skip
-    xpos, xquat = (next(stacked), next(stacked)) if bodies else (
-        np.empty((k, 0, 3)), np.empty((k, 0, 4)))  # fmt: skip
+    stacked = iter(
+        [
+            np.frombuffer(bytearray().join(r)).reshape(k, *out.shape)
+            for r, out in zip(rows, outputs, strict=True)
+        ]
+    )
+    xpos, xquat = (
+        (next(stacked), next(stacked)) if bodies else (np.empty((k, 0, 3)), np.empty((k, 0, 4)))
+    )
     if not want_sites:
         return xpos, xquat, np.empty((k, 0, 3)), np.empty((k, 0, 3, 3))
     site_xpos = next(stacked)[:, site_ids]

@@ -32,9 +32,17 @@ from trimule_mj.record.viewer import check_recording_file
 COMPARED = ("error", "torque")
 """The per-joint series of a run that the comparison holds."""
 RUN_COLOURS = (
-    (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
-    (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
-)  # fmt: skip
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+)
 """Colour of the k-th run (cycled beyond ten)."""
 _SERIES = re.compile(r"/?joints/([^/]+)/([^/]+)")
 _SCALARS = "Scalars:scalars"

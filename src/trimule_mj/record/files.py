@@ -199,8 +199,15 @@ def write_torque_recording(
                 base = f"torques/{plant}/{motor}"
                 # The analytic torques are drawn thin and coloured over the plant's wide grey.
                 values[f"{base}/plant"] = tau_plant[:, i]
-                send_series(rec, f"{base}/plant", times, tau_plant[:, i],
-                            f"{motor} plant (MuJoCo)", PLANT_COLOUR, PLANT_WIDTH)  # fmt: skip
+                send_series(
+                    rec,
+                    f"{base}/plant",
+                    times,
+                    tau_plant[:, i],
+                    f"{motor} plant (MuJoCo)",
+                    PLANT_COLOUR,
+                    PLANT_WIDTH,
+                )
                 for k, variant in enumerate(variants):
                     if (plant, variant) not in check.analytic:
                         continue
@@ -208,10 +215,22 @@ def write_torque_recording(
                     colour = _VARIANT_COLOURS[k % len(_VARIANT_COLOURS)]
                     values[f"{base}/{variant}"] = tau
                     values[f"{base}/residual/{variant}"] = tau - tau_plant[:, i]
-                    send_series(rec, f"{base}/{variant}", times, tau,
-                                f"{motor} analytic ({variant})", colour)  # fmt: skip
-                    send_series(rec, f"{base}/residual/{variant}", times, tau - tau_plant[:, i],
-                                f"{motor} {variant} - plant", colour)  # fmt: skip
+                    send_series(
+                        rec,
+                        f"{base}/{variant}",
+                        times,
+                        tau,
+                        f"{motor} analytic ({variant})",
+                        colour,
+                    )
+                    send_series(
+                        rec,
+                        f"{base}/residual/{variant}",
+                        times,
+                        tau - tau_plant[:, i],
+                        f"{motor} {variant} - plant",
+                        colour,
+                    )
         rec.log(
             "torques/summary",
             rr.TextDocument(_summary_markdown(check.summary()), media_type=rr.MediaType.MARKDOWN),
@@ -228,8 +247,9 @@ def write_torque_recording(
             p for by_motor in torque_plots(plants, variants) for pair in by_motor for p in pair
         ]
         corners = corners_for(plots, values)
-        send_blueprint(rec, "torques", tuple(plants), tuple(variants), frame, corners,
-                       stream=bp_stream)  # fmt: skip
+        send_blueprint(
+            rec, "torques", tuple(plants), tuple(variants), frame, corners, stream=bp_stream
+        )
     return Path(path)
 
 
@@ -246,8 +266,12 @@ def _summary_markdown(summary: Mapping[str, Mapping[str, Mapping[str, Any]]]) ->
     for plant, by_variant in summary.items():
         for variant, m in by_variant.items():
             for i, motor in enumerate(MOTOR_NAMES):
-                cells = [m[k][i] for k in ("rms_diff_Nm", "max_abs_diff_Nm", "peak_torque_Nm",
-                                           "rel_rms")]  # fmt: skip
-                lines.append(f"| {plant} | {variant} | {motor} | "
-                             + " | ".join(f"{float(c):.3g}" for c in cells) + " |")  # fmt: skip
+                cells = [
+                    m[k][i] for k in ("rms_diff_Nm", "max_abs_diff_Nm", "peak_torque_Nm", "rel_rms")
+                ]
+                lines.append(
+                    f"| {plant} | {variant} | {motor} | "
+                    + " | ".join(f"{float(c):.3g}" for c in cells)
+                    + " |"
+                )
     return "\n".join(lines) + "\n"

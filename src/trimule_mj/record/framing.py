@@ -112,6 +112,10 @@ def legend_corner(series: Sequence[np.ndarray]) -> rrb.components.Corner2D:
         v = (y - lo) / span
         left, right = u <= LEGEND_BOX, u >= 1.0 - LEGEND_BOX
         top, bottom = v >= 1.0 - LEGEND_BOX, v <= LEGEND_BOX
-        counts += [np.sum(left & top), np.sum(right & top), np.sum(left & bottom),
-                   np.sum(right & bottom)]  # fmt: skip
+        counts += [
+            np.sum(left & top),
+            np.sum(right & top),
+            np.sum(left & bottom),
+            np.sum(right & bottom),
+        ]
     return CORNERS[int(np.argmin(counts))]

@@ -96,12 +96,15 @@ def _joint_series() -> tuple[Series, ...]:
                 f"{m} disturbance",
                 (255, 152, 0),
                 1.0,
-            ),  # fmt: skip
+            ),
             Series(f"{base}/s", "s", i, 1.0, "1", f"{m} s", colour),
             Series(f"{base}/epsilon", "epsilon", i, 1.0, "1", f"{m} epsilon", colour),
         ]
-    out.append(Series("loop_closure", "loop_closure", None, NM_PER_M, "nm", "loop closure",
-                      (158, 158, 158)))  # fmt: skip
+    out.append(
+        Series(
+            "loop_closure", "loop_closure", None, NM_PER_M, "nm", "loop closure", (158, 158, 158)
+        )
+    )
     return tuple(out)
 
 

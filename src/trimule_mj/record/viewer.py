@@ -143,8 +143,12 @@ def viewer_command(
     exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
     base = [exe] if Path(exe).is_file() else [sys.executable, "-m", "rerun"]
     flags = [] if serve is None else serve.flags(web)
-    return [*base, *(["--web-viewer"] if web else []), *flags,
-            *(str(Path(p).resolve()) for p in paths)]  # fmt: skip
+    return [
+        *base,
+        *(["--web-viewer"] if web else []),
+        *flags,
+        *(str(Path(p).resolve()) for p in paths),
+    ]
 
 
 def view(

@@ -21,8 +21,14 @@ def _nominal_robot() -> Robot:
     return load_robot()
 
 
-def law_spec(law: Any, disturbance: str = "dis1", seed: int = 0, duration: float | None = None,
-             variant: str = "exact", plant: str = "nominal") -> RunSpec:  # fmt: skip
+def law_spec(
+    law: Any,
+    disturbance: str = "dis1",
+    seed: int = 0,
+    duration: float | None = None,
+    variant: str = "exact",
+    plant: str = "nominal",
+) -> RunSpec:
     """The RunSpec of ``law``: a built-in name, "FILE.py:NAME", or a law object.
 
     Raises:
@@ -92,11 +98,18 @@ def simulate(
     if record is not False:
         from trimule_mj.record import write_run_recording
 
-        target = (Path(tempfile.mkdtemp(prefix="trimule-")) / f"{spec.label()}.rrd"
-                  if record is True else Path(record))  # fmt: skip
-        model = (robot.model if kind == "nominal" and params in (None, robot.params)
-                 else plant_model(params or robot.params, kind))  # fmt: skip
+        target = (
+            Path(tempfile.mkdtemp(prefix="trimule-")) / f"{spec.label()}.rrd"
+            if record is True
+            else Path(record)
+        )
+        model = (
+            robot.model
+            if kind == "nominal" and params in (None, robot.params)
+            else plant_model(params or robot.params, kind)
+        )
         tips = trajectory.tool_tip(result.traces["t"][::40])
-        result.recording = write_run_recording(target, result.traces, result.metrics, model,
-                                               spec.label(), reference_tip=tips)  # fmt: skip
+        result.recording = write_run_recording(
+            target, result.traces, result.metrics, model, spec.label(), reference_tip=tips
+        )
     return result

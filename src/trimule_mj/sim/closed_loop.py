@@ -71,9 +71,13 @@ def _law_and_wrist(spec: RunSpec, gains: GainSet) -> tuple[Any, WristPID]:
     return (built if spec.law is None else spec.law), wrist
 
 
-def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
-                plant_params: TriMuleParameters | None = None,
-                validated: tuple[GainSet, float] | None = None) -> PreparedRun:  # fmt: skip
+def prepare_run(
+    robot: Robot,
+    trajectory: Trajectory,
+    spec: RunSpec,
+    plant_params: TriMuleParameters | None = None,
+    validated: tuple[GainSet, float] | None = None,
+) -> PreparedRun:
     """Everything of :func:`run_closed_loop` before the first physics step (same arguments;
     ``validated`` is what :func:`validate_spec` returned for ``spec``, if it ran already)."""
     gains, duration = validate_spec(spec, trajectory) if validated is None else validated
@@ -93,8 +97,11 @@ def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
     n_ticks = int(round(duration / dt))
     # The trace buffer, the traces made from it and the reference schedule: about three
     # float64 rows of the buffer's width per tick, held at once.
-    check_memory(3 * 8 * n_ticks * (io.TRACE.size + model.nq), f"{n_ticks} control ticks",
-                 f"duration = {duration!r} s")  # fmt: skip
+    check_memory(
+        3 * 8 * n_ticks * (io.TRACE.size + model.nq),
+        f"{n_ticks} control ticks",
+        f"duration = {duration!r} s",
+    )
     t = np.arange(n_ticks) * dt
     ref, ref_dot, ref_ddot, tip_r = _reference(trajectory, n_ticks, dt)
     tip_vel = trajectory.cartesian(t)[1] if spec.disturbance == "cut" else None
@@ -115,8 +122,15 @@ def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
     s = plant.params.screw_ratio  # the encoders and drives belong to the plant
     uses_model = bool(getattr(law, "uses_model", False))
     pairs = [[model.site(a).id, model.site(b).id] for a, b in CONNECT_SITES]
-    icfg = io.pack_config(plant.actuated_qpos, plant.actuated_dof, model.site("tool_tip").id,
-                          model.body("a_axis").id, uses_model, spec.variant == "exact", pairs)
+    icfg = io.pack_config(
+        plant.actuated_qpos,
+        plant.actuated_dof,
+        model.site("tool_tip").id,
+        model.body("a_axis").id,
+        uses_model,
+        spec.variant == "exact",
+        pairs,
+    )
     if isinstance(law, CompiledLaw):
         run: Any = compiled_tick(law.kernel)
         law_gains, law_state = law.gain_vector(), law.state
@@ -125,17 +139,41 @@ def prepare_run(robot: Robot, trajectory: Trajectory, spec: RunSpec,
         law_gains, law_state = np.zeros(0), np.zeros(0)
     fast = FastModel(p, spec.variant)
     limits = [p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2
-    consts = io.pack_constants([s, s, s, 1.0, 1.0], limits, DIVERGENCE_LIMIT, dt,
-                               wrist.kernel_gains(), fast.parameter_vector, law_gains)
+    consts = io.pack_constants(
+        [s, s, s, 1.0, 1.0],
+        limits,
+        DIVERGENCE_LIMIT,
+        dt,
+        wrist.kernel_gains(),
+        fast.parameter_vector,
+        law_gains,
+    )
     work = io.pack_work(fast.r_A, wrist.integral, law_state)
-    schedule = io.pack_schedule(ref, ref_dot, ref_ddot, disturbance.motor_torque,
-                                disturbance.tool_force)
+    schedule = io.pack_schedule(
+        ref, ref_dot, ref_ddot, disturbance.motor_torque, disturbance.tool_force
+    )
     rows = io.TRACE.new(model.nq, rows=n_ticks)
     n_steps = n_ticks * steps_per_tick
     tick = run if isinstance(law, CompiledLaw) else None
-    return PreparedRun(spec, law, model, data, tick, run, icfg, consts, schedule, rows, work,
-                       n_ticks, n_steps, t, (ref, ref_dot, ref_ddot), disturbance,
-                       tip_r)  # fmt: skip
+    return PreparedRun(
+        spec,
+        law,
+        model,
+        data,
+        tick,
+        run,
+        icfg,
+        consts,
+        schedule,
+        rows,
+        work,
+        n_ticks,
+        n_steps,
+        t,
+        (ref, ref_dot, ref_ddot),
+        disturbance,
+        tip_r,
+    )
 
 
 def run_closed_loop(
@@ -171,13 +209,23 @@ def run_closed_loop(
     if native is None:
         native = prepared.tick is not None
     if native and prepared.tick is None:
-        raise InputError(f"law {law_name(prepared.law)!r} is Python: it runs in the Python "
-                         "callback (native=True needs a compiled law)")  # fmt: skip
+        raise InputError(
+            f"law {law_name(prepared.law)!r} is Python: it runs in the Python "
+            "callback (native=True needs a compiled law)"
+        )
     if native:
         from trimule_mj.sim.native import NativeRun
 
-        session = NativeRun(prepared.tick, prepared.data, prepared.icfg, prepared.consts,
-                            prepared.schedule, prepared.rows, prepared.work, CONTROL_DT)
+        session = NativeRun(
+            prepared.tick,
+            prepared.data,
+            prepared.icfg,
+            prepared.consts,
+            prepared.schedule,
+            prepared.rows,
+            prepared.work,
+            CONTROL_DT,
+        )
     law, rows, work = prepared.law, prepared.rows, prepared.work
     t, (ref, ref_dot, ref_ddot) = prepared.t, prepared.reference
     disturbance = prepared.disturbance
@@ -193,20 +241,28 @@ def run_closed_loop(
     stepping_wall = time.perf_counter() - step0
     sim_wall = time.perf_counter() - wall0
 
-    tr = io.TRACE.unpack(rows, ("theta", "theta_dot", "s", "epsilon", "tau", "qpos",
-                                "loop_closure"))  # fmt: skip
+    tr = io.TRACE.unpack(
+        rows, ("theta", "theta_dot", "s", "epsilon", "tau", "qpos", "loop_closure")
+    )
     traces = {
-        "t": t, "theta_r": ref, "theta_r_dot": ref_dot, "theta_r_ddot": ref_ddot,
-        **tr, "e": tr["theta"] - ref, "e_dot": tr["theta_dot"] - ref_dot,
-        "disturbance": disturbance.motor_torque, "tool_force": disturbance.tool_force,
-    }  # fmt: skip
+        "t": t,
+        "theta_r": ref,
+        "theta_r_dot": ref_dot,
+        "theta_r_ddot": ref_ddot,
+        **tr,
+        "e": tr["theta"] - ref,
+        "e_dot": tr["theta_dot"] - ref_dot,
+        "disturbance": disturbance.motor_torque,
+        "tool_force": disturbance.tool_force,
+    }
     if np.max(traces["loop_closure"]) > CLOSURE_LIMIT:
         raise SimulationError(
             f"run {spec.label()} diverged: loops opened by {np.max(traces['loop_closure']):.3e} m"
         )
     tip_axis = (io.TRACE.view(rows, "tip"), io.TRACE.view(rows, "axis"))
-    metrics = compute_metrics(traces, spec, sim_wall, prepared.model, trajectory, tip_axis,
-                              prepared.reference_tip)  # fmt: skip
+    metrics = compute_metrics(
+        traces, spec, sim_wall, prepared.model, trajectory, tip_axis, prepared.reference_tip
+    )
     # Every MuJoCo warning of the run, by name (all zero: any of them fails the run).
     metrics["mujoco_warnings"] = mujoco_warnings(prepared.data)
     # The user-visible run: spec to metrics, the metrics' own arithmetic included.

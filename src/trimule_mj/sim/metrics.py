@@ -16,11 +16,19 @@ CONTROL_DT = 0.001
 CHATTER_SKIP = 0.5
 """The chattering index ignores the first CHATTER_SKIP seconds (s) of the run."""
 RUN_METRICS = (
-    ("rmse_rad", "motor"), ("rmse_rad_all", ""), ("max_abs_err_rad", "motor"),
-    ("wrist_rmse_rad", "wrist"), ("chattering", "motor"), ("loop_closure_max_m", ""),
-    ("sim_time_s", ""), ("wall_time_s", ""), ("realtime_factor", ""), ("stepping_wall_s", ""),
-    ("setup_wall_s", ""), ("startup_s", ""),
-)  # fmt: skip
+    ("rmse_rad", "motor"),
+    ("rmse_rad_all", ""),
+    ("max_abs_err_rad", "motor"),
+    ("wrist_rmse_rad", "wrist"),
+    ("chattering", "motor"),
+    ("loop_closure_max_m", ""),
+    ("sim_time_s", ""),
+    ("wall_time_s", ""),
+    ("realtime_factor", ""),
+    ("stepping_wall_s", ""),
+    ("setup_wall_s", ""),
+    ("startup_s", ""),
+)
 """The numbers every closed-loop run's metrics.json holds, in table order, each with what its
 list runs over: "motor" (the three active motors), "wrist" (the C and A hinges) or "" (one
 number). Units in the key's suffix (rad, m, s; chattering N m/s; realtime_factor none)."""

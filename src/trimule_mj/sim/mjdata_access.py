@@ -54,12 +54,22 @@ def _time_offset() -> int:
     """Byte offset of ``time`` in mjData, from MuJoCo's introspection tables (C layout)."""
     from mujoco.introspect import enums, structs
 
-    scalars = {"mjtNum": ctypes.c_double, "double": ctypes.c_double, "float": ctypes.c_float,
-               "int": ctypes.c_int, "unsigned int": ctypes.c_uint, "mjtSize": ctypes.c_int64,
-               "size_t": ctypes.c_size_t, "uintptr_t": ctypes.c_size_t,
-               "mjtBool": ctypes.c_ubyte, "mjtByte": ctypes.c_ubyte, "char": ctypes.c_char,
-               "unsigned char": ctypes.c_ubyte, "uint64_t": ctypes.c_uint64,
-               "int64_t": ctypes.c_int64}  # fmt: skip
+    scalars = {
+        "mjtNum": ctypes.c_double,
+        "double": ctypes.c_double,
+        "float": ctypes.c_float,
+        "int": ctypes.c_int,
+        "unsigned int": ctypes.c_uint,
+        "mjtSize": ctypes.c_int64,
+        "size_t": ctypes.c_size_t,
+        "uintptr_t": ctypes.c_size_t,
+        "mjtBool": ctypes.c_ubyte,
+        "mjtByte": ctypes.c_ubyte,
+        "char": ctypes.c_char,
+        "unsigned char": ctypes.c_ubyte,
+        "uint64_t": ctypes.c_uint64,
+        "int64_t": ctypes.c_int64,
+    }
     built: dict[str, Any] = {}
 
     def ctype(t: Any) -> Any:
@@ -99,10 +109,9 @@ def verified_time_offset(data: mujoco.MjData) -> int:
         for sentinel in (struct.unpack("<d", bytes.fromhex("0123456789abcdc0"))[0], -1.25e-77):
             data.time = sentinel
             if ctypes.c_double.from_address(data._address + offset).value != sentinel:
-                raise RuntimeError(f"mjData.time is not at byte {offset} in mujoco "
-                                   f"{mujoco.__version__}")  # fmt: skip
+                raise RuntimeError(
+                    f"mjData.time is not at byte {offset} in mujoco {mujoco.__version__}"
+                )
     finally:
         data.time = saved
     return offset
-
-

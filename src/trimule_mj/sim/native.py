@@ -65,40 +65,44 @@ H_LAST_MISS = 3
 HEADER = 8
 """Words of the header."""
 
-ROW = Layout("native_row", [
-    slot("key", (), "", "the run's mjData* (0: a free row); published last, retracted first"),
-    slot("tick", (), "", "a user law's row tick (C function address), 0 for a built-in law"),
-    slot("qpos", (), "", "address of data.qpos"),
-    slot("qvel", (), "", "address of data.qvel"),
-    slot("site_xpos", (), "", "address of data.site_xpos"),
-    slot("site_xmat", (), "", "address of data.site_xmat"),
-    slot("xipos", (), "", "address of data.xipos"),
-    slot("ctrl", (), "", "address of data.ctrl"),
-    slot("qfrc", (), "", "address of data.qfrc_applied"),
-    slot("xfrc", (), "", "address of data.xfrc_applied"),
-    slot("icfg", (), "", "address of icfg"),
-    slot("consts", (), "", "address of consts"),
-    slot("schedule", (), "", "address of schedule"),
-    slot("rows", (), "", "address of the trace rows"),
-    slot("work", (), "", "address of work"),
-    slot("nq", (), "", "nq"),
-    slot("nv", (), "", "nv"),
-    slot("nu", (), "", "nu"),
-    slot("nsite", (), "", "nsite"),
-    slot("nbody", (), "", "nbody"),
-    slot("nicfg", (), "", "entries of icfg"),
-    slot("nconsts", (), "", "entries of consts"),
-    slot("nticks", (), "", "ticks of the run (rows)"),
-    slot("ncols", (), "", "columns of the trace rows"),
-    slot("nschedule", (), "", "columns of the schedule"),
-    slot("nwork", (), "", "entries of work"),
-    slot("dt", (), "s", "control period (float64 bits)"),
-    slot("last_tick", (), "", "the last tick index run (-1 before the first)"),
-    slot("status", (), "", "the run's status (plant_side.OK or a failure)"),
-    slot("fail_time", (), "s", "d->time of the failed tick (float64 bits)"),
-    slot("calls", (), "", "ticks run"),
-    slot("law", (), "", "built-in law number, -1 for a user law"),
-], dtype=np.int64)  # fmt: skip
+ROW = Layout(
+    "native_row",
+    [
+        slot("key", (), "", "the run's mjData* (0: a free row); published last, retracted first"),
+        slot("tick", (), "", "a user law's row tick (C function address), 0 for a built-in law"),
+        slot("qpos", (), "", "address of data.qpos"),
+        slot("qvel", (), "", "address of data.qvel"),
+        slot("site_xpos", (), "", "address of data.site_xpos"),
+        slot("site_xmat", (), "", "address of data.site_xmat"),
+        slot("xipos", (), "", "address of data.xipos"),
+        slot("ctrl", (), "", "address of data.ctrl"),
+        slot("qfrc", (), "", "address of data.qfrc_applied"),
+        slot("xfrc", (), "", "address of data.xfrc_applied"),
+        slot("icfg", (), "", "address of icfg"),
+        slot("consts", (), "", "address of consts"),
+        slot("schedule", (), "", "address of schedule"),
+        slot("rows", (), "", "address of the trace rows"),
+        slot("work", (), "", "address of work"),
+        slot("nq", (), "", "nq"),
+        slot("nv", (), "", "nv"),
+        slot("nu", (), "", "nu"),
+        slot("nsite", (), "", "nsite"),
+        slot("nbody", (), "", "nbody"),
+        slot("nicfg", (), "", "entries of icfg"),
+        slot("nconsts", (), "", "entries of consts"),
+        slot("nticks", (), "", "ticks of the run (rows)"),
+        slot("ncols", (), "", "columns of the trace rows"),
+        slot("nschedule", (), "", "columns of the schedule"),
+        slot("nwork", (), "", "entries of work"),
+        slot("dt", (), "s", "control period (float64 bits)"),
+        slot("last_tick", (), "", "the last tick index run (-1 before the first)"),
+        slot("status", (), "", "the run's status (plant_side.OK or a failure)"),
+        slot("fail_time", (), "s", "d->time of the failed tick (float64 bits)"),
+        slot("calls", (), "", "ticks run"),
+        slot("law", (), "", "built-in law number, -1 for a user law"),
+    ],
+    dtype=np.int64,
+)
 """One registered run in the native table (``dt`` and ``fail_time`` hold float64 bits)."""
 R = ROW.at
 N_COLUMNS = ROW.size
@@ -124,24 +128,27 @@ _ND = np.ndarray
 
 
 @njit(**JIT)
-def _views(row_address: int) -> tuple[_ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND,
-                                      _ND, _ND]:  # fmt: skip
+def _views(
+    row_address: int,
+) -> tuple[_ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND]:
     """The run's arrays, in the tick's argument order, from the row at ``row_address``."""
     row = carray(pointer(row_address), (N_COLUMNS,), np.int64)  # type: ignore[call-arg]
     f64 = np.float64
-    return (carray(pointer(row[R.qpos]), (row[R.nq],), f64),
-            carray(pointer(row[R.qvel]), (row[R.nv],), f64),
-            carray(pointer(row[R.site_xpos]), (row[R.nsite], 3), f64),
-            carray(pointer(row[R.site_xmat]), (row[R.nsite], 9), f64),
-            carray(pointer(row[R.xipos]), (row[R.nbody], 3), f64),
-            carray(pointer(row[R.ctrl]), (row[R.nu],), f64),
-            carray(pointer(row[R.qfrc]), (row[R.nv],), f64),
-            carray(pointer(row[R.xfrc]), (row[R.nbody], 6), f64),
-            carray(pointer(row[R.icfg]), (row[R.nicfg],), np.int64),
-            carray(pointer(row[R.consts]), (row[R.nconsts],), f64),
-            carray(pointer(row[R.schedule]), (row[R.nticks], row[R.nschedule]), f64),
-            carray(pointer(row[R.rows]), (row[R.nticks], row[R.ncols]), f64),
-            carray(pointer(row[R.work]), (row[R.nwork],), f64))  # fmt: skip
+    return (
+        carray(pointer(row[R.qpos]), (row[R.nq],), f64),
+        carray(pointer(row[R.qvel]), (row[R.nv],), f64),
+        carray(pointer(row[R.site_xpos]), (row[R.nsite], 3), f64),
+        carray(pointer(row[R.site_xmat]), (row[R.nsite], 9), f64),
+        carray(pointer(row[R.xipos]), (row[R.nbody], 3), f64),
+        carray(pointer(row[R.ctrl]), (row[R.nu],), f64),
+        carray(pointer(row[R.qfrc]), (row[R.nv],), f64),
+        carray(pointer(row[R.xfrc]), (row[R.nbody], 6), f64),
+        carray(pointer(row[R.icfg]), (row[R.nicfg],), np.int64),
+        carray(pointer(row[R.consts]), (row[R.nconsts],), f64),
+        carray(pointer(row[R.schedule]), (row[R.nticks], row[R.nschedule]), f64),
+        carray(pointer(row[R.rows]), (row[R.nticks], row[R.ncols]), f64),
+        carray(pointer(row[R.work]), (row[R.nwork],), f64),
+    )
 
 
 def _dispatch(m: Any, d: Any) -> None:
@@ -213,8 +220,10 @@ def _cached_cfunc(pyfunc: Callable[..., Any], sig: Any) -> tuple[CFunc, bool]:
     cf = _new_cfunc(pyfunc, sig)
     cf.enable_caching()
     numba_cf: Any = cf  # numba's cache API is not typed
-    warm = numba_cf._cache.load_overload(numba_cf._sig,
-                                         numba_cf._targetdescr.target_context) is not None
+    warm = (
+        numba_cf._cache.load_overload(numba_cf._sig, numba_cf._targetdescr.target_context)
+        is not None
+    )
     return cf, warm
 
 
@@ -238,8 +247,11 @@ def announce_cold_compile() -> None:
     _CHECKED[_dispatch] = cf  # compiled (or loaded) by dispatcher(), not checked again
     if not warm:
         _NOTICE_GIVEN.append(True)
-        print(f"compiling the controller (first run only, ~{COLD_COMPILE_S} s)",
-              file=sys.stderr, flush=True)  # fmt: skip
+        print(
+            f"compiling the controller (first run only, ~{COLD_COMPILE_S} s)",
+            file=sys.stderr,
+            flush=True,
+        )
 
 
 def _compile(pyfunc: Callable[..., Any], sig: Any, cache: bool) -> CFunc:
@@ -316,11 +328,24 @@ class NativeRun:
         dt: control period (s).
     """
 
-    def __init__(self, tick: Any, data: mujoco.MjData, icfg: _ND, consts: _ND, schedule: _ND,
-                 rows: _ND, work: _ND, dt: float) -> None:  # fmt: skip
-        for name, a, dtype in (("icfg", icfg, np.int64), ("consts", consts, np.float64),
-                               ("schedule", schedule, np.float64), ("rows", rows, np.float64),
-                               ("work", work, np.float64)):  # fmt: skip
+    def __init__(
+        self,
+        tick: Any,
+        data: mujoco.MjData,
+        icfg: _ND,
+        consts: _ND,
+        schedule: _ND,
+        rows: _ND,
+        work: _ND,
+        dt: float,
+    ) -> None:
+        for name, a, dtype in (
+            ("icfg", icfg, np.int64),
+            ("consts", consts, np.float64),
+            ("schedule", schedule, np.float64),
+            ("rows", rows, np.float64),
+            ("work", work, np.float64),
+        ):
             if a.dtype != dtype or not a.flags.c_contiguous or not a.flags.writeable:
                 raise ValueError(f"{name} must be a writable C-contiguous {dtype.__name__} array")
         if schedule.shape[0] != rows.shape[0]:
@@ -336,11 +361,21 @@ class NativeRun:
     def _row(self) -> np.ndarray:
         data, icfg, consts, schedule, rows, work = self._keep
         row = np.zeros(N_COLUMNS, dtype=np.int64)
-        for col, a in ((R.qpos, data.qpos), (R.qvel, data.qvel), (R.site_xpos, data.site_xpos),
-                       (R.site_xmat, data.site_xmat), (R.xipos, data.xipos), (R.ctrl, data.ctrl),
-                       (R.qfrc, data.qfrc_applied), (R.xfrc, data.xfrc_applied), (R.icfg, icfg),
-                       (R.consts, consts),
-                       (R.schedule, schedule), (R.rows, rows), (R.work, work)):  # fmt: skip
+        for col, a in (
+            (R.qpos, data.qpos),
+            (R.qvel, data.qvel),
+            (R.site_xpos, data.site_xpos),
+            (R.site_xmat, data.site_xmat),
+            (R.xipos, data.xipos),
+            (R.ctrl, data.ctrl),
+            (R.qfrc, data.qfrc_applied),
+            (R.xfrc, data.xfrc_applied),
+            (R.icfg, icfg),
+            (R.consts, consts),
+            (R.schedule, schedule),
+            (R.rows, rows),
+            (R.work, work),
+        ):
             row[col] = a.ctypes.data
         if self.row_tick is None:
             row[R.law], row[R.tick] = self._tick.law, 0
@@ -420,25 +455,55 @@ def self_check(data: mujoco.MjData, offsets: Any = None) -> None:
 
     check_versions()
     probe = _new_cfunc(_dispatch, _DISPATCH_SIG)
-    missing = [a for a in ("enable_caching", "_cache", "_sig", "_targetdescr", "compile")
-               if not hasattr(probe, a)]  # fmt: skip
+    missing = [
+        a
+        for a in ("enable_caching", "_cache", "_sig", "_targetdescr", "compile")
+        if not hasattr(probe, a)
+    ]
     probe.enable_caching()
     if missing or not hasattr(getattr(probe, "_cache", None), "load_overload"):
-        raise TriMuleError(f"numba's CFunc lacks {missing or ['_cache.load_overload']}, which the "
-                           f"native callback's cache uses ({describe_versions()})")  # fmt: skip
+        raise TriMuleError(
+            f"numba's CFunc lacks {missing or ['_cache.load_overload']}, which the "
+            f"native callback's cache uses ({describe_versions()})"
+        )
     try:
         verified_time_offset(data)
     except RuntimeError as exc:
         raise TriMuleError(f"{exc} ({describe_versions()})") from None
-    arrays = [np.zeros(n) for n in (3, 4)] + [np.zeros((5, 3)), np.zeros((5, 9)),
-              np.zeros((6, 3)), np.zeros(2), np.zeros(4), np.zeros((6, 6)),
-              np.zeros(7, dtype=np.int64), np.zeros(8), np.zeros((9, 2)), np.zeros((9, 10)),
-              np.zeros(11)]  # fmt: skip
+    arrays = [np.zeros(n) for n in (3, 4)] + [
+        np.zeros((5, 3)),
+        np.zeros((5, 9)),
+        np.zeros((6, 3)),
+        np.zeros(2),
+        np.zeros(4),
+        np.zeros((6, 6)),
+        np.zeros(7, dtype=np.int64),
+        np.zeros(8),
+        np.zeros((9, 2)),
+        np.zeros((9, 10)),
+        np.zeros(11),
+    ]
     row = np.zeros(N_COLUMNS, dtype=np.int64)
     r = R if offsets is None else offsets
-    for col, a in zip((r.qpos, r.qvel, r.site_xpos, r.site_xmat, r.xipos, r.ctrl, r.qfrc,
-                       r.xfrc, r.icfg, r.consts, r.schedule, r.rows, r.work), arrays,
-                      strict=True):  # fmt: skip
+    for col, a in zip(
+        (
+            r.qpos,
+            r.qvel,
+            r.site_xpos,
+            r.site_xmat,
+            r.xipos,
+            r.ctrl,
+            r.qfrc,
+            r.xfrc,
+            r.icfg,
+            r.consts,
+            r.schedule,
+            r.rows,
+            r.work,
+        ),
+        arrays,
+        strict=True,
+    ):
         row[col] = a.ctypes.data
     row[r.nq], row[r.nv], row[r.nu], row[r.nsite], row[r.nbody] = 3, 4, 2, 5, 6
     row[r.nicfg], row[r.nconsts], row[r.nwork] = 7, 8, 11
@@ -446,8 +511,10 @@ def self_check(data: mujoco.MjData, offsets: Any = None) -> None:
     seen = _views(int(row.ctypes.data))
     for a, b in zip(arrays, seen, strict=True):
         if a.shape != b.shape or a.dtype != b.dtype or a.ctypes.data != b.ctypes.data:
-            raise TriMuleError(f"the native table's row layout disagrees between Python and "
-                               f"compiled code ({describe_versions()})")  # fmt: skip
+            raise TriMuleError(
+                f"the native table's row layout disagrees between Python and "
+                f"compiled code ({describe_versions()})"
+            )
     _SELF_CHECKED.append(True)
 
 

@@ -12,9 +12,24 @@ from trimule_mj.outputs import save_npz, staged_output, write_json
 from trimule_mj.sim.closed_loop import RunResult
 
 TRACE_KEYS = (
-    "t", "theta_r", "theta_r_dot", "theta_r_ddot", "theta", "theta_dot", "e", "e_dot", "s",
-    "epsilon", "tau", "disturbance", "tool_force", "loop_closure", "qpos", "tip", "tip_r",
-)  # fmt: skip
+    "t",
+    "theta_r",
+    "theta_r_dot",
+    "theta_r_ddot",
+    "theta",
+    "theta_dot",
+    "e",
+    "e_dot",
+    "s",
+    "epsilon",
+    "tau",
+    "disturbance",
+    "tool_force",
+    "loop_closure",
+    "qpos",
+    "tip",
+    "tip_r",
+)
 """Arrays of traces.npz, one row per control tick (SI units; see docs/metrics.md)."""
 
 
@@ -41,12 +56,19 @@ def write_run_outputs(
             from trimule_mj.record import write_run_recording
 
             t0 = time.perf_counter()
-            write_run_recording(tmp / "run.rrd", result.traces, result.metrics, model,
-                                result.spec.label(), reference_tip=reference_tip)  # fmt: skip
+            write_run_recording(
+                tmp / "run.rrd",
+                result.traces,
+                result.metrics,
+                model,
+                result.spec.label(),
+                reference_tip=reference_tip,
+            )
             # Apart from the run's wall_time_s, which ends with the metrics.
             metrics["recording_wall_s"] = time.perf_counter() - t0
             names.append("run.rrd")
         write_json(tmp / "metrics.json", metrics)
-        save_npz(tmp / "traces.npz", {k: result.traces[k] for k in TRACE_KEYS
-                                      if k in result.traces})  # fmt: skip
+        save_npz(
+            tmp / "traces.npz", {k: result.traces[k] for k in TRACE_KEYS if k in result.traces}
+        )
     return [out_dir / n for n in names]

@@ -36,64 +36,84 @@ from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout, slot
 from trimule_mj.model.compiled import N_PARAMS, model_terms_from_encoders
 
-TRACE = Layout("trace", [
-    slot("theta", 5, "rad", "encoder angles"),
-    slot("theta_dot", 5, "rad/s", "encoder rates"),
-    slot("s", 3, "rad/s", "the law's sliding variable, or NaN"),
-    slot("epsilon", 3, "rad/s^2", "the law's switching gain, or NaN"),
-    slot("tau", 5, "N m", "the saturated torques sent to the drives"),
-    slot("loop_closure", (), "m", "the largest distance between the paired A_i sites"),
-    slot("tip", 3, "m", "the plant's tool-tip position, site icfg.tool_site (metrics only)"),
-    slot("axis", 3, "", "the plant's tool axis, that site's z axis (metrics only)"),
-], tail=slot("qpos", (), "", "qpos of the plant (nq columns), for the viewer only"))  # fmt: skip
+TRACE = Layout(
+    "trace",
+    [
+        slot("theta", 5, "rad", "encoder angles"),
+        slot("theta_dot", 5, "rad/s", "encoder rates"),
+        slot("s", 3, "rad/s", "the law's sliding variable, or NaN"),
+        slot("epsilon", 3, "rad/s^2", "the law's switching gain, or NaN"),
+        slot("tau", 5, "N m", "the saturated torques sent to the drives"),
+        slot("loop_closure", (), "m", "the largest distance between the paired A_i sites"),
+        slot("tip", 3, "m", "the plant's tool-tip position, site icfg.tool_site (metrics only)"),
+        slot("axis", 3, "", "the plant's tool axis, that site's z axis (metrics only)"),
+    ],
+    tail=slot("qpos", (), "", "qpos of the plant (nq columns), for the viewer only"),
+)
 """One row of the trace buffer ``rows`` per tick."""
 COL = TRACE.at
 
-ICFG = Layout("icfg", [
-    slot("qpos_adr", 5, "", "qpos addresses of the actuated joints"),
-    slot("dof_adr", 5, "", "their dof addresses"),
-    slot("tool_site", (), "", "site id of the tool tip, where the milling force acts"),
-    slot("tool_body", (), "", "body id the milling force is applied to (xfrc_applied)"),
-    slot("uses_model", (), "", "1 if the law reads M_J, C_J, G_J (the model is evaluated)"),
-    slot("exact", (), "", "1 for the exact model variant, 0 for the paper's"),
-    slot("n_pairs", (), "", "connect site pairs checked for loop closure"),
-], tail=slot("site_pairs", (), "", "2 n_pairs site ids, pair by pair"), dtype=np.int64)  # fmt: skip
+ICFG = Layout(
+    "icfg",
+    [
+        slot("qpos_adr", 5, "", "qpos addresses of the actuated joints"),
+        slot("dof_adr", 5, "", "their dof addresses"),
+        slot("tool_site", (), "", "site id of the tool tip, where the milling force acts"),
+        slot("tool_body", (), "", "body id the milling force is applied to (xfrc_applied)"),
+        slot("uses_model", (), "", "1 if the law reads M_J, C_J, G_J (the model is evaluated)"),
+        slot("exact", (), "", "1 for the exact model variant, 0 for the paper's"),
+        slot("n_pairs", (), "", "connect site pairs checked for loop closure"),
+    ],
+    tail=slot("site_pairs", (), "", "2 n_pairs site ids, pair by pair"),
+    dtype=np.int64,
+)
 """The run's addresses and switches (int64)."""
 I = ICFG.at  # noqa: E741 - the icfg's offsets, as O is the observation's
 
-CONSTS = Layout("consts", [
-    slot("scale", 5, "rad/m or 1", "encoder scale: 2 pi / p on the slides, 1 on the wrist"),
-    slot("limits", 5, "N m", "torque limits"),
-    slot("divergence", (), "rad", "|e| beyond which the run has diverged"),
-    slot("dt", (), "s", "control period"),
-    slot("wrist", WRIST_GAINS.size, "", "the wrist PID's gains (layout WRIST_GAINS)"),
-    slot("pvec", N_PARAMS, "", "the analytic model's parameter vector (model.compiled)"),
-], tail=slot("law_gains", (), "", "the law's gain vector (its own layout)"))  # fmt: skip
+CONSTS = Layout(
+    "consts",
+    [
+        slot("scale", 5, "rad/m or 1", "encoder scale: 2 pi / p on the slides, 1 on the wrist"),
+        slot("limits", 5, "N m", "torque limits"),
+        slot("divergence", (), "rad", "|e| beyond which the run has diverged"),
+        slot("dt", (), "s", "control period"),
+        slot("wrist", WRIST_GAINS.size, "", "the wrist PID's gains (layout WRIST_GAINS)"),
+        slot("pvec", N_PARAMS, "", "the analytic model's parameter vector (model.compiled)"),
+    ],
+    tail=slot("law_gains", (), "", "the law's gain vector (its own layout)"),
+)
 """The run's constants (float64)."""
 F = CONSTS.at
 
-WORK = Layout("work", [
-    slot("obs", OBS.size, "", "the law's observation vector (layout OBS)"),
-    slot("out", OUTPUT.size, "", "the law's output vector (layout OUTPUT)"),
-    slot("r_state", 3, "m", "the forward-kinematics warm start r_A"),
-    slot("M_J", (3, 3), "kg m^2", "M_J scratch"),
-    slot("C_J", (3, 3), "kg m^2/s", "C_J scratch"),
-    slot("G_J", 3, "N m", "G_J scratch"),
-    slot("wrist_integral", 2, "rad s", "the wrist PID's integrators"),
-    slot("tau", 5, "N m", "the drive torques scratch (no allocation in the tick)"),
-    slot("wrist_e", 2, "rad", "the wrist errors scratch"),
-    slot("wrist_e_dot", 2, "rad/s", "the wrist error rates scratch"),
-], tail=slot("law_state", (), "", "the law's state vector (its own layout)"))  # fmt: skip
+WORK = Layout(
+    "work",
+    [
+        slot("obs", OBS.size, "", "the law's observation vector (layout OBS)"),
+        slot("out", OUTPUT.size, "", "the law's output vector (layout OUTPUT)"),
+        slot("r_state", 3, "m", "the forward-kinematics warm start r_A"),
+        slot("M_J", (3, 3), "kg m^2", "M_J scratch"),
+        slot("C_J", (3, 3), "kg m^2/s", "C_J scratch"),
+        slot("G_J", 3, "N m", "G_J scratch"),
+        slot("wrist_integral", 2, "rad s", "the wrist PID's integrators"),
+        slot("tau", 5, "N m", "the drive torques scratch (no allocation in the tick)"),
+        slot("wrist_e", 2, "rad", "the wrist errors scratch"),
+        slot("wrist_e_dot", 2, "rad/s", "the wrist error rates scratch"),
+    ],
+    tail=slot("law_state", (), "", "the law's state vector (its own layout)"),
+)
 """What changes from tick to tick (float64)."""
 K = WORK.at
 
-SCHEDULE = Layout("schedule", [
-    slot("ref", 5, "rad", "theta_r"),
-    slot("ref_dot", 5, "rad/s", "theta_r_dot"),
-    slot("ref_ddot", 5, "rad/s^2", "theta_r_ddot"),
-    slot("dist", 3, "N m", "disturbance torque on the motors"),
-    slot("tool_force", 3, "N", "force on the tool tip (B4-xyz)"),
-])  # fmt: skip
+SCHEDULE = Layout(
+    "schedule",
+    [
+        slot("ref", 5, "rad", "theta_r"),
+        slot("ref_dot", 5, "rad/s", "theta_r_dot"),
+        slot("ref_ddot", 5, "rad/s^2", "theta_r_ddot"),
+        slot("dist", 3, "N m", "disturbance torque on the motors"),
+        slot("tool_force", 3, "N", "force on the tool tip (B4-xyz)"),
+    ],
+)
 """One row of the reference schedule per tick."""
 S = SCHEDULE.at
 
@@ -111,8 +131,16 @@ BAD_TORQUE = 3
 
 
 @njit(**JIT)
-def sense(k: int, qpos: np.ndarray, qvel: np.ndarray, icfg: np.ndarray, consts: np.ndarray,
-          schedule: np.ndarray, rows: np.ndarray, work: np.ndarray) -> int:  # fmt: skip
+def sense(
+    k: int,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    icfg: np.ndarray,
+    consts: np.ndarray,
+    schedule: np.ndarray,
+    rows: np.ndarray,
+    work: np.ndarray,
+) -> int:
     """Encoders -> trace row k (angles, rates) and the observation vector; OK or a failure.
 
     The law's output vector is set to NaN first: what a law leaves unwritten stays NaN.
@@ -151,11 +179,18 @@ def sense(k: int, qpos: np.ndarray, qvel: np.ndarray, icfg: np.ndarray, consts: 
     M_J = work[K.M_J : K.M_J + 9].reshape((3, 3))
     C_J = work[K.C_J : K.C_J + 9].reshape((3, 3))
     G_J = work[K.G_J : K.G_J + 3]
-    status = model_terms_from_encoders(obs[O.theta : O.theta + 3],
-                                       obs[O.theta_dot : O.theta_dot + 3],
-                                       rows[k, COL.theta + 3], rows[k, COL.theta + 4],
-                                       icfg[I.exact] == 1, pvec, r_state, M_J, C_J,
-                                       G_J)  # fmt: skip
+    status = model_terms_from_encoders(
+        obs[O.theta : O.theta + 3],
+        obs[O.theta_dot : O.theta_dot + 3],
+        rows[k, COL.theta + 3],
+        rows[k, COL.theta + 4],
+        icfg[I.exact] == 1,
+        pvec,
+        r_state,
+        M_J,
+        C_J,
+        G_J,
+    )
     if status < 0:
         return FK_FAILED
     for a in range(3):
@@ -167,11 +202,21 @@ def sense(k: int, qpos: np.ndarray, qvel: np.ndarray, icfg: np.ndarray, consts: 
 
 
 @njit(**JIT)
-def actuate(k: int, qpos: np.ndarray, site_xpos: np.ndarray, site_xmat: np.ndarray,
-            xipos: np.ndarray,
-            ctrl: np.ndarray, qfrc_applied: np.ndarray, xfrc_applied: np.ndarray,
-            icfg: np.ndarray, consts: np.ndarray, schedule: np.ndarray, rows: np.ndarray,
-            work: np.ndarray) -> int:  # fmt: skip
+def actuate(
+    k: int,
+    qpos: np.ndarray,
+    site_xpos: np.ndarray,
+    site_xmat: np.ndarray,
+    xipos: np.ndarray,
+    ctrl: np.ndarray,
+    qfrc_applied: np.ndarray,
+    xfrc_applied: np.ndarray,
+    icfg: np.ndarray,
+    consts: np.ndarray,
+    schedule: np.ndarray,
+    rows: np.ndarray,
+    work: np.ndarray,
+) -> int:
     """The law's output -> wrist PID, saturation, ctrl, disturbance, tool force, trace row k.
 
     The trace row also takes the plant's tool tip and axis from MuJoCo's own kinematics of
@@ -191,9 +236,17 @@ def actuate(k: int, qpos: np.ndarray, site_xpos: np.ndarray, site_xmat: np.ndarr
         e_dot[j] = rows[k, COL.theta_dot + 3 + j] - schedule[k, S.ref_dot + 3 + j]
     gains = consts[F.wrist : F.wrist + N_WRIST_GAINS]
     integral = work[K.wrist_integral : K.wrist_integral + 2]
-    pid_torque(e, e_dot, integral, gains[W.kp : W.kp + 2], gains[W.ki : W.ki + 2],
-               gains[W.kd : W.kd + 2], gains[W.integral_limit_Nm], consts[F.dt],
-               tau[3:])  # fmt: skip
+    pid_torque(
+        e,
+        e_dot,
+        integral,
+        gains[W.kp : W.kp + 2],
+        gains[W.ki : W.ki + 2],
+        gains[W.kd : W.kd + 2],
+        gains[W.integral_limit_Nm],
+        consts[F.dt],
+        tau[3:],
+    )
     for j in range(5):
         limit = consts[F.limits + j]
         tau[j] = min(max(tau[j], -limit), limit)
@@ -231,41 +284,81 @@ def actuate(k: int, qpos: np.ndarray, site_xpos: np.ndarray, site_xmat: np.ndarr
     return OK
 
 
-def pack_config(qpos_adr: npt.ArrayLike, dof_adr: npt.ArrayLike, tool_site: int,
-                tool_body: int, uses_model: bool, exact: bool,
-                site_pairs: npt.ArrayLike) -> np.ndarray:  # fmt: skip
+def pack_config(
+    qpos_adr: npt.ArrayLike,
+    dof_adr: npt.ArrayLike,
+    tool_site: int,
+    tool_body: int,
+    uses_model: bool,
+    exact: bool,
+    site_pairs: npt.ArrayLike,
+) -> np.ndarray:
     """``icfg``: the actuated joints' qpos and dof addresses (5 each), the tool site and body
     ids, the two switches, and the (n, 2) connect site pairs of the loop-closure check."""
     pairs = np.asarray(site_pairs, dtype=np.int64).reshape(-1, 2)
-    return ICFG.pack({"qpos_adr": qpos_adr, "dof_adr": dof_adr, "tool_site": tool_site,
-                      "tool_body": tool_body, "uses_model": int(uses_model),
-                      "exact": int(exact), "n_pairs": len(pairs)}, tail=pairs)  # fmt: skip
+    return ICFG.pack(
+        {
+            "qpos_adr": qpos_adr,
+            "dof_adr": dof_adr,
+            "tool_site": tool_site,
+            "tool_body": tool_body,
+            "uses_model": int(uses_model),
+            "exact": int(exact),
+            "n_pairs": len(pairs),
+        },
+        tail=pairs,
+    )
 
 
-def pack_constants(scale: npt.ArrayLike, limits: npt.ArrayLike, divergence_limit: float,
-                   dt: float, wrist_gains: npt.ArrayLike, pvec: npt.ArrayLike,
-                   law_gains: npt.ArrayLike) -> np.ndarray:  # fmt: skip
+def pack_constants(
+    scale: npt.ArrayLike,
+    limits: npt.ArrayLike,
+    divergence_limit: float,
+    dt: float,
+    wrist_gains: npt.ArrayLike,
+    pvec: npt.ArrayLike,
+    law_gains: npt.ArrayLike,
+) -> np.ndarray:
     """``consts``: encoder scale (5), torque limits (5, N m), divergence limit (rad), control
     period (s), wrist gains (:data:`WRIST_GAINS`), the model's parameter vector and the law's
     gains."""
-    return CONSTS.pack({"scale": scale, "limits": limits, "divergence": divergence_limit,
-                        "dt": dt, "wrist": wrist_gains, "pvec": pvec},
-                       tail=law_gains)  # fmt: skip
+    return CONSTS.pack(
+        {
+            "scale": scale,
+            "limits": limits,
+            "divergence": divergence_limit,
+            "dt": dt,
+            "wrist": wrist_gains,
+            "pvec": pvec,
+        },
+        tail=law_gains,
+    )
 
 
-def pack_work(r_state: npt.ArrayLike, wrist_integral: npt.ArrayLike,
-              law_state: npt.ArrayLike) -> np.ndarray:  # fmt: skip
+def pack_work(
+    r_state: npt.ArrayLike, wrist_integral: npt.ArrayLike, law_state: npt.ArrayLike
+) -> np.ndarray:
     """``work``: zeros, with the FK warm start r_A (m), the wrist integrators (rad s) and the
     law's state in their slots."""
     return WORK.pack({"r_state": r_state, "wrist_integral": wrist_integral}, tail=law_state)
 
 
-def pack_schedule(ref: np.ndarray, ref_dot: np.ndarray, ref_ddot: np.ndarray,
-                  disturbance: np.ndarray, tool_force: np.ndarray) -> np.ndarray:  # fmt: skip
+def pack_schedule(
+    ref: np.ndarray,
+    ref_dot: np.ndarray,
+    ref_ddot: np.ndarray,
+    disturbance: np.ndarray,
+    tool_force: np.ndarray,
+) -> np.ndarray:
     """``schedule``: per tick theta_r, its rates (n, 5 each), the motors' disturbance torque
     (n, 3; N m) and the tool-tip force (n, 3; N)."""
     schedule = SCHEDULE.new(rows=len(ref))
-    for name, x in (("ref", ref), ("ref_dot", ref_dot), ("ref_ddot", ref_ddot),
-                    ("dist", disturbance), ("tool_force", tool_force)):  # fmt: skip
+    for name, x in (
+        ("ref", ref),
+        ("ref_dot", ref_dot),
+        ("ref_ddot", ref_ddot),
+        ("dist", disturbance),
+        ("tool_force", tool_force),
+    ):
         schedule[:, SCHEDULE.span(name)] = x
     return schedule

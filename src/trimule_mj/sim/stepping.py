@@ -35,24 +35,33 @@ def _tick_failure(status: int, fail_time: float, rows: np.ndarray) -> str:
     if status == io.DIVERGED:
         k = int(round(fail_time / CONTROL_DT))
         last = io.TRACE.view(rows, "theta")[max(k - 1, 0), :3]
-        return (f"|e| beyond {DIVERGENCE_LIMIT} rad on a motor at t = {fail_time:.3f} s; "
-                f"last motor angles {np.round(last, 3).tolist()} rad")  # fmt: skip
+        return (
+            f"|e| beyond {DIVERGENCE_LIMIT} rad on a motor at t = {fail_time:.3f} s; "
+            f"last motor angles {np.round(last, 3).tolist()} rad"
+        )
     if status == io.FK_FAILED:
         return f"forward kinematics of the encoder angles failed at t = {fail_time:.3f} s"
     return f"tick status {status} at t = {fail_time:.3f} s"
 
 
-def _failure(spec: RunSpec, law: Any, status: int, fail_time: float, why: str,
-             rows: np.ndarray, work: np.ndarray) -> SimulationError:  # fmt: skip
+def _failure(
+    spec: RunSpec,
+    law: Any,
+    status: int,
+    fail_time: float,
+    why: str,
+    rows: np.ndarray,
+    work: np.ndarray,
+) -> SimulationError:
     """The SimulationError of a tick that returned ``status`` at ``fail_time`` (s)."""
     if status == io.BAD_TORQUE:
         if not why:
             tau = OUTPUT.view(io.WORK.view(work, "out"), "tau")
             why = f"returned non-finite torques {tau.tolist()} N m"
-        return SimulationError(f"run {spec.label()} failed: law {law_name(law)!r} {why} "
-                               f"at t = {fail_time:.3f} s")  # fmt: skip
-    return SimulationError(f"run {spec.label()} diverged: "
-                           f"{_tick_failure(status, fail_time, rows)}")  # fmt: skip
+        return SimulationError(
+            f"run {spec.label()} failed: law {law_name(law)!r} {why} at t = {fail_time:.3f} s"
+        )
+    return SimulationError(f"run {spec.label()} diverged: {_tick_failure(status, fail_time, rows)}")
 
 
 def _step_in_chunks(prepared: PreparedRun, tick_failure: Any) -> None:
@@ -78,20 +87,44 @@ def step_native(prepared: PreparedRun, session: Any) -> None:
     :class:`~trimule_mj.sim.native.NativeRun`); raises SimulationError on a failure."""
     spec, law, rows, work = prepared.spec, prepared.law, prepared.rows, prepared.work
     with session as run:
-        _step_in_chunks(prepared, lambda: None if run.status == io.OK else _failure(
-            spec, law, run.status, run.fail_time, "", rows, work))  # fmt: skip
+        _step_in_chunks(
+            prepared,
+            lambda: (
+                None
+                if run.status == io.OK
+                else _failure(spec, law, run.status, run.fail_time, "", rows, work)
+            ),
+        )
 
 
 def step_python(prepared: PreparedRun) -> None:
     """Step with the law's tick in a Python callback; raises SimulationError on a failure."""
     data, n_ticks = prepared.data, prepared.n_ticks
-    spec, law, rows, work, run = (prepared.spec, prepared.law, prepared.rows, prepared.work,
-                                  prepared.python_tick)  # fmt: skip
+    spec, law, rows, work, run = (
+        prepared.spec,
+        prepared.law,
+        prepared.rows,
+        prepared.work,
+        prepared.python_tick,
+    )
     icfg, consts, schedule = prepared.icfg, prepared.consts, prepared.schedule
     dt = CONTROL_DT
     # MjData's arrays never move: their views are taken once, not at every tick.
-    args = (data.qpos, data.qvel, data.site_xpos, data.site_xmat, data.xipos, data.ctrl,
-            data.qfrc_applied, data.xfrc_applied, icfg, consts, schedule, rows, work)  # fmt: skip
+    args = (
+        data.qpos,
+        data.qvel,
+        data.site_xpos,
+        data.site_xmat,
+        data.xipos,
+        data.ctrl,
+        data.qfrc_applied,
+        data.xfrc_applied,
+        icfg,
+        consts,
+        schedule,
+        rows,
+        work,
+    )
     state: dict[str, Any] = {"tick": -1, "status": io.OK, "time": 0.0, "why": ""}
 
     def control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
@@ -113,8 +146,16 @@ def step_python(prepared: PreparedRun) -> None:
     mujoco.set_mjcb_control(control)
     try:
         with first_class_quiet():  # a built-in tick's first call may compile it
-            _step_in_chunks(prepared, lambda: None if state["status"] == io.OK else _failure(
-                spec, law, state["status"], state["time"], state["why"], rows, work))  # fmt: skip
+            _step_in_chunks(
+                prepared,
+                lambda: (
+                    None
+                    if state["status"] == io.OK
+                    else _failure(
+                        spec, law, state["status"], state["time"], state["why"], rows, work
+                    )
+                ),
+            )
     finally:
         mujoco.set_mjcb_control(None)
 

@@ -38,24 +38,38 @@ BUILTIN_LAWS = tuple(law.kernel for law in law_classes())
 """The built-in law kernels, by their number in :func:`builtin_tick` (the registry's order)."""
 
 
-
 @contextmanager
 def first_class_quiet() -> Iterator[None]:
     """Within this block, numba's warning that first-class function types are experimental
     is not shown: typing the tuple of kernels goes through them on every cold compile of
     :func:`builtin_tick`, whose calls are direct (inlined) all the same."""
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", "First-class function type feature is experimental",
-                                NumbaExperimentalFeatureWarning)  # fmt: skip
+        warnings.filterwarnings(
+            "ignore",
+            "First-class function type feature is experimental",
+            NumbaExperimentalFeatureWarning,
+        )
         yield
 
 
 @njit(**JIT)
 def builtin_tick(
-    law: int, k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, site_xmat: _ND, xipos: _ND,
-    ctrl: _ND, qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND, schedule: _ND,
-    rows: _ND, work: _ND,
-) -> int:  # fmt: skip
+    law: int,
+    k: int,
+    qpos: _ND,
+    qvel: _ND,
+    site_xpos: _ND,
+    site_xmat: _ND,
+    xipos: _ND,
+    ctrl: _ND,
+    qfrc_applied: _ND,
+    xfrc_applied: _ND,
+    icfg: _ND,
+    consts: _ND,
+    schedule: _ND,
+    rows: _ND,
+    work: _ND,
+) -> int:
     """The tick of built-in law number ``law`` (of :data:`BUILTIN_LAWS`).
 
     One compiled function for every built-in law: the plant kernels and the model are compiled
@@ -72,8 +86,21 @@ def builtin_tick(
         if number == law:
             kernel(obs, gains, state, out)
         number += 1
-    return actuate(k, qpos, site_xpos, site_xmat, xipos, ctrl, qfrc_applied, xfrc_applied, icfg,
-                   consts, schedule, rows, work)  # fmt: skip
+    return actuate(
+        k,
+        qpos,
+        site_xpos,
+        site_xmat,
+        xipos,
+        ctrl,
+        qfrc_applied,
+        xfrc_applied,
+        icfg,
+        consts,
+        schedule,
+        rows,
+        work,
+    )
 
 
 class BuiltinTick:
@@ -83,12 +110,42 @@ class BuiltinTick:
     def __init__(self, law: int) -> None:
         self.law = law
 
-    def __call__(self, k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, site_xmat: _ND,
-                 xipos: _ND, ctrl: _ND, qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND,
-                 consts: _ND, schedule: _ND, rows: _ND, work: _ND) -> int:  # fmt: skip
-        return int(builtin_tick(self.law, k, qpos, qvel, site_xpos, site_xmat, xipos, ctrl,
-                                qfrc_applied, xfrc_applied, icfg, consts, schedule, rows,
-                                work))  # fmt: skip
+    def __call__(
+        self,
+        k: int,
+        qpos: _ND,
+        qvel: _ND,
+        site_xpos: _ND,
+        site_xmat: _ND,
+        xipos: _ND,
+        ctrl: _ND,
+        qfrc_applied: _ND,
+        xfrc_applied: _ND,
+        icfg: _ND,
+        consts: _ND,
+        schedule: _ND,
+        rows: _ND,
+        work: _ND,
+    ) -> int:
+        return int(
+            builtin_tick(
+                self.law,
+                k,
+                qpos,
+                qvel,
+                site_xpos,
+                site_xmat,
+                xipos,
+                ctrl,
+                qfrc_applied,
+                xfrc_applied,
+                icfg,
+                consts,
+                schedule,
+                rows,
+                work,
+            )
+        )
 
 
 BUILTIN_TICKS = {kernel: BuiltinTick(law) for law, kernel in enumerate(BUILTIN_LAWS)}
@@ -109,16 +166,46 @@ def compiled_tick(kernel: Any) -> Any:
     if kernel not in _TICKS:
 
         @njit(error_model="numpy")
-        def tick(k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, site_xmat: _ND, xipos: _ND,
-                 ctrl: _ND, qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND, consts: _ND,
-                 schedule: _ND, rows: _ND, work: _ND) -> int:  # fmt: skip
+        def tick(
+            k: int,
+            qpos: _ND,
+            qvel: _ND,
+            site_xpos: _ND,
+            site_xmat: _ND,
+            xipos: _ND,
+            ctrl: _ND,
+            qfrc_applied: _ND,
+            xfrc_applied: _ND,
+            icfg: _ND,
+            consts: _ND,
+            schedule: _ND,
+            rows: _ND,
+            work: _ND,
+        ) -> int:
             status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
             if status != OK:
                 return status
-            kernel(work[K.obs : K.obs + N_OBS], consts[F.law_gains :], work[K.law_state :],
-                   work[K.out : K.out + N_OUT])  # fmt: skip
-            return actuate(k, qpos, site_xpos, site_xmat, xipos, ctrl, qfrc_applied,
-                           xfrc_applied, icfg, consts, schedule, rows, work)  # fmt: skip
+            kernel(
+                work[K.obs : K.obs + N_OBS],
+                consts[F.law_gains :],
+                work[K.law_state :],
+                work[K.out : K.out + N_OUT],
+            )
+            return actuate(
+                k,
+                qpos,
+                site_xpos,
+                site_xmat,
+                xipos,
+                ctrl,
+                qfrc_applied,
+                xfrc_applied,
+                icfg,
+                consts,
+                schedule,
+                rows,
+                work,
+            )
 
         _TICKS[kernel] = tick
     return _TICKS[kernel]
@@ -140,9 +227,23 @@ class PythonTick:
         self.law = law
         self.uses_model = uses_model
 
-    def __call__(self, k: int, qpos: _ND, qvel: _ND, site_xpos: _ND, site_xmat: _ND,
-                 xipos: _ND, ctrl: _ND, qfrc_applied: _ND, xfrc_applied: _ND, icfg: _ND,
-                 consts: _ND, schedule: _ND, rows: _ND, work: _ND) -> int:  # fmt: skip
+    def __call__(
+        self,
+        k: int,
+        qpos: _ND,
+        qvel: _ND,
+        site_xpos: _ND,
+        site_xmat: _ND,
+        xipos: _ND,
+        ctrl: _ND,
+        qfrc_applied: _ND,
+        xfrc_applied: _ND,
+        icfg: _ND,
+        consts: _ND,
+        schedule: _ND,
+        rows: _ND,
+        work: _ND,
+    ) -> int:
         """Run tick k; returns the plant's status, raises LawFailure if the law misbehaves."""
         status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
         if status != OK:
@@ -161,5 +262,20 @@ class PythonTick:
         if not np.all(np.isfinite(tau)):
             raise LawFailure(f"returned non-finite torques {tau.tolist()} N m")
         OUTPUT.view(work[K.out : K.out + N_OUT], "tau")[:] = tau
-        return int(actuate(k, qpos, site_xpos, site_xmat, xipos, ctrl, qfrc_applied,
-                           xfrc_applied, icfg, consts, schedule, rows, work))  # fmt: skip
+        return int(
+            actuate(
+                k,
+                qpos,
+                site_xpos,
+                site_xmat,
+                xipos,
+                ctrl,
+                qfrc_applied,
+                xfrc_applied,
+                icfg,
+                consts,
+                schedule,
+                rows,
+                work,
+            )
+        )

@@ -30,8 +30,9 @@ def plant_tool_tip(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray,
     Returns:
         (tip, axis): (n, 3) positions in the world frame (m) and (n, 3) unit tool axes.
     """
-    _, _, site_xpos, site_xmat = kinematics_of_rows(model, qpos, [model.site(TIP_SITE).id],
-                                                    bodies=False)  # fmt: skip
+    _, _, site_xpos, site_xmat = kinematics_of_rows(
+        model, qpos, [model.site(TIP_SITE).id], bodies=False
+    )
     tip = site_xpos[:, 0]
     axis = site_xmat[:, 0, :, 2]
     return tip, axis
@@ -47,9 +48,13 @@ def axis_angle(axis: np.ndarray, reference: np.ndarray) -> np.ndarray:
     return np.arctan2(cross, np.einsum("ij,ij->i", axis, ref))
 
 
-def tool_tip_metrics(tip: np.ndarray, axis: np.ndarray, t: np.ndarray, trajectory: Trajectory,
-                     tip_r: np.ndarray | None = None,
-                     ) -> tuple[dict[str, float], np.ndarray]:  # fmt: skip
+def tool_tip_metrics(
+    tip: np.ndarray,
+    axis: np.ndarray,
+    t: np.ndarray,
+    trajectory: Trajectory,
+    tip_r: np.ndarray | None = None,
+) -> tuple[dict[str, float], np.ndarray]:
     """The tool-tip metrics of a run (µm, µrad) and the reference tip (n, 3) (m).
 
     Args:

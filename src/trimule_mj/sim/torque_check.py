@@ -100,10 +100,14 @@ def analytic_torques(
     s = robot.params.screw_ratio
     r_A = forward_kinematics(theta[:, :3] / s, robot.params.workspace_centre, pvec)
     return torques_batch(
-        r_A, np.ascontiguousarray(theta_dot[:, :3]), np.ascontiguousarray(theta_ddot[:, :3]),
-        np.ascontiguousarray(theta[:, 3]), np.ascontiguousarray(theta[:, 4]),
-        variant == "exact", pvec,
-    )  # fmt: skip
+        r_A,
+        np.ascontiguousarray(theta_dot[:, :3]),
+        np.ascontiguousarray(theta_ddot[:, :3]),
+        np.ascontiguousarray(theta[:, 3]),
+        np.ascontiguousarray(theta[:, 4]),
+        variant == "exact",
+        pvec,
+    )
 
 
 def torque_check(
@@ -128,8 +132,11 @@ def torque_check(
     """
     for variant in variants:
         check_variant(variant)
-    simulated = robot if plant is None else Robot(plant_model(robot.params, check_plant(plant)),
-                                                  robot.params)  # fmt: skip
+    simulated = (
+        robot
+        if plant is None
+        else Robot(plant_model(robot.params, check_plant(plant)), robot.params)
+    )
     n = int(round(trajectory.duration / dt)) + 1
     t = trajectory.start_time + dt * np.arange(n)
     theta, theta_dot, theta_ddot = trajectory.sample(t)

@@ -20,14 +20,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from trimule_mj.experiments.study.spec import bundled_studies_dir
 
     bundled = ", ".join(sorted(p.stem for p in bundled_studies_dir().glob("*.toml")))
-    parser.add_argument("spec", metavar="SPEC",
-                        help=f"study spec (TOML), or the name of a bundled study: {bundled}")
-    parser.add_argument("--out", default=None,
-                        help="study directory (default out/studies/<name>); re-running into "
-                             "it runs only the points not yet finished")  # fmt: skip
-    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                        help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786 "
-                             "(default: a local cluster on 127.0.0.1)")  # fmt: skip
+    parser.add_argument(
+        "spec", metavar="SPEC", help=f"study spec (TOML), or the name of a bundled study: {bundled}"
+    )
+    parser.add_argument(
+        "--out",
+        default=None,
+        help="study directory (default out/studies/<name>); re-running into "
+        "it runs only the points not yet finished",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786 "
+        "(default: a local cluster on 127.0.0.1)",
+    )
     parser.add_argument(
         "--workers",
         type=int_at_least(1),
@@ -44,26 +52,39 @@ def main_study(args: argparse.Namespace) -> int:
     try:
         spec = load_study(args.spec)
         out = Path(args.out) if args.out else Path("out") / "studies" / spec.name
-        result = execute_study(args.spec, out, scheduler=args.scheduler, workers=args.workers,
-                               progress=not getattr(args, "no_progress", False))  # fmt: skip
+        result = execute_study(
+            args.spec,
+            out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            progress=not getattr(args, "no_progress", False),
+        )
     except InputError as exc:
         print(f"trimule study: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("trimule study: interrupted; the finished points are kept, re-run the same "
-              "command to run the others", file=sys.stderr)  # fmt: skip
+        print(
+            "trimule study: interrupted; the finished points are kept, re-run the same "
+            "command to run the others",
+            file=sys.stderr,
+        )
         return 130
     except (TriMuleError, OSError) as exc:
         print(f"trimule study: failed: {exc}", file=sys.stderr)
         return 1
-    print(f"study {spec.name}: {result.points} points, {result.ok} ok, {result.failed} failed "
-          f"({result.ran} run now, {result.skipped} already finished)")  # fmt: skip
+    print(
+        f"study {spec.name}: {result.points} points, {result.ok} ok, {result.failed} failed "
+        f"({result.ran} run now, {result.skipped} already finished)"
+    )
     if result.failed:
         print(f"{result.failed} points failed; see {out / 'worst.md'}")
     print(f"wrote {result.table} and {out / 'results.csv'}")
     if result.unfinished:
-        print(f"trimule study: failed: {result.unfinished} points could not be run by a worker; "
-              "re-run the same command to retry them", file=sys.stderr)  # fmt: skip
+        print(
+            f"trimule study: failed: {result.unfinished} points could not be run by a worker; "
+            "re-run the same command to retry them",
+            file=sys.stderr,
+        )
         return 1
     return 0
 

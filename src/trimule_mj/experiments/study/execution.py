@@ -50,6 +50,7 @@ from trimule_mj.tomlfile import TomlReader, is_int
 
 # ----------------------------------------------------------------------------- one point
 
+
 def _user_law(spec: str) -> Any:
     """A fresh instance of the user law ``spec`` ("ABSOLUTE/FILE.py:NAME") for one point."""
     from trimule_mj.control.user import load_user_law
@@ -146,10 +147,17 @@ def run_point(point: Mapping[str, Any]) -> dict[str, Any]:
             if point["gains"]:
                 gains = process_gains(point["controller"]).with_active(**point["gains"])
             law = _user_law(point["law"]) if "law" in point else None
-            spec = RunSpec(point["controller"], point["disturbance"], int(point["seed"]),
-                           point["variant"], float(point["duration_s"]), gains,
-                           name=f"point {point['id']}", law=law,
-                           plant=point.get("plant", "nominal"))  # fmt: skip
+            spec = RunSpec(
+                point["controller"],
+                point["disturbance"],
+                int(point["seed"]),
+                point["variant"],
+                float(point["duration_s"]),
+                gains,
+                name=f"point {point['id']}",
+                law=law,
+                plant=point.get("plant", "nominal"),
+            )
             if "motor_damping" in point["uncertainty"]:
                 robot = damped_robot(robot, float(point["uncertainty"]["motor_damping"]))
             result = run_closed_loop(robot, process_s_path(), spec, plant_params=plant)
@@ -192,12 +200,19 @@ def _prepare_out_dir(spec: StudySpec, out: Path, spec_text: str) -> None:
                 f"({spec.source}); choose another output directory or delete it"
             )
     elif out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise InputError(f"{out} exists and is not a study directory (no study.json); "
-                         f"choose another output directory")  # fmt: skip
+        raise InputError(
+            f"{out} exists and is not a study directory (no study.json); "
+            f"choose another output directory"
+        )
     (out / "points").mkdir(parents=True, exist_ok=True)
     if not meta_path.is_file():
-        meta = {"format": FORMAT_VERSION, "name": spec.name, "spec_hash": spec.hash(),
-                "n_points": spec.n_points, "spec": spec.canonical()}  # fmt: skip
+        meta = {
+            "format": FORMAT_VERSION,
+            "name": spec.name,
+            "spec_hash": spec.hash(),
+            "n_points": spec.n_points,
+            "spec": spec.canonical(),
+        }
         atomic_write_text(out / "spec.toml", spec_text)
         atomic_write_text(meta_path, json_text(meta))
 
@@ -217,8 +232,9 @@ def _load_finished(out: Path, points: Sequence[Mapping[str, Any]]) -> dict[str, 
 
 
 def _store(out: Path, point: Mapping[str, Any], row: Mapping[str, Any]) -> None:
-    atomic_write_text(out / "points" / f"{point['id']}.json",
-                       json_text({"point": dict(point), "row": dict(row)}))  # fmt: skip
+    atomic_write_text(
+        out / "points" / f"{point['id']}.json", json_text({"point": dict(point), "row": dict(row)})
+    )
 
 
 def execute_study(
@@ -246,8 +262,10 @@ def execute_study(
     if workers is not None and (not is_int(workers) or workers <= 0):
         raise InputError(f"workers = {workers!r}: must be a positive integer")
     if workers is not None and scheduler:
-        raise InputError(f"workers = {workers!r} sizes the local cluster only; it cannot be "
-                         f"used with scheduler = {scheduler!r}")  # fmt: skip
+        raise InputError(
+            f"workers = {workers!r} sizes the local cluster only; it cannot be "
+            f"used with scheduler = {scheduler!r}"
+        )
     out = check_out_path(out_dir, "--out")
     load_laws(spec)  # the user's code runs here first, before any folder is made
     spec_text = resolve_spec_path(spec_path).read_bytes().decode("utf-8")  # checked by load_study
@@ -260,11 +278,17 @@ def execute_study(
             began = not os.path.lexists(out) or (out.is_dir() and not any(out.iterdir()))
             outcome, wall = _execute(spec, out, spec_text, points, scheduler, workers, progress)
             summary = {
-                "name": spec.name, "spec_hash": spec.hash(), "points": outcome.points,
-                "ok": outcome.ok, "failed": outcome.failed, "ran": outcome.ran,
-                "skipped": outcome.skipped, "unfinished": outcome.unfinished,
-                "wall_time_s": wall, "table": outcome.table.name,
-            }  # fmt: skip
+                "name": spec.name,
+                "spec_hash": spec.hash(),
+                "points": outcome.points,
+                "ok": outcome.ok,
+                "failed": outcome.failed,
+                "ran": outcome.ran,
+                "skipped": outcome.skipped,
+                "unfinished": outcome.unfinished,
+                "wall_time_s": wall,
+                "table": outcome.table.name,
+            }
             atomic_write_text(out / "summary.json", json_text(summary))
     except BaseException:
         if began and not any((out / "points").glob("*.json")):
@@ -291,9 +315,14 @@ def _unmake(out: Path) -> None:
 
 
 def _execute(
-    spec: StudySpec, out: Path, spec_text: str, points: Sequence[dict[str, Any]],
-    scheduler: str | None, workers: int | None, progress: bool,
-) -> tuple[StudyOutcome, float]:  # fmt: skip
+    spec: StudySpec,
+    out: Path,
+    spec_text: str,
+    points: Sequence[dict[str, Any]],
+    scheduler: str | None,
+    workers: int | None,
+    progress: bool,
+) -> tuple[StudyOutcome, float]:
     """Bind ``out``, run the missing points and write the table; returns it and the wall time."""
     _prepare_out_dir(spec, out, spec_text)
     finished = _load_finished(out, points)
@@ -302,8 +331,9 @@ def _execute(
     wall0 = time.perf_counter()
     failed_before = sum(r.get("status") != "ok" for r in finished.values())
     if todo:
-        transient = _run_points(todo, out, spec, scheduler, workers, progress,
-                                len(finished), failed_before)  # fmt: skip
+        transient = _run_points(
+            todo, out, spec, scheduler, workers, progress, len(finished), failed_before
+        )
     rows = {**_load_finished(out, points)}
     for pid, row in transient.items():
         rows.setdefault(pid, row)
@@ -311,10 +341,17 @@ def _execute(
     table = write_outputs(out, spec, ordered)
     n_failed = sum(r["status"] != "ok" for r in ordered)
     outcome = StudyOutcome(
-        table=table, points=len(points), ok=len(ordered) - n_failed, failed=n_failed,
-        ran=len(todo) - len(transient), skipped=len(finished), unfinished=len(transient),
-    )  # fmt: skip
+        table=table,
+        points=len(points),
+        ok=len(ordered) - n_failed,
+        failed=n_failed,
+        ran=len(todo) - len(transient),
+        skipped=len(finished),
+        unfinished=len(transient),
+    )
     return outcome, time.perf_counter() - wall0
+
+
 def run_study(
     spec_path: str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
@@ -327,9 +364,15 @@ def run_study(
 
 
 def _run_points(
-    todo: Sequence[dict[str, Any]], out: Path, spec: StudySpec, scheduler: str | None,
-    workers: int | None, progress: bool, done_before: int, failed_before: int,
-) -> dict[str, dict[str, Any]]:  # fmt: skip
+    todo: Sequence[dict[str, Any]],
+    out: Path,
+    spec: StudySpec,
+    scheduler: str | None,
+    workers: int | None,
+    progress: bool,
+    done_before: int,
+    failed_before: int,
+) -> dict[str, dict[str, Any]]:
     """Run ``todo`` (:func:`trimule_mj.experiments.runner.run_tasks`), store each row as it
     arrives; returns rows of points that had a worker error (not stored, so a re-run retries
     them)."""
@@ -337,8 +380,15 @@ def _run_points(
 
     transient: dict[str, dict[str, Any]] = {}
     failed = failed_before
-    bar = tqdm(total=spec.n_points, initial=done_before, desc=spec.name, unit="point",
-               file=sys.stderr, disable=not progress, dynamic_ncols=True)  # fmt: skip
+    bar = tqdm(
+        total=spec.n_points,
+        initial=done_before,
+        desc=spec.name,
+        unit="point",
+        file=sys.stderr,
+        disable=not progress,
+        dynamic_ncols=True,
+    )
     bar.set_postfix(failed=failed)
     try:
         keys = [f"trimule-point-{p['id']}" for p in todo]
@@ -347,8 +397,9 @@ def _run_points(
             if outcome.error is not None:  # a worker died or a bug: not the run's own failure
                 row = point_columns(point)
                 row["status"] = "failed"
-                row["error"] = ("worker error, not stored (re-run to retry): "
-                                f"{describe_failure(outcome.error)}")  # fmt: skip
+                row["error"] = (
+                    f"worker error, not stored (re-run to retry): {describe_failure(outcome.error)}"
+                )
                 transient[point["id"]] = row
             else:
                 assert outcome.value is not None

@@ -35,8 +35,7 @@ def table_columns(rows: Sequence[Mapping[str, Any]], point_cols: Sequence[str]) 
 WORST_PER_CONTROLLER = 5
 """Rows of worst.md per controller."""
 
-_STRING_COLS = ("id", "controller", "disturbance", "variant", "plant", "gains", "status",
-                "error")  # fmt: skip
+_STRING_COLS = ("id", "controller", "disturbance", "variant", "plant", "gains", "status", "error")
 _INT_COLS = ("seed", "sample")
 
 
@@ -75,9 +74,16 @@ def write_table(out: Path, rows: Sequence[Mapping[str, Any]], point_cols: Sequen
         writer = csv.writer(fh)
         writer.writerow(cols)
         for row in rows:
-            writer.writerow(["" if row.get(c) is None else
-                             repr(float(row[c])) if c not in _STRING_COLS + _INT_COLS
-                             else row[c] for c in cols])  # fmt: skip
+            writer.writerow(
+                [
+                    ""
+                    if row.get(c) is None
+                    else repr(float(row[c]))
+                    if c not in _STRING_COLS + _INT_COLS
+                    else row[c]
+                    for c in cols
+                ]
+            )
     os.replace(tmp_csv, out / "results.csv")
     return parquet
 
@@ -100,10 +106,20 @@ def write_outputs(out: Path, spec: StudySpec, rows: Sequence[Mapping[str, Any]])
     """The table, figures/, worst.md of a study's rows (sorted by id); returns the parquet."""
     table = write_table(out, rows, study_point_columns(spec))
     (out / "figures").mkdir(exist_ok=True)
-    distribution_figure(spec, rows, "rmse_rad_all", "RMSE over the three motors (rad)",
-                        out / "figures" / "rmse_rad_all.png")  # fmt: skip
-    distribution_figure(spec, rows, "max_abs_err_rad", "max |e| over the three motors (rad)",
-                        out / "figures" / "max_abs_err_rad.png")  # fmt: skip
+    distribution_figure(
+        spec,
+        rows,
+        "rmse_rad_all",
+        "RMSE over the three motors (rad)",
+        out / "figures" / "rmse_rad_all.png",
+    )
+    distribution_figure(
+        spec,
+        rows,
+        "max_abs_err_rad",
+        "max |e| over the three motors (rad)",
+        out / "figures" / "max_abs_err_rad.png",
+    )
     atomic_write_text(out / "worst.md", worst_cases_markdown(spec, rows))
     return table
 
@@ -163,21 +179,29 @@ def worst_cases_markdown(spec: StudySpec, rows: Sequence[Mapping[str, Any]]) -> 
     """worst.md: per-controller summary, the largest rmse_rad_all per controller, failures."""
     ok = [r for r in rows if r["status"] == "ok"]
     failed = [r for r in rows if r["status"] != "ok"]
-    lines = [f"# Study {spec.name}: worst cases", "",
-             f"{len(rows)} points ({len(spec.controllers)} controllers x {len(spec.disturbances)} "
-             f"disturbances x {len(spec.seeds)} seeds x {spec.samples} plants, uncertainty mode "
-             f"{spec.mode!r}, {spec.duration_s:g} s each): {len(ok)} ok, {len(failed)} failed. "
-             "Errors are in motor-angle rad (docs/metrics.md).", "",
-             "| controller | disturbance | ok | failed | median rmse_rad_all | max rmse_rad_all "
-             "| max max abs e |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        f"# Study {spec.name}: worst cases",
+        "",
+        f"{len(rows)} points ({len(spec.controllers)} controllers x {len(spec.disturbances)} "
+        f"disturbances x {len(spec.seeds)} seeds x {spec.samples} plants, uncertainty mode "
+        f"{spec.mode!r}, {spec.duration_s:g} s each): {len(ok)} ok, {len(failed)} failed. "
+        "Errors are in motor-angle rad (docs/metrics.md).",
+        "",
+        "| controller | disturbance | ok | failed | median rmse_rad_all | max rmse_rad_all "
+        "| max max abs e |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for c in spec.controllers:
         for d in spec.disturbances:
             sel = [r for r in rows if r["controller"] == c and r["disturbance"] == d]
             vals = [r["rmse_rad_all"] for r in sel if r["status"] == "ok"]
             errs = [e for r in sel if r["status"] == "ok" and (e := _max_err(r)) is not None]
             nf = sum(r["status"] != "ok" for r in sel)
-            stats = (f"{np.median(vals):.4g} | {max(vals):.4g} | {max(errs):.4g}" if vals and errs
-                     else "- | - | -")  # fmt: skip
+            stats = (
+                f"{np.median(vals):.4g} | {max(vals):.4g} | {max(errs):.4g}"
+                if vals and errs
+                else "- | - | -"
+            )
             lines.append(f"| {c} | {d} | {len(vals)} | {nf} | {stats} |")
     unc_cols = [d.column for d in spec.dimensions]
     samples_shown: set[int] = set()
@@ -188,30 +212,40 @@ def worst_cases_markdown(spec: StudySpec, rows: Sequence[Mapping[str, Any]]) -> 
         if not worst:
             lines.append("No point of this controller finished.")
             continue
-        lines += ["| id | disturbance | seed | plant | rmse_rad_all | max abs e |",
-                  "|---|---|---|---|---|---|"]  # fmt: skip
+        lines += [
+            "| id | disturbance | seed | plant | rmse_rad_all | max abs e |",
+            "|---|---|---|---|---|---|",
+        ]
         for r in worst:
-            lines.append(f"| {r['id']} | {r['disturbance']} | {r['seed']} | {r['sample']} "
-                         f"| {r['rmse_rad_all']:.5g} | {_max_err(r):.5g} |")  # fmt: skip
+            lines.append(
+                f"| {r['id']} | {r['disturbance']} | {r['seed']} | {r['sample']} "
+                f"| {r['rmse_rad_all']:.5g} | {_max_err(r):.5g} |"
+            )
             samples_shown.add(int(r["sample"]))
     lines += ["", "## Failed points", ""]
     if not failed:
         lines.append("None.")
     else:
-        lines += ["| id | controller | disturbance | seed | plant | error |",
-                  "|---|---|---|---|---|---|"]  # fmt: skip
+        lines += [
+            "| id | controller | disturbance | seed | plant | error |",
+            "|---|---|---|---|---|---|",
+        ]
         for r in sorted(failed, key=lambda r: (r["controller"], r["id"])):
-            lines.append(f"| {r['id']} | {r['controller']} | {r['disturbance']} | {r['seed']} "
-                         f"| {r['sample']} | {_cell(r['error'])} |")  # fmt: skip
+            lines.append(
+                f"| {r['id']} | {r['controller']} | {r['disturbance']} | {r['seed']} "
+                f"| {r['sample']} | {_cell(r['error'])} |"
+            )
             samples_shown.add(int(r["sample"]))
     if unc_cols and samples_shown:
-        lines += ["", "## The plants above", "",
-                  "| plant | " + " | ".join(unc_cols) + " |",
-                  "|---|" + "---|" * len(unc_cols)]  # fmt: skip
+        lines += [
+            "",
+            "## The plants above",
+            "",
+            "| plant | " + " | ".join(unc_cols) + " |",
+            "|---|" + "---|" * len(unc_cols),
+        ]
         by_sample = {int(r["sample"]): r for r in rows}
         for s in sorted(samples_shown):
             r = by_sample[s]
             lines.append(f"| {s} | " + " | ".join(f"{r[c]:.6g}" for c in unc_cols) + " |")
     return "\n".join(lines) + "\n"
-
-

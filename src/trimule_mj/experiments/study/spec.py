@@ -29,8 +29,12 @@ from trimule_mj.tomlfile import INT64_MAX, Key, TomlReader, is_number, read_toml
 FORMAT_VERSION = 1
 """Version of the study directory layout (``study.json``)."""
 UNCERTAINTY_KINDS = (
-    "mass_scale", "inertia_scale", "com_offset_m", "pitch_scale", "motor_damping",
-)  # fmt: skip
+    "mass_scale",
+    "inertia_scale",
+    "com_offset_m",
+    "pitch_scale",
+    "motor_damping",
+)
 """The uncertainty dimensions, in the order samples are drawn and columns are written."""
 PLANT_MODEL_KINDS = ("motor_damping",)
 """Kinds that change the plant's MuJoCo model, not its parameters: they stand alone."""
@@ -38,8 +42,7 @@ NO_COM_OFFSET = ("platform",)
 """Parts whose centre of mass cannot be offset (``parts = ["all"]`` skips them)."""
 MAX_POINTS = 100_000
 """Largest study accepted (a guard against a grid that explodes combinatorially)."""
-TIME_COLUMNS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s",
-                "startup_s")
+TIME_COLUMNS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s", "startup_s")
 """Metric columns that measure wall time: they differ between two runs of the same point."""
 MOTOR_SUFFIXES = ("1", "2", "3")
 WRIST_SUFFIXES = ("C", "A")
@@ -62,36 +65,72 @@ POINT_KEYS = ("id", "controller", "disturbance", "seed", "sample", "variant", "p
 # adds is what one key cannot say alone: keys that depend on the mode, the plant each range
 # makes, the law files and the gain files.
 
-_PARTS = Key("any", 'the parts perturbed: names of trimule_mj.parameters.PART_NAMES, or ["all"]',
-             required=True)  # fmt: skip
+_PARTS = Key(
+    "any",
+    'the parts perturbed: names of trimule_mj.parameters.PART_NAMES, or ["all"]',
+    required=True,
+)
 PART_DIMENSION = {
     "parts": _PARTS,
     "range": Key("range", "[low, high] of the perturbation", required=True),
 }
 """A per-part uncertainty dimension: ``{ parts = [...], range = [low, high] }``."""
 UNCERTAINTY = {
-    "mode": Key("choice", "how plants are made: drawn at random, or every grid combination",
-                required=True, choices=("random", "grid")),
+    "mode": Key(
+        "choice",
+        "how plants are made: drawn at random, or every grid combination",
+        required=True,
+        choices=("random", "grid"),
+    ),
     "samples": Key("integer", "random mode: number of plants drawn", minimum=1),
     "seed": Key("integer", "random mode: seed of numpy's default_rng drawing the plants"),
     "levels": Key("integer", "grid mode: values per dimension", minimum=1),
     "mass_scale": Key("table", "factor on each part's mass", fields=PART_DIMENSION),
-    "inertia_scale": Key("table", "factor on each part's three principal inertias",
-                         fields=PART_DIMENSION),
-    "com_offset_m": Key("table", "shift of each part's centre of mass along its link",
-                        unit="m", fields=PART_DIMENSION),
-    "pitch_scale": Key("table", "factor on the ball-screw pitch", fields={
-        "range": Key("range", "[low, high] of the factor", required=True, positive=True,
-                     expected="the pitch must stay positive")}),
-    "motor_damping": Key("table", "viscous damping added to each active motor",
-                         unit="N m s/rad", fields={
-        "range": Key("range", "[low, high] of the damping", required=True, unit="N m s/rad",
-                     minimum=0.0, expected="a damping cannot be negative"),
-        "spacing": Key("choice", "grid mode: levels on np.linspace or np.geomspace",
-                       default="linear", choices=("linear", "log")),
-        "with_zero": Key("bool", "grid mode: also the undamped plant, first", default=False),
-    }),
-}  # fmt: skip
+    "inertia_scale": Key(
+        "table", "factor on each part's three principal inertias", fields=PART_DIMENSION
+    ),
+    "com_offset_m": Key(
+        "table",
+        "shift of each part's centre of mass along its link",
+        unit="m",
+        fields=PART_DIMENSION,
+    ),
+    "pitch_scale": Key(
+        "table",
+        "factor on the ball-screw pitch",
+        fields={
+            "range": Key(
+                "range",
+                "[low, high] of the factor",
+                required=True,
+                positive=True,
+                expected="the pitch must stay positive",
+            )
+        },
+    ),
+    "motor_damping": Key(
+        "table",
+        "viscous damping added to each active motor",
+        unit="N m s/rad",
+        fields={
+            "range": Key(
+                "range",
+                "[low, high] of the damping",
+                required=True,
+                unit="N m s/rad",
+                minimum=0.0,
+                expected="a damping cannot be negative",
+            ),
+            "spacing": Key(
+                "choice",
+                "grid mode: levels on np.linspace or np.geomspace",
+                default="linear",
+                choices=("linear", "log"),
+            ),
+            "with_zero": Key("bool", "grid mode: also the undamped plant, first", default=False),
+        },
+    ),
+}
 """The ``[uncertainty]`` table; the dimension keys are :data:`UNCERTAINTY_KINDS`."""
 SEEDS_TABLE = {
     "count": Key("integer", "number of seeds", required=True, minimum=1),
@@ -99,24 +138,38 @@ SEEDS_TABLE = {
 }
 """``seeds = { count = N, start = S }``: seeds S, S + 1, ..., S + N - 1."""
 STUDY = {
-    "name": Key("string", "the study's name", required=True, pattern=r"[A-Za-z0-9_.-]+",
-                expected="expected a non-empty string of letters, digits, '_', '.', '-'"),
+    "name": Key(
+        "string",
+        "the study's name",
+        required=True,
+        pattern=r"[A-Za-z0-9_.-]+",
+        expected="expected a non-empty string of letters, digits, '_', '.', '-'",
+    ),
     "controllers": Key("names", "built-in laws", required=True, choices=LAWS),
     "law": Key("any", 'user laws: "FILE.py:NAME" or a list of them, FILE relative to the spec'),
     "disturbances": Key("names", "disturbances", required=True, choices=tuple(DISTURBANCES)),
-    "seeds": Key("any", "run seeds: a list of integers, or a table (SEEDS_TABLE)",
-                 required=True),
-    "duration_s": Key("number", "simulated time of each run (default: the whole path)",
-                      unit="s", positive=True, expected="expected a positive number of seconds"),
-    "variant": Key("choice", "the controllers' analytic model variant", default="exact",
-                   choices=VARIANTS),
+    "seeds": Key("any", "run seeds: a list of integers, or a table (SEEDS_TABLE)", required=True),
+    "duration_s": Key(
+        "number",
+        "simulated time of each run (default: the whole path)",
+        unit="s",
+        positive=True,
+        expected="expected a positive number of seconds",
+    ),
+    "variant": Key(
+        "choice", "the controllers' analytic model variant", default="exact", choices=VARIANTS
+    ),
     "plant": Key("choice", "the simulated plant", default="nominal", choices=PLANTS),
-    "uncertainty": Key("table", "the plants (without it: the nominal plant only)",
-                       fields=UNCERTAINTY),
-    "gains": Key("table", "per built-in law, active-gain overrides", default={},
-                 fields={c: Key("table", f"active gains replacing {c}'s bundled ones")
-                         for c in LAWS}),
-}  # fmt: skip
+    "uncertainty": Key(
+        "table", "the plants (without it: the nominal plant only)", fields=UNCERTAINTY
+    ),
+    "gains": Key(
+        "table",
+        "per built-in law, active-gain overrides",
+        default={},
+        fields={c: Key("table", f"active gains replacing {c}'s bundled ones") for c in LAWS},
+    ),
+}
 """The top level of a spec."""
 
 # ----------------------------------------------------------------------------- the spec
@@ -204,9 +257,11 @@ class StudySpec:
                 "samples": self.samples,
                 "seed": self.sample_seed,
                 "levels": self.levels,
-                "dimensions": [[d.kind, d.part, d.low, d.high]
-                               + ([d.spacing, d.with_zero] if d.kind in PLANT_MODEL_KINDS else [])
-                               for d in self.dimensions],  # fmt: skip
+                "dimensions": [
+                    [d.kind, d.part, d.low, d.high]
+                    + ([d.spacing, d.with_zero] if d.kind in PLANT_MODEL_KINDS else [])
+                    for d in self.dimensions
+                ],
             },
             "gains": {c: dict(g) for c, g in sorted(self.gains.items())},
             # Only what differs from the defaults, so that older specs keep their hash.
@@ -250,19 +305,36 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
     path_duration = float(s_path().duration)
     duration = doc.get("duration_s", path_duration)
     if duration < CONTROL_DT:
-        raise r.fail("duration_s", duration,
-                     f"expected at least one control tick ({CONTROL_DT} s)")  # fmt: skip
+        raise r.fail("duration_s", duration, f"expected at least one control tick ({CONTROL_DT} s)")
     if duration > path_duration:
         raise r.fail("duration_s", duration, f"exceeds the S path's {path_duration} s")
     mode, samples, sample_seed, levels, dims = _parse_uncertainty(r, doc.get("uncertainty"))
     plant = doc["plant"]
     if plant != "nominal" and any(d.kind in PLANT_MODEL_KINDS for d in dims):
-        raise r.fail("plant", plant, "expected \"nominal\" with uncertainty.motor_damping "
-                     "(the damping is added to the nominal plant's model)")  # fmt: skip
+        raise r.fail(
+            "plant",
+            plant,
+            'expected "nominal" with uncertainty.motor_damping '
+            "(the damping is added to the nominal plant's model)",
+        )
     gains = _parse_gains(r, doc["gains"], controllers)
-    spec = StudySpec(doc["name"], controllers, doc["disturbances"], seeds, duration,
-                     doc["variant"], mode, samples, sample_seed, levels, dims, gains, source,
-                     laws, plant)  # fmt: skip
+    spec = StudySpec(
+        doc["name"],
+        controllers,
+        doc["disturbances"],
+        seeds,
+        duration,
+        doc["variant"],
+        mode,
+        samples,
+        sample_seed,
+        levels,
+        dims,
+        gains,
+        source,
+        laws,
+        plant,
+    )
     if spec.n_points > MAX_POINTS:
         raise InputError(
             f"{source}: the study has {spec.n_points} points ({len(controllers)} controllers x "
@@ -300,8 +372,11 @@ def _parse_seeds(r: TomlReader, value: Any) -> tuple[int, ...]:
         table = r.fields(value, "seeds", SEEDS_TABLE)
         count, start = table["count"], table["start"]
         if start + count - 1 > INT64_MAX:
-            raise r.fail("seeds", value, f"the last seed, start + count - 1 = "
-                         f"{start + count - 1}, exceeds {INT64_MAX}")  # fmt: skip
+            raise r.fail(
+                "seeds",
+                value,
+                f"the last seed, start + count - 1 = {start + count - 1}, exceeds {INT64_MAX}",
+            )
         if count > MAX_POINTS:
             raise r.fail("seeds.count", count, f"expected at most {MAX_POINTS} seeds")
         return tuple(range(start, start + count))
@@ -327,13 +402,18 @@ def _parse_uncertainty(
             raise r.fail(f"uncertainty.{key}", table[key], f"does not apply to mode = {mode!r}")
     dims = _dimensions(r, table)
     if not dims:
-        raise InputError(f"{r.source}: [uncertainty] with mode = {mode!r} names no dimension; "
-                         f"give at least one of {list(UNCERTAINTY_KINDS)} (or drop the table "
-                         "for the nominal plant)")  # fmt: skip
+        raise InputError(
+            f"{r.source}: [uncertainty] with mode = {mode!r} names no dimension; "
+            f"give at least one of {list(UNCERTAINTY_KINDS)} (or drop the table "
+            "for the nominal plant)"
+        )
     if mode == "random":
         if any(d.spacing != "linear" or d.with_zero for d in dims):
-            raise r.fail("uncertainty.motor_damping", table.get("motor_damping"),
-                         "spacing and with_zero apply to mode = 'grid' only")  # fmt: skip
+            raise r.fail(
+                "uncertainty.motor_damping",
+                table.get("motor_damping"),
+                "spacing and with_zero apply to mode = 'grid' only",
+            )
         for key in ("samples", "seed"):
             if key not in table:
                 raise r.missing(f"uncertainty.{key}", "mode = 'random'")
@@ -343,9 +423,12 @@ def _parse_uncertainty(
     levels = table["levels"]
     count = int(np.prod([len(d.axis(levels)) for d in dims]))
     if count > MAX_POINTS:
-        raise r.fail("uncertainty.levels", levels,
-                     f"{levels} levels over {len(dims)} dimensions make {count} plants, more "
-                     f"than {MAX_POINTS}")  # fmt: skip
+        raise r.fail(
+            "uncertainty.levels",
+            levels,
+            f"{levels} levels over {len(dims)} dimensions make {count} plants, more "
+            f"than {MAX_POINTS}",
+        )
     return mode, count, None, levels, dims
 
 
@@ -373,13 +456,16 @@ def _dimensions(r: TomlReader, table: Mapping[str, Any]) -> tuple[Dimension, ...
                         raise r.fail(f"{key}.range", [low, high], str(exc)) from None
                 dims.append(Dimension(kind, part, low, high))
     if any(d.kind in PLANT_MODEL_KINDS for d in dims) and len(dims) > 1:
-        raise InputError(f"{r.source}: uncertainty.motor_damping stands alone: it changes the "
-                         "plant model, the other kinds its parameters")  # fmt: skip
+        raise InputError(
+            f"{r.source}: uncertainty.motor_damping stands alone: it changes the "
+            "plant model, the other kinds its parameters"
+        )
     for d in dims:
         if d.kind not in PLANT_MODEL_KINDS:
             for end in (d.low, d.high):
-                _check_plant(r, TRIMULE, {d.column: end},
-                             f"uncertainty.{d.kind}.range", [d.low, d.high])  # fmt: skip
+                _check_plant(
+                    r, TRIMULE, {d.column: end}, f"uncertainty.{d.kind}.range", [d.low, d.high]
+                )
     if len(dims) > 1:
         for label, pick in (("lower", 0), ("upper", 1)):
             corner = {d.column: (d.low, d.high)[pick] for d in dims}

@@ -53,9 +53,14 @@ from trimule_mj.model.compiled.linalg import (
 
 @njit(**JIT)
 def add_translation(
-    m: float, Jv: np.ndarray, Jvd: np.ndarray, pvec: np.ndarray, M_A: np.ndarray,
-    B: np.ndarray, gA: np.ndarray,
-) -> None:  # fmt: skip
+    m: float,
+    Jv: np.ndarray,
+    Jvd: np.ndarray,
+    pvec: np.ndarray,
+    M_A: np.ndarray,
+    B: np.ndarray,
+    gA: np.ndarray,
+) -> None:
     """Add a body's translational share to M_A, B and g_A (dynamics.joint_space_terms_at's
     loop): m J_v^T J_v, m J_v^T J_v_dot and -m J_v^T g, for mass m (kg) and the Jacobians J_v,
     J_v_dot that map v_A to its centre-of-mass velocity."""
@@ -70,9 +75,18 @@ def add_translation(
 
 @njit(**JIT)
 def add_rotation(
-    d0: float, d1: float, d2: float, R_b: np.ndarray, Jw: np.ndarray, Jwd: np.ndarray,
-    v: np.ndarray, exact: bool, M_A: np.ndarray, B: np.ndarray, tmp: np.ndarray,
-) -> None:  # fmt: skip
+    d0: float,
+    d1: float,
+    d2: float,
+    R_b: np.ndarray,
+    Jw: np.ndarray,
+    Jwd: np.ndarray,
+    v: np.ndarray,
+    exact: bool,
+    M_A: np.ndarray,
+    B: np.ndarray,
+    tmp: np.ndarray,
+) -> None:
     """Add the rotational share to M_A and B: J_w^T I J_w and J_w^T (I J_w_dot + [omega x] I
     J_w), omega = J_w v_A (the gyroscopic term in the exact variant only).
 
@@ -112,9 +126,16 @@ def add_rotation(
 
 @njit(**JIT)
 def joint_space_terms_fast(
-    r_A: np.ndarray, theta_dot: np.ndarray, theta_c: float, theta_a: float, exact: bool,
-    pvec: np.ndarray, M_out: np.ndarray, C_out: np.ndarray, G_out: np.ndarray,
-) -> None:  # fmt: skip
+    r_A: np.ndarray,
+    theta_dot: np.ndarray,
+    theta_c: float,
+    theta_a: float,
+    exact: bool,
+    pvec: np.ndarray,
+    M_out: np.ndarray,
+    C_out: np.ndarray,
+    G_out: np.ndarray,
+) -> None:
     """M_J, C_J (3, 3) and G_J (3,) of eq. (40) at r_A (m), motor rates theta_dot (rad/s).
 
     The mathematics of dynamics.joint_space_terms_at with variant "exact" (exact=True: the
@@ -127,8 +148,9 @@ def joint_space_terms_fast(
     # first update (residual 0) with r_A unchanged, so one compiled body serves both entries.
     m = carray(stack_14x9(), (14, 3, 3))
     q = m[13, 1]
-    limb_geometry(r_A, True, pvec, m[13, 0], m[0], m[1], m[2], m[3], m[4], m[5], q, m[6:9],
-                  m[9], m[10])  # fmt: skip
+    limb_geometry(
+        r_A, True, pvec, m[13, 0], m[0], m[1], m[2], m[3], m[4], m[5], q, m[6:9], m[9], m[10]
+    )
     r = carray(stack_3(), (3,))
     r[0], r[1], r[2] = r_A[0], r_A[1], r_A[2]
     terms_in(r, theta_dot, theta_c, theta_a, exact, pvec, q[0], q[1], q[2], M_out, C_out, G_out)
@@ -136,10 +158,19 @@ def joint_space_terms_fast(
 
 @njit(**JIT)
 def terms_in(
-    r_A: np.ndarray, theta_dot: np.ndarray, theta_c: float, theta_a: float, exact: bool,
-    pvec: np.ndarray, q0: float, q1: float, q2: float, M_out: np.ndarray, C_out: np.ndarray,
+    r_A: np.ndarray,
+    theta_dot: np.ndarray,
+    theta_c: float,
+    theta_a: float,
+    exact: bool,
+    pvec: np.ndarray,
+    q0: float,
+    q1: float,
+    q2: float,
+    M_out: np.ndarray,
+    C_out: np.ndarray,
     G_out: np.ndarray,
-) -> int:  # fmt: skip
+) -> int:
     """The Newton FK to limb lengths q0..q2 (m) from the warm start r_A (overwritten with the
     solution), then :func:`joint_space_terms_fast` there.
 
@@ -155,10 +186,26 @@ def terms_in(
     mats = m[23:44]
     w4, q = m[44, 0], m[44, 1]
     vecs = (m[44, 2], m[45, 0], m[45, 1], m[45, 2], m[46, 0], m[46, 1], m[46, 2])
-    Jinv, K4d, S4d, Jw4d, Jdot, JvAd, Kd, Sd = (mats[0], mats[1], mats[2], mats[3], mats[4],
-                                                 mats[5], mats[6], mats[7])  # fmt: skip
-    Jwd, Jv, Jvd, t1, RC, RAb, M_A, Bm = (mats[8], mats[9], mats[10], mats[11], mats[12],
-                                          mats[13], mats[14], mats[15])  # fmt: skip
+    Jinv, K4d, S4d, Jw4d, Jdot, JvAd, Kd, Sd = (
+        mats[0],
+        mats[1],
+        mats[2],
+        mats[3],
+        mats[4],
+        mats[5],
+        mats[6],
+        mats[7],
+    )
+    Jwd, Jv, Jvd, t1, RC, RAb, M_A, Bm = (
+        mats[8],
+        mats[9],
+        mats[10],
+        mats[11],
+        mats[12],
+        mats[13],
+        mats[14],
+        mats[15],
+    )
     scratch = mats[16:21]  # [0]: [w x] J_w; [1:]: add_rotation's scratch
     v, w4d, omega, gA, vAi, wd, c = vecs[0], vecs[1], vecs[2], vecs[3], vecs[4], vecs[5], vecs[6]
     status = fk_newton(q0, q1, q2, r_A, pvec, w4, R, K4, S4, Jw4, ag, w, q, JvA, J, tmp, Jinv)
@@ -211,9 +258,13 @@ def terms_in(
             wd[j] = (vAi[j] - qi_dot * wi[j]) / qi
         for b in range(3):
             Jdot[i, b] = (
-                wd[0] * JvA[i, 0, b] + wd[1] * JvA[i, 1, b] + wd[2] * JvA[i, 2, b]
-                + wi[0] * JvAd[0, b] + wi[1] * JvAd[1, b] + wi[2] * JvAd[2, b]
-            )  # fmt: skip
+                wd[0] * JvA[i, 0, b]
+                + wd[1] * JvA[i, 1, b]
+                + wd[2] * JvA[i, 2, b]
+                + wi[0] * JvAd[0, b]
+                + wi[1] * JvAd[1, b]
+                + wi[2] * JvAd[2, b]
+            )
         # J_wi_dot = K_dot S J_vA + K S_dot J_vA + K S J_vA_dot.
         spin_matrix(wi, wd, exact, K[i], Kd)
         skew(wd, 1.0 / qi, Sd)
@@ -252,14 +303,23 @@ def terms_in(
             for b in range(3):
                 Jv[a, b] = wi[a] * J[i, b] + lever * wxJw[a, b]
                 Jvd[a, b] = (
-                    wd[a] * J[i, b] + wi[a] * Jdot[i, b] - qi_dot * wxJw[a, b]
-                    + lever * tmp[a, b]
-                )  # fmt: skip
+                    wd[a] * J[i, b] + wi[a] * Jdot[i, b] - qi_dot * wxJw[a, b] + lever * tmp[a, b]
+                )
         add_translation(pvec[P_ROD], Jv, Jvd, pvec, M_A, Bm, gA)
         # Both links turn with J_wi in the frame R_i.
-        add_rotation(pvec[P_OSC + 1] + pvec[P_ROD + 1], pvec[P_OSC + 2] + pvec[P_ROD + 2],
-                     pvec[P_OSC + 3] + pvec[P_ROD + 3], Rl[i], Jw[i], Jwd, v, exact, M_A, Bm,
-                     scratch[1:])  # fmt: skip
+        add_rotation(
+            pvec[P_OSC + 1] + pvec[P_ROD + 1],
+            pvec[P_OSC + 2] + pvec[P_ROD + 2],
+            pvec[P_OSC + 3] + pvec[P_ROD + 3],
+            Rl[i],
+            Jw[i],
+            Jwd,
+            v,
+            exact,
+            M_A,
+            Bm,
+            scratch[1:],
+        )
 
     # Passive link, eq. (17): D4 = (q4 - d4) w4.
     lever4 = pvec[P_D4] - q4
@@ -271,9 +331,11 @@ def terms_in(
         for b in range(3):
             Jv[a, b] = w4[a] * w4[b] + lever4 * wxJw[a, b]
             Jvd[a, b] = (
-                w4d[a] * w4[b] + w4[a] * w4d[b] - q4_dot * wxJw[a, b]
+                w4d[a] * w4[b]
+                + w4[a] * w4d[b]
+                - q4_dot * wxJw[a, b]
                 + lever4 * (tmp[a, b] + t1[a, b])
-            )  # fmt: skip
+            )
     add_translation(pvec[P_PASSIVE], Jv, Jvd, pvec, M_A, Bm, gA)
 
     # Platform and the wrist lumped on it (assumption 4).
@@ -283,22 +345,53 @@ def terms_in(
     platform_point(c, omega, Jw4, Jw4d, Jv, Jvd)
     add_translation(pvec[P_PLATFORM], Jv, Jvd, pvec, M_A, Bm, gA)
     # The passive link and the platform turn with J_w4 in the frame R.
-    add_rotation(pvec[P_PASSIVE + 1] + pvec[P_PLATFORM + 1],
-                 pvec[P_PASSIVE + 2] + pvec[P_PLATFORM + 2],
-                 pvec[P_PASSIVE + 3] + pvec[P_PLATFORM + 3], R, Jw4, Jw4d, v, exact, M_A, Bm,
-                 scratch[1:])  # fmt: skip
+    add_rotation(
+        pvec[P_PASSIVE + 1] + pvec[P_PLATFORM + 1],
+        pvec[P_PASSIVE + 2] + pvec[P_PLATFORM + 2],
+        pvec[P_PASSIVE + 3] + pvec[P_PLATFORM + 3],
+        R,
+        Jw4,
+        Jw4d,
+        v,
+        exact,
+        M_A,
+        Bm,
+        scratch[1:],
+    )
     for j in range(3):
         c[j] = l4 * R[j, 2] - pvec[P_C_AXIS_COM] * w4[j]
     platform_point(c, omega, Jw4, Jw4d, Jv, Jvd)
     add_translation(pvec[P_C_AXIS], Jv, Jvd, pvec, M_A, Bm, gA)
-    add_rotation(pvec[P_C_AXIS + 1], pvec[P_C_AXIS + 2], pvec[P_C_AXIS + 3], RC, Jw4, Jw4d, v,
-                 exact, M_A, Bm, scratch[1:])  # fmt: skip
+    add_rotation(
+        pvec[P_C_AXIS + 1],
+        pvec[P_C_AXIS + 2],
+        pvec[P_C_AXIS + 3],
+        RC,
+        Jw4,
+        Jw4d,
+        v,
+        exact,
+        M_A,
+        Bm,
+        scratch[1:],
+    )
     for j in range(3):
         c[j] = l4 * R[j, 2] + pvec[P_A_AXIS_COM] * RAb[j, 2]
     platform_point(c, omega, Jw4, Jw4d, Jv, Jvd)
     add_translation(pvec[P_A_AXIS], Jv, Jvd, pvec, M_A, Bm, gA)
-    add_rotation(pvec[P_A_AXIS + 1], pvec[P_A_AXIS + 2], pvec[P_A_AXIS + 3], RAb, Jw4, Jw4d, v,
-                 exact, M_A, Bm, scratch[1:])  # fmt: skip
+    add_rotation(
+        pvec[P_A_AXIS + 1],
+        pvec[P_A_AXIS + 2],
+        pvec[P_A_AXIS + 3],
+        RAb,
+        Jw4,
+        Jw4d,
+        v,
+        exact,
+        M_A,
+        Bm,
+        scratch[1:],
+    )
 
     # Eq. (40): M_J = (J^-T M_A J^-1 + M_m) / s^2, C_J = J^-T (B - M_A J^-1 J_dot) J^-1 / s^2,
     # G_J = J^-T g_A / s.
@@ -325,10 +418,17 @@ def terms_in(
 
 @njit(**JIT)
 def model_terms_from_encoders(
-    theta3: np.ndarray, theta_dot3: np.ndarray, theta_c: float, theta_a: float, exact: bool,
-    pvec: np.ndarray, r_state: np.ndarray, M_out: np.ndarray, C_out: np.ndarray,
+    theta3: np.ndarray,
+    theta_dot3: np.ndarray,
+    theta_c: float,
+    theta_a: float,
+    exact: bool,
+    pvec: np.ndarray,
+    r_state: np.ndarray,
+    M_out: np.ndarray,
+    C_out: np.ndarray,
     G_out: np.ndarray,
-) -> int:  # fmt: skip
+) -> int:
     """FK from motor angles theta3 (rad), then M_J, C_J, G_J: the controller's single call.
 
     q = theta3 / s solves limb_lengths(r_A) = q by Newton from ``r_state`` (m, the warm start),
@@ -344,8 +444,20 @@ def model_terms_from_encoders(
     s = pvec[P_SCREW_RATIO]
     r = carray(stack_3(), (3,))
     r[0], r[1], r[2] = r_state[0], r_state[1], r_state[2]
-    status = terms_in(r, theta_dot3, theta_c, theta_a, exact, pvec, theta3[0] / s,
-                      theta3[1] / s, theta3[2] / s, M_out, C_out, G_out)  # fmt: skip
+    status = terms_in(
+        r,
+        theta_dot3,
+        theta_c,
+        theta_a,
+        exact,
+        pvec,
+        theta3[0] / s,
+        theta3[1] / s,
+        theta3[2] / s,
+        M_out,
+        C_out,
+        G_out,
+    )
     if status < 0:
         return status
     r_state[0], r_state[1], r_state[2] = r[0], r[1], r[2]
@@ -354,9 +466,15 @@ def model_terms_from_encoders(
 
 @njit(**JIT)
 def terms_from_joint_vectors(
-    joints5: np.ndarray, rates5: np.ndarray, exact: bool, pvec: np.ndarray,
-    r_state: np.ndarray, M_out: np.ndarray, C_out: np.ndarray, G_out: np.ndarray,
-) -> int:  # fmt: skip
+    joints5: np.ndarray,
+    rates5: np.ndarray,
+    exact: bool,
+    pvec: np.ndarray,
+    r_state: np.ndarray,
+    M_out: np.ndarray,
+    C_out: np.ndarray,
+    G_out: np.ndarray,
+) -> int:
     """model_terms_from_encoders on the 5-joint vectors (theta_1..3, theta_C, theta_A)."""
     if joints5.shape[0] != 5 or rates5.shape[0] != 5:
         raise ValueError("FastModel.terms: joints and rates must have 5 entries")
@@ -367,9 +485,14 @@ def terms_from_joint_vectors(
 
 @njit(**JIT)
 def torques_batch(
-    r_A: np.ndarray, theta_dot: np.ndarray, theta_ddot: np.ndarray, theta_c: np.ndarray,
-    theta_a: np.ndarray, exact: bool, pvec: np.ndarray,
-) -> np.ndarray:  # fmt: skip
+    r_A: np.ndarray,
+    theta_dot: np.ndarray,
+    theta_ddot: np.ndarray,
+    theta_c: np.ndarray,
+    theta_a: np.ndarray,
+    exact: bool,
+    pvec: np.ndarray,
+) -> np.ndarray:
     """tau = M_J theta_ddot + C_J theta_dot + G_J (N m) along N samples.
 
     Args:
@@ -401,9 +524,12 @@ def torques_batch(
         joint_space_terms_fast(r_A[k], theta_dot[k], theta_c[k], theta_a[k], exact, pvec, M, C, G)
         for a in range(3):
             tau[k, a] = (
-                M[a, 0] * theta_ddot[k, 0] + M[a, 1] * theta_ddot[k, 1] + M[a, 2] * theta_ddot[k, 2]
-                + C[a, 0] * theta_dot[k, 0] + C[a, 1] * theta_dot[k, 1] + C[a, 2] * theta_dot[k, 2]
+                M[a, 0] * theta_ddot[k, 0]
+                + M[a, 1] * theta_ddot[k, 1]
+                + M[a, 2] * theta_ddot[k, 2]
+                + C[a, 0] * theta_dot[k, 0]
+                + C[a, 1] * theta_dot[k, 1]
+                + C[a, 2] * theta_dot[k, 2]
                 + G[a]
-            )  # fmt: skip
+            )
     return tau
-

@@ -18,9 +18,7 @@ from trimule_mj.names import check_variant
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
 
 
-def forward_kinematics(
-    q: npt.ArrayLike, r_guess: npt.ArrayLike, pvec: np.ndarray
-) -> np.ndarray:
+def forward_kinematics(q: npt.ArrayLike, r_guess: npt.ArrayLike, pvec: np.ndarray) -> np.ndarray:
     """Platform positions r_A (m) from limb lengths q (m), compiled Newton from ``r_guess``.
 
     Args:
@@ -120,7 +118,8 @@ class FastModel:
         )
         if status < 0:
             raise convergence_error(
-                joints5[:3] / self._s, int(self._pvec[P_FK_MAX_ITERATIONS]),
+                joints5[:3] / self._s,
+                int(self._pvec[P_FK_MAX_ITERATIONS]),
                 f"motor angles {joints5[:3].tolist()} rad, from r_A = {self._r.tolist()} m",
-            )  # fmt: skip
+            )
         return self._M, self._C, self._G

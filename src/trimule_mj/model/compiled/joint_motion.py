@@ -31,17 +31,25 @@ from trimule_mj.parameters import TRIMULE, TriMuleParameters
 
 
 @njit(**JIT)
-def _cross(a0: float, a1: float, a2: float, b0: float, b1: float,
-           b2: float) -> tuple[float, float, float]:  # fmt: skip
+def _cross(
+    a0: float, a1: float, a2: float, b0: float, b1: float, b2: float
+) -> tuple[float, float, float]:
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
 @njit(**JIT)
 def joint_motion_kernel(
-    C: np.ndarray, C_dot: np.ndarray, C_ddot: np.ndarray, t: np.ndarray, tool_length: float,
-    pvec: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray, theta_ddot: np.ndarray,
+    C: np.ndarray,
+    C_dot: np.ndarray,
+    C_ddot: np.ndarray,
+    t: np.ndarray,
+    tool_length: float,
+    pvec: np.ndarray,
+    theta: np.ndarray,
+    theta_dot: np.ndarray,
+    theta_ddot: np.ndarray,
     r_A: np.ndarray,
-) -> None:  # fmt: skip
+) -> None:
     """Fill theta, theta_dot, theta_ddot (N, 5) and r_A (N, 3) from the tool-tip motion.
 
     Args:
@@ -66,8 +74,11 @@ def joint_motion_kernel(
         w0, w1, w2 = p0 / rho, p1 / rho, p2 / rho
         q4 = rho - l4
         rho_dot = w0 * v0 + w1 * v1 + w2 * v2
-        wd0, wd1, wd2 = (v0 - rho_dot * w0) / rho, (v1 - rho_dot * w1) / rho, (
-            v2 - rho_dot * w2) / rho  # fmt: skip
+        wd0, wd1, wd2 = (
+            (v0 - rho_dot * w0) / rho,
+            (v1 - rho_dot * w1) / rho,
+            (v2 - rho_dot * w2) / rho,
+        )
         rho_ddot = wd0 * v0 + wd1 * v1 + wd2 * v2 + w0 * g0 + w1 * g1 + w2 * g2
         wdd0 = (g0 - rho_ddot * w0 - 2.0 * rho_dot * wd0) / rho
         wdd1 = (g1 - rho_ddot * w1 - 2.0 * rho_dot * wd1) / rho
@@ -106,8 +117,7 @@ def joint_motion_kernel(
             vi0, vi1, vi2 = vA0 + agd0, vA1 + agd1, vA2 + agd2
             ai0, ai1, ai2 = aA0 + x0 + y0, aA1 + x1 + y1, aA2 + x2 + y2
             q_dot = e0 * vi0 + e1 * vi1 + e2 * vi2
-            ed0, ed1, ed2 = (vi0 - q_dot * e0) / q, (vi1 - q_dot * e1) / q, (
-                vi2 - q_dot * e2) / q  # fmt: skip
+            ed0, ed1, ed2 = (vi0 - q_dot * e0) / q, (vi1 - q_dot * e1) / q, (vi2 - q_dot * e2) / q
             q_ddot = ed0 * vi0 + ed1 * vi1 + ed2 * vi2 + e0 * ai0 + e1 * ai1 + e2 * ai2
             theta[k, i], theta_dot[k, i], theta_ddot[k, i] = s * q, s * q_dot, s * q_ddot
         # Wrist: the tool axis in the platform frame, y = R^T t, and its derivatives.
@@ -156,8 +166,18 @@ def joint_motion_fast(
     n = len(C)
     theta, theta_dot, theta_ddot = np.empty((n, 5)), np.empty((n, 5)), np.empty((n, 5))
     r_A = np.empty((n, 3))
-    joint_motion_kernel(C, C_dot, C_ddot, t, params.tool_length, pack_parameters(params),
-                        theta, theta_dot, theta_ddot, r_A)  # fmt: skip
+    joint_motion_kernel(
+        C,
+        C_dot,
+        C_ddot,
+        t,
+        params.tool_length,
+        pack_parameters(params),
+        theta,
+        theta_dot,
+        theta_ddot,
+        r_A,
+    )
     if check:
         check_samples(r_A, theta[:, 3], theta[:, 4], C, params)
     return theta, theta_dot, theta_ddot

@@ -48,7 +48,6 @@ def hooke_rotation(w: np.ndarray, R: np.ndarray) -> None:
     R[2, 2] = ca * cb
 
 
-
 @njit(**JIT)
 def spin_matrix(
     w: np.ndarray, w_dot: np.ndarray, exact: bool, K: np.ndarray, K_dot: np.ndarray
@@ -70,13 +69,23 @@ def spin_matrix(
             K_dot[i, 0] = dk * w_dot[0] * w[i] + k * w_dot[i]
 
 
-
 @njit(**JIT)
 def limb_geometry(
-    r: np.ndarray, exact: bool, pvec: np.ndarray, w4: np.ndarray, R: np.ndarray,
-    K4: np.ndarray, S4: np.ndarray, Jw4: np.ndarray, ag: np.ndarray, w: np.ndarray,
-    q: np.ndarray, JvA: np.ndarray, J: np.ndarray, tmp: np.ndarray,
-) -> float:  # fmt: skip
+    r: np.ndarray,
+    exact: bool,
+    pvec: np.ndarray,
+    w4: np.ndarray,
+    R: np.ndarray,
+    K4: np.ndarray,
+    S4: np.ndarray,
+    Jw4: np.ndarray,
+    ag: np.ndarray,
+    w: np.ndarray,
+    q: np.ndarray,
+    JvA: np.ndarray,
+    J: np.ndarray,
+    tmp: np.ndarray,
+) -> float:
     """Position level of kinematics.module_kinematics, the part the Newton FK needs too.
 
     At r (m) for the variant ``exact``; returns q4 (m). Outputs: w4 (3,), R, K4, S4 =
@@ -119,9 +128,16 @@ def limb_geometry(
 
 @njit(**JIT)
 def limb_frames(
-    exact: bool, w: np.ndarray, q: np.ndarray, JvA: np.ndarray, K: np.ndarray, S: np.ndarray,
-    Jw: np.ndarray, Rl: np.ndarray, tmp: np.ndarray,
-) -> None:  # fmt: skip
+    exact: bool,
+    w: np.ndarray,
+    q: np.ndarray,
+    JvA: np.ndarray,
+    K: np.ndarray,
+    S: np.ndarray,
+    Jw: np.ndarray,
+    Rl: np.ndarray,
+    tmp: np.ndarray,
+) -> None:
     """The limbs' frames from :func:`limb_geometry`'s w, q and J_vAi: K_i, S_i, J_wi (eq. 11)
     and R_i, (3, 3, 3) each; ``tmp`` is a (3, 3) scratch. K_i is computed with w_dot = 0 (its
     derivative is recomputed at the rate level)."""
@@ -143,17 +159,47 @@ def fk_solve(q0: float, q1: float, q2: float, r: np.ndarray, pvec: np.ndarray) -
     """
     # Stack scratch: only the limb lengths and J are needed here.
     m = carray(stack_14x9(), (14, 3, 3))
-    return fk_newton(q0, q1, q2, r, pvec, m[13, 0], m[0], m[1], m[2], m[3], m[4], m[5],
-                     m[13, 1], m[6:9], m[9], m[10], m[11])  # fmt: skip
+    return fk_newton(
+        q0,
+        q1,
+        q2,
+        r,
+        pvec,
+        m[13, 0],
+        m[0],
+        m[1],
+        m[2],
+        m[3],
+        m[4],
+        m[5],
+        m[13, 1],
+        m[6:9],
+        m[9],
+        m[10],
+        m[11],
+    )
 
 
 @njit(**JIT)
 def fk_newton(
-    q0: float, q1: float, q2: float, r: np.ndarray, pvec: np.ndarray, w4: np.ndarray,
-    R: np.ndarray, K4: np.ndarray, S4: np.ndarray, Jw4: np.ndarray, ag: np.ndarray,
-    w: np.ndarray, q: np.ndarray, JvA: np.ndarray, J: np.ndarray, tmp: np.ndarray,
+    q0: float,
+    q1: float,
+    q2: float,
+    r: np.ndarray,
+    pvec: np.ndarray,
+    w4: np.ndarray,
+    R: np.ndarray,
+    K4: np.ndarray,
+    S4: np.ndarray,
+    Jw4: np.ndarray,
+    ag: np.ndarray,
+    w: np.ndarray,
+    q: np.ndarray,
+    JvA: np.ndarray,
+    J: np.ndarray,
+    tmp: np.ndarray,
     Jinv: np.ndarray,
-) -> int:  # fmt: skip
+) -> int:
     """:func:`fk_solve` in the caller's arrays (those of :func:`limb_geometry`, and Jinv).
 
     On success they hold ``limb_geometry(r, True, ...)`` at the returned r: a caller that needs
@@ -199,10 +245,13 @@ def forward_kinematics_fast(
     return r, status
 
 
-
 @njit(**JIT)
 def platform_point(
-    c: np.ndarray, omega: np.ndarray, Jw4: np.ndarray, Jw4d: np.ndarray, Jc: np.ndarray,
+    c: np.ndarray,
+    omega: np.ndarray,
+    Jw4: np.ndarray,
+    Jw4d: np.ndarray,
+    Jc: np.ndarray,
     Jcd: np.ndarray,
 ) -> None:
     """J_c = E - [c x] J_w4 and J_c_dot = -[(omega x c) x] J_w4 - [c x] J_w4_dot."""
@@ -223,7 +272,6 @@ def platform_point(
         Jcd[0, j] = -Jcd[0, j] - (c[1] * z - c[2] * y)
         Jcd[1, j] = -Jcd[1, j] - (c[2] * x - c[0] * z)
         Jcd[2, j] = -Jcd[2, j] - (c[0] * y - c[1] * x)
-
 
 
 @njit(**JIT)

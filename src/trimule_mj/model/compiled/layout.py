@@ -90,4 +90,3 @@ def pack_parameters(
         p[index] = part.mass
         p[index + 1 : index + 4] = part.inertia
     return p
-

@@ -31,8 +31,16 @@ B_Q4_MIN, B_Q4_MAX, B_HOOKE, B_LIMB_MIN, B_LIMB_MAX, B_COND = range(6)
 
 def screen_bounds(params: TriMuleParameters, cond_limit: float) -> np.ndarray:
     """(q4_min, q4_max, hooke_limit, limb_min, limb_max, cond_limit) of ``params`` (m, rad)."""
-    return np.array([params.q4_min, params.q4_max, params.hooke_limit, params.limb_min,
-                     params.limb_max, cond_limit])  # fmt: skip
+    return np.array(
+        [
+            params.q4_min,
+            params.q4_max,
+            params.hooke_limit,
+            params.limb_min,
+            params.limb_max,
+            cond_limit,
+        ]
+    )
 
 
 @njit(**JIT)
@@ -60,8 +68,18 @@ def first_uncleared_pose(r_A: np.ndarray, pvec: np.ndarray, bounds: np.ndarray) 
         raise ValueError("first_uncleared_pose: r_A (N, 3), pvec N_PARAMS, 6 bounds")
     m = carray(stack_14x9(), (14, 3, 3))
     w4, q = m[13, 0], m[13, 1]
-    R, K4, S4, Jw4, ag, w, JvA, J, tmp, Jinv = (m[0], m[1], m[2], m[3], m[4], m[5], m[6:9],
-                                                 m[9], m[10], m[11])  # fmt: skip
+    R, K4, S4, Jw4, ag, w, JvA, J, tmp, Jinv = (
+        m[0],
+        m[1],
+        m[2],
+        m[3],
+        m[4],
+        m[5],
+        m[6:9],
+        m[9],
+        m[10],
+        m[11],
+    )
     d = SCREEN_MARGIN
     lim = bounds[B_HOOKE] - d
     if not 0.0 < lim < 0.5 * math.pi:
