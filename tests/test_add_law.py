@@ -93,12 +93,12 @@ SIMULATE = textwrap.dedent("""
     from trimule_mj.names import BASELINES, LAWS
     from trimule_mj.sim import native
 
-    before = native.registrations()
+    before = native.python_registrations()
     r = tm.simulate("throwaway", disturbance="dis0", duration=0.2)
     law = tm.simulate("msmc", disturbance="dis0", duration=0.2)
     print(json.dumps({
         "laws": list(LAWS), "baselines": list(BASELINES),
-        "native_runs": native.registrations() - before,
+        "python_runs": native.python_registrations() - before,
         "rmse": r.metrics["rmse_rad_all"], "msmc_rmse": law.metrics["rmse_rad_all"],
         "tau_differs": bool(np.any(r.traces["tau"][1:, :3] != law.traces["tau"][1:, :3])),
         "s_is_nan": bool(np.isnan(r.traces["s"]).all()),
@@ -137,7 +137,7 @@ def test_an_added_law_runs_through_simulate(tree: Path) -> None:
     assert done.returncode == 0, done.stderr[-3000:]
     facts = json.loads(done.stdout.strip().splitlines()[-1])
     assert facts["laws"][-1] == "throwaway" and "throwaway" in facts["baselines"]
-    assert facts["native_runs"] == 2  # the added law runs in the native callback, as built-ins do
+    assert facts["python_runs"] == 0  # the added law runs natively, as the built-ins do
     assert facts["tau_differs"] and facts["s_is_nan"]
     # A critically damped PD at the same bandwidth as MSMC's surface tracks as well to within
     # a factor of a few (dis0 measured 2026-12-18: both below 1e-4 rad).

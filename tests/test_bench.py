@@ -40,5 +40,7 @@ def test_quick_benchmark_reports_every_measurement() -> None:
     fresh = out["fresh_run"]
     assert fresh["setup_wall_s"] + fresh["stepping_wall_s"] < fresh["wall_time_s"]
     assert fresh["wall_time_s"] + fresh["startup_s"] < fresh["process_s"]
+    threads = out["two_native_runs_in_two_threads"]
+    assert threads["speedup"] == threads["sequential_s"] / threads["threads_s"] > 0
     table = format_table(out)
-    assert "native callback" in table and "robustness study" in table
+    assert "native callback" in table and "robustness study" in table and "2 threads" in table

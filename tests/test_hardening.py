@@ -10,6 +10,7 @@ validation runs: the expensive step after it is replaced by a sentinel that stop
 
 from __future__ import annotations
 
+import inspect
 import math
 import os
 import signal
@@ -240,7 +241,7 @@ def test_read_toml_names_the_file_and_the_byte(tmp_path: Path) -> None:
                     "mass_scale": {"parts": ["osc"], "range": [-1.0, 1.0]},
                 }
             },
-            r"makes an invalid plant",
+            r"mass_scale.range = \[-1.0, 1.0\]: a mass or inertia factor lies in \(0, 10\]",
         ),
     ],
 )
@@ -408,3 +409,45 @@ def test_kill_9_of_reproduce_leaves_no_process_no_semaphore_no_partial(tmp_path:
     )
     assert run.returncode == 0, run.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
+
+
+# ----------------------------------------------------------------------------- law files
+
+LAW_VALUES = st.sampled_from(
+    [
+        "42",
+        "'a string'",
+        "None",
+        "[1.0, 2.0, 3.0]",
+        "lambda: None",
+        "lambda a, b: a",
+        "lambda obs: obs.e",
+        "lambda *args: args",
+        "type('C', (), {})()",
+        "type('C', (), {'__call__': lambda self, obs: obs.e})()",
+        "type('C', (), {'__call__': lambda self: 0})()",
+        "__import__('sys').exit(4)",
+        "1 / 0",
+    ]
+)
+
+
+@FEW
+@given(value=LAW_VALUES, with_gains=st.booleans())
+def test_law_files_load_as_a_law_or_are_refused_by_name(value: str, with_gains: bool) -> None:
+    """Whatever NAME is bound to, loading FILE.py:NAME gives a law that can be called as
+    law(obs), or an InputError naming the file: never another exception, nor an exit."""
+    from trimule_mj.control.user import load_user_law
+
+    with file_with(f"LAW = {value}\n".encode(), "law.py") as path:
+        gains = None
+        if with_gains:
+            gains = path.parent / "gains.toml"
+            gains.write_text("[active]\nkp = 1.0\n")
+        try:
+            law = load_user_law(f"{path}:LAW", gains)
+        except InputError as exc:
+            assert str(path) in str(exc) or "gain" in str(exc)
+        else:
+            assert callable(law)
+            inspect.signature(law).bind(None)

@@ -90,7 +90,9 @@ def test_observation_round_trips_and_hides_the_model_unless_asked() -> None:
     assert np.array_equal(with_model.to_vector(), v)
     assert with_model.M_J is not None and with_model.M_J[2, 1] == v[ob.O.M_J + 7]
     bare = tm.Observation.from_vector(v, False)
-    assert bare.M_J is None and bare.G_J is None
+    with pytest.raises(AttributeError, match="declares uses_model = True"):
+        bare.M_J  # noqa: B018 - the read is the test
+    assert getattr(bare, "G_J", None) is None
     again = bare.to_vector()
     assert np.isnan(again[ob.O.M_J :]).all() and np.array_equal(again[: ob.O.M_J], v[: ob.O.M_J])
     with pytest.raises(ValueError, match="read-only"):

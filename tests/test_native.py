@@ -20,7 +20,7 @@ from trimule_mj.sim.closed_loop import (
     RunSpec,
     prepare_run,
     run_closed_loop,
-    step_native,
+    step,
 )
 
 
@@ -43,11 +43,12 @@ def test_native_traces_equal_the_python_callbacks_bit_for_bit(
     robot, s_path, controller: str, disturbance: str
 ) -> None:
     spec = RunSpec(controller, disturbance, 7, duration=0.25)
-    before = native.registrations()
+    before, python = native.registrations(), native.python_registrations()
     fast = run_closed_loop(robot, s_path, spec)
-    assert native.registrations() == before + 1  # the built-in law ran natively
+    assert native.python_registrations() == python  # the built-in law ran natively
     slow = run_closed_loop(robot, s_path, spec, native=False)
-    assert native.registrations() == before + 1
+    assert native.python_registrations() == python + 1  # its tick called from Python
+    assert native.registrations() == before + 2  # both through the one callback
     _same_bits(fast.traces, slow.traces)
     assert mujoco.get_mjcb_control() is None
 
@@ -141,11 +142,11 @@ def test_runs_in_threads_with_separate_mjdata_match_sequential_runs(robot, s_pat
     assert mujoco.get_mjcb_control() is None
 
 
-def test_step_native_unsets_the_callback_when_the_run_fails(robot, s_path) -> None:
+def test_step_unsets_the_callback_when_the_run_fails(robot, s_path) -> None:
     law = tm.NumbaLaw(_late_nan, [0.02], name="late_nan")
     prepared = prepare_run(robot, s_path, RunSpec(law=law, disturbance="dis0", duration=0.1))
     with pytest.raises(tm.SimulationError, match="non-finite torques"):
-        step_native(prepared, _session(prepared))
+        step(prepared, _session(prepared))
     assert mujoco.get_mjcb_control() is None
 
 

@@ -138,7 +138,24 @@ def cluster():
                 'mass_scale = { parts = ["all"], range = [0.8, 1.2] }',
                 "pitch_scale = { range = [0.0, 1.0] }",
             ),
-            ["uncertainty.pitch_scale.range = [0.0, 1.0]: the pitch must stay positive"],
+            ["uncertainty.pitch_scale.range = [0.0, 1.0]: a pitch factor lies within 1 +- 10%"],
+        ),
+        (
+            BASE + UNCERTAIN.replace("[0.8, 1.2]", "[0.8, 1e300]"),
+            ["uncertainty.mass_scale.range = [0.8, 1e+300]", "lies in (0, 10]"],
+        ),
+        (
+            BASE
+            + UNCERTAIN.replace("mass_scale", "inertia_scale").replace("[0.8, 1.2]", "[0.0, 1.2]"),
+            ["uncertainty.inertia_scale.range = [0.0, 1.2]", "lies in (0, 10]"],
+        ),
+        (
+            BASE
+            + UNCERTAIN.replace(
+                'mass_scale = { parts = ["all"], range = [0.8, 1.2] }',
+                "pitch_scale = { range = [0.95, 1.2] }",
+            ),
+            ["uncertainty.pitch_scale.range = [0.95, 1.2]", "within 1 +- 10%"],
         ),
         (
             BASE + DAMPED.replace("[1e-5, 1e-2]", "[-1.0, 1.0]"),
@@ -388,6 +405,22 @@ def test_command_line_exit_codes(tmp_path, cluster, capsys, monkeypatch) -> None
     assert st.main_study(args) == 0  # some points failed, but the study ran
     printed = capsys.readouterr().out
     assert "1 failed" in printed and "2 points" in printed
+    # A study in which no point succeeded did not answer its question: exit 1, with the count
+    # and the first error.
+    limp = write_spec(tmp_path, BASE.replace('["pid", "msmc"]', '["pid"]') + LIMP_PID, "l.toml")
+    args = parser.parse_args(
+        [
+            str(limp),
+            "--out",
+            str(tmp_path / "l"),
+            "--scheduler",
+            cluster.scheduler_address,
+            "--no-progress",
+        ]
+    )
+    assert st.main_study(args) == 1
+    err = capsys.readouterr().err
+    assert "none of the 1 point succeeded; the first error: " in err and "diverged" in err
     monkeypatch.setattr(runner, "CONNECT_TIMEOUT_S", 1)
     args = parser.parse_args(
         [

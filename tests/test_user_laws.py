@@ -140,6 +140,13 @@ BAD_LAWS = textwrap.dedent("""
 
     NOT_A_LAW = 42
 
+    class NoObs:
+        name = "no_obs"
+        def __call__(self):
+            return np.zeros(3)
+
+    NO_OBS = NoObs()
+
     class Late:
         uses_model = False
         def __init__(self, what):
@@ -149,10 +156,22 @@ BAD_LAWS = textwrap.dedent("""
                 return np.zeros(3)
             if self.what == "raises":
                 raise RuntimeError("boom")
+            if self.what == "exits":
+                import sys
+                sys.exit(3)
+            if self.what == "generator_exit":
+                raise GeneratorExit
+            if self.what == "model":
+                return obs.G_J
             return {"shape": np.zeros(4), "nan": np.full(3, np.nan),
-                    "inf": np.array([0.0, np.inf, 0.0])}[self.what]
+                    "inf": np.array([0.0, np.inf, 0.0]),
+                    "complex": np.array([1.0 + 2.0j, 0.0, 0.0]),
+                    "bool": np.array([True, False, True]),
+                    "object": [0.0, None, 0.0]}[self.what]
 
     SHAPE, NAN, INF, RAISES = (Late(w) for w in ("shape", "nan", "inf", "raises"))
+    EXITS, GENERATOR_EXIT, MODEL = (Late(w) for w in ("exits", "generator_exit", "model"))
+    COMPLEX, BOOL, OBJECT = (Late(w) for w in ("complex", "bool", "object"))
 
     @njit
     def nan_kernel(obs, gains, state, out):
@@ -181,7 +200,6 @@ def bad_laws(tmp_path: Path) -> Path:
 @pytest.mark.parametrize(
     ("name", "message"),
     [
-        ("NOT_A_LAW", r"law 'int' raised TypeError: 'int' object is not callable at t = 0\.000 s"),
         (
             "SHAPE",
             r"law 'late_shape' returned an array of shape \(4,\), expected \(3,\)"
@@ -198,6 +216,20 @@ def bad_laws(tmp_path: Path) -> Path:
             r" at t = 0\.050 s",
         ),
         ("RAISES", r"law 'late_raises' raised RuntimeError: boom at t = 0\.050 s"),
+        ("EXITS", r"law 'late_exits' raised SystemExit\(3\) at t = 0\.050 s"),
+        ("GENERATOR_EXIT", r"law 'late_generator_exit' raised GeneratorExit at t = 0\.050 s"),
+        (
+            "MODEL",
+            r"law 'late_model' raised ModelNotDeclared: obs\.G_J is given only to a law that "
+            r"declares uses_model = True .* at t = 0\.050 s",
+        ),
+        (
+            "COMPLEX",
+            r"law 'late_complex' returned torques of dtype complex128 .*expected 3 real "
+            r"numbers \(N m\) at t = 0\.050 s",
+        ),
+        ("BOOL", r"law 'late_bool' returned torques of dtype bool .* at t = 0\.050 s"),
+        ("OBJECT", r"law 'late_object' returned torques of dtype object .* at t = 0\.050 s"),
         (
             "COMPILED_NAN",
             r"law 'compiled_nan' returned non-finite torques \[nan, 0\.0, 0\.0\]"
@@ -223,6 +255,21 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     )
 
 
+def test_cli_law_that_calls_sys_exit_exits_1_with_a_message(bad_laws: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    proc = _cli("--law", f"{bad_laws}:EXITS", "--duration", "0.2", "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    assert "law 'late_exits' raised SystemExit(3) at t = 0.050 s" in proc.stderr
+    assert "Traceback" not in proc.stderr and not out.exists()
+
+
+def test_a_law_object_that_is_no_law_is_refused_before_the_run() -> None:
+    with pytest.raises(tm.InputError, match="is int 7, not a law"):
+        tm.simulate(7, duration=0.1)
+    with pytest.raises(tm.InputError, match=r"does not fit its signature \(a, b\)"):
+        tm.simulate(lambda a, b: np.zeros(3), duration=0.1)
+
+
 def test_cli_bad_law_exits_1_and_writes_nothing(bad_laws: Path, tmp_path: Path) -> None:
     out = tmp_path / "run"
     proc = _cli("--law", f"{bad_laws}:RAISES", "--duration", "0.2", "--out", str(out), cwd=tmp_path)
@@ -238,6 +285,11 @@ def test_cli_bad_law_exits_1_and_writes_nothing(bad_laws: Path, tmp_path: Path) 
         ("missing.py:LAW", "law file not found: missing.py"),
         ("{bad}:NO_SUCH", "defines no 'NO_SUCH'"),
         ("{bad}", "a user law is FILE.py:NAME"),
+        (
+            "{bad}:NOT_A_LAW",
+            "NOT_A_LAW is int 42, not a law: a law is an object with __call__(obs)",
+        ),
+        ("{bad}:NO_OBS", "NO_OBS: calling it as law(obs) does not fit its signature ()"),
     ],
 )
 def test_cli_missing_law_file_or_name_exits_2(

@@ -135,7 +135,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
     trajectory = s_path()
     robot = load_robot()
-    result = run_closed_loop(robot, trajectory, spec)  # validates the spec before any work
+    # Validates the spec before any work.
+    result = run_closed_loop(robot, trajectory, spec, progress=False if args.no_progress else None)
     model = None  # the recording draws the simulated plant: the robot's, or the cad plant
     if not args.no_rrd:
         model = robot.model if args.plant == "nominal" else plant_model(robot.params, args.plant)
@@ -195,6 +196,11 @@ def _torques_arguments(p: argparse.ArgumentParser) -> None:
         "(motors beside the screws, off-axis masses; default nominal)",
     )
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress line for a run slower than real time (shown on a terminal only)",
+    )
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
@@ -313,6 +319,11 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         "--out", default="out/run", type=out_dir("run"), help="output directory (default out/run)"
     )
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress line for a run slower than real time (shown on a terminal only)",
+    )
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("reproduce", help="the paper's case study: report, figures, table")

@@ -82,7 +82,8 @@ class Key:
     - ``"choice"``: one of ``choices``;
     - ``"names"``: a non-empty list of distinct names, each one of ``choices``;
     - ``"range"``: ``[low, high]``, two finite numbers, low <= high; with ``positive`` low > 0,
-      with ``minimum`` low >= minimum (``expected`` then says why);
+      with ``minimum`` low >= minimum, with ``maximum`` high <= maximum (``expected`` then
+      says why);
     - ``"table"``: a table, checked against ``fields`` if given;
     - ``"any"``: no check here: the reader's own code checks it.
     """
@@ -94,6 +95,7 @@ class Key:
     """Filled in by :meth:`TomlReader.fields` when the key is absent (None: left absent)."""
     unit: str = ""
     minimum: float | None = None
+    maximum: float | None = None
     positive: bool = False
     choices: Sequence[str] = ()
     pattern: str = ""
@@ -202,6 +204,8 @@ class TomlReader:
         if (spec.positive and low <= 0) or (spec.minimum is not None and low < spec.minimum):
             bound = "> 0" if spec.positive else f">= {spec.minimum}"
             raise self.fail(key, value, spec.expected or f"expected low {bound}")
+        if spec.maximum is not None and high > spec.maximum:
+            raise self.fail(key, value, spec.expected or f"expected high <= {spec.maximum}")
         return low, high
 
     def number(

@@ -55,7 +55,11 @@ N_OUT = OUTPUT.size
 """Length of the output vector."""
 
 
-@dataclass(frozen=True)
+class ModelNotDeclared(AttributeError):
+    """A law read M_J, C_J or G_J without declaring ``uses_model = True``."""
+
+
+@dataclass(frozen=True, repr=False, eq=False)
 class Observation:
     """One tick as a Python law sees it: named read-only arrays of the observation's slots.
 
@@ -65,7 +69,9 @@ class Observation:
         theta_r, theta_r_dot, theta_r_ddot: the reference (rad, rad/s, rad/s^2).
         e, e_dot: theta - theta_r (rad), theta_dot - theta_r_dot (rad/s).
         M_J, C_J, G_J: the analytic model at the encoder state ((3, 3) kg m^2, (3, 3)
-            kg m^2/s, (3,) N m), or None unless the law declares ``uses_model = True``.
+            kg m^2/s, (3,) N m). Only a law that declares ``uses_model = True`` gets them;
+            reading one otherwise raises :class:`ModelNotDeclared` saying so (an
+            AttributeError: ``getattr(obs, "M_J", None)`` is None).
     """
 
     t: float
@@ -80,6 +86,21 @@ class Observation:
     M_J: np.ndarray | None = None
     C_J: np.ndarray | None = None
     G_J: np.ndarray | None = None
+
+    def __getattribute__(self, name: str) -> object:
+        value = object.__getattribute__(self, name)
+        if value is None and name in MODEL_SLOTS:
+            raise ModelNotDeclared(
+                f"obs.{name} is given only to a law that declares uses_model = True "
+                "(set uses_model = True on the law to read M_J, C_J and G_J)"
+            )
+        return value
+
+    def __repr__(self) -> str:
+        shown = ", ".join(
+            f"{f.name}={object.__getattribute__(self, f.name)!r}" for f in fields(self)
+        )
+        return f"Observation({shown})"
 
     @classmethod
     def from_vector(cls, obs: np.ndarray, with_model: bool) -> Observation:
@@ -96,7 +117,7 @@ class Observation:
 
     def to_vector(self) -> np.ndarray:
         """The observation vector of this Observation; NaN model slots if absent."""
-        given = {f.name: getattr(self, f.name) for f in fields(self)}
+        given = {f.name: object.__getattribute__(self, f.name) for f in fields(self)}
         if any(given[name] is None for name in MODEL_SLOTS):
             given = {k: v for k, v in given.items() if k not in MODEL_SLOTS}
         return OBS.pack(given, fill=np.nan)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import inspect
 import math
 import sys
 from pathlib import Path
@@ -48,17 +49,54 @@ def load_user_law(spec: str, gains_path: str | Path | None = None) -> Any:
     kwargs = read_law_gains(gains_path) if gains_path is not None else None
     if isinstance(obj, type) or (kwargs is not None and _is_factory(obj)):
         try:
-            return obj(**(kwargs or {}))
-        except Exception as exc:
+            made = obj(**(kwargs or {}))
+        except (Exception, SystemExit, GeneratorExit) as exc:
             raise InputError(
                 f"{path}:{name}({_show(kwargs)}) failed: {type(exc).__name__}: {exc}"
             ) from None
+        return check_law(made, f"{path}:{name}({_show(kwargs)})")
     if kwargs is not None:
         raise InputError(
             f"{path}:{name} is a law object, not a class or function that takes "
             f"the gains of {gains_path}"
         )
-    return obj
+    return check_law(obj, f"{path}:{name}")
+
+
+def check_law(law: Any, where: str = "the law") -> Any:
+    """``law`` if it can run as a law: a compiled law whose kernel is a numba function, or a
+    callable that takes one argument (the observation). Returns it.
+
+    Raises:
+        InputError: naming ``where``, what the object is and what a law must be.
+    """
+    from trimule_mj.control.base import CompiledLaw
+
+    if isinstance(law, CompiledLaw):
+        kernel = law.kernel
+        if not hasattr(kernel, "py_func"):
+            raise InputError(
+                f"{where}: its kernel {kernel!r} is not a numba @njit function "
+                "(a compiled law's kernel(obs, gains, state, out) is)"
+            )
+        return law
+    if not callable(law):
+        raise InputError(
+            f"{where} is {type(law).__name__} {law!r}, not a law: a law is an object with "
+            "__call__(obs) returning 3 torques (N m)"
+        )
+    try:
+        signature = inspect.signature(law)
+    except (TypeError, ValueError):  # a builtin without a signature: its first call will tell
+        return law
+    try:
+        signature.bind(None)
+    except TypeError:
+        raise InputError(
+            f"{where}: calling it as law(obs) does not fit its signature {signature}; "
+            "a law's __call__ takes the observation only"
+        ) from None
+    return law
 
 
 def read_law_gains(path: str | Path) -> dict[str, Any]:
@@ -98,7 +136,7 @@ def _import_file(path: Path) -> Any:
     sys.modules[module_name] = module  # numba's cache and dataclasses look modules up here
     try:
         spec.loader.exec_module(module)
-    except Exception as exc:
+    except (Exception, SystemExit, GeneratorExit) as exc:  # a file that exits is no law either
         del sys.modules[module_name]
         raise InputError(f"cannot load {path}: {type(exc).__name__}: {exc}") from None
     return module

@@ -227,6 +227,34 @@ def study_runs_per_s(quick: bool) -> tuple[float, int]:
     return len(points) / (time.perf_counter() - t0), len(points)
 
 
+def threaded_runs(
+    robot: trimule_mj.Robot, path: trimule_mj.Trajectory, spec: RunSpec, repeats: int
+) -> dict[str, float]:
+    """Two native runs of ``spec`` one after the other, then in two threads (best wall times,
+    s, interleaved): MuJoCo's step releases the GIL and the callback routes by mjData, so the
+    two may overlap on two cores; the speed-up is sequential / threaded."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def one(_: int = 0) -> None:
+        run_closed_loop(robot, path, spec, progress=False)
+
+    sequential, threaded = [], []
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            one()
+            one()
+            sequential.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            list(pool.map(one, range(2)))
+            threaded.append(time.perf_counter() - t0)
+    return {
+        "sequential_s": min(sequential),
+        "threads_s": min(threaded),
+        "speedup": min(sequential) / min(threaded),
+    }
+
+
 def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any]:
     """All measurements as the JSON document ``trimule bench --json`` writes."""
     robot = trimule_mj.load_robot()
@@ -292,6 +320,7 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
     )
     study_rate, study_runs = study_runs_per_s(quick)
     fresh = fresh_run(duration, repeats)
+    threads = threaded_runs(robot, path, spec, repeats)
     out: dict[str, Any] = {
         "quick": quick,
         "repeats": repeats,
@@ -323,6 +352,7 @@ def run_benchmarks(quick: bool = False, reproduce: bool = True) -> dict[str, Any
         "recording_overhead": t_record / fastest["wall_time_s"],
         "reproduce_wall_s": _reproduce_wall(quick) if reproduce else None,
         "tick_us": ticks,
+        "two_native_runs_in_two_threads": threads,
         "study_runs_per_s_per_core": study_rate,
         "study_runs": study_runs,
         "versions": {
@@ -399,7 +429,13 @@ def format_table(out: dict[str, Any]) -> str:
     ]
     for name, us in out["tick_us"].items():
         rows.append((f"tick: {name}", f"{us:.2f} us/tick", f"{us / floor:.2f}x floor"))
+    th = out["two_native_runs_in_two_threads"]
     rows += [
+        (
+            "2 native runs: in 2 threads / one after another",
+            f"{th['threads_s']:.3f} / {th['sequential_s']:.3f} s",
+            f"speed-up {th['speedup']:.2f}x",
+        ),
         (
             "robustness study",
             f"{out['study_runs_per_s_per_core']:.2f} runs/s/core",

@@ -141,7 +141,7 @@ def run_job(job: Job) -> JobOutcome:
         plant=job.plant,
     )
     with RUN_LOCK:
-        result = run_closed_loop(robot, trajectory, spec)
+        result = run_closed_loop(robot, trajectory, spec, progress=False)
     if job.seed != SEED:
         result.traces = {}
     return JobOutcome(

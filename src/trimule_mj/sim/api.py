@@ -55,6 +55,7 @@ def simulate(
     plant: TriMuleParameters | str | None = None,
     variant: str = "exact",
     record: bool | str | os.PathLike[str] = False,
+    progress: bool | None = None,
 ) -> RunResult:
     """Run ``law`` on the simulated TriMule along ``path``; metrics and traces as a CLI run's.
 
@@ -75,6 +76,9 @@ def simulate(
         variant: the analytic model variant the law's M_J, C_J, G_J come from.
         record: True also writes a Rerun recording (into a new temporary directory), a path
             writes it there; ``result.recording`` is its path.
+        progress: show simulated time, real-time factor and time left on stderr once the
+            run has been slower than real time for a few seconds (a slow Python law); None
+            shows it when stderr is a terminal, False never.
 
     Returns:
         The run: ``result.metrics`` (as metrics.json, e.g. ``"rmse_rad_all"`` in rad) and
@@ -94,7 +98,7 @@ def simulate(
     if plant is not None and not isinstance(plant, str | TriMuleParameters):
         raise InputError(f"plant must be a plant name, TriMuleParameters or None, got {plant!r}")
     spec = law_spec(law, disturbance, seed, duration, variant, kind)
-    result = run_closed_loop(robot, trajectory, spec, plant_params=params)
+    result = run_closed_loop(robot, trajectory, spec, plant_params=params, progress=progress)
     if record is not False:
         from trimule_mj.record import write_run_recording
 

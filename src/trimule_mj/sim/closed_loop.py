@@ -37,8 +37,7 @@ from trimule_mj.sim.stepping import (
     DIVERGENCE_LIMIT,
     law_name,
     mujoco_warnings,
-    step_native,
-    step_python,
+    step,
 )
 from trimule_mj.sim.ticks import PythonTick, compiled_tick
 
@@ -57,8 +56,7 @@ __all__ = [
     "prepare_run",
     "resolve_gains",
     "run_closed_loop",
-    "step_native",
-    "step_python",
+    "step",
     "validate_spec",
 ]
 
@@ -182,6 +180,7 @@ def run_closed_loop(
     spec: RunSpec,
     plant_params: TriMuleParameters | None = None,
     native: bool | None = None,
+    progress: bool | None = None,
 ) -> RunResult:
     """Simulate the plant under ``spec``'s law along ``trajectory``.
 
@@ -193,6 +192,11 @@ def run_closed_loop(
             law's analytic model keeps ``robot.params``: it does not know the difference
             (uncertainty studies). The disturbance's damping goes into a copy of the plant
             model, never into the robot's.
+        native: run a compiled law's tick natively (None: every compiled law does; False
+            calls it from Python, as a Python law's always is).
+        progress: show simulated time, real-time factor and time left on stderr once the
+            run has been slower than real time for a few seconds (None: when stderr is a
+            terminal; False: never).
 
     Returns:
         The run's traces and metrics.
@@ -213,28 +217,28 @@ def run_closed_loop(
             f"law {law_name(prepared.law)!r} is Python: it runs in the Python "
             "callback (native=True needs a compiled law)"
         )
-    if native:
-        from trimule_mj.sim.native import NativeRun
+    from trimule_mj.sim.native import NativeRun
 
-        session = NativeRun(
-            prepared.tick,
-            prepared.data,
-            prepared.icfg,
-            prepared.consts,
-            prepared.schedule,
-            prepared.rows,
-            prepared.work,
-            CONTROL_DT,
-        )
+    # Every run, compiled or Python, is a row of the one native callback (routed by its
+    # mjData, so runs in threads never meet); a Python law's tick, or a compiled one with
+    # native=False, is called back into Python from it.
+    session = NativeRun(
+        prepared.tick if native else prepared.python_tick,
+        prepared.data,
+        prepared.icfg,
+        prepared.consts,
+        prepared.schedule,
+        prepared.rows,
+        prepared.work,
+        CONTROL_DT,
+        through_python=not native,
+    )
     law, rows, work = prepared.law, prepared.rows, prepared.work
     t, (ref, ref_dot, ref_ddot) = prepared.t, prepared.reference
     disturbance = prepared.disturbance
     step0 = time.perf_counter()
     try:
-        if native:
-            step_native(prepared, session)
-        else:
-            step_python(prepared)
+        step(prepared, session, progress)
     finally:
         if isinstance(law, CompiledLaw):
             law.state[:] = io.WORK.view(work, "law_state")
@@ -284,10 +288,10 @@ def load_kernels(robot: Robot, trajectory: Trajectory, spec: RunSpec) -> float:
     in a fresh process, less when the command line has checked the cache first, microseconds
     once loaded).
 
-    Loaded: the reference's kernels, the start state's FK, the model's and, for a compiled
-    law, the native callback with the law's tick (a user kernel's is compiled here, once per
-    process) and the verified offset of ``mjData.time``. A Python law runs in the Python
-    callback, whose plant kernels load at its first tick.
+    Loaded: the reference's kernels, the start state's FK, the model's, the native callback
+    (every run's, a Python law's too) with its start-up self-check and, for a compiled user
+    law, its tick (compiled here, once per process). A Python law's plant kernels load at its
+    first tick.
     """
     from trimule_mj.sim import native
 
@@ -303,12 +307,10 @@ def load_kernels(robot: Robot, trajectory: Trajectory, spec: RunSpec) -> float:
         robot.plant_state(theta[0], np.zeros(5))  # the compiled FK of the start state
         FastModel(robot.params, spec.variant)
         _LOADED.add("reference")
-    if law is None or kernel is not None:
-        if kernel is None:
-            native.dispatcher()  # the built-in laws' tick is compiled into it
-        else:
-            native.warm(compiled_tick(kernel))
-        native.self_check(mujoco.MjData(robot.model))  # the internals it relies on, once
+    native.dispatcher()  # the built-in laws' tick is compiled into it
+    if kernel is not None:
+        native.warm(compiled_tick(kernel))
+    native.self_check(mujoco.MjData(robot.model))  # the internals it relies on, once
     _LOADED.add(key)
     return time.perf_counter() - t0
 
@@ -316,7 +318,7 @@ def load_kernels(robot: Robot, trajectory: Trajectory, spec: RunSpec) -> float:
 _LOADED: set[Any] = set()
 """What :func:`load_kernels` has loaded in this process: the reference and model kernels, and
 the tick of each law kernel ("builtin": the built-in laws' native callback; "python": a
-Python law, which needs none)."""
+Python law, which needs the callback only)."""
 
 
 _REFERENCES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

@@ -298,14 +298,21 @@ _FLOATS = _ROWS.view(np.float64)
 _CELL.value = int(_TABLE.ctypes.data)
 _LOCK = threading.Lock()
 _ACTIVE: list[int] = [0]
+_PREVIOUS: list[Any] = []
+"""The control callback installed before the first registered run (put back after the last)."""
+
+
+def python_registrations() -> int:
+    """Runs so far in this process whose tick runs in Python (:class:`PythonRowTick`)."""
+    return _REGISTRATIONS[1]
 
 
 def registrations() -> int:
-    """Runs registered with the native callback so far in this process."""
+    """Runs registered with the native callback so far in this process (every run)."""
     return _REGISTRATIONS[0]
 
 
-_REGISTRATIONS: list[int] = [0]
+_REGISTRATIONS: list[int] = [0, 0]
 
 
 def misses() -> int:
@@ -313,19 +320,61 @@ def misses() -> int:
     return int(_TABLE[H_MISSES])
 
 
+_PY_ROW_TICK = ctypes.CFUNCTYPE(ctypes.c_int64, ctypes.c_int64, ctypes.c_int64)
+"""The C type of a row tick, ``int64 tick(int64 row, int64 k)``, for one written in Python."""
+
+
+class PythonRowTick:
+    """A tick run by Python (a Python law's, or a compiled tick called from Python) that the
+    native dispatcher reaches as a row tick, through a ctypes callback (which takes the GIL).
+
+    Nothing may escape into MuJoCo: the law's misbehaviour (:class:`~.ticks.LawFailure`) is
+    status BAD_TORQUE with its reason in :attr:`why`; anything else it raises, SystemExit and
+    KeyboardInterrupt included, is status LAW_RAISED with the exception in :attr:`raised`,
+    which the stepping loop raises or reports after the chunk of steps.
+
+    Args:
+        tick: ``tick(k, qpos, ..., work) -> status`` (:mod:`~trimule_mj.sim.ticks`).
+        arrays: the tick's arrays after ``k``, in its argument order.
+    """
+
+    def __init__(self, tick: Any, arrays: tuple[_ND, ...]) -> None:
+        self._tick = tick
+        self._args = arrays
+        self.why = ""
+        self.raised: BaseException | None = None
+        self._thunk = _PY_ROW_TICK(self._call)
+        self.address = int(ctypes.cast(self._thunk, ctypes.c_void_p).value or 0)
+
+    def _call(self, row: int, k: int) -> int:
+        try:
+            return int(self._tick(k, *self._args))
+        except ticks.LawFailure as exc:
+            self.why = str(exc)
+            return io.BAD_TORQUE
+        except BaseException as exc:  # noqa: BLE001 - nothing may unwind through MuJoCo
+            self.raised = exc
+            return io.LAW_RAISED
+
+
 class NativeRun:
     """One run registered with the native callback, installed while any run is registered.
 
     Use as a context manager: entering registers the run (and installs the callback if no run
-    was registered); leaving retracts the row and unsets the callback when it was the last,
-    whatever happened inside.
+    was registered, keeping whatever control callback was installed before); leaving retracts
+    the row and, when it was the last, puts that callback back, whatever happened inside. The
+    callback is never swapped while a run is registered: every run of the process, in any
+    thread, is routed by the ``mjData*`` MuJoCo hands it.
 
     Args:
-        tick: the law's compiled tick (:func:`trimule_mj.sim.ticks.compiled_tick`).
+        tick: the law's tick: a built-in law's (:class:`~.ticks.BuiltinTick`), a compiled
+            one (:func:`~.ticks.compiled_tick`) or a Python law's (:class:`~.ticks.PythonTick`).
         data: the run's MjData.
         icfg, consts, schedule, rows, work: the run's arrays (:mod:`~.plant_side`), kept alive
             by this object while registered.
         dt: control period (s).
+        through_python: run a compiled tick from Python (:class:`PythonRowTick`), as a Python
+            law's always is; the traces are the same bits, the cost is Python's.
     """
 
     def __init__(
@@ -338,6 +387,7 @@ class NativeRun:
         rows: _ND,
         work: _ND,
         dt: float,
+        through_python: bool = False,
     ) -> None:
         for name, a, dtype in (
             ("icfg", icfg, np.int64),
@@ -351,7 +401,27 @@ class NativeRun:
         if schedule.shape[0] != rows.shape[0]:
             raise ValueError("schedule and rows must have one row per tick")
         self._tick = tick
-        self.row_tick = row_tick(tick)
+        self.python: PythonRowTick | None = None
+        self.row_tick: Any = None
+        if through_python or isinstance(tick, ticks.PythonTick):
+            arrays = (
+                data.qpos,
+                data.qvel,
+                data.site_xpos,
+                data.site_xmat,
+                data.xipos,
+                data.ctrl,
+                data.qfrc_applied,
+                data.xfrc_applied,
+                icfg,
+                consts,
+                schedule,
+                rows,
+                work,
+            )
+            self.python = self.row_tick = PythonRowTick(tick, arrays)
+        else:
+            self.row_tick = row_tick(tick)
         self.dispatch = dispatcher()
         self.time_offset = verified_time_offset(data)
         self._keep = (data, icfg, consts, schedule, rows, work)
@@ -402,9 +472,11 @@ class NativeRun:
             _TABLE[H_TIME_OFFSET] = self.time_offset
             _ROWS[self.slot, R.key] = self._keep[0]._address  # published last
             if _ACTIVE[0] == 0:
+                _PREVIOUS[:] = [mujoco.get_mjcb_control()]
                 mujoco.set_mjcb_control(self.dispatch.ctypes)
             _ACTIVE[0] += 1
             _REGISTRATIONS[0] += 1
+            _REGISTRATIONS[1] += self.python is not None
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -414,7 +486,7 @@ class NativeRun:
             _ROWS[self.slot, 1:] = 0
             _ACTIVE[0] -= 1
             if _ACTIVE[0] == 0:
-                mujoco.set_mjcb_control(None)
+                mujoco.set_mjcb_control(_PREVIOUS.pop() if _PREVIOUS else None)
 
     @property
     def status(self) -> int:

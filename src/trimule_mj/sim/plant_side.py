@@ -128,6 +128,8 @@ FK_FAILED = 2
 """Status: forward kinematics of the encoder angles did not converge."""
 BAD_TORQUE = 3
 """Status: the law returned a non-finite torque (the plant was not driven with it)."""
+LAW_RAISED = 4
+"""Status: a law run by Python raised (SystemExit and KeyboardInterrupt included)."""
 
 
 @njit(**JIT)

@@ -85,6 +85,10 @@ def resolve_gains(spec: RunSpec) -> GainSet:
 def validate_spec(spec: RunSpec, trajectory: Trajectory) -> tuple[GainSet, float]:
     """Check a spec before any work: returns (gains, duration). Raises InputError."""
     check_variant(spec.variant)
+    if spec.law is not None:
+        from trimule_mj.control.user import check_law
+
+        check_law(spec.law, f"law {spec.controller!r}")
     gains = resolve_gains(spec)
     check_disturbance(spec.disturbance)
     check_plant(spec.plant)

@@ -8,6 +8,8 @@ the control callback is removed either way.
 
 from __future__ import annotations
 
+import sys
+import time
 from typing import Any
 
 import mujoco
@@ -17,8 +19,8 @@ from trimule_mj.control.observation import OUTPUT
 from trimule_mj.errors import SimulationError
 from trimule_mj.sim import plant_side as io
 from trimule_mj.sim.metrics import CONTROL_DT
-from trimule_mj.sim.spec import PreparedRun, RunSpec
-from trimule_mj.sim.ticks import LawFailure, first_class_quiet
+from trimule_mj.sim.spec import PreparedRun
+from trimule_mj.sim.ticks import first_class_quiet
 
 DIVERGENCE_LIMIT = 50.0
 """A run whose |e| on any motor exceeds this (rad of motor angle, 80 mm of limb) has diverged."""
@@ -44,120 +46,96 @@ def _tick_failure(status: int, fail_time: float, rows: np.ndarray) -> str:
     return f"tick status {status} at t = {fail_time:.3f} s"
 
 
-def _failure(
-    spec: RunSpec,
-    law: Any,
-    status: int,
-    fail_time: float,
-    why: str,
-    rows: np.ndarray,
-    work: np.ndarray,
-) -> SimulationError:
-    """The SimulationError of a tick that returned ``status`` at ``fail_time`` (s)."""
-    if status == io.BAD_TORQUE:
-        if not why:
-            tau = OUTPUT.view(io.WORK.view(work, "out"), "tau")
-            why = f"returned non-finite torques {tau.tolist()} N m"
+def _failure(prepared: PreparedRun, run: Any, status: int, fail_time: float) -> BaseException:
+    """What a tick that returned ``status`` at ``fail_time`` (s) raises: a SimulationError
+    naming the run, the law, the time and the reason, or a KeyboardInterrupt caught inside
+    the tick (a clean stop: the caller's own)."""
+    spec, law = prepared.spec, prepared.law
+    python = getattr(run, "python", None)
+    at = f"at t = {fail_time:.3f} s"
+    if status == io.LAW_RAISED and python is not None and python.raised is not None:
+        exc = python.raised
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        what = f"{type(exc).__name__}({exc})" if str(exc) else type(exc).__name__
         return SimulationError(
-            f"run {spec.label()} failed: law {law_name(law)!r} {why} at t = {fail_time:.3f} s"
+            f"run {spec.label()} failed: law {law_name(law)!r} raised {what} {at}"
         )
-    return SimulationError(f"run {spec.label()} diverged: {_tick_failure(status, fail_time, rows)}")
+    if status == io.BAD_TORQUE:
+        why = python.why if python is not None else ""
+        if not why:
+            tau = OUTPUT.view(io.WORK.view(prepared.work, "out"), "tau")
+            why = f"returned non-finite torques {tau.tolist()} N m"
+        return SimulationError(f"run {spec.label()} failed: law {law_name(law)!r} {why} {at}")
+    reason = _tick_failure(status, fail_time, prepared.rows)
+    return SimulationError(f"run {spec.label()} diverged: {reason}")
 
 
-def _step_in_chunks(prepared: PreparedRun, tick_failure: Any) -> None:
-    """Step the run's ``n_steps`` physics steps in chunks of :data:`CHECK_EVERY`; after each,
-    raise ``tick_failure()`` (a SimulationError, or None while the ticks are fine), then the
-    plant's own failure."""
-    model, data, n_steps = prepared.model, prepared.data, prepared.n_steps
-    done = 0
-    while done < n_steps:
-        chunk = min(CHECK_EVERY, n_steps - done)
-        mujoco.mj_step(model, data, chunk)
-        done += chunk
-        failure = tick_failure()
-        if failure is not None:
-            raise failure
-        reason = _plant_failure(data)
-        if reason:
-            raise SimulationError(f"run {prepared.spec.label()} diverged: {reason}")
+PROGRESS_AFTER_S = 3.0
+"""Wall time (s) after which a run slower than real time shows its progress."""
 
 
-def step_native(prepared: PreparedRun, session: Any) -> None:
-    """Step with the law in the native callback (``session``: the run's
-    :class:`~trimule_mj.sim.native.NativeRun`); raises SimulationError on a failure."""
-    spec, law, rows, work = prepared.spec, prepared.law, prepared.rows, prepared.work
-    with session as run:
-        _step_in_chunks(
-            prepared,
-            lambda: (
-                None
-                if run.status == io.OK
-                else _failure(spec, law, run.status, run.fail_time, "", rows, work)
-            ),
-        )
+class _Progress:
+    """A tqdm bar of simulated time, opened only once a run has taken more than
+    :data:`PROGRESS_AFTER_S` of wall time and is slower than real time; it shows the simulated
+    time, the real-time factor and the time left (tqdm's estimate)."""
 
+    def __init__(self, label: str, duration: float, enabled: bool) -> None:
+        self.label, self.duration, self.enabled = label, duration, enabled
+        self.wall0 = time.perf_counter()
+        self.bar: Any = None
 
-def step_python(prepared: PreparedRun) -> None:
-    """Step with the law's tick in a Python callback; raises SimulationError on a failure."""
-    data, n_ticks = prepared.data, prepared.n_ticks
-    spec, law, rows, work, run = (
-        prepared.spec,
-        prepared.law,
-        prepared.rows,
-        prepared.work,
-        prepared.python_tick,
-    )
-    icfg, consts, schedule = prepared.icfg, prepared.consts, prepared.schedule
-    dt = CONTROL_DT
-    # MjData's arrays never move: their views are taken once, not at every tick.
-    args = (
-        data.qpos,
-        data.qvel,
-        data.site_xpos,
-        data.site_xmat,
-        data.xipos,
-        data.ctrl,
-        data.qfrc_applied,
-        data.xfrc_applied,
-        icfg,
-        consts,
-        schedule,
-        rows,
-        work,
-    )
-    state: dict[str, Any] = {"tick": -1, "status": io.OK, "time": 0.0, "why": ""}
-
-    def control(m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        if d is not data or state["status"] != io.OK:
+    def update(self, sim_time: float) -> None:
+        if not self.enabled:
             return
-        k = int(round(d.time / dt))
-        if k == state["tick"] or k >= n_ticks:
-            return
-        state["tick"] = k
-        try:
-            status = run(k, *args)
-        except LawFailure as exc:
-            status, state["why"] = io.BAD_TORQUE, str(exc)
-        except Exception as exc:  # a compiled law's own raise, or a law that is no function
-            status, state["why"] = io.BAD_TORQUE, f"raised {type(exc).__name__}: {exc}"
-        if status != io.OK:
-            state["status"], state["time"] = status, d.time
+        wall = time.perf_counter() - self.wall0
+        if self.bar is None:
+            if wall < PROGRESS_AFTER_S or sim_time >= wall:
+                return
+            from tqdm import tqdm
 
-    mujoco.set_mjcb_control(control)
-    try:
-        with first_class_quiet():  # a built-in tick's first call may compile it
-            _step_in_chunks(
-                prepared,
-                lambda: (
-                    None
-                    if state["status"] == io.OK
-                    else _failure(
-                        spec, law, state["status"], state["time"], state["why"], rows, work
-                    )
-                ),
+            self.bar = tqdm(
+                total=round(self.duration, 3),
+                desc=f"{self.label} (simulated s)",
+                unit="s",
+                file=sys.stderr,
+                bar_format="{desc}: {n:.2f}/{total:.2f} s |{bar}| {postfix} [left {remaining}]",
             )
-    finally:
-        mujoco.set_mjcb_control(None)
+        self.bar.set_postfix_str(f"x{sim_time / wall:.3g} real time", refresh=False)
+        self.bar.update(round(sim_time, 3) - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def step(prepared: PreparedRun, session: Any, progress: bool | None = None) -> None:
+    """Step the run's ``n_steps`` physics steps in chunks of :data:`CHECK_EVERY` with its
+    law in the native callback (``session``: its :class:`~trimule_mj.sim.native.NativeRun`);
+    after each chunk, raise the tick's failure, then the plant's own. The callback is
+    registered only inside, whatever happens.
+
+    ``progress``: show a progress bar on stderr once the run has been slower than real time
+    for :data:`PROGRESS_AFTER_S`; None shows it when stderr is a terminal.
+    """
+    model, data, n_steps = prepared.model, prepared.data, prepared.n_steps
+    enabled = sys.stderr.isatty() if progress is None else bool(progress)
+    bar = _Progress(prepared.spec.label(), prepared.n_ticks * CONTROL_DT, enabled)
+    with session as run, first_class_quiet():  # a built-in tick's first call may compile it
+        try:
+            done = 0
+            while done < n_steps:
+                chunk = min(CHECK_EVERY, n_steps - done)
+                mujoco.mj_step(model, data, chunk)
+                done += chunk
+                if run.status != io.OK:
+                    raise _failure(prepared, run, run.status, run.fail_time)
+                reason = _plant_failure(data)
+                if reason:
+                    raise SimulationError(f"run {prepared.spec.label()} diverged: {reason}")
+                bar.update(data.time)
+        finally:
+            bar.close()
 
 
 WARNINGS = tuple(w for name, w in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING")

@@ -254,9 +254,14 @@ class PythonTick:
         except Exception as exc:  # the law's own error, whatever it is, ends the run
             raise LawFailure(f"raised {type(exc).__name__}: {exc}") from exc
         try:
-            tau = np.asarray(tau, dtype=float)
+            values = np.asarray(tau)
         except (TypeError, ValueError) as exc:
             raise LawFailure(f"returned {tau!r}, not 3 torques ({exc})") from None
+        if values.dtype.kind not in "iuf":  # complex, bool, object, strings: not torques
+            raise LawFailure(
+                f"returned torques of dtype {values.dtype} ({tau!r}); expected 3 real numbers (N m)"
+            )
+        tau = values.astype(float)
         if tau.shape != (3,):
             raise LawFailure(f"returned an array of shape {tau.shape}, expected (3,)")
         if not np.all(np.isfinite(tau)):

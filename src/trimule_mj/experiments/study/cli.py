@@ -47,8 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main_study(args: argparse.Namespace) -> int:
-    """``trimule study``: 2 on bad input, 1 if the study could not run (or some points could
-    not be run by a worker), 0 otherwise, even when some points failed."""
+    """``trimule study``: 2 on bad input, 1 if the study could not run, if no point succeeded,
+    or if some points could not be run by a worker; 0 otherwise, even when some points
+    failed (their rows say why)."""
     try:
         spec = load_study(args.spec)
         out = Path(args.out) if args.out else Path("out") / "studies" / spec.name
@@ -79,6 +80,14 @@ def main_study(args: argparse.Namespace) -> int:
     if result.failed:
         print(f"{result.failed} points failed; see {out / 'worst.md'}")
     print(f"wrote {result.table} and {out / 'results.csv'}")
+    if result.points and result.ok == 0 and not result.unfinished:
+        print(
+            f"trimule study: failed: none of the {result.points} point"
+            f"{'s' if result.points != 1 else ''} succeeded; the first error: "
+            f"{result.first_error}",
+            file=sys.stderr,
+        )
+        return 1
     if result.unfinished:
         print(
             f"trimule study: failed: {result.unfinished} points could not be run by a worker; "

@@ -160,7 +160,9 @@ def run_point(point: Mapping[str, Any]) -> dict[str, Any]:
             )
             if "motor_damping" in point["uncertainty"]:
                 robot = damped_robot(robot, float(point["uncertainty"]["motor_damping"]))
-            result = run_closed_loop(robot, process_s_path(), spec, plant_params=plant)
+            result = run_closed_loop(
+                robot, process_s_path(), spec, plant_params=plant, progress=False
+            )
         except TriMuleError as exc:
             row["status"], row["error"] = "failed", f"{type(exc).__name__}: {exc}"
             return row
@@ -183,6 +185,8 @@ class StudyOutcome:
     skipped: int
     unfinished: int
     """Points without a stored result (a worker error, not the run): re-run to retry them."""
+    first_error: str = ""
+    """The first failed point's id and message, in point order ("" if none failed)."""
 
 
 def _prepare_out_dir(spec: StudySpec, out: Path, spec_text: str) -> None:
@@ -340,6 +344,7 @@ def _execute(
     ordered = [rows[p["id"]] for p in sorted(points, key=lambda p: p["id"]) if p["id"] in rows]
     table = write_outputs(out, spec, ordered)
     n_failed = sum(r["status"] != "ok" for r in ordered)
+    failures = [r for r in ordered if r["status"] != "ok"]
     outcome = StudyOutcome(
         table=table,
         points=len(points),
@@ -348,6 +353,7 @@ def _execute(
         ran=len(todo) - len(transient),
         skipped=len(finished),
         unfinished=len(transient),
+        first_error=f"{failures[0]['id']}: {failures[0]['error']}" if failures else "",
     )
     return outcome, time.perf_counter() - wall0
 

@@ -75,6 +75,24 @@ PART_DIMENSION = {
     "range": Key("range", "[low, high] of the perturbation", required=True),
 }
 """A per-part uncertainty dimension: ``{ parts = [...], range = [low, high] }``."""
+SCALE_MAX = 10.0
+"""Largest mass or inertia factor a study may ask for: a part ten times heavier than built is
+another robot (the drives' torque limits and the model's use stop meaning anything)."""
+PITCH_SPREAD = 0.1
+"""Largest relative error of the ball-screw pitch (+-10 %): beyond it the screw is another
+screw, not a tolerance of this one."""
+SCALE_DIMENSION = {
+    "parts": _PARTS,
+    "range": Key(
+        "range",
+        "[low, high] of the factor",
+        required=True,
+        positive=True,
+        maximum=SCALE_MAX,
+        expected=f"a mass or inertia factor lies in (0, {SCALE_MAX:g}]",
+    ),
+}
+"""A per-part scale dimension: its factors in (0, SCALE_MAX]."""
 UNCERTAINTY = {
     "mode": Key(
         "choice",
@@ -85,9 +103,9 @@ UNCERTAINTY = {
     "samples": Key("integer", "random mode: number of plants drawn", minimum=1),
     "seed": Key("integer", "random mode: seed of numpy's default_rng drawing the plants"),
     "levels": Key("integer", "grid mode: values per dimension", minimum=1),
-    "mass_scale": Key("table", "factor on each part's mass", fields=PART_DIMENSION),
+    "mass_scale": Key("table", "factor on each part's mass", fields=SCALE_DIMENSION),
     "inertia_scale": Key(
-        "table", "factor on each part's three principal inertias", fields=PART_DIMENSION
+        "table", "factor on each part's three principal inertias", fields=SCALE_DIMENSION
     ),
     "com_offset_m": Key(
         "table",
@@ -103,8 +121,9 @@ UNCERTAINTY = {
                 "range",
                 "[low, high] of the factor",
                 required=True,
-                positive=True,
-                expected="the pitch must stay positive",
+                minimum=1.0 - PITCH_SPREAD,
+                maximum=1.0 + PITCH_SPREAD,
+                expected=f"a pitch factor lies within 1 +- {PITCH_SPREAD:.0%}",
             )
         },
     ),
