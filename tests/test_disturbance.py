@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -37,10 +38,17 @@ def test_cut_force_peaks_at_the_tooth_passing_frequency() -> None:
     spectrum = np.abs(np.fft.rfft(fx))
     freqs = np.fft.rfftfreq(len(fx), dt)
     assert freqs[np.argmax(spectrum)] == pytest.approx(MILLING.tooth_passing_hz, abs=0.5)
-    # Mechanistic amplitude: peak tangential force a (K_tc f_z + K_te), f_z = v / (N n / 60).
+    # Mechanistic amplitude: at the full chip thickness f_z = v / (N n / 60) (slotting, one
+    # tooth engaged), tangential a (K_tc f_z + K_te) and radial a (K_rc f_z + K_re): the
+    # in-plane force peaks at their resultant.
     f_z = 50.0 / MILLING.tooth_passing_hz
-    peak_t = MILLING.axial_depth_mm * (MILLING.K_tc * f_z + MILLING.K_te)
-    assert 0.5 * peak_t < np.max(np.linalg.norm(force[:, [0, 2]], axis=1)) < 2.0 * peak_t
+    a = MILLING.axial_depth_mm
+    peak_t = a * (MILLING.K_tc * f_z + MILLING.K_te)
+    peak_r = a * (MILLING.K_rc * f_z + MILLING.K_re)
+    # 1e-3: the 10 kHz sampling meets the chip thickness's peak within a fraction of a degree.
+    assert np.max(np.linalg.norm(force[:, [0, 2]], axis=1)) == pytest.approx(
+        math.hypot(peak_t, peak_r), rel=1e-3
+    )
     # The axial force pushes the tool back along -t, i.e. up (+y) here.
     assert np.all(force[:, 1] >= 0)
 

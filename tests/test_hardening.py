@@ -24,6 +24,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -177,7 +178,13 @@ def test_gain_files_are_accepted_or_refused_by_name(data: st.DataObject) -> None
         except InputError as exc:
             assert str(path) in str(exc) or "gain" in str(exc)
         else:
-            assert gains is not None
+            # Accepted: what was loaded is what the document says, key for key.
+            doc = tomllib.loads(path.read_text())
+            assert gains.controller == controller == doc["controller"]
+            for table, loaded in (("active", gains.active), ("wrist", gains.wrist)):
+                assert set(loaded) == set(doc[table])
+                for key, value in loaded.items():
+                    assert np.array_equal(np.ravel(value), np.ravel(doc[table][key])), key
 
 
 @FEW

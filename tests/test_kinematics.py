@@ -23,8 +23,14 @@ H = 1e-6
 
 def test_limb_lengths_at_workspace_centre() -> None:
     q = kin.limb_lengths([0.0, 0.0, 0.60])
-    # sqrt((b - a)^2 + 0.6^2) = 0.653514 m; issue 2 quotes it to five digits.
-    np.testing.assert_allclose(q, 0.65351, atol=5e-6)
+    # Untilted at (0, 0, 0.6): |B_i - (r_A + a_i)| from the parameters' points alone.
+    p = tm.TRIMULE
+    want = [
+        math.dist(b, (a[0], a[1], a[2] + 0.6))
+        for a, b in zip(p.platform_points, p.base_points, strict=True)
+    ]
+    np.testing.assert_allclose(q, want, rtol=1e-15)
+    np.testing.assert_allclose(q, 0.65351, atol=5e-6)  # the value the specification quotes
 
 
 def test_ik_fk_round_trip(robot: tm.Robot) -> None:
@@ -184,7 +190,9 @@ def test_paper_variant_derivatives_are_the_printed_ones_not_the_true_ones() -> N
         - kin.module_kinematics(r - H * v, None, "paper").J_wi
     ) / (2 * H)
     gap = _rel(mk.J_wi_dot, fd)
-    assert 1e-4 < gap < 1e-1, gap
+    # Regression check (measured 2026-12-18 at this seeded state: 1.1019e-2): the central
+    # difference's own error at H = 1e-6 is about 1e-9 relative, so 1e-4 holds the value.
+    assert gap == pytest.approx(1.10186e-2, rel=1e-4), gap
 
 
 def test_joint_motion_rates_match_finite_differences() -> None:

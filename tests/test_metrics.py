@@ -42,10 +42,12 @@ def test_tool_tip_metrics_equal_an_independent_computation(robot, written_run) -
     np.testing.assert_allclose(traces["tip"], tip, atol=1e-12)
     np.testing.assert_allclose(traces["tip_r"], ref, atol=1e-12)
     err = np.linalg.norm(tip - ref, axis=1)
-    assert abs(metrics["tip_rmse_um"] * 1e-6 - np.sqrt(np.mean(err**2))) < 1e-9
-    assert abs(metrics["tip_max_um"] * 1e-6 - np.max(err)) < 1e-9
+    # The same definitions from independent kinematics: the tips agree to 1e-12 m (above), so
+    # the errors to 1e-11 m = 1e-5 um (1e-9 m absolute left room for a scale error of 25 ppm).
+    assert metrics["tip_rmse_um"] == pytest.approx(1e6 * np.sqrt(np.mean(err**2)), abs=1e-5)
+    assert metrics["tip_max_um"] == pytest.approx(1e6 * np.max(err), abs=1e-5)
     tilt = np.arccos(np.clip(axis @ trajectory.tool_axis, -1.0, 1.0))
-    assert abs(metrics["axis_rmse_urad"] * 1e-6 - np.sqrt(np.mean(tilt**2))) < 1e-9
+    assert metrics["axis_rmse_urad"] == pytest.approx(1e6 * np.sqrt(np.mean(tilt**2)), abs=1e-5)
     # The contour error is the distance to the curve: never above the same-instant error.
     assert 0.0 < metrics["contour_rmse_um"] <= metrics["tip_rmse_um"]
     assert metrics["contour_max_um"] <= metrics["tip_max_um"] + 1e-9
@@ -66,8 +68,10 @@ def test_contour_error_against_brute_force_on_the_path(written_run) -> None:
     for k, p in enumerate(traces["tip"]):
         u = np.clip(np.einsum("ij,ij->i", p - a, ab) / ll, 0.0, 1.0)
         dist[k] = np.min(np.linalg.norm(p - (a + u[:, None] * ab), axis=1))
-    assert abs(metrics["contour_rmse_um"] * 1e-6 - np.sqrt(np.mean(dist**2))) < 1e-9
-    assert abs(metrics["contour_max_um"] * 1e-6 - np.max(dist)) < 1e-9
+    # Regression bound (2026-12-18): the 0.02 ms polyline and the exact distance agree within
+    # 2e-11 m here (its chords sag below the arcs); 1e-9 m let a 25 ppm scale error through.
+    assert abs(metrics["contour_rmse_um"] * 1e-6 - np.sqrt(np.mean(dist**2))) < 2e-11
+    assert abs(metrics["contour_max_um"] * 1e-6 - np.max(dist)) < 2e-11
 
 
 def test_exact_distance_to_arcs_and_lines() -> None:

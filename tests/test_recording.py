@@ -165,7 +165,11 @@ def test_every_component_has_its_archetypes_arrow_type(rrd, robot, tmp_path) -> 
     # (a tool-tip trail with nullable inner fields was such a column), though it reads back.
     torques = write_torque_recording(tmp_path / "torques.rrd", _torque_check(), robot.model)
     for path in (rrd, torques):
-        assert arrow_type_mismatches(path) == [], path
+        checked: list[int] = []
+        assert arrow_type_mismatches(path, checked) == [], path
+        # The check read the recording's columns: every series, the robot, the path and trail
+        # (an empty read would pass the line above).
+        assert checked[0] > 30, (path, checked)
 
 
 def _blueprint_tree(path: Path) -> tuple[dict, dict]:
@@ -382,7 +386,10 @@ def test_tool_tip_trail_and_reference_path(data, robot, run) -> None:
     assert len(ref) == 200
     np.testing.assert_allclose(ref[0], commanded[0], atol=1e-6)
     np.testing.assert_allclose(ref[-1], commanded[-1], atol=1e-6)
-    assert np.max(np.linalg.norm(np.array(tips) - commanded[::10], axis=1)) < 1e-3
+    # Within the run's own largest tool-tip error (every 10th tick of it; measured 2026-12-18:
+    # 31.5 um of tip_max_um 36.2 um), plus the float32 the recording stores (1 um at 1 m).
+    gap = np.max(np.linalg.norm(np.array(tips) - commanded[::10], axis=1))
+    assert gap <= run.metrics["tip_max_um"] * 1e-6 + 1e-6
 
 
 def _distance_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
@@ -402,7 +409,11 @@ def test_the_logged_trail_lies_on_the_logged_reference_path(data, run) -> None:
     trail = np.asarray(data["world/tool_tip/trail"].values["LineStrips3D:strips"][-1])
     ref = np.asarray(data["world/reference_path"].static["LineStrips3D:strips"]).reshape(-1, 3)
     assert len(trail.reshape(-1, 3)) > 1
-    assert np.max(_distance_to_polyline(trail.reshape(-1, 3), ref)) < 1e-3
+    # Measured 2026-12-18: 11.0 um, below the run's largest tip error (36.2 um) as it must be
+    # (the distance to the path is at most the distance to the commanded point).
+    assert np.max(_distance_to_polyline(trail.reshape(-1, 3), ref)) <= (
+        run.metrics["tip_max_um"] * 1e-6 + 1e-6
+    )
 
 
 def test_the_floor_lets_the_path_cut_below_it_show(robot) -> None:
@@ -575,16 +586,29 @@ def test_view_garbage_and_directories_are_refused(tmp_path) -> None:
         read_recording(garbage)
 
 
-@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="root reads any file")
-def test_view_unreadable_file_names_it(rrd, tmp_path) -> None:
+def test_view_unreadable_file_names_it(rrd, tmp_path, monkeypatch) -> None:
+    """A file the user may not read is refused naming it. Root (where CI runs) reads any
+    file, so a mode of 0 proves nothing there: the operating system's refusal is made to
+    happen at the read itself, which is what a user without the right meets."""
+    from trimule_mj.record import viewer
+
     locked = tmp_path / "locked.rrd"
     locked.write_bytes(rrd.read_bytes())
-    locked.chmod(0)
-    try:
-        with pytest.raises(InputError, match="locked.rrd"):
-            view([locked])
-    finally:
-        locked.chmod(0o644)
+
+    def refused(path: Path, n: int) -> bytes:
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr(viewer, "_read_head", refused)
+    with pytest.raises(InputError, match=rf"cannot read recording {locked}: Permission denied"):
+        view([locked])
+    if os.name == "posix" and os.geteuid() != 0:  # and for real, where the mode is honoured
+        monkeypatch.undo()
+        locked.chmod(0)
+        try:
+            with pytest.raises(InputError, match="locked.rrd"):
+                view([locked])
+        finally:
+            locked.chmod(0o644)
 
 
 def test_view_permission_error_names_the_file(rrd, tmp_path, monkeypatch) -> None:

@@ -28,11 +28,14 @@ def test_two_second_run_tracks_the_path_start(robot, s_path, controller: str) ->
     result = run_closed_loop(robot, s_path, RunSpec(controller, "dis1", 3, duration=SHORT))
     tr, m = result.traces, result.metrics
     assert tr["t"].shape == (2000,) and tr["e"].shape == (2000, 5)
-    # Bounded: model-based laws within 0.02 rad of motor angle (32 um of limb), PID within 0.2.
-    bound = 0.2 if controller == "pid" else 0.02
+    # Measured 2026-12-18 (dis1, seed 3, 2 s): max |e| PID 5.8e-2 rad (its start transient),
+    # SMC 9.4e-3, MSMC 4.7e-3; wrist RMSE 1.8e-5 to 2.8e-5 rad; loops closed to 4.8e-8 m.
+    # Bounds: 1.5 times the measured value (the noise is seeded: only a change of the code
+    # moves them), so a law tracking twice as badly fails.
+    bound = {"pid": 0.087, "smc": 0.014, "msmc": 0.0071}[controller]
     assert max(m["max_abs_err_rad"]) < bound, m["max_abs_err_rad"]
-    assert max(m["wrist_rmse_rad"]) < 1e-3
-    assert m["loop_closure_max_m"] < 1e-6
+    assert max(m["wrist_rmse_rad"]) < 4.2e-5
+    assert m["loop_closure_max_m"] < 1e-7
     assert np.all(np.abs(tr["tau"][:, :3]) <= robot.params.motor_torque_limit)
     assert mujoco.get_mjcb_control() is None
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import warnings
 import xml.etree.ElementTree as ET
 
@@ -133,7 +134,10 @@ def test_tree_and_joints_match_the_mjcf(robot: tm.Robot, urdf: yourdfpy.URDF) ->
         # MJCF ranges are written in degrees and compiled to radians: round-off only.
         assert np.allclose([j.limit.lower, j.limit.upper], jm.range, rtol=0, atol=1e-15)
         assert j.limit.effort == efforts.get(name, 0.0)
-    assert urdf.joint_map["q1"].limit.effort == pytest.approx(12566.370614359172, rel=1e-15)
+    # The slide's force limit: the motor torque limit through the screw, tau 2 pi / p (N).
+    assert urdf.joint_map["q1"].limit.effort == pytest.approx(
+        2 * math.pi / p.pitch * p.motor_torque_limit, rel=1e-15
+    )
 
 
 def test_forward_kinematics_matches_mujoco(robot: tm.Robot, urdf: yourdfpy.URDF) -> None:

@@ -130,7 +130,17 @@ def test_every_built_in_law_runs_through_the_public_interface(name: str) -> None
     as_python = tm.simulate(Wrapped(law), disturbance="dis2", duration=0.5)
     _assert_same_traces(by_name, as_object)
     _assert_same_traces(by_name, as_python, skip=("s", "epsilon"))
-    assert max(by_name.metrics["max_abs_err_rad"]) < 0.2
+    # Measured 2026-12-18 (dis2, seed 0, 0.5 s): max |e| 2.6e-3 (bl_smc) to 2.3e-2 rad (ctc),
+    # 6.1e-2 for PID's start transient. Bound: 1.5 times each (a broken SMC reached 0.22).
+    measured = {
+        "pid": 0.0606,
+        "smc": 0.00769,
+        "msmc": 0.00424,
+        "ctc": 0.0226,
+        "bl_smc": 0.00255,
+        "st_smc": 0.00310,
+    }
+    assert max(by_name.metrics["max_abs_err_rad"]) < 1.5 * measured[name]
 
 
 BAD_LAWS = textwrap.dedent("""

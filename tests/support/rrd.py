@@ -239,7 +239,9 @@ def declared_arrow_type(component_type: str) -> pa.DataType | None:
     return None if batch is None else batch._ARROW_DATATYPE
 
 
-def arrow_type_mismatches(path: str | os.PathLike[str]) -> list[str]:
+def arrow_type_mismatches(
+    path: str | os.PathLike[str], checked: list[int] | None = None
+) -> list[str]:
     """Every data column of the recording whose arrow type differs from the declared one.
 
     A column holds a list of its component per row; its item type must equal (nullability
@@ -247,10 +249,12 @@ def arrow_type_mismatches(path: str | os.PathLike[str]) -> list[str]:
     column's ``rerun:component_type``. Also a column without a component type is reported.
 
     Returns:
-        ``"<entity> <component>: <type> != <declared>"`` per mismatch (empty: all match).
+        ``"<entity> <component>: <type> != <declared>"`` per mismatch (empty: all match);
+        ``checked`` (if given) gets the number of data columns compared appended.
     """
     reader = rr.chunk.RrdReader(check_recording_file(path))
     out = []
+    seen = 0
     for store in reader.recordings():
         for chunk in reader.stream(store=store):
             if chunk.entity_path.lstrip("/").startswith("__"):
@@ -263,6 +267,9 @@ def arrow_type_mismatches(path: str | os.PathLike[str]) -> list[str]:
                 ctype = meta.get(b"rerun:component_type", b"").decode()
                 want = declared_arrow_type(ctype)
                 got = f.type.value_type if pa.types.is_list(f.type) else f.type
+                seen += 1
                 if want is None or not got.equals(want):
                     out.append(f"{chunk.entity_path} {f.name}: {got} != {want} ({ctype!r})")
+    if checked is not None:
+        checked.append(seen)
     return out

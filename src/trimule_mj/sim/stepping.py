@@ -17,6 +17,7 @@ import numpy as np
 
 from trimule_mj.control.observation import OUTPUT
 from trimule_mj.errors import SimulationError
+from trimule_mj.names import MOTOR_NAMES
 from trimule_mj.sim import plant_side as io
 from trimule_mj.sim.metrics import CONTROL_DT
 from trimule_mj.sim.spec import PreparedRun
@@ -33,13 +34,16 @@ def law_name(law: Any) -> str:
     return str(getattr(law, "name", "") or getattr(law, "__name__", "") or type(law).__name__)
 
 
-def _tick_failure(status: int, fail_time: float, rows: np.ndarray) -> str:
+def _tick_failure(prepared: PreparedRun, status: int, fail_time: float) -> str:
     if status == io.DIVERGED:
         k = int(round(fail_time / CONTROL_DT))
-        last = io.TRACE.view(rows, "theta")[max(k - 1, 0), :3]
+        theta = io.TRACE.view(prepared.rows, "theta")
+        e = theta[k, :3] - io.SCHEDULE.view(prepared.schedule, "ref")[k, :3]
+        worst = int(np.argmax(np.where(np.isfinite(e), np.abs(e), np.inf)))
+        last = theta[max(k - 1, 0), :3]
         return (
-            f"|e| beyond {DIVERGENCE_LIMIT} rad on a motor at t = {fail_time:.3f} s; "
-            f"last motor angles {np.round(last, 3).tolist()} rad"
+            f"|e| beyond {DIVERGENCE_LIMIT} rad on {MOTOR_NAMES[worst]} ({e[worst]:.4g} rad) "
+            f"at t = {fail_time:.3f} s; last motor angles {np.round(last, 3).tolist()} rad"
         )
     if status == io.FK_FAILED:
         return f"forward kinematics of the encoder angles failed at t = {fail_time:.3f} s"
@@ -67,7 +71,7 @@ def _failure(prepared: PreparedRun, run: Any, status: int, fail_time: float) -> 
             tau = OUTPUT.view(io.WORK.view(prepared.work, "out"), "tau")
             why = f"returned non-finite torques {tau.tolist()} N m"
         return SimulationError(f"run {spec.label()} failed: law {law_name(law)!r} {why} {at}")
-    reason = _tick_failure(status, fail_time, prepared.rows)
+    reason = _tick_failure(prepared, status, fail_time)
     return SimulationError(f"run {spec.label()} diverged: {reason}")
 
 
