@@ -91,3 +91,17 @@ def test_a_run_length_between_ticks_agrees_too() -> None:
     python = run_closed_loop(robot, path, spec, native=False)
     assert native.traces["t"].shape == (1234,)  # round(1.2345 / 1e-3) ticks
     _same_bits(native.traces, python.traces)
+
+
+def test_every_tick_acts_at_its_time_over_the_whole_path() -> None:
+    """MuJoCo's own rollout, fed the run's torques held over each tick from the run's first
+    state, retraces the run's qpos exactly: a tick that ran a physics step late (a tick index
+    taken as int(t / dt), below k from tick 1007 on) would shift every torque after it. The
+    oracle shares no code with either callback."""
+    from trimule_mj.experiments.bench import floor_replay
+
+    robot, path = tm.load_robot(), tm.s_path()
+    spec = RunSpec("msmc", "dis1", 0)
+    run = run_closed_loop(robot, path, spec)
+    _, replay_error = floor_replay(robot, path, spec, run.traces)
+    assert replay_error == 0.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import mujoco
 import numpy as np
@@ -120,3 +121,34 @@ def test_axis_angle() -> None:
     t = np.array([0.0, 0.0, 1.0])
     a = np.array([[0.0, np.sin(1e-5), np.cos(1e-5)], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
     np.testing.assert_allclose(axis_angle(a, t), [1e-5, np.pi / 2, np.pi], rtol=1e-12)
+
+
+def test_joint_metrics_equal_their_definitions(robot) -> None:
+    """RMSE, max |e|, wrist RMSE and chattering recomputed here, motor by motor, from the
+    traces with plain loops (docs/metrics.md's definitions), not the package's numpy."""
+    from trimule_mj.sim.metrics import CHATTER_SKIP
+
+    run = run_closed_loop(robot, s_path(), RunSpec("smc", "dis1", 3, duration=1.0))
+    m, tr = run.metrics, run.traces
+    e, tau, t = tr["e"], tr["tau"], tr["t"]
+    n = len(t)
+    for i in range(3):
+        assert m["rmse_rad"][i] == pytest.approx(
+            math.sqrt(sum(e[k, i] ** 2 for k in range(n)) / n), rel=1e-12
+        )
+        assert m["max_abs_err_rad"][i] == max(abs(e[k, i]) for k in range(n))
+        kept = [k for k in range(n) if t[k] >= CHATTER_SKIP]
+        variation = sum(abs(tau[kept[j + 1], i] - tau[kept[j], i]) for j in range(len(kept) - 1))
+        assert m["chattering"][i] == pytest.approx(
+            variation / (t[kept[-1]] - t[kept[0]]), rel=1e-12
+        )
+    for j in range(2):
+        assert m["wrist_rmse_rad"][j] == pytest.approx(
+            math.sqrt(sum(e[k, 3 + j] ** 2 for k in range(n)) / n), rel=1e-12
+        )
+    everything = [e[k, i] ** 2 for k in range(n) for i in range(3)]
+    assert m["rmse_rad_all"] == pytest.approx(
+        math.sqrt(sum(everything) / len(everything)), rel=1e-12
+    )
+    # The three motors differ (the definitions above are per motor, not a shared number).
+    assert len(set(m["rmse_rad"])) == 3 and len(set(m["chattering"])) == 3

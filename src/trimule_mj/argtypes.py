@@ -44,6 +44,17 @@ def positive_seconds(text: str) -> float:
     return value
 
 
+def nonnegative_seconds(text: str) -> float:
+    """An argparse type: a finite number of seconds, zero or more."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (value >= 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be zero or more seconds, got {text}")
+    return value
+
+
 def out_dir(command: str) -> Callable[[str], str]:
     """An argparse type: an output folder ``command`` may write (see
     :func:`trimule_mj.outputs.check_out_dir`), checked when the command line is read."""

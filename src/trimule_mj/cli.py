@@ -7,7 +7,13 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from trimule_mj.argtypes import int_at_least, out_dir, out_file, positive_seconds
+from trimule_mj.argtypes import (
+    int_at_least,
+    nonnegative_seconds,
+    out_dir,
+    out_file,
+    positive_seconds,
+)
 from trimule_mj.errors import InputError, TriMuleError
 from trimule_mj.names import DISTURBANCES, LAWS, PLANTS, VARIANTS
 
@@ -120,6 +126,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             args.duration,
             law=law,
             plant=args.plant,
+            settle=args.settle,
         )
     else:
         controller = args.controller or "msmc"
@@ -132,6 +139,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             args.duration,
             gains,
             plant=args.plant,
+            settle=args.settle,
         )
     trajectory = s_path()
     robot = load_robot()
@@ -307,6 +315,13 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         type=positive_seconds,
         default=None,
         help="simulated time in s (default: the whole path, 16 s)",
+    )
+    p.add_argument(
+        "--settle",
+        type=nonnegative_seconds,
+        default=0.0,
+        help="hold the path's first pose this long (s) before the motion, the law running "
+        "(a settled start; default 0: from rest, as the paper's figures)",
     )
     p.add_argument(
         "--plant",

@@ -137,20 +137,29 @@ def make_disturbance(
     seed: int,
     tip_vel: np.ndarray | None = None,
     tool_axis: np.ndarray | None = None,
+    hold_ticks: int = 0,
 ) -> Disturbance:
-    """The disturbance ``name`` at tick times t (s), its noise drawn from ``seed``.
+    """The disturbance ``name`` at tick times t (s) of the motion, its noise drawn from ``seed``.
 
     ``tip_vel`` (N, 3) and ``tool_axis`` (3,) of the reference are needed for ``cut``.
+    ``hold_ticks`` rows of a settled start come first: the noise goes on through the hold
+    (drawn after the motion's, so the motion sees the same noise with or without a hold),
+    and the tool, at rest, cuts nothing.
     """
     check_disturbance(name)
     n = len(t)
     torque = np.zeros((n, 3))
     force = np.zeros((n, 3))
+    hold = np.zeros((hold_ticks, 3))
     if name != "dis0":
         rng = np.random.default_rng(seed)
         torque = rng.normal(0.0, np.sqrt(NOISE_VARIANCE), size=(n, 3))
+        hold = rng.normal(0.0, np.sqrt(NOISE_VARIANCE), size=(hold_ticks, 3))
     if name == "cut":
         if tip_vel is None or tool_axis is None:
             raise InputError("the cut disturbance needs the reference tool-tip velocity and axis")
         force = milling_force(t, tip_vel, tool_axis)
+    if hold_ticks:
+        torque = np.vstack([hold, torque])
+        force = np.vstack([np.zeros((hold_ticks, 3)), force])
     return Disturbance(name, torque, force, damping=name == "dis2")

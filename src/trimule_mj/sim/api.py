@@ -28,6 +28,7 @@ def law_spec(
     duration: float | None = None,
     variant: str = "exact",
     plant: str = "nominal",
+    settle: float = 0.0,
 ) -> RunSpec:
     """The RunSpec of ``law``: a built-in name, "FILE.py:NAME", or a law object.
 
@@ -40,10 +41,12 @@ def law_spec(
 
             law = load_user_law(law)
         elif law in LAWS:
-            return RunSpec(law, disturbance, seed, variant, duration, plant=plant)
+            return RunSpec(law, disturbance, seed, variant, duration, plant=plant, settle=settle)
         else:
             raise InputError(f"unknown law {law!r}; expected one of {list(LAWS)} or FILE.py:NAME")
-    return RunSpec(law_name(law), disturbance, seed, variant, duration, law=law, plant=plant)
+    return RunSpec(
+        law_name(law), disturbance, seed, variant, duration, law=law, plant=plant, settle=settle
+    )
 
 
 def simulate(
@@ -56,6 +59,7 @@ def simulate(
     variant: str = "exact",
     record: bool | str | os.PathLike[str] = False,
     progress: bool | None = None,
+    settle: float = 0.0,
 ) -> RunResult:
     """Run ``law`` on the simulated TriMule along ``path``; metrics and traces as a CLI run's.
 
@@ -79,6 +83,9 @@ def simulate(
         progress: show simulated time, real-time factor and time left on stderr once the
             run has been slower than real time for a few seconds (a slow Python law); None
             shows it when stderr is a terminal, False never.
+        settle: a settled start (s): hold the path's first pose this long, the law running,
+            before the motion (the traces keep the hold at negative times, marked by
+            ``settling``; the metrics leave it out). 0: start the motion from rest.
 
     Returns:
         The run: ``result.metrics`` (as metrics.json, e.g. ``"rmse_rad_all"`` in rad) and
@@ -97,7 +104,7 @@ def simulate(
     params = plant if isinstance(plant, TriMuleParameters) else None
     if plant is not None and not isinstance(plant, str | TriMuleParameters):
         raise InputError(f"plant must be a plant name, TriMuleParameters or None, got {plant!r}")
-    spec = law_spec(law, disturbance, seed, duration, variant, kind)
+    spec = law_spec(law, disturbance, seed, duration, variant, kind, settle)
     result = run_closed_loop(robot, trajectory, spec, plant_params=params, progress=progress)
     if record is not False:
         from trimule_mj.record import write_run_recording

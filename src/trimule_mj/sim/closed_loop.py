@@ -92,7 +92,9 @@ def prepare_run(
         raise InputError(
             f"control period {dt} s is not a multiple of timestep {model.opt.timestep}"
         )
-    n_ticks = int(round(duration / dt))
+    n_motion = int(round(duration / dt))
+    hold = int(round(spec.settle / dt))
+    n_ticks = hold + n_motion
     # The trace buffer, the traces made from it and the reference schedule: about three
     # float64 rows of the buffer's width per tick, held at once.
     check_memory(
@@ -100,10 +102,18 @@ def prepare_run(
         f"{n_ticks} control ticks",
         f"duration = {duration!r} s",
     )
-    t = np.arange(n_ticks) * dt
-    ref, ref_dot, ref_ddot, tip_r = _reference(trajectory, n_ticks, dt)
-    tip_vel = trajectory.cartesian(t)[1] if spec.disturbance == "cut" else None
-    disturbance = make_disturbance(spec.disturbance, t, spec.seed, tip_vel, trajectory.tool_axis)
+    t_motion = np.arange(n_motion) * dt
+    ref, ref_dot, ref_ddot, tip_r = _reference(trajectory, n_motion, dt)
+    tip_vel = trajectory.cartesian(t_motion)[1] if spec.disturbance == "cut" else None
+    disturbance = make_disturbance(
+        spec.disturbance, t_motion, spec.seed, tip_vel, trajectory.tool_axis, hold
+    )
+    t = (np.arange(n_ticks) - hold) * dt  # the path's time: the hold before t = 0
+    if hold:  # held at the first pose, at rest
+        ref = np.vstack([np.repeat(ref[:1], hold, axis=0), ref])
+        ref_dot = np.vstack([np.zeros((hold, 5)), ref_dot])
+        ref_ddot = np.vstack([np.zeros((hold, 5)), ref_ddot])
+        tip_r = np.vstack([np.repeat(tip_r[:1], hold, axis=0), tip_r])
     disturbance.apply_to_model(model, plant)
     law, wrist = _law_and_wrist(spec, gains)
     reset = getattr(law, "reset", None)
@@ -128,6 +138,7 @@ def prepare_run(
         uses_model,
         spec.variant == "exact",
         pairs,
+        hold,
     )
     if isinstance(law, CompiledLaw):
         run: Any = compiled_tick(law.kernel)
@@ -166,6 +177,7 @@ def prepare_run(
         rows,
         work,
         n_ticks,
+        hold,
         n_steps,
         t,
         (ref, ref_dot, ref_ddot),
@@ -263,10 +275,22 @@ def run_closed_loop(
         raise SimulationError(
             f"run {spec.label()} diverged: loops opened by {np.max(traces['loop_closure']):.3e} m"
         )
-    tip_axis = (io.TRACE.view(rows, "tip"), io.TRACE.view(rows, "axis"))
+    tip, axis = io.TRACE.view(rows, "tip"), io.TRACE.view(rows, "axis")
+    hold = prepared.hold_ticks
+    # The metrics judge the motion: a settled start's hold is left out.
+    motion = {key: value[hold:] for key, value in traces.items()} if hold else traces
     metrics = compute_metrics(
-        traces, spec, sim_wall, prepared.model, trajectory, tip_axis, prepared.reference_tip
+        motion,
+        spec,
+        sim_wall,
+        prepared.model,
+        trajectory,
+        (tip[hold:], axis[hold:]),
+        prepared.reference_tip[hold:],
     )
+    if hold:
+        traces["tip"], traces["tip_r"] = tip, prepared.reference_tip
+        traces["settling"] = t < 0.0
     # Every MuJoCo warning of the run, by name (all zero: any of them fails the run).
     metrics["mujoco_warnings"] = mujoco_warnings(prepared.data)
     # The user-visible run: spec to metrics, the metrics' own arithmetic included.

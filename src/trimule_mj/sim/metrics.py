@@ -15,6 +15,11 @@ CONTROL_DT = 0.001
 """Control period (s): 1 kHz."""
 CHATTER_SKIP = 0.5
 """The chattering index ignores the first CHATTER_SKIP seconds (s) of the run."""
+STEADY_AFTER = CHATTER_SKIP
+"""Motion time (s) after which the ``*_steady`` metrics judge a run: past every law's start
+transient (PID's peaks in the first 30 ms, MSMC's wrist settles by 20 ms), the window the
+chattering index also uses (docs/metrics.md)."""
+
 RUN_METRICS = (
     ("rmse_rad", "motor"),
     ("rmse_rad_all", ""),
@@ -83,6 +88,7 @@ def compute_metrics(
         "seed": spec.seed,
         "variant": spec.variant,
         "plant": spec.plant,
+        "settle_s": float(getattr(spec, "settle", 0.0)),
         "rmse_rad": np.sqrt(np.mean(e[:, :3] ** 2, axis=0)).tolist(),
         "rmse_rad_all": float(np.sqrt(np.mean(e[:, :3] ** 2))),
         "max_abs_err_rad": np.max(np.abs(e[:, :3]), axis=0).tolist(),
@@ -100,4 +106,18 @@ def compute_metrics(
         tip_metrics, tip_r = tool_tip_metrics(tip, axis, t, trajectory, tip_r)
         metrics.update(tip_metrics)
         traces["tip"], traces["tip_r"] = tip, tip_r
+        steady = t >= STEADY_AFTER
+        if steady.any():
+            steady_tip, _ = tool_tip_metrics(
+                tip[steady], axis[steady], t[steady], trajectory, tip_r[steady]
+            )
+            metrics.update({f"{key}_steady": value for key, value in steady_tip.items()})
+    steady = t >= STEADY_AFTER
+    if steady.any():
+        metrics["rmse_rad_all_steady"] = float(np.sqrt(np.mean(e[steady, :3] ** 2)))
+        metrics["max_abs_err_rad_steady"] = np.max(np.abs(e[steady, :3]), axis=0).tolist()
+    else:
+        metrics["undefined"] = {
+            "steady metrics": f"the run is shorter than the {STEADY_AFTER} s they leave out"
+        }
     return metrics

@@ -29,8 +29,10 @@ TRACE_KEYS = (
     "qpos",
     "tip",
     "tip_r",
+    "settling",
 )
-"""Arrays of traces.npz, one row per control tick (SI units; see docs/metrics.md)."""
+"""Arrays of traces.npz, one row per control tick (SI units; see docs/metrics.md); ``settling``
+(bool, the hold's rows) only for a run with a settled start."""
 
 
 def write_run_outputs(

@@ -63,6 +63,7 @@ ICFG = Layout(
         slot("uses_model", (), "", "1 if the law reads M_J, C_J, G_J (the model is evaluated)"),
         slot("exact", (), "", "1 for the exact model variant, 0 for the paper's"),
         slot("n_pairs", (), "", "connect site pairs checked for loop closure"),
+        slot("hold_ticks", (), "", "ticks of the settled start's hold, before the path's t = 0"),
     ],
     tail=slot("site_pairs", (), "", "2 n_pairs site ids, pair by pair"),
     dtype=np.int64,
@@ -155,7 +156,7 @@ def sense(
         scale = consts[F.scale + j]
         rows[k, COL.theta + j] = qpos[icfg[I.qpos_adr + j]] * scale
         rows[k, COL.theta_dot + j] = qvel[icfg[I.dof_adr + j]] * scale
-    obs[O.t] = k * dt
+    obs[O.t] = (k - icfg[I.hold_ticks]) * dt  # the path's time: negative in the hold
     obs[O.dt] = dt
     for j in range(3):
         theta, theta_dot = rows[k, COL.theta + j], rows[k, COL.theta_dot + j]
@@ -294,6 +295,7 @@ def pack_config(
     uses_model: bool,
     exact: bool,
     site_pairs: npt.ArrayLike,
+    hold_ticks: int = 0,
 ) -> np.ndarray:
     """``icfg``: the actuated joints' qpos and dof addresses (5 each), the tool site and body
     ids, the two switches, and the (n, 2) connect site pairs of the loop-closure check."""
@@ -307,6 +309,7 @@ def pack_config(
             "uses_model": int(uses_model),
             "exact": int(exact),
             "n_pairs": len(pairs),
+            "hold_ticks": int(hold_ticks),
         },
         tail=pairs,
     )

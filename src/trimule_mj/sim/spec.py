@@ -41,6 +41,10 @@ class RunSpec:
             axisymmetric plant the analytic model describes) or "cad" (motors beside the
             screws, off-axis centres of mass: :mod:`trimule_mj.plant.cad`). The law's model
             is the nominal analytic one either way.
+        settle: a settled start (s, a whole number of ticks): the run first holds the path's
+            first pose this long, the law running (so an integrator takes up gravity), the
+            disturbance's noise acting; the motion starts after it. The traces hold the hold
+            at negative times (``settling`` marks its rows); the metrics leave it out.
     """
 
     controller: str = "msmc"
@@ -52,10 +56,16 @@ class RunSpec:
     name: str = ""
     law: Any = None
     plant: str = "nominal"
+    settle: float = 0.0
 
     def label(self) -> str:
-        """The run's name, or controller/disturbance/seed."""
-        return self.name or f"{self.controller}-{self.disturbance}-seed{self.seed}"
+        """The run's name, or controller-disturbance[-plant][-settled]-seed."""
+        if self.name:
+            return self.name
+        parts = [self.controller, self.disturbance]
+        parts += [self.plant] if self.plant != "nominal" else []
+        parts += [f"settle{self.settle:g}s"] if self.settle else []
+        return "-".join(parts) + f"-seed{self.seed}"
 
 
 @dataclass
@@ -96,7 +106,29 @@ def validate_spec(spec: RunSpec, trajectory: Trajectory) -> tuple[GainSet, float
     duration = check_duration(duration, "duration", CONTROL_DT)
     if isinstance(spec.seed, bool) or not isinstance(spec.seed, int) or spec.seed < 0:
         raise InputError(f"seed must be a non-negative integer, got {spec.seed!r}")
+    check_settle(spec.settle)
     return gains, duration
+
+
+SETTLE_MAX = 10.0
+"""Longest settled start (s): long past any law's transient, short of a wasted run."""
+
+
+def check_settle(settle: object, label: str = "settle") -> float:
+    """A settled start's length (s): 0, or a whole number of control ticks up to SETTLE_MAX.
+
+    Raises:
+        InputError: naming ``label`` and the value.
+    """
+    ok = isinstance(settle, int | float) and not isinstance(settle, bool)
+    if not ok or not (0.0 <= float(settle) <= SETTLE_MAX):  # type: ignore[arg-type]
+        raise InputError(f"{label} = {settle!r}: expected seconds in [0, {SETTLE_MAX:g}]")
+    ticks = float(settle) / CONTROL_DT  # type: ignore[arg-type]
+    if abs(ticks - round(ticks)) > 1e-9:
+        raise InputError(
+            f"{label} = {settle!r}: expected a whole number of control ticks ({CONTROL_DT} s)"
+        )
+    return float(settle)  # type: ignore[arg-type]
 
 
 @dataclass
@@ -120,6 +152,7 @@ class PreparedRun:
     rows: np.ndarray
     work: np.ndarray
     n_ticks: int
+    hold_ticks: int
     n_steps: int
     t: np.ndarray
     reference: tuple[np.ndarray, np.ndarray, np.ndarray]
