@@ -110,7 +110,7 @@ def gain_files(robot: Robot) -> dict[str, str]:
 
 if __name__ == "__main__":
     from trimule_mj import load_robot
-    from trimule_mj.control.gains import repo_gains_dir
+    from trimule_mj.control.registry import repo_gains_dir
 
     for name, text in gain_files(load_robot()).items():
         path = repo_gains_dir() / f"{name}.toml"

@@ -21,17 +21,13 @@ import numpy as np
 
 from trimule_mj.control.base import BuiltinLaw, Gain
 from trimule_mj.control.pid import WRIST_GAINS, WristPID
-from trimule_mj.control.registry import REGISTRY, law_class
+from trimule_mj.control.registry import REGISTRY, law_class, repo_gains_dir
 from trimule_mj.errors import InputError
 from trimule_mj.layout import Layout
 from trimule_mj.tomlfile import TomlReader, read_toml
 
 FORMAT_VERSION = 1
 
-
-def repo_gains_dir() -> Path:
-    """``controllers/`` of the source tree."""
-    return Path(__file__).resolve().parents[3] / "controllers"
 
 
 def _check_law(controller: str) -> None:

@@ -11,6 +11,7 @@ nothing (the command line parses without loading numba).
 from __future__ import annotations
 
 import importlib
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -27,6 +28,12 @@ REGISTRY: dict[str, str] = {
 """Law name -> ``module:Class`` of its declaration; the position is its dispatch number."""
 
 _CLASSES: dict[str, type[BuiltinLaw]] = {}
+
+
+def repo_gains_dir() -> Path:
+    """``controllers/`` of the source tree: each registered law's bundled gain file,
+    ``<name>.toml`` (written by :mod:`trimule_mj.control.design`)."""
+    return Path(__file__).resolve().parents[3] / "controllers"
 
 
 def law_class(name: str) -> type[BuiltinLaw]:

@@ -55,7 +55,7 @@ METRIC_COLUMNS = tuple(
 )
 """The metrics of metrics.json (:data:`trimule_mj.sim.metrics.RUN_METRICS`) flattened: lists
 get a motor or wrist suffix."""
-METRIC_SKIP = ("controller", "disturbance", "seed", "variant", "plant")
+METRIC_SKIP = ("controller", "disturbance", "seed", "variant", "plant", "settle_s", "undefined")
 """Keys of metrics.json that repeat the point's own columns."""
 POINT_KEYS = ("id", "controller", "disturbance", "seed", "sample", "variant", "plant", "duration_s")
 
