@@ -29,7 +29,6 @@ from trimule_mj.tomlfile import TomlReader, read_toml
 FORMAT_VERSION = 1
 
 
-
 def _check_law(controller: str) -> None:
     if controller not in REGISTRY:
         raise InputError(f"unknown controller {controller!r}; expected one of {list(REGISTRY)}")
