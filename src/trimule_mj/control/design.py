@@ -20,7 +20,9 @@ import mujoco
 import numpy as np
 
 from trimule_mj.control.base import BuiltinLaw, DesignInputs
+from trimule_mj.control.pid import WRIST_GAINS
 from trimule_mj.control.registry import law_classes
+from trimule_mj.layout import Layout
 from trimule_mj.model import dynamics as dyn
 from trimule_mj.plant.robot import Robot
 
@@ -58,16 +60,17 @@ def _row(x: np.ndarray) -> str:
     return "[" + ", ".join(repr(float(v)) for v in x) + "]"
 
 
+def _gain_lines(layout: Layout, values: dict[str, Any]) -> list[str]:
+    """``key = value   # meaning (unit)`` for each gain of ``layout``, in its order."""
+    return [f"{s.name} = {_value(values[s.name])}   # {s.doc} ({s.unit})" for s in layout]
+
+
 def wrist_table(robot: Robot) -> str:
     """The [wrist] table every bundled gain file carries."""
     g = pole_placement_pid(identified_inertias(robot)[3:])
-    return (
-        "[wrist]               # theta_C, theta_A: PID under every controller\n"
-        f"kp = {_row(g['kp'])}   # N m / rad\n"
-        f"ki = {_row(g['ki'])}   # N m / (rad s)\n"
-        f"kd = {_row(g['kd'])}   # N m s / rad\n"
-        f"integral_limit_Nm = {robot.params.wrist_torque_limit!r}\n"
-    )
+    values = {**g, "integral_limit_Nm": robot.params.wrist_torque_limit}
+    lines = ["[wrist]               # theta_C, theta_A: PID under every controller"]
+    return "\n".join(lines + _gain_lines(WRIST_GAINS, values)) + "\n"
 
 
 def design_inputs(robot: Robot) -> DesignInputs:
@@ -97,9 +100,7 @@ def gain_file_text(law: type[BuiltinLaw], robot: Robot, d: DesignInputs | None =
         "",
         "[active]              # the three ball-screw motors",
     ]
-    for s in law.gains:
-        lines.append(f"{s.name} = {_value(values[s.name])}   # {s.doc} ({s.unit})")
-    return "\n".join(lines) + "\n\n" + wrist_table(robot)
+    return "\n".join(lines + _gain_lines(law.gains, values)) + "\n\n" + wrist_table(robot)
 
 
 def gain_files(robot: Robot) -> dict[str, str]:

@@ -13,30 +13,29 @@ from trimule_mj.control.observation import OUT, O
 from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout, slot
 
-GAINS = Layout(
-    "pid_gains",
-    [
-        gain("kp", 3, "N m/rad", "proportional gain"),
-        gain("ki", 3, "N m/(rad s)", "integral gain", positive=False),
-        gain("kd", 3, "N m s/rad", "derivative gain"),
-        gain("integral_limit_Nm", (), "N m", "anti-windup bound on |K_i integral(e)|"),
-    ],
-)
+
+def pid_gains(name: str, axes: int) -> Layout:
+    """The gains of a PID on ``axes`` axes, in the order :func:`pid_torque`'s callers read
+    them: kp, ki, kd (one per axis) and the anti-windup bound."""
+    return Layout(
+        name,
+        [
+            gain("kp", axes, "N m/rad", "proportional gain"),
+            gain("ki", axes, "N m/(rad s)", "integral gain", positive=False),
+            gain("kd", axes, "N m s/rad", "derivative gain"),
+            gain("integral_limit_Nm", (), "N m", "anti-windup bound on |K_i integral(e)|"),
+        ],
+    )
+
+
+GAINS = pid_gains("pid_gains", 3)
 """The PID's gains, in the order its kernel reads them."""
 G = GAINS.at
 
 STATE = Layout("pid_state", [slot("integral", 3, "rad s", "the integrators of e")])
 """The PID's state."""
 
-WRIST_GAINS = Layout(
-    "wrist_gains",
-    [
-        gain("kp", 2, "N m/rad", "proportional gain"),
-        gain("ki", 2, "N m/(rad s)", "integral gain", positive=False),
-        gain("kd", 2, "N m s/rad", "derivative gain"),
-        gain("integral_limit_Nm", (), "N m", "anti-windup bound"),
-    ],
-)
+WRIST_GAINS = pid_gains("wrist_gains", 2)
 """The wrist PID's gains (theta_C, theta_A), the gain files' ``[wrist]`` table."""
 W = WRIST_GAINS.at
 N_WRIST_GAINS = WRIST_GAINS.size

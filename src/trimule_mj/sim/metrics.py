@@ -99,6 +99,7 @@ def compute_metrics(
         "wall_time_s": float(wall),
         "realtime_factor": float(sim_time / wall),
     }
+    steady = t >= STEADY_AFTER
     if model is not None and trajectory is not None and "qpos" in traces:
         from trimule_mj.sim.tooltip import plant_tool_tip, tool_tip_metrics
 
@@ -106,13 +107,11 @@ def compute_metrics(
         tip_metrics, tip_r = tool_tip_metrics(tip, axis, t, trajectory, tip_r)
         metrics.update(tip_metrics)
         traces["tip"], traces["tip_r"] = tip, tip_r
-        steady = t >= STEADY_AFTER
         if steady.any():
             steady_tip, _ = tool_tip_metrics(
                 tip[steady], axis[steady], t[steady], trajectory, tip_r[steady]
             )
             metrics.update({f"{key}_steady": value for key, value in steady_tip.items()})
-    steady = t >= STEADY_AFTER
     if steady.any():
         metrics["rmse_rad_all_steady"] = float(np.sqrt(np.mean(e[steady, :3] ** 2)))
         metrics["max_abs_err_rad_steady"] = np.max(np.abs(e[steady, :3]), axis=0).tolist()

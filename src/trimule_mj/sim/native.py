@@ -401,25 +401,26 @@ class NativeRun:
         if schedule.shape[0] != rows.shape[0]:
             raise ValueError("schedule and rows must have one row per tick")
         self._tick = tick
+        # The tick's arrays after k, in its argument order (MjData's never move).
+        self._arrays = (
+            data.qpos,
+            data.qvel,
+            data.site_xpos,
+            data.site_xmat,
+            data.xipos,
+            data.ctrl,
+            data.qfrc_applied,
+            data.xfrc_applied,
+            icfg,
+            consts,
+            schedule,
+            rows,
+            work,
+        )
         self.python: PythonRowTick | None = None
         self.row_tick: Any = None
         if through_python or isinstance(tick, ticks.PythonTick):
-            arrays = (
-                data.qpos,
-                data.qvel,
-                data.site_xpos,
-                data.site_xmat,
-                data.xipos,
-                data.ctrl,
-                data.qfrc_applied,
-                data.xfrc_applied,
-                icfg,
-                consts,
-                schedule,
-                rows,
-                work,
-            )
-            self.python = self.row_tick = PythonRowTick(tick, arrays)
+            self.python = self.row_tick = PythonRowTick(tick, self._arrays)
         else:
             self.row_tick = row_tick(tick)
         self.dispatch = dispatcher()
@@ -431,21 +432,7 @@ class NativeRun:
     def _row(self) -> np.ndarray:
         data, icfg, consts, schedule, rows, work = self._keep
         row = np.zeros(N_COLUMNS, dtype=np.int64)
-        for col, a in (
-            (R.qpos, data.qpos),
-            (R.qvel, data.qvel),
-            (R.site_xpos, data.site_xpos),
-            (R.site_xmat, data.site_xmat),
-            (R.xipos, data.xipos),
-            (R.ctrl, data.ctrl),
-            (R.qfrc, data.qfrc_applied),
-            (R.xfrc, data.xfrc_applied),
-            (R.icfg, icfg),
-            (R.consts, consts),
-            (R.schedule, schedule),
-            (R.rows, rows),
-            (R.work, work),
-        ):
+        for col, a in zip(array_columns(R), self._arrays, strict=True):
             row[col] = a.ctypes.data
         if self.row_tick is None:
             row[R.law], row[R.tick] = self._tick.law, 0
@@ -507,6 +494,26 @@ class NativeRun:
 _SELF_CHECKED: list[bool] = []
 
 
+def array_columns(r: Any) -> tuple[int, ...]:
+    """The columns of a row (offsets ``r``, :data:`R`) that hold the addresses of a tick's
+    arrays, in the tick's argument order (the order :func:`_views` rebuilds them in)."""
+    return (
+        r.qpos,
+        r.qvel,
+        r.site_xpos,
+        r.site_xmat,
+        r.xipos,
+        r.ctrl,
+        r.qfrc,
+        r.xfrc,
+        r.icfg,
+        r.consts,
+        r.schedule,
+        r.rows,
+        r.work,
+    )
+
+
 def self_check(data: mujoco.MjData, offsets: Any = None) -> None:
     """Check, once per process, the internals the native callback relies on; raise
     :class:`~trimule_mj.errors.TriMuleError` naming the versions on any mismatch (never a
@@ -557,25 +564,7 @@ def self_check(data: mujoco.MjData, offsets: Any = None) -> None:
     ]
     row = np.zeros(N_COLUMNS, dtype=np.int64)
     r = R if offsets is None else offsets
-    for col, a in zip(
-        (
-            r.qpos,
-            r.qvel,
-            r.site_xpos,
-            r.site_xmat,
-            r.xipos,
-            r.ctrl,
-            r.qfrc,
-            r.xfrc,
-            r.icfg,
-            r.consts,
-            r.schedule,
-            r.rows,
-            r.work,
-        ),
-        arrays,
-        strict=True,
-    ):
+    for col, a in zip(array_columns(r), arrays, strict=True):
         row[col] = a.ctypes.data
     row[r.nq], row[r.nv], row[r.nu], row[r.nsite], row[r.nbody] = 3, 4, 2, 5, 6
     row[r.nicfg], row[r.nconsts], row[r.nwork] = 7, 8, 11
