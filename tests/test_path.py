@@ -576,3 +576,12 @@ def test_motion_evaluates_the_b_spline_motion_law() -> None:
     ):
         ref = spline(t)
         assert np.max(np.abs(value - ref)) < 1e-13 * np.max(np.abs(ref))
+
+
+def test_key_times_no_spline_can_pass_are_refused_naming_them() -> None:
+    """Increasing but absurdly uneven key times (a start 1e108 s before the rest, as a
+    hypothesis draw found) make the motion law's colocation matrix singular: an InputError
+    naming them, not numpy's LinAlgError."""
+    p = s_path()
+    with pytest.raises(InputError, match=r"key times \[-4.4e\+108, 4.23.*no motion law"):
+        Trajectory(p.path, [-4.4e108, 4.23, 8.0, 11.77, 16.0], p.gamma)

@@ -114,9 +114,15 @@ class Trajectory:
         self._plane = self.rotation[:, [0, 2]].T  # rows: x' and z' axes in the global frame
 
         zero = [(order, 0.0) for order in range(1, (spline_degree - 1) // 2 + 1)]
-        self.motion_law: BSpline = make_interp_spline(
-            times, path.cumulative, k=spline_degree, bc_type=(zero, zero)
-        )
+        try:
+            self.motion_law: BSpline = make_interp_spline(
+                times, path.cumulative, k=spline_degree, bc_type=(zero, zero)
+            )
+        except np.linalg.LinAlgError:  # segment durations too far apart for one spline
+            raise InputError(
+                f"key times {times.tolist()} s: no motion law through them (their segment "
+                "durations differ by too many orders of magnitude for one spline)"
+            ) from None
         """s(t), the arc length along the path (m) as a B-spline in time (s)."""
         self._speed_law = self.motion_law.derivative(1)
         # The same spline in the power basis, for evaluation: one interval search and Horner's
