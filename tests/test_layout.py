@@ -83,6 +83,13 @@ def test_compiled_code_reads_the_offsets_python_writes() -> None:
     assert out[:9].tolist() == M.ravel().tolist() and out[9] == 9.0 and out[10] == 0.004
 
 
+def test_observation_fields_are_the_slots_in_order() -> None:
+    """from_vector fills the fields positionally, in the order of OBS's slots."""
+    from dataclasses import fields
+
+    assert [f.name for f in fields(tm.Observation)] == list(ob.OBS.names)
+
+
 def test_observation_round_trips_and_hides_the_model_unless_asked() -> None:
     rng = np.random.default_rng(3)
     v = rng.normal(size=ob.N_OBS)

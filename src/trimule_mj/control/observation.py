@@ -70,8 +70,8 @@ class Observation:
         e, e_dot: theta - theta_r (rad), theta_dot - theta_r_dot (rad/s).
         M_J, C_J, G_J: the analytic model at the encoder state ((3, 3) kg m^2, (3, 3)
             kg m^2/s, (3,) N m). Only a law that declares ``uses_model = True`` gets them;
-            reading one otherwise raises :class:`ModelNotDeclared` saying so (an
-            AttributeError: ``getattr(obs, "M_J", None)`` is None).
+            in the observation of any other, reading one raises :class:`ModelNotDeclared`
+            saying so (an AttributeError: ``getattr(obs, "M_J", None)`` is None).
     """
 
     t: float
@@ -87,15 +87,6 @@ class Observation:
     C_J: np.ndarray | None = None
     G_J: np.ndarray | None = None
 
-    def __getattribute__(self, name: str) -> object:
-        value = object.__getattribute__(self, name)
-        if value is None and name in MODEL_SLOTS:
-            raise ModelNotDeclared(
-                f"obs.{name} is given only to a law that declares uses_model = True "
-                "(set uses_model = True on the law to read M_J, C_J and G_J)"
-            )
-        return value
-
     def __repr__(self) -> str:
         shown = ", ".join(
             f"{f.name}={object.__getattribute__(self, f.name)!r}" for f in fields(self)
@@ -104,16 +95,20 @@ class Observation:
 
     @classmethod
     def from_vector(cls, obs: np.ndarray, with_model: bool) -> Observation:
-        """Read-only copies of the slots of ``obs`` (a law cannot write into the plant's side)."""
+        """Read-only copies of the slots of ``obs`` (a law cannot write into the plant's side).
+
+        Called at every tick of a Python law: the slots' spans are looked up once
+        (:data:`_SPANS`), not per call."""
         v = np.array(obs, dtype=float)
         v.setflags(write=False)
-        values: dict[str, object] = {}
-        for s in OBS:
-            if s.name in MODEL_SLOTS and not with_model:
-                continue
-            view = OBS.view(v, s.name)
-            values[s.name] = float(view) if not s.shape else view
-        return cls(**values)  # type: ignore[arg-type]
+        values: list[object] = []  # in field order, which is the slots' (a test holds it)
+        for _, span, shape in _SPANS if with_model else _SPANS_WITHOUT_MODEL:
+            if not shape:
+                values.append(float(v[span.start]))
+            else:
+                values.append(v[span] if len(shape) == 1 else v[span].reshape(shape))
+        made = cls if with_model else _WithoutModel
+        return made(*values)  # type: ignore[arg-type]
 
     def to_vector(self) -> np.ndarray:
         """The observation vector of this Observation; NaN model slots if absent."""
@@ -121,6 +116,25 @@ class Observation:
         if any(given[name] is None for name in MODEL_SLOTS):
             given = {k: v for k, v in given.items() if k not in MODEL_SLOTS}
         return OBS.pack(given, fill=np.nan)
+
+
+_SPANS = tuple((s.name, OBS.span(s.name), s.shape) for s in OBS)
+"""(name, span, shape) of every observation slot, in order."""
+_SPANS_WITHOUT_MODEL = tuple(x for x in _SPANS if x[0] not in MODEL_SLOTS)
+
+
+class _WithoutModel(Observation):
+    """The observation of a law without ``uses_model``: reading M_J, C_J or G_J says to
+    declare it (only this class pays for the check on every attribute read)."""
+
+    def __getattribute__(self, name: str) -> object:
+        value = object.__getattribute__(self, name)
+        if value is None and name in MODEL_SLOTS:
+            raise ModelNotDeclared(
+                f"obs.{name} is given only to a law that declares uses_model = True "
+                "(set uses_model = True on the law to read M_J, C_J and G_J)"
+            )
+        return value
 
 
 def observation_vector(

@@ -63,7 +63,7 @@ def compute_metrics(
     """The metrics of metrics.json from a run's traces (rad, N m/s, m, s; µm, µrad).
 
     Given the plant ``model`` and the reference ``trajectory`` (and a ``qpos`` trace), the
-    tool-tip metrics are added (:func:`trimule_mj.sim.tooltip.tool_tip_metrics`: tip_rmse_um,
+    tool-tip metrics are added (:func:`trimule_mj.sim.tooltip.tool_tip_metrics_over`: tip_rmse_um,
     tip_max_um, contour_rmse_um, contour_max_um, axis_rmse_urad) and ``traces`` gains ``tip``
     and ``tip_r``, the plant's and the reference tool tip (n, 3) (m).
 
@@ -101,17 +101,16 @@ def compute_metrics(
     }
     steady = t >= STEADY_AFTER
     if model is not None and trajectory is not None and "qpos" in traces:
-        from trimule_mj.sim.tooltip import plant_tool_tip, tool_tip_metrics
+        from trimule_mj.sim.tooltip import plant_tool_tip, tool_tip_metrics_over
 
         tip, axis = plant_tool_tip(model, traces["qpos"]) if tip_axis is None else tip_axis
-        tip_metrics, tip_r = tool_tip_metrics(tip, axis, t, trajectory, tip_r)
-        metrics.update(tip_metrics)
+        tip_r = trajectory.tool_tip(t) if tip_r is None else tip_r
+        windows = [slice(None), steady] if steady.any() else [slice(None)]
+        over = tool_tip_metrics_over(tip, axis, t, trajectory, tip_r, windows)
+        metrics.update(over[0])
+        if len(over) > 1:
+            metrics.update({f"{key}_steady": value for key, value in over[1].items()})
         traces["tip"], traces["tip_r"] = tip, tip_r
-        if steady.any():
-            steady_tip, _ = tool_tip_metrics(
-                tip[steady], axis[steady], t[steady], trajectory, tip_r[steady]
-            )
-            metrics.update({f"{key}_steady": value for key, value in steady_tip.items()})
     if steady.any():
         metrics["rmse_rad_all_steady"] = float(np.sqrt(np.mean(e[steady, :3] ** 2)))
         metrics["max_abs_err_rad_steady"] = np.max(np.abs(e[steady, :3]), axis=0).tolist()

@@ -7,6 +7,8 @@ contour error, what the workpiece shows) and the tilt of the tool axis. See docs
 
 from __future__ import annotations
 
+from typing import Any
+
 import mujoco
 import numpy as np
 
@@ -48,14 +50,17 @@ def axis_angle(axis: np.ndarray, reference: np.ndarray) -> np.ndarray:
     return np.arctan2(cross, np.einsum("ij,ij->i", axis, ref))
 
 
-def tool_tip_metrics(
+def tool_tip_metrics_over(
     tip: np.ndarray,
     axis: np.ndarray,
     t: np.ndarray,
     trajectory: Trajectory,
-    tip_r: np.ndarray | None = None,
-) -> tuple[dict[str, float], np.ndarray]:
-    """The tool-tip metrics of a run (µm, µrad) and the reference tip (n, 3) (m).
+    tip_r: np.ndarray | None,
+    windows: list[Any],
+) -> list[dict[str, float]]:
+    """The tool-tip metrics of a run (µm, µrad) over each of ``windows`` (index arrays, masks
+    or slices into the ticks), from one evaluation of the per-tick errors: the contour
+    distance, the costly part, is computed once for every window.
 
     Args:
         tip: (n, 3) plant tool tip (m). axis: (n, 3) plant tool axis. t: (n,) tick times (s).
@@ -63,17 +68,19 @@ def tool_tip_metrics(
         tip_r: ``trajectory.tool_tip(t)`` if already sampled (n, 3) (m), else None.
 
     Returns:
-        ({tip_rmse_um, tip_max_um, contour_rmse_um, contour_max_um, axis_rmse_urad}, tip_r).
+        Per window {tip_rmse_um, tip_max_um, contour_rmse_um, contour_max_um, axis_rmse_urad}.
     """
     tip_r = trajectory.tool_tip(t) if tip_r is None else tip_r
     position = np.linalg.norm(tip - tip_r, axis=1)
     contour = trajectory.contour_distance(tip)
     tilt = axis_angle(axis, trajectory.tool_axis)
-    metrics = {
-        "tip_rmse_um": float(1e6 * np.sqrt(np.mean(position**2))),
-        "tip_max_um": float(1e6 * np.max(position)),
-        "contour_rmse_um": float(1e6 * np.sqrt(np.mean(contour**2))),
-        "contour_max_um": float(1e6 * np.max(contour)),
-        "axis_rmse_urad": float(1e6 * np.sqrt(np.mean(tilt**2))),
-    }
-    return metrics, tip_r
+    return [
+        {
+            "tip_rmse_um": float(1e6 * np.sqrt(np.mean(position[w] ** 2))),
+            "tip_max_um": float(1e6 * np.max(position[w])),
+            "contour_rmse_um": float(1e6 * np.sqrt(np.mean(contour[w] ** 2))),
+            "contour_max_um": float(1e6 * np.max(contour[w])),
+            "axis_rmse_urad": float(1e6 * np.sqrt(np.mean(tilt[w] ** 2))),
+        }
+        for w in windows
+    ]
