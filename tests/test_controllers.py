@@ -135,20 +135,42 @@ def test_gain_file_for_another_controller_is_refused(tmp_path: Path) -> None:
         load_gains(tmp_path / "missing.toml")
 
 
-def test_bundled_gain_files_are_the_documented_design(robot: tm.Robot) -> None:
-    from trimule_mj.control.design import BANDWIDTH, gain_files, identified_inertias
-    from trimule_mj.control.gains import repo_gains_dir
+@pytest.mark.parametrize("gain_set", ["ideal", "servo"])
+def test_bundled_gain_files_are_the_documented_design(robot: tm.Robot, gain_set: str) -> None:
+    from trimule_mj.control.design import GAIN_SETS, gain_files, identified_inertias
+    from trimule_mj.control.registry import gain_set_dir
 
-    for name, text in gain_files(robot).items():
-        assert (repo_gains_dir() / f"{name}.toml").read_text() == text, (
-            f"controllers/{name}.toml drifted; run python -m trimule_mj.control.design"
+    for name, text in gain_files(robot, gain_set).items():
+        assert (gain_set_dir(gain_set) / f"{name}.toml").read_text() == text, (
+            f"{name}.toml of the {gain_set} set drifted; run python -m trimule_mj.control.design"
         )
-    # The PID's triple pole: I s^3 + kd s^2 + kp s + ki = I (s + w)^3 on each drive.
-    pid = load_gains(bundled_gains_path("pid"))
+    # The PID's triple pole: I s^3 + kd s^2 + kp s + ki = I (s + w)^3 on each drive, motors
+    # and wrist, at the set's bandwidth; the sliding laws' C = k = w.
+    w = GAIN_SETS[gain_set]
+    pid = load_gains(bundled_gains_path("pid", gain_set))
     inertia = identified_inertias(robot)
-    for i in range(3):
-        poly = [inertia[i], pid.active["kd"][i], pid.active["kp"][i], pid.active["ki"][i]]
-        np.testing.assert_allclose(np.roots(poly), -BANDWIDTH, rtol=1e-4)
+    for i in range(5):
+        g = pid.active if i < 3 else pid.wrist
+        j = i if i < 3 else i - 3
+        poly = [inertia[i], g["kd"][j], g["kp"][j], g["ki"][j]]
+        np.testing.assert_allclose(np.roots(poly), -w, rtol=1e-4)
+    smc = load_gains(bundled_gains_path("smc", gain_set))
+    assert smc.active["C"].tolist() == smc.active["k"].tolist() == [w] * 3
+
+
+def test_a_servo_run_takes_the_servo_gain_set_unless_given_gains() -> None:
+    from trimule_mj.control import bundled_gains
+    from trimule_mj.plant.drive import load_drive
+    from trimule_mj.sim.spec import RunSpec, resolve_gains
+
+    servo = load_drive("servo")
+    assert resolve_gains(RunSpec("smc", drive=servo)).source == str(
+        bundled_gains_path("smc", "servo")
+    )
+    assert resolve_gains(RunSpec("smc")).source == str(bundled_gains_path("smc"))
+    ideal = bundled_gains("smc")
+    assert resolve_gains(RunSpec("smc", gains=ideal, drive=servo)) is ideal
+    assert bundled_gains("smc", "servo").active["C"].tolist() != ideal.active["C"].tolist()
 
 
 def test_computed_torque_by_hand() -> None:

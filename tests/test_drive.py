@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import trimule_mj as tm
+from trimule_mj.control import bundled_gains
 from trimule_mj.errors import InputError
 from trimule_mj.plant.drive import Friction, load_drive, parse_drive
 from trimule_mj.plant.mjcf import ROTOR_JOINTS, friction_actuator
@@ -319,7 +320,8 @@ def test_the_tick_runs_at_the_start_of_its_period_on_a_substepped_plant(robot: R
 
 
 def test_the_law_sees_encoder_counts_and_their_difference(robot: Robot) -> None:
-    r = tm.simulate("ctc", disturbance="dis0", duration=0.05, drive=SERVO, progress=False)
+    drive = SERVO.with_changes(velocity_filter_hz=0.0)
+    r = tm.simulate("ctc", disturbance="dis0", duration=0.05, drive=drive, progress=False)
     theta, rate = r.traces["theta"], r.traces["theta_dot"]
     counts = np.array(SERVO.counts_per_rad())
     whole = theta * counts
@@ -332,6 +334,11 @@ def test_the_law_sees_encoder_counts_and_their_difference(robot: Robot) -> None:
     below = r.traces["theta_rotor"] - theta
     assert below.min() >= -1e-9 and np.all(below[:, :3] < step + 1e-9)
     assert r.metrics["drive"] == "servo" and r.spec.label() == "ctc-dis0-servo-seed0"
+
+
+def test_the_bundled_servo_drive_filters_its_rates_at_50_hz() -> None:
+    assert SERVO.velocity == "difference" and SERVO.velocity_filter_hz == 50.0
+    assert SERVO.velocity_alpha() == pytest.approx(1 - math.exp(-2 * math.pi * 0.05), rel=1e-15)
 
 
 def test_a_filtered_rate_is_a_first_order_low_pass_of_the_difference(robot: Robot) -> None:
@@ -364,11 +371,18 @@ def test_the_rigid_limit_is_the_ideal_drive(robot: Robot) -> None:
     fine = copy.deepcopy(robot.model)
     fine.opt.timestep = dt
     path = tm.s_path()
+    gains = bundled_gains("pid")  # the same gains on both (a servo run's default is its set)
     ideal = run_closed_loop(
-        Robot(fine, robot.params), path, RunSpec("pid", "dis1", 0, "exact", 0.5), progress=False
+        Robot(fine, robot.params),
+        path,
+        RunSpec("pid", "dis1", 0, "exact", 0.5, gains=gains),
+        progress=False,
     )
     servo = run_closed_loop(
-        robot, path, RunSpec("pid", "dis1", 0, "exact", 0.5, drive=rigid), progress=False
+        robot,
+        path,
+        RunSpec("pid", "dis1", 0, "exact", 0.5, gains=gains, drive=rigid),
+        progress=False,
     )
     gap = np.abs(servo.traces["e"][:, :3] - ideal.traces["e"][:, :3]).max()
     assert gap < 4e-4
@@ -376,19 +390,18 @@ def test_the_rigid_limit_is_the_ideal_drive(robot: Robot) -> None:
 
 
 def test_halving_the_timestep_moves_a_servo_run_by_less_than_two_percent(robot: Robot) -> None:
-    # PID on the servo drive's plant (compliance, friction, current loop, encoder counts) at
-    # 50 and 25 us. The one-tick delay and the difference rates stay off, and the law is the
-    # PID: with them, or with a sliding law's switching, the bundled gains excite the axial
-    # modes into a limit cycle (docs/design.md, "Servo drives"), whose RMSE measures the
-    # cycle, not the integration.
-    drive = SERVO.with_changes(delay_ticks=0, velocity="exact")
+    # PID with its servo gains on the bundled servo drive, every non-ideality on, at 50 and
+    # 25 us. Measured 2026-12-18 (2 s, dis1, seed 0): PID's motor RMSEs moved by 0.02 %. A
+    # switching law's do not converge this way: SMC's moved 3.5 % from 50 to 25 us and 3.8 %
+    # from 25 to 12.5 us, no less, because its chattering is sensitive to any perturbation
+    # (docs/testing.md); the test therefore holds the PID, whose loop is linear.
     path = tm.s_path()
     rmse = []
     for dt in (5e-5, 2.5e-5):
         r = run_closed_loop(
             robot,
             path,
-            RunSpec("pid", "dis1", 0, "exact", 1.0, drive=drive.with_changes(physics_dt=dt)),
+            RunSpec("pid", "dis1", 0, "exact", 1.0, drive=SERVO.with_changes(physics_dt=dt)),
             progress=False,
         )
         rmse.append(np.array(r.metrics["rmse_rad"]))
@@ -424,3 +437,71 @@ def test_a_timestep_too_long_for_the_axial_modes_is_refused() -> None:
     assert axial_modes(stiff, tm.TRIMULE)[-1] == pytest.approx(2 * fastest, rel=1e-12)
     with pytest.raises(InputError, match="timing.physics_dt_s = 5e-05"):
         plant_model(drive=stiff)
+
+
+# ----------------------------------------------------------------------------- files on a base
+
+
+def test_a_drive_file_on_a_base_changes_only_its_own_keys(tmp_path: Path) -> None:
+    base = tmp_path / "base.toml"
+    base.write_text('version = 1\nbase = "servo"\n[encoder]\nbits = 24\n')
+    child = tmp_path / "child.toml"
+    child.write_text('version = 1\nbase = "base.toml"\n[friction]\nenabled = false\n')
+    drive = load_drive(child)
+    assert drive is not None and drive.name == "child"
+    assert drive == SERVO.with_changes(bits=24, friction=False, name="child", source=str(child))
+
+
+def test_the_ablation_drives_each_switch_one_non_ideality_back_on() -> None:
+    folder = Path(__file__).resolve().parents[1] / "drives" / "ablation"
+    compliant = load_drive(folder / "compliant.toml")
+    assert compliant is not None
+    plain = {"name": "compliant", "source": compliant.source}
+    assert compliant == COMPLIANT.with_changes(velocity_filter_hz=0.0, **plain)
+    on = {
+        "friction": {"friction": True},
+        "current-loop": {"bandwidth_hz": SERVO.bandwidth_hz},
+        "counts": {"bits": SERVO.bits},
+        "rates": {"velocity": "difference", "velocity_filter_hz": SERVO.velocity_filter_hz},
+        "delay": {"delay_ticks": SERVO.delay_ticks},
+    }
+    for what, changes in on.items():
+        drive = load_drive(folder / f"compliant-{what}.toml")
+        assert drive is not None
+        assert drive == compliant.with_changes(name=drive.name, source=drive.source, **changes)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('base = "nowhere"', "base = 'nowhere': expected one of ['servo'] or a drive file"),
+        ('base = "loop.toml"', "expected a chain of at most 8 files, no loop"),
+        ("base = 3", "base = 3: expected one of ['servo']"),
+    ],
+)
+def test_a_bad_base_is_named(tmp_path: Path, text: str, message: str) -> None:
+    path = tmp_path / "loop.toml"
+    path.write_text(f"version = 1\n{text}\n")
+    with pytest.raises(InputError) as info:
+        load_drive(path)
+    assert message in str(info.value) and str(path) in str(info.value)
+
+
+def test_the_torque_check_on_a_servo_drive_adds_the_motors_friction(robot: Robot) -> None:
+    from trimule_mj.sim.torque_check import friction_torques, torque_check
+
+    path = tm.s_path()
+    ideal = torque_check(robot, path, ("exact",), dt=0.5)
+    servo = torque_check(robot, path, ("exact",), dt=0.5, drive=SERVO)
+    _, rate, _ = path.sample(ideal.t)
+    added = servo.plant["full"] - ideal.plant["full"]
+    assert added == pytest.approx(friction_torques(SERVO, rate), rel=1e-12, abs=1e-15)
+    moving = np.abs(rate[:, :3]) > 10 * SERVO.screw_friction.stribeck
+    f = SERVO.screw_friction
+    # beyond the Stribeck region: Coulomb plus viscous, against the motion
+    assert added[moving] == pytest.approx(
+        np.sign(rate[:, :3][moving]) * f.coulomb + f.viscous * rate[:, :3][moving], rel=1e-9
+    )
+    assert np.all(servo.analytic[("full", "exact")] == ideal.analytic[("full", "exact")])
+    off = SERVO.with_changes(friction=False)
+    assert not friction_torques(off, rate).any()

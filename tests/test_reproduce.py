@@ -19,10 +19,10 @@ from trimule_mj.control import bundled_gains_path
 from trimule_mj.experiments.case_study import (
     EXTENDED_RUNS,
     QUICK_SEEDS,
+    QUICK_SERVO_SEEDS,
+    REPORT_DRIVES,
     RUNS,
-    START_WORDS,
-    STARTS,
-    case_key,
+    report_cases,
     run_name,
 )
 from trimule_mj.experiments.report import read_table
@@ -33,14 +33,21 @@ from trimule_mj.sim.torque_check import PLANTS as WRIST_MODES
 
 REPO = Path(__file__).resolve().parents[1]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-PAPER_NAMES = [run_name(c, d, p, st) for p in PLANTS for st in STARTS for c, d in RUNS]
-RUN_NAMES = list(dict.fromkeys(PAPER_NAMES + [run_name(c, d) for c, d in EXTENDED_RUNS]))
+CASES = report_cases(PLANTS, REPORT_DRIVES)
+PAPER_NAMES = [k.run(c, d) for k in CASES for c, d in RUNS]
+RUN_NAMES = list(
+    dict.fromkeys(
+        PAPER_NAMES + [run_name(c, d, drive=v) for v in REPORT_DRIVES for c, d in EXTENDED_RUNS]
+    )
+)
 FIGURES = [f"fig6_torque_{p}_{v}.png" for p in WRIST_MODES for v in ("exact", "paper")] + [
     "fig7_disturbance.png",
     "fig8_errors_dis1.png",
     "fig8_errors_dis1_cad.png",
+    "fig8_errors_dis1_servo.png",
     "fig9_msmc_disturbances.png",
     "fig9_msmc_disturbances_cad.png",
+    "fig9_msmc_disturbances_servo.png",
     "rmse_bars.png",
 ]
 
@@ -92,10 +99,12 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
         assert metrics["sim_time_s"] == pytest.approx(1.0)
         assert metrics["plant"] == ("cad" if "-cad" in name else "nominal")
         assert metrics["settle_s"] == (summary["settle_s"] if name.endswith("-settled") else 0.0)
+        assert metrics["drive"] == ("servo" if "-servo" in name else "ideal")
         traces = np.load(out / "runs" / name / "traces.npz")
         assert traces["tip"].shape == traces["tip_r"].shape == (len(traces["t"]), 3)
     for name, per_seed in summary["seed_metrics"].items():
-        expected = 1 if "-dis0" in name or name not in PAPER_NAMES else QUICK_SEEDS
+        seeds = QUICK_SERVO_SEEDS if "-servo" in name else QUICK_SEEDS
+        expected = 1 if "-dis0" in name or name not in PAPER_NAMES else seeds
         assert [m["seed"] for m in per_seed] == list(range(expected))
         assert per_seed[0] == summary["runs"][name]  # seed 0 is the one on disk
     assert summary["dis1_disturbance_identical"] is True
@@ -132,20 +141,18 @@ def test_quick_report_links_figures_and_sets_numbers_beside_the_paper(quick_repo
     for name in FIGURES:
         assert f"](figures/{name})" in report, name
     for c, d in RUNS:
-        for plant in PLANTS:
-            for settled in STARTS:
-                assert f"| {run_name(c, d)} | {plant} | {START_WORDS[settled]} |" in report
+        for case in CASES:
+            assert f"| {run_name(c, d)} | {case.words} |" in report
     for c, d in EXTENDED_RUNS:
         assert f"| {c} | {d} |" in report
     assert "0.039 -> 0.011 rad" in report and "Quick mode" in report
     assert mujoco.__version__ in report and str(bundled_gains_path("msmc")) in report
-    for plant in PLANTS:
-        for settled in STARTS:
-            heading = f"### Reading the table: {plant} plant, {START_WORDS[settled]}"
-            section = report.split(heading)[1].split("###")[0]
-            holds = summary["reading"][case_key(plant, settled)]["ordering_pid_smc_msmc_holds"]
-            assert ("PID > SMC > MSMC holds" in section) == holds
-            assert ("PID > SMC > MSMC does not hold" in section) == (not holds)
+    for case in CASES:
+        heading = f"### Reading the table: {case.words}"
+        section = report.split(heading)[1].split("###")[0]
+        holds = summary["reading"][case.key]["ordering_pid_smc_msmc_holds"]
+        assert ("PID > SMC > MSMC holds" in section) == holds
+        assert ("PID > SMC > MSMC does not hold" in section) == (not holds)
     # Every figure has a one-sentence caption in italics right after it.
     lines = report.splitlines()
     for i, line in enumerate(lines):
@@ -215,25 +222,23 @@ def test_every_number_the_reading_and_the_claims_quote_is_in_summary_json(
 ) -> None:
     report = (quick_report / "report.md").read_text()
     summary = json.loads((quick_report / "summary.json").read_text())
-    for plant in PLANTS:
-        for settled in STARTS:
-            key = case_key(plant, settled)
-            heading = f"### Reading the table: {plant} plant, {START_WORDS[settled]}"
-            section = report.split(heading)[1].split("###")[0]
-            means = [
-                summary["statistics"][run_name(c, d, plant, settled)][k]["mean"]
-                for c, d in RUNS
-                for k in ("rmse_rad_all", "max_abs_err_rad", "chattering")
-            ]
-            allowed = _numbers(summary["reading"][key]) + _numbers(summary["paper"]) + means
-            allowed += [summary["horizon_s"], 16.0]  # the quick horizon, the path's 16 s
-            assert NUMBER.findall(section), heading
-            assert _printed_from(section, allowed) == [], heading
-            # One value per statistic: MSMC's max |e| as the seed table prints it.
-            cell = report.split(f"| msmc-dis1 | {plant} | {START_WORDS[settled]} | ")[1]
-            table_value = float(cell.split(" | ")[2].split(" ")[0])
-            reading_value = summary["reading"][key]["msmc_max_abs_err_rad"]
-            assert float(f"{reading_value:.4g}") == table_value
+    for case in CASES:
+        heading = f"### Reading the table: {case.words}"
+        section = report.split(heading)[1].split("###")[0]
+        means = [
+            summary["statistics"][case.run(c, d)][k]["mean"]
+            for c, d in RUNS
+            for k in ("rmse_rad_all", "max_abs_err_rad", "chattering")
+        ]
+        allowed = _numbers(summary["reading"][case.key]) + _numbers(summary["paper"]) + means
+        allowed += [summary["horizon_s"], 16.0]  # the quick horizon, the path's 16 s
+        assert NUMBER.findall(section), heading
+        assert _printed_from(section, allowed) == [], heading
+        # One value per statistic: MSMC's max |e| as the seed table prints it.
+        cell = report.split(f"| msmc-dis1 | {case.words} | ")[1]
+        table_value = float(cell.split(" | ")[2].split(" ")[0])
+        reading_value = summary["reading"][case.key]["msmc_max_abs_err_rad"]
+        assert float(f"{reading_value:.4g}") == table_value
     claims = report.split("## The paper's claims")[1].split("The orderings are tested")[0]
     allowed = (
         _numbers(summary["ordering_tests"])

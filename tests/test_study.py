@@ -806,3 +806,39 @@ def test_a_bad_drive_in_a_spec_is_named(tmp_path: Path, value: str, fragment: st
     with pytest.raises(InputError) as info:
         st.load_study(write_spec(tmp_path, BASE + f"drive = {value}\n"))
     assert f"drive = {value.strip(chr(34))!r}" in str(info.value) and fragment in str(info.value)
+
+
+def test_a_list_of_drives_is_a_dimension_with_its_gain_set(tmp_path: Path) -> None:
+    text = BASE.replace('controllers = ["pid", "msmc"]', 'controllers = ["pid"]')
+    text = text.replace("duration_s = 0.3", "duration_s = 0.05")
+    spec = st.load_study(
+        write_spec(tmp_path, text + 'drive = ["ideal", "servo"]\ngain_set = "servo"\n')
+    )
+    assert spec.drives == ("ideal", "servo") and spec.n_points == 2 * len(spec.seeds)
+    assert spec.canonical()["drive"] == ["ideal", "servo"]
+    assert spec.canonical()["gain_set"] == "servo"
+    points = st.expand_points(spec)
+    assert [p.get("drive", "ideal") for p in points] == ["ideal", "servo"]
+    rows = [st.run_point(p) for p in points]
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    assert [r["gain_set"] for r in rows] == ["servo", "servo"]
+    import trimule_mj as tm
+    from trimule_mj.control import bundled_gains
+    from trimule_mj.plant.drive import load_drive
+    from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+
+    # the ideal drive's row ran the servo gains, as the spec asked; the servo row too
+    servo_gains = bundled_gains("pid", "servo")
+    for row, drive in zip(rows, (None, load_drive("servo")), strict=True):
+        spec_ = RunSpec("pid", "dis1", 0, "exact", 0.05, gains=servo_gains, drive=drive)
+        direct = run_closed_loop(tm.load_robot(), tm.s_path(), spec_, progress=False)
+        assert row["rmse_rad_all"] == direct.metrics["rmse_rad_all"]
+    default = st.load_study(write_spec(tmp_path, text + 'drive = ["ideal", "servo"]\n', "d.toml"))
+    assert [st.point_gain_set(p) for p in st.expand_points(default)] == ["ideal", "servo"]
+
+
+@pytest.mark.parametrize("value", ["[]", '["servo", "servo"]', "[1]", '"nope"'])
+def test_a_bad_drive_list_is_named(tmp_path: Path, value: str) -> None:
+    with pytest.raises(InputError) as info:
+        st.load_study(write_spec(tmp_path, BASE + f"drive = {value}\n"))
+    assert "drive = " in str(info.value) and "expected" in str(info.value)

@@ -156,3 +156,10 @@ def drive_arg(text: str) -> Any:
         return load_drive(text)
     except InputError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def drive_source_arg(text: str) -> str:
+    """``--drive`` of a command that passes the drive on by name: the text itself, after the
+    drive it names is loaded and checked (:func:`drive_arg`)."""
+    drive_arg(text)
+    return text

@@ -62,8 +62,12 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     with staged_output(Path(args.out), "torques") as tmp:
         robot = load_robot(plant=args.plant)  # the analytic side keeps the nominal model
         progress = False if args.no_progress else None
-        check = torque_check(robot, trajectory, variants, dt=args.dt, progress=progress)
+        check = torque_check(
+            robot, trajectory, variants, dt=args.dt, progress=progress, drive=args.drive
+        )
         which = "" if args.plant == "nominal" else f"{args.plant} plant, "  # before the wrist
+        if args.drive is not None:
+            which += f"{args.drive.name} drive, "
         summary = check.summary()
         write_json(tmp / "torques.json", summary)
         arrays = {f"plant_{p}": v for p, v in check.plant.items()}
@@ -220,6 +224,14 @@ def _torques_arguments(p: argparse.ArgumentParser) -> None:
         default="nominal",
         help="simulated plant: nominal (axisymmetric links, as the model) or cad "
         "(motors beside the screws, off-axis masses; default nominal)",
+    )
+    p.add_argument(
+        "--drive",
+        type=drive_arg,
+        default=None,
+        metavar="NAME|FILE.toml",
+        help="the drives: ideal (default) or servo or a drive file; a servo drive's motors "
+        "add their friction at the path's rates to the plant's torque",
     )
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
     p.add_argument(

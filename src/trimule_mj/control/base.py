@@ -191,12 +191,23 @@ class DesignInputs:
             identified inertia.
         surface: the sliding laws' C and k (1/s), both at the bandwidth.
         motor_torque_limit: the drives' torque limit (N m).
+        gain_set: the drive the gains are designed for, "ideal" or "servo"
+            (:data:`trimule_mj.control.design.GAIN_SETS`): the key of a law's switching
+            parameters.
     """
 
     bandwidth: float
     pid_motors: dict[str, np.ndarray]
     surface: dict[str, np.ndarray]
     motor_torque_limit: float
+    gain_set: str = "ideal"
+
+
+def switching_gains(table: dict[str, dict[str, float]], d: DesignInputs) -> dict[str, Any]:
+    """A sliding law's bundled gains: C and k at the bandwidth, and the switching parameters
+    its grid search chose for ``d.gain_set`` (``table[gain_set]``: one value for all three
+    motors, docs/tuning.md)."""
+    return {**d.surface, **{k: np.full(3, v) for k, v in table[d.gain_set].items()}}
 
 
 NO_STATE = Layout("state", [])

@@ -7,17 +7,16 @@ from typing import Any
 import numpy as np
 from numba import carray, njit
 
-from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain, model_torque
+from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain, model_torque, switching_gains
 from trimule_mj.control.observation import OUT, O
 from trimule_mj.control.smc import C_GAIN, K_GAIN
 from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout
 from trimule_mj.model.compiled.linalg import stack_3
 
-BL_SMC_EPSILON = 4000.0
-"""Boundary-layer SMC's switching gain (rad/s^2): the grid search of docs/tuning.md."""
-BL_SMC_PHI = 3.0
-"""Boundary-layer SMC's half-width phi (rad/s): the grid search of docs/tuning.md."""
+SWITCHING = {"ideal": {"epsilon": 4000.0, "phi": 3.0}, "servo": {"epsilon": 4000.0, "phi": 10.0}}
+"""Boundary-layer SMC's switching gain epsilon (rad/s^2) and half-width phi (rad/s) per gain
+set: the grid search of docs/tuning.md."""
 
 GAINS = Layout(
     "bl_smc_gains",
@@ -69,5 +68,5 @@ class BoundaryLayerSMC(BuiltinLaw):
 
     @classmethod
     def design(cls, d: DesignInputs) -> dict[str, Any]:
-        """C = k = BANDWIDTH; epsilon and phi from the grid search of docs/tuning.md."""
-        return {**d.surface, "epsilon": np.full(3, BL_SMC_EPSILON), "phi": np.full(3, BL_SMC_PHI)}
+        """C = k = the bandwidth; epsilon and phi from the grid search of docs/tuning.md."""
+        return switching_gains(SWITCHING, d)

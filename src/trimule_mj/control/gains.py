@@ -21,7 +21,7 @@ import numpy as np
 
 from trimule_mj.control.base import BuiltinLaw, Gain
 from trimule_mj.control.pid import WRIST_GAINS, WristPID
-from trimule_mj.control.registry import REGISTRY, law_class, repo_gains_dir
+from trimule_mj.control.registry import REGISTRY, law_class
 from trimule_mj.errors import InputError
 from trimule_mj.layout import Layout
 from trimule_mj.tomlfile import TomlReader, read_toml
@@ -34,31 +34,42 @@ def _check_law(controller: str) -> None:
         raise InputError(f"unknown controller {controller!r}; expected one of {list(REGISTRY)}")
 
 
-def bundled_gains_path(controller: str) -> Path:
-    """The bundled gain file of a law (:data:`trimule_mj.names.LAWS`); it may not exist for a
-    law added without one (:func:`bundled_gains` then designs the gains)."""
+def gain_set_of(drive: Any) -> str:
+    """The bundled gain set a run on ``drive`` uses: "ideal" for the ideal drive (None), "servo"
+    for any servo drive (the set designed for the bundled one, docs/tuning.md section 4)."""
+    return "ideal" if drive is None else "servo"
+
+
+def bundled_gains_path(controller: str, gain_set: str = "ideal") -> Path:
+    """The bundled gain file of a law (:data:`trimule_mj.names.LAWS`) in ``gain_set`` ("ideal":
+    ``controllers/<law>.toml``, "servo": ``controllers/servo/<law>.toml``); it may not exist
+    for a law added without one (:func:`bundled_gains` then designs the gains)."""
     _check_law(controller)
     from importlib import resources
 
-    packaged = resources.files("trimule_mj") / "gains" / f"{controller}.toml"
+    from trimule_mj.control.registry import gain_set_dir
+
+    folder = () if gain_set == "ideal" else (gain_set,)
+    packaged = resources.files("trimule_mj").joinpath("gains", *folder, f"{controller}.toml")
     if packaged.is_file():
         return Path(str(packaged))
-    return repo_gains_dir() / f"{controller}.toml"
+    return gain_set_dir(gain_set) / f"{controller}.toml"
 
 
-def bundled_gains(controller: str) -> GainSet:
-    """The bundled gains of a built-in law: its gain file, or, for a law registered without
-    one, the gains its declaration designs (:mod:`trimule_mj.control.design`; a test keeps
-    every bundled file equal to its design)."""
-    path = bundled_gains_path(controller)
+def bundled_gains(controller: str, gain_set: str = "ideal") -> GainSet:
+    """The bundled gains of a built-in law in ``gain_set``: its gain file, or, for a law
+    registered without one, the gains its declaration designs (:mod:`trimule_mj.control.design`;
+    a test keeps every bundled file equal to its design)."""
+    path = bundled_gains_path(controller, gain_set)
     if path.is_file():
         return load_gains(path, controller)
     import tomllib
 
-    from trimule_mj.control.design import gain_file_text
+    from trimule_mj.control.design import design_inputs, gain_file_text
     from trimule_mj.plant.robot import load_robot
 
-    text = gain_file_text(law_class(controller), load_robot())
+    robot = load_robot()
+    text = gain_file_text(law_class(controller), robot, design_inputs(robot, gain_set))
     return parse_gains(tomllib.loads(text), f"the designed gains of {controller} (no {path})")
 
 

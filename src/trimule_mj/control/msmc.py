@@ -8,16 +8,15 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain
+from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain, switching_gains
 from trimule_mj.control.observation import OUT, O
 from trimule_mj.control.smc import C_GAIN, K_GAIN, sliding_torque
 from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout
 
-MSMC_H = 4.0e5
-"""MSMC's h of eq. (52) (rad/s^2): the best RMSE of the grid search in docs/tuning.md."""
-MSMC_DELTA = 0.03
-"""MSMC's delta of eq. (52) (s/rad): the best RMSE of the grid search in docs/tuning.md."""
+SWITCHING = {"ideal": {"h": 4.0e5, "delta": 0.03}, "servo": {"h": 2.5e4, "delta": 0.03}}
+"""MSMC's h (rad/s^2) and delta (s/rad) of eq. (52) per gain set: the grid search of
+docs/tuning.md."""
 
 GAINS = Layout(
     "msmc_gains",
@@ -86,5 +85,5 @@ class MSMC(BuiltinLaw):
 
     @classmethod
     def design(cls, d: DesignInputs) -> dict[str, Any]:
-        """C = k = BANDWIDTH; h and delta from the grid search of docs/tuning.md."""
-        return {**d.surface, "h": np.full(3, MSMC_H), "delta": np.full(3, MSMC_DELTA)}
+        """C = k = the bandwidth; h and delta from the grid search of docs/tuning.md."""
+        return switching_gains(SWITCHING, d)

@@ -36,6 +36,12 @@ def repo_gains_dir() -> Path:
     return Path(__file__).resolve().parents[3] / "controllers"
 
 
+def gain_set_dir(gain_set: str = "ideal") -> Path:
+    """The source tree's folder of one bundled gain set: ``controllers/`` (the ideal drive's)
+    or ``controllers/<gain_set>/`` (:data:`trimule_mj.control.design.GAIN_SETS`)."""
+    return repo_gains_dir() if gain_set == "ideal" else repo_gains_dir() / gain_set
+
+
 def law_class(name: str) -> type[BuiltinLaw]:
     """The declaration of built-in law ``name`` (imported on first use).
 

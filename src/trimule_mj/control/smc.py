@@ -7,14 +7,15 @@ from typing import Any
 import numpy as np
 from numba import carray, njit
 
-from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain, model_torque
+from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain, model_torque, switching_gains
 from trimule_mj.control.observation import OUT, O
 from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout
 from trimule_mj.model.compiled.linalg import stack_3
 
-SMC_EPSILON = 2000.0
-"""SMC's fixed switching gain (rad/s^2): the best RMSE of the grid search in docs/tuning.md."""
+SWITCHING = {"ideal": {"epsilon": 2000.0}, "servo": {"epsilon": 4000.0}}
+"""SMC's fixed switching gain epsilon (rad/s^2) per gain set: the grid search of
+docs/tuning.md."""
 
 C_GAIN = gain("C", 3, "1/s", "sliding-surface slope, shared by the sliding-mode laws")
 """The sliding-surface slopes C of eq. (42)."""
@@ -80,5 +81,5 @@ class SMC(BuiltinLaw):
 
     @classmethod
     def design(cls, d: DesignInputs) -> dict[str, Any]:
-        """C = k = BANDWIDTH; epsilon from the grid search of docs/tuning.md."""
-        return {**d.surface, "epsilon": np.full(3, SMC_EPSILON)}
+        """C = k = the bandwidth; epsilon from the grid search of docs/tuning.md."""
+        return switching_gains(SWITCHING, d)

@@ -8,17 +8,16 @@ from typing import Any
 import numpy as np
 from numba import carray, njit
 
-from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain, model_torque
+from trimule_mj.control.base import BuiltinLaw, DesignInputs, gain, model_torque, switching_gains
 from trimule_mj.control.observation import OUT, O
 from trimule_mj.control.smc import C_GAIN, K_GAIN
 from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout, slot
 from trimule_mj.model.compiled.linalg import stack_3
 
-ST_SMC_K1 = 1000.0
-"""Super-twisting SMC's square-root gain k_1 (rad^(1/2)/s^(3/2)): the grid search."""
-ST_SMC_K2 = 1.0e5
-"""Super-twisting SMC's integral gain k_2 (rad/s^3): the grid search of docs/tuning.md."""
+SWITCHING = {"ideal": {"k1": 1000.0, "k2": 1.0e5}, "servo": {"k1": 250.0, "k2": 1.0e4}}
+"""Super-twisting SMC's square-root gain k_1 (rad^(1/2)/s^(3/2)) and integral gain k_2
+(rad/s^3) per gain set: the grid search of docs/tuning.md."""
 
 GAINS = Layout(
     "st_smc_gains",
@@ -76,5 +75,5 @@ class SuperTwistingSMC(BuiltinLaw):
 
     @classmethod
     def design(cls, d: DesignInputs) -> dict[str, Any]:
-        """C = k = BANDWIDTH; k1 and k2 from the grid search of docs/tuning.md."""
-        return {**d.surface, "k1": np.full(3, ST_SMC_K1), "k2": np.full(3, ST_SMC_K2)}
+        """C = k = the bandwidth; k1 and k2 from the grid search of docs/tuning.md."""
+        return switching_gains(SWITCHING, d)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from trimule_mj.names import DISTURBANCES, LAWS
 
 SEED = 0
@@ -44,27 +46,79 @@ STARTS: tuple[bool, ...] = (False, True)
 START_WORDS = {False: "from rest", True: "settled"}
 
 
+REPORT_DRIVES: tuple[str, ...] = ("ideal", "servo")
+"""The drives the report compares: the paper's ideal drive and the bundled servo drive
+(docs/specification.md section 4.7), each with its own bundled gain set (docs/tuning.md)."""
+SERVO_SEEDS = 3
+"""Seeds per noisy paper case on the servo drive (``--servo-seeds``; fewer than the ideal
+drive's SEEDS: a servo run steps the plant 20 times per tick, and the main job keeps within
+120 s warm on two cores: with 4 seeds it took 114-123 s, with 3 about 100 s, 2026-12-18). The
+paired t-test runs on 3 pairs (2 degrees of freedom: it finds large differences only); the
+Wilcoxon test's smallest p-value is then 1/8, so it never reaches 0.05."""
+QUICK_SERVO_SEEDS = 1
+"""Seeds per noisy servo case under ``--quick``."""
+
+
 def run_name(
-    controller: str, disturbance: str, plant: str = "nominal", settled: bool = False
+    controller: str,
+    disturbance: str,
+    plant: str = "nominal",
+    settled: bool = False,
+    drive: str = "ideal",
 ) -> str:
     """The name of a run in outputs and messages: ``msmc-dis1``, ``msmc-dis1-cad``,
-    ``msmc-dis1-cad-settled`` (a settled start of :data:`SETTLE_S`)."""
+    ``msmc-dis1-servo`` (the servo drive), ``msmc-dis1-cad-settled`` (a settled start of
+    :data:`SETTLE_S`)."""
     return (
         f"{controller}-{disturbance}"
         + ("" if plant == "nominal" else f"-{plant}")
+        + ("" if drive == "ideal" else f"-{drive}")
         + ("-settled" if settled else "")
     )
 
 
-def case_key(plant: str, settled: bool = False) -> str:
-    """The key of one plant and start in summary.json's ``ordering_tests`` and ``reading``:
-    ``nominal``, ``nominal-settled``, ``cad``, ``cad-settled``."""
-    return plant + ("-settled" if settled else "")
+@dataclass(frozen=True)
+class Case:
+    """One column of the report's claims: a plant, a start and a drive."""
+
+    plant: str = "nominal"
+    settled: bool = False
+    drive: str = "ideal"
+
+    @property
+    def key(self) -> str:
+        """Its key in summary.json's ``ordering_tests`` and ``reading``: ``nominal``,
+        ``nominal-settled``, ``cad``, ``cad-settled``, ``nominal-servo``."""
+        return (
+            self.plant
+            + ("" if self.drive == "ideal" else f"-{self.drive}")
+            + ("-settled" if self.settled else "")
+        )
+
+    @property
+    def words(self) -> str:
+        """How the report heads its column: ``nominal plant, from rest``, ``nominal plant,
+        servo drive, from rest``."""
+        drive = "" if self.drive == "ideal" else f"{self.drive} drive, "
+        return f"{self.plant} plant, {drive}{START_WORDS[self.settled]}"
+
+    def run(self, controller: str, disturbance: str) -> str:
+        """The name of its run of ``controller`` under ``disturbance`` (:func:`run_name`)."""
+        return run_name(controller, disturbance, self.plant, self.settled, self.drive)
 
 
-def case_keys(plants: tuple[str, ...] | list[str]) -> list[tuple[str, bool]]:
-    """(plant, settled) of every column of the report's claims, plant by plant."""
-    return [(p, s) for p in plants for s in STARTS]
+def case_key(plant: str, settled: bool = False, drive: str = "ideal") -> str:
+    """:attr:`Case.key` of one plant, start and drive."""
+    return Case(plant, settled, drive).key
+
+
+def report_cases(
+    plants: tuple[str, ...] | list[str], drives: tuple[str, ...] | list[str] = ("ideal",)
+) -> list[Case]:
+    """Every column of the report's claims: on the ideal drive each plant from rest and
+    settled; on every other drive the nominal plant from rest (the servo runs' cost)."""
+    cases = [Case(p, s) for p in plants for s in STARTS]
+    return cases + [Case("nominal", False, d) for d in drives if d != "ideal"]
 
 
 def torque_job(plant: str) -> str:

@@ -11,7 +11,7 @@ figures draw (:func:`fig8_caption`, :func:`fig9_caption`, :func:`figure_captions
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -30,9 +30,9 @@ from trimule_mj.experiments.case_study import (
     RUNS,
     SEED,
     TRANSIENT_S,
+    Case,
     run_name,
 )
-from trimule_mj.names import PLANTS
 from trimule_mj.plotting import (
     _finish,
     legend_below,
@@ -722,19 +722,20 @@ def rmse_bar_figure(
     fig = new_figure((10.0, 5.5))
     ax = fig.subplots()
     x = np.arange(len(names))
-    width = 0.8 / len(PLANTS)
-    for j, plant in enumerate(PLANTS):
-        stats = [statistics[run_name(c, d, plant)]["rmse_rad_all"] for c, d in RUNS]
+    columns = figure_columns(statistics)
+    width = 0.8 / len(columns)
+    for j, plant in enumerate(columns):
+        stats = [statistics[_on(n, plant)]["rmse_rad_all"] for n in names]
         mean = np.array([s["mean"] for s in stats])
         lo = np.array([s["ci95"][0] for s in stats])
         hi = np.array([s["ci95"][1] for s in stats])
         ax.bar(
-            x + (j - (len(PLANTS) - 1) / 2) * width,
+            x + (j - (len(columns) - 1) / 2) * width,
             mean,
             width,
             yerr=[mean - lo, hi - mean],
             capsize=3,
-            label=f"{plant} plant",
+            label=COLUMN_WORDS[plant],
         )
     for name, value in (("smc-dis1", PAPER_SMC_RMSE_RAD), ("msmc-dis1", PAPER_MSMC_RMSE_RAD)):
         k = names.index(name)
@@ -766,10 +767,23 @@ def rmse_bar_figure(
 # ----------------------------------------------------------------------------- the set
 
 
+FIGURE_COLUMNS = {"nominal": Case(), "cad": Case("cad"), "servo": Case(drive="servo")}
+"""The figures' columns by label: the two plants on the ideal drive, and the nominal plant on
+the servo drive (each from rest)."""
+COLUMN_WORDS = {"nominal": "nominal plant", "cad": "cad plant", "servo": "servo drive"}
+
+
+def figure_columns(names: Iterable[str]) -> list[str]:
+    """The labels of :data:`FIGURE_COLUMNS` whose runs are among ``names`` (run names)."""
+    have = set(names)
+    return [k for k, case in FIGURE_COLUMNS.items() if case.run("msmc", "dis1") in have]
+
+
 def _on(name: str, plant: str) -> str:
-    """The run ``name`` (``msmc-dis1``) on ``plant``."""
+    """The run ``name`` (``msmc-dis1``) in the figure column ``plant``
+    (:data:`FIGURE_COLUMNS`)."""
     controller, disturbance = name.split("-")
-    return run_name(controller, disturbance, plant)
+    return FIGURE_COLUMNS[plant].run(controller, disturbance)
 
 
 def _suffix(plant: str) -> str:
@@ -799,7 +813,7 @@ def figure_captions(
     files (``fig8 nominal``, ``fig9 cad``, ...), from the same {run name: seed-0 traces} and
     tangent times (s) :func:`write_figures` draws."""
     out: dict[str, str] = {}
-    for plant in PLANTS:
+    for plant in figure_columns(traces):
         out[f"fig8 {plant}"] = fig8_caption(fig8_traces(traces, plant), transient)
         out[f"fig9 {plant}"] = fig9_caption(
             fig9_traces(traces, plant), tangent_times, skip=transient
@@ -829,16 +843,16 @@ def iter_figures(
         yield f"fig6 {wrist} {variant}", f"fig6_torque_{wrist}_{variant}.png", fig
     dis1 = traces["msmc-dis1"]
     yield "fig7", "fig7_disturbance.png", disturbance_figure(dis1["t"], dis1["disturbance"])
-    for plant in PLANTS:
+    for plant in figure_columns(traces):
         fig = error_figure(
             fig8_traces(traces, plant),
-            f"Fig. 8: tracking errors under {DIS1_WORDS}, {plant} plant, seed {SEED}",
+            f"Fig. 8: tracking errors under {DIS1_WORDS}, {COLUMN_WORDS[plant]}, seed {SEED}",
         )
         yield f"fig8 {plant}", f"fig8_errors_dis1{_suffix(plant)}.png", fig
         fig = case_figure(
             fig9_traces(traces, plant),
             f"Fig. 9: MSMC errors, each panel on its own scale, dis0 / dis1 (variance "
-            f"0.02 N^2 m^2) / dis2 (dis1 + damping), {plant} plant, seed {SEED}",
+            f"0.02 N^2 m^2) / dis2 (dis1 + damping), {COLUMN_WORDS[plant]}, seed {SEED}",
             tangent_times=tangent_times,
         )
         yield f"fig9 {plant}", f"fig9_msmc_disturbances{_suffix(plant)}.png", fig

@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,7 @@ from trimule_mj.experiments.case_study import (
     EXTENDED_RUNS,
     QUICK_DURATION,
     QUICK_TORQUE_DT,
+    REPORT_DRIVES,
     RUNS,
     SEED,
     SETTLE_S,
@@ -47,6 +48,8 @@ class Job:
         torque_dt: sampling step of the torque check (s).
         plant: the simulated plant, :data:`trimule_mj.names.PLANTS`.
         settle: the settled start's hold (s; 0: from rest).
+        drive: "ideal", a bundled drive's name (:data:`trimule_mj.plant.drive.DRIVES`) or a
+            drive file's path; run names carry :func:`drive_label` of it.
     """
 
     name: str
@@ -59,6 +62,7 @@ class Job:
     torque_dt: float = TORQUE_DT
     plant: str = "nominal"
     settle: float = 0.0
+    drive: str = "ideal"
 
 
 @dataclass
@@ -88,33 +92,60 @@ class JobOutcome:
         return {} if self.result is None else self.result.traces
 
 
+def drive_label(drive: str) -> str:
+    """How run names and the report name a drive: its bundled name, or a file's stem."""
+    from trimule_mj.plant.drive import DRIVES
+
+    return drive if drive in DRIVES else Path(drive).stem
+
+
 def case_seeds(disturbance: str, seeds: int) -> range:
     """The seeds a case runs: dis0 draws no noise, so one run stands for every seed."""
     return range(1) if disturbance == "dis0" else range(seeds)
 
 
-def job_list(gain_paths: dict[str, Path], quick: bool, seeds: int) -> list[Job]:
-    """The case study's jobs, longest first: the torque checks of both plants, the seed-0 runs
-    (the paper's cases on both plants from rest and settled, then the extended table, from
-    rest), then the other seeds."""
+def job_list(
+    gain_paths: Mapping[str, Mapping[str, Path]],
+    quick: bool,
+    seeds: int,
+    servo_seeds: int = 0,
+    drives: Sequence[str] = REPORT_DRIVES,
+) -> list[Job]:
+    """The case study's jobs: the torque checks of both plants, the seed-0 runs (the paper's
+    cases on both plants from rest and settled, then the extended table, from rest; then the
+    same on every other drive, nominal plant, from rest), then the other seeds. (Servo runs
+    first, the longest-first order, measured slower: the parent writes their recordings while
+    both workers run, 2026-12-18.)
+
+    ``gain_paths``: {gain set: {law: gain file}} (:func:`~trimule_mj.control.gains.gain_set_of`
+    picks each drive's set); ``servo_seeds``: seeds of each noisy paper case on a servo drive.
+    """
+    from trimule_mj.control.gains import gain_set_of
+
     duration = QUICK_DURATION if quick else None
     dt = QUICK_TORQUE_DT if quick else TORQUE_DT
     jobs = [Job(torque_job(p), "torques", torque_dt=dt, plant=p) for p in PLANTS]
-    cases = [(c, d, p, s) for p in PLANTS for s in STARTS for c, d in RUNS]
-    cases += [(c, d, "nominal", False) for c, d in EXTENDED_RUNS if (c, d) not in RUNS]
+    cases = [(c, d, p, s, "ideal") for p in PLANTS for s in STARTS for c, d in RUNS]
+    cases += [(c, d, "nominal", False, "ideal") for c, d in EXTENDED_RUNS if (c, d) not in RUNS]
+    for drive in (d for d in drives if d != "ideal"):
+        cases += [(c, d, "nominal", False, drive) for c, d in RUNS]
+        cases += [(c, d, "nominal", False, drive) for c, d in EXTENDED_RUNS if (c, d) not in RUNS]
     later: list[Job] = []
-    for controller, disturbance, plant, settled in cases:
-        for seed in case_seeds(disturbance, seeds if (controller, disturbance) in RUNS else 1):
+    for controller, disturbance, plant, settled, drive in cases:
+        n = (seeds if drive == "ideal" else servo_seeds) if (controller, disturbance) in RUNS else 1
+        paths = gain_paths[gain_set_of(None if drive == "ideal" else drive)]
+        for seed in case_seeds(disturbance, n):
             job = Job(
-                run_name(controller, disturbance, plant, settled),
+                run_name(controller, disturbance, plant, settled, drive_label(drive)),
                 "run",
                 controller,
                 disturbance,
                 seed,
                 duration,
-                str(gain_paths[controller]),
+                str(paths[controller]),
                 plant=plant,
                 settle=SETTLE_S if settled else 0.0,
+                drive=drive,
             )
             (jobs if seed == SEED else later).append(job)
     return jobs + later
@@ -135,6 +166,8 @@ def run_job(job: Job) -> JobOutcome:
         return JobOutcome(
             job.name, job.seed, time.perf_counter() - wall0, time.process_time() - cpu0, check=check
         )
+    from trimule_mj.plant.drive import load_drive
+
     gains = load_gains(job.gains_path, job.controller)
     spec = RunSpec(
         job.controller,
@@ -146,6 +179,7 @@ def run_job(job: Job) -> JobOutcome:
         job.name,
         plant=job.plant,
         settle=job.settle,
+        drive=load_drive(job.drive),
     )
     with RUN_LOCK:
         result = run_closed_loop(robot, trajectory, spec, progress=False)
@@ -156,13 +190,18 @@ def run_job(job: Job) -> JobOutcome:
     )
 
 
-def write_run(outcome: JobOutcome, runs_dir: Path, plant: str) -> None:
+def write_run(outcome: JobOutcome, runs_dir: Path, plant: str, drive: str = "ideal") -> None:
     """Write a seed-0 run's metrics.json, traces.npz and run.rrd into ``runs_dir/<name>``."""
     from trimule_mj.experiments.runner import process_robot, process_s_path
+    from trimule_mj.plant.drive import load_drive
     from trimule_mj.plant.robot import plant_model
     from trimule_mj.sim.outputs import write_run_outputs
 
-    model = process_robot().model if plant == "nominal" else plant_model(plant=plant)
+    model = (
+        process_robot().model
+        if plant == "nominal" and drive == "ideal"
+        else plant_model(plant=plant, drive=load_drive(drive))
+    )
     tips = process_s_path().tool_tip(outcome.traces["t"][::40])
     write_run_outputs(outcome.result, runs_dir / outcome.name, model, tips)
 
@@ -197,7 +236,7 @@ def run_jobs(
             outcome = done.value
             assert outcome is not None
             if job.kind == "run" and job.seed == SEED:
-                write_run(outcome, runs_dir, job.plant)
+                write_run(outcome, runs_dir, job.plant, job.drive)
             outcomes[(job.name, job.seed)] = outcome
             bar.set_postfix_str(f"{job.name} seed {job.seed}", refresh=False)
             bar.update()

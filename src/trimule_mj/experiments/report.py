@@ -19,10 +19,8 @@ from trimule_mj.experiments.case_study import (
     QUICK_TORQUE_DT,
     ROBUST_SPREAD,
     SEED,
-    START_WORDS,
     VARIANT,
-    case_key,
-    case_keys,
+    report_cases,
     run_name,
 )
 from trimule_mj.names import CONTROLLERS, PAPER_DISTURBANCES
@@ -242,15 +240,28 @@ def torque_table(summary: dict[str, dict[str, dict[str, Any]]]) -> list[str]:
     return lines
 
 
+def _figure_row(
+    figures: Mapping[str, str], fig: str, columns: list[str], words: Mapping[str, str]
+) -> list[str]:
+    """A markdown table row of one figure's columns (``fig8 nominal``, ``fig8 servo``, ...)."""
+    return [
+        "| " + " | ".join(words[c] for c in columns) + " |",
+        "|" + "---|" * len(columns),
+        "| " + " | ".join(f"![{fig} {c}](figures/{figures[f'{fig} {c}']})" for c in columns) + " |",
+    ]
+
+
 def _fig9_ratio(summary: dict[str, Any], plant: str) -> str:
-    r = summary["reading"][plant]["msmc_rmse_over_dis1"]
+    from trimule_mj.experiments.figures import FIGURE_COLUMNS
+
+    r = summary["reading"][FIGURE_COLUMNS[plant].key]["msmc_rmse_over_dis1"]
     return f"{r['dis0']:.2g} and {r['dis2']:.2g}"
 
 
 def write_report(
     path: Path,
     summary: dict[str, Any],
-    gains: dict[str, GainSet],
+    gains: dict[str, dict[str, GainSet]],
     figures: dict[str, str],
     sentences: dict[str, list[str]],
     out: Path,
@@ -259,10 +270,13 @@ def write_report(
     """report.md of a finished reproduction; ``out`` is the output folder as the user named it
     (the commands the report suggests are relative to the folder reproduce ran in);
     ``captions``: the computed sentences of Figs. 8 and 9 per plant
-    (:func:`trimule_mj.experiments.figures.figure_captions`)."""
+    (:func:`trimule_mj.experiments.figures.figure_captions`); ``gains``: {gain set: {law:
+    gains}}."""
+    from trimule_mj.experiments.figures import COLUMN_WORDS, figure_columns
     from trimule_mj.experiments.report_sections import (
         claims_section,
         damping_section,
+        drive_section,
         extended_table,
         seed_table,
         steady_section,
@@ -270,6 +284,7 @@ def write_report(
 
     quick = summary["quick"]
     v = summary["versions"]
+    columns = figure_columns(summary["statistics"])
     horizon = f"{QUICK_DURATION:g} s (quick mode)" if quick else "the whole 16 s S path"
     n = summary["seeds"]
     cmd = "trimule reproduce" + (" --quick" if quick else "")
@@ -302,7 +317,16 @@ def write_report(
         "seed s draws the same noise for every law, so comparisons are paired by seed. dis0 "
         "draws no noise: its one run stands for every seed (a zero-width interval). The "
         f"extended table (every law under every disturbance, nominal plant) runs seed {SEED} "
-        f"only, to keep the job within its time budget. The figures and `runs/<name>/` "
+        f"only, to keep the job within its time budget. "
+        + (
+            f"On the {', '.join(summary['drives'][1:])} drive (nominal plant, from rest, the "
+            f"gains designed for it) the paper's noisy cases run seeds "
+            f"0..{summary['servo_seeds'] - 1} and the extended table seed {SEED}: a servo run "
+            "steps the plant 20 times per control tick. "
+            if len(summary.get("drives", [])) > 1
+            else ""
+        )
+        + f"The figures and `runs/<name>/` "
         f"(metrics.json, traces.npz, run.rrd) are seed {SEED}'s; the other seeds' metrics "
         "are in summary.json (`seed_metrics`, `statistics`).",
         "",
@@ -329,10 +353,10 @@ def write_report(
             mm_per_rad=1e3 / TRIMULE.screw_ratio, skip=summary["chatter_skip_s"]
         ),
     ]
-    for plant, settled in case_keys(summary["plants"]):
-        s = sentences[case_key(plant, settled)]
+    for case in report_cases(summary["plants"], summary.get("drives", ["ideal"])):
+        s = sentences[case.key]
         L += [
-            f"### Reading the table: {plant} plant, {START_WORDS[settled]} (seed means)",
+            f"### Reading the table: {case.words} (seed means)",
             "",
             " ".join(s),
             "",
@@ -347,6 +371,7 @@ def write_report(
     ]
     L += ["## Extended table: every law, every disturbance (nominal plant, seed 0)", ""]
     L += extended_table(summary["runs"])
+    L += drive_section(summary, figures)
     L += [
         "",
         "## Figures",
@@ -360,29 +385,23 @@ def write_report(
         "",
         "### Fig. 8: PID, SMC and MSMC under dis1",
         "",
-        "| nominal plant | cad plant |",
-        "|---|---|",
-        f"| ![Fig. 8 nominal](figures/{figures['fig8 nominal']}) "
-        f"| ![Fig. 8 cad](figures/{figures['fig8 cad']}) |",
+        *_figure_row(figures, "fig8", columns, COLUMN_WORDS),
         "",
         "*Fig. 8: one column per law after the start transient on a shared scale (the "
         "raw error faint, its running RMS bold), and each law's running RMS over the whole "
         "run on a log scale. "
-        + " ".join(f"{p.capitalize()} plant: {captions[f'fig8 {p}']}" for p in summary["plants"])
+        + " ".join(f"{COLUMN_WORDS[p].capitalize()}: {captions[f'fig8 {p}']}" for p in columns)
         + "*",
         "",
         "### Fig. 9: MSMC under dis0, dis1, dis2",
         "",
-        "| nominal plant | cad plant |",
-        "|---|---|",
-        f"| ![Fig. 9 nominal](figures/{figures['fig9 nominal']}) "
-        f"| ![Fig. 9 cad](figures/{figures['fig9 cad']}) |",
+        *_figure_row(figures, "fig9", columns, COLUMN_WORDS),
         "",
         "*Fig. 9: one column per case, each panel on its own scale so every case is "
         "visible; MSMC's seed-mean RMSE under dis0 and dis2 is "
-        + ", ".join(f"{_fig9_ratio(summary, p)} ({p})" for p in summary["plants"])
+        + ", ".join(f"{_fig9_ratio(summary, p)} ({COLUMN_WORDS[p]})" for p in columns)
         + " times its dis1 RMSE. "
-        + " ".join(f"{p.capitalize()} plant: {captions[f'fig9 {p}']}" for p in summary["plants"])
+        + " ".join(f"{COLUMN_WORDS[p].capitalize()}: {captions[f'fig9 {p}']}" for p in columns)
         + "*",
         "",
     ]
@@ -422,5 +441,7 @@ def write_report(
             ]
     L += ["## Versions", "", "| package | version |", "|---|---|"]
     L += [f"| {k} | {val} |" for k, val in v.items()]
-    L += ["", "## Gain files", ""] + _gain_lines(gains)
+    for name, table in gains.items():
+        title = "## Gain files" + ("" if name == "ideal" else f", {name} drive")
+        L += ["", title, ""] + _gain_lines(table)
     path.write_text("\n".join(L) + "\n")

@@ -13,9 +13,8 @@ from trimule_mj.experiments.case_study import (
     PAPER_SMC_RMSE_RAD,
     ROBUST_SPREAD,
     RUNS,
-    START_WORDS,
-    case_key,
-    case_keys,
+    Case,
+    report_cases,
     run_name,
 )
 from trimule_mj.experiments.seeds import CONFIDENCE, scalar_metrics
@@ -32,15 +31,30 @@ SEED_COLUMNS = (
     ("contour_max_um", "contour max (µm)"),
     ("axis_rmse_urad", "axis RMSE (µrad)"),
 )
-TEST_WORDS = (
-    "The orderings are tested paired across seeds: seed s draws the same noise for every "
-    "law, so the per-seed difference removes the noise draw's share. The primary test is the "
-    "one-sided paired t-test (scipy.stats.ttest_rel, alternative 'greater'): each RMSE "
-    "averages 16 000 ticks, so its per-seed differences are close to normal; the Wilcoxon "
-    "signed-rank test (scipy.stats.wilcoxon), free of that assumption, is printed beside it "
-    "(with 8 seeds its smallest possible p-value is 1/256 = 0.0039). A claim 'holds' when the "
-    f"seed-mean difference has the paper's sign and the t-test's p < {ALPHA:.2g}."
-)
+
+
+def test_words(summary: Mapping[str, Any]) -> str:
+    """How the orderings are tested, with the smallest Wilcoxon p-value each seed count
+    allows (1 / 2^n, one-sided)."""
+    counts = [summary["seeds"]] + (
+        [summary["servo_seeds"]] if len(summary.get("drives", [])) > 1 else []
+    )
+    floors = " and ".join(f"with {n} seeds 1/{2**n} = {1 / 2**n:.2g}" for n in counts)
+    return (
+        "The orderings are tested paired across seeds: seed s draws the same noise for every "
+        "law, so the per-seed difference removes the noise draw's share. The primary test is "
+        "the one-sided paired t-test (scipy.stats.ttest_rel, alternative 'greater'): each RMSE "
+        "averages 16 000 ticks, so its per-seed differences are close to normal; the Wilcoxon "
+        "signed-rank test (scipy.stats.wilcoxon), free of that assumption, is printed beside "
+        f"it (its smallest possible p-value is {floors}). A claim 'holds' when the seed-mean "
+        f"difference has the paper's sign and the t-test's p < {ALPHA:.2g}."
+    )
+
+
+def columns_of(summary: Mapping[str, Any]) -> list[Case]:
+    """The report's columns for this summary: its plants and drives (older summaries have no
+    ``drives``: the ideal drive alone)."""
+    return report_cases(summary["plants"], summary.get("drives", ["ideal"]))
 
 
 def _g(x: float | None, digits: int = 3) -> str:
@@ -53,16 +67,16 @@ def _cell(stat: Mapping[str, Any]) -> str:
 
 
 def seed_table(summary: Mapping[str, Any]) -> list[str]:
-    """The paper's cases on both plants and both starts: seed mean [95 % interval] of each
-    scalar metric over the whole run."""
+    """The paper's cases in every column of the claims (plants, starts, drives): seed mean
+    [95 % interval] of each scalar metric over the whole run."""
     stats = summary["statistics"]
-    head = "| run | plant | start | seeds | " + " | ".join(h for _, h in SEED_COLUMNS) + " |"
-    lines = [head, "|" + "---|" * (4 + len(SEED_COLUMNS))]
-    for plant, settled in case_keys(summary["plants"]):
+    head = "| run | case | seeds | " + " | ".join(h for _, h in SEED_COLUMNS) + " |"
+    lines = [head, "|" + "---|" * (3 + len(SEED_COLUMNS))]
+    for case in columns_of(summary):
         for c, d in RUNS:
-            st = stats[run_name(c, d, plant, settled)]
+            st = stats[case.run(c, d)]
             lines.append(
-                f"| {run_name(c, d)} | {plant} | {START_WORDS[settled]} | "
+                f"| {run_name(c, d)} | {case.words} | "
                 f"{st['rmse_rad_all']['n']} | "
                 + " | ".join(_cell(st[k]) if k in st else "-" for k, _ in SEED_COLUMNS)
                 + " |"
@@ -177,22 +191,18 @@ def claim_verdicts(summary: Mapping[str, Any]) -> list[tuple[str, dict[str, Verd
     """Each of the paper's claims and its verdict for every plant and start
     (:func:`~trimule_mj.experiments.case_study.case_key`), every verdict computed from
     summary.json's statistics, ordering tests and readings."""
-    columns = case_keys(summary["plants"])
+    columns = columns_of(summary)
     stats = summary["statistics"]
     tests = summary["ordering_tests"]
     facts = summary["reading"]
 
-    def mean(run: str, key: str, plant: str, settled: bool) -> float:
+    def mean(run: str, key: str, case: Case) -> float:
         controller, disturbance = run.split("-")
-        return float(stats[run_name(controller, disturbance, plant, settled)][key]["mean"])
+        return float(stats[case.run(controller, disturbance)][key]["mean"])
 
     def ordering(test: str) -> dict[str, Verdict]:
         return {
-            case_key(p, st): (
-                _holds(tests[case_key(p, st)][test]),
-                _test_detail(tests[case_key(p, st)][test]),
-            )
-            for p, st in columns
+            k.key: (_holds(tests[k.key][test]), _test_detail(tests[k.key][test])) for k in columns
         }
 
     rows = [
@@ -201,22 +211,21 @@ def claim_verdicts(summary: Mapping[str, Any]) -> list[tuple[str, dict[str, Verd
         ("MSMC smoother than SMC (chattering, dis1)", ordering("chattering_smc_gt_msmc")),
     ]
     cells = {}
-    for p, st in columns:
-        hi = stats[run_name("msmc", "dis1", p, st)]["max_abs_err_rad"]["ci95"][1]
-        cells[case_key(p, st)] = (
+    for k in columns:
+        hi = stats[k.run("msmc", "dis1")]["max_abs_err_rad"]["ci95"][1]
+        cells[k.key] = (
             bool(hi < PAPER_MSMC_MAX_ABS_ERR_RAD),
-            f"mean {mean('msmc-dis1', 'max_abs_err_rad', p, st):.3g} rad, 95 % upper end "
-            f"{hi:.3g} rad",
+            f"mean {mean('msmc-dis1', 'max_abs_err_rad', k):.3g} rad, 95 % upper end {hi:.3g} rad",
         )
     rows.append((f"MSMC max abs e below {PAPER_MSMC_MAX_ABS_ERR_RAD} rad (dis1)", cells))
     paper_gain = PAPER_SMC_RMSE_RAD / PAPER_MSMC_RMSE_RAD
     cells = {}
-    for p, st in columns:
-        gain = facts[case_key(p, st)]["smc_over_msmc_rmse"]
-        cells[case_key(p, st)] = (
+    for k in columns:
+        gain = facts[k.key]["smc_over_msmc_rmse"]
+        cells[k.key] = (
             bool(gain >= paper_gain),
-            f"{gain:.2f} times; SMC {mean('smc-dis1', 'rmse_rad_all', p, st):.3g}, "
-            f"MSMC {mean('msmc-dis1', 'rmse_rad_all', p, st):.3g} rad",
+            f"{gain:.2f} times; SMC {mean('smc-dis1', 'rmse_rad_all', k):.3g}, "
+            f"MSMC {mean('msmc-dis1', 'rmse_rad_all', k):.3g} rad",
         )
     rows.append(
         (
@@ -229,11 +238,11 @@ def claim_verdicts(summary: Mapping[str, Any]) -> list[tuple[str, dict[str, Verd
         (
             f"MSMC under dis0, dis1, dis2 differ little (within {ROBUST_SPREAD:g} times)",
             {
-                k: (
-                    bool(facts[k]["msmc_cases_within_spread"]),
-                    f"largest / smallest {facts[k]['msmc_rmse_spread_max_over_min']:.3g}",
+                k.key: (
+                    bool(facts[k.key]["msmc_cases_within_spread"]),
+                    f"largest / smallest {facts[k.key]['msmc_rmse_spread_max_over_min']:.3g}",
                 )
-                for k in (case_key(p, st) for p, st in columns)
+                for k in columns
             },
         )
     )
@@ -251,7 +260,7 @@ def start_differences(summary: Mapping[str, Any]) -> list[str]:
     out = []
     for claim, verdicts in claim_verdicts(summary):
         for p in summary["plants"]:
-            rest, settled = verdicts[case_key(p, False)], verdicts[case_key(p, True)]
+            rest, settled = verdicts[Case(p).key], verdicts[Case(p, True).key]
             if rest[0] != settled[0]:
                 out.append(
                     f"On the {p} plant, '{claim}' {_word(rest[0])} from rest ({rest[1]}) and "
@@ -262,7 +271,7 @@ def start_differences(summary: Mapping[str, Any]) -> list[str]:
     for p in summary["plants"]:
         parts, share = [], {}
         for c, _ in RUNS[:3]:
-            a, b = stats[run_name(c, "dis1", p)], stats[run_name(c, "dis1", p, True)]
+            a, b = stats[Case(p).run(c, "dis1")], stats[Case(p, True).run(c, "dis1")]
             r0, r1 = a["rmse_rad_all"]["mean"], b["rmse_rad_all"]["mean"]
             share[c] = 1.0 - (r1 / r0) ** 2
             parts.append(
@@ -292,10 +301,11 @@ def claims_section(summary: Mapping[str, Any]) -> list[str]:
     """Whether each of the paper's claims holds on each plant, from rest and after a settled
     start, where the two starts' verdicts differ, and how far the cad plant moves our numbers
     toward the paper's."""
-    columns = case_keys(summary["plants"])
+    columns = columns_of(summary)
     rows = claim_verdicts(summary)
+    drives = [k.drive for k in columns if k.drive != "ideal"]
     L = [
-        "## The paper's claims, plant by plant, from rest and settled",
+        "## The paper's claims, plant by plant, from rest and settled, drive by drive",
         "",
         f"Each plant's paper cases run twice on the same seeds: from rest (the plant starts "
         f"at the path's first pose without its holding torque, as the paper's figures are "
@@ -303,82 +313,36 @@ def claims_section(summary: Mapping[str, Any]) -> list[str]:
         "with the law running, so that it holds gravity when the motion starts; the hold is "
         "not in the metrics).",
         "",
-        "| claim (paper, Section 5) | "
-        + " | ".join(f"{p} plant, {START_WORDS[st]}" for p, st in columns)
-        + " |",
+        "| claim (paper, Section 5) | " + " | ".join(k.words for k in columns) + " |",
         "|" + "---|" * (1 + len(columns)),
     ]
+    if drives:
+        L[4:4] = [
+            "The last column"
+            + ("s run" if len(drives) > 1 else " runs")
+            + " the paper's cases on the "
+            + ", ".join(drives)
+            + " drive (screw compliance, friction, current loop, one tick of delay, encoder "
+            "counts; docs/specification.md, 'Servo drives') from rest, with the gains designed "
+            "for it (docs/tuning.md, 'The servo drive's gains').",
+            "",
+        ]
     L += [
         f"| {claim} | "
-        + " | ".join(
-            f"{_word(v[case_key(p, st)][0])} ({v[case_key(p, st)][1]})" for p, st in columns
-        )
+        + " | ".join(f"{_word(v[k.key][0])} ({v[k.key][1]})" for k in columns)
         + " |"
         for claim, v in rows
     ]
-    L += ["", TEST_WORDS, "", "### Where the two starts disagree", ""]
+    L += ["", test_words(summary), "", "### Where the two starts disagree", ""]
     L += [" ".join(start_differences(summary)), ""]
     if "cad" in summary["plants"] and "nominal" in summary["plants"]:
-        stats = summary["statistics"]
-
-        def mean(run: str, key: str, plant: str) -> float:
-            controller, disturbance = run.split("-")
-            return float(stats[run_name(controller, disturbance, plant)][key]["mean"])
-
         L += [
             "### How far the cad plant moves our numbers toward the paper's",
             "",
-            _toward_paper(summary, mean),
+            _toward(summary, (Case(), "nominal"), (Case("cad"), "cad")),
             "",
         ]
     return L
-
-
-def _toward_paper(summary: Mapping[str, Any], mean: Any) -> str:
-    facts = summary["reading"]
-    items = [
-        (
-            "SMC RMSE",
-            mean("smc-dis1", "rmse_rad_all", "nominal"),
-            mean("smc-dis1", "rmse_rad_all", "cad"),
-            PAPER_SMC_RMSE_RAD,
-            "rad",
-        ),
-        (
-            "MSMC RMSE",
-            mean("msmc-dis1", "rmse_rad_all", "nominal"),
-            mean("msmc-dis1", "rmse_rad_all", "cad"),
-            PAPER_MSMC_RMSE_RAD,
-            "rad",
-        ),
-        (
-            "MSMC max abs e",
-            mean("msmc-dis1", "max_abs_err_rad", "nominal"),
-            mean("msmc-dis1", "max_abs_err_rad", "cad"),
-            PAPER_MSMC_MAX_ABS_ERR_RAD,
-            "rad",
-        ),
-        (
-            "SMC/MSMC RMSE gain",
-            facts["nominal"]["smc_over_msmc_rmse"],
-            facts["cad"]["smc_over_msmc_rmse"],
-            PAPER_SMC_RMSE_RAD / PAPER_MSMC_RMSE_RAD,
-            "times",
-        ),
-    ]
-    parts = []
-    for label, nom, cad, paper, unit in items:
-        gap = math.log(paper / nom)
-        closed = math.log(cad / nom) / gap if gap else 0.0
-        parts.append(
-            f"{label}: nominal {nom:.3g}, cad {cad:.3g}, paper {paper:.3g} {unit} "
-            f"({100 * closed:.1f} % of the logarithmic gap closed)"
-        )
-    return (
-        "Seed means under dis1, from rest. " + "; ".join(parts) + ". The share closed is "
-        "log(cad / nominal) / log(paper / nominal): 0 % is no move, 100 % the paper's "
-        "number, negative a move away from it."
-    )
 
 
 def damping_section(summary: Mapping[str, Any], figures: Mapping[str, str]) -> list[str]:
@@ -444,5 +408,168 @@ def damping_section(summary: Mapping[str, Any], figures: Mapping[str, str]) -> l
                 if whole == ["pid", "st_smc"]
                 else ""
             ),
+        ]
+    return L + [""]
+
+
+DRIVE_COLUMNS = (
+    ("rmse_rad_all", "RMSE (rad)"),
+    ("max_abs_err_rad", "max abs e (rad)"),
+    ("chattering", "chattering (N m/s)"),
+    ("tip_rmse_um", "tip RMSE (µm)"),
+    ("contour_rmse_um", "contour RMSE (µm)"),
+    ("tip_vibration_um", "tip vibration (µm)"),
+    ("screw_ripple_N", "screw ripple (N)"),
+)
+"""The drive table's metrics: each law under each disturbance on both drives (seed 0)."""
+
+
+def drive_section(summary: Mapping[str, Any], figures: Mapping[str, str]) -> list[str]:
+    """The servo drive beside the ideal one: every law under every disturbance on both, the
+    claims whose verdict the drive changes, how far it moves the numbers toward the paper's,
+    and the ablation of a finished drives study. Empty without a second drive."""
+    drives = list(summary.get("drives", ["ideal"]))[1:]
+    if not drives:
+        return []
+    runs = summary["runs"]
+    ideal_c = summary["gains"]["smc"]["active"]["C"][0]
+    servo_c = summary["servo_gains"]["smc"]["active"]["C"][0]
+    L: list[str] = []
+    for drive in drives:
+        L += [
+            "",
+            f"## The {drive} drive beside the ideal drive",
+            "",
+            f"The {drive} drive (`{summary['drive_files'].get(drive, '')}`; docs/specification.md, "
+            "'Servo drives') gives every axis what a real one has and the laws never see: screw "
+            "and reducer compliance with the encoder on the motor (semi-closed loop), LuGre "
+            "friction, the current loop's lag, one tick of computation delay, encoder counts "
+            "and rates by a filtered backward difference. Its gains are designed by the "
+            f"ideal drive's rule at the largest bandwidth the drive allows ({servo_c:g} rad/s "
+            f"against the ideal drive's {ideal_c:g} rad/s; docs/tuning.md, 'The servo drive's "
+            "gains'): with "
+            "the ideal drive's gains every law limit-cycles on it. Seed 0, nominal plant, "
+            "from rest; each cell is ideal / "
+            f"{drive}. Tip vibration is what the tool tip's error keeps above a few tens of Hz, "
+            "screw ripple the same of the screw forces (mean of the three screws; "
+            "docs/metrics.md); the ideal drive's rigid screws have no ripple.",
+            "",
+            "| law | disturbance | " + " | ".join(h for _, h in DRIVE_COLUMNS) + " |",
+            "|" + "---|" * (2 + len(DRIVE_COLUMNS)),
+        ]
+        for c in LAWS:
+            for d in DISTURBANCES:
+                a = scalar_metrics(runs[run_name(c, d)])
+                b = scalar_metrics(runs[run_name(c, d, drive=drive)])
+                cells = [f"{_g(a.get(k), 3)} / {_g(b.get(k), 3)}" for k, _ in DRIVE_COLUMNS]
+                L.append(f"| {c} | {d} | " + " | ".join(cells) + " |")
+        L += ["", f"### Where the ideal and the {drive} drive disagree", ""]
+        L += [" ".join(drive_differences(summary, drive)), ""]
+        L += [f"### How far the {drive} drive moves our numbers toward the paper's", ""]
+        L += [_toward(summary, (Case(), "ideal"), (Case(drive=drive), drive)), ""]
+    return L + ablation_section(summary)
+
+
+def drive_differences(summary: Mapping[str, Any], drive: str) -> list[str]:
+    """In words: the paper's claims whose verdict on the nominal plant from rest differs
+    between the ideal drive and ``drive``."""
+    ideal, servo = Case().key, Case(drive=drive).key
+    out = [
+        f"'{claim}' {_word(v[ideal][0])} on the ideal drive ({v[ideal][1]}) and "
+        f"{_word(v[servo][0])} on the {drive} drive ({v[servo][1]})."
+        for claim, v in claim_verdicts(summary)
+        if v[ideal][0] != v[servo][0]
+    ]
+    return out or [f"No claim's verdict changes between the ideal and the {drive} drive."]
+
+
+def _toward(summary: Mapping[str, Any], first: tuple[Case, str], second: tuple[Case, str]) -> str:
+    """How far the second (case, label) moves the first's dis1 seed means (from rest) toward
+    the paper's numbers, in shares of the logarithmic gap."""
+    (a, name), (b, label) = first, second
+    stats = summary["statistics"]
+
+    def mean(case: Case, run: str, key: str) -> float:
+        controller, disturbance = run.split("-")
+        return float(stats[case.run(controller, disturbance)][key]["mean"])
+
+    facts = summary["reading"]
+    items = [
+        ("SMC RMSE", "smc-dis1", "rmse_rad_all", PAPER_SMC_RMSE_RAD, "rad"),
+        ("MSMC RMSE", "msmc-dis1", "rmse_rad_all", PAPER_MSMC_RMSE_RAD, "rad"),
+        ("MSMC max abs e", "msmc-dis1", "max_abs_err_rad", PAPER_MSMC_MAX_ABS_ERR_RAD, "rad"),
+    ]
+    values = [(t, mean(a, r, k), mean(b, r, k), p, u) for t, r, k, p, u in items]
+    values.append(
+        (
+            "SMC/MSMC RMSE gain",
+            facts[a.key]["smc_over_msmc_rmse"],
+            facts[b.key]["smc_over_msmc_rmse"],
+            PAPER_SMC_RMSE_RAD / PAPER_MSMC_RMSE_RAD,
+            "times",
+        )
+    )
+    parts = []
+    for what, x, y, paper, unit in values:
+        gap = math.log(paper / x)
+        closed = math.log(y / x) / gap if gap else 0.0
+        parts.append(
+            f"{what}: {name} {x:.3g}, {label} {y:.3g}, paper {paper:.3g} {unit} "
+            f"({100 * closed:.1f} % of the logarithmic gap closed)"
+        )
+    return (
+        "Seed means under dis1, from rest. "
+        + "; ".join(parts)
+        + f". The share closed is log({label} / {name}) / log(paper / {name}): 0 % is no "
+        "move, 100 % the paper's number, above 100 % past it, negative a move away from it."
+    )
+
+
+def ablation_section(summary: Mapping[str, Any]) -> list[str]:
+    """The drive ablation of a finished ``trimule study drives``: one row per law and drive,
+    and per law the non-ideality that moves its RMSE the most."""
+    from trimule_mj.experiments.ablation import ALL, BASE, COLUMNS
+
+    L = ["### The ablation: which non-ideality moves the numbers", ""]
+    study = summary.get("drive_study")
+    if study is None:
+        return L + [
+            "No finished drives study was found, so this report has no ablation. Run "
+            "`trimule study drives --workers 2` (it writes `out/studies/drives`, relative to "
+            "the current folder; several minutes on two cores) and then this command again "
+            "from the same folder; `--drive-study DIR` names another folder.",
+            "",
+        ]
+    table = study["table"]
+    L += [
+        f"From the study in `{study['folder']}`: every law under dis1 on the ideal drive, on "
+        f"the compliant plant alone (`{BASE}`: the {ALL} drive's screws and reducers, exact "
+        "encoders and rates, no delay, no lag, no friction), on the compliant plant plus one "
+        f"non-ideality (`{BASE}-...`, drives/ablation/), and on the {ALL} drive whole; every "
+        "run with the servo gain set, so that the rows differ by the drive alone. Seed means "
+        "(seeds in the last column; a failed run, a divergence, is counted there and left "
+        "out).",
+        "",
+        "| law | drive | " + " | ".join(h for _, h, _ in COLUMNS) + " | seeds (failed) |",
+        "|" + "---|" * (3 + len(COLUMNS)),
+    ]
+    for law, cells in table["laws"].items():
+        for drive in table["drives"]:
+            cell = cells[drive]
+            L.append(
+                f"| {law} | {drive} | "
+                + " | ".join(_g(cell[k], 3) for k, _, _ in COLUMNS)
+                + f" | {cell['seeds']} ({cell['failed']}) |"
+            )
+    parts = [
+        f"{law}: {v['drive']} ({v['ratio']:.3g} times the compliant plant's RMSE; the whole "
+        f"{ALL} drive {_g(v['servo_ratio'])} times)"
+        for law, v in table["largest"].items()
+    ]
+    if parts:
+        L += [
+            "",
+            "The non-ideality whose addition moves each law's RMSE the most (largest "
+            "|log ratio| to the compliant plant's): " + "; ".join(parts) + ".",
         ]
     return L + [""]

@@ -28,16 +28,17 @@ import argparse
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from trimule_mj.argtypes import int_at_least, out_dir
+from trimule_mj.argtypes import drive_source_arg, int_at_least, out_dir
 from trimule_mj.control import GainSet, bundled_gains, bundled_gains_path, load_gains
 from trimule_mj.control.gains import plain_table
 from trimule_mj.errors import InputError, TriMuleError
+from trimule_mj.experiments.ablation import DRIVE_STUDY_DIR, ablation_table, read_drive_study
 from trimule_mj.experiments.case_study import (
     PAPER_MSMC_MAX_ABS_ERR_RAD,
     PAPER_MSMC_RMSE_RAD,
@@ -45,21 +46,22 @@ from trimule_mj.experiments.case_study import (
     PAPER_WORST,
     QUICK_DURATION,
     QUICK_SEEDS,
+    QUICK_SERVO_SEEDS,
     QUICK_TORQUE_DT,
     ROBUST_SPREAD,
     RUNS,
     SEED,
     SEEDS,
+    SERVO_SEEDS,
     SETTLE_S,
     VARIANT,
-    case_key,
-    case_keys,
+    report_cases,
     run_name,
     torque_job,
 )
 from trimule_mj.experiments.damping import DAMPING_STUDY_DIR, damping_ratios, read_damping_study
 from trimule_mj.experiments.figures import figure_captions, write_figures
-from trimule_mj.experiments.jobs import Job, job_list, run_jobs
+from trimule_mj.experiments.jobs import Job, drive_label, job_list, run_jobs
 from trimule_mj.experiments.report import read_table, versions, write_report
 from trimule_mj.experiments.seeds import ordering_tests, seed_statistics
 from trimule_mj.names import LAWS, PLANTS
@@ -69,19 +71,26 @@ QUICK_OUT = "out/reproduce-quick"
 # ----------------------------------------------------------------------------- inputs
 
 
-def gain_files(gains_dir: str | os.PathLike[str] | None) -> dict[str, Path]:
-    """The gain file of each law (:data:`trimule_mj.names.LAWS`): the bundled one unless
-    ``gains_dir`` holds ``<law>.toml``.
+def gain_files(
+    gains_dir: str | os.PathLike[str] | None, gain_set: str = "ideal"
+) -> dict[str, Path]:
+    """The gain file of each law (:data:`trimule_mj.names.LAWS`) in ``gain_set``: the bundled
+    one unless ``gains_dir`` holds ``<law>.toml`` (``<gain_set>/<law>.toml`` for a set other
+    than the ideal drive's).
 
     Raises:
         InputError: ``gains_dir`` is not a directory or holds none of the laws' files.
     """
-    paths = {c: bundled_gains_path(c) for c in LAWS}
+    paths = {c: bundled_gains_path(c, gain_set) for c in LAWS}
     if gains_dir is None:
         return paths
     folder = Path(gains_dir)
     if not folder.is_dir():
         raise InputError(f"--gains-dir {folder}: not a directory")
+    if gain_set != "ideal":
+        folder = folder / gain_set
+        found = {c: folder / f"{c}.toml" for c in LAWS if (folder / f"{c}.toml").is_file()}
+        return {**paths, **found}
     found = {c: folder / f"{c}.toml" for c in LAWS if (folder / f"{c}.toml").is_file()}
     if not found:
         raise InputError(
@@ -91,17 +100,27 @@ def gain_files(gains_dir: str | os.PathLike[str] | None) -> dict[str, Path]:
     return paths
 
 
-def validate_inputs(gain_paths: dict[str, Path], jobs: Sequence[Job]) -> dict[str, GainSet]:
-    """Load every gain file and check every run's spec before any work starts."""
+def validate_inputs(
+    gain_paths: Mapping[str, Mapping[str, Path]], jobs: Sequence[Job]
+) -> dict[str, dict[str, GainSet]]:
+    """Load every gain file of every gain set and drive file, and check every run's spec,
+    before any work starts. Returns {gain set: {law: gains}}."""
+    from trimule_mj.control.gains import gain_set_of
     from trimule_mj.path.motion import s_path
+    from trimule_mj.plant.drive import load_drive
     from trimule_mj.sim.closed_loop import RunSpec, validate_spec
 
     gains = {
-        c: load_gains(p, c) if p.is_file() else bundled_gains(c) for c, p in gain_paths.items()
+        name: {
+            c: load_gains(p, c) if p.is_file() else bundled_gains(c, name) for c, p in paths.items()
+        }
+        for name, paths in gain_paths.items()
     }
+    drives = {j.drive: load_drive(j.drive) for j in jobs if j.kind == "run"}
     trajectory = s_path()
     for job in jobs:
         if job.kind == "run":
+            drive = drives[job.drive]
             validate_spec(
                 RunSpec(
                     job.controller,
@@ -109,9 +128,10 @@ def validate_inputs(gain_paths: dict[str, Path], jobs: Sequence[Job]) -> dict[st
                     job.seed,
                     VARIANT,
                     job.duration,
-                    gains[job.controller],
+                    gains[gain_set_of(drive)][job.controller],
                     plant=job.plant,
                     settle=job.settle,
+                    drive=drive,
                 ),
                 trajectory,
             )
@@ -129,6 +149,9 @@ def reproduce(
     scheduler: str | None = None,
     seeds: int | None = None,
     damping_study: str | os.PathLike[str] | None = DAMPING_STUDY_DIR,
+    drive: str = "servo",
+    servo_seeds: int | None = None,
+    drive_study: str | os.PathLike[str] | None = DRIVE_STUDY_DIR,
 ) -> dict[str, Any]:
     """Run the case study and write its report into ``out_dir`` (all or nothing).
 
@@ -145,6 +168,12 @@ def reproduce(
             mode); the extended table runs seed 0.
         damping_study: folder of a finished ``trimule study damping`` (read if it holds a
             table; relative paths are relative to the working directory); None: none.
+        drive: the drive the report sets beside the ideal one: "servo" (the bundled servo
+            drive), a drive file's path, or "ideal" (none: the ideal drive alone).
+        servo_seeds: seeds of each noisy paper case on that drive (default SERVO_SEEDS,
+            QUICK_SERVO_SEEDS in quick mode).
+        drive_study: folder of a finished ``trimule study drives`` (the ablation), read if it
+            holds a table; None: none.
 
     Returns:
         The contents of summary.json.
@@ -167,10 +196,20 @@ def reproduce(
     n_seeds = (QUICK_SEEDS if quick else SEEDS) if seeds is None else int(seeds)
     if n_seeds < 1:
         raise InputError(f"--seeds must be at least 1, got {n_seeds}")
-    gain_paths = gain_files(gains_dir)
-    job_defs = job_list(gain_paths, quick, n_seeds)
-    gains = validate_inputs(gain_paths, job_defs)
+    n_servo = (QUICK_SERVO_SEEDS if quick else SERVO_SEEDS) if servo_seeds is None else servo_seeds
+    if n_servo < 1:
+        raise InputError(f"--servo-seeds must be at least 1, got {n_servo}")
+    from trimule_mj.plant.drive import load_drive
+
+    load_drive(drive)  # a bad drive file stops here, before any run
+    drives = ("ideal",) if drive == "ideal" else ("ideal", drive)
+    labels = [drive_label(d) for d in drives]
+    gain_paths = {name: gain_files(gains_dir, name) for name in ("ideal", "servo")}
+    job_defs = job_list(gain_paths, quick, n_seeds, n_servo, drives)
+    gains_by_set = validate_inputs(gain_paths, job_defs)
+    gains = gains_by_set["ideal"]
     damping_rows = None if damping_study is None else read_damping_study(damping_study)
+    drive_rows = None if drive_study is None else read_drive_study(drive_study)
     with staged_output(out, "reproduce") as tmp:
         workers = min(workers, len(job_defs))
         outcomes = run_jobs(job_defs, workers, tmp / "runs", scheduler)
@@ -188,14 +227,13 @@ def reproduce(
             if "-dis1" in n
         ]
         statistics = seed_statistics(seed_metrics)
-        columns = case_keys(PLANTS)
-        tests = {case_key(p, st): ordering_tests(seed_metrics, p, st) for p, st in columns}
+        columns = report_cases(PLANTS, labels)
+        tests = {k.key: ordering_tests(seed_metrics, k) for k in columns}
         readings = {
-            case_key(p, st): read_table(
-                {run_name(c, d): _means(statistics[run_name(c, d, p, st)]) for c, d in RUNS},
-                quick,
+            k.key: read_table(
+                {run_name(c, d): _means(statistics[k.run(c, d)]) for c, d in RUNS}, quick
             )
-            for p, st in columns
+            for k in columns
         }
         damping = None if damping_rows is None else damping_ratios(damping_rows)
         captions = figure_captions(
@@ -221,8 +259,11 @@ def reproduce(
             "quick": quick,
             "seed": SEED,
             "seeds": n_seeds,
+            "servo_seeds": n_servo,
             "variant": VARIANT,
             "plants": list(PLANTS),
+            "drives": labels,
+            "drive_files": {drive_label(d): _drive_file(d) for d in drives if d != "ideal"},
             "horizon_s": QUICK_DURATION if quick else None,
             "torque_check_dt_s": job_defs[0].torque_dt,
             "chatter_skip_s": CHATTER_SKIP,
@@ -235,6 +276,9 @@ def reproduce(
             "ordering_tests": tests,
             "torque_check": {p: c.summary() for p, c in checks.items()},
             "reading": {p: r[1] for p, r in readings.items()},
+            "drive_study": None
+            if drive_rows is None
+            else {"folder": str(drive_study), "table": ablation_table(drive_rows)},
             "damping_study": None
             if damping is None
             else {"folder": str(damping_study), "ratios": damping},
@@ -251,7 +295,15 @@ def reproduce(
                     "active": plain_table(gains[c].active),
                     "wrist": plain_table(gains[c].wrist),
                 }
-                for c, p in gain_paths.items()
+                for c, p in gain_paths["ideal"].items()
+            },
+            "servo_gains": {
+                c: {
+                    "path": str(p),
+                    "active": plain_table(gains_by_set["servo"][c].active),
+                    "wrist": plain_table(gains_by_set["servo"][c].wrist),
+                }
+                for c, p in gain_paths["servo"].items()
             },
             "dis1_disturbance_identical": all(np.array_equal(dis1[0], d) for d in dis1[1:]),
             "versions": versions(),
@@ -267,13 +319,21 @@ def reproduce(
         write_report(
             tmp / "report.md",
             summary,
-            gains,
+            gains_by_set,
             figures,
             {p: r[0] for p, r in readings.items()},
             Path(out_dir),
             captions,
         )
     return summary
+
+
+def _drive_file(drive: str) -> str:
+    """The file a drive was read from."""
+    from trimule_mj.plant.drive import load_drive
+
+    servo = load_drive(drive)
+    return "" if servo is None else servo.source
 
 
 def _means(statistics: dict[str, dict[str, Any]]) -> dict[str, float]:
@@ -327,6 +387,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="folder of a finished `trimule study damping`, read for Fig. 9's "
         f"damping sweep if present (default {DAMPING_STUDY_DIR})",
     )
+    parser.add_argument(
+        "--drive",
+        default="servo",
+        type=drive_source_arg,
+        metavar="NAME|FILE.toml",
+        help="the drive the report sets beside the ideal one: servo (default, the bundled "
+        "drives/servo.toml), a drive file, or ideal (none)",
+    )
+    parser.add_argument(
+        "--servo-seeds",
+        type=int_at_least(1),
+        default=None,
+        metavar="N",
+        help=f"seeds of each noisy paper case on that drive (default {SERVO_SEEDS}, "
+        f"{QUICK_SERVO_SEEDS} with --quick)",
+    )
+    parser.add_argument(
+        "--drive-study",
+        default=str(DRIVE_STUDY_DIR),
+        metavar="DIR",
+        help="folder of a finished `trimule study drives`, read for the drive ablation if "
+        f"present (default {DRIVE_STUDY_DIR})",
+    )
     # Testing only: a directory whose <law>.toml override the bundled gain files.
     parser.add_argument("--gains-dir", default=None, help=argparse.SUPPRESS)
 
@@ -343,6 +426,9 @@ def main_reproduce(args: argparse.Namespace) -> int:
             args.scheduler,
             args.seeds,
             args.damping_study,
+            args.drive,
+            args.servo_seeds,
+            args.drive_study,
         )
     except InputError as exc:
         print(f"trimule reproduce: error: {exc}", file=sys.stderr)
@@ -362,9 +448,9 @@ def main_reproduce(args: argparse.Namespace) -> int:
         )
         return 1
     stats = summary["statistics"]
-    for plant, settled in case_keys(summary["plants"]):
+    for case in report_cases(summary["plants"], summary["drives"]):
         for c, d in RUNS:
-            name = run_name(c, d, plant, settled)
+            name = case.run(c, d)
             st = stats[name]
             n = st["rmse_rad_all"]["n"]
             print(

@@ -79,11 +79,11 @@ def process_s_path() -> Trajectory:
 
 
 @functools.cache
-def process_gains(controller: str) -> GainSet:
-    """The bundled gains of ``controller``, read once per process."""
+def process_gains(controller: str, gain_set: str = "ideal") -> GainSet:
+    """The bundled gains of ``controller`` in ``gain_set``, read once per process."""
     from trimule_mj.control import bundled_gains
 
-    return bundled_gains(controller)
+    return bundled_gains(controller, gain_set)
 
 
 # ----------------------------------------------------------------------------- local workers

@@ -68,8 +68,9 @@ def scalar_metrics(m: Mapping[str, Any]) -> dict[str, float]:
     each with one definition (docs/metrics.md): ``rmse_rad_all``; ``max_abs_err_rad``, the
     largest |e| of the three motors (the worst motor's max); ``chattering``, the chattering
     index averaged over the three motors; the tool-tip metrics; and the ``_steady`` versions
-    of all of them (motion time t >= STEADY_AFTER). A metric the run leaves undefined (a run
-    too short for it: ``m["undefined"]``) is absent."""
+    of all of them (motion time t >= STEADY_AFTER); the vibration metrics ``tip_vibration_um``
+    and ``screw_ripple_N`` (averaged over the three screws; a servo drive's runs only). A
+    metric the run leaves undefined (a run too short for it: ``m["undefined"]``) is absent."""
     out: dict[str, float] = {}
     for suffix in ("", "_steady"):
         if f"rmse_rad_all{suffix}" in m:
@@ -79,6 +80,10 @@ def scalar_metrics(m: Mapping[str, Any]) -> dict[str, float]:
         out.update({k + suffix: float(m[k + suffix]) for k in TIP_KEYS if k + suffix in m})
     if "chattering" in m:
         out["chattering"] = float(np.mean(m["chattering"]))
+    if "tip_vibration_um" in m:
+        out["tip_vibration_um"] = float(m["tip_vibration_um"])
+    if "screw_ripple_N" in m:
+        out["screw_ripple_N"] = float(np.mean(m["screw_ripple_N"]))
     return out
 
 
@@ -102,17 +107,19 @@ def seed_statistics(
 
 
 def ordering_tests(
-    seed_metrics: Mapping[str, Sequence[Mapping[str, Any]]],
-    plant: str = "nominal",
-    settled: bool = False,
+    seed_metrics: Mapping[str, Sequence[Mapping[str, Any]]], case: Any = None
 ) -> dict[str, dict[str, Any]]:
-    """The paper's orderings under dis1 on one plant and start, tested paired across seeds
+    """The paper's orderings under dis1 in one column of the report (a
+    :class:`~trimule_mj.experiments.case_study.Case`: plant, start and drive; None: the
+    nominal plant from rest on the ideal drive), tested paired across seeds
     (:func:`paired_greater`): PID > SMC and SMC > MSMC in RMSE, SMC > MSMC in chattering
     (MSMC smoother)."""
-    from trimule_mj.experiments.case_study import run_name
+    from trimule_mj.experiments.case_study import Case
+
+    case = Case() if case is None else case
 
     def values(law: str, key: str) -> list[float]:
-        return [scalar_metrics(m)[key] for m in seed_metrics[run_name(law, "dis1", plant, settled)]]
+        return [scalar_metrics(m)[key] for m in seed_metrics[case.run(law, "dis1")]]
 
     return {
         "rmse_pid_gt_smc": paired_greater(

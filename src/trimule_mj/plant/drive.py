@@ -154,6 +154,11 @@ def _friction_keys(what: str) -> dict[str, Key]:
 
 SCHEMA: dict[str, Key] = {
     "version": Key("integer", "drive file format version (1)", required=True, minimum=1),
+    "base": Key(
+        "string",
+        'the drive this file changes: a bundled name ("servo") or a drive file, relative to '
+        "this one; the file's own keys replace the base's",
+    ),
     "timing": Key(
         "table",
         "the plant's timestep and the computation delay",
@@ -255,7 +260,46 @@ def load_drive(drive: str | os.PathLike[str] | ServoDrive | None) -> ServoDrive 
         raise InputError(
             f"drive = {text!r}: expected one of {list(DRIVES)} or a drive file (FILE.toml)"
         )
-    return parse_drive(read_toml(path, "drive file"), str(path), path.stem)
+    return parse_drive(read_drive_doc(path), str(path), path.stem)
+
+
+BASE_DEPTH = 8
+"""The longest chain of ``base`` files a drive file may stand on (a loop is refused)."""
+
+
+def read_drive_doc(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """A drive file's TOML with its ``base`` chain merged in: the base's tables, key by key
+    replaced by the file's own (``base`` itself dropped).
+
+    Raises:
+        InputError: an unreadable file, an unknown base, or a chain that loops or is longer
+            than :data:`BASE_DEPTH`.
+    """
+    doc = read_toml(path, "drive file")
+    base = doc.pop("base", None)
+    if base is None:
+        return doc
+    r = TomlReader(str(path))
+    if not isinstance(base, str):
+        raise r.fail("base", base, f"expected one of {list(DRIVES[1:])} or a drive file FILE.toml")
+    if base in DRIVES[1:]:
+        base_path = bundled_drive_path(base)
+    elif base.endswith(".toml"):
+        base_path = (path.parent / base).resolve()
+    else:
+        raise r.fail("base", base, f"expected one of {list(DRIVES[1:])} or a drive file FILE.toml")
+    if base_path in seen or len(seen) >= BASE_DEPTH:
+        raise r.fail("base", base, f"expected a chain of at most {BASE_DEPTH} files, no loop")
+    return _merged(read_drive_doc(base_path, (*seen, path.resolve())), doc)
+
+
+def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``over``'s keys replacing its own, table by table."""
+    out = dict(base)
+    for key, value in over.items():
+        both = isinstance(value, dict) and isinstance(base.get(key), dict)
+        out[key] = _merged(base[key], value) if both else value
+    return out
 
 
 def parse_drive(doc: dict[str, Any], source: str, name: str = "servo") -> ServoDrive:

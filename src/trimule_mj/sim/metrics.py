@@ -20,6 +20,27 @@ STEADY_AFTER = CHATTER_SKIP
 transient (PID's peaks in the first 30 ms, MSMC's wrist settles by 20 ms), the window the
 chattering index also uses (docs/metrics.md)."""
 
+VIBRATION_WINDOW_S = 0.02
+"""The vibration metrics (``tip_vibration_um``, ``screw_ripple_N``) measure what is left of a
+signal after its centred moving average over this window is taken away (s; rounded up to an odd
+21 ticks): the average passes the path's own motion and loads (below 5 Hz, where it keeps 98 %)
+and has its first null at 48 Hz, so the rest is what the loop excites above a few tens of Hz
+(docs/metrics.md)."""
+
+
+def vibration(x: np.ndarray, dt: float = CONTROL_DT) -> np.ndarray:
+    """(n, m) ticks -> (n - w + 1, m): ``x`` minus its centred moving average over
+    :data:`VIBRATION_WINDOW_S` (w ticks, odd), rows where the whole window fits; the signal's
+    units. An (n, m) with n < w gives (0, m)."""
+    w = int(round(VIBRATION_WINDOW_S / dt)) | 1
+    x = np.asarray(x, dtype=float)
+    if len(x) < w:
+        return np.zeros((0, x.shape[1]))
+    c = np.cumsum(np.vstack([np.zeros((1, x.shape[1])), x]), axis=0)
+    mean = (c[w:] - c[:-w]) / w
+    return x[w // 2 : len(x) - w // 2] - mean
+
+
 RUN_METRICS = (
     ("rmse_rad", "motor"),
     ("rmse_rad_all", ""),
@@ -130,6 +151,16 @@ def compute_metrics(
         if len(over) > 1:
             metrics.update({f"{key}_steady": value for key, value in over[1].items()})
         traces["tip"], traces["tip_r"] = tip, tip_r
+        if steady.any():
+            shake = vibration(tip[steady] - tip_r[steady])
+            if len(shake):
+                metrics["tip_vibration_um"] = float(
+                    1e6 * np.sqrt(np.mean(np.sum(shake**2, axis=1)))
+                )
+    if "screw_force" in traces and steady.any():
+        ripple = vibration(traces["screw_force"][steady])
+        if len(ripple):
+            metrics["screw_ripple_N"] = np.sqrt(np.mean(ripple**2, axis=0)).tolist()
     if steady.any():
         metrics["rmse_rad_all_steady"] = float(np.sqrt(np.mean(e[steady, :3] ** 2)))
         metrics["max_abs_err_rad_steady"] = np.max(np.abs(e[steady, :3]), axis=0).tolist()

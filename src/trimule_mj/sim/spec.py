@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 
 from trimule_mj.argtypes import check_duration
-from trimule_mj.control.gains import GainSet, bundled_gains
+from trimule_mj.control.gains import GainSet, bundled_gains, gain_set_of
 from trimule_mj.errors import InputError
 from trimule_mj.names import check_plant, check_variant
 from trimule_mj.path.motion import Trajectory
@@ -89,10 +89,11 @@ class RunResult:
 
 
 def resolve_gains(spec: RunSpec) -> GainSet:
-    """The spec's gains, or the bundled ones of its controller, checked against the controller."""
+    """The spec's gains, or the bundled ones of its controller in the gain set of its drive
+    (:func:`~trimule_mj.control.gains.gain_set_of`), checked against the controller."""
     if spec.gains is None:
         which = WRIST_GAINS_OF if spec.law is not None else spec.controller
-        return bundled_gains(which)
+        return bundled_gains(which, gain_set_of(spec.drive))
     if spec.law is None and spec.gains.controller != spec.controller:
         raise InputError(
             f"gains from {spec.gains.source} are for {spec.gains.controller!r}, "

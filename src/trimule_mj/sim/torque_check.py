@@ -119,6 +119,16 @@ def analytic_torques(
     )
 
 
+def friction_torques(drive: Any, theta_dot: np.ndarray) -> np.ndarray:
+    """(N, 3) torque (N m) each motor of ``drive`` spends on its friction at the steady rates
+    ``theta_dot`` (N, 5) (rad/s): minus :meth:`~trimule_mj.plant.drive.Friction.steady`, the
+    LuGre model's steady curve; zeros for a drive without friction."""
+    rates = np.asarray(theta_dot, dtype=float)[:, :3]
+    if not drive.friction:
+        return np.zeros_like(rates)
+    return -np.asarray(drive.screw_friction.steady(rates))
+
+
 def torque_check(
     robot: Robot,
     trajectory: Trajectory,
@@ -126,6 +136,7 @@ def torque_check(
     dt: float = TORQUE_DT,
     plant: str | None = None,
     progress: bool | None = False,
+    drive: Any = None,
 ) -> TorqueCheck:
     """Run the Fig. 6 comparison for both wrist modes and the given model variants.
 
@@ -138,6 +149,10 @@ def torque_check(
             ``robot.params``; None: ``robot.model`` as it is.
         progress: a tqdm bar on stderr over the plant's samples (where the check's time
             goes), shown once it has taken 1 s; None shows it when stderr is a terminal.
+        drive: a :class:`~trimule_mj.plant.drive.ServoDrive` (None: the ideal drive). Along
+            the commanded path a servo drive's screws carry the same forces (the rotors'
+            inertia is the ideal drive's armature, the stretch is quasi-static), so its motors
+            add only their friction: :func:`friction_torques` at the path's motor rates.
 
     Raises:
         InputError: an unknown plant or variant.
@@ -172,6 +187,8 @@ def torque_check(
                 th_dd[:, 3:] = 0.0
             bar.set_postfix_str(mode, refresh=False)
             plants[mode] = plant_torques(simulated, th, th_d, th_dd, bar.update)
+            if drive is not None:
+                plants[mode] = plants[mode] + friction_torques(drive, th_d)
             for variant in variants:
                 analytic[(mode, variant)] = analytic_torques(robot, th, th_d, th_dd, variant)
     return TorqueCheck(t, plants, analytic)

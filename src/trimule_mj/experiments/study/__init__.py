@@ -27,6 +27,7 @@ from trimule_mj.experiments.study.execution import (
     execute_study,
     flatten_metrics,
     point_columns,
+    point_gain_set,
     run_point,
     run_study,
 )
@@ -61,6 +62,7 @@ __all__ = [
     "parse_study",
     "perturb",
     "point_columns",
+    "point_gain_set",
     "point_id",
     "read_table",
     "resolve_spec_path",

@@ -85,12 +85,26 @@ def point_columns(point: Mapping[str, Any]) -> dict[str, Any]:
         "variant": point["variant"],
         "plant": point.get("plant", "nominal"),
         "drive": point.get("drive", "ideal"),
+        "gain_set": point_gain_set(point),
         "duration_s": point["duration_s"],
         "settle_s": float(point.get("settle_s", 0.0)),
     }
     row.update(point["uncertainty"])
     row["gains"] = canonical_json(point["gains"])
     return row
+
+
+def point_gain_set(point: Mapping[str, Any]) -> str:
+    """The bundled gain set a point's built-in law runs with: the spec's ``gain_set``, or
+    that of the point's drive (:func:`~trimule_mj.control.gains.gain_set_of`)."""
+    from trimule_mj.control.gains import gain_set_of
+
+    given = point.get("gain_set", "drive")
+    return (
+        gain_set_of(None if point.get("drive", "ideal") == "ideal" else "servo")
+        if given == "drive"
+        else given
+    )
 
 
 def flatten_metrics(metrics: Mapping[str, Any]) -> dict[str, Any]:
@@ -149,8 +163,9 @@ def run_point(point: Mapping[str, Any]) -> dict[str, Any]:
         try:
             plant = perturb(robot.params, point["uncertainty"], skip=PLANT_MODEL_KINDS)
             gains = None
-            if point["gains"]:
-                gains = process_gains(point["controller"]).with_active(**point["gains"])
+            if "law" not in point:
+                gains = process_gains(point["controller"], point_gain_set(point))
+                gains = gains.with_active(**point["gains"]) if point["gains"] else gains
             law = _user_law(point["law"]) if "law" in point else None
             spec = RunSpec(
                 point["controller"],

@@ -52,6 +52,7 @@ _STRING_COLS = (
     "variant",
     "plant",
     "drive",
+    "gain_set",
     "gains",
     *ROW_TEXT_COLUMNS,
 )
@@ -61,9 +62,10 @@ _INT_COLS = ("seed", "sample")
 def write_table(out: Path, rows: Sequence[Mapping[str, Any]], point_cols: Sequence[str]) -> Path:
     """``results.parquet`` (pyarrow) and ``results.csv`` (the csv module) of ``rows``.
 
-    Columns: strings (id, controller, disturbance, variant, gains as JSON, status, error,
-    undefined), int64 (seed, sample), float64 (the rest); a metric of a failed point, or one
-    its run left undefined (the ``undefined`` column says why), is null (empty in the CSV).
+    Columns: strings (id, controller, disturbance, variant, plant, drive, gain_set, gains as
+    JSON, status, error, undefined), int64 (seed, sample), float64 (the rest); a metric of a
+    failed point, or one its run left undefined (the ``undefined`` column says why), is null
+    (empty in the CSV).
     Floats in the CSV are written with repr, so they read back bit for bit.
     """
     import csv

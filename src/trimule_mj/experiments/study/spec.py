@@ -76,6 +76,7 @@ POINT_KEYS = (
     "variant",
     "plant",
     "drive",
+    "gain_set",
     "duration_s",
     "settle_s",
 )
@@ -201,9 +202,17 @@ STUDY = {
     ),
     "plant": Key("choice", "the simulated plant", default="nominal", choices=PLANTS),
     "drive": Key(
-        "string",
-        'the drives: "ideal" (default), "servo" or a drive file FILE.toml, relative to the spec',
+        "any",
+        'the drives: "ideal" (default), "servo" or a drive file FILE.toml, relative to the '
+        "spec; or a list of them, a dimension of the study (every point runs on each)",
         default="ideal",
+    ),
+    "gain_set": Key(
+        "choice",
+        'the bundled gains the built-in laws run with: "drive" (default: the set of each '
+        'point\'s drive, docs/tuning.md), "ideal" or "servo" on every drive',
+        default="drive",
+        choices=("drive", "ideal", "servo"),
     ),
     "settle_s": Key(
         "number",
@@ -280,8 +289,10 @@ class StudySpec:
         laws: user laws: their ``law`` string (as in the spec) -> "ABSOLUTE/FILE.py:NAME".
         plant: the simulated plant's kind (:data:`trimule_mj.names.PLANTS`).
         settle_s: the settled start of every run (s; 0: from rest, docs/design.md).
-        drive: "ideal", "servo", or the absolute path of a drive file (docs/specification.md
-            section 4.7), checked when the spec is read.
+        drives: each "ideal", "servo", or the absolute path of a drive file
+            (docs/specification.md section 4.7), checked when the spec is read; more than one
+            is a dimension of the study.
+        gain_set: "drive" (each point's drive's own bundled gains), "ideal" or "servo".
     """
 
     name: str
@@ -300,7 +311,13 @@ class StudySpec:
     laws: Mapping[str, str] = field(default_factory=dict)
     plant: str = "nominal"
     settle_s: float = 0.0
-    drive: str = "ideal"
+    drives: tuple[str, ...] = ("ideal",)
+    gain_set: str = "drive"
+
+    @property
+    def drive(self) -> str:
+        """The drive of a one-drive study ("ideal", "servo" or a file's absolute path)."""
+        return self.drives[0]
 
     def canonical(self) -> dict[str, Any]:
         """The normalised spec as plain data (every default filled in); hashed by :meth:`hash`."""
@@ -327,7 +344,12 @@ class StudySpec:
             **({"laws": dict(self.laws)} if self.laws else {}),
             **({"plant": self.plant} if self.plant != "nominal" else {}),
             **({"settle_s": self.settle_s} if self.settle_s else {}),
-            **({"drive": self.drive} if self.drive != "ideal" else {}),
+            **(
+                {"drive": self.drive}
+                if len(self.drives) == 1 and self.drive != "ideal"
+                else ({"drive": list(self.drives)} if len(self.drives) > 1 else {})
+            ),
+            **({"gain_set": self.gain_set} if self.gain_set != "drive" else {}),
         }
 
     def hash(self) -> str:
@@ -336,7 +358,8 @@ class StudySpec:
 
     @property
     def n_points(self) -> int:
-        return len(self.controllers) * len(self.disturbances) * len(self.seeds) * self.samples
+        per_drive = len(self.controllers) * len(self.disturbances) * len(self.seeds)
+        return per_drive * self.samples * len(self.drives)
 
 
 def _digest(obj: Any, length: int) -> str:
@@ -392,8 +415,11 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
         check_settle(settle, "settle_s")
     except InputError as exc:
         raise r.fail("settle_s", doc["settle_s"], str(exc).split(": ", 1)[1]) from None
-    drive = _parse_drive(r, doc["drive"], source)
-    if drive != "ideal" and any(d.kind in PLANT_MODEL_KINDS for d in dims):
+    given = doc["drive"] if isinstance(doc["drive"], list) else [doc["drive"]]
+    if not given or not all(isinstance(x, str) for x in given) or len(set(given)) < len(given):
+        raise r.fail("drive", doc["drive"], "expected a drive name or file, or a list of them")
+    drives = tuple(_parse_drive(r, x, source) for x in given)
+    if drives != ("ideal",) and any(d.kind in PLANT_MODEL_KINDS for d in dims):
         raise r.fail(
             "drive",
             doc["drive"],
@@ -418,11 +444,13 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
         laws,
         plant,
         settle,
-        drive,
+        drives,
+        doc["gain_set"],
     )
     if spec.n_points > MAX_POINTS:
         raise InputError(
-            f"{source}: the study has {spec.n_points} points ({len(controllers)} controllers x "
+            f"{source}: the study has {spec.n_points} points ({len(drives)} drives x "
+            f"{len(controllers)} controllers x "
             f"{len(spec.disturbances)} disturbances x {len(seeds)} seeds x {samples} samples), "
             f"more than {MAX_POINTS}; lower uncertainty.levels or uncertainty.samples"
         )
@@ -700,7 +728,9 @@ def expand_points(spec: StudySpec) -> list[dict[str, Any]]:
     """
     points = []
     for i, values in enumerate(uncertainty_samples(spec)):
-        for c, d, s in itertools.product(spec.controllers, spec.disturbances, spec.seeds):
+        for drive, c, d, s in itertools.product(
+            spec.drives, spec.controllers, spec.disturbances, spec.seeds
+        ):
             point: dict[str, Any] = {
                 "controller": c,
                 "disturbance": d,
@@ -717,8 +747,10 @@ def expand_points(spec: StudySpec) -> list[dict[str, Any]]:
                 point["plant"] = spec.plant
             if spec.settle_s:
                 point["settle_s"] = spec.settle_s
-            if spec.drive != "ideal":
-                point["drive"] = spec.drive
+            if drive != "ideal":
+                point["drive"] = drive
+            if spec.gain_set != "drive":
+                point["gain_set"] = spec.gain_set
             point["id"] = point_id(point)
             points.append(point)
     ids = [p["id"] for p in points]
