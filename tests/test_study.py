@@ -842,3 +842,81 @@ def test_a_bad_drive_list_is_named(tmp_path: Path, value: str) -> None:
     with pytest.raises(InputError) as info:
         st.load_study(write_spec(tmp_path, BASE + f"drive = {value}\n"))
     assert "drive = " in str(info.value) and "expected" in str(info.value)
+
+
+def _ablation_row(law: str, drive: str, seed: int, rmse: float, ok: bool = True) -> dict:
+    row = {"controller": law, "drive": drive, "seed": seed, "status": "ok" if ok else "failed"}
+    if ok:
+        row.update({"rmse_rad_all": rmse, "tip_rmse_um": 10 * rmse, "chattering.1": 1.0})
+        row.update({"chattering.2": 2.0, "chattering.3": 3.0})
+    return row
+
+
+def test_the_ablation_table_names_what_moves_each_law_most() -> None:
+    from trimule_mj.experiments.ablation import ablation_table
+
+    rmse = {
+        "ideal": 1.0,
+        "/x/ablation/compliant.toml": 2.0,
+        "/x/ablation/compliant-friction.toml": 8.0,  # x4: the largest move added alone
+        "/x/ablation/compliant-delay.toml": 0.75,  # x0.375: |log| smaller than x4
+        "/x/ablation/servo-no-friction.toml": 3.0,  # x0.5 of the servo drive's
+        "/x/ablation/servo-no-delay.toml": 24.0,  # x4: the largest move taken away
+        "servo": 6.0,
+    }
+    rows = [
+        _ablation_row("smc", d, s, 0.01 * r * (1 + 0.1 * s))
+        for d, r in rmse.items()
+        for s in (0, 1)
+    ]
+    # a limit cycle (RMSE above 1 rad) on one drive: it wins the plain answer, not the tracking
+    rows += [_ablation_row("smc", "/x/ablation/compliant-rates.toml", s, 5.0) for s in (0, 1)]
+    rows.append(_ablation_row("smc", "servo", 2, 0.0, ok=False))
+    table = ablation_table(rows[::-1])  # the table's order is its own, not the rows'
+    assert table["drives"] == [
+        "ideal",
+        "compliant",
+        "compliant-delay",
+        "compliant-friction",
+        "compliant-rates",
+        "servo-no-delay",
+        "servo-no-friction",
+        "servo",
+    ]
+    cell = table["laws"]["smc"]["servo"]
+    assert (cell["seeds"], cell["failed"]) == (2, 1)
+    assert cell["rmse_rad_all"] == pytest.approx(0.06 * 1.05)
+    assert cell["chattering"] == pytest.approx(2.0) and cell["screw_ripple_N"] is None
+    added, removed = table["added_tracking"]["smc"], table["removed_tracking"]["smc"]
+    assert (added["what"], removed["what"]) == ("friction", "delay")
+    assert added["ratio"] == pytest.approx(4.0) and removed["ratio"] == pytest.approx(4.0)
+    assert added["servo_over_compliant"] == pytest.approx(3.0)
+    assert table["added"]["smc"]["what"] == "rates" and table["removed"]["smc"] == removed
+    assert table["limit_cycles"]["smc"] == ["compliant-rates"]
+
+
+def test_the_report_reads_a_drives_study_from_its_table(tmp_path: Path) -> None:
+    from trimule_mj.experiments.ablation import ablation_table, read_drive_study
+    from trimule_mj.experiments.report_sections import ablation_section
+
+    assert read_drive_study(tmp_path) is None  # no table
+    rows = []
+    for law, scale in (("smc", 1.0), ("msmc", 0.5)):
+        for d, r in (("ideal", 0.002), ("/a/compliant.toml", 0.004), ("servo", 0.02)):
+            for s in (0, 1):
+                row = _ablation_row(law, d, s, scale * r)
+                row.update({"id": f"{law}{d}{s}", "disturbance": "dis1", "sample": 0})
+                rows.append(row)
+    cols = ["id", "controller", "disturbance", "seed", "sample", "drive"]
+    st.write_table(tmp_path, rows, cols)
+    read = read_drive_study(tmp_path)
+    assert read is not None and len(read) == len(rows)
+    table = ablation_table(read)
+    text = "\n".join(ablation_section({"drive_study": {"folder": "F", "table": table}}))
+    assert "| smc | compliant | 0.004 |" in text and "| msmc | servo | 0.01 |" in text
+    # toward the paper's 0.039 / 0.011 rad from the ideal drive's 0.002 / 0.001 rad
+    import math
+
+    share = 100 * math.log(0.02 / 0.002) / math.log(0.039 / 0.002)
+    assert f"| servo | 0.02 | {share:.0f} % |" in text
+    assert "No finished drives study" in "\n".join(ablation_section({"drive_study": None}))

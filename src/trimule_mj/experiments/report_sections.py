@@ -528,7 +528,7 @@ def _toward(summary: Mapping[str, Any], first: tuple[Case, str], second: tuple[C
 def ablation_section(summary: Mapping[str, Any]) -> list[str]:
     """The drive ablation of a finished ``trimule study drives``: one row per law and drive,
     and per law the non-ideality that moves its RMSE the most."""
-    from trimule_mj.experiments.ablation import ALL, BASE, COLUMNS
+    from trimule_mj.experiments.ablation import ALL, BASE, COLUMNS, LIMIT_CYCLE_RAD
 
     L = ["### The ablation: which non-ideality moves the numbers", ""]
     study = summary.get("drive_study")
@@ -545,7 +545,8 @@ def ablation_section(summary: Mapping[str, Any]) -> list[str]:
         f"From the study in `{study['folder']}`: every law under dis1 on the ideal drive, on "
         f"the compliant plant alone (`{BASE}`: the {ALL} drive's screws and reducers, exact "
         "encoders and rates, no delay, no lag, no friction), on the compliant plant plus one "
-        f"non-ideality (`{BASE}-...`, drives/ablation/), and on the {ALL} drive whole; every "
+        f"non-ideality (`{BASE}-...`), on the {ALL} drive less one (`{ALL}-no-...`; all in "
+        f"drives/ablation/), and on the {ALL} drive whole; every "
         "run with the servo gain set, so that the rows differ by the drive alone. Seed means "
         "(seeds in the last column; a failed run, a divergence, is counted there and left "
         "out).",
@@ -561,15 +562,61 @@ def ablation_section(summary: Mapping[str, Any]) -> list[str]:
                 + " | ".join(_g(cell[k], 3) for k, _, _ in COLUMNS)
                 + f" | {cell['seeds']} ({cell['failed']}) |"
             )
-    parts = [
-        f"{law}: {v['drive']} ({v['ratio']:.3g} times the compliant plant's RMSE; the whole "
-        f"{ALL} drive {_g(v['servo_ratio'])} times)"
-        for law, v in table["largest"].items()
-    ]
-    if parts:
+    cycles = {law: d for law, d in table["limit_cycles"].items() if d}
+    if cycles:
         L += [
             "",
-            "The non-ideality whose addition moves each law's RMSE the most (largest "
-            "|log ratio| to the compliant plant's): " + "; ".join(parts) + ".",
+            f"In a limit cycle (seed-mean RMSE above {LIMIT_CYCLE_RAD:g} rad, 1.6 mm of limb; "
+            "the torque at its limits): "
+            + "; ".join(f"{law} on {', '.join(d)}" for law, d in cycles.items())
+            + ".",
         ]
-    return L + [""]
+    for key, words, ref in (
+        ("added", "Added alone to the compliant plant", "the compliant plant's"),
+        ("removed", f"Taken away alone from the {ALL} drive", f"the {ALL} drive's"),
+    ):
+        for pool, which in ((key, ""), (f"{key}_tracking", ", among the drives it tracks on")):
+            answer = table[pool]
+            if answer:
+                L += [
+                    "",
+                    f"{words}, the non-ideality that moves each law's RMSE the most{which} "
+                    "(largest |log ratio|): "
+                    + "; ".join(
+                        f"{law}: {v['what']} ({v['ratio']:.3g} times {ref} RMSE)"
+                        for law, v in answer.items()
+                    )
+                    + ".",
+                ]
+    return L + [""] + _ablation_toward_paper(table) + [""]
+
+
+def _ablation_toward_paper(table: Mapping[str, Any]) -> list[str]:
+    """How far each drive of the ablation moves SMC's and MSMC's RMSE from the ideal drive's
+    (servo gains) toward the paper's, in shares of the logarithmic gap."""
+    laws = table["laws"]
+    if "smc" not in laws or "msmc" not in laws or "ideal" not in table["drives"]:
+        return []
+    paper = {"smc": PAPER_SMC_RMSE_RAD, "msmc": PAPER_MSMC_RMSE_RAD}
+    L = [
+        "Toward the paper's dis1 RMSE (SMC "
+        f"{PAPER_SMC_RMSE_RAD} rad, MSMC {PAPER_MSMC_RMSE_RAD} rad) from the ideal drive with "
+        "the same gains: each drive's seed-mean RMSE and the share of the logarithmic gap it "
+        "closes, log(drive / ideal) / log(paper / ideal) (100 % reaches the paper's number, "
+        "more goes past it).",
+        "",
+        "| drive | SMC RMSE (rad) | SMC share | MSMC RMSE (rad) | MSMC share |",
+        "|---|---|---|---|---|",
+    ]
+    for drive in table["drives"]:
+        cells = []
+        for law in ("smc", "msmc"):
+            x, y = laws[law]["ideal"]["rmse_rad_all"], laws[law][drive]["rmse_rad_all"]
+            share = (
+                "-"
+                if not (x and y) or x == paper[law]
+                else f"{100 * math.log(y / x) / math.log(paper[law] / x):.0f} %"
+            )
+            cells += [_g(y), share]
+        L.append(f"| {drive} | " + " | ".join(cells) + " |")
+    return L
