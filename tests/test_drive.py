@@ -41,7 +41,7 @@ def robot() -> Robot:
 def test_the_bundled_drive_file_reads_as_documented() -> None:
     d = SERVO
     assert (d.name, d.steps_per_tick, d.delay_ticks, d.bits, d.velocity) == (
-        "servo", 20, 1, 20, "difference"
+        "servo", 16, 1, 20, "difference"
     )  # fmt: skip
     assert d.current_time_constant == pytest.approx(1 / (2 * math.pi * 800.0), rel=1e-15)
     counts = d.counts_per_rad()
@@ -161,7 +161,7 @@ def test_axial_modes_are_where_the_two_mass_model_puts_them(robot: Robot) -> Non
     data = mujoco.MjData(model)
     data.qpos[:], data.qvel[:] = plant.plant_state(theta0, np.zeros(5))
     data.qvel[plant.encoder_dof[:3]] += [3.0, -2.0, 1.5]  # rad/s
-    n = 16384  # 0.82 s at 50 us: a 1.2 Hz resolution
+    n = 16384  # 1.02 s at 62.5 us: a 1 Hz resolution
     stretch = np.empty((n, 3))
     for i in range(n):
         mujoco.mj_step(model, data)
@@ -304,7 +304,7 @@ def test_the_tick_runs_at_the_start_of_its_period_on_a_substepped_plant(robot: R
         robot, tm.s_path(), RunSpec("pid", "dis0", 0, "exact", 0.01, drive=SERVO)
     )
     steps = prepared.n_steps // prepared.n_ticks
-    assert steps == 20
+    assert steps == SERVO.steps_per_tick == 16
     session = NativeRun(
         prepared.tick, prepared.data, prepared.icfg, prepared.consts, prepared.schedule,
         prepared.rows, prepared.work, CONTROL_DT,
@@ -314,8 +314,8 @@ def test_the_tick_runs_at_the_start_of_its_period_on_a_substepped_plant(robot: R
         for _ in range(prepared.n_steps):
             mujoco.mj_step(prepared.model, prepared.data)
             seen.append(run.last_tick)
-    # after physics step i (0-based) the last tick run is i // 20: tick k runs at the first
-    # step of its period, not half-way through (a rounded time would start it at step 10)
+    # after physics step i (0-based) the last tick run is i // 16: tick k runs at the first
+    # step of its period, not half-way through (a rounded time would start it at step 8)
     assert seen == [i // steps for i in range(prepared.n_steps)]
 
 
@@ -390,14 +390,15 @@ def test_the_rigid_limit_is_the_ideal_drive(robot: Robot) -> None:
 
 
 def test_halving_the_timestep_moves_a_servo_run_by_less_than_two_percent(robot: Robot) -> None:
-    # PID with its servo gains on the bundled servo drive, every non-ideality on, at 50 and
-    # 25 us. Measured 2026-12-18 (2 s, dis1, seed 0): PID's motor RMSEs moved by 0.02 %. A
+    # PID with its servo gains on the bundled servo drive, every non-ideality on, at 62.5 and
+    # 31.25 us. Measured 2026-12-18 (2 s, dis1, seed 0, 50 against 25 us): PID's motor RMSEs
+    # moved by 0.02 %. A
     # switching law's do not converge this way: SMC's moved 3.5 % from 50 to 25 us and 3.8 %
     # from 25 to 12.5 us, no less, because its chattering is sensitive to any perturbation
     # (docs/testing.md); the test therefore holds the PID, whose loop is linear.
     path = tm.s_path()
     rmse = []
-    for dt in (5e-5, 2.5e-5):
+    for dt in (6.25e-5, 3.125e-5):
         r = run_closed_loop(
             robot,
             path,
@@ -432,10 +433,10 @@ def test_a_timestep_too_long_for_the_axial_modes_is_refused() -> None:
     message = str(info.value)
     assert "timing.physics_dt_s = 0.0002: expected at most" in message
     assert f"{fastest:.0f} Hz" in message
-    # four times stiffer screws need half the timestep: 50 us is then too long
+    # four times stiffer screws need half the timestep: 62.5 us is then too long
     stiff = SERVO.with_changes(screw_stiffness=4 * SERVO.screw_stiffness)
     assert axial_modes(stiff, tm.TRIMULE)[-1] == pytest.approx(2 * fastest, rel=1e-12)
-    with pytest.raises(InputError, match="timing.physics_dt_s = 5e-05"):
+    with pytest.raises(InputError, match="timing.physics_dt_s = 6.25e-05"):
         plant_model(drive=stiff)
 
 

@@ -488,7 +488,7 @@ def servo_costs(
     bar: BenchProgress,
 ) -> dict[str, Any]:
     """The measured run on the servo drive against its own floor: MuJoCo stepping the same
-    servo plant (its 20 physics steps per tick) with the run's torques and disturbance
+    servo plant (its physics steps per tick) with the run's torques and disturbance
     (us per physics step; the law runs once per tick, not per step). 1 + 1 per repeat steps."""
     from dataclasses import replace
 

@@ -51,7 +51,7 @@ REPORT_DRIVES: tuple[str, ...] = ("ideal", "servo")
 (docs/specification.md section 4.7), each with its own bundled gain set (docs/tuning.md)."""
 SERVO_SEEDS = 3
 """Seeds per noisy paper case on the servo drive (``--servo-seeds``; fewer than the ideal
-drive's SEEDS: a servo run steps the plant 20 times per tick, and the main job keeps within
+drive's SEEDS: a servo run steps the plant 16 times per tick, and the main job keeps within
 120 s warm on two cores: with 4 seeds it took 114-123 s, with 3 about 100 s, 2026-12-18). The
 paired t-test runs on 3 pairs (2 degrees of freedom: it finds large differences only); the
 Wilcoxon test's smallest p-value is then 1/8, so it never reaches 0.05."""

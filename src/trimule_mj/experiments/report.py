@@ -322,7 +322,7 @@ def write_report(
             f"On the {', '.join(summary['drives'][1:])} drive (nominal plant, from rest, the "
             f"gains designed for it) the paper's noisy cases run seeds "
             f"0..{summary['servo_seeds'] - 1} and the extended table seed {SEED}: a servo run "
-            "steps the plant 20 times per control tick. "
+            f"steps the plant {summary['servo_steps_per_tick']} times per control tick. "
             if len(summary.get("drives", [])) > 1
             else ""
         )

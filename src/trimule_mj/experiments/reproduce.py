@@ -264,6 +264,7 @@ def reproduce(
             "plants": list(PLANTS),
             "drives": labels,
             "drive_files": {drive_label(d): _drive_file(d) for d in drives if d != "ideal"},
+            "servo_steps_per_tick": _steps_per_tick(drives[-1]),
             "horizon_s": QUICK_DURATION if quick else None,
             "torque_check_dt_s": job_defs[0].torque_dt,
             "chatter_skip_s": CHATTER_SKIP,
@@ -334,6 +335,14 @@ def _drive_file(drive: str) -> str:
 
     servo = load_drive(drive)
     return "" if servo is None else servo.source
+
+
+def _steps_per_tick(drive: str) -> int:
+    """Physics steps per control tick of a drive (1 on the ideal drive)."""
+    from trimule_mj.plant.drive import load_drive
+
+    servo = load_drive(drive)
+    return 1 if servo is None else servo.steps_per_tick
 
 
 def _means(statistics: dict[str, dict[str, Any]]) -> dict[str, float]:
