@@ -49,9 +49,11 @@ def test_quick_benchmark_reports_every_measurement(capsys: pytest.CaptureFixture
     fresh = out["fresh_run"]
     assert fresh["setup_wall_s"] + fresh["stepping_wall_s"] < fresh["wall_time_s"]
     assert fresh["wall_time_s"] + fresh["startup_s"] < fresh["process_s"]
-    # The servo drive against its own floor: the same servo plant stepped 20 times a tick.
+    # The servo drive against its own floor: the same servo plant, stepped as often per tick.
+    from trimule_mj.plant.drive import load_drive
+
     servo = out["servo"]
-    assert servo["steps_per_tick"] == 20
+    assert servo["steps_per_tick"] == load_drive("servo").steps_per_tick
     assert servo["step_cost_ratio"] == servo["closed_loop_us_per_step"] / servo["floor_us_per_step"]
     assert servo["floor_replay_max_dq"] == 0.0  # the floor replays the servo run itself
     assert "servo drive: closed loop" in format_table(out)

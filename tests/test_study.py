@@ -783,10 +783,12 @@ def test_a_study_runs_on_a_drive_file(tmp_path: Path) -> None:
 
     text = BASE.replace('controllers = ["pid", "msmc"]', 'controllers = ["pid"]')
     text = text.replace("duration_s = 0.3", "duration_s = 0.05")
-    drive = tmp_path / "drives" / "stiff.toml"
+    drive = tmp_path / "drives" / "soft.toml"
     drive.parent.mkdir()
-    drive.write_text(bundled_drive_path("servo").read_text().replace("1.5e8", "3.0e8"))
-    spec = st.load_study(write_spec(tmp_path, text + 'drive = "drives/stiff.toml"\n'))
+    # softer screws: the bundled timestep still resolves their modes (stiffer ones would be
+    # refused for it, which test_drive.py tests)
+    drive.write_text(bundled_drive_path("servo").read_text().replace("1.5e8", "1.0e8"))
+    spec = st.load_study(write_spec(tmp_path, text + 'drive = "drives/soft.toml"\n'))
     assert spec.drive == str(drive.resolve()) and spec.canonical()["drive"] == spec.drive
     (point,) = st.expand_points(spec)
     row = st.run_point(point)
