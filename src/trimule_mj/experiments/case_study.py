@@ -52,7 +52,8 @@ REPORT_DRIVES: tuple[str, ...] = ("ideal", "servo")
 SERVO_SEEDS = 3
 """Seeds per noisy paper case on the servo drive (``--servo-seeds``; fewer than the ideal
 drive's SEEDS: a servo run steps the plant 16 times per tick, and the main job keeps within
-120 s warm on two cores: with 4 seeds it took 114-123 s, with 3 about 100 s, 2026-12-18). The
+120 s warm on two cores: with 4 seeds and 20 steps per tick it took 114-123 s, with 3 seeds
+111-115 s, and with 3 seeds and 16 steps 90-92 s, 2026-12-18). The
 paired t-test runs on 3 pairs (2 degrees of freedom: it finds large differences only); the
 Wilcoxon test's smallest p-value is then 1/8, so it never reaches 0.05."""
 QUICK_SERVO_SEEDS = 1
