@@ -610,3 +610,39 @@ def test_trimule_path_prints_every_margin_with_its_unit(tmp_path: Path, capsys) 
         assert float(found[1]) == pytest.approx(margin, rel=1e-3)
         if motor:
             assert float(found[2]) == pytest.approx(1e3 * margin / TRIMULE.screw_ratio, rel=1e-3)
+
+
+def test_trimule_run_follows_a_path_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import json
+
+    import trimule_mj as tm
+    from trimule_mj.cli import main
+
+    text = (
+        'gamma_deg = 0\n[[segment]]\ntype = "line"\n'
+        "start_mm = [0, 0]\nend_mm = [10, 0]\nend_time_s = 0.3\n"
+    )
+    file = _write(tmp_path, text)
+    argv = ["run", "--controller", "pid", "--duration", "0.2", "--no-rrd"]
+    assert main([*argv, "--path", str(file), "--out", str(tmp_path / "line")]) == 0
+    line = json.loads((tmp_path / "line" / "metrics.json").read_text())
+    direct = tm.simulate("pid", path=load_path(file), duration=0.2, progress=False).metrics
+    assert line["rmse_rad_all"] == direct["rmse_rad_all"]
+    traces = np.load(tmp_path / "line" / "traces.npz")
+    np.testing.assert_allclose(traces["tip_r"], load_path(file).tool_tip(traces["t"]), atol=1e-15)
+    # The bundled S path's own file is the default path, bit for bit.
+    bundled = Path(tm.__file__).parent / "path" / "data" / "s_path.toml"
+    assert main([*argv, "--path", str(bundled), "--out", str(tmp_path / "s")]) == 0
+    assert main([*argv, "--out", str(tmp_path / "default")]) == 0
+    s = json.loads((tmp_path / "s" / "metrics.json").read_text())
+    default = json.loads((tmp_path / "default" / "metrics.json").read_text())
+    assert s["rmse_rad_all"] == default["rmse_rad_all"] != line["rmse_rad_all"]
+    capsys.readouterr()
+    # A bad file: exit 2, one line naming it, nothing written.
+    bad = _write(tmp_path, text.replace('type = "line"', 'type = "spline"'), "bad.toml")
+    assert main([*argv, "--path", str(bad), "--out", str(tmp_path / "bad")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert str(bad) in err and "spline" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "bad").exists()

@@ -149,7 +149,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
             settle=args.settle,
             drive=load_drive(args.drive),
         )
-    trajectory = s_path()
+    if args.path is None:
+        trajectory = s_path()
+    else:
+        from trimule_mj.path.files import load_path
+
+        trajectory = load_path(args.path)  # a bad file: exit 2 naming it, nothing run
     robot = load_robot()
     # Validates the spec before any work.
     result = run_closed_loop(robot, trajectory, spec, progress=False if args.no_progress else None)
@@ -302,7 +307,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     )
     p.set_defaults(func=_cmd_view)
 
-    p = sub.add_parser("run", help="one closed-loop S-path run: metrics.json, traces.npz")
+    p = sub.add_parser("run", help="one closed-loop run along a path: metrics.json, traces.npz")
     # A user law is loaded (and may fail, exit 2) before anything runs.
     which = p.add_mutually_exclusive_group()
     which.add_argument(
@@ -346,7 +351,15 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         "--duration",
         type=positive_seconds,
         default=None,
-        help="simulated time in s (default: the whole path, 16 s)",
+        help="simulated time in s (default: the whole path, 16 s for the S path)",
+    )
+    p.add_argument(
+        "--path",
+        default=None,
+        metavar="FILE.toml",
+        help="a path file of lines and arcs instead of the paper's S path (the format "
+        "`trimule path --file` reads: trimule_mj.path.files; the S path's own is "
+        "trimule_mj/path/data/s_path.toml)",
     )
     p.add_argument(
         "--settle",
