@@ -35,9 +35,10 @@ def _check_law(controller: str) -> None:
 
 
 def gain_set_of(drive: Any) -> str:
-    """The bundled gain set a run on ``drive`` uses: "ideal" for the ideal drive (None), "servo"
-    for any servo drive (the set designed for the bundled one, docs/tuning.md section 4)."""
-    return "ideal" if drive is None else "servo"
+    """The bundled gain set a run on ``drive`` uses: "ideal" for the ideal drive (None or
+    "ideal"), "servo" for any servo drive, loaded or named (the set designed for the bundled
+    one, docs/tuning.md section 4)."""
+    return "ideal" if drive is None or drive == "ideal" else "servo"
 
 
 def bundled_gains_path(controller: str, gain_set: str = "ideal") -> Path:

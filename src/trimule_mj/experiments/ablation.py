@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from trimule_mj.names import LAWS
+from trimule_mj.plant.drive import drive_label
 
 DRIVE_STUDY_DIR = Path("out") / "studies" / "drives"
 """Where ``trimule study drives`` writes by default (relative to the working directory)."""
@@ -66,11 +67,6 @@ COLUMNS = (
 three motors or screws."""
 
 
-def drive_name(value: str) -> str:
-    """A table's ``drive`` cell as the report names it: "ideal", "servo", or a file's stem."""
-    return value if value in ("ideal", "servo") else Path(value).stem
-
-
 def read_drive_study(folder: str | os.PathLike[str]) -> list[dict[str, Any]] | None:
     """The rows of a finished drives study in ``folder``; None if there is none (no table, or
     a table without the ablation's drives)."""
@@ -80,7 +76,7 @@ def read_drive_study(folder: str | os.PathLike[str]) -> list[dict[str, Any]] | N
     from trimule_mj.experiments.study import read_table
 
     rows = read_table(table)
-    names = {drive_name(str(r.get("drive", "ideal"))) for r in rows}
+    names = {drive_label(str(r.get("drive", "ideal"))) for r in rows}
     if not rows or BASE not in names or ALL not in names:
         return None
     return rows
@@ -111,7 +107,7 @@ def ablation_table(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     drives on which it does not.
     """
     drives = sorted(
-        dict.fromkeys(drive_name(str(r.get("drive", "ideal"))) for r in rows), key=drive_order
+        dict.fromkeys(drive_label(str(r.get("drive", "ideal"))) for r in rows), key=drive_order
     )
     laws = [c for c in LAWS if any(r["controller"] == c for r in rows)]
     table: dict[str, dict[str, dict[str, Any]]] = {}
@@ -121,7 +117,7 @@ def ablation_table(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             mine = [
                 r
                 for r in rows
-                if r["controller"] == law and drive_name(str(r.get("drive", "ideal"))) == drive
+                if r["controller"] == law and drive_label(str(r.get("drive", "ideal"))) == drive
             ]
             ok = [r for r in mine if r["status"] == "ok"]
             cell: dict[str, Any] = {"seeds": len(ok), "failed": len(mine) - len(ok)}

@@ -108,11 +108,6 @@ class Case:
         return run_name(controller, disturbance, self.plant, self.settled, self.drive)
 
 
-def case_key(plant: str, settled: bool = False, drive: str = "ideal") -> str:
-    """:attr:`Case.key` of one plant, start and drive."""
-    return Case(plant, settled, drive).key
-
-
 def report_cases(
     plants: tuple[str, ...] | list[str], drives: tuple[str, ...] | list[str] = ("ideal",)
 ) -> list[Case]:

@@ -33,6 +33,7 @@ from trimule_mj.experiments.case_study import (
     torque_job,
 )
 from trimule_mj.names import PLANTS
+from trimule_mj.plant.drive import drive_label
 from trimule_mj.sim.torque_check import TORQUE_DT
 
 
@@ -92,13 +93,6 @@ class JobOutcome:
         return {} if self.result is None else self.result.traces
 
 
-def drive_label(drive: str) -> str:
-    """How run names and the report name a drive: its bundled name, or a file's stem."""
-    from trimule_mj.plant.drive import DRIVES
-
-    return drive if drive in DRIVES else Path(drive).stem
-
-
 def case_seeds(disturbance: str, seeds: int) -> range:
     """The seeds a case runs: dis0 draws no noise, so one run stands for every seed."""
     return range(1) if disturbance == "dis0" else range(seeds)
@@ -133,7 +127,7 @@ def job_list(
     later: list[Job] = []
     for controller, disturbance, plant, settled, drive in cases:
         n = (seeds if drive == "ideal" else servo_seeds) if (controller, disturbance) in RUNS else 1
-        paths = gain_paths[gain_set_of(None if drive == "ideal" else drive)]
+        paths = gain_paths[gain_set_of(drive)]
         for seed in case_seeds(disturbance, n):
             job = Job(
                 run_name(controller, disturbance, plant, settled, drive_label(drive)),

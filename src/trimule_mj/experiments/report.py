@@ -20,7 +20,6 @@ from trimule_mj.experiments.case_study import (
     ROBUST_SPREAD,
     SEED,
     VARIANT,
-    report_cases,
     run_name,
 )
 from trimule_mj.names import CONTROLLERS, PAPER_DISTURBANCES
@@ -275,6 +274,7 @@ def write_report(
     from trimule_mj.experiments.figures import COLUMN_WORDS, figure_columns
     from trimule_mj.experiments.report_sections import (
         claims_section,
+        columns_of,
         damping_section,
         drive_section,
         extended_table,
@@ -353,7 +353,7 @@ def write_report(
             mm_per_rad=1e3 / TRIMULE.screw_ratio, skip=summary["chatter_skip_s"]
         ),
     ]
-    for case in report_cases(summary["plants"], summary.get("drives", ["ideal"])):
+    for case in columns_of(summary):
         s = sentences[case.key]
         L += [
             f"### Reading the table: {case.words} (seed means)",

@@ -189,7 +189,7 @@ Verdict = tuple[bool, str]
 
 def claim_verdicts(summary: Mapping[str, Any]) -> list[tuple[str, dict[str, Verdict]]]:
     """Each of the paper's claims and its verdict for every plant and start
-    (:func:`~trimule_mj.experiments.case_study.case_key`), every verdict computed from
+    (:attr:`~trimule_mj.experiments.case_study.Case.key`), every verdict computed from
     summary.json's statistics, ordering tests and readings."""
     columns = columns_of(summary)
     stats = summary["statistics"]
@@ -345,19 +345,23 @@ def claims_section(summary: Mapping[str, Any]) -> list[str]:
     return L
 
 
+def _no_study(name: str, lacks: str, option: str) -> list[str]:
+    """What the report says in place of a bundled study it did not find."""
+    return [
+        f"No finished {name} study was found, so this report has no {lacks}. Run "
+        f"`trimule study {name} --workers 2` (it writes `out/studies/{name}`, relative to the "
+        "current folder; several minutes on two cores) and then this command again from the "
+        f"same folder; `{option} DIR` names another folder.",
+        "",
+    ]
+
+
 def damping_section(summary: Mapping[str, Any], figures: Mapping[str, str]) -> list[str]:
     """Fig. 9's discussion: where the "relatively small difference" holds against damping."""
     L = ["### Fig. 9, continued: where the damping claim holds", ""]
     study = summary.get("damping_study")
     if study is None:
-        return L + [
-            "No finished damping study was found, so this report has no damping "
-            "sweep. Run `trimule study damping --workers 2` (it writes "
-            "`out/studies/damping`, relative to the current folder; several minutes on "
-            "two cores) and then this command again from the same folder; "
-            "`--damping-study DIR` names another folder.",
-            "",
-        ]
+        return L + _no_study("damping", "damping sweep", "--damping-study")
     ratios = study["ratios"]
     L += [
         f"![damping sweep](figures/{figures['damping']})",
@@ -533,13 +537,7 @@ def ablation_section(summary: Mapping[str, Any]) -> list[str]:
     L = ["### The ablation: which non-ideality moves the numbers", ""]
     study = summary.get("drive_study")
     if study is None:
-        return L + [
-            "No finished drives study was found, so this report has no ablation. Run "
-            "`trimule study drives --workers 2` (it writes `out/studies/drives`, relative to "
-            "the current folder; several minutes on two cores) and then this command again "
-            "from the same folder; `--drive-study DIR` names another folder.",
-            "",
-        ]
+        return L + _no_study("drives", "ablation", "--drive-study")
     table = study["table"]
     L += [
         f"From the study in `{study['folder']}`: every law under dis1 on the ideal drive, on "

@@ -63,6 +63,7 @@ from trimule_mj.experiments.damping import DAMPING_STUDY_DIR, damping_ratios, re
 from trimule_mj.experiments.figures import figure_captions, write_figures
 from trimule_mj.experiments.jobs import Job, drive_label, job_list, run_jobs
 from trimule_mj.experiments.report import read_table, versions, write_report
+from trimule_mj.experiments.report_sections import columns_of
 from trimule_mj.experiments.seeds import ordering_tests, seed_statistics
 from trimule_mj.names import LAWS, PLANTS
 
@@ -87,12 +88,9 @@ def gain_files(
     folder = Path(gains_dir)
     if not folder.is_dir():
         raise InputError(f"--gains-dir {folder}: not a directory")
-    if gain_set != "ideal":
-        folder = folder / gain_set
-        found = {c: folder / f"{c}.toml" for c in LAWS if (folder / f"{c}.toml").is_file()}
-        return {**paths, **found}
+    folder = folder if gain_set == "ideal" else folder / gain_set
     found = {c: folder / f"{c}.toml" for c in LAWS if (folder / f"{c}.toml").is_file()}
-    if not found:
+    if not found and gain_set == "ideal":
         raise InputError(
             f"--gains-dir {folder}: holds none of " + ", ".join(f"{c}.toml" for c in LAWS)
         )
@@ -201,8 +199,8 @@ def reproduce(
         raise InputError(f"--servo-seeds must be at least 1, got {n_servo}")
     from trimule_mj.plant.drive import load_drive
 
-    load_drive(drive)  # a bad drive file stops here, before any run
-    drives = ("ideal",) if drive == "ideal" else ("ideal", drive)
+    servo = load_drive(drive)  # a bad drive file stops here, before any run
+    drives = ("ideal",) if servo is None else ("ideal", drive)
     labels = [drive_label(d) for d in drives]
     gain_paths = {name: gain_files(gains_dir, name) for name in ("ideal", "servo")}
     job_defs = job_list(gain_paths, quick, n_seeds, n_servo, drives)
@@ -263,8 +261,8 @@ def reproduce(
             "variant": VARIANT,
             "plants": list(PLANTS),
             "drives": labels,
-            "drive_files": {drive_label(d): _drive_file(d) for d in drives if d != "ideal"},
-            "servo_steps_per_tick": _steps_per_tick(drives[-1]),
+            "drive_files": {} if servo is None else {drive_label(drive): servo.source},
+            "servo_steps_per_tick": 1 if servo is None else servo.steps_per_tick,
             "horizon_s": QUICK_DURATION if quick else None,
             "torque_check_dt_s": job_defs[0].torque_dt,
             "chatter_skip_s": CHATTER_SKIP,
@@ -327,22 +325,6 @@ def reproduce(
             captions,
         )
     return summary
-
-
-def _drive_file(drive: str) -> str:
-    """The file a drive was read from."""
-    from trimule_mj.plant.drive import load_drive
-
-    servo = load_drive(drive)
-    return "" if servo is None else servo.source
-
-
-def _steps_per_tick(drive: str) -> int:
-    """Physics steps per control tick of a drive (1 on the ideal drive)."""
-    from trimule_mj.plant.drive import load_drive
-
-    servo = load_drive(drive)
-    return 1 if servo is None else servo.steps_per_tick
 
 
 def _means(statistics: dict[str, dict[str, Any]]) -> dict[str, float]:
@@ -457,7 +439,7 @@ def main_reproduce(args: argparse.Namespace) -> int:
         )
         return 1
     stats = summary["statistics"]
-    for case in report_cases(summary["plants"], summary["drives"]):
+    for case in columns_of(summary):
         for c, d in RUNS:
             name = case.run(c, d)
             st = stats[name]

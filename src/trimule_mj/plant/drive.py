@@ -280,11 +280,9 @@ def read_drive_doc(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
     if base is None:
         return doc
     r = TomlReader(str(path))
-    if not isinstance(base, str):
-        raise r.fail("base", base, f"expected one of {list(DRIVES[1:])} or a drive file FILE.toml")
-    if base in DRIVES[1:]:
+    if isinstance(base, str) and base in DRIVES[1:]:
         base_path = bundled_drive_path(base)
-    elif base.endswith(".toml"):
+    elif isinstance(base, str) and base.endswith(".toml"):
         base_path = (path.parent / base).resolve()
     else:
         raise r.fail("base", base, f"expected one of {list(DRIVES[1:])} or a drive file FILE.toml")
@@ -448,6 +446,8 @@ def check_timestep(drive: ServoDrive, params: Any) -> None:
         )
 
 
-def drive_label(drive: ServoDrive | None) -> str:
-    """The drive's part of a run name: "" for the ideal drive, else the file's stem."""
-    return "" if drive is None else drive.name
+def drive_label(drive: str | os.PathLike[str]) -> str:
+    """How run names, the report and a study's table name a drive given as
+    :func:`load_drive` takes it: "ideal", a bundled drive's name, or a drive file's stem."""
+    text = os.fspath(drive)
+    return text if text in DRIVES else Path(text).stem

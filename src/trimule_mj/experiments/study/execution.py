@@ -100,11 +100,7 @@ def point_gain_set(point: Mapping[str, Any]) -> str:
     from trimule_mj.control.gains import gain_set_of
 
     given = point.get("gain_set", "drive")
-    return (
-        gain_set_of(None if point.get("drive", "ideal") == "ideal" else "servo")
-        if given == "drive"
-        else given
-    )
+    return gain_set_of(point.get("drive", "ideal")) if given == "drive" else given
 
 
 def flatten_metrics(metrics: Mapping[str, Any]) -> dict[str, Any]:
