@@ -12,7 +12,7 @@ from conftest import random_platform_states, random_tool_poses
 import trimule_mj as tm
 from trimule_mj.model import kinematics as kin
 from trimule_mj.model import limits, rotations
-from trimule_mj.model.joint_motion import inverse_kinematics, joint_motion
+from trimule_mj.model.joint_motion import inverse_kinematics, joint_motion, joint_motion_axes
 from trimule_mj.model.wrist import wrist_frames
 from trimule_mj.plant.probe import PlantProbe
 
@@ -376,3 +376,181 @@ def test_compiled_joint_motion_equals_the_reference() -> None:
     assert str(got.value) == str(expected.value)
     with pytest.raises(tm.WorkspaceError, match="not finite"):
         joint_motion_fast(tips + np.nan, zeros, zeros, down)
+
+
+Motion = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def _moving_tool(s: np.ndarray, seed: int = 12) -> Motion:
+    """A smooth random five-axis tool motion at times s (N,) (s), exact derivatives throughout.
+
+    The tip runs on a 30 mm circle at 1 Hz (the fixed-axis test's plane, random phase) about
+    the tip that puts P at mid-stroke for that test's axis t0; the axis rows
+    u = t0 + b sin(nu s) + c (1 - cos(nu s)) wobble about t0 by up to ~0.2 rad and are not
+    unit vectors. Returns (tip, tip_vel, tip_acc, u, u_dot, u_ddot), each (N, 3):
+    m, m/s, m/s^2, 1, 1/s, 1/s^2.
+    """
+    rng = np.random.default_rng(seed)
+    w, ph = 2 * np.pi, rng.uniform(0, 2 * np.pi)
+    t0 = np.array([0.0, -np.cos(0.2), np.sin(0.2)])
+    centre = np.array([0.0, 0.0, 0.8835]) + tm.TRIMULE.tool_length * t0  # q4 = 0.6 m
+    e1, e2 = np.array([0.03, 0, 0]), 0.03 * np.array([0, np.sin(0.2), np.cos(0.2)])
+    cs, sn = np.cos(w * s + ph)[:, None], np.sin(w * s + ph)[:, None]
+    tip = centre + cs * e1 + sn * e2
+    vel = w * (-sn * e1 + cs * e2)
+    acc = -(w**2) * (cs * e1 + sn * e2)
+    b, c = rng.normal(scale=0.08, size=(2, 3))
+    nu = rng.uniform(1.5, 3.0)
+    ca, sa = np.cos(nu * s)[:, None], np.sin(nu * s)[:, None]
+    u = t0 + sa * b + (1 - ca) * c
+    u_dot = nu * (ca * b + sa * c)
+    u_ddot = nu**2 * (-sa * b + ca * c)
+    return tip, vel, acc, u, u_dot, u_ddot
+
+
+def _unit_axis(
+    u: np.ndarray, u_dot: np.ndarray, u_ddot: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """t = u / |u| (N, 3) and its exact rates (1/s, 1/s^2), so t . t_dot = 0.
+
+    With n = |u|: t_dot = (u_dot - (t . u_dot) t) / n and, since t_dot . u_dot = n |t_dot|^2,
+    t_ddot = (u_ddot - (t . u_ddot + n |t_dot|^2) t - 2 (t . u_dot) t_dot) / n.
+    """
+    n = np.linalg.norm(u, axis=1)[:, None]
+    t = u / n
+    n_dot = np.sum(t * u_dot, axis=1)[:, None]
+    t_dot = (u_dot - n_dot * t) / n
+    n_ddot = np.sum(t * u_ddot, axis=1)[:, None] + n * np.sum(t_dot**2, axis=1)[:, None]
+    return t, t_dot, (u_ddot - n_ddot * t - 2 * n_dot * t_dot) / n
+
+
+def _unit_motion(m: Motion) -> Motion:
+    return (*m[:3], *_unit_axis(*m[3:]))
+
+
+def _bits(x: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(x).view(np.uint64)
+
+
+def test_joint_motion_axes_with_zero_axis_rates_is_joint_motion_bit_for_bit() -> None:
+    from trimule_mj.model.compiled.joint_motion import joint_motion_axes_fast, joint_motion_fast
+
+    # The S path (its ends at rest: zero rates, signed zeros) and the compiled test's circle
+    # with a tilted axis of other than unit length.
+    path = tm.s_path()
+    motions = [(*path.cartesian(np.linspace(0.0, path.duration, 1601)), path.tool_axis)]
+    ts = np.linspace(0.0, 2.0, 401)
+    centre = np.array([0.0, -tm.TRIMULE.tool_length, 0.8835])
+    e1, e2 = np.array([0.03, 0.0, 0.0]), np.array([0.0, 0.01, 0.03])
+    tip = centre + np.outer(np.cos(3 * ts), e1) + np.outer(np.sin(3 * ts), e2)
+    vel = 3 * (-np.outer(np.sin(3 * ts), e1) + np.outer(np.cos(3 * ts), e2))
+    motions.append((tip, vel, -9 * (tip - centre), np.array([0.1, -1.0, 0.05])))
+    for C, C_dot, C_ddot, axis in motions:
+        rows = np.tile(axis, (len(C), 1))
+        zeros = np.zeros_like(rows)
+        for fixed, moving in (
+            (joint_motion, joint_motion_axes),
+            (joint_motion_fast, joint_motion_axes_fast),
+        ):
+            want = fixed(C, C_dot, C_ddot, axis)
+            got = moving(C, C_dot, C_ddot, rows, zeros, zeros)
+            for a, b in zip(want, got, strict=True):
+                assert np.array_equal(a, b)
+                np.testing.assert_array_equal(_bits(a), _bits(b))  # the signs of zeros too
+            # The rates are not ignored: turning the axis at 0.3 rad/s changes every rate.
+            turning = 0.3 * np.cross([0.0, 0.0, 1.0], rows / np.linalg.norm(axis))
+            rates = moving(C, C_dot, C_ddot, rows, turning, zeros)
+            for j in range(5):
+                assert _rel(rates[1][:, j], want[1][:, j]) > 1e-4, j
+                assert _rel(rates[2][:, j], want[2][:, j]) > 1e-4, j
+
+
+@pytest.mark.parametrize("rows", ["unit", "as given"])
+def test_moving_axis_rates_match_finite_differences(rows: str) -> None:
+    # Unit axes with t . t_dot = 0, or the rows u and their derivatives as they come (the
+    # function normalises them with their rates). Stencil and tolerance of the fixed-axis test.
+    def motion(s: np.ndarray) -> Motion:
+        m = _moving_tool(s)
+        return _unit_motion(m) if rows == "unit" else m
+
+    s = np.linspace(0.05, 0.95, 7)
+    h = 1e-5
+    th, th_d, th_dd = joint_motion_axes(*motion(s))
+    tp, td, _ = joint_motion_axes(*motion(s + h))
+    tm_, tdm, _ = joint_motion_axes(*motion(s - h))
+    m = motion(s)
+    zeros = np.zeros_like(m[3])
+    _, fixed_d, fixed_dd = joint_motion_axes(*m[:4], zeros, zeros)
+    for j in range(5):  # column by column: the motors' rates are ~1e3 times the wrist's
+        assert _rel(th_d[:, j], (tp - tm_)[:, j] / (2 * h)) < 1e-7, j
+        assert _rel(th_dd[:, j], (td - tdm)[:, j] / (2 * h)) < 1e-7, j
+        # The axis' rates carry weight: without them every rate is off by far more.
+        assert _rel(th_d[:, j], fixed_d[:, j]) > 1e-3, j
+        assert _rel(th_dd[:, j], fixed_dd[:, j]) > 1e-3, j
+
+
+def test_axis_rows_of_any_length_are_normalised_with_their_rates() -> None:
+    m = _moving_tool(np.linspace(0.0, 1.0, 101))
+    unit = joint_motion_axes(*_unit_motion(m))
+    for k in (1.0, 2.5):  # the rows as given and a longer copy: the same unit-axis motion
+        got = joint_motion_axes(*m[:3], *(k * x for x in m[3:]))
+        for a, b in zip(unit, got, strict=True):
+            for j in range(5):
+                assert _rel(b[:, j], a[:, j]) < 1e-13, (k, j)
+    assert np.ptp(np.linalg.norm(m[3], axis=1)) > 0.01  # the rows' lengths do vary
+
+
+def test_moving_axis_positions_are_the_inverse_kinematics_of_each_sample() -> None:
+    tip, vel, acc, u, u_dot, u_ddot = _moving_tool(np.linspace(0.0, 1.0, 51))
+    theta = joint_motion_axes(tip, vel, acc, u, u_dot, u_ddot)[0]
+    np.testing.assert_allclose(theta, inverse_kinematics(tip, u), rtol=0, atol=1e-12)
+    # Per-row axes: the axis turns far enough that the first sample's would not do.
+    fixed = inverse_kinematics(tip, np.broadcast_to(u[0], u.shape))
+    assert np.max(np.abs(theta - fixed)[:, 3:]) > 0.05
+
+
+def test_compiled_moving_axis_joint_motion_equals_the_reference() -> None:
+    from trimule_mj.model.compiled.joint_motion import joint_motion_axes_fast
+
+    m = _moving_tool(np.linspace(0.0, 2.0, 2001), seed=13)
+    for motion in (m, _unit_motion(m)):
+        ref = joint_motion_axes(*motion)
+        fast = joint_motion_axes_fast(*motion)
+        zeros = np.zeros_like(motion[3])
+        fixed = joint_motion_axes_fast(*motion[:4], zeros, zeros)
+        for a, b in zip(ref, fast, strict=True):
+            for j in range(5):  # column by column: the wrist's scale is not the motors'
+                assert _rel(b[:, j], a[:, j]) < 1e-14, j
+        for k in (1, 2):  # and the axis' rates are in the kernel, by far more than that
+            for j in range(5):
+                assert _rel(fast[k][:, j], fixed[k][:, j]) > 1e-4, (k, j)
+    # Its errors are the reference's, from the same checks: the first sample past the stroke,
+    # a non-finite entry or zero-length axis anywhere in the motion, arrays of other shapes.
+    centre = np.array([0.0, -tm.TRIMULE.tool_length, 0.8835])
+    tips = np.repeat(centre[None], 300, axis=0)
+    tips[:, 2] += np.linspace(0.0, 0.3, 300)
+    zeros = np.zeros_like(tips)
+    s = np.linspace(0.0, 1.0, 300)[:, None]
+    axes = np.array([0.0, -1.0, 0.0]) + 0.1 * np.sin(s) * np.array([1.0, 0.0, 0.3])
+    axis_vel = 0.1 * np.cos(s) * np.array([1.0, 0.0, 0.3])
+    good = (tips, zeros, zeros, axes, axis_vel, -axes - np.array([0.0, -1.0, 0.0]))
+    bad_inputs = [(good, tm.WorkspaceError, r"^sample \d+ \(tool tip .*outside the stroke")]
+    for i, k, value in (
+        (0, 7, np.nan),
+        (3, 8, np.nan),
+        (3, 9, 0.0),
+        (4, 10, np.inf),
+        (5, 11, np.nan),
+    ):
+        args = list(good)
+        args[i] = args[i].copy()
+        args[i][k] = value
+        message = "tool-tip motion is not finite" if i == 0 else rf"^sample {k} .*not finite"
+        bad_inputs.append((tuple(args), tm.WorkspaceError, message))
+    bad_inputs.append(((*good[:3], axes[:-1], *good[4:]), tm.InputError, r"axis is \(299, 3\)"))
+    for args, error, message in bad_inputs:
+        with pytest.raises(error, match=message) as expected:
+            joint_motion_axes(*args)
+        with pytest.raises(error) as got:
+            joint_motion_axes_fast(*args)
+        assert str(got.value) == str(expected.value)

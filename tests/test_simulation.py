@@ -281,7 +281,9 @@ def test_cli_run_loads_the_robot_once_validates_once_and_records_the_simulated_p
     monkeypatch.setattr(tm, "load_robot", load_robot)
     monkeypatch.setattr(closed_loop, "validate_spec", validate_spec)
     monkeypatch.setattr(
-        outputs, "write_run_outputs", lambda result, out, model, tips: recorded.append(model)
+        outputs,
+        "write_run_outputs",
+        lambda result, out, model, tips, trajectory: recorded.append(model),
     )
     spec = closed_loop.RunSpec("pid", "dis0", 0, duration=0.01, plant=plant)
     closed_loop.run_closed_loop(real_load(), tm.s_path(), spec)

@@ -32,10 +32,18 @@ if TYPE_CHECKING:
         SuperTwistingSMC,
     )
     from trimule_mj.control.user import load_user_law
-    from trimule_mj.parameters import S_PATH, TRIMULE, SPathParameters, TriMuleParameters
+    from trimule_mj.parameters import (
+        RATE_LIMITS,
+        S_PATH,
+        TRIMULE,
+        RateLimits,
+        SPathParameters,
+        TriMuleParameters,
+    )
     from trimule_mj.path.files import load_path
     from trimule_mj.path.geometry import ToolPath
     from trimule_mj.path.motion import Trajectory, s_path
+    from trimule_mj.path.program import ProgramTrajectory, WorkOffset, load_program
     from trimule_mj.plant.robot import Robot, load_robot
     from trimule_mj.sim.api import simulate
     from trimule_mj.sim.closed_loop import RunResult
@@ -56,10 +64,18 @@ _LAZY = {
         "SuperTwistingSMC",
     ),
     "trimule_mj.control.user": ("load_user_law",),
-    "trimule_mj.parameters": ("S_PATH", "TRIMULE", "SPathParameters", "TriMuleParameters"),
+    "trimule_mj.parameters": (
+        "RATE_LIMITS",
+        "S_PATH",
+        "TRIMULE",
+        "RateLimits",
+        "SPathParameters",
+        "TriMuleParameters",
+    ),
     "trimule_mj.path.files": ("load_path",),
     "trimule_mj.path.geometry": ("ToolPath",),
     "trimule_mj.path.motion": ("Trajectory", "s_path"),
+    "trimule_mj.path.program": ("ProgramTrajectory", "WorkOffset", "load_program"),
     "trimule_mj.plant.robot": ("Robot", "load_robot"),
     "trimule_mj.sim.api": ("simulate",),
     "trimule_mj.sim.closed_loop": ("RunResult",),
@@ -84,6 +100,7 @@ def __dir__() -> list[str]:
 __all__ = [
     "MSMC",
     "PID",
+    "RATE_LIMITS",
     "SMC",
     "S_PATH",
     "TRIMULE",
@@ -95,6 +112,8 @@ __all__ = [
     "Law",
     "NumbaLaw",
     "Observation",
+    "ProgramTrajectory",
+    "RateLimits",
     "Robot",
     "RunResult",
     "SPathParameters",
@@ -105,8 +124,10 @@ __all__ = [
     "Trajectory",
     "ToolPath",
     "TriMuleParameters",
+    "WorkOffset",
     "WorkspaceError",
     "load_path",
+    "load_program",
     "load_robot",
     "load_user_law",
     "s_path",

@@ -56,6 +56,29 @@ def nonnegative_seconds(text: str) -> float:
     return value
 
 
+def point_mm(text: str) -> tuple[float, float, float]:
+    """An argparse type: "X,Y,Z", three finite numbers (mm), returned in m."""
+    parts = text.split(",")
+    try:
+        values = tuple(float(v) for v in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not three numbers X,Y,Z (mm): {text!r}") from None
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected three finite numbers X,Y,Z (mm), got {text!r}")
+    return (values[0] / 1e3, values[1] / 1e3, values[2] / 1e3)
+
+
+def degrees_arg(text: str) -> float:
+    """An argparse type: a finite angle in degrees, returned in rad."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite angle in degrees, got {text}")
+    return math.radians(value)
+
+
 def out_dir(command: str) -> Callable[[str], str]:
     """An argparse type: an output folder ``command`` may write (see
     :func:`trimule_mj.outputs.check_out_dir`), checked when the command line is read."""

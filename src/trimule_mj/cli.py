@@ -6,6 +6,7 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from trimule_mj.argtypes import (
     drive_arg,
@@ -18,27 +19,25 @@ from trimule_mj.argtypes import (
 from trimule_mj.errors import InputError, TriMuleError
 from trimule_mj.names import DISTURBANCES, LAWS, PLANTS, VARIANTS, disturbance_argument
 
+if TYPE_CHECKING:
+    from trimule_mj.path.program import Reference
+
 PATH_DT = 0.001
 """Sampling step of ``trimule path``'s table and plots (s)."""
 
 
 def _cmd_path(args: argparse.Namespace) -> int:
     from trimule_mj.argtypes import FLOAT_BYTES, check_memory
-    from trimule_mj.path.files import load_path
-    from trimule_mj.path.motion import s_path
     from trimule_mj.path.outputs import csv_header, margins_text, write_path_outputs
-    from trimule_mj.tomlfile import read_toml
 
-    if args.file is not None:
-        read_toml(args.file, "path file")  # bytes, UTF-8 and TOML checked with a named error
-    traj = s_path() if args.file is None else load_path(args.file)
+    traj = _reference(args)
     # The CSV's table: float64 columns, stacked once, then a list of Python floats per row.
     row_bytes = len(csv_header()) * (2 * FLOAT_BYTES + sys.getsizeof(0.0) + FLOAT_BYTES)
     samples = traj.duration / PATH_DT + 1
     check_memory(
         samples * row_bytes,
         f"{samples:.3g} samples of the path every {PATH_DT} s",
-        f"--file {args.file}",
+        f"--file {args.path}",
     )
     summary = write_path_outputs(traj, Path(args.out), dt=PATH_DT)
     print(
@@ -46,18 +45,22 @@ def _cmd_path(args: argparse.Namespace) -> int:
         f"duration {summary['duration_s']:.2f} s"
     )
     print(margins_text(summary["joint_limit_margins"], traj.params))
+    for line in summary.get("program_log", []):
+        print(line)
     return 0
 
 
 def _cmd_torques(args: argparse.Namespace) -> int:
-    from trimule_mj import load_robot, s_path
+    from trimule_mj import load_robot
     from trimule_mj.experiments.figures import torque_figure
-    from trimule_mj.experiments.torque_bounds import torque_step_bounds
+    from trimule_mj.experiments.torque_bounds import default_torque_dt, torque_step_bounds
     from trimule_mj.outputs import save_npz, staged_output, write_json
     from trimule_mj.sim.torque_check import torque_check
 
     variants = (args.variant,) if args.variant else VARIANTS
-    trajectory = s_path()
+    trajectory = _reference(args)
+    if args.dt is None:  # every segment (block) sampled at its start, middle and end
+        args.dt = default_torque_dt(trajectory)
     torque_step_bounds(args.dt, trajectory, variants)
     with staged_output(Path(args.out), "torques") as tmp:
         robot = load_robot(plant=args.plant)  # the analytic side keeps the nominal model
@@ -83,7 +86,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
                 check.t,
                 check.plant[plant],
                 tau,
-                f"S path driving torque: {mode}, {variant} model",
+                f"{trajectory.name} driving torque: {mode}, {variant} model",
                 tmp / f"torques_{plant}_{variant}.png",
             )
     for plant, by_variant in summary.items():
@@ -110,7 +113,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from trimule_mj import load_robot, s_path
+    from trimule_mj import load_robot
     from trimule_mj.control import load_gains
     from trimule_mj.control.user import load_user_law
     from trimule_mj.plant.drive import load_drive
@@ -149,12 +152,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             settle=args.settle,
             drive=load_drive(args.drive),
         )
-    if args.path is None:
-        trajectory = s_path()
-    else:
-        from trimule_mj.path.files import load_path
-
-        trajectory = load_path(args.path)  # a bad file: exit 2 naming it, nothing run
+    trajectory = _reference(args)  # a bad file: exit 2 naming it, nothing run
     robot = load_robot()
     # Validates the spec before any work.
     result = run_closed_loop(robot, trajectory, spec, progress=False if args.no_progress else None)
@@ -166,7 +164,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             else plant_model(robot.params, args.plant, drive=spec.drive)
         )
     tips = None if args.no_rrd else trajectory.tool_tip(result.traces["t"][::40])
-    write_run_outputs(result, Path(args.out), model, tips)
+    write_run_outputs(result, Path(args.out), model, tips, trajectory)
     m = result.metrics
     chattering = (
         f"chattering {sum(m['chattering']) / 3:.4g} N m/s (mean of the motors)"
@@ -178,8 +176,60 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"{max(m['max_abs_err_rad']):.5f} rad, {chattering}, "
         f"realtime x{m['realtime_factor']:.1f}"
     )
+    if "blocks" in m:
+        _print_worst_blocks(m["blocks"])
     print(f"wrote {args.out}")
     return 0
+
+
+def _print_worst_blocks(blocks: list[dict[str, object]]) -> None:
+    from trimule_mj.sim.metrics import worst_blocks
+
+    print("worst blocks by contour RMSE (line, N, code: RMSE / max um, axis max urad, time s):")
+    for b in worst_blocks(blocks):  # type: ignore[arg-type]
+        n = f"N{b['n']}" if b["n"] is not None else "-"
+        print(
+            f"  line {b['line']:>4} {n:>6} {b['code']:<3}: {b['contour_rmse_um']:8.2f} / "
+            f"{b['contour_max_um']:8.2f} um, {b['axis_max_urad']:8.1f} urad, "
+            f"{b['t_start_s']:.3f}-{b['t_end_s']:.3f} s"
+        )
+
+
+def _reference(args: argparse.Namespace) -> Reference:
+    """The reference ``--path`` names (the S path by default), placed by --work-offset/-tilt."""
+    from trimule_mj.path.program import load_reference
+
+    return load_reference(args.path, work_origin=args.work_offset, work_tilt=args.work_tilt)
+
+
+def _path_arguments(p: argparse.ArgumentParser, flag: str = "--path") -> None:
+    from trimule_mj.argtypes import degrees_arg, point_mm
+
+    p.add_argument(
+        flag,
+        dest="path",
+        default=None,
+        metavar="FILE",
+        help="a part program (.nc, .ngc, .gcode, .tap: G-code, docs/specification.md 7.4; "
+        "bundled ones in paths/) or a path file of lines and arcs (.toml: "
+        "trimule_mj.path.files) instead of the paper's S path",
+    )
+    p.add_argument(
+        "--work-offset",
+        type=point_mm,
+        default=None,
+        metavar="X,Y,Z",
+        help="a program's zero (G54) in the robot's base frame B4-xyz, mm (default: the S "
+        "path's centre P3, 0,-242.85,922.75)",
+    )
+    p.add_argument(
+        "--work-tilt",
+        type=degrees_arg,
+        default=None,
+        metavar="DEG",
+        help="a program's work plane tilt about x, degrees (default: the S path's gamma, "
+        "-9.18; the work XY plane is then the S path's plane, Z against the tool)",
+    )
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -208,6 +258,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _torques_arguments(p: argparse.ArgumentParser) -> None:
     from trimule_mj.sim.torque_check import TORQUE_DT
 
+    _path_arguments(p)
     p.add_argument(
         "--out",
         default="out/torques",
@@ -220,8 +271,9 @@ def _torques_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--dt",
         type=positive_seconds,
-        default=TORQUE_DT,
-        help=f"sampling step along the path in s (default {TORQUE_DT})",
+        default=None,
+        help=f"sampling step along the path in s (default {TORQUE_DT}, or less on a program "
+        "whose shortest block would hold fewer than two steps)",
     )
     p.add_argument(
         "--plant",
@@ -267,7 +319,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         type=out_dir("path"),
         help="output directory (default out/path)",
     )
-    p.add_argument("--file", default=None, help="a TOML path file instead of the paper's S path")
+    _path_arguments(p, "--file")
     p.set_defaults(func=_cmd_path)
 
     p = sub.add_parser("torques", help="Fig. 6: analytic against plant driving torque (S path)")
@@ -353,14 +405,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         default=None,
         help="simulated time in s (default: the whole path, 16 s for the S path)",
     )
-    p.add_argument(
-        "--path",
-        default=None,
-        metavar="FILE.toml",
-        help="a path file of lines and arcs instead of the paper's S path (the format "
-        "`trimule path --file` reads: trimule_mj.path.files; the S path's own is "
-        "trimule_mj/path/data/s_path.toml)",
-    )
+    _path_arguments(p)
     p.add_argument(
         "--settle",
         type=nonnegative_seconds,

@@ -166,6 +166,69 @@ S_PATH = SPathParameters()
 """The paper's S path and timing."""
 
 
+@dataclass(frozen=True)
+class RateLimits:
+    """Joint speed, acceleration and jerk limits for planning a part program's feed.
+
+    The paper states no rate limits; these are ours (docs/specification.md section 4.4.1). The
+    feed planner (:mod:`trimule_mj.path.planner`) keeps every sampled joint command inside
+    them; the closed loop never enforces them (it clips torques only). The motor limits are
+    stated for the limb (m/s, m/s^2, m/s^3) and act on the motor angle through the screw
+    ratio (:meth:`joint_vectors`).
+
+    Attributes:
+        limb_speed: active-limb speed limit (m/s); 0.2 m/s is 1200 rev/min on a 10 mm screw.
+        limb_acceleration: active-limb acceleration limit (m/s^2).
+        limb_jerk: active-limb jerk limit (m/s^3); limb_acceleration / limb_jerk is a 50 ms
+            ramp, which keeps the reference's content far under the laws' bandwidths.
+        wrist_speed: theta_C and theta_A speed limit (rad/s).
+        wrist_acceleration: theta_C and theta_A acceleration limit (rad/s^2).
+        wrist_jerk: theta_C and theta_A jerk limit (rad/s^3).
+        rapid_speed: G0 tool-tip speed (m/s), 6000 mm/min.
+        rapid_rotary_speed: G0 speed of a block that only turns the head (rad/s).
+        max_feed: the largest programmed tool-tip feed honoured (m/s), 6000 mm/min.
+        acceleration_step_time: a block join where the curvature jumps may step the joint
+            acceleration by at most jerk limit x this time (s): one control tick, the step a
+            jerk-limited motion makes within one 1 kHz sample.
+    """
+
+    limb_speed: float = 0.2
+    limb_acceleration: float = 1.0
+    limb_jerk: float = 20.0
+    wrist_speed: float = 1.0
+    wrist_acceleration: float = 5.0
+    wrist_jerk: float = 50.0
+    rapid_speed: float = 0.1
+    rapid_rotary_speed: float = 1.0
+    max_feed: float = 0.1
+    acceleration_step_time: float = 0.001
+
+    def __post_init__(self) -> None:
+        from dataclasses import fields
+
+        from trimule_mj.errors import InputError
+
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InputError(f"rate limit {f.name} = {value!r}: expected a positive number")
+
+    def joint_vectors(
+        self, params: TriMuleParameters = TRIMULE
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(V, A, J), each (5,) in JOINT_NAMES order: motor angles in rad/s, rad/s^2, rad/s^3
+        (the limb's limits times the screw ratio), the wrist's as given."""
+        s = params.screw_ratio
+        v = np.array([s * self.limb_speed] * 3 + [self.wrist_speed] * 2)
+        a = np.array([s * self.limb_acceleration] * 3 + [self.wrist_acceleration] * 2)
+        j = np.array([s * self.limb_jerk] * 3 + [self.wrist_jerk] * 2)
+        return v, a, j
+
+
+RATE_LIMITS = RateLimits()
+"""The planning limits of docs/specification.md section 4.4.1."""
+
+
 PART_NAMES = ("osc", "rod", "passive", "platform", "a_axis", "c_axis")
 """The rigid parts of TriMuleParameters, as uncertainty studies name them."""
 

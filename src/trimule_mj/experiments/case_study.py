@@ -37,6 +37,22 @@ EXTENDED_RUNS: tuple[tuple[str, str], ...] = tuple((c, d) for c in LAWS for d in
 """Every law under every disturbance on the nominal plant (the extended table, seed 0)."""
 
 
+PROGRAM = "five_axis.nc"
+"""The bundled part program the report runs the laws on (``paths/``, docs/specification.md
+7.4): a contour on which A and C sweep, so that the wrist moves as much as the module."""
+PROGRAM_DISTURBANCE = "dis1"
+"""The program runs' disturbance: the paper's main case."""
+PROGRAM_LAWS: tuple[str, ...] = LAWS
+"""The laws run on the program (seed 0, nominal plant, ideal drive, from rest)."""
+BASELINES: tuple[str, ...] = ("ctc", "bl_smc", "st_smc")
+"""The laws that are not the paper's: the program section names the best of them."""
+
+
+def program_run_name(controller: str) -> str:
+    """A program run's name: ``msmc-dis1-five_axis``."""
+    return f"{controller}-{PROGRAM_DISTURBANCE}-{PROGRAM.removesuffix('.nc')}"
+
+
 SETTLE_S = 0.5
 """The settled start of the report's second set of runs (s): the path's first pose held this
 long before the motion, past every law's start transient (PID's integrator takes up gravity

@@ -21,6 +21,9 @@ from trimule_mj.control import load_gains
 from trimule_mj.errors import SimulationError, TriMuleError
 from trimule_mj.experiments.case_study import (
     EXTENDED_RUNS,
+    PROGRAM,
+    PROGRAM_DISTURBANCE,
+    PROGRAM_LAWS,
     QUICK_DURATION,
     QUICK_TORQUE_DT,
     REPORT_DRIVES,
@@ -29,6 +32,7 @@ from trimule_mj.experiments.case_study import (
     SETTLE_S,
     STARTS,
     VARIANT,
+    program_run_name,
     run_name,
     torque_job,
 )
@@ -51,6 +55,7 @@ class Job:
         settle: the settled start's hold (s; 0: from rest).
         drive: "ideal", a bundled drive's name (:data:`trimule_mj.plant.drive.DRIVES`) or a
             drive file's path; run names carry :func:`drive_label` of it.
+        program: a bundled part program's name (``paths/``) the run follows; "": the S path.
     """
 
     name: str
@@ -64,6 +69,7 @@ class Job:
     plant: str = "nominal"
     settle: float = 0.0
     drive: str = "ideal"
+    program: str = ""
 
 
 @dataclass
@@ -142,17 +148,37 @@ def job_list(
                 drive=drive,
             )
             (jobs if seed == SEED else later).append(job)
+    jobs += [
+        Job(
+            program_run_name(law),
+            "run",
+            law,
+            PROGRAM_DISTURBANCE,
+            SEED,
+            duration,
+            str(gain_paths["ideal"][law]),
+            program=PROGRAM,
+        )
+        for law in PROGRAM_LAWS
+    ]
     return jobs + later
+
+
+def job_reference(job: Job) -> Any:
+    """The reference a job follows: its bundled program, or the S path (once per process)."""
+    from trimule_mj.experiments.runner import process_program, process_s_path
+
+    return process_program(job.program) if job.program else process_s_path()
 
 
 def run_job(job: Job) -> JobOutcome:
     """Do one job in this process (the workers' entry point)."""
-    from trimule_mj.experiments.runner import RUN_LOCK, process_robot, process_s_path
+    from trimule_mj.experiments.runner import RUN_LOCK, process_robot
     from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
     from trimule_mj.sim.torque_check import torque_check
 
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    robot, trajectory = process_robot(), process_s_path()
+    robot, trajectory = process_robot(), job_reference(job)
     if job.kind == "torques":
         check = torque_check(
             robot, trajectory, dt=job.torque_dt, plant=None if job.plant == "nominal" else job.plant
@@ -184,20 +210,23 @@ def run_job(job: Job) -> JobOutcome:
     )
 
 
-def write_run(outcome: JobOutcome, runs_dir: Path, plant: str, drive: str = "ideal") -> None:
-    """Write a seed-0 run's metrics.json, traces.npz and run.rrd into ``runs_dir/<name>``."""
-    from trimule_mj.experiments.runner import process_robot, process_s_path
+def write_run(outcome: JobOutcome, runs_dir: Path, job: Job) -> None:
+    """Write a seed-0 run's metrics.json, traces.npz and run.rrd into ``runs_dir/<name>``
+    (a program run's contour.png too)."""
+    from trimule_mj.experiments.runner import process_robot
     from trimule_mj.plant.drive import load_drive
     from trimule_mj.plant.robot import plant_model
     from trimule_mj.sim.outputs import write_run_outputs
 
+    plant, drive = job.plant, job.drive
     model = (
         process_robot().model
         if plant == "nominal" and drive == "ideal"
         else plant_model(plant=plant, drive=load_drive(drive))
     )
-    tips = process_s_path().tool_tip(outcome.traces["t"][::40])
-    write_run_outputs(outcome.result, runs_dir / outcome.name, model, tips)
+    reference = job_reference(job)
+    tips = reference.tool_tip(outcome.traces["t"][::40])
+    write_run_outputs(outcome.result, runs_dir / outcome.name, model, tips, reference)
 
 
 def run_jobs(
@@ -230,7 +259,7 @@ def run_jobs(
             outcome = done.value
             assert outcome is not None
             if job.kind == "run" and job.seed == SEED:
-                write_run(outcome, runs_dir, job.plant, job.drive)
+                write_run(outcome, runs_dir, job)
             outcomes[(job.name, job.seed)] = outcome
             bar.set_postfix_str(f"{job.name} seed {job.seed}", refresh=False)
             bar.update()

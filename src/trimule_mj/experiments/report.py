@@ -272,6 +272,7 @@ def write_report(
     (:func:`trimule_mj.experiments.figures.figure_captions`); ``gains``: {gain set: {law:
     gains}}."""
     from trimule_mj.experiments.figures import COLUMN_WORDS, figure_columns
+    from trimule_mj.experiments.program_report import program_section
     from trimule_mj.experiments.report_sections import (
         claims_section,
         columns_of,
@@ -372,6 +373,7 @@ def write_report(
     L += ["## Extended table: every law, every disturbance (nominal plant, seed 0)", ""]
     L += extended_table(summary["runs"])
     L += drive_section(summary, figures)
+    L += program_section(summary)
     L += [
         "",
         "## Figures",

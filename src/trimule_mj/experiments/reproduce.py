@@ -44,6 +44,7 @@ from trimule_mj.experiments.case_study import (
     PAPER_MSMC_RMSE_RAD,
     PAPER_SMC_RMSE_RAD,
     PAPER_WORST,
+    PROGRAM,
     QUICK_DURATION,
     QUICK_SEEDS,
     QUICK_SERVO_SEEDS,
@@ -181,7 +182,8 @@ def reproduce(
         SimulationError: a run failed or diverged (named); nothing is written and an earlier
             report in ``out_dir`` is left untouched.
     """
-    from trimule_mj.experiments.runner import process_s_path
+    from trimule_mj.experiments.program_report import program_summary
+    from trimule_mj.experiments.runner import process_program, process_s_path
     from trimule_mj.outputs import check_out_dir, staged_output, write_json
     from trimule_mj.sim.closed_loop import CHATTER_SKIP
     from trimule_mj.sim.metrics import STEADY_AFTER
@@ -211,7 +213,11 @@ def reproduce(
     with staged_output(out, "reproduce") as tmp:
         workers = min(workers, len(job_defs))
         outcomes = run_jobs(job_defs, workers, tmp / "runs", scheduler)
-        run_jobs_ = [j for j in job_defs if j.kind == "run"]
+        run_jobs_ = [j for j in job_defs if j.kind == "run" and not j.program]
+        program = program_summary(
+            {j.controller: outcomes[(j.name, j.seed)].metrics for j in job_defs if j.program},
+            process_program(PROGRAM),
+        )
         names = list(dict.fromkeys(j.name for j in run_jobs_))
         runs = {n: outcomes[(n, SEED)].metrics for n in names}
         seed_metrics = {
@@ -269,6 +275,7 @@ def reproduce(
             "steady_after_s": STEADY_AFTER,
             "settle_s": SETTLE_S,
             "tangent_times_s": process_s_path().key_times[1:-1].tolist(),
+            "program": program,
             "runs": runs,
             "seed_metrics": seed_metrics,
             "statistics": statistics,

@@ -28,7 +28,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Generic, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
 from trimule_mj.errors import TriMuleError
 
@@ -76,6 +76,14 @@ def process_s_path() -> Trajectory:
     from trimule_mj.path.motion import s_path
 
     return s_path()
+
+
+@functools.cache
+def process_program(name: str) -> Any:
+    """The bundled part program ``paths/<name>``, loaded and planned once per process."""
+    from trimule_mj.path.program import bundled_program_path, load_program
+
+    return load_program(bundled_program_path(name))
 
 
 @functools.cache

@@ -17,7 +17,7 @@ from trimule_mj.errors import InputError
 from trimule_mj.names import TORQUE_PLANTS
 
 if TYPE_CHECKING:
-    from trimule_mj.path.motion import Trajectory
+    from trimule_mj.path.program import Reference
 
 MIN_STEPS_PER_SEGMENT = 2
 """Torque-check steps in the shortest path segment: its start, middle and end are sampled."""
@@ -38,7 +38,16 @@ def floats_per_sample(n_variants: int, n_plants: int = len(TORQUE_PLANTS)) -> in
     return 1 + 2 * 3 * JOINTS + n_plants * MOTORS * (1 + n_variants) + 3 + (3 + 3 + 1 + 1)
 
 
-def torque_step_bounds(dt: float, trajectory: Trajectory, variants: Sequence[str]) -> None:
+def default_torque_dt(trajectory: Reference) -> float:
+    """The torque check's default step (s): TORQUE_DT, or less where the shortest segment
+    (a program's block) would hold fewer than :data:`MIN_STEPS_PER_SEGMENT` steps."""
+    from trimule_mj.sim.torque_check import TORQUE_DT
+
+    shortest = float(np.min(np.diff(trajectory.key_times)))
+    return min(TORQUE_DT, shortest / MIN_STEPS_PER_SEGMENT)
+
+
+def torque_step_bounds(dt: float, trajectory: Reference, variants: Sequence[str]) -> None:
     """Refuse a torque-check step ``dt`` (s) that samples the shortest segment of
     ``trajectory`` fewer than :data:`MIN_STEPS_PER_SEGMENT` times, or whose samples of the
     ``variants`` need more memory than is available.

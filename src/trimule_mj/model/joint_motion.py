@@ -1,8 +1,10 @@
 """Inverse kinematics of tool poses and the joint rates and accelerations of a tool motion.
 
-Both functions take a batch of tool tips (N, 3) (one (3,) tip for :func:`inverse_kinematics`
-too) and run the broadcast reference of :mod:`trimule_mj.model.kinematics`; the limits come
-from :mod:`trimule_mj.model.limits`. Units: m, rad, s. Joint order: theta_1..3 (motor angles,
+Every function takes a batch of tool tips (N, 3) (one (3,) tip for :func:`inverse_kinematics`
+too) and runs the broadcast reference of :mod:`trimule_mj.model.kinematics`; the limits come
+from :mod:`trimule_mj.model.limits`. :func:`joint_motion_axes` is the definition of a tool
+motion's joint motion (tip and tool axis both moving); :func:`joint_motion` is its special
+case of a fixed axis. Units: m, rad, s. Joint order: theta_1..3 (motor angles,
 theta_i = 2 pi q_i / p), theta_C, theta_A.
 """
 
@@ -11,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from trimule_mj.errors import WorkspaceError
+from trimule_mj.errors import InputError, WorkspaceError
 from trimule_mj.model.kinematics import (
     limb_directions,
     passive_limb_pose,
@@ -90,6 +92,60 @@ def motion_inputs(
     return C, C_dot, C_ddot
 
 
+def axis_motion_inputs(
+    axis: npt.ArrayLike,
+    axis_vel: npt.ArrayLike,
+    axis_acc: npt.ArrayLike,
+    tips: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A tool-axis motion as C-contiguous (N, 3) float arrays: the rows u as given, the unit axes
+    t = u / |u| and their rates t_dot (1/s), t_ddot (1/s^2).
+
+    axis_vel and axis_acc are the derivatives of the rows u, which need not be unit vectors:
+    with n = |u| the quotient rule gives (the passive limb's rho, w4 of :func:`joint_motion_axes`
+    in another guise)
+
+    .. math:: \\dot n = t \\cdot \\dot u, \\quad \\dot t = (\\dot u - \\dot n t) / n, \\quad
+              \\ddot n = \\dot t \\cdot \\dot u + t \\cdot \\ddot u, \\quad
+              \\ddot t = (\\ddot u - \\ddot n t - 2 \\dot n \\dot t) / n .
+
+    For unit rows with u . u_dot = 0 this changes nothing beyond rounding; zero rates give
+    t_dot = t_ddot = +0 exactly, and t is :func:`tool_to_passive_limb`'s, bit for bit.
+
+    Args:
+        axis, axis_vel, axis_acc: (N, 3) tool-axis rows u (any nonzero length), u_dot, u_ddot.
+        tips: (N, 3) tool tips (m) of the same samples, for the error message.
+
+    Raises:
+        InputError: an array is not (N, 3).
+        WorkspaceError: an entry is not finite, or an axis is shorter than 1e-9 (the message
+            names the first such sample and its tool tip).
+    """
+    u, u_dot, u_ddot = (
+        np.ascontiguousarray(np.atleast_2d(np.asarray(x, dtype=float)))
+        for x in (axis, axis_vel, axis_acc)
+    )
+    for name, x in (("axis", u), ("axis_vel", u_dot), ("axis_acc", u_ddot)):
+        if x.shape != tips.shape:
+            raise InputError(f"{name} is {x.shape}, expected the tool tips' {tips.shape}")
+    n = np.linalg.norm(u, axis=-1)  # as tool_to_passive_limb does, for the same t
+    finite = np.isfinite(u_dot).all(axis=1) & np.isfinite(u_ddot).all(axis=1)
+    bad = np.flatnonzero(~(np.isfinite(u).all(axis=1) & (n >= 1e-9) & finite))
+    if bad.size:
+        k = int(bad[0])
+        raise WorkspaceError(
+            f"{_sample_where(k, tips[k])}: tool-axis motion not finite or axis of zero length "
+            f"(axis {u[k].tolist()}, rates {u_dot[k].tolist()}, {u_ddot[k].tolist()})"
+        )
+    nm = n[:, None]
+    t = u / nm
+    n_dot = _dot(t, u_dot)[:, None]
+    t_dot = (u_dot - n_dot * t) / nm
+    n_ddot = (_dot(t_dot, u_dot) + _dot(t, u_ddot))[:, None]
+    t_ddot = (u_ddot - n_ddot * t - 2.0 * n_dot * t_dot) / nm
+    return u, t, t_dot, t_ddot
+
+
 def inverse_kinematics(
     tool_tip: npt.ArrayLike,
     tool_axis: npt.ArrayLike,
@@ -124,45 +180,72 @@ def inverse_kinematics(
     return np.concatenate([params.screw_ratio * q, theta_c[..., None], theta_a[..., None]], -1)
 
 
-def joint_motion(
+def joint_motion_axes(
     tip: npt.ArrayLike,
     tip_vel: npt.ArrayLike,
     tip_acc: npt.ArrayLike,
     axis: npt.ArrayLike,
+    axis_vel: npt.ArrayLike,
+    axis_acc: npt.ArrayLike,
     params: TriMuleParameters = TRIMULE,
     check: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Joint positions, velocities and accelerations for a tool-tip motion with a fixed axis.
+    """Joint positions, velocities and accelerations for a tool motion: tip and axis moving.
 
     Exact kinematics (Hooke-joint spins included), vectorised over samples. Rates come from
     differentiating the closed-form position analysis (the relations behind eqs. 5-14), not
-    from finite differences; ``tests/test_kinematics.py`` checks them against both. With
-    rho = |P|, w4 = P / rho and P_dot = C_dot (the axis is fixed):
+    from finite differences; ``tests/test_kinematics.py`` checks them against both. The
+    passive limb runs from B4 to P = C - L t, L = l5 + l6 (``params.tool_length``), so with
+    rho = |P| and w4 = P / rho:
 
-    .. math:: \\dot\\rho = w_4 \\cdot \\dot C, \\quad
-              \\dot w_4 = (\\dot C - \\dot\\rho w_4) / \\rho, \\quad
+    .. math:: \\dot P = \\dot C - L \\dot t, \\quad \\ddot P = \\ddot C - L \\ddot t, \\quad
+              \\dot\\rho = w_4 \\cdot \\dot P, \\quad
+              \\dot w_4 = (\\dot P - \\dot\\rho w_4) / \\rho, \\quad
               \\dot q_i = w_i \\cdot (v_A + \\omega_A \\times a_i).
+
+    The wrist angles follow the tool axis in the platform frame, y = R^T t
+    (theta_A = acos y_z, theta_C = atan2(y_x, -y_y)); with the platform's
+    :math:`\\dot R = [\\omega \\times] R`:
+
+    .. math:: \\dot y = R^T (\\dot t - \\omega \\times t), \\quad
+              \\ddot y = R^T (\\ddot t - 2 \\omega \\times \\dot t - \\dot\\omega \\times t
+              + \\omega \\times (\\omega \\times t)).
+
+    With zero axis rates every float is the fixed-axis arithmetic's (:func:`joint_motion`,
+    bit for bit): t_dot and t_ddot enter only as ``x - 0`` terms.
 
     Args:
         tip, tip_vel, tip_acc: (N, 3) tool-tip position (m), velocity (m/s), acceleration (m/s^2).
-        axis: (3,) constant tool-axis direction.
+        axis: (N, 3) tool-axis directions t, pointing from P to C; rows of any nonzero length
+            are normalised, with their rates by the quotient rule (:func:`axis_motion_inputs`).
+        axis_vel, axis_acc: (N, 3) time derivatives of the axis rows (1/s, 1/s^2); for unit
+            rows t . t_dot = 0.
         params: robot parameters.
         check: raise for samples beyond a limit or near a singularity (the message names the
             sample index and the tool tip).
 
     Returns:
         (theta, theta_dot, theta_ddot), each (N, 5): rad, rad/s, rad/s^2.
+
+    Raises:
+        InputError: an axis array is not (N, 3).
+        WorkspaceError: an input is not finite, an axis has zero length, or a sample is beyond a
+            joint or stroke limit.
+        SingularityError: a sample is at or near a singularity (cond(J), the wrist).
     """
     C, C_dot, C_ddot = motion_inputs(tip, tip_vel, tip_acc)
-    rho1, w4, t = tool_to_passive_limb(C, np.broadcast_to(np.asarray(axis), C.shape), params)
+    u, _, t_dot, t_ddot = axis_motion_inputs(axis, axis_vel, axis_acc, C)
+    rho1, w4, t = tool_to_passive_limb(C, u, params)
+    P_dot = C_dot - params.tool_length * t_dot
+    P_ddot = C_ddot - params.tool_length * t_ddot
     q4 = rho1 - params.l4
     pose = passive_limb_pose(q4, w4)
     r_A = pose.r_A
     rho = rho1[:, None]
-    rho_dot = _dot(w4, C_dot)[:, None]
-    w4_dot = (C_dot - rho_dot * w4) / rho
-    rho_ddot = (_dot(w4_dot, C_dot) + _dot(w4, C_ddot))[:, None]
-    w4_ddot = (C_ddot - rho_ddot * w4 - 2.0 * rho_dot * w4_dot) / rho
+    rho_dot = _dot(w4, P_dot)[:, None]
+    w4_dot = (P_dot - rho_dot * w4) / rho
+    rho_ddot = (_dot(w4_dot, P_dot) + _dot(w4, P_ddot))[:, None]
+    w4_ddot = (P_ddot - rho_ddot * w4 - 2.0 * rho_dot * w4_dot) / rho
     v_A = rho_dot * w4 + q4[:, None] * w4_dot
     a_A = rho_ddot * w4 + 2.0 * rho_dot * w4_dot + q4[:, None] * w4_ddot
     # The platform turns with the passive Hooke joint (spin included).
@@ -176,11 +259,16 @@ def joint_motion(
     q_dot = _dot(w, v_Ai)
     w_dot = (v_Ai - q_dot[..., None] * w) / q[..., None]
     q_ddot = _dot(w_dot, v_Ai) + _dot(w, a_Ai)
-    # Tool axis in the platform frame, y = R^T t with t constant.
-    z = -np.cross(omega, t)
+    # Tool axis in the platform frame, y = R^T t: R y_dot = z = t_dot - omega x t and
+    # R y_ddot = t_ddot - omega_dot x t - omega x (z + t_dot), grouped as -(omega x t - t_dot)
+    # etc. so that zero axis rates leave the fixed axis's floats (signed zeros too) unchanged.
+    om_t = np.cross(omega, t)
+    z = -(om_t - t_dot)
     y = _transpose_times(pose.R, t)
     y_dot = _transpose_times(pose.R, z)
-    y_ddot = _transpose_times(pose.R, -np.cross(omega_dot, t) - np.cross(omega, z))
+    y_ddot = _transpose_times(
+        pose.R, -(np.cross(omega_dot, t) - t_ddot) - np.cross(omega, -(om_t - 2.0 * t_dot))
+    )
     theta_c, theta_a = wrist_angles(y)
     if check:
         check_samples(r_A, theta_c, theta_a, C, params)
@@ -199,3 +287,37 @@ def joint_motion(
     theta_dot = np.column_stack([s * q_dot, tc_dot, ta_dot])
     theta_ddot = np.column_stack([s * q_ddot, tc_ddot, ta_ddot])
     return theta, theta_dot, theta_ddot
+
+
+def joint_motion(
+    tip: npt.ArrayLike,
+    tip_vel: npt.ArrayLike,
+    tip_acc: npt.ArrayLike,
+    axis: npt.ArrayLike,
+    params: TriMuleParameters = TRIMULE,
+    check: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Joint positions, velocities and accelerations for a tool-tip motion with a fixed axis.
+
+    :func:`joint_motion_axes` with the axis broadcast to every sample and zero axis rates, so
+    that P_dot = C_dot and y = R^T t with t_dot = 0:
+
+    .. math:: \\dot\\rho = w_4 \\cdot \\dot C, \\quad
+              \\dot w_4 = (\\dot C - \\dot\\rho w_4) / \\rho, \\quad
+              \\dot y = -R^T (\\omega \\times t), \\quad
+              \\ddot y = -R^T (\\dot\\omega \\times t + \\omega \\times R \\dot y).
+
+    Args:
+        tip, tip_vel, tip_acc: (N, 3) tool-tip position (m), velocity (m/s), acceleration (m/s^2).
+        axis: (3,) constant tool-axis direction (any nonzero length; normalised).
+        params: robot parameters.
+        check: raise for samples beyond a limit or near a singularity (the message names the
+            sample index and the tool tip).
+
+    Returns:
+        (theta, theta_dot, theta_ddot), each (N, 5): rad, rad/s, rad/s^2.
+    """
+    C, C_dot, C_ddot = motion_inputs(tip, tip_vel, tip_acc)
+    zeros = np.zeros(C.shape)
+    rows = np.broadcast_to(np.asarray(axis, dtype=float), C.shape)
+    return joint_motion_axes(C, C_dot, C_ddot, rows, zeros, zeros, params, check)

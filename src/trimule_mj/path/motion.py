@@ -218,6 +218,13 @@ class Trajectory:
         """Tool-tip position C (N, 3) in the global frame (m) at times ``t`` (N,) (s)."""
         return self.to_global(self.path.evaluate(self.arc_length(t))[0])
 
+    def tool_axes(self, t: npt.ArrayLike) -> np.ndarray:
+        """Tool axis (N, 3) at times ``t`` (s): :attr:`tool_axis` at every time (the path's
+        axis is fixed; a part program's turns:
+        :class:`~trimule_mj.path.program.ProgramTrajectory`)."""
+        n = np.atleast_1d(np.asarray(t, dtype=float)).shape[0]
+        return np.tile(self.tool_axis, (n, 1))
+
     def cartesian(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Tool-tip position (m), velocity (m/s) and acceleration (m/s^2), each (N, 3).
 

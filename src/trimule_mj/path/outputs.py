@@ -21,9 +21,14 @@ from trimule_mj.names import JOINT_NAMES, MOTOR_NAMES
 from trimule_mj.outputs import staged_output
 from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.path.motion import Trajectory
+from trimule_mj.path.program import ProgramTrajectory, Reference
 
 CSV_NAME = "trajectory.csv"
 PLOT_NAMES = ("path_xz.png", "speed.png", "joints.png")
+PROGRAM_PLOT = "program_xy.png"
+"""A program's plot of its tip path in the work frame, in place of ``path_xz.png``."""
+BLOCKS_CSV = "blocks.csv"
+"""A program's feed plan, one row per block (:meth:`ProgramTrajectory.block_rows`)."""
 
 
 def csv_header() -> list[str]:
@@ -49,7 +54,7 @@ def margins_text(margins: Mapping[str, float], params: TriMuleParameters) -> str
     return "smallest joint-limit margins: " + ", ".join(parts)
 
 
-def sample_times(traj: Trajectory, dt: float) -> np.ndarray:
+def sample_times(traj: Reference, dt: float) -> np.ndarray:
     """Times from the trajectory's start to its end at step ``dt`` (s), the end time included."""
     if not dt > 0.0:
         raise ValueError(f"dt must be > 0, got {dt!r}")
@@ -61,7 +66,7 @@ def sample_times(traj: Trajectory, dt: float) -> np.ndarray:
 
 
 def write_path_outputs(
-    traj: Trajectory, out_dir: str | os.PathLike[str], dt: float = 0.001
+    traj: Reference, out_dir: str | os.PathLike[str], dt: float = 0.001
 ) -> dict[str, Any]:
     """Sample ``traj`` every ``dt`` seconds and write the CSV and the three plots into ``out_dir``.
 
@@ -89,16 +94,20 @@ def write_path_outputs(
     margins = limit_margins(theta, traj.params)
 
     out = Path(out_dir)
-    names = (CSV_NAME, *PLOT_NAMES)
+    program = isinstance(traj, ProgramTrajectory)
+    plots = (PROGRAM_PLOT, *PLOT_NAMES[1:]) if program else PLOT_NAMES
+    names = (CSV_NAME, *plots, *((BLOCKS_CSV,) if program else ()))
     with staged_output(out) as tmp:
-        table = np.column_stack(
-            [t, tip, np.broadcast_to(traj.tool_axis, (t.size, 3)), theta, theta_dot, theta_ddot]
-        )
+        table = np.column_stack([t, tip, traj.tool_axes(t), theta, theta_dot, theta_ddot])
         with open(tmp / CSV_NAME, "w", newline="") as fh:
             writer = csv.writer(fh)
             writer.writerow(csv_header())
             writer.writerows(table.tolist())  # repr floats: full precision
-        _plot_path(traj, tmp / PLOT_NAMES[0])
+        if isinstance(traj, ProgramTrajectory):
+            program_figure(traj, tmp / PROGRAM_PLOT)
+            write_blocks_csv(traj, tmp / BLOCKS_CSV)
+        else:
+            _plot_path(traj, tmp / PLOT_NAMES[0])
         _plot_speed(traj, t, speed, tmp / PLOT_NAMES[1])
         _plot_joints(t, theta, theta_dot, tmp / PLOT_NAMES[2])
     return {
@@ -110,7 +119,63 @@ def write_path_outputs(
             name: float(m) for name, m in zip(JOINT_NAMES, margins, strict=True)
         },
         "files": [str((out / name).resolve()) for name in names],
+        **({"program_log": program_log(traj)} if isinstance(traj, ProgramTrajectory) else {}),
     }
+
+
+def write_blocks_csv(traj: ProgramTrajectory, file: Path) -> None:
+    """``blocks.csv``: the feed plan, one row per block, units in the header."""
+    rows = traj.block_rows()
+    with open(file, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def program_log(traj: ProgramTrajectory) -> list[str]:
+    """What ``trimule path`` prints of a program: its notes (the initial positioning, blocks
+    that move nothing) and its M codes with the time each comes at (s)."""
+    lines = list(traj.program.notes)
+    for event in traj.events:
+        k = min(event.block_index, len(traj.blocks))
+        at = float(traj.key_times[k])
+        value = "" if event.value is None else f" S{event.value:g}"
+        n = f" (N{event.n})" if event.n is not None else ""
+        lines.append(f"line {event.line}{n}: {event.code}{value} at t = {at:.3f} s")
+    return lines
+
+
+def program_figure(
+    traj: ProgramTrajectory,
+    file: Path | None = None,
+    tip: np.ndarray | None = None,
+    contour: np.ndarray | None = None,
+    title: str | None = None,
+) -> Figure:
+    """A program's tip path in its work frame (X, Y in mm), G0 blocks dashed; given the plant's
+    tool tip (n, 3) (B4-xyz, m) and its contour error (n,) (m), the plant's path drawn over it
+    coloured by the error (µm). Written to ``file`` if given; returns the Figure."""
+    fig = _new((6.5, 5.5))
+    ax = fig.add_subplot()
+    for block in traj.blocks:
+        sigma = np.linspace(0.0, block.length, 64 if block.kind == "tip" else 2)
+        p = 1e3 * block.evaluate(sigma)[0]
+        style = {"ls": "--", "lw": 0.8, "color": "0.6"} if block.code == "G0" else {"lw": 1.0}
+        ax.plot(p[:, 0], p[:, 1], **({"color": "0.25"} | style))
+    if tip is not None and contour is not None:
+        work = 1e3 * traj.work.to_work(tip)
+        dots = ax.scatter(work[:, 0], work[:, 1], c=1e6 * contour, s=2.0, cmap="viridis", zorder=3)
+        fig.colorbar(dots, ax=ax, label="contour error (µm)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("X (mm, work frame)")
+    ax.set_ylabel("Y (mm, work frame)")
+    ax.set_title(
+        title
+        or f"{traj.name}: {len(traj.blocks)} blocks, {1e3 * traj.length:.1f} mm, "
+        f"{traj.duration:.2f} s"
+    )
+    ax.grid(True, alpha=0.3)
+    return _finish(fig, file)
 
 
 PLOT_DPI = 120
@@ -154,7 +219,7 @@ def path_figure(traj: Trajectory, file: Path | None = None) -> Figure:
 
 
 def speed_figure(
-    traj: Trajectory, t: np.ndarray, speed: np.ndarray, file: Path | None = None
+    traj: Reference, t: np.ndarray, speed: np.ndarray, file: Path | None = None
 ) -> Figure:
     """``speed.png``: the tool speed (``speed`` in m/s, drawn in mm/s) against ``t`` (s), the
     key times dashed; written to ``file`` if given. Returns the Figure, its layout fitted."""
@@ -196,7 +261,7 @@ def _plot_path(traj: Trajectory, file: Path) -> None:
     path_figure(traj, file)
 
 
-def _plot_speed(traj: Trajectory, t: np.ndarray, speed: np.ndarray, file: Path) -> None:
+def _plot_speed(traj: Reference, t: np.ndarray, speed: np.ndarray, file: Path) -> None:
     speed_figure(traj, t, speed, file)
 
 

@@ -73,7 +73,8 @@ def milling_force(
     """(N, 3) force (N) of the workpiece on the tool tip in B4-xyz at times t (s).
 
     Args:
-        t: (N,) times. tip_vel: (N, 3) tool-tip velocity (m/s). tool_axis: (3,) unit t.
+        t: (N,) times. tip_vel: (N, 3) tool-tip velocity (m/s). tool_axis: (3,) or (N, 3)
+            unit t (a part program turns it).
     """
     speed = np.linalg.norm(tip_vel, axis=1)
     moving = speed > 1e-9
@@ -142,7 +143,7 @@ def make_disturbance(
 ) -> Disturbance:
     """The disturbance ``name`` at tick times t (s) of the motion, its noise drawn from ``seed``.
 
-    ``tip_vel`` (N, 3) and ``tool_axis`` (3,) of the reference are needed for ``cut``.
+    ``tip_vel`` (N, 3) and ``tool_axis`` (3,) or (N, 3) of the reference are needed for ``cut``.
     ``hold_ticks`` rows of a settled start come first: the noise goes on through the hold
     (drawn after the motion's, so the motion sees the same noise with or without a hold),
     and the tool, at rest, cuts nothing.

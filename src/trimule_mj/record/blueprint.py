@@ -80,8 +80,11 @@ def run_plots(sliding: bool) -> dict[str, list[tuple[str, list[str]]]]:
     return groups
 
 
-def run_blueprint(frame: Frame | None, corners: Corners, sliding: bool) -> rrb.Blueprint:
-    """The run recording's blueprint (see the module docstring)."""
+def run_blueprint(
+    frame: Frame | None, corners: Corners, sliding: bool, program: bool = False
+) -> rrb.Blueprint:
+    """The run recording's blueprint (see the module docstring); a part program's run adds a
+    "program" tab: its block log and the contour error."""
     groups = run_plots(sliding)
 
     def column(group: str, name: str | None = None) -> rrb.Vertical:
@@ -95,6 +98,17 @@ def run_blueprint(frame: Frame | None, corners: Corners, sliding: bool) -> rrb.B
             column("angles"),
             column("sliding mode", "sliding mode" if sliding else "loop closure"),
             rrb.TextDocumentView(name="metrics", origin="/metrics"),
+            *(
+                [
+                    rrb.Vertical(
+                        rrb.TextLogView(name="program blocks", origin="/program"),
+                        plot("contour error (µm)", ["tool_tip/contour_error"], corners),
+                        name="program",
+                    )
+                ]
+                if program
+                else []
+            ),
             active_tab=0,
         ),
         column_shares=[2, 1, 1],

@@ -57,6 +57,7 @@ from trimule_mj.record.run import (
     TRAIL_RATE_HZ,
     check_traces,
     log_metrics,
+    log_program,
     log_reference,
     log_tool_tip,
     log_traces,
@@ -134,6 +135,7 @@ def write_run_recording(
     *,
     reference_tip: np.ndarray | None = None,
     rate_hz: float = POSE_RATE_HZ,
+    program_events: Sequence[tuple[float, str]] | None = None,
 ) -> Path:
     """Write a run's .rrd: the robot, its body poses, traces, tool-tip path, metrics, blueprint.
 
@@ -145,6 +147,9 @@ def write_run_recording(
         reference_tip: the commanded tool-tip path (M, 3) (m), e.g.
             ``trajectory.tool_tip(traces["t"][::40])``; None logs no reference path.
         rate_hz: rate (Hz) of the body poses and the tool-tip point.
+        program_events: a part program's (time (s), text) of each block start and M code;
+            given (and ``traces["contour"]``), the run's program entities
+            (:func:`~trimule_mj.record.run.log_program`) and the blueprint's "program" tab.
 
     Raises:
         InputError: traces missing, of mismatched lengths or not of this model.
@@ -161,6 +166,18 @@ def write_run_recording(
         send_body_poses(rec, model, t[idx], xpos, xquat)
         if sites:
             log_tool_tip(rec, t[idx], tip[:, 0], TRAIL_RATE_HZ)
+        program = program_events is not None and "contour" in traces
+        if program:
+            contour = np.asarray(traces["contour"], dtype=float)
+            top = log_program(
+                rec,
+                t,
+                contour,
+                tip[:, 0] if sites else np.zeros((0, 3)),
+                contour[idx],
+                program_events or (),
+            )
+            metrics = {**metrics, "contour_colour_scale_um": top}
         log_robot_scene(rec, model)
         log_reference(rec, reference_tip)
         log_metrics(rec, metrics, name)
@@ -171,7 +188,7 @@ def write_run_recording(
         ref = np.zeros((0, 3)) if reference_tip is None else reference_tip
         frame = scene_frame(model, xpos[:, 1:], tips, ref)
         corners = corners_for(plots, values)
-        send_blueprint(rec, "run", frame, corners, sliding, stream=bp_stream)
+        send_blueprint(rec, "run", frame, corners, sliding, program, stream=bp_stream)
     return Path(path)
 
 

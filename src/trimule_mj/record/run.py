@@ -14,6 +14,14 @@ Entities (T = on the sim_time timeline, S = static); ``<j>`` is a joint of JOINT
     world/tool_tip/position                 T  Points3D: actual tool tip (m), 100 Hz
     world/tool_tip/trail                    T  LineStrips3D: the tool tip so far (m), 20 Hz
 
+A part program's run (its traces hold ``contour``) adds::
+
+    world/tool_tip/contour                  S  LineStrips3D: the tool tip's path (m), 100 Hz,
+                                               each piece coloured by its contour error
+    tool_tip/contour_error                  T  Scalar, 1 kHz: contour error (µm)
+    program                                 T  TextLog: each block's line at its start time,
+                                               and the M codes
+
 One entity per series, so that a plot lists exactly the series it draws; each carries its
 static SeriesLines (its name, colour and width). The error is in mrad and the loop closure in
 nm so that the plots' tick labels read (a span of a few 1e-3 rad or 1e-8 m rounds to "0").
@@ -299,6 +307,57 @@ def log_tool_tip(
         "world/tool_tip/trail", indexes=[time_column(t[sub])], columns=_growing_strips(tip[sub])
     )
     _send_run_styles(rec, ["world/tool_tip/position", "world/tool_tip/trail"])
+
+
+CONTOUR_PERCENTILE = 99.0
+"""The contour trail's colour scale runs from 0 to this percentile of the run's contour error
+(so that a start transient does not wash the rest out); the scale is in the metrics."""
+
+
+def contour_colours(contour: np.ndarray) -> tuple[np.ndarray, float]:
+    """RGB (n, 3) uint8 of each contour error (m) on matplotlib's viridis from 0 to the
+    :data:`CONTOUR_PERCENTILE` percentile, and that top of the scale (µm)."""
+    from matplotlib import colormaps
+
+    um = 1e6 * np.asarray(contour, dtype=float)
+    top = float(np.percentile(um, CONTOUR_PERCENTILE)) if len(um) else 0.0
+    scaled = np.clip(um / top, 0.0, 1.0) if top > 0 else np.zeros_like(um)
+    rgba = colormaps["viridis"](scaled)
+    return (255 * rgba[:, :3]).astype(np.uint8), top
+
+
+def log_program(
+    rec: rr.RecordingStream,
+    t: np.ndarray,
+    contour: np.ndarray,
+    tip: np.ndarray,
+    contour_at: np.ndarray,
+    events: Sequence[tuple[float, str]],
+) -> float:
+    """A part program's run: the 1 kHz ``contour`` error (m) at ticks ``t`` (s) as a scalar in
+    µm; the tool tip (K, 3) as a static trail coloured by its contour error ``contour_at`` (K,)
+    (m); and ``events``, (time (s), text) of each block's start and each M code, as a TextLog.
+    Returns the colour scale's top (µm)."""
+    colours, top = contour_colours(contour_at)
+    if len(tip) > 1:
+        pieces = np.stack([tip[:-1], tip[1:]], axis=1).astype(np.float32)
+        rec.log(
+            "world/tool_tip/contour",
+            rr.LineStrips3D(pieces, radii=-2.0, colors=colours[1:]),
+            static=True,
+        )
+    send_scalars(
+        rec, "tool_tip/contour_error", time_column(np.asarray(t, dtype=float)), 1e6 * contour
+    )
+    log_series_style(rec, "tool_tip/contour_error", "contour error", TRAIL_COLOUR)
+    if events:
+        times = np.array([e[0] for e in events], dtype=float)
+        rec.send_columns(
+            "program",
+            indexes=[time_column(times)],
+            columns=rr.TextLog.columns(text=[e[1] for e in events]),
+        )
+    return top
 
 
 def log_run(

@@ -12,6 +12,7 @@ from trimule_mj.errors import InputError
 from trimule_mj.names import LAWS
 from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.path.motion import Trajectory, s_path
+from trimule_mj.path.program import ProgramTrajectory, Reference
 from trimule_mj.plant.robot import Robot, load_robot, plant_model
 from trimule_mj.sim.closed_loop import RunResult, RunSpec, law_name, run_closed_loop
 
@@ -73,7 +74,7 @@ def law_spec(
 
 def simulate(
     law: Any,
-    path: Trajectory | None = None,
+    path: Reference | None = None,
     disturbance: str = "dis1",
     seed: int = 0,
     duration: float | None = None,
@@ -127,8 +128,11 @@ def simulate(
     """
     robot = _nominal_robot()
     trajectory = s_path() if path is None else path
-    if not isinstance(trajectory, Trajectory):
-        raise InputError(f"path must be a Trajectory or None, got {type(path).__name__}")
+    if not isinstance(trajectory, Trajectory | ProgramTrajectory):
+        raise InputError(
+            f"path must be a Trajectory, a ProgramTrajectory (tm.load_program) or None, got "
+            f"{type(path).__name__}"
+        )
     kind = plant if isinstance(plant, str) else "nominal"
     params = plant if isinstance(plant, TriMuleParameters) else None
     if plant is not None and not isinstance(plant, str | TriMuleParameters):

@@ -25,7 +25,7 @@ from trimule_mj.control.pid import WristPID
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.model.compiled import FastModel
 from trimule_mj.parameters import TriMuleParameters
-from trimule_mj.path.motion import Trajectory
+from trimule_mj.path.program import Reference, rapid_ticks
 from trimule_mj.plant.disturbance import make_disturbance
 from trimule_mj.plant.probe import CONNECT_SITES
 from trimule_mj.plant.robot import Robot, plant_model
@@ -71,7 +71,7 @@ def _law_and_wrist(spec: RunSpec, gains: GainSet) -> tuple[Any, WristPID]:
 
 def prepare_run(
     robot: Robot,
-    trajectory: Trajectory,
+    trajectory: Reference,
     spec: RunSpec,
     plant_params: TriMuleParameters | None = None,
     validated: tuple[GainSet, float] | None = None,
@@ -105,10 +105,13 @@ def prepare_run(
     )
     t_motion = np.arange(n_motion) * dt
     ref, ref_dot, ref_ddot, tip_r = _reference(trajectory, n_motion, dt)
-    tip_vel = trajectory.cartesian(t_motion)[1] if spec.disturbance == "cut" else None
-    disturbance = make_disturbance(
-        spec.disturbance, t_motion, spec.seed, tip_vel, trajectory.tool_axis, hold
-    )
+    tip_vel, axes = None, None
+    if spec.disturbance == "cut":
+        tip_vel, axes = trajectory.cartesian(t_motion)[1], trajectory.tool_axes(t_motion)
+        rapid = rapid_ticks(trajectory, t_motion)
+        if rapid is not None:  # a G0 cuts no metal
+            tip_vel[rapid] = 0.0
+    disturbance = make_disturbance(spec.disturbance, t_motion, spec.seed, tip_vel, axes, hold)
     t = (np.arange(n_ticks) - hold) * dt  # the path's time: the hold before t = 0
     if hold:  # held at the first pose, at rest
         ref = np.vstack([np.repeat(ref[:1], hold, axis=0), ref])
@@ -196,7 +199,7 @@ def prepare_run(
 
 def run_closed_loop(
     robot: Robot,
-    trajectory: Trajectory,
+    trajectory: Reference,
     spec: RunSpec,
     plant_params: TriMuleParameters | None = None,
     native: bool | None = None,
@@ -336,7 +339,7 @@ def servo_traces(drive: Any, plant: Robot, qpos: np.ndarray) -> dict[str, np.nda
     }
 
 
-def load_kernels(robot: Robot, trajectory: Trajectory, spec: RunSpec) -> float:
+def load_kernels(robot: Robot, trajectory: Reference, spec: RunSpec) -> float:
     """Load every compiled kernel a run of ``spec`` calls, from numba's disk cache (compiled
     there first on a cold cache, announced on stderr): the process's start-up, which a run's
     ``wall_time_s`` leaves out and ``startup_s`` reports. Returns the seconds it took (0.2-0.3 s
@@ -384,7 +387,7 @@ def clear_reference_cache() -> None:
     _REFERENCES.clear()
 
 
-def _reference(trajectory: Trajectory, n_ticks: int, dt: float) -> tuple[np.ndarray, ...]:
+def _reference(trajectory: Reference, n_ticks: int, dt: float) -> tuple[np.ndarray, ...]:
     """theta_r and its rates at the ticks, and the reference tool tip there (m), sampled once
     per trajectory and tick grid."""
     cache = _REFERENCES.setdefault(trajectory, {})

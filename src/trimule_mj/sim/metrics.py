@@ -9,7 +9,7 @@ import numpy as np
 if TYPE_CHECKING:
     import mujoco
 
-    from trimule_mj.path.motion import Trajectory
+    from trimule_mj.path.program import Reference
 
 CONTROL_DT = 0.001
 """Control period (s): 1 kHz."""
@@ -86,12 +86,75 @@ STEADY_UNDEFINED = f"the run is shorter than the {STEADY_AFTER} s they leave out
 """Why a run's ``*_steady`` metrics are undefined (``metrics["undefined"]["steady metrics"]``)."""
 
 
+BLOCK_COLUMNS = (
+    ("line", ""),
+    ("n", ""),
+    ("code", ""),
+    ("feed", "feed_unit"),
+    ("peak_feed", "feed_unit"),
+    ("feed_unit", ""),
+    ("t_start_s", "s"),
+    ("t_end_s", "s"),
+    ("ticks", ""),
+    ("contour_rmse_um", "µm"),
+    ("contour_max_um", "µm"),
+    ("tip_rmse_um", "µm"),
+    ("axis_max_urad", "µrad"),
+)
+"""The columns of a part program's per-block table (``metrics["blocks"]``, blocks.csv)."""
+
+
+def block_metrics(
+    trajectory: Reference, t: np.ndarray, errors: dict[str, np.ndarray]
+) -> list[dict[str, Any]] | None:
+    """Per block of a part program, its tool-tip errors over the ticks whose reference lies in
+    it (t in [block start, next block start); the hold before t = 0 belongs to none), or None
+    for a reference without blocks. Units in the keys (:data:`BLOCK_COLUMNS`); a block shorter
+    than a tick has ``ticks`` 0 and no error entries."""
+    from trimule_mj.path.program import ProgramTrajectory
+    from trimule_mj.sim.tooltip import tool_tip_metrics
+
+    if not isinstance(trajectory, ProgramTrajectory):
+        return None
+    starts = trajectory.key_times
+    which = np.searchsorted(starts, t, side="right") - 1
+    rows: list[dict[str, Any]] = []
+    plan = trajectory.block_rows()
+    for k, block in enumerate(trajectory.blocks):
+        window = np.flatnonzero(which == k)
+        row: dict[str, Any] = {
+            "line": block.line,
+            "n": block.n,
+            "code": block.code,
+            "feed": plan[k]["feed_per_min"],
+            "peak_feed": plan[k]["peak_per_min"],
+            "feed_unit": plan[k]["unit"],
+            "t_start_s": float(starts[k]),
+            "t_end_s": float(starts[k + 1]),
+            "ticks": int(len(window)),
+        }
+        if len(window):
+            over = tool_tip_metrics(errors, window)
+            row["contour_rmse_um"] = over["contour_rmse_um"]
+            row["contour_max_um"] = over["contour_max_um"]
+            row["tip_rmse_um"] = over["tip_rmse_um"]
+            row["axis_max_urad"] = float(1e6 * np.max(errors["tilt"][window]))
+        rows.append(row)
+    return rows
+
+
+def worst_blocks(blocks: list[dict[str, Any]], n: int = 5) -> list[dict[str, Any]]:
+    """The ``n`` blocks with the largest contour RMSE (ticked blocks only), worst first."""
+    ticked = [b for b in blocks if b["ticks"] > 0]
+    return sorted(ticked, key=lambda b: -b["contour_rmse_um"])[:n]
+
+
 def compute_metrics(
     traces: dict[str, np.ndarray],
     spec: Any,
     wall: float,
     model: mujoco.MjModel | None = None,
-    trajectory: Trajectory | None = None,
+    trajectory: Reference | None = None,
     tip_axis: tuple[np.ndarray, np.ndarray] | None = None,
     tip_r: np.ndarray | None = None,
 ) -> dict[str, Any]:
@@ -141,16 +204,20 @@ def compute_metrics(
     }
     steady = t >= STEADY_AFTER
     if model is not None and trajectory is not None and "qpos" in traces:
-        from trimule_mj.sim.tooltip import plant_tool_tip, tool_tip_metrics_over
+        from trimule_mj.sim.tooltip import plant_tool_tip, tool_tip_errors, tool_tip_metrics
 
         tip, axis = plant_tool_tip(model, traces["qpos"]) if tip_axis is None else tip_axis
         tip_r = trajectory.tool_tip(t) if tip_r is None else tip_r
-        windows = [slice(None), steady] if steady.any() else [slice(None)]
-        over = tool_tip_metrics_over(tip, axis, t, trajectory, tip_r, windows)
-        metrics.update(over[0])
-        if len(over) > 1:
-            metrics.update({f"{key}_steady": value for key, value in over[1].items()})
+        errors = tool_tip_errors(tip, axis, t, trajectory, tip_r)
+        metrics.update(tool_tip_metrics(errors, slice(None)))
+        if steady.any():
+            steady_metrics = tool_tip_metrics(errors, steady)
+            metrics.update({f"{key}_steady": value for key, value in steady_metrics.items()})
+        blocks = block_metrics(trajectory, t, errors)
+        if blocks is not None:
+            metrics["blocks"] = blocks
         traces["tip"], traces["tip_r"] = tip, tip_r
+        traces["contour"] = errors["contour"]
         if steady.any():
             shake = vibration(tip[steady] - tip_r[steady])
             if len(shake):

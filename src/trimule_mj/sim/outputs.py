@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -29,6 +30,7 @@ TRACE_KEYS = (
     "qpos",
     "tip",
     "tip_r",
+    "contour",
     "settling",
     "theta_rotor",
     "theta_load",
@@ -45,6 +47,7 @@ def write_run_outputs(
     out_dir: Path,
     model: mujoco.MjModel | None = None,
     reference_tip: np.ndarray | None = None,
+    trajectory: Any = None,
 ) -> list[Path]:
     """Write metrics.json, traces.npz and (given the plant ``model``) run.rrd, all or nothing.
 
@@ -55,6 +58,8 @@ def write_run_outputs(
         out_dir: its directory.
         model: the plant model for the Rerun recording; None writes no recording.
         reference_tip: (M, 3) reference tool-tip points (m) to draw; None draws none.
+        trajectory: the run's reference; a part program adds ``contour.png``, its tip path
+            coloured by the contour error, and the recording's program timeline.
     """
     names = ["metrics.json", "traces.npz"]
     metrics = dict(result.metrics)
@@ -70,10 +75,22 @@ def write_run_outputs(
                 model,
                 result.spec.label(),
                 reference_tip=reference_tip,
+                program_events=(trajectory.timeline() if hasattr(trajectory, "timeline") else None),
             )
             # Apart from the run's wall_time_s, which ends with the metrics.
             metrics["recording_wall_s"] = time.perf_counter() - t0
             names.append("run.rrd")
+        if "blocks" in metrics and "contour" in result.traces:
+            from trimule_mj.path.outputs import program_figure
+
+            program_figure(
+                trajectory,
+                tmp / "contour.png",
+                result.traces["tip"],
+                result.traces["contour"],
+                f"{result.spec.label()}: contour error along the program",
+            )
+            names.append("contour.png")
         write_json(tmp / "metrics.json", metrics)
         save_npz(
             tmp / "traces.npz", {k: result.traces[k] for k in TRACE_KEYS if k in result.traces}

@@ -14,7 +14,7 @@ from trimule_mj.argtypes import check_duration
 from trimule_mj.control.gains import GainSet, bundled_gains, gain_set_of
 from trimule_mj.errors import InputError
 from trimule_mj.names import check_plant, check_variant
-from trimule_mj.path.motion import Trajectory
+from trimule_mj.path.program import Reference
 from trimule_mj.plant.disturbance import check_disturbance
 from trimule_mj.sim.metrics import CONTROL_DT
 
@@ -102,7 +102,7 @@ def resolve_gains(spec: RunSpec) -> GainSet:
     return spec.gains
 
 
-def validate_spec(spec: RunSpec, trajectory: Trajectory) -> tuple[GainSet, float]:
+def validate_spec(spec: RunSpec, trajectory: Reference) -> tuple[GainSet, float]:
     """Check a spec before any work: returns (gains, duration). Raises InputError."""
     check_variant(spec.variant)
     if spec.law is not None:

@@ -12,7 +12,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from trimule_mj.path.motion import Trajectory
+from trimule_mj.path.program import Reference
 from trimule_mj.plant.probe import kinematics_of_rows
 
 TIP_SITE = "tool_tip"
@@ -50,37 +50,38 @@ def axis_angle(axis: np.ndarray, reference: np.ndarray) -> np.ndarray:
     return np.arctan2(cross, np.einsum("ij,ij->i", axis, ref))
 
 
-def tool_tip_metrics_over(
+def tool_tip_errors(
     tip: np.ndarray,
     axis: np.ndarray,
     t: np.ndarray,
-    trajectory: Trajectory,
+    trajectory: Reference,
     tip_r: np.ndarray | None,
-    windows: list[Any],
-) -> list[dict[str, float]]:
-    """The tool-tip metrics of a run (µm, µrad) over each of ``windows`` (index arrays, masks
-    or slices into the ticks), from one evaluation of the per-tick errors: the contour
-    distance, the costly part, is computed once for every window.
+) -> dict[str, np.ndarray]:
+    """The per-tick tool-tip errors of a run: ``position`` (distance to the reference tip at
+    the same instant, m), ``contour`` (distance to the reference curve, m) and ``tilt`` (angle
+    of the plant's axis from the reference axis, rad), each (n,).
 
     Args:
         tip: (n, 3) plant tool tip (m). axis: (n, 3) plant tool axis. t: (n,) tick times (s).
-        trajectory: the reference: ``tool_tip(t)`` and ``tool_axis``.
+        trajectory: the reference: ``tool_tip(t)``, ``tool_axes(t)`` and ``contour_distance``.
         tip_r: ``trajectory.tool_tip(t)`` if already sampled (n, 3) (m), else None.
-
-    Returns:
-        Per window {tip_rmse_um, tip_max_um, contour_rmse_um, contour_max_um, axis_rmse_urad}.
     """
     tip_r = trajectory.tool_tip(t) if tip_r is None else tip_r
-    position = np.linalg.norm(tip - tip_r, axis=1)
-    contour = trajectory.contour_distance(tip)
-    tilt = axis_angle(axis, trajectory.tool_axis)
-    return [
-        {
-            "tip_rmse_um": float(1e6 * np.sqrt(np.mean(position[w] ** 2))),
-            "tip_max_um": float(1e6 * np.max(position[w])),
-            "contour_rmse_um": float(1e6 * np.sqrt(np.mean(contour[w] ** 2))),
-            "contour_max_um": float(1e6 * np.max(contour[w])),
-            "axis_rmse_urad": float(1e6 * np.sqrt(np.mean(tilt[w] ** 2))),
-        }
-        for w in windows
-    ]
+    return {
+        "position": np.linalg.norm(tip - tip_r, axis=1),
+        "contour": trajectory.contour_distance(tip),
+        "tilt": axis_angle(axis, trajectory.tool_axes(t)),
+    }
+
+
+def tool_tip_metrics(errors: dict[str, np.ndarray], window: Any) -> dict[str, float]:
+    """{tip_rmse_um, tip_max_um, contour_rmse_um, contour_max_um, axis_rmse_urad} of the
+    :func:`tool_tip_errors` over one window (an index array, mask or slice; not empty)."""
+    position, contour, tilt = errors["position"], errors["contour"], errors["tilt"]
+    return {
+        "tip_rmse_um": float(1e6 * np.sqrt(np.mean(position[window] ** 2))),
+        "tip_max_um": float(1e6 * np.max(position[window])),
+        "contour_rmse_um": float(1e6 * np.sqrt(np.mean(contour[window] ** 2))),
+        "contour_max_um": float(1e6 * np.max(contour[window])),
+        "axis_rmse_urad": float(1e6 * np.sqrt(np.mean(tilt[window] ** 2))),
+    }

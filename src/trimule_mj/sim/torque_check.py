@@ -23,7 +23,7 @@ import numpy as np
 
 from trimule_mj.model.compiled import forward_kinematics, pack_parameters, torques_batch
 from trimule_mj.names import TORQUE_PLANTS, VARIANTS, check_plant, check_variant
-from trimule_mj.path.motion import Trajectory
+from trimule_mj.path.program import Reference
 from trimule_mj.plant.probe import PlantProbe
 from trimule_mj.plant.robot import Robot, plant_model
 
@@ -131,7 +131,7 @@ def friction_torques(drive: Any, theta_dot: np.ndarray) -> np.ndarray:
 
 def torque_check(
     robot: Robot,
-    trajectory: Trajectory,
+    trajectory: Reference,
     variants: tuple[str, ...] = VARIANTS,
     dt: float = TORQUE_DT,
     plant: str | None = None,

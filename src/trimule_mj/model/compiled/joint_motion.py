@@ -1,10 +1,14 @@
-"""Compiled joint motion of a tool-tip motion: the 1 kHz reference in milliseconds.
+"""Compiled joint motion of a tool motion: the 1 kHz reference in milliseconds.
 
-The mathematics of :func:`trimule_mj.model.joint_motion.joint_motion` (the readable, batched
-numpy reference, which stays the definition) transcribed to one scalar loop over the samples:
-the passive limb from the tool tip, the platform's spin (Hooke joint, exact variant), the
-active limbs' lengths and their first two derivatives, and the wrist angles and theirs. The
-limit checks are the reference's own (:func:`~trimule_mj.model.joint_motion.check_samples`).
+The mathematics of :func:`trimule_mj.model.joint_motion.joint_motion_axes` (the readable,
+batched numpy reference, which stays the definition) transcribed to one scalar loop over the
+samples: the passive limb from the tool tip and the (moving) tool axis, the platform's spin
+(Hooke joint, exact variant), the active limbs' lengths and their first two derivatives, and
+the wrist angles and theirs. The inputs and the limit checks are the reference's own
+(:func:`~trimule_mj.model.joint_motion.motion_inputs`,
+:func:`~trimule_mj.model.joint_motion.axis_motion_inputs`,
+:func:`~trimule_mj.model.joint_motion.check_samples`). :func:`joint_motion_fast` is the fixed
+axis, as :func:`~trimule_mj.model.joint_motion.joint_motion` is in the reference.
 Units: m, rad, s. Joint order: theta_1..3 (motor angles), theta_C, theta_A.
 """
 
@@ -16,7 +20,6 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from trimule_mj.errors import WorkspaceError
 from trimule_mj.jit import JIT
 from trimule_mj.model.compiled.kinematics import hooke_rotation
 from trimule_mj.model.compiled.layout import (
@@ -43,6 +46,8 @@ def joint_motion_kernel(
     C_dot: np.ndarray,
     C_ddot: np.ndarray,
     t: np.ndarray,
+    t_dot: np.ndarray,
+    t_ddot: np.ndarray,
     tool_length: float,
     pvec: np.ndarray,
     theta: np.ndarray,
@@ -50,26 +55,46 @@ def joint_motion_kernel(
     theta_ddot: np.ndarray,
     r_A: np.ndarray,
 ) -> None:
-    """Fill theta, theta_dot, theta_ddot (N, 5) and r_A (N, 3) from the tool-tip motion.
+    """Fill theta, theta_dot, theta_ddot (N, 5) and r_A (N, 3) from the tool motion.
+
+    With zero axis rates the floats are the fixed-axis kernel's, bit for bit (the rates enter
+    as ``x - 0`` terms only; see :func:`~trimule_mj.model.joint_motion.joint_motion_axes`).
 
     Args:
         C, C_dot, C_ddot: (N, 3) tool tip (m), its velocity (m/s) and acceleration (m/s^2).
-        t: (3,) unit tool axis (constant). tool_length: P to C (m).
-        pvec: parameter vector of :func:`pack_parameters`.
+        t, t_dot, t_ddot: (N, 3) unit tool axes, their rates (1/s) and accelerations (1/s^2).
+        tool_length: P to C (m). pvec: parameter vector of :func:`pack_parameters`.
+        All inputs C-contiguous float64 (one compiled specialisation).
     """
     n = C.shape[0]
-    if pvec.shape[0] != N_PARAMS or t.shape[0] != 3 or theta.shape[0] != n:
-        raise ValueError("joint_motion_kernel: pvec N_PARAMS, t (3,), outputs (N, .)")
+    if (
+        pvec.shape[0] != N_PARAMS
+        or t.shape[0] != n
+        or t_dot.shape[0] != n
+        or t_ddot.shape[0] != n
+        or t.shape[1] != 3
+        or t_dot.shape[1] != 3
+        or t_ddot.shape[1] != 3
+        or theta.shape[0] != n
+    ):
+        raise ValueError("joint_motion_kernel: pvec N_PARAMS, t, t_dot, t_ddot, outputs (N, .)")
     R = np.empty((3, 3))
     w4, y, yd, ydd = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     s = pvec[P_SCREW_RATIO]
     l4 = pvec[P_L4]
     for k in range(n):
+        t0, t1, t2 = t[k, 0], t[k, 1], t[k, 2]
+        td0, td1, td2 = t_dot[k, 0], t_dot[k, 1], t_dot[k, 2]
+        tdd0, tdd1, tdd2 = t_ddot[k, 0], t_ddot[k, 1], t_ddot[k, 2]
+        # Passive limb: P = C - L t = rho w4 (L = l5 + l6), q4 = rho - l4; (v, g) = P_dot, P_ddot.
         c0, c1, c2 = C[k, 0], C[k, 1], C[k, 2]
-        v0, v1, v2 = C_dot[k, 0], C_dot[k, 1], C_dot[k, 2]
-        g0, g1, g2 = C_ddot[k, 0], C_ddot[k, 1], C_ddot[k, 2]
-        # Passive limb: P = C - (l5 + l6) t = rho w4, q4 = rho - l4; P_dot = C_dot.
-        p0, p1, p2 = c0 - tool_length * t[0], c1 - tool_length * t[1], c2 - tool_length * t[2]
+        v0 = C_dot[k, 0] - tool_length * td0
+        v1 = C_dot[k, 1] - tool_length * td1
+        v2 = C_dot[k, 2] - tool_length * td2
+        g0 = C_ddot[k, 0] - tool_length * tdd0
+        g1 = C_ddot[k, 1] - tool_length * tdd1
+        g2 = C_ddot[k, 2] - tool_length * tdd2
+        p0, p1, p2 = c0 - tool_length * t0, c1 - tool_length * t1, c2 - tool_length * t2
         rho = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
         w0, w1, w2 = p0 / rho, p1 / rho, p2 / rho
         q4 = rho - l4
@@ -120,14 +145,17 @@ def joint_motion_kernel(
             ed0, ed1, ed2 = (vi0 - q_dot * e0) / q, (vi1 - q_dot * e1) / q, (vi2 - q_dot * e2) / q
             q_ddot = ed0 * vi0 + ed1 * vi1 + ed2 * vi2 + e0 * ai0 + e1 * ai1 + e2 * ai2
             theta[k, i], theta_dot[k, i], theta_ddot[k, i] = s * q, s * q_dot, s * q_ddot
-        # Wrist: the tool axis in the platform frame, y = R^T t, and its derivatives.
-        z0, z1, z2 = _cross(o0, o1, o2, t[0], t[1], t[2])
-        z0, z1, z2 = -z0, -z1, -z2
-        m0, m1, m2 = _cross(od0, od1, od2, t[0], t[1], t[2])
-        h0, h1, h2 = _cross(o0, o1, o2, z0, z1, z2)
-        m0, m1, m2 = -m0 - h0, -m1 - h1, -m2 - h2
+        # Wrist: the tool axis in the platform frame, y = R^T t, and its derivatives:
+        # R y_dot = z = -(omega x t - t_dot), R y_ddot = -(omega_dot x t - t_ddot) - omega x s
+        # with s = z + t_dot = -(omega x t - 2 t_dot) (the reference's grouping).
+        ot0, ot1, ot2 = _cross(o0, o1, o2, t0, t1, t2)
+        z0, z1, z2 = -(ot0 - td0), -(ot1 - td1), -(ot2 - td2)
+        s0, s1, s2 = -(ot0 - 2.0 * td0), -(ot1 - 2.0 * td1), -(ot2 - 2.0 * td2)
+        m0, m1, m2 = _cross(od0, od1, od2, t0, t1, t2)
+        h0, h1, h2 = _cross(o0, o1, o2, s0, s1, s2)
+        m0, m1, m2 = -(m0 - tdd0) - h0, -(m1 - tdd1) - h1, -(m2 - tdd2) - h2
         for j in range(3):
-            y[j] = R[0, j] * t[0] + R[1, j] * t[1] + R[2, j] * t[2]
+            y[j] = R[0, j] * t0 + R[1, j] * t1 + R[2, j] * t2
             yd[j] = R[0, j] * z0 + R[1, j] * z1 + R[2, j] * z2
             ydd[j] = R[0, j] * m0 + R[1, j] * m1 + R[2, j] * m2
         theta_a = math.acos(max(-1.0, min(1.0, y[2])))
@@ -144,25 +172,23 @@ def joint_motion_kernel(
         theta_ddot[k, 4] = ta_ddot
 
 
-def joint_motion_fast(
+def joint_motion_axes_fast(
     tip: npt.ArrayLike,
     tip_vel: npt.ArrayLike,
     tip_acc: npt.ArrayLike,
     axis: npt.ArrayLike,
+    axis_vel: npt.ArrayLike,
+    axis_acc: npt.ArrayLike,
     params: TriMuleParameters = TRIMULE,
     check: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`trimule_mj.model.joint_motion.joint_motion`, compiled: same arguments, results
-    and errors (rad, rad/s, rad/s^2, each (N, 5); WorkspaceError / SingularityError naming the
-    first bad sample, from the reference's own checks)."""
-    from trimule_mj.model.joint_motion import check_samples, motion_inputs
+    """:func:`trimule_mj.model.joint_motion.joint_motion_axes`, compiled: same arguments (tip,
+    axis and their rates, each (N, 3): m, m/s, m/s^2; 1, 1/s, 1/s^2), results (rad, rad/s,
+    rad/s^2, each (N, 5)) and errors (the reference's input and limit checks)."""
+    from trimule_mj.model.joint_motion import axis_motion_inputs, check_samples, motion_inputs
 
     C, C_dot, C_ddot = motion_inputs(tip, tip_vel, tip_acc)
-    t = np.asarray(axis, dtype=float).reshape(3)
-    norm = float(np.linalg.norm(t))
-    if not (math.isfinite(norm) and norm >= 1e-9):
-        raise WorkspaceError(f"tool task not finite or tool axis of zero length: {C[0]}, {t}")
-    t = t / norm
+    _, t, t_dot, t_ddot = axis_motion_inputs(axis, axis_vel, axis_acc, C)
     n = len(C)
     theta, theta_dot, theta_ddot = np.empty((n, 5)), np.empty((n, 5)), np.empty((n, 5))
     r_A = np.empty((n, 3))
@@ -171,6 +197,8 @@ def joint_motion_fast(
         C_dot,
         C_ddot,
         t,
+        t_dot,
+        t_ddot,
         params.tool_length,
         pack_parameters(params),
         theta,
@@ -181,3 +209,25 @@ def joint_motion_fast(
     if check:
         check_samples(r_A, theta[:, 3], theta[:, 4], C, params)
     return theta, theta_dot, theta_ddot
+
+
+def joint_motion_fast(
+    tip: npt.ArrayLike,
+    tip_vel: npt.ArrayLike,
+    tip_acc: npt.ArrayLike,
+    axis: npt.ArrayLike,
+    params: TriMuleParameters = TRIMULE,
+    check: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`trimule_mj.model.joint_motion.joint_motion`, compiled: same arguments (a (3,)
+    fixed axis), results and errors (rad, rad/s, rad/s^2, each (N, 5); WorkspaceError /
+    SingularityError naming the first bad sample, from the reference's own checks).
+
+    :func:`joint_motion_axes_fast` with the axis tiled to every sample (a C-contiguous copy:
+    the kernel's one specialisation) and zero axis rates."""
+    from trimule_mj.model.joint_motion import motion_inputs
+
+    C, C_dot, C_ddot = motion_inputs(tip, tip_vel, tip_acc)
+    rows = np.tile(np.asarray(axis, dtype=float).reshape(3), (len(C), 1))
+    zeros = np.zeros(C.shape)
+    return joint_motion_axes_fast(C, C_dot, C_ddot, rows, zeros, zeros, params, check)

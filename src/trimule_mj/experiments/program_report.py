@@ -1,0 +1,111 @@
+"""The report's part-program section: the laws on the bundled five-axis program, with the
+blocks each cuts worst (summary.json's ``program``; docs/specification.md 7.4)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from trimule_mj.experiments.case_study import (
+    BASELINES,
+    PROGRAM,
+    PROGRAM_DISTURBANCE,
+    program_run_name,
+)
+from trimule_mj.sim.metrics import worst_blocks
+
+WORST_BLOCKS = 3
+"""Blocks the report lists per law, worst contour RMSE first."""
+PROGRAM_METRICS = (
+    ("contour_rmse_um", "contour RMSE (µm)"),
+    ("contour_max_um", "contour max (µm)"),
+    ("tip_rmse_um", "tip RMSE (µm)"),
+    ("axis_rmse_urad", "axis RMSE (µrad)"),
+    ("rmse_rad_all", "motor RMSE (rad)"),
+    ("wrist_rmse_rad", "wrist RMSE C, A (rad)"),
+)
+
+
+def program_summary(runs: Mapping[str, Mapping[str, Any]], trajectory: Any) -> dict[str, Any]:
+    """summary.json's ``program``: the program's plan and, per law, its run's metrics and
+    worst blocks; ``best_baseline`` is the baseline law (:data:`BASELINES`) of least contour
+    RMSE."""
+    laws = {
+        law: {
+            **{key: m[key] for key, _ in PROGRAM_METRICS if key in m},
+            "sim_time_s": m["sim_time_s"],
+            "worst_blocks": worst_blocks(m["blocks"], WORST_BLOCKS),
+        }
+        for law, m in runs.items()
+    }
+    baselines = [b for b in BASELINES if b in laws]
+    tip_blocks = [r for r in trajectory.block_rows() if r["kind"] == "tip" and r["code"] != "G0"]
+    return {
+        "file": f"paths/{PROGRAM}",
+        "disturbance": PROGRAM_DISTURBANCE,
+        "blocks": len(trajectory.blocks),
+        "length_mm": 1e3 * trajectory.length,
+        "cycle_time_s": trajectory.duration,
+        "peak_feed_mm_min": max(r["peak_per_min"] for r in tip_blocks),
+        "programmed_feed_mm_min": max(r["feed_per_min"] for r in tip_blocks),
+        "laws": laws,
+        "best_baseline": min(baselines, key=lambda b: laws[b]["contour_rmse_um"])
+        if baselines
+        else None,
+    }
+
+
+def _value(x: Any) -> str:
+    if isinstance(x, list):
+        return ", ".join(f"{v:.3g}" for v in x)
+    return f"{x:.4g}"
+
+
+def program_section(summary: Mapping[str, Any]) -> list[str]:
+    """The report's section on the five-axis program (empty for a summary without one)."""
+    program = summary.get("program")
+    if not program:
+        return []
+    laws = program["laws"]
+    shown = [law for law in ("msmc", "smc", program["best_baseline"]) if law in laws]
+    horizon = min(m["sim_time_s"] for m in laws.values())
+    L = [
+        f"## A five-axis part program ({program['file']})",
+        "",
+        f"The laws on the bundled program {program['file']} ({program['blocks']} blocks, "
+        f"{program['length_mm']:.1f} mm of tool-tip path; A and C sweep, so the wrist moves as "
+        "much as the parallel module), nominal plant, ideal drive, "
+        f"{program['disturbance']}, seed 0, from rest, with the bundled gains. The feed planner "
+        f"(docs/specification.md 7.4) runs it in {program['cycle_time_s']:.2f} s, the tip "
+        f"reaching {program['peak_feed_mm_min']:.0f} mm/min of the programmed "
+        f"{program['programmed_feed_mm_min']:.0f}; the runs cover {horizon:.2f} s. The contour "
+        "error is the tip's distance from the programmed curve; a tick belongs to the block the "
+        "reference is in. MSMC, SMC and the best baseline (least contour RMSE among "
+        f"{', '.join(BASELINES)}: {program['best_baseline']}):",
+        "",
+        "| law | " + " | ".join(words for _, words in PROGRAM_METRICS) + " |",
+        "|---" * (len(PROGRAM_METRICS) + 1) + "|",
+    ]
+    for law in shown:
+        m = laws[law]
+        cells = [_value(m[k]) if k in m else "n/a" for k, _ in PROGRAM_METRICS]
+        L.append(f"| {law} | " + " | ".join(cells) + " |")
+    L += ["", "Worst blocks (contour RMSE / max in µm, tool-axis max in µrad):", ""]
+    L += ["| law | line | N | code | time (s) | contour RMSE | contour max | axis max |"]
+    L += ["|---|---|---|---|---|---|---|---|"]
+    for law in shown:
+        for b in laws[law]["worst_blocks"]:
+            n = "" if b["n"] is None else f"N{b['n']}"
+            L.append(
+                f"| {law} | {b['line']} | {n} | {b['code']} | {b['t_start_s']:.2f}-"
+                f"{b['t_end_s']:.2f} | {b['contour_rmse_um']:.3g} | {b['contour_max_um']:.3g} | "
+                f"{b['axis_max_urad']:.3g} |"
+            )
+    L += [
+        "",
+        "Each run's part path coloured by its contour error: "
+        + ", ".join(f"runs/{program_run_name(law)}/contour.png" for law in shown)
+        + "; the other laws' runs are in runs/ too.",
+        "",
+    ]
+    return L

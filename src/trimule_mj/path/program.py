@@ -1,0 +1,496 @@
+"""A part program as the closed loop's reference: blocks placed on the robot and timed.
+
+:func:`load_program` reads a G-code file (:mod:`trimule_mj.path.gcode`), places its work frame
+on the robot (:class:`WorkOffset`), turns the programmed A and C into a tool axis with the
+virtual AC head of docs/specification.md section 7.4, checks every block against the workspace
+and the joint limits, and plans the feed (:mod:`trimule_mj.path.planner`). The result, a
+:class:`ProgramTrajectory`, answers what the closed loop, the metrics and the recordings ask
+of a :class:`~trimule_mj.path.motion.Trajectory`.
+
+Tool-centre-point control (RTCP): the tip follows the programmed curve p(sigma) exactly while
+the head turns; A and C are linear in sigma within a block. In the work frame the head's axis is
+
+.. math:: t_w(A, C) = R_z(C) R_x(A) (0, 0, -1)^T = (-\\sin C \\sin A, \\cos C \\sin A, -\\cos A)^T,
+
+and a work point x_w sits on the robot at x = O_w + R_w x_w, R_w = R_x(tilt - 90 deg). With the
+defaults (O_w = P3, tilt = the S path's gamma) the work XY plane is the S path's plane and A =
+C = 0 is the S path's tool axis. Units: m, rad, s.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from trimule_mj.errors import InputError, SimulationError, SingularityError, WorkspaceError
+from trimule_mj.model.joint_motion import inverse_kinematics
+from trimule_mj.model.limits import limit_margins
+from trimule_mj.model.rotations import rot_x
+from trimule_mj.parameters import (
+    RATE_LIMITS,
+    S_PATH,
+    TRIMULE,
+    RateLimits,
+    SPathParameters,
+    TriMuleParameters,
+)
+from trimule_mj.path.gcode import Block, Program, parse_program
+from trimule_mj.path.motion import Trajectory
+from trimule_mj.path.planner import BlockSamples, FeedPlan, plan_feed
+
+PROGRAM_SUFFIXES = (".nc", ".ngc", ".gcode", ".tap")
+"""File suffixes read as G-code programs (others: path files, :mod:`trimule_mj.path.files`)."""
+
+SAMPLE_STEP = 5e-4
+"""Largest spacing of the planner's samples along a tip block (m)."""
+SAMPLE_STEP_ROTARY = math.radians(0.5)
+"""Largest spacing of the planner's samples along a block that only turns the head (rad)."""
+MIN_SAMPLES = 16
+"""Fewest samples per block."""
+
+State = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""Tool tip, its velocity and acceleration, tool axis, its first and second time derivative,
+each (N, 3) in B4-xyz (m, m/s, m/s^2; 1, 1/s, 1/s^2)."""
+
+
+@dataclass(frozen=True)
+class WorkOffset:
+    """The program's work frame on the robot (G54): x = origin + R_w x_w.
+
+    Attributes:
+        origin: the program zero in B4-xyz (3,) (m).
+        tilt: the work plane's tilt about x (rad); R_w = R_x(tilt - 90 deg), so that the work Z
+            axis is the A = C = 0 tool axis reversed.
+    """
+
+    origin: tuple[float, float, float]
+    tilt: float
+
+    def __post_init__(self) -> None:
+        values = (*self.origin, self.tilt)
+        if len(self.origin) != 3 or not all(math.isfinite(v) for v in values):
+            raise InputError(
+                f"work offset origin {self.origin!r} m, tilt {self.tilt!r} rad: expected three "
+                "finite coordinates and a finite angle"
+            )
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """R_w (3, 3): work axes in B4-xyz."""
+        return rot_x(self.tilt - math.pi / 2.0)
+
+    def to_base(self, points: npt.ArrayLike) -> np.ndarray:
+        """Work-frame points (N, 3) (m) in B4-xyz."""
+        return np.asarray(self.origin) + np.asarray(points, dtype=float) @ self.rotation.T
+
+    def to_work(self, points: npt.ArrayLike) -> np.ndarray:
+        """B4-xyz points (N, 3) (m) in the work frame."""
+        return (np.asarray(points, dtype=float) - np.asarray(self.origin)) @ self.rotation
+
+
+def default_work_offset(
+    params: TriMuleParameters = TRIMULE, spath: SPathParameters = S_PATH
+) -> WorkOffset:
+    """The default G54: the program zero at the S path's centre P3 (the workspace centre with
+    the tool down the S path's axis), the work plane the S path's plane (tilt = gamma)."""
+    axis = rot_x(spath.gamma) @ np.array([0.0, -1.0, 0.0])
+    origin = params.workspace_centre + np.array([0.0, 0.0, params.l4]) + params.tool_length * axis
+    return WorkOffset((float(origin[0]), float(origin[1]), float(origin[2])), spath.gamma)
+
+
+def head_axis(ac: np.ndarray, rate: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The virtual head's tool axis in the work frame and its derivatives along sigma.
+
+    Args:
+        ac: (N, 2) programmed A and C (rad).
+        rate: (2,) dA/dsigma, dC/dsigma (constant within a block).
+
+    Returns:
+        (t_w, t_w', t_w''), each (N, 3).
+    """
+    a, c = ac[:, 0], ac[:, 1]
+    sa, ca, sc, cc = np.sin(a), np.cos(a), np.sin(c), np.cos(c)
+    da, dc = float(rate[0]), float(rate[1])
+    t = np.column_stack([-sc * sa, cc * sa, -ca])
+    t_a = np.column_stack([-sc * ca, cc * ca, sa])
+    t_c = np.column_stack([-cc * sa, -sc * sa, np.zeros_like(a)])
+    t_ac = np.column_stack([-cc * ca, -sc * ca, np.zeros_like(a)])
+    t_cc = np.column_stack([sc * sa, -cc * sa, np.zeros_like(a)])
+    return t, t_a * da + t_c * dc, -t * da * da + 2.0 * t_ac * da * dc + t_cc * dc * dc
+
+
+def block_label(block: Block) -> str:
+    """How messages and tables name a block: "N40" or, without an N word, "L12" (its line)."""
+    return f"N{block.n}" if block.n is not None else f"L{block.line}"
+
+
+def _where(source: str, block: Block) -> str:
+    n = f" (N{block.n})" if block.n is not None else ""
+    return f"{source}:{block.line}{n}"
+
+
+def _named_word(block: Block) -> str:
+    """The block's end-point word that moved its axis furthest, as written ("X300")."""
+    move = np.abs(block.end - block.start)
+    move[3:] *= 0.1  # 1 rad of head turn against 0.1 m of tip travel
+    order = np.argsort(-move)
+    for k in order:
+        letter = "XYZAC"[int(k)]
+        if letter in block.words:
+            return f"{letter}{block.words[letter]}"
+    return block.code
+
+
+class ProgramTrajectory:
+    """A G-code program placed on the robot and timed by the feed planner.
+
+    Args:
+        program: the parsed program (work-frame blocks).
+        params: the robot.
+        work: the work offset (None: :func:`default_work_offset`).
+        limits: the planning limits.
+        name: a label for plots and runs (default: the program's file stem).
+
+    Raises:
+        InputError: a block leaves the workspace or passes a joint, wrist or conditioning
+            limit (the message names the file, line, N, the word and its value), before any
+            timing is planned.
+
+    Times outside [0, duration] hold the program's start or end at rest.
+    """
+
+    start_time = 0.0
+
+    def __init__(
+        self,
+        program: Program,
+        params: TriMuleParameters = TRIMULE,
+        work: WorkOffset | None = None,
+        limits: RateLimits = RATE_LIMITS,
+        name: str | None = None,
+    ) -> None:
+        self.program = program
+        self.blocks: tuple[Block, ...] = program.blocks
+        self.events = program.events
+        self.params = params
+        self.work = default_work_offset(params) if work is None else work
+        self.limits = limits
+        self.name = name or Path(program.source).stem or "program"
+        self.rotation = self.work.rotation
+        samples = [self._block_samples(b) for b in self.blocks]
+        feeds = [self._rate(b) for b in self.blocks]
+        self.plan: FeedPlan = plan_feed(
+            samples,
+            feeds,
+            [b.kind for b in self.blocks],
+            limits.joint_vectors(params),
+            limits.acceleration_step_time,
+        )
+        self.key_times = self.plan.block_start_times
+        """(B + 1,) each block's start time and the program's end (s)."""
+        self.key_point_names = ("start", *(block_label(b) for b in self.blocks))
+        """A label for the start and each block's end."""
+
+    # -- set-up ------------------------------------------------------------------------------
+
+    def _rate(self, block: Block) -> float:
+        if block.code == "G0":
+            return (
+                self.limits.rapid_speed if block.kind == "tip" else self.limits.rapid_rotary_speed
+            )
+        return min(block.feed, self.limits.max_feed) if block.kind == "tip" else block.feed
+
+    def _block_samples(self, block: Block) -> BlockSamples:
+        step = SAMPLE_STEP if block.kind == "tip" else SAMPLE_STEP_ROTARY
+        n = max(MIN_SAMPLES, int(math.ceil(block.length / step)) + 1)
+        sigma = np.linspace(0.0, block.length, n)
+        ones, zeros = np.ones(n), np.zeros(n)
+        state = self._state(block, sigma, ones, zeros)
+        try:
+            theta, d1, d2 = self._joints(state, check=True)
+        except (WorkspaceError, SingularityError):
+            self._raise_workspace(block, sigma, state[0], state[3])
+            raise  # pragma: no cover - _raise_workspace always raises
+        return BlockSamples(sigma, d1, d2)
+
+    def _raise_workspace(
+        self, block: Block, sigma: np.ndarray, tips: np.ndarray, axes: np.ndarray
+    ) -> None:
+        for k in range(len(sigma)):
+            try:
+                inverse_kinematics(tips[k], axes[k], self.params)
+            except (WorkspaceError, SingularityError) as exc:
+                tip_w = self.work.to_work(tips[k][None])[0]
+                ac = np.degrees(block.angles(sigma[k : k + 1])[0][0])
+                frac = 100.0 * sigma[k] / block.length
+                raise InputError(
+                    f"{_where(self.program.source, block)}: {_named_word(block)}: leaves the "
+                    f"workspace {frac:.0f} % along the block at tool tip "
+                    f"({', '.join(f'{1e3 * v:.6g}' for v in tip_w)}) mm (work), "
+                    f"A {ac[0]:.6g} C {ac[1]:.6g} deg: {exc}"
+                ) from None
+        raise InputError(  # the batch refused a pose no single check refuses
+            f"{_where(self.program.source, block)}: {_named_word(block)}: the block's poses "
+            "fail the workspace check"
+        )
+
+    # -- evaluation --------------------------------------------------------------------------
+
+    def _state(self, block: Block, sigma: np.ndarray, sd: np.ndarray, sdd: np.ndarray) -> State:
+        """Tip and axis with their time derivatives in B4-xyz for one block's samples."""
+        p, p1, p2 = block.evaluate(sigma)
+        ac, rate = block.angles(sigma)
+        t, t1, t2 = head_axis(ac, rate)
+        sd_, sdd_ = sd[:, None], sdd[:, None]
+        R = self.rotation
+        return (
+            self.work.to_base(p),
+            (p1 * sd_) @ R.T,
+            (p2 * sd_**2 + p1 * sdd_) @ R.T,
+            t @ R.T,
+            (t1 * sd_) @ R.T,
+            (t2 * sd_**2 + t1 * sdd_) @ R.T,
+        )
+
+    def _joints(
+        self, state: State, check: bool = True
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        from trimule_mj.model.compiled.joint_motion import joint_motion_axes_fast
+
+        tip, vel, acc, axis, axis_vel, axis_acc = state
+        return joint_motion_axes_fast(tip, vel, acc, axis, axis_vel, axis_acc, self.params, check)
+
+    def _states(self, t: npt.ArrayLike) -> State:
+        b, sigma, sd, sdd = self.plan.evaluate(t)
+        out = [np.empty((len(b), 3)) for _ in range(6)]
+        for k in np.unique(b):
+            m = b == k
+            for o, v in zip(out, self._state(self.blocks[k], sigma[m], sd[m], sdd[m]), strict=True):
+                o[m] = v
+        return (out[0], out[1], out[2], out[3], out[4], out[5])
+
+    @property
+    def end_time(self) -> float:
+        """The program's end (s)."""
+        return self.plan.duration
+
+    @property
+    def duration(self) -> float:
+        """The program's run time (s)."""
+        return self.plan.duration
+
+    @property
+    def length(self) -> float:
+        """The tool tip's path length (m), head-only blocks excluded."""
+        return float(sum(b.length for b in self.blocks if b.kind == "tip"))
+
+    def block_index(self, t: npt.ArrayLike) -> np.ndarray:
+        """(N,) the block the reference is in at each time (s)."""
+        return self.plan.block_of(t)
+
+    def tool_tip(self, t: npt.ArrayLike) -> np.ndarray:
+        """Reference tool tip (N, 3) in B4-xyz (m)."""
+        return self._states(t)[0]
+
+    def tool_axes(self, t: npt.ArrayLike) -> np.ndarray:
+        """Reference tool axis (N, 3), unit, in B4-xyz."""
+        return self._states(t)[3]
+
+    def cartesian(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Tool-tip position, velocity and acceleration (N, 3) (m, m/s, m/s^2)."""
+        tip, vel, acc = self._states(t)[:3]
+        return tip, vel, acc
+
+    def speed(self, t: npt.ArrayLike) -> np.ndarray:
+        """Tool-tip speed (N,) (m/s)."""
+        return np.linalg.norm(self._states(t)[1], axis=1)
+
+    def sample(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint commands (theta, theta_dot, theta_ddot), each (N, 5) (rad, rad/s, rad/s^2)."""
+        return self._joints(self._states(t))
+
+    def sample_with_tip(
+        self, t: npt.ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`sample` and the reference tool tip (N, 3) (m) at the same times."""
+        state = self._states(t)
+        return (*self._joints(state), state[0])
+
+    def contour_distance(self, points: npt.ArrayLike) -> np.ndarray:
+        """Distance (N,) (m) from B4-xyz points to the programmed tip path: the least exact
+        distance to any block (:meth:`~trimule_mj.path.gcode.Block.distance`)."""
+        work = np.atleast_2d(self.work.to_work(points))
+        best = np.full(len(work), np.inf)
+        for block in self.blocks:
+            best = np.minimum(best, block.distance(work))
+        return best
+
+    def joint_limit_margins(self, n_samples: int = 1601) -> np.ndarray:
+        """Smallest joint-limit margin per joint (5,) (rad) over ``n_samples`` uniform times."""
+        theta, _, _ = self.sample(np.linspace(0.0, self.end_time, n_samples))
+        return limit_margins(theta, self.params)
+
+    def timeline(self) -> list[tuple[float, str]]:
+        """(time (s), text) of each block's start ("line 12 N120: G2 X10 Y0 I5 J0") and each
+        M code, in time order: the program's lines as the run reaches them."""
+        events = [
+            (float(self.key_times[k]), f"line {b.line}: {b.text}")
+            for k, b in enumerate(self.blocks)
+        ]
+        for e in self.events:
+            value = "" if e.value is None else f" S{e.value:g}"
+            at = float(self.key_times[min(e.block_index, len(self.blocks))])
+            events.append((at, f"line {e.line}: {e.code}{value}"))
+        return sorted(events, key=lambda e: e[0])
+
+    def block_rows(self) -> list[dict[str, object]]:
+        """The plan per block: line, N, code, kind, length (mm or deg), the feed it is run at
+        (the programmed F within ``max_feed``, or the rapid speed), its cap, the peak it
+        reaches (all in ``unit``: mm/min, or deg/min for a head-only block), what capped it,
+        the junction speeds, and the start and end times (s)."""
+        rows: list[dict[str, object]] = []
+        plan = self.plan
+        for i, (block, cap) in enumerate(zip(self.blocks, plan.caps, strict=True)):
+            unit = 6e4 if block.kind == "tip" else math.degrees(60.0)
+            rows.append(
+                {
+                    "line": block.line,
+                    "n": block.n,
+                    "code": block.code,
+                    "kind": block.kind,
+                    "length": block.length * (1e3 if block.kind == "tip" else math.degrees(1)),
+                    "feed_per_min": self._rate(block) * unit,
+                    "unit": "mm/min" if block.kind == "tip" else "deg/min",
+                    "cap_per_min": cap.speed * unit,
+                    "peak_per_min": float(np.max(plan.vel[i])) * unit,
+                    "limited_by": cap.limited_by,
+                    "w_in_per_min": plan.junction_speeds[i] * unit,
+                    "w_out_per_min": plan.junction_speeds[i + 1] * unit,
+                    "t_start_s": float(plan.block_start_times[i]),
+                    "t_end_s": float(plan.block_start_times[i + 1]),
+                }
+            )
+        return rows
+
+
+def load_program(
+    file: str | os.PathLike[str],
+    params: TriMuleParameters = TRIMULE,
+    *,
+    work: WorkOffset | None = None,
+    limits: RateLimits = RATE_LIMITS,
+) -> ProgramTrajectory:
+    """A G-code program file as a closed-loop reference (exit-2 errors name file and line).
+
+    Args:
+        file: the program (UTF-8 text).
+        params: the robot.
+        work: where the program zero sits (None: :func:`default_work_offset`).
+        limits: the planning limits.
+
+    Raises:
+        InputError: the file is missing or unreadable, not UTF-8, a word is unsupported or
+            malformed, an arc is inconsistent, or a block leaves the workspace.
+    """
+    path = Path(file)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{file}: cannot read the program: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{file}: not valid UTF-8 text at byte {exc.start}") from None
+    program = parse_program(text, str(file))
+    try:
+        return ProgramTrajectory(program, params, work, limits, name=path.stem)
+    except SimulationError as exc:
+        raise SimulationError(f"{file}: planning the feed failed: {exc}") from None
+
+
+def load_reference(
+    file: str | os.PathLike[str] | None,
+    params: TriMuleParameters = TRIMULE,
+    *,
+    work_origin: tuple[float, float, float] | None = None,
+    work_tilt: float | None = None,
+) -> Reference:
+    """What ``--path FILE`` names: None the paper's S path, a ``.toml`` path file
+    (:func:`~trimule_mj.path.files.load_path`) or a G-code program (:data:`PROGRAM_SUFFIXES`,
+    :func:`load_program`), its work frame moved to ``work_origin`` (B4-xyz, m) and tilted by
+    ``work_tilt`` (rad) where given (defaults: :func:`default_work_offset`).
+
+    Raises:
+        InputError: an unknown suffix, a work offset for something that is not a program, or
+            any error of the loader.
+    """
+    from trimule_mj.path.files import load_path
+    from trimule_mj.path.motion import s_path
+
+    moved = work_origin is not None or work_tilt is not None
+    if file is not None and is_program(file):
+        base = default_work_offset(params)
+        work = WorkOffset(
+            base.origin if work_origin is None else work_origin,
+            base.tilt if work_tilt is None else work_tilt,
+        )
+        return load_program(file, params, work=work)
+    if moved:
+        raise InputError(
+            "--work-offset and --work-tilt place a G-code program "
+            f"({', '.join(PROGRAM_SUFFIXES)}), not {'the S path' if file is None else file}"
+        )
+    if file is None:
+        return s_path(params)
+    if Path(file).suffix.lower() != ".toml":
+        raise InputError(
+            f"{file}: unknown path file suffix {Path(file).suffix!r}; expected .toml (a path "
+            f"file) or a G-code program ({', '.join(PROGRAM_SUFFIXES)})"
+        )
+    return load_path(file, params)
+
+
+BUNDLED_PROGRAMS = ("s_path.nc", "pocket.nc", "five_axis.nc")
+"""The part programs in ``paths/`` (docs/specification.md section 7.4)."""
+
+
+def bundled_program_path(name: str) -> Path:
+    """The bundled program ``paths/<name>`` (in the wheel, or the source tree)."""
+    from importlib import resources
+
+    packaged = resources.files("trimule_mj") / "paths" / name
+    if packaged.is_file():
+        return Path(str(packaged))
+    return Path(__file__).resolve().parents[3] / "paths" / name
+
+
+def is_program(file: str | os.PathLike[str]) -> bool:
+    """Whether ``file`` is read as a G-code program (by its suffix, :data:`PROGRAM_SUFFIXES`)."""
+    return Path(file).suffix.lower() in PROGRAM_SUFFIXES
+
+
+def block_windows(trajectory: object, t: np.ndarray) -> Sequence[np.ndarray] | None:
+    """The ticks of each block (index arrays into ``t``) for a program reference, else None."""
+    if not isinstance(trajectory, ProgramTrajectory):
+        return None
+    b = trajectory.block_index(t)
+    return [np.flatnonzero(b == k) for k in range(len(trajectory.blocks))]
+
+
+def rapid_ticks(trajectory: object, t: np.ndarray) -> np.ndarray | None:
+    """(N,) bool: the ticks at ``t`` (s) in a program's G0 blocks (they cut no metal), or None
+    for a reference without blocks."""
+    if not isinstance(trajectory, ProgramTrajectory):
+        return None
+    rapid = np.array([b.code == "G0" for b in trajectory.blocks])
+    return rapid[trajectory.block_index(t)]
+
+
+Reference = Trajectory | ProgramTrajectory
+"""What a closed-loop run follows: a path timed by a motion law, or a part program."""

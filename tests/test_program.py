@@ -1,0 +1,301 @@
+"""Part programs on the robot: placement, RTCP, the feed planner's limits and junctions, the
+per-block metrics and the command line (docs/specification.md 4.4.1 and 7.4)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import trimule_mj as tm
+from trimule_mj.cli import main
+from trimule_mj.model.joint_motion import inverse_kinematics
+from trimule_mj.model.limits import limit_margins
+from trimule_mj.parameters import RATE_LIMITS, S_PATH
+from trimule_mj.path.gcode import parse_program
+from trimule_mj.path.planner import s_curve_time
+from trimule_mj.path.program import (
+    BUNDLED_PROGRAMS,
+    ProgramTrajectory,
+    bundled_program_path,
+    default_work_offset,
+    head_axis,
+)
+from trimule_mj.sim.tooltip import plant_tool_tip
+
+DT = 1e-3
+V, A, J = RATE_LIMITS.joint_vectors()
+
+
+def _program(text: str, name: str = "test.nc") -> ProgramTrajectory:
+    return ProgramTrajectory(parse_program(text, name))
+
+
+@pytest.fixture(scope="module")
+def programs() -> dict[str, ProgramTrajectory]:
+    return {name: tm.load_program(bundled_program_path(name)) for name in BUNDLED_PROGRAMS}
+
+
+def _ticks(traj: ProgramTrajectory) -> np.ndarray:
+    return np.arange(int(math.ceil(traj.duration / DT)) + 1) * DT
+
+
+@pytest.mark.parametrize("name", BUNDLED_PROGRAMS)
+def test_no_limit_exceeded_on_the_sampled_joint_commands(programs, name) -> None:
+    traj = programs[name]
+    t = _ticks(traj)
+    theta, theta_dot, theta_ddot = traj.sample(t)
+    assert np.all(np.abs(theta_dot) <= V * (1 + 1e-9)), np.abs(theta_dot).max(0) / V
+    assert np.all(np.abs(theta_ddot) <= A * (1 + 1e-9)), np.abs(theta_ddot).max(0) / A
+    jerk = np.abs(np.diff(theta_ddot, axis=0)) / DT
+    block = traj.block_index(t)
+    inside = block[1:] == block[:-1]
+    # Inside a block the jerk is bounded; a join may add the one-tick acceleration step.
+    assert np.all(jerk[inside] <= J * (1 + 1e-6)), (jerk[inside] / J).max(0)
+    assert np.all(jerk[~inside] <= 2 * J * (1 + 1e-6)), (jerk[~inside] / J).max(0)
+    assert np.all(limit_margins(theta, traj.params) >= 0)
+
+
+@pytest.mark.parametrize("name", BUNDLED_PROGRAMS)
+def test_the_path_acceleration_is_continuous_at_every_join(programs, name) -> None:
+    plan = programs[name].plan
+    # sigma_ddot is zero at both ends of every block's profile, so it is continuous at joins.
+    assert np.all(plan.acc[:, 0] == 0.0)
+    assert np.max(np.abs(plan.acc[:, -1])) < 1e-9 * max(1.0, np.max(np.abs(plan.acc)))
+    # and sigma_dot joins: each block ends at the next one's start speed.
+    np.testing.assert_allclose(plan.vel[:, -1], plan.junction_speeds[1:], atol=1e-12)
+    np.testing.assert_allclose(plan.vel[:, 0], plan.junction_speeds[:-1], atol=1e-12)
+    np.testing.assert_allclose(plan.pos[:, -1], plan.lengths, rtol=1e-9)
+
+
+def test_the_programmed_feed_is_reached_on_a_long_straight_block() -> None:
+    traj = _program("G0 X-40 Y0 Z0\nG1 X40 F1200\nM30\n")
+    (cap,) = traj.plan.caps
+    assert cap.limited_by == "feed" and cap.speed == pytest.approx(0.02, rel=1e-15)
+    t = np.linspace(0.0, traj.duration, 20001)
+    speed = traj.speed(t)
+    assert speed.max() == pytest.approx(0.02, rel=1e-9)
+    assert np.all(speed <= 0.02 * (1 + 1e-12))
+    # The rest-to-rest jerk-limited profile with a cruise, in closed form.
+    v, a, j, length = cap.speed, cap.acceleration, cap.jerk, 0.08
+    assert traj.duration == pytest.approx(length / v + s_curve_time(v, a, j), abs=1e-9)
+
+
+def test_a_corner_is_an_exact_stop() -> None:
+    traj = _program("G0 X-20 Y-20 Z0\nG1 X20 F1500\nG1 Y20\nM30\n")
+    assert traj.plan.junction_speeds[1] == 0.0
+    assert traj.plan.junction_limits[1] == "tangent break"
+    assert traj.speed(traj.key_times[1:2])[0] < 1e-12
+
+
+def test_a_curvature_break_caps_the_join_speed_by_the_acceleration_step() -> None:
+    """A line into a tangent arc: the join speed is sqrt(J dt / |Delta theta''|), with
+    theta'' from finite differences of inverse kinematics on each side (not the planner's)."""
+    traj = _program("G0 X-30 Y-10 Z0\nG1 X0 F6000\nG3 X10 Y0 I0 J10\nM30\n")
+    work = traj.work
+    axis = traj.tool_axes([0.0])[0]
+
+    def theta(points_w):
+        return inverse_kinematics(work.to_base(points_w), np.tile(axis, (len(points_w), 1)))
+
+    h = 2e-4
+    k = np.arange(4)
+    line = np.column_stack([-k * h, np.full(4, -0.01), np.zeros(4)])  # back along the line
+    phi = -math.pi / 2 + k * h / 0.01
+    arc = np.column_stack([0.01 * np.cos(phi), 0.01 * np.sin(phi), np.zeros(4)])
+    stencil = np.array([2.0, -5.0, 4.0, -1.0])[:, None] / h**2  # one-sided, second order
+    d2_line = (stencil * theta(line)).sum(0)
+    d2_arc = (stencil * theta(arc)).sum(0)
+    jump = np.abs(d2_arc - d2_line)
+    expected = np.min(np.sqrt(J * RATE_LIMITS.acceleration_step_time / jump))
+    assert expected < traj.plan.caps[0].speed  # the step, not the feed, binds here
+    assert traj.plan.junction_speeds[1] == pytest.approx(expected, rel=1e-3)
+    assert "acceleration step" in traj.plan.junction_limits[1]
+
+
+def test_the_s_path_program_is_the_s_path(programs) -> None:
+    traj, paper = programs["s_path.nc"], tm.s_path()
+    assert traj.length == pytest.approx(paper.length, abs=1e-12)
+    s = np.linspace(0.0, paper.length, 20001)
+    ends = np.concatenate([[0.0], np.cumsum([b.length for b in traj.blocks])])
+    tips = []
+    for i, block in enumerate(traj.blocks):
+        inside = (s >= ends[i]) & ((s < ends[i + 1]) | (i == len(traj.blocks) - 1))
+        tips.append(block.evaluate(s[inside] - ends[i])[0])
+    ours = traj.work.to_base(np.vstack(tips))
+    theirs = paper.to_global(paper.path.evaluate(s)[0])
+    assert np.max(np.linalg.norm(ours - theirs, axis=1)) < 1e-9
+    # The paper's timed path lies on the program's curve, its axis the program's A0 C0.
+    t = np.arange(0, 16001) * DT
+    assert np.max(traj.contour_distance(paper.tool_tip(t))) < 1e-9
+    np.testing.assert_allclose(traj.tool_axes([0.0, 5.0])[0], paper.tool_axis, atol=1e-15)
+    # At F2400 the program takes about the paper's 16 s.
+    assert 15.5 < traj.duration < 17.0
+
+
+def test_rtcp_the_plant_tip_and_axis_follow_the_programmed_ones(programs, robot) -> None:
+    """MuJoCo's forward kinematics of the commanded joints puts the tool tip on the programmed
+    point and the axis along the programmed A, C (tool-centre-point control)."""
+    traj = programs["five_axis.nc"]
+    t = np.linspace(0.0, traj.duration, 400)
+    theta = traj.sample(t)[0]
+    qpos = np.array([robot.plant_state(th, np.zeros(5))[0] for th in theta])
+    tip, axis = plant_tool_tip(robot.model, qpos)
+    assert np.max(np.linalg.norm(tip - traj.tool_tip(t), axis=1)) < 1e-9
+    tilt = np.arccos(np.clip(np.einsum("ij,ij->i", axis, traj.tool_axes(t)), -1, 1))
+    assert np.max(tilt) < 1e-7
+    # and the head really turns: theta_C and theta_A sweep, C over a full turn of the work frame.
+    assert np.ptp(theta[:, 3]) > math.radians(25) and np.ptp(theta[:, 4]) > math.radians(25)
+
+
+def test_head_axis_derivatives_match_finite_differences() -> None:
+    rate = np.array([0.7, -1.3])
+    ac0 = np.array([[0.3, 2.0]])
+    h = 1e-5
+    t, t1, t2 = head_axis(ac0, rate)
+    tp, _, _ = head_axis(ac0 + h * rate, rate)
+    tm_, _, _ = head_axis(ac0 - h * rate, rate)
+    np.testing.assert_allclose(t1, (tp - tm_) / (2 * h), atol=1e-9)
+    np.testing.assert_allclose(t2, (tp - 2 * t + tm_) / h**2, atol=1e-5)
+    assert np.linalg.norm(t) == pytest.approx(1.0, abs=1e-15)
+    # A = C = 0 is the work frame's -Z: the S path's axis once placed.
+    np.testing.assert_allclose(head_axis(np.zeros((1, 2)), rate)[0], [[0.0, 0.0, -1.0]])
+
+
+def test_joint_rates_match_finite_differences_away_from_joins(programs) -> None:
+    traj = programs["five_axis.nc"]
+    H = 2e-3
+    plan = traj.plan
+    # The jerk steps at every phase boundary of a block's profile: keep the stencil inside a phase.
+    ends = plan.block_start_times[:-1, None] + np.cumsum(plan.phase_times, axis=1)
+    edges = np.concatenate([plan.block_start_times, ends.ravel()])
+    t = np.linspace(0.05, traj.duration - 0.05, 600)
+    t = t[np.min(np.abs(t[:, None] - edges[None, :]), axis=1) > 3 * H]
+    assert len(t) > 100
+    theta, theta_dot, theta_ddot = traj.sample(t)
+    f = {k: traj.sample(t + k * H) for k in (-2, -1, 1, 2)}
+    d1 = (f[-2][0] - 8 * f[-1][0] + 8 * f[1][0] - f[2][0]) / (12 * H)
+    d2 = (f[-2][1] - 8 * f[-1][1] + 8 * f[1][1] - f[2][1]) / (12 * H)
+    np.testing.assert_allclose(theta_dot, d1, atol=1e-6 * np.abs(theta_dot).max())
+    np.testing.assert_allclose(theta_ddot, d2, atol=1e-5 * np.abs(theta_ddot).max())
+
+
+def test_default_work_offset_is_the_s_path_frame() -> None:
+    work, paper = default_work_offset(), tm.s_path()
+    np.testing.assert_allclose(work.origin, paper.origin, atol=1e-15)
+    assert work.tilt == S_PATH.gamma
+    R = work.rotation
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-15)
+    np.testing.assert_allclose(R[:, 2], -paper.tool_axis, atol=1e-15)
+    # A path-frame point (x', z') is the work point (x', -z', 0).
+    np.testing.assert_allclose(
+        work.to_base([[0.05, -0.02, 0.0]])[0],
+        paper.to_global(np.array([[0.05, 0.02]]))[0],
+        atol=1e-15,
+    )
+
+
+def test_a_block_beyond_the_workspace_is_refused_naming_line_word_value() -> None:
+    with pytest.raises(tm.InputError, match=r"bad\.nc:3 \(N30\): X300: leaves the workspace"):
+        _program("G0 X0 Y0 Z0\nN20 G1 X10 F600\nN30 G1 X300\nM30\n", "bad.nc")
+    with pytest.raises(tm.InputError, match=r"bad\.nc:2: A80: leaves the workspace"):
+        _program("G0 X0 Y0 Z0\nG1 A80 F600\nM30\n", "bad.nc")
+
+
+def test_per_block_metrics_partition_the_run(programs) -> None:
+    traj = programs["five_axis.nc"]
+    result = tm.simulate("pid", path=traj, disturbance="dis0", duration=1.5, progress=False)
+    m = result.metrics
+    blocks = m["blocks"]
+    assert [b["line"] for b in blocks] == [b.line for b in traj.blocks]
+    ticked = [b for b in blocks if b["ticks"]]
+    assert sum(b["ticks"] for b in blocks) == len(result.traces["t"])
+    rmse = math.sqrt(
+        sum(b["ticks"] * b["contour_rmse_um"] ** 2 for b in ticked)
+        / sum(b["ticks"] for b in ticked)
+    )
+    assert rmse == pytest.approx(m["contour_rmse_um"], rel=1e-9)
+    assert max(b["contour_max_um"] for b in ticked) == pytest.approx(m["contour_max_um"], rel=1e-12)
+    # the per-tick contour error is kept for the recording and the figure
+    np.testing.assert_allclose(
+        result.traces["contour"], traj.contour_distance(result.traces["tip"]), atol=0
+    )
+
+
+def test_cli_runs_a_program_and_prints_its_worst_blocks(tmp_path, capsys) -> None:
+    program = bundled_program_path("five_axis.nc")
+    out = tmp_path / "run"
+    argv = ["run", "--controller", "pid", "--path", str(program), "--duration", "1.2"]
+    assert main([*argv, "--no-progress", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "worst blocks by contour RMSE" in printed
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert "rmse_rad_all" in metrics and "contour_rmse_um" in metrics and metrics["blocks"]
+    worst = max((b for b in metrics["blocks"] if b["ticks"]), key=lambda b: b["contour_rmse_um"])
+    assert f"line {worst['line']:>4}" in printed
+    assert (out / "contour.png").is_file() and (out / "run.rrd").is_file()
+
+
+def test_cli_refuses_a_bad_program_before_running(tmp_path, capsys) -> None:
+    bad = tmp_path / "bad.nc"
+    bad.write_text("G0 X0 Y0 Z0\nN20 G1 X10 Q3 F600\n")
+    out = tmp_path / "out"
+    assert main(["run", "--path", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert f"{bad}:2 (N20): Q3" in err and len(err.splitlines()) == 1
+    assert not out.exists()
+    ok = bundled_program_path("s_path.nc")
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", "--path", str(ok), "--work-offset", "0,0", "--out", str(out)])
+    assert exit_.value.code == 2 and "'0,0'" in capsys.readouterr().err
+    assert main(["run", "--work-tilt", "5", "--out", str(out)]) == 2
+    assert "G-code program" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_work_offset_moves_the_program(tmp_path) -> None:
+    program = bundled_program_path("pocket.nc")
+    base = tm.load_program(program)
+    moved = tm.load_program(
+        program,
+        work=tm.WorkOffset((0.0, base.work.origin[1], base.work.origin[2] + 0.01), base.work.tilt),
+    )
+    # The same part, 10 mm higher in B4-xyz: the moved program's curve holds the shifted tips
+    # (its timing differs: the joints' limits act elsewhere in the workspace).
+    t = np.linspace(0.0, base.duration, 2001)
+    shifted = base.tool_tip(t) + np.array([0.0, 0.0, 0.01])
+    assert np.max(moved.contour_distance(shifted)) < 1e-12
+    assert np.max(base.contour_distance(shifted)) > 1e-3
+
+
+def test_path_command_writes_a_programs_plan(tmp_path, capsys) -> None:
+    program = bundled_program_path("pocket.nc")
+    out = tmp_path / "path"
+    assert main(["path", "--file", str(program), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "M3 S6000" in printed and "M30" in printed
+    rows = (out / "blocks.csv").read_text().splitlines()
+    assert len(rows) == 1 + len(tm.load_program(program).blocks)
+    assert (out / "program_xy.png").is_file() and (out / "trajectory.csv").is_file()
+
+
+def test_torques_along_a_wrist_heavy_program(tmp_path, capsys) -> None:
+    program = bundled_program_path("five_axis.nc")
+    out = tmp_path / "torques"
+    argv = ["torques", "--path", str(program), "--variant", "exact", "--no-rrd", "--no-progress"]
+    assert main([*argv, "--out", str(out)]) == 0
+    summary = json.loads((out / "torques.json").read_text())
+    locked, moving = summary["locked_wrist"]["exact"], summary["full"]["exact"]
+    # Assumption 4 holds exactly with the wrist locked; the moving wrist is what it costs.
+    assert max(locked["rel_rms"]) < 1e-6 < max(moving["rel_rms"])
+    assert (out / "torques_full_exact.png").is_file()
+    capsys.readouterr()
+
+
+def test_bundled_program_files_exist() -> None:
+    for name in BUNDLED_PROGRAMS:
+        assert bundled_program_path(name).is_file()
+    assert Path(bundled_program_path("s_path.nc")).parent.name == "paths"
