@@ -231,12 +231,35 @@ def test_cli_runs_a_program_and_prints_its_worst_blocks(tmp_path, capsys) -> Non
     argv = ["run", "--controller", "pid", "--path", str(program), "--duration", "1.2"]
     assert main([*argv, "--no-progress", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert "worst blocks by contour RMSE" in printed
+    assert "worst cutting blocks by contour RMSE" in printed
     metrics = json.loads((out / "metrics.json").read_text())
     assert "rmse_rad_all" in metrics and "contour_rmse_um" in metrics and metrics["blocks"]
-    worst = max((b for b in metrics["blocks"] if b["ticks"]), key=lambda b: b["contour_rmse_um"])
+    cutting = [b for b in metrics["blocks"] if b["ticks"] and b["code"] != "G0"]
+    worst = max(cutting, key=lambda b: b["contour_rmse_um"])
     assert f"line {worst['line']:>4}" in printed
     assert (out / "contour.png").is_file() and (out / "run.rrd").is_file()
+    # The recording: the trail coloured by the contour error, the program's lines on the timeline.
+    from support.rrd import read_recording
+
+    data = read_recording(out / "run.rrd").entities
+    strips = np.asarray(data["world/tool_tip/contour"].static["LineStrips3D:strips"])
+    colours = np.asarray(data["world/tool_tip/contour"].static["LineStrips3D:colors"])
+    traj = tm.load_program(program)
+    error = traj.contour_distance(strips[:, 1].astype(float))  # each piece's end, recomputed
+    green = (colours.astype(np.uint32) >> 16) & 0xFF  # RGBA packed: viridis' G rises with value
+    top = np.percentile(error, 99)
+    low, high = error < 0.2 * top, error > 0.8 * top
+    assert low.any() and high.any() and green[high].min() > green[low].max()
+    log = data["program"]
+    lines = log.values["TextLog:text"]
+    assert lines[0].startswith("line 9: M3") and any("N70 G3" in x for x in lines)
+    starts = [float(t) for t in traj.key_times[:-1] if t < 1.2]
+    np.testing.assert_allclose(
+        sorted(set(log.sim_time.tolist()) - {0.0}), sorted(set(starts) - {0.0})
+    )
+    assert len(data["tool_tip/contour_error"].sim_time) == len(
+        metrics and np.load(out / "traces.npz")["t"]
+    )
 
 
 def test_cli_refuses_a_bad_program_before_running(tmp_path, capsys) -> None:

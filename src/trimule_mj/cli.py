@@ -177,6 +177,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"realtime x{m['realtime_factor']:.1f}"
     )
     if "blocks" in m:
+        print(
+            f"contour RMSE {m['contour_rmse_um']:.2f} um, max {m['contour_max_um']:.2f} um; "
+            f"tool axis RMSE {m['axis_rmse_urad']:.1f} urad"
+        )
         _print_worst_blocks(m["blocks"])
     print(f"wrote {args.out}")
     return 0
@@ -185,7 +189,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _print_worst_blocks(blocks: list[dict[str, object]]) -> None:
     from trimule_mj.sim.metrics import worst_blocks
 
-    print("worst blocks by contour RMSE (line, N, code: RMSE / max um, axis max urad, time s):")
+    print(
+        "worst cutting blocks by contour RMSE (line, N, code: RMSE / max um, axis max urad, "
+        "time s):"
+    )
     for b in worst_blocks(blocks):  # type: ignore[arg-type]
         n = f"N{b['n']}" if b["n"] is not None else "-"
         print(

@@ -43,7 +43,7 @@ PROGRAM = "five_axis.nc"
 PROGRAM_DISTURBANCE = "dis1"
 """The program runs' disturbance: the paper's main case."""
 PROGRAM_LAWS: tuple[str, ...] = LAWS
-"""The laws run on the program (seed 0, nominal plant, ideal drive, from rest)."""
+"""The laws run on the program (seed 0, nominal plant, ideal drive, settled start)."""
 BASELINES: tuple[str, ...] = ("ctc", "bl_smc", "st_smc")
 """The laws that are not the paper's: the program section names the best of them."""
 

@@ -157,6 +157,7 @@ def job_list(
             SEED,
             duration,
             str(gain_paths["ideal"][law]),
+            settle=SETTLE_S,
             program=PROGRAM,
         )
         for law in PROGRAM_LAWS

@@ -10,6 +10,7 @@ from trimule_mj.experiments.case_study import (
     BASELINES,
     PROGRAM,
     PROGRAM_DISTURBANCE,
+    SETTLE_S,
     program_run_name,
 )
 from trimule_mj.sim.metrics import worst_blocks
@@ -43,6 +44,7 @@ def program_summary(runs: Mapping[str, Mapping[str, Any]], trajectory: Any) -> d
     return {
         "file": f"paths/{PROGRAM}",
         "disturbance": PROGRAM_DISTURBANCE,
+        "settle_s": SETTLE_S,
         "blocks": len(trajectory.blocks),
         "length_mm": 1e3 * trajectory.length,
         "cycle_time_s": trajectory.duration,
@@ -75,7 +77,9 @@ def program_section(summary: Mapping[str, Any]) -> list[str]:
         f"The laws on the bundled program {program['file']} ({program['blocks']} blocks, "
         f"{program['length_mm']:.1f} mm of tool-tip path; A and C sweep, so the wrist moves as "
         "much as the parallel module), nominal plant, ideal drive, "
-        f"{program['disturbance']}, seed 0, from rest, with the bundled gains. The feed planner "
+        f"{program['disturbance']}, seed 0, with the bundled gains, from a settled start (the "
+        f"first pose held {program['settle_s']:g} s, so that the blocks show the cutting, not "
+        "the laws' start transients). The feed planner "
         f"(docs/specification.md 7.4) runs it in {program['cycle_time_s']:.2f} s, the tip "
         f"reaching {program['peak_feed_mm_min']:.0f} mm/min of the programmed "
         f"{program['programmed_feed_mm_min']:.0f}; the runs cover {horizon:.2f} s. The contour "
@@ -90,7 +94,12 @@ def program_section(summary: Mapping[str, Any]) -> list[str]:
         m = laws[law]
         cells = [_value(m[k]) if k in m else "n/a" for k, _ in PROGRAM_METRICS]
         L.append(f"| {law} | " + " | ".join(cells) + " |")
-    L += ["", "Worst blocks (contour RMSE / max in µm, tool-axis max in µrad):", ""]
+    L += [
+        "",
+        f"Each law's {WORST_BLOCKS} worst cutting blocks (G1-G3; contour RMSE / max in µm, "
+        "tool-axis max in µrad):",
+        "",
+    ]
     L += ["| law | line | N | code | time (s) | contour RMSE | contour max | axis max |"]
     L += ["|---|---|---|---|---|---|---|---|"]
     for law in shown:

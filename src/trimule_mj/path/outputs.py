@@ -135,7 +135,17 @@ def write_blocks_csv(traj: ProgramTrajectory, file: Path) -> None:
 def program_log(traj: ProgramTrajectory) -> list[str]:
     """What ``trimule path`` prints of a program: its notes (the initial positioning, blocks
     that move nothing) and its M codes with the time each comes at (s)."""
-    lines = list(traj.program.notes)
+    cutting = [r for r in traj.block_rows() if r["code"] != "G0" and r["kind"] == "tip"]
+    lines = [
+        f"{len(traj.blocks)} blocks, cycle time {traj.duration:.3f} s"
+        + (
+            f"; cutting feed reached {max(r['peak_per_min'] for r in cutting):.0f} mm/min of "
+            f"the programmed {max(r['feed_per_min'] for r in cutting):.0f}"
+            if cutting
+            else ""
+        ),
+        *traj.program.notes,
+    ]
     for event in traj.events:
         k = min(event.block_index, len(traj.blocks))
         at = float(traj.key_times[k])

@@ -24,6 +24,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -339,22 +340,22 @@ class ProgramTrajectory:
     def timeline(self) -> list[tuple[float, str]]:
         """(time (s), text) of each block's start ("line 12 N120: G2 X10 Y0 I5 J0") and each
         M code, in time order: the program's lines as the run reaches them."""
-        events = [
-            (float(self.key_times[k]), f"line {b.line}: {b.text}")
-            for k, b in enumerate(self.blocks)
-        ]
-        for e in self.events:
-            value = "" if e.value is None else f" S{e.value:g}"
-            at = float(self.key_times[min(e.block_index, len(self.blocks))])
-            events.append((at, f"line {e.line}: {e.code}{value}"))
-        return sorted(events, key=lambda e: e[0])
+        events: list[tuple[float, str]] = []
+        for k in range(len(self.blocks) + 1):
+            at = float(self.key_times[k])
+            for e in (e for e in self.events if min(e.block_index, len(self.blocks)) == k):
+                value = "" if e.value is None else f" S{e.value:g}"
+                events.append((at, f"line {e.line}: {e.code}{value}"))
+            if k < len(self.blocks):
+                events.append((at, f"line {self.blocks[k].line}: {self.blocks[k].text}"))
+        return events
 
-    def block_rows(self) -> list[dict[str, object]]:
+    def block_rows(self) -> list[dict[str, Any]]:
         """The plan per block: line, N, code, kind, length (mm or deg), the feed it is run at
         (the programmed F within ``max_feed``, or the rapid speed), its cap, the peak it
         reaches (all in ``unit``: mm/min, or deg/min for a head-only block), what capped it,
         the junction speeds, and the start and end times (s)."""
-        rows: list[dict[str, object]] = []
+        rows: list[dict[str, Any]] = []
         plan = self.plan
         for i, (block, cap) in enumerate(zip(self.blocks, plan.caps, strict=True)):
             unit = 6e4 if block.kind == "tip" else math.degrees(60.0)

@@ -336,7 +336,8 @@ def log_program(
 ) -> float:
     """A part program's run: the 1 kHz ``contour`` error (m) at ticks ``t`` (s) as a scalar in
     µm; the tool tip (K, 3) as a static trail coloured by its contour error ``contour_at`` (K,)
-    (m); and ``events``, (time (s), text) of each block's start and each M code, as a TextLog.
+    (m); and ``events``, (time (s), text) of each block's start and each M code, as a TextLog
+    (those the run reached).
     Returns the colour scale's top (µm)."""
     colours, top = contour_colours(contour_at)
     if len(tip) > 1:
@@ -350,6 +351,8 @@ def log_program(
         rec, "tool_tip/contour_error", time_column(np.asarray(t, dtype=float)), 1e6 * contour
     )
     log_series_style(rec, "tool_tip/contour_error", "contour error", TRAIL_COLOUR)
+    end = float(t[-1]) if len(t) else -np.inf
+    events = [e for e in events if e[0] <= end]  # the blocks the run reached
     if events:
         times = np.array([e[0] for e in events], dtype=float)
         rec.send_columns(

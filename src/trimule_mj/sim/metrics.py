@@ -144,9 +144,11 @@ def block_metrics(
 
 
 def worst_blocks(blocks: list[dict[str, Any]], n: int = 5) -> list[dict[str, Any]]:
-    """The ``n`` blocks with the largest contour RMSE (ticked blocks only), worst first."""
+    """The ``n`` cutting blocks (G1-G3; a G0 cuts no metal) with the largest contour RMSE,
+    worst first, among those the run reached (every reached block if none cuts)."""
     ticked = [b for b in blocks if b["ticks"] > 0]
-    return sorted(ticked, key=lambda b: -b["contour_rmse_um"])[:n]
+    cutting = [b for b in ticked if b["code"] != "G0"] or ticked
+    return sorted(cutting, key=lambda b: -b["contour_rmse_um"])[:n]
 
 
 def compute_metrics(
