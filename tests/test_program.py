@@ -322,3 +322,21 @@ def test_bundled_program_files_exist() -> None:
     for name in BUNDLED_PROGRAMS:
         assert bundled_program_path(name).is_file()
     assert Path(bundled_program_path("s_path.nc")).parent.name == "paths"
+
+
+@pytest.mark.parametrize("name", BUNDLED_PROGRAMS)
+def test_every_bundled_program_runs_in_the_closed_loop(programs, name) -> None:
+    result = tm.simulate("msmc", path=programs[name], duration=0.3, progress=False)
+    assert result.metrics["blocks"] and result.metrics["contour_max_um"] < 100.0
+
+
+def test_the_milling_force_acts_in_feed_blocks_only(programs) -> None:
+    """A G0 cuts no metal: under ``cut`` the tool force is zero while the reference is in a
+    rapid block, and acts in the feed blocks."""
+    traj = programs["five_axis.nc"]
+    result = tm.simulate("pid", path=traj, disturbance="cut", duration=2.0, progress=False)
+    t, force = result.traces["t"], np.linalg.norm(result.traces["tool_force"], axis=1)
+    code = np.array([b.code for b in traj.blocks])[traj.block_index(t)]
+    moving = traj.speed(t) > 1e-6
+    assert np.all(force[code == "G0"] == 0.0) and (moving & (code == "G0")).any()
+    assert np.mean(force[moving & (code != "G0")] > 0) > 0.3

@@ -17,11 +17,14 @@ from scipy import stats
 
 from trimule_mj.control import bundled_gains_path
 from trimule_mj.experiments.case_study import (
+    BASELINES,
     EXTENDED_RUNS,
+    PROGRAM_LAWS,
     QUICK_SEEDS,
     QUICK_SERVO_SEEDS,
     REPORT_DRIVES,
     RUNS,
+    program_run_name,
     report_cases,
     run_name,
 )
@@ -29,6 +32,7 @@ from trimule_mj.experiments.report import read_table
 from trimule_mj.experiments.reproduce import QUICK_OUT, add_arguments, main_reproduce
 from trimule_mj.names import CONTROLLERS, PLANTS
 from trimule_mj.outputs import MARKER, marker_command
+from trimule_mj.sim.metrics import worst_blocks
 from trimule_mj.sim.torque_check import PLANTS as WRIST_MODES
 
 REPO = Path(__file__).resolve().parents[1]
@@ -108,6 +112,24 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
         assert [m["seed"] for m in per_seed] == list(range(expected))
         assert per_seed[0] == summary["runs"][name]  # seed 0 is the one on disk
     assert summary["dis1_disturbance_identical"] is True
+    # The five-axis program's runs: every law, its blocks, on disk with its contour figure.
+    program = summary["program"]
+    assert set(program["laws"]) == set(PROGRAM_LAWS)
+    assert program["best_baseline"] in BASELINES
+    best = min(BASELINES, key=lambda b: program["laws"][b]["contour_rmse_um"])
+    assert program["best_baseline"] == best
+    for law in PROGRAM_LAWS:
+        run = out / "runs" / program_run_name(law)
+        metrics = json.loads((run / "metrics.json").read_text())
+        assert metrics["settle_s"] == program["settle_s"] and metrics["blocks"]
+        assert metrics["contour_rmse_um"] == program["laws"][law]["contour_rmse_um"]
+        assert (run / "contour.png").is_file()
+        worst = program["laws"][law]["worst_blocks"]
+        assert worst == worst_blocks(metrics["blocks"], len(worst))
+    report = (out / "report.md").read_text()
+    section = report.split("## A five-axis part program")[1].split("\n## ")[0]
+    for law in ("msmc", "smc", program["best_baseline"]):
+        assert f"| {law} | {program['laws'][law]['contour_rmse_um']:.4g} |" in section
 
 
 TIME_KEYS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s", "startup_s")

@@ -306,6 +306,9 @@ def run_closed_loop(
     if hold:
         traces["tip"], traces["tip_r"] = tip, prepared.reference_tip
         traces["settling"] = t < 0.0
+        if "contour" in motion:  # a part program's per-tick contour error, the hold's too
+            held = trajectory.contour_distance(tip[:hold])
+            traces["contour"] = np.concatenate([held, motion["contour"]])
     # Every MuJoCo warning of the run, by name (all zero: any of them fails the run).
     metrics["mujoco_warnings"] = mujoco_warnings(prepared.data)
     # The user-visible run: spec to metrics, the metrics' own arithmetic included.
