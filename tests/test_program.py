@@ -43,9 +43,29 @@ def _ticks(traj: ProgramTrajectory) -> np.ndarray:
     return np.arange(int(math.ceil(traj.duration / DT)) + 1) * DT
 
 
-@pytest.mark.parametrize("name", BUNDLED_PROGRAMS)
-def test_no_limit_exceeded_on_the_sampled_joint_commands(programs, name) -> None:
-    traj = programs[name]
+TINY_BLOCKS = "G0 X-5 Y0 Z0\nF6000\n" + "".join(f"G1 X{-5 + 0.1 * k:.1f}\n" for k in range(1, 101))
+"""100 collinear 0.1 mm blocks at F6000: only the look-ahead lets the planner through them."""
+SMALL_CIRCLE = "G0 X1 Y0 Z0\nG3 X1 Y0 I-1 J0 F6000\nM30\n"
+"""A 1 mm circle at F6000: the jerk term of the caps binds."""
+EXTRA = {"tiny blocks": TINY_BLOCKS, "small circle": SMALL_CIRCLE}
+
+
+@pytest.fixture(scope="module")
+def extra() -> dict[str, ProgramTrajectory]:
+    return {name: _program(text) for name, text in EXTRA.items()}
+
+
+def test_the_look_ahead_and_the_jerk_cap_bind_where_they_should(extra) -> None:
+    tiny, circle = extra["tiny blocks"], extra["small circle"]
+    assert "look-ahead" in tiny.plan.junction_limits
+    # the speed it carries through the joins (27 mm/s measured), where stop-and-go has none
+    assert max(tiny.plan.junction_speeds) > 0.02
+    assert circle.plan.caps[0].limited_by.endswith(" jerk")
+
+
+@pytest.mark.parametrize("name", BUNDLED_PROGRAMS + tuple(EXTRA))
+def test_no_limit_exceeded_on_the_sampled_joint_commands(programs, extra, name) -> None:
+    traj = programs[name] if name in programs else extra[name]
     t = _ticks(traj)
     theta, theta_dot, theta_ddot = traj.sample(t)
     assert np.all(np.abs(theta_dot) <= V * (1 + 1e-9)), np.abs(theta_dot).max(0) / V
@@ -57,18 +77,6 @@ def test_no_limit_exceeded_on_the_sampled_joint_commands(programs, name) -> None
     assert np.all(jerk[inside] <= J * (1 + 1e-6)), (jerk[inside] / J).max(0)
     assert np.all(jerk[~inside] <= 2 * J * (1 + 1e-6)), (jerk[~inside] / J).max(0)
     assert np.all(limit_margins(theta, traj.params) >= 0)
-
-
-@pytest.mark.parametrize("name", BUNDLED_PROGRAMS)
-def test_the_path_acceleration_is_continuous_at_every_join(programs, name) -> None:
-    plan = programs[name].plan
-    # sigma_ddot is zero at both ends of every block's profile, so it is continuous at joins.
-    assert np.all(plan.acc[:, 0] == 0.0)
-    assert np.max(np.abs(plan.acc[:, -1])) < 1e-9 * max(1.0, np.max(np.abs(plan.acc)))
-    # and sigma_dot joins: each block ends at the next one's start speed.
-    np.testing.assert_allclose(plan.vel[:, -1], plan.junction_speeds[1:], atol=1e-12)
-    np.testing.assert_allclose(plan.vel[:, 0], plan.junction_speeds[:-1], atol=1e-12)
-    np.testing.assert_allclose(plan.pos[:, -1], plan.lengths, rtol=1e-9)
 
 
 def test_the_programmed_feed_is_reached_on_a_long_straight_block() -> None:
@@ -84,11 +92,64 @@ def test_the_programmed_feed_is_reached_on_a_long_straight_block() -> None:
     assert traj.duration == pytest.approx(length / v + s_curve_time(v, a, j), abs=1e-9)
 
 
+def test_feeds_beyond_the_limits_run_at_the_limits() -> None:
+    fast = _program("G0 X-40 Y0 Z0\nG1 X40 F60000\nM30\n")
+    assert fast.plan.caps[0].speed == pytest.approx(RATE_LIMITS.max_feed, rel=1e-15)
+    rapid = _program("G0 X-40 Y0 Z0\nG0 X40\nM30\n")
+    assert rapid.plan.caps[0].speed == pytest.approx(RATE_LIMITS.rapid_speed, rel=1e-15)
+    assert rapid.speed(np.linspace(0, rapid.duration, 5001)).max() == pytest.approx(
+        RATE_LIMITS.rapid_speed, rel=1e-9
+    )
+    turn = _program("G0 X0 Y0 Z0 A10 C0\nG0 C90\nM30\n")  # the head alone, at its rapid
+    (block,) = turn.blocks
+    assert block.kind == "rotary"
+    assert turn.plan.caps[0].speed <= RATE_LIMITS.rapid_rotary_speed
+    assert turn.duration > math.radians(90) / RATE_LIMITS.rapid_rotary_speed
+
+
+def test_a_block_that_moves_no_joint_is_a_dwell_at_its_feed() -> None:
+    """C turns the head about its own axis at A0: no joint moves, the block takes L / F."""
+    traj = _program("G0 X0 Y0 Z0 A0 C0\nG1 C180 F36000\nM30\n")  # 600 deg/s
+    assert traj.plan.caps[0].limited_by == "feed"
+    assert traj.duration == pytest.approx(math.pi / math.radians(600), rel=1e-2)
+    assert np.ptp(traj.sample(np.linspace(0, traj.duration, 50))[0], axis=0).max() < 1e-12
+
+
+def test_a_pose_that_grazes_a_limit_between_planning_samples_is_refused_at_load() -> None:
+    """A line whose middle passes the stroke by 1e-8 m, between two 0.5 mm planning samples:
+    the 1 kHz check of the plan refuses it, naming the line (found by a review)."""
+    with pytest.raises(tm.InputError, match=r"graze\.nc:2: X5\.125: leaves the workspace"):
+        _program("G0 X-5.125 Y101.466838041 Z0\nG1 X5.125 F1200\nM30\n", "graze.nc")
+
+
 def test_a_corner_is_an_exact_stop() -> None:
-    traj = _program("G0 X-20 Y-20 Z0\nG1 X20 F1500\nG1 Y20\nM30\n")
-    assert traj.plan.junction_speeds[1] == 0.0
-    assert traj.plan.junction_limits[1] == "tangent break"
-    assert traj.speed(traj.key_times[1:2])[0] < 1e-12
+    # A 1 degree corner at F6000 too: a jump of theta' at any speed steps theta_dot.
+    dy = 10 * math.tan(math.radians(1.0))
+    for text in (
+        "G0 X-20 Y-20 Z0\nG1 X20 F1500\nG1 Y20\nM30\n",
+        f"G0 X-20 Y0 Z0\nG1 X0 F6000\nG1 X10 Y{dy:.6f}\nM30\n",
+    ):
+        traj = _program(text)
+        assert traj.plan.junction_speeds[1] == 0.0
+        assert traj.plan.junction_limits[1] == "tangent break"
+        before = np.nextafter(traj.key_times[1], -np.inf)
+        assert traj.speed([before])[0] < 1e-12  # the end of the block before the corner
+
+
+@pytest.mark.parametrize("name", (*BUNDLED_PROGRAMS, "tiny blocks"))
+def test_joint_commands_are_continuous_across_every_join(programs, extra, name) -> None:
+    """theta and theta_dot do not jump at a join (a jump would be an infinite acceleration),
+    and the path acceleration sigma_ddot is zero on both sides of it."""
+    traj = programs[name] if name in programs else extra[name]
+    joins = traj.key_times[1:-1]
+    before, after = np.nextafter(joins, -np.inf), joins
+    th0, thd0, _ = traj.sample(before)
+    th1, thd1, _ = traj.sample(after)
+    np.testing.assert_allclose(th1, th0, rtol=0, atol=1e-9)
+    assert np.all(np.abs(thd1 - thd0) <= 1e-9 * V), np.abs(thd1 - thd0).max(axis=0)
+    for t in (before, after):
+        _, _, _, sigma_ddot = traj.plan.evaluate(t)
+        assert np.max(np.abs(sigma_ddot)) < 1e-9
 
 
 def test_a_curvature_break_caps_the_join_speed_by_the_acceleration_step() -> None:

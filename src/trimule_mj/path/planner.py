@@ -59,6 +59,9 @@ ALPHA_J = 0.25
 BREAK_TOL = 1e-6
 """A join is a tangent break (an exact stop) where theta' jumps by more than this fraction of
 its largest entry on either side."""
+STILL_RAMP_S = 1e-3
+"""A block along which no joint moves (A or C turning the tool about itself) reaches its feed
+within this time (s): its acceleration and jerk caps would otherwise be infinite."""
 REACH_MARGIN = 1e-7
 """The look-ahead keeps each block's needed distance this fraction below its length, so that
 the profile generator never meets a speed change it cannot make by rounding alone."""
@@ -156,6 +159,10 @@ def block_cap(
                 np.where(m1 > 0, (J - 3.0 * m2 * speed * acceleration - m3 * speed**3) / m1, np.inf)
             )
         )
+    if not (math.isfinite(acceleration) and math.isfinite(jerk)):
+        # No joint moves along the block (the head turns about its own axis): nothing limits
+        # the rate; the feed is reached within STILL_RAMP_S.
+        acceleration, jerk = speed / STILL_RAMP_S, speed / STILL_RAMP_S**2
     return BlockCap(speed, acceleration, jerk, limited_by)
 
 

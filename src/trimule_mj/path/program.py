@@ -54,6 +54,8 @@ SAMPLE_STEP_ROTARY = math.radians(0.5)
 """Largest spacing of the planner's samples along a block that only turns the head (rad)."""
 MIN_SAMPLES = 16
 """Fewest samples per block."""
+TICK = 1e-3
+"""The control period (s): the plan is checked against the limits at every tick."""
 
 State = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 """Tool tip, its velocity and acceleration, tool axis, its first and second time derivative,
@@ -197,6 +199,7 @@ class ProgramTrajectory:
         """(B + 1,) each block's start time and the program's end (s)."""
         self.key_point_names = ("start", *(block_label(b) for b in self.blocks))
         """A label for the start and each block's end."""
+        self._check_ticks()
 
     # -- set-up ------------------------------------------------------------------------------
 
@@ -239,6 +242,33 @@ class ProgramTrajectory:
         raise InputError(  # the batch refused a pose no single check refuses
             f"{_where(self.program.source, block)}: {_named_word(block)}: the block's poses "
             "fail the workspace check"
+        )
+
+    def _check_ticks(self) -> None:
+        """Every 1 kHz tick of the plan (the closed loop's and ``trimule path``'s samples)
+        inside every limit: a pose that grazes a limit between two planning samples is
+        refused here, naming its block, not when a run samples it."""
+        n = int(math.floor(self.duration / TICK)) + 1
+        t = np.arange(n) * TICK
+        state = self._states(t)
+        try:
+            self._joints(state, check=True)
+        except (WorkspaceError, SingularityError):
+            pass
+        else:
+            return
+        blocks = self.block_index(t)
+        for k in range(n):  # the first tick beyond a limit, pose by pose
+            try:
+                inverse_kinematics(state[0][k], state[3][k], self.params)
+            except (WorkspaceError, SingularityError) as exc:
+                block = self.blocks[int(blocks[k])]
+                raise InputError(
+                    f"{_where(self.program.source, block)}: {_named_word(block)}: leaves the "
+                    f"workspace at t = {t[k]:.3f} s: {exc}"
+                ) from None
+        raise InputError(  # the batch refused a pose no single check refuses
+            f"{self.program.source}: the planned motion fails the workspace check"
         )
 
     # -- evaluation --------------------------------------------------------------------------
