@@ -320,6 +320,28 @@ def threaded_runs(
     }
 
 
+def env_costs(duration: float, repeats: int) -> dict[str, float]:
+    """(h) The Gymnasium environment (:mod:`trimule_mj.envs`): best us per ``step`` over an
+    episode of ``duration`` s with MSMC's torque and a zero residual (``residual_to="msmc"``;
+    the same bits as the native run), and the steps per second on this one core."""
+    from trimule_mj.envs.tracking import TrackingEnv
+
+    env = TrackingEnv("dis1", residual_to="msmc", duration=duration)
+    zero = np.zeros(3)
+
+    def episode() -> int:
+        env.reset(seed=0)
+        n, done = 0, False
+        while not done:
+            _, _, terminated, truncated, _ = env.step(zero)
+            n, done = n + 1, terminated or truncated
+        return n
+
+    steps = episode()  # loads the kernels
+    best = _best(episode, repeats)
+    return {"us_per_step": 1e6 * best / steps, "steps_per_s": steps / best, "steps": steps}
+
+
 def run_benchmarks(
     quick: bool = False, reproduce: bool = True, progress: bool | None = None
 ) -> dict[str, Any]:
@@ -332,7 +354,7 @@ def run_benchmarks(
             it when stderr is a terminal.
     """
     repeats = 2 if quick else 5
-    total = 6 + 4 * repeats + len(tick_laws(quick)) + len(study_points(quick)) + int(reproduce)
+    total = 7 + 4 * repeats + len(tick_laws(quick)) + len(study_points(quick)) + int(reproduce)
     bar = BenchProgress(total, sys.stderr.isatty() if progress is None else bool(progress))
     try:
         return _run_benchmarks(quick, reproduce, repeats, bar)
@@ -343,7 +365,7 @@ def run_benchmarks(
 def _run_benchmarks(
     quick: bool, reproduce: bool, repeats: int, bar: BenchProgress
 ) -> dict[str, Any]:
-    """:func:`run_benchmarks`, its steps counted on ``bar`` (6 + 4 per repeat + one per tick
+    """:func:`run_benchmarks`, its steps counted on ``bar`` (7 + 4 per repeat + one per tick
     law and per study point + 1 for reproduce)."""
     bar.start("loading the robot and compiling the kernels")
     robot = trimule_mj.load_robot()
@@ -425,6 +447,9 @@ def _run_benchmarks(
     fresh = fresh_run(duration, repeats, done=bar.step)
     bar.start("two native runs in two threads")
     threads = threaded_runs(robot, path, spec, repeats, done=bar.step)
+    bar.start("the Gymnasium environment, one step per tick")
+    env = env_costs(duration, repeats)
+    bar.step()
     reproduce_wall = None
     if reproduce:
         bar.start("trimule reproduce" + (" --quick" if quick else "") + " in a fresh process")
@@ -463,6 +488,7 @@ def _run_benchmarks(
         "tick_us": ticks,
         "servo": servo,
         "two_native_runs_in_two_threads": threads,
+        "env": {**env, "ratio_to_native_tick": env["us_per_step"] / closed},
         "study_runs_per_s_per_core": study_rate,
         "study_runs": study_runs,
         "versions": {
@@ -582,6 +608,15 @@ def format_table(out: dict[str, Any]) -> str:
     ]
     for name, us in out["tick_us"].items():
         rows.append((f"tick: {name}", f"{us:.2f} us/tick", f"{us / floor:.2f}x floor"))
+    env = out["env"]
+    rows.append(
+        (
+            "Gymnasium env step (MSMC + zero residual)",
+            f"{env['us_per_step']:.2f} us/step",
+            f"{env['ratio_to_native_tick']:.1f}x native callback, "
+            f"{env['steps_per_s']:.0f} steps/s/core",
+        )
+    )
     sv = out["servo"]
     rows += [
         (

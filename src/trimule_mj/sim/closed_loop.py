@@ -256,9 +256,7 @@ def run_closed_loop(
         CONTROL_DT,
         through_python=not native,
     )
-    law, rows, work = prepared.law, prepared.rows, prepared.work
-    t, (ref, ref_dot, ref_ddot) = prepared.t, prepared.reference
-    disturbance = prepared.disturbance
+    law, work = prepared.law, prepared.work
     step0 = time.perf_counter()
     try:
         step(prepared, session, progress)
@@ -266,7 +264,38 @@ def run_closed_loop(
         if isinstance(law, CompiledLaw):
             law.state[:] = io.WORK.view(work, "law_state")
     stepping_wall = time.perf_counter() - step0
+    return collect_run(
+        prepared,
+        robot,
+        trajectory,
+        wall0=wall0,
+        step0=step0,
+        stepping_wall=stepping_wall,
+        startup=startup,
+    )
+
+
+def collect_run(
+    prepared: PreparedRun,
+    robot: Robot,
+    trajectory: Reference,
+    *,
+    wall0: float,
+    step0: float,
+    stepping_wall: float,
+    startup: float,
+) -> RunResult:
+    """A stepped run's :class:`RunResult`: its traces from the trace rows and its metrics
+    (:func:`compute_metrics`), the timings given as :func:`time.perf_counter` values (``wall0``
+    the spec's start, ``step0`` the first physics step's) and durations (s).
+
+    Raises:
+        SimulationError: the loops opened beyond :data:`CLOSURE_LIMIT`.
+    """
+    spec, rows = prepared.spec, prepared.rows
     sim_wall = time.perf_counter() - wall0
+    t, (ref, ref_dot, ref_ddot) = prepared.t, prepared.reference
+    disturbance = prepared.disturbance
 
     tr = io.TRACE.unpack(
         rows, ("theta", "theta_dot", "s", "epsilon", "tau", "qpos", "loop_closure")
