@@ -66,10 +66,20 @@ def test_quick_benchmark_reports_every_measurement(capsys: pytest.CaptureFixture
     # total it announced.
     err = capsys.readouterr().err
     counts = [(int(a), int(b)) for a, b in re.findall(r"trimule bench: (\d+)/(\d+) steps", err)]
-    total = 6 + 4 * out["repeats"] + len(tick_laws(True)) + len(study_points(True))
+    total = 7 + 4 * out["repeats"] + len(tick_laws(True)) + len(study_points(True))
     assert counts[0] == (0, total) and counts[-1] == (total, total)
     assert [n for n, _ in counts] == sorted(n for n, _ in counts)
-    for what in ("the measured run", "one control tick", "robustness study", "two threads"):
+    env = out["env"]  # the Gymnasium environment's step beside the native tick
+    assert env["steps"] == round(out["simulated_s"] / 1e-3) and env["steps_per_s"] > 0
+    assert env["ratio_to_native_tick"] == env["us_per_step"] / out["closed_loop_us_per_step"]
+    assert "Gymnasium env step" in table
+    for what in (
+        "the measured run",
+        "one control tick",
+        "robustness study",
+        "two threads",
+        "Gymnasium",
+    ):
         assert what in err, what
 
 

@@ -169,3 +169,24 @@ def test_rgb_array_frames_where_the_machine_can_render() -> None:
         [sys.executable, "-c", RENDER], env=env, capture_output=True, text=True, timeout=300
     )
     assert done.returncode == 0 and "rendered" in done.stdout, done.stderr
+
+
+def test_the_learning_example_says_so_without_its_extra() -> None:
+    import importlib.util
+    from pathlib import Path
+
+    if importlib.util.find_spec("stable_baselines3") is not None:
+        pytest.skip("the rl extra is installed here")
+    script = Path(__file__).resolve().parents[1] / "scripts" / "learn_residual.py"
+    done = subprocess.run(
+        [sys.executable, str(script), "--quick"], capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 2 and 'pip install -e ".[rl]"' in done.stderr
+    assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1
+
+
+def test_a_residual_bound_sets_the_action_space() -> None:
+    env = TrackingEnv(residual_to="msmc", duration=0.01, action_limit=0.5)
+    assert env.action_space.high.tolist() == [0.5] * 3
+    with pytest.raises(tm.InputError, match="action_limit = 50"):
+        TrackingEnv(action_limit=50)

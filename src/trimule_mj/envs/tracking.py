@@ -161,6 +161,8 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         render_mode: None or "rgb_array".
         record: write the episode's Rerun recording here on ``close()`` (None: none).
         width, height: rgb_array frame size (pixels).
+        action_limit: the action Box's bound (N m; default the motor torque limit): a
+            residual learner's range. The package saturates the torque it applies either way.
 
     Raises:
         InputError: a bad argument, before anything is built.
@@ -184,6 +186,7 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         record: str | os.PathLike[str] | None = None,
         width: int = 480,
         height: int = 360,
+        action_limit: float | None = None,
     ) -> None:
         from trimule_mj.path.motion import Trajectory
         from trimule_mj.path.program import ProgramTrajectory, load_reference
@@ -215,6 +218,12 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self.model_terms = model_terms
         self.n_obs = N_OBS if model_terms else N_PLAIN
         limit = self.robot.params.motor_torque_limit
+        if action_limit is not None:
+            if not (isinstance(action_limit, int | float) and 0 < action_limit <= limit):
+                raise InputError(
+                    f"action_limit = {action_limit!r}: expected a torque in (0, {limit}] N m"
+                )
+            limit = float(action_limit)
         self.action_space = gym.spaces.Box(-limit, limit, shape=(3,), dtype=np.float64)
         self.observation_space = gym.spaces.Box(
             -np.inf, np.inf, shape=(self.n_obs,), dtype=np.float64
