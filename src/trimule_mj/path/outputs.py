@@ -174,8 +174,12 @@ def program_figure(
         ax.plot(p[:, 0], p[:, 1], **({"color": "0.25"} | style))
     if tip is not None and contour is not None:
         work = 1e3 * traj.work.to_work(tip)
-        dots = ax.scatter(work[:, 0], work[:, 1], c=1e6 * contour, s=2.0, cmap="viridis", zorder=3)
-        fig.colorbar(dots, ax=ax, label="contour error (µm)")
+        um = 1e6 * np.asarray(contour)
+        top = float(np.percentile(um, 99.0))  # as the recording's trail: a spike washes out less
+        dots = ax.scatter(
+            work[:, 0], work[:, 1], c=um, s=2.0, cmap="viridis", vmin=0.0, vmax=top, zorder=3
+        )
+        fig.colorbar(dots, ax=ax, label="contour error (µm; top: 99th percentile)", extend="max")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("X (mm, work frame)")
     ax.set_ylabel("Y (mm, work frame)")
