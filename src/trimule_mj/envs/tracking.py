@@ -340,7 +340,11 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
                 info["metrics"] = self.result.metrics
             except TriMuleError as exc:  # the loops opened: the package's own check
                 terminated, info["failure"] = True, str(exc)
-        reward = float(self.reward_fn(observation(obs), a))
+        if self.reward_fn is tracking_reward:  # without building an Observation
+            e = obs[OBS.at.e : OBS.at.e + 3]
+            reward = -float(e @ e)
+        else:
+            reward = float(self.reward_fn(observation(obs), a))
         info["t"] = float(obs[OBS.at.t])
         return obs, reward, terminated, truncated, info
 

@@ -437,6 +437,7 @@ class NativeRun:
         self._keep = (data, icfg, consts, schedule, rows, work)
         self._dt = dt
         self.slot = -1
+        self._packed: np.ndarray | None = None  # the row, packed on the first entry
 
     def _row(self) -> np.ndarray:
         data, icfg, consts, schedule, rows, work = self._keep
@@ -458,7 +459,11 @@ class NativeRun:
         return row
 
     def __enter__(self) -> NativeRun:
-        row = self._row()
+        # The arrays never move while this object keeps them: a session entered once per
+        # control tick (the Gymnasium environment's step) packs its row once.
+        if self._packed is None:
+            self._packed = self._row()
+        row = self._packed
         with _LOCK:
             free = np.flatnonzero(_ROWS[:, R.key] == 0)
             if free.size == 0:
