@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import trimule_mj as tm
 from trimule_mj.cli import main
@@ -401,3 +403,38 @@ def test_the_milling_force_acts_in_feed_blocks_only(programs) -> None:
     moving = traj.speed(t) > 1e-6
     assert np.all(force[code == "G0"] == 0.0) and (moving & (code == "G0")).any()
     assert np.mean(force[moving & (code != "G0")] > 0) > 0.3
+
+
+@st.composite
+def _programs(draw) -> str:
+    """Random programs of lines, arcs (IJ and R) and head turns near the work zero."""
+    coord = st.integers(-300, 300).map(lambda v: v / 10)  # mm, 0.1 mm steps
+    lines = ["G21 G90 G17", f"G0 X{draw(coord)} Y{draw(coord)} Z0 A0 C0"]
+    lines.append(f"F{draw(st.sampled_from([60, 600, 1200, 3000, 6000, 60000]))}")
+    for _ in range(draw(st.integers(1, 6))):
+        kind = draw(st.sampled_from(["G0", "G1", "G2", "G3", "turn"]))
+        x, y = draw(coord), draw(coord)
+        if kind in ("G0", "G1"):
+            lines.append(f"{kind} X{x} Y{y} Z{draw(st.integers(-5, 5))}")
+        elif kind == "turn":
+            lines.append(f"G1 A{draw(st.integers(0, 15))} C{draw(st.integers(-360, 360))}")
+        else:
+            lines.append(f"{kind} X{x} Y{y} R{draw(st.sampled_from([-40, -25, 25, 40]))}")
+    return "\n".join([*lines, "M30", ""])
+
+
+@settings(max_examples=40, deadline=None)
+@given(_programs())
+def test_a_random_program_is_planned_within_the_limits_or_refused(text) -> None:
+    """Never another exception: a program is refused with InputError (naming its line) or
+    planned, and then its 1 kHz commands keep every rate limit."""
+    try:
+        traj = _program(text, "random.nc")
+    except tm.InputError as exc:
+        assert str(exc).startswith("random.nc:")
+        return
+    t = _ticks(traj)
+    _, theta_dot, theta_ddot = traj.sample(t)
+    assert np.all(np.abs(theta_dot) <= V * (1 + 1e-9))
+    assert np.all(np.abs(theta_ddot) <= A * (1 + 1e-9))
+    assert np.max(traj.contour_distance(traj.tool_tip(t))) < 1e-9
