@@ -29,7 +29,8 @@ import numpy as np
 
 
 def _evaluate(model, normaliser, seeds, duration, limit):
-    """Motor RMSE (rad) per seed of MSMC alone and of MSMC + the learned residual."""
+    """Motor RMSE (rad) per seed of MSMC alone and of MSMC + the learned residual: over the
+    whole episode and over its steady part (t >= 0.5 s, past the start transient), each (n, 2)."""
     import gymnasium as gym
 
     import trimule_mj.envs  # noqa: F401 - registers the environment
@@ -51,7 +52,8 @@ def _evaluate(model, normaliser, seeds, duration, limit):
                 done = terminated or truncated
             if terminated:
                 raise SystemExit(f"evaluation run (seed {seed}) failed: {info['failure']}")
-            into.append(info["metrics"]["rmse_rad_all"])
+            m = info["metrics"]
+            into.append((m["rmse_rad_all"], m.get("rmse_rad_all_steady", np.nan)))
             env.close()
     return np.array(alone), np.array(learned)
 
@@ -64,6 +66,9 @@ def main() -> int:
     parser.add_argument("--envs", type=int, default=2, help="training environments (processes)")
     parser.add_argument("--limit", type=float, default=0.5, help="residual bound, N m (0.5)")
     parser.add_argument("--seeds", type=int, default=None, help="evaluation seeds (8)")
+    parser.add_argument(
+        "--eval-duration", type=float, default=None, help="evaluation episodes, s (--duration)"
+    )
     args = parser.parse_args()
     try:
         from stable_baselines3 import PPO
@@ -105,21 +110,31 @@ def main() -> int:
     model.learn(total_timesteps=steps)
     learn_s = time.perf_counter() - t0
     venv.training = False
-    alone, learned = _evaluate(model, venv, range(n_seeds), duration, args.limit)
+    evaluation = args.eval_duration or duration
+    both_alone, both_learned = _evaluate(model, venv, range(n_seeds), evaluation, args.limit)
     venv.close()
-    ratio = learned / alone
     print(f"PPO, {steps} steps on {args.envs} environments in {learn_s:.1f} s")
-    print(f"{'seed':>4} {'MSMC RMSE (rad)':>16} {'+ residual (rad)':>17} {'ratio':>7}")
-    for seed, a, b, r in zip(range(n_seeds), alone, learned, ratio, strict=True):
-        print(f"{seed:>4} {a:16.6e} {b:17.6e} {r:7.4f}")
-    t_test = stats.ttest_rel(learned, alone, alternative="less")
-    print(
-        f"mean ratio {ratio.mean():.4f}; paired t-test (residual lowers the RMSE): "
-        f"p = {t_test.pvalue:.3g}"
-    )
-    if n_seeds >= 6:
-        w = stats.wilcoxon(learned, alone, alternative="less")
-        print(f"Wilcoxon signed-rank: p = {w.pvalue:.3g}")
+    print(f"evaluation: {n_seeds} unseen seeds, {evaluation:g} s episodes, dis1, from rest")
+    for column, what in ((0, "whole episode"), (1, "steady, t >= 0.5 s")):
+        alone, learned = both_alone[:, column], both_learned[:, column]
+        if np.isnan(alone).any():
+            print(f"{what}: undefined (episodes of 0.5 s or less)")
+            continue
+        ratio = learned / alone
+        print(f"motor RMSE over the {what}:")
+        print(f"{'seed':>4} {'MSMC (rad)':>12} {'+ residual (rad)':>17} {'ratio':>7}")
+        for seed, a, b, r in zip(range(n_seeds), alone, learned, ratio, strict=True):
+            print(f"{seed:>4} {a:12.6e} {b:17.6e} {r:7.4f}")
+        t_test = stats.ttest_rel(learned, alone, alternative="less")
+        line = (
+            f"mean ratio {ratio.mean():.4f}; paired t-test (the residual lowers the RMSE): "
+            f"p = {t_test.pvalue:.3g}"
+        )
+        if n_seeds >= 6:
+            line += (
+                f"; Wilcoxon: p = {stats.wilcoxon(learned, alone, alternative='less').pvalue:.3g}"
+            )
+        print(line)
     return 0
 
 
