@@ -257,7 +257,6 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         disturbance as :func:`trimule_mj.simulate`'s ``seed`` does (None: drawn from the
         environment's generator). Returns the first observation and ``info``."""
         from trimule_mj.sim.closed_loop import load_kernels, prepare_run
-        from trimule_mj.sim.native import NativeRun
 
         if seed is not None and (not isinstance(seed, int | np.integer) or seed < 0):
             raise InputError(f"seed = {seed!r}: expected a non-negative integer")
@@ -269,17 +268,7 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         prepared = prepare_run(self.robot, self.trajectory, spec)
         kernel = prepared.law.kernel if self.residual_to is not None else None
         self._tick = _EnvTick(kernel)
-        self._session = NativeRun(
-            self._tick,
-            prepared.data,
-            prepared.icfg,
-            prepared.consts,
-            prepared.schedule,
-            prepared.rows,
-            prepared.work,
-            CONTROL_DT,
-            through_python=True,
-        )
+        self._session = prepared.session(self._tick, through_python=True)
         self._prepared = prepared
         self._steps_per_tick = prepared.n_steps // prepared.n_ticks
         self._k = 0

@@ -43,8 +43,12 @@ def default_torque_dt(trajectory: Reference) -> float:
     (a program's block) would hold fewer than :data:`MIN_STEPS_PER_SEGMENT` steps."""
     from trimule_mj.sim.torque_check import TORQUE_DT
 
-    shortest = float(np.min(np.diff(trajectory.key_times)))
-    return min(TORQUE_DT, shortest / MIN_STEPS_PER_SEGMENT)
+    return min(TORQUE_DT, _shortest_segment(trajectory) / MIN_STEPS_PER_SEGMENT)
+
+
+def _shortest_segment(trajectory: Reference) -> float:
+    """The duration (s) of the reference's shortest segment (a program's block)."""
+    return float(np.min(np.diff(trajectory.key_times)))
 
 
 def torque_step_bounds(dt: float, trajectory: Reference, variants: Sequence[str]) -> None:
@@ -55,7 +59,7 @@ def torque_step_bounds(dt: float, trajectory: Reference, variants: Sequence[str]
     Raises:
         InputError: naming ``--dt``, the value and the bound.
     """
-    shortest = float(np.min(np.diff(trajectory.key_times)))
+    shortest = _shortest_segment(trajectory)
     largest = shortest / MIN_STEPS_PER_SEGMENT
     if dt > largest:
         raise InputError(

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from trimule_mj.errors import InputError, WorkspaceError
+from trimule_mj.errors import InputError, SingularityError, WorkspaceError
 from trimule_mj.model.kinematics import (
     limb_directions,
     passive_limb_pose,
@@ -178,6 +178,22 @@ def inverse_kinematics(
         check_samples(r_A, theta_c, theta_a, np.asarray(tool_tip, dtype=float), params)
     q = limb_directions(pose, params)[1]
     return np.concatenate([params.screw_ratio * q, theta_c[..., None], theta_a[..., None]], -1)
+
+
+def first_refused_pose(
+    tips: np.ndarray, axes: np.ndarray, params: TriMuleParameters = TRIMULE
+) -> tuple[int, WorkspaceError | SingularityError] | None:
+    """The first of N tool poses (tips (N, 3) in m, axes (N, 3)) that
+    :func:`inverse_kinematics` refuses, one pose at a time, with its error; None if none is.
+
+    What a batched check that failed calls to name the sample for its message.
+    """
+    for k in range(len(tips)):
+        try:
+            inverse_kinematics(tips[k], axes[k], params)
+        except (WorkspaceError, SingularityError) as exc:
+            return k, exc
+    return None
 
 
 def joint_motion_axes(

@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from trimule_mj.errors import InputError, SingularityError, WorkspaceError
-from trimule_mj.model.joint_motion import inverse_kinematics
+from trimule_mj.model.joint_motion import first_refused_pose, inverse_kinematics
 from trimule_mj.parameters import TRIMULE, TriMuleParameters
 from trimule_mj.path.geometry import Arc, Line, Segment, ToolPath, mm_text, segment_label
 from trimule_mj.path.motion import WORKSPACE_SAMPLES, Trajectory
@@ -153,14 +153,13 @@ def _check_workspace(traj: Trajectory) -> None:
             continue
         except (WorkspaceError, SingularityError):
             pass
-        for tk, tip in zip(t, tips, strict=True):
-            try:
-                inverse_kinematics(tip, traj.tool_axis, traj.params)
-            except (WorkspaceError, SingularityError) as exc:
-                raise InputError(
-                    f"{segment_label(i, seg)} leaves the workspace at t = {tk:.6g} s, "
-                    f"tool tip {mm_text(tip)} mm: {exc}"
-                ) from exc
+        refused = first_refused_pose(tips, axes, traj.params)
+        if refused is not None:
+            k, exc = refused
+            raise InputError(
+                f"{segment_label(i, seg)} leaves the workspace at t = {t[k]:.6g} s, "
+                f"tool tip {mm_text(tips[k])} mm: {exc}"
+            ) from exc
 
 
 def to_toml(trajectory: Trajectory) -> str:

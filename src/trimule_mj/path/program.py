@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,7 +29,7 @@ import numpy as np
 import numpy.typing as npt
 
 from trimule_mj.errors import InputError, SimulationError, SingularityError, WorkspaceError
-from trimule_mj.model.joint_motion import inverse_kinematics
+from trimule_mj.model.joint_motion import first_refused_pose
 from trimule_mj.model.limits import limit_margins
 from trimule_mj.model.rotations import rot_x
 from trimule_mj.parameters import (
@@ -226,19 +225,18 @@ class ProgramTrajectory:
     def _raise_workspace(
         self, block: Block, sigma: np.ndarray, tips: np.ndarray, axes: np.ndarray
     ) -> None:
-        for k in range(len(sigma)):
-            try:
-                inverse_kinematics(tips[k], axes[k], self.params)
-            except (WorkspaceError, SingularityError) as exc:
-                tip_w = self.work.to_work(tips[k][None])[0]
-                ac = np.degrees(block.angles(sigma[k : k + 1])[0][0])
-                frac = 100.0 * sigma[k] / block.length
-                raise InputError(
-                    f"{_where(self.program.source, block)}: {_named_word(block)}: leaves the "
-                    f"workspace {frac:.0f} % along the block at tool tip "
-                    f"({', '.join(f'{1e3 * v:.6g}' for v in tip_w)}) mm (work), "
-                    f"A {ac[0]:.6g} C {ac[1]:.6g} deg: {exc}"
-                ) from None
+        refused = first_refused_pose(tips, axes, self.params)
+        if refused is not None:
+            k, exc = refused
+            tip_w = self.work.to_work(tips[k][None])[0]
+            ac = np.degrees(block.angles(sigma[k : k + 1])[0][0])
+            frac = 100.0 * sigma[k] / block.length
+            raise InputError(
+                f"{_where(self.program.source, block)}: {_named_word(block)}: leaves the "
+                f"workspace {frac:.0f} % along the block at tool tip "
+                f"({', '.join(f'{1e3 * v:.6g}' for v in tip_w)}) mm (work), "
+                f"A {ac[0]:.6g} C {ac[1]:.6g} deg: {exc}"
+            ) from None
         raise InputError(  # the batch refused a pose no single check refuses
             f"{_where(self.program.source, block)}: {_named_word(block)}: the block's poses "
             "fail the workspace check"
@@ -257,16 +255,14 @@ class ProgramTrajectory:
             pass
         else:
             return
-        blocks = self.block_index(t)
-        for k in range(n):  # the first tick beyond a limit, pose by pose
-            try:
-                inverse_kinematics(state[0][k], state[3][k], self.params)
-            except (WorkspaceError, SingularityError) as exc:
-                block = self.blocks[int(blocks[k])]
-                raise InputError(
-                    f"{_where(self.program.source, block)}: {_named_word(block)}: leaves the "
-                    f"workspace at t = {t[k]:.3f} s: {exc}"
-                ) from None
+        refused = first_refused_pose(state[0], state[3], self.params)
+        if refused is not None:
+            k, exc = refused
+            block = self.blocks[int(self.block_index(t[k : k + 1])[0])]
+            raise InputError(
+                f"{_where(self.program.source, block)}: {_named_word(block)}: leaves the "
+                f"workspace at t = {t[k]:.3f} s: {exc}"
+            ) from None
         raise InputError(  # the batch refused a pose no single check refuses
             f"{self.program.source}: the planned motion fails the workspace check"
         )
@@ -504,14 +500,6 @@ def bundled_program_path(name: str) -> Path:
 def is_program(file: str | os.PathLike[str]) -> bool:
     """Whether ``file`` is read as a G-code program (by its suffix, :data:`PROGRAM_SUFFIXES`)."""
     return Path(file).suffix.lower() in PROGRAM_SUFFIXES
-
-
-def block_windows(trajectory: object, t: np.ndarray) -> Sequence[np.ndarray] | None:
-    """The ticks of each block (index arrays into ``t``) for a program reference, else None."""
-    if not isinstance(trajectory, ProgramTrajectory):
-        return None
-    b = trajectory.block_index(t)
-    return [np.flatnonzero(b == k) for k in range(len(trajectory.blocks))]
 
 
 def rapid_ticks(trajectory: object, t: np.ndarray) -> np.ndarray | None:

@@ -240,21 +240,11 @@ def run_closed_loop(
             f"law {law_name(prepared.law)!r} is Python: it runs in the Python "
             "callback (native=True needs a compiled law)"
         )
-    from trimule_mj.sim.native import NativeRun
-
     # Every run, compiled or Python, is a row of the one native callback (routed by its
     # mjData, so runs in threads never meet); a Python law's tick, or a compiled one with
     # native=False, is called back into Python from it.
-    session = NativeRun(
-        prepared.tick if native else prepared.python_tick,
-        prepared.data,
-        prepared.icfg,
-        prepared.consts,
-        prepared.schedule,
-        prepared.rows,
-        prepared.work,
-        CONTROL_DT,
-        through_python=not native,
+    session = prepared.session(
+        prepared.tick if native else prepared.python_tick, through_python=not native
     )
     law, work = prepared.law, prepared.work
     step0 = time.perf_counter()

@@ -163,7 +163,7 @@ def compute_metrics(
     """The metrics of metrics.json from a run's traces (rad, N m/s, m, s; µm, µrad).
 
     Given the plant ``model`` and the reference ``trajectory`` (and a ``qpos`` trace), the
-    tool-tip metrics are added (:func:`trimule_mj.sim.tooltip.tool_tip_metrics_over`: tip_rmse_um,
+    tool-tip metrics are added (:func:`trimule_mj.sim.tooltip.tool_tip_metrics`: tip_rmse_um,
     tip_max_um, contour_rmse_um, contour_max_um, axis_rmse_urad) and ``traces`` gains ``tip``
     and ``tip_r``, the plant's and the reference tool tip (n, 3) (m).
 

@@ -176,3 +176,21 @@ class PreparedRun:
     reference: tuple[np.ndarray, np.ndarray, np.ndarray]
     disturbance: Any
     reference_tip: np.ndarray
+
+    def session(self, tick: Any, through_python: bool = False) -> Any:
+        """A :class:`~trimule_mj.sim.native.NativeRun` of this run's arrays with ``tick``
+        (entered, it registers the run with the one native callback)."""
+        from trimule_mj.sim.metrics import CONTROL_DT
+        from trimule_mj.sim.native import NativeRun
+
+        return NativeRun(
+            tick,
+            self.data,
+            self.icfg,
+            self.consts,
+            self.schedule,
+            self.rows,
+            self.work,
+            CONTROL_DT,
+            through_python=through_python,
+        )
