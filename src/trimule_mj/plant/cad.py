@@ -151,6 +151,11 @@ def _unit(v: npt.ArrayLike) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
+def _at(xy: np.ndarray, z: float) -> tuple[float, float, float]:
+    """A position (m) from the first two components of xy and the height z."""
+    return (float(xy[0]), float(xy[1]), float(z))
+
+
 @dataclass(frozen=True)
 class CadPlant:
     """The stated solids of the cad plant; docs/specification.md section 5.1 ("The cad
@@ -242,14 +247,14 @@ class CadPlant:
                     "cylinder",
                     (self.motor_radius, self.motor_length),
                     self.motor_mass,
-                    (*(e * u[:2]), motor_z),
+                    _at(e * u, motor_z),
                 ),
                 Solid(
                     f"belt_case{limb}",
                     "box",
                     case_dims,
                     self.belt_case_mass,
-                    (*(e / 2 * u[:2]), case_z),
+                    _at(e / 2 * u, case_z),
                     "0.55 0.57 0.60 1",
                 ),
             ),
@@ -259,7 +264,7 @@ class CadPlant:
                     "box",
                     carriage_dims,
                     self.carriage_mass,
-                    (*(carriage_radial * u[:2]), carriage_z),
+                    _at(carriage_radial * u, carriage_z),
                     "0.55 0.57 0.60 1",
                 ),
             ),
@@ -281,7 +286,7 @@ class CadPlant:
                 "box",
                 (self.rail_size[0], self.rail_size[1], rail_length),
                 self.rail_linear_mass * rail_length,
-                (*(radial * up[:2]), -params.d4),
+                _at(radial * up, -params.d4),
                 "0.55 0.57 0.60 1",
             ),
         )
@@ -293,8 +298,8 @@ class CadPlant:
                 "cylinder",
                 (self.c_motor_radius, self.c_motor_length),
                 self.c_motor_mass,
-                (
-                    *(self.c_motor_offset * away[:2]),
+                _at(
+                    self.c_motor_offset * away,
                     -self.platform_half_thickness - self.c_motor_length / 2,
                 ),
             ),
