@@ -216,3 +216,52 @@ def test_tool_tip_metrics_from_qpos_equal_the_recorded_tip() -> None:
     again = compute_metrics(dict(run.traces), spec, 1.0, robot.model, path)
     for key in ("tip_rmse_um", "tip_max_um", "contour_rmse_um", "contour_max_um", "axis_rmse_urad"):
         assert again[key] == pytest.approx(run.metrics[key], rel=1e-12), key
+
+
+def test_docs_metrics_table_is_the_declaration() -> None:
+    """docs/metrics.md's table of keys is :func:`metrics_markdown` of METRICS, line for line
+    (``scripts/metrics_table.py`` rewrites it)."""
+    from pathlib import Path
+
+    from trimule_mj.sim.metrics import metrics_markdown
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "metrics.md").read_text()
+    begin = "<!-- metrics table: generated from trimule_mj.sim.metrics.METRICS -->\n"
+    table = text.split(begin, 1)[1].split("<!-- end of metrics table -->", 1)[0]
+    assert table == metrics_markdown()
+
+
+def test_a_key_metrics_json_does_not_declare_is_refused() -> None:
+    from trimule_mj.sim.metrics import check_declared
+
+    check_declared({"rmse_rad_all": 0.1, "blocks": []})
+    with pytest.raises(AssertionError, match=r"not declared.*'rmse_all'"):
+        check_declared({"rmse_rad_all": 0.1, "rmse_all": 0.1})
+
+
+def test_every_key_of_every_kind_of_run_is_declared_and_every_constant_one_present() -> None:
+    """A servo-drive run with a settled start (screw ripple, steady metrics) and a part
+    program's short run (blocks, steady metrics undefined): every key is in METRICS, every key
+    it declares as always present is there, and the readers derived from the declaration take
+    them (the study's flat columns, the seed statistics)."""
+    from trimule_mj.experiments.seeds import scalar_metrics
+    from trimule_mj.experiments.study.execution import flatten_metrics
+    from trimule_mj.experiments.study.spec import METRIC_COLUMNS
+    from trimule_mj.sim.metrics import METRIC, METRICS, over_seeds
+
+    servo = tm.simulate("pid", duration=0.6, settle=0.02, drive="servo", progress=False).metrics
+    program = tm.simulate("msmc", path=tm.load_program("paths/s_path.nc"), duration=0.2).metrics
+    always = {m.key for m in METRICS if not m.when}
+    for metrics in (servo, program):
+        assert set(metrics) <= set(METRIC)
+        assert always <= set(metrics), sorted(always - set(metrics))
+        flat = flatten_metrics(metrics)
+        numbers = [c for c in flat if not c.startswith("mujoco_warnings.")]
+        assert set(numbers) <= set(METRIC_COLUMNS), sorted(set(numbers) - set(METRIC_COLUMNS))
+        seeds = scalar_metrics(metrics)
+        assert list(seeds) == [m.key for m in over_seeds() if m.key in metrics]
+    assert "screw_ripple_N" in servo and "screw_ripple_N.3" in flatten_metrics(servo)
+    assert "rmse_rad_all_steady" in servo and "blocks" in program
+    assert "rmse_rad_all_steady" not in program and "steady metrics" in program["undefined"]
+    assert scalar_metrics(servo)["max_abs_err_rad"] == max(servo["max_abs_err_rad"])
+    assert scalar_metrics(servo)["screw_ripple_N"] == float(np.mean(servo["screw_ripple_N"]))

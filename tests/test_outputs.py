@@ -295,3 +295,17 @@ def test_sigterm_inside_the_block_removes_the_partial_folder(tmp_path: Path) -> 
     )
     assert proc.returncode == 128 + signal.SIGTERM and b"Traceback" not in proc.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_report_names_files_relative_to_its_folder_and_bundled_ones_by_name(tmp_path) -> None:
+    from trimule_mj.control import bundled_gains_path
+    from trimule_mj.outputs import relative_to
+
+    mine = tmp_path / "gains" / "msmc.toml"
+    report = tmp_path / "out" / "reproduce"
+    assert relative_to(mine, report) == "../../gains/msmc.toml"
+    assert relative_to(f"{mine} with overrides ['C']", report) == (
+        "../../gains/msmc.toml with overrides ['C']"
+    )
+    assert relative_to(bundled_gains_path("pid"), report) == "controllers/pid.toml (bundled)"
+    assert relative_to("drive servo", report) == "drive servo"  # no file name: as it is

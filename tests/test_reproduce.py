@@ -30,7 +30,7 @@ from trimule_mj.experiments.case_study import (
 )
 from trimule_mj.experiments.report import read_table
 from trimule_mj.experiments.reproduce import QUICK_OUT, add_arguments, main_reproduce
-from trimule_mj.names import CONTROLLERS, PLANTS
+from trimule_mj.names import CONTROLLERS, LAWS, PLANTS
 from trimule_mj.outputs import MARKER, marker_command
 from trimule_mj.sim.metrics import worst_blocks
 from trimule_mj.sim.torque_check import PLANTS as WRIST_MODES
@@ -168,7 +168,18 @@ def test_quick_report_links_figures_and_sets_numbers_beside_the_paper(quick_repo
     for c, d in EXTENDED_RUNS:
         assert f"| {c} | {d} |" in report
     assert "0.039 -> 0.011 rad" in report and "Quick mode" in report
-    assert mujoco.__version__ in report and str(bundled_gains_path("msmc")) in report
+    assert mujoco.__version__ in report
+    # A copy of the report names no machine's paths: the bundled files by their place in
+    # the repository.
+    repo = bundled_gains_path("msmc").parents[1]
+    assert "`controllers/msmc.toml (bundled)`" in report
+    assert "`controllers/servo/msmc.toml (bundled)`" in report
+    for text in (report, (quick_report / "summary.json").read_text()):
+        assert str(repo.relative_to(repo.anchor)) not in text and str(quick_report) not in text
+    named = re.findall(r"^- \*\*\w+\*\*: `([^`]+\.toml) \(bundled\)`", report, flags=re.M)
+    assert len(named) == 2 * len(LAWS)  # the ideal and the servo gain sets
+    assert all((repo / f).is_file() for f in named), named
+    assert summary["drive_files"]["servo"] == "drives/servo.toml (bundled)"
     for case in CASES:
         heading = f"### Reading the table: {case.words}"
         section = report.split(heading)[1].split("###")[0]

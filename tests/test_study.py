@@ -14,6 +14,7 @@ import pytest
 from trimule_mj.errors import InputError
 from trimule_mj.experiments import runner
 from trimule_mj.experiments import study as st
+from trimule_mj.sim.metrics import METRICS
 
 REPO = Path(__file__).resolve().parents[1]
 SMALL = REPO / "studies" / "small.toml"
@@ -301,12 +302,16 @@ def test_local_cluster_table_equals_the_points_run_here(tmp_path) -> None:
     ):
         assert c in columns, c
     here = [st.run_point(p) for p in points]
-    # The metric columns are a run's metrics (sim.metrics.RUN_METRICS) flattened, in order.
+    # The metric columns are the declared metrics (sim.metrics.METRICS) flattened, in order.
     assert [c for c in columns if c in st.METRIC_COLUMNS] == list(st.METRIC_COLUMNS)
+    # A 0.3 s run on the ideal drive, written by no recorder, lacks exactly the metrics
+    # declared as present only sometimes: the steady ones and the chattering index (their
+    # first 0.5 s are skipped: reasons in the undefined column), the screws' ripple and the
+    # recording's cost.
+    sometimes = {c for m in METRICS if m.when and m.kind != "table" for c in m.columns}
     for local in here:
-        # Every metric a float, but the chattering index: undefined in a 0.3 s run (its first
-        # 0.5 s are skipped), so absent, with its reason in the undefined column.
-        assert all(isinstance(local[c], float) for c in st.METRIC_COLUMNS if "chatter" not in c)
+        assert all(isinstance(local[c], float) for c in st.METRIC_COLUMNS if c in local)
+        assert set(st.METRIC_COLUMNS) - set(local) == sometimes
         assert not any(c.startswith("chattering") for c in local)
         assert local["undefined"].startswith("chattering: ")
     for row, local in zip(rows, here, strict=True):

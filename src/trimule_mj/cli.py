@@ -187,7 +187,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _print_worst_blocks(blocks: list[dict[str, object]]) -> None:
-    from trimule_mj.sim.metrics import worst_blocks
+    from trimule_mj.sim.blocks import worst_blocks
 
     print(
         "worst cutting blocks by contour RMSE (line, N, code: RMSE / max um, axis max urad, "

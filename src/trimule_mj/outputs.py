@@ -466,3 +466,26 @@ def save_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
     """Write ``arrays`` uncompressed to the ``.npz`` file ``path``, one entry per key."""
     # numpy's stubs type **kwds as if a key could be allow_pickle: pass them as one mapping.
     np.savez(path, **dict(arrays))  # type: ignore[arg-type]
+
+
+def relative_to(path: str | os.PathLike[str], folder: str | os.PathLike[str]) -> str:
+    """``path`` as a report inside ``folder`` names it, so that a copy of the report names no
+    machine's absolute paths: a file the package bundles by its place in the repository
+    (``controllers/pid.toml (bundled)``; in an installed wheel ``trimule_mj/gains/pid.toml
+    (bundled)``), any other file relative to ``folder`` (POSIX separators). A ``path`` given in
+    words after its file name (``"FILE.toml with overrides [...]"``) keeps the words; one that
+    is no absolute file name is returned as it is."""
+    text = os.fspath(path)
+    head, sep, rest = text.partition(" ")
+    if not os.path.isabs(head):
+        return text
+    file = Path(os.path.abspath(head))
+    package = Path(__file__).resolve().parent
+    repo = package.parents[1]
+    roots = [(package.parent, " (bundled)")]
+    if (repo / "pyproject.toml").is_file():
+        roots.insert(0, (repo, " (bundled)"))
+    for root, mark in roots:
+        if file.is_relative_to(root):
+            return file.relative_to(root).as_posix() + mark + sep + rest
+    return Path(os.path.relpath(file, os.path.abspath(folder))).as_posix() + sep + rest

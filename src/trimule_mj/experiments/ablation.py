@@ -20,6 +20,7 @@ import numpy as np
 
 from trimule_mj.names import LAWS
 from trimule_mj.plant.drive import drive_label
+from trimule_mj.sim.metrics import METRIC
 
 DRIVE_STUDY_DIR = Path("out") / "studies" / "drives"
 """Where ``trimule study drives`` writes by default (relative to the working directory)."""
@@ -56,15 +57,16 @@ def drive_order(name: str) -> tuple[int, str]:
 
 
 COLUMNS = (
-    ("rmse_rad_all", "RMSE (rad)", 1.0),
-    ("tip_rmse_um", "tip RMSE (µm)", 1.0),
-    ("contour_rmse_um", "contour RMSE (µm)", 1.0),
-    ("chattering", "chattering (N m/s)", 1.0),
-    ("screw_ripple_N", "screw ripple (N)", 1.0),
-    ("tip_vibration_um", "tip vibration (µm)", 1.0),
+    "rmse_rad_all",
+    "tip_rmse_um",
+    "contour_rmse_um",
+    "chattering",
+    "screw_ripple_N",
+    "tip_vibration_um",
 )
-"""The ablation table's metrics (key, heading, factor); list metrics are averaged over the
-three motors or screws."""
+"""The ablation table's metrics (headings from :data:`trimule_mj.sim.metrics.METRICS`); a list
+metric reduced as declared there (the chattering over the motors, the ripple over the screws:
+their mean)."""
 
 
 def read_drive_study(folder: str | os.PathLike[str]) -> list[dict[str, Any]] | None:
@@ -83,13 +85,13 @@ def read_drive_study(folder: str | os.PathLike[str]) -> list[dict[str, Any]] | N
 
 
 def _value(row: Mapping[str, Any], key: str) -> float | None:
-    """A row's metric, the mean of its .1 .2 .3 columns for a list metric; None if absent."""
-    if key in row and row[key] is not None:
-        v = float(row[key])
-        return None if math.isnan(v) else v
-    parts = [row.get(f"{key}.{i}") for i in (1, 2, 3)]
+    """A study row's metric, a list metric's columns (.1 .2 .3) reduced as declared
+    (:meth:`trimule_mj.sim.metrics.Metric.scalar`); None if absent."""
+    metric = METRIC[key]
+    parts = [row.get(c) for c in metric.columns]
     if all(p is not None and not math.isnan(float(p)) for p in parts):
-        return float(np.mean([float(p) for p in parts]))  # type: ignore[arg-type]
+        values = [float(p) for p in parts]  # type: ignore[arg-type]
+        return metric.scalar(values if metric.over else values[0])
     return None
 
 
@@ -121,7 +123,7 @@ def ablation_table(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             ]
             ok = [r for r in mine if r["status"] == "ok"]
             cell: dict[str, Any] = {"seeds": len(ok), "failed": len(mine) - len(ok)}
-            for key, _, _ in COLUMNS:
+            for key in COLUMNS:
                 values = [v for v in (_value(r, key) for r in ok) if v is not None]
                 cell[key] = float(np.mean(values)) if values else None
             table[law][drive] = cell

@@ -13,18 +13,19 @@ from trimule_mj.experiments.case_study import (
     SETTLE_S,
     program_run_name,
 )
-from trimule_mj.sim.metrics import worst_blocks
+from trimule_mj.sim.metrics import heading, worst_blocks
 
 WORST_BLOCKS = 3
 """Blocks the report lists per law, worst contour RMSE first."""
 PROGRAM_METRICS = (
-    ("contour_rmse_um", "contour RMSE (µm)"),
-    ("contour_max_um", "contour max (µm)"),
-    ("tip_rmse_um", "tip RMSE (µm)"),
-    ("axis_rmse_urad", "axis RMSE (µrad)"),
-    ("rmse_rad_all", "motor RMSE (rad)"),
-    ("wrist_rmse_rad", "wrist RMSE C, A (rad)"),
+    "contour_rmse_um",
+    "contour_max_um",
+    "tip_rmse_um",
+    "axis_rmse_urad",
+    "rmse_rad_all",
+    "wrist_rmse_rad",
 )
+"""The program table's metrics (headings from :data:`trimule_mj.sim.metrics.METRICS`)."""
 
 
 def program_summary(runs: Mapping[str, Mapping[str, Any]], trajectory: Any) -> dict[str, Any]:
@@ -33,7 +34,7 @@ def program_summary(runs: Mapping[str, Mapping[str, Any]], trajectory: Any) -> d
     RMSE."""
     laws = {
         law: {
-            **{key: m[key] for key, _ in PROGRAM_METRICS if key in m},
+            **{key: m[key] for key in PROGRAM_METRICS if key in m},
             "sim_time_s": m["sim_time_s"],
             "worst_blocks": worst_blocks(m["blocks"], WORST_BLOCKS),
         }
@@ -87,12 +88,12 @@ def program_section(summary: Mapping[str, Any]) -> list[str]:
         "reference is in. MSMC, SMC and the best baseline (least contour RMSE among "
         f"{', '.join(BASELINES)}: {program['best_baseline']}):",
         "",
-        "| law | " + " | ".join(words for _, words in PROGRAM_METRICS) + " |",
+        "| law | " + " | ".join(heading(k) for k in PROGRAM_METRICS) + " |",
         "|---" * (len(PROGRAM_METRICS) + 1) + "|",
     ]
     for law in shown:
         m = laws[law]
-        cells = [_value(m[k]) if k in m else "n/a" for k, _ in PROGRAM_METRICS]
+        cells = [_value(m[k]) if k in m else "n/a" for k in PROGRAM_METRICS]
         L.append(f"| {law} | " + " | ".join(cells) + " |")
     L += [
         "",

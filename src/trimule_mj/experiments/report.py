@@ -208,11 +208,13 @@ def _vec(values: Sequence[float] | np.ndarray) -> str:
     return "[" + ", ".join(_fmt(v) for v in values) + "]"
 
 
-def _gain_lines(gains: dict[str, GainSet]) -> list[str]:
+def _gain_lines(gains: dict[str, GainSet], out: Path) -> list[str]:
+    from trimule_mj.outputs import relative_to
+
     lines = []
     for c in gains:
         g = gains[c]
-        lines.append(f"- **{c}**: `{g.source}` (format version {g.version})")
+        lines.append(f"- **{c}**: `{relative_to(g.source, out)}` (format version {g.version})")
         for part, table in (("active", g.active), ("wrist", g.wrist)):
             values = ", ".join(
                 f"{k} = {_vec(v) if isinstance(v, np.ndarray) else _fmt(v)}"
@@ -445,5 +447,5 @@ def write_report(
     L += [f"| {k} | {val} |" for k, val in v.items()]
     for name, table in gains.items():
         title = "## Gain files" + ("" if name == "ideal" else f", {name} drive")
-        L += ["", title, ""] + _gain_lines(table)
+        L += ["", title, ""] + _gain_lines(table, out)
     path.write_text("\n".join(L) + "\n")

@@ -19,18 +19,20 @@ from trimule_mj.experiments.case_study import (
 )
 from trimule_mj.experiments.seeds import CONFIDENCE, scalar_metrics
 from trimule_mj.names import DISTURBANCES, LAWS
+from trimule_mj.sim.metrics import heading
 
 ALPHA = 1.0 - CONFIDENCE
 """Significance level of the ordering tests (one-sided)."""
 SEED_COLUMNS = (
-    ("rmse_rad_all", "RMSE all (rad)"),
-    ("max_abs_err_rad", "max abs e (rad)"),
-    ("chattering", "chattering (N m/s)"),
-    ("tip_rmse_um", "tip RMSE (µm)"),
-    ("contour_rmse_um", "contour RMSE (µm)"),
-    ("contour_max_um", "contour max (µm)"),
-    ("axis_rmse_urad", "axis RMSE (µrad)"),
+    "rmse_rad_all",
+    "max_abs_err_rad",
+    "chattering",
+    "tip_rmse_um",
+    "contour_rmse_um",
+    "contour_max_um",
+    "axis_rmse_urad",
 )
+"""The seed table's metrics (headings and units from :data:`trimule_mj.sim.metrics.METRICS`)."""
 
 
 def test_words(summary: Mapping[str, Any]) -> str:
@@ -70,7 +72,7 @@ def seed_table(summary: Mapping[str, Any]) -> list[str]:
     """The paper's cases in every column of the claims (plants, starts, drives): seed mean
     [95 % interval] of each scalar metric over the whole run."""
     stats = summary["statistics"]
-    head = "| run | case | seeds | " + " | ".join(h for _, h in SEED_COLUMNS) + " |"
+    head = "| run | case | seeds | " + " | ".join(heading(k) for k in SEED_COLUMNS) + " |"
     lines = [head, "|" + "---|" * (3 + len(SEED_COLUMNS))]
     for case in columns_of(summary):
         for c, d in RUNS:
@@ -78,20 +80,21 @@ def seed_table(summary: Mapping[str, Any]) -> list[str]:
             lines.append(
                 f"| {run_name(c, d)} | {case.words} | "
                 f"{st['rmse_rad_all']['n']} | "
-                + " | ".join(_cell(st[k]) if k in st else "-" for k, _ in SEED_COLUMNS)
+                + " | ".join(_cell(st[k]) if k in st else "-" for k in SEED_COLUMNS)
                 + " |"
             )
     return lines
 
 
 STEADY_COLUMNS = (
-    ("rmse_rad_all", "RMSE all (rad)"),
-    ("max_abs_err_rad", "max abs e (rad)"),
-    ("tip_rmse_um", "tip RMSE (µm)"),
-    ("tip_max_um", "tip max (µm)"),
-    ("contour_rmse_um", "contour RMSE (µm)"),
-    ("contour_max_um", "contour max (µm)"),
+    "rmse_rad_all",
+    "max_abs_err_rad",
+    "tip_rmse_um",
+    "tip_max_um",
+    "contour_rmse_um",
+    "contour_max_um",
 )
+"""The whole-run metrics set beside their ``_steady`` twins."""
 
 
 def steady_section(summary: Mapping[str, Any]) -> list[str]:
@@ -126,7 +129,8 @@ def steady_table(summary: Mapping[str, Any]) -> list[str]:
     """The paper's cases from rest: each statistic over the whole run beside the same
     statistic over the steady window (``_steady``, motion time t >= STEADY_AFTER), seed mean."""
     stats = summary["statistics"]
-    head = "| run | plant | " + " | ".join(f"{h}: whole / steady" for _, h in STEADY_COLUMNS) + " |"
+    names = " | ".join(f"{heading(k)}: whole / steady" for k in STEADY_COLUMNS)
+    head = f"| run | plant | {names} |"
     lines = [head, "|" + "---|" * (2 + len(STEADY_COLUMNS))]
     for plant in summary["plants"]:
         for c, d in RUNS:
@@ -136,7 +140,7 @@ def steady_table(summary: Mapping[str, Any]) -> list[str]:
                 + (_g(st[k + "_steady"]["mean"], 4) if k + "_steady" in st else "-")
                 if k in st
                 else "-"
-                for k, _ in STEADY_COLUMNS
+                for k in STEADY_COLUMNS
             ]
             lines.append(f"| {run_name(c, d)} | {plant} | " + " | ".join(cells) + " |")
     return lines
@@ -144,20 +148,14 @@ def steady_table(summary: Mapping[str, Any]) -> list[str]:
 
 def extended_table(runs: Mapping[str, Mapping[str, Any]]) -> list[str]:
     """Every law under every disturbance, nominal plant, seed 0."""
-    cols = [
-        ("rmse_rad_all", "RMSE all (rad)"),
-        ("max_abs_err_rad", "max abs e (rad)"),
-        ("chattering", "chattering (N m/s)"),
-        ("tip_rmse_um", "tip RMSE (µm)"),
-        ("contour_rmse_um", "contour RMSE (µm)"),
-        ("contour_max_um", "contour max (µm)"),
-        ("axis_rmse_urad", "axis RMSE (µrad)"),
-        ("tip_rmse_um_steady", "tip RMSE steady (µm)"),
-        ("contour_rmse_um_steady", "contour RMSE steady (µm)"),
-        ("contour_max_um_steady", "contour max steady (µm)"),
-    ]
+    cols = (
+        *SEED_COLUMNS,
+        "tip_rmse_um_steady",
+        "contour_rmse_um_steady",
+        "contour_max_um_steady",
+    )
     lines = [
-        "| law | disturbance | " + " | ".join(h for _, h in cols) + " |",
+        "| law | disturbance | " + " | ".join(heading(k) for k in cols) + " |",
         "|" + "---|" * (2 + len(cols)),
     ]
     for c in LAWS:
@@ -165,7 +163,7 @@ def extended_table(runs: Mapping[str, Mapping[str, Any]]) -> list[str]:
             m = scalar_metrics(runs[run_name(c, d)])
             lines.append(
                 f"| {c} | {d} | "
-                + " | ".join(f"{m[k]:.4g}" if k in m else "-" for k, _ in cols)
+                + " | ".join(f"{m[k]:.4g}" if k in m else "-" for k in cols)
                 + " |"
             )
     return lines
@@ -417,13 +415,13 @@ def damping_section(summary: Mapping[str, Any], figures: Mapping[str, str]) -> l
 
 
 DRIVE_COLUMNS = (
-    ("rmse_rad_all", "RMSE (rad)"),
-    ("max_abs_err_rad", "max abs e (rad)"),
-    ("chattering", "chattering (N m/s)"),
-    ("tip_rmse_um", "tip RMSE (µm)"),
-    ("contour_rmse_um", "contour RMSE (µm)"),
-    ("tip_vibration_um", "tip vibration (µm)"),
-    ("screw_ripple_N", "screw ripple (N)"),
+    "rmse_rad_all",
+    "max_abs_err_rad",
+    "chattering",
+    "tip_rmse_um",
+    "contour_rmse_um",
+    "tip_vibration_um",
+    "screw_ripple_N",
 )
 """The drive table's metrics: each law under each disturbance on both drives (seed 0)."""
 
@@ -458,14 +456,14 @@ def drive_section(summary: Mapping[str, Any], figures: Mapping[str, str]) -> lis
             "screw ripple the same of the screw forces (mean of the three screws; "
             "docs/metrics.md); the ideal drive's rigid screws have no ripple.",
             "",
-            "| law | disturbance | " + " | ".join(h for _, h in DRIVE_COLUMNS) + " |",
+            "| law | disturbance | " + " | ".join(heading(k) for k in DRIVE_COLUMNS) + " |",
             "|" + "---|" * (2 + len(DRIVE_COLUMNS)),
         ]
         for c in LAWS:
             for d in DISTURBANCES:
                 a = scalar_metrics(runs[run_name(c, d)])
                 b = scalar_metrics(runs[run_name(c, d, drive=drive)])
-                cells = [f"{_g(a.get(k), 3)} / {_g(b.get(k), 3)}" for k, _ in DRIVE_COLUMNS]
+                cells = [f"{_g(a.get(k), 3)} / {_g(b.get(k), 3)}" for k in DRIVE_COLUMNS]
                 L.append(f"| {c} | {d} | " + " | ".join(cells) + " |")
         L += ["", f"### Where the ideal and the {drive} drive disagree", ""]
         L += [" ".join(drive_differences(summary, drive)), ""]
@@ -549,7 +547,7 @@ def ablation_section(summary: Mapping[str, Any]) -> list[str]:
         "(seeds in the last column; a failed run, a divergence, is counted there and left "
         "out).",
         "",
-        "| law | drive | " + " | ".join(h for _, h, _ in COLUMNS) + " | seeds (failed) |",
+        "| law | drive | " + " | ".join(heading(k) for k in COLUMNS) + " | seeds (failed) |",
         "|" + "---|" * (3 + len(COLUMNS)),
     ]
     for law, cells in table["laws"].items():
@@ -557,7 +555,7 @@ def ablation_section(summary: Mapping[str, Any]) -> list[str]:
             cell = cells[drive]
             L.append(
                 f"| {law} | {drive} | "
-                + " | ".join(_g(cell[k], 3) for k, _, _ in COLUMNS)
+                + " | ".join(_g(cell[k], 3) for k in COLUMNS)
                 + f" | {cell['seeds']} ({cell['failed']}) |"
             )
     cycles = {law: d for law, d in table["limit_cycles"].items() if d}

@@ -99,6 +99,23 @@ def gain_files(
     return paths
 
 
+def _gain_summary(
+    paths: Mapping[str, Path], gains: Mapping[str, GainSet], out: Path
+) -> dict[str, dict[str, Any]]:
+    """summary.json's entry of one gain set: per law its file (relative to ``out``, the
+    report's folder) and its gains."""
+    from trimule_mj.outputs import relative_to
+
+    return {
+        c: {
+            "path": relative_to(p, out),
+            "active": plain_table(gains[c].active),
+            "wrist": plain_table(gains[c].wrist),
+        }
+        for c, p in paths.items()
+    }
+
+
 def validate_inputs(
     gain_paths: Mapping[str, Mapping[str, Path]], jobs: Sequence[Job]
 ) -> dict[str, dict[str, GainSet]]:
@@ -184,7 +201,7 @@ def reproduce(
     """
     from trimule_mj.experiments.program_report import program_summary
     from trimule_mj.experiments.runner import process_program, process_s_path
-    from trimule_mj.outputs import check_out_dir, staged_output, write_json
+    from trimule_mj.outputs import check_out_dir, relative_to, staged_output, write_json
     from trimule_mj.sim.closed_loop import CHATTER_SKIP
     from trimule_mj.sim.metrics import STEADY_AFTER
 
@@ -207,7 +224,6 @@ def reproduce(
     gain_paths = {name: gain_files(gains_dir, name) for name in ("ideal", "servo")}
     job_defs = job_list(gain_paths, quick, n_seeds, n_servo, drives)
     gains_by_set = validate_inputs(gain_paths, job_defs)
-    gains = gains_by_set["ideal"]
     damping_rows = None if damping_study is None else read_damping_study(damping_study)
     drive_rows = None if drive_study is None else read_drive_study(drive_study)
     with staged_output(out, "reproduce") as tmp:
@@ -267,7 +283,9 @@ def reproduce(
             "variant": VARIANT,
             "plants": list(PLANTS),
             "drives": labels,
-            "drive_files": {} if servo is None else {drive_label(drive): servo.source},
+            "drive_files": {}
+            if servo is None
+            else {drive_label(drive): relative_to(servo.source, out)},
             "servo_steps_per_tick": 1 if servo is None else servo.steps_per_tick,
             "horizon_s": QUICK_DURATION if quick else None,
             "torque_check_dt_s": job_defs[0].torque_dt,
@@ -284,10 +302,16 @@ def reproduce(
             "reading": {p: r[1] for p, r in readings.items()},
             "drive_study": None
             if drive_rows is None
-            else {"folder": str(drive_study), "table": ablation_table(drive_rows)},
+            else {
+                "folder": relative_to(Path(str(drive_study)).absolute(), out),
+                "table": ablation_table(drive_rows),
+            },
             "damping_study": None
             if damping is None
-            else {"folder": str(damping_study), "ratios": damping},
+            else {
+                "folder": relative_to(Path(str(damping_study)).absolute(), out),
+                "ratios": damping,
+            },
             "paper": {
                 "smc_rmse_rad": PAPER_SMC_RMSE_RAD,
                 "msmc_rmse_rad": PAPER_MSMC_RMSE_RAD,
@@ -295,22 +319,8 @@ def reproduce(
                 "worst": PAPER_WORST,
                 "robust_spread": ROBUST_SPREAD,
             },
-            "gains": {
-                c: {
-                    "path": str(p),
-                    "active": plain_table(gains[c].active),
-                    "wrist": plain_table(gains[c].wrist),
-                }
-                for c, p in gain_paths["ideal"].items()
-            },
-            "servo_gains": {
-                c: {
-                    "path": str(p),
-                    "active": plain_table(gains_by_set["servo"][c].active),
-                    "wrist": plain_table(gains_by_set["servo"][c].wrist),
-                }
-                for c, p in gain_paths["servo"].items()
-            },
+            "gains": _gain_summary(gain_paths["ideal"], gains_by_set["ideal"], out),
+            "servo_gains": _gain_summary(gain_paths["servo"], gains_by_set["servo"], out),
             "dis1_disturbance_identical": all(np.array_equal(dis1[0], d) for d in dis1[1:]),
             "versions": versions(),
             "workers": workers if scheduler is None else None,

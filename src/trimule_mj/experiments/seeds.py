@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from trimule_mj.sim.metrics import over_seeds
+
 CONFIDENCE = 0.95
 """Level of the confidence intervals."""
 
@@ -64,31 +66,13 @@ def paired_greater(a: Sequence[float], b: Sequence[float]) -> dict[str, Any]:
 
 
 def scalar_metrics(m: Mapping[str, Any]) -> dict[str, float]:
-    """The scalar metrics of a run that the report sets out over seeds (rad, N m/s, µm, µrad),
-    each with one definition (docs/metrics.md): ``rmse_rad_all``; ``max_abs_err_rad``, the
-    largest |e| of the three motors (the worst motor's max); ``chattering``, the chattering
-    index averaged over the three motors; the tool-tip metrics; and the ``_steady`` versions
-    of all of them (motion time t >= STEADY_AFTER); the vibration metrics ``tip_vibration_um``
-    and ``screw_ripple_N`` (averaged over the three screws; a servo drive's runs only). A
-    metric the run leaves undefined (a run too short for it: ``m["undefined"]``) is absent."""
-    out: dict[str, float] = {}
-    for suffix in ("", "_steady"):
-        if f"rmse_rad_all{suffix}" in m:
-            out[f"rmse_rad_all{suffix}"] = float(m[f"rmse_rad_all{suffix}"])
-        if f"max_abs_err_rad{suffix}" in m:
-            out[f"max_abs_err_rad{suffix}"] = float(max(m[f"max_abs_err_rad{suffix}"]))
-        out.update({k + suffix: float(m[k + suffix]) for k in TIP_KEYS if k + suffix in m})
-    if "chattering" in m:
-        out["chattering"] = float(np.mean(m["chattering"]))
-    if "tip_vibration_um" in m:
-        out["tip_vibration_um"] = float(m["tip_vibration_um"])
-    if "screw_ripple_N" in m:
-        out["screw_ripple_N"] = float(np.mean(m["screw_ripple_N"]))
-    return out
-
-
-TIP_KEYS = ("tip_rmse_um", "tip_max_um", "contour_rmse_um", "contour_max_um", "axis_rmse_urad")
-"""The tool-tip metrics of metrics.json (docs/metrics.md); each also has a ``_steady`` twin."""
+    """The scalar metrics of a run that the report sets out over seeds, in table order: each
+    metric :data:`trimule_mj.sim.metrics.METRICS` declares with ``seeds``, its list reduced as
+    declared (docs/metrics.md: the worst motor's ``max_abs_err_rad``, the motors' mean
+    ``chattering``, the screws' mean ``screw_ripple_N``). A metric the run leaves undefined
+    (a run too short for it: ``m["undefined"]``) or does not have (no screws on the ideal
+    drive) is absent."""
+    return {d.key: d.scalar(m[d.key]) for d in over_seeds() if d.key in m}
 
 
 def seed_statistics(

@@ -30,7 +30,13 @@ from trimule_mj.plant.disturbance import make_disturbance
 from trimule_mj.plant.probe import CONNECT_SITES
 from trimule_mj.plant.robot import Robot, plant_model
 from trimule_mj.sim import plant_side as io
-from trimule_mj.sim.metrics import CHATTER_SKIP, CONTROL_DT, chattering_index, compute_metrics
+from trimule_mj.sim.metrics import (
+    CHATTER_SKIP,
+    CONTROL_DT,
+    chattering_index,
+    check_declared,
+    compute_metrics,
+)
 from trimule_mj.sim.spec import PreparedRun, RunResult, RunSpec, resolve_gains, validate_spec
 from trimule_mj.sim.stepping import (
     CHECK_EVERY,
@@ -339,6 +345,7 @@ def collect_run(
     metrics["setup_wall_s"] = float(step0 - wall0)
     # Before the spec: this process loading (or, on a cold cache, compiling) the kernels.
     metrics["startup_s"] = float(startup)
+    check_declared(metrics)  # a key metrics.json holds is declared in sim.metrics.METRICS
     return RunResult(spec, traces, metrics)
 
 

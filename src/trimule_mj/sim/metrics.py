@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
+
+from trimule_mj.sim.blocks import block_metrics, worst_blocks
 
 if TYPE_CHECKING:
     import mujoco
 
     from trimule_mj.path.program import Reference
+
+__all__ = ["METRICS", "Metric", "block_metrics", "compute_metrics", "heading", "worst_blocks"]
 
 CONTROL_DT = 0.001
 """Control period (s): 1 kHz."""
@@ -41,24 +46,325 @@ def vibration(x: np.ndarray, dt: float = CONTROL_DT) -> np.ndarray:
     return x[w // 2 : len(x) - w // 2] - mean
 
 
-RUN_METRICS = (
-    ("rmse_rad", "motor"),
-    ("rmse_rad_all", ""),
-    ("max_abs_err_rad", "motor"),
-    ("wrist_rmse_rad", "wrist"),
-    ("chattering", "motor"),
-    ("loop_closure_max_m", ""),
-    ("sim_time_s", ""),
-    ("wall_time_s", ""),
-    ("realtime_factor", ""),
-    ("stepping_wall_s", ""),
-    ("setup_wall_s", ""),
-    ("startup_s", ""),
+Kind = Literal["label", "measure", "time", "table"]
+Window = Literal["whole", "steady"]
+Over = Literal["", "motor", "wrist", "screw"]
+Reduce = Literal["value", "max", "mean"]
+
+OVER_SUFFIXES: dict[str, tuple[str, ...]] = {
+    "": (),
+    "motor": ("1", "2", "3"),
+    "wrist": ("C", "A"),
+    "screw": ("1", "2", "3"),
+}
+"""The entries of a metric's list, by what it runs over: the three active motors, the wrist's
+C and A hinges, the three screws ("": one number). A study's columns suffix them (``.1``)."""
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One key of metrics.json, declared once: everything that reads or shows it derives from
+    this (the study table's columns, the seed statistics, the report's tables, docs/metrics.md).
+
+    Attributes:
+        key: its key in metrics.json (units in the suffix).
+        heading: its name in a table, without the unit.
+        unit: its SI (or µm, µrad) unit; "" for a label or a table, "1" for a ratio.
+        definition: what it is, in one line (docs/metrics.md's table).
+        kind: "measure" (of the motion), "time" (wall time: differs between two runs of one
+            point), "label" (repeats the run's spec) or "table" (a structured entry).
+        window: "whole" (every tick of the motion) or "steady" (motion time t >=
+            :data:`STEADY_AFTER`).
+        over: what its list runs over (:data:`OVER_SUFFIXES`); "" for one number.
+        reduce: how its list becomes the one number a table quotes: "value" (it is one
+            number), "max" (the worst entry) or "mean"; None: no table quotes it as one.
+        seeds: whether the report sets it out over seeds (the mean and the 95 % t interval
+            of its reduced value, :func:`trimule_mj.experiments.seeds.seed_statistics`).
+        when: when a run holds it, if not always.
+    """
+
+    key: str
+    heading: str
+    unit: str
+    definition: str
+    kind: Kind = "measure"
+    window: Window = "whole"
+    over: Over = ""
+    reduce: Reduce | None = None
+    seeds: bool = False
+    when: str = ""
+
+    @property
+    def label(self) -> str:
+        """The table heading with its unit: ``"tip RMSE (µm)"``."""
+        return f"{self.heading} ({self.unit})" if self.unit else self.heading
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """Its columns in a study's flat table: the key, or one per entry of its list."""
+        suffixes = OVER_SUFFIXES[self.over]
+        return tuple(f"{self.key}.{x}" for x in suffixes) if suffixes else (self.key,)
+
+    def scalar(self, value: Any) -> float:
+        """The one number a table quotes of ``value`` (this metric's entry in metrics.json)."""
+        if self.reduce == "max":
+            return float(max(value))
+        if self.reduce == "mean":
+            return float(np.mean(value))
+        if self.reduce == "value":
+            return float(value)
+        raise ValueError(f"{self.key} is not quoted as one number")
+
+
+def _steady(m: Metric) -> Metric:
+    """The ``_steady`` twin of a whole-run metric: the same definition over t >= 0.5 s."""
+    return replace(
+        m,
+        key=f"{m.key}_steady",
+        heading=f"{m.heading} steady",
+        definition=f"`{m.key}` over the ticks with motion time t >= {STEADY_AFTER:g} s only",
+        window="steady",
+        when=f"a run longer than {STEADY_AFTER:g} s (else its reason is in `undefined`)"
+        + (f"; {m.when}" if m.when else ""),
+    )
+
+
+_RMSE_ALL = Metric(
+    "rmse_rad_all",
+    "motor RMSE",
+    "rad",
+    "sqrt(mean over the ticks and the three motors of e^2), e = theta - theta_r (eq. 43)",
+    reduce="value",
+    seeds=True,
 )
-"""The numbers every closed-loop run's metrics.json holds, in table order, each with what its
-list runs over: "motor" (the three active motors), "wrist" (the C and A hinges) or "" (one
-number). Units in the key's suffix (rad, m, s; chattering N m/s; realtime_factor none). A
-run too short for ``chattering`` leaves it out, its reason in ``metrics["undefined"]``."""
+_MAX_ABS = Metric(
+    "max_abs_err_rad",
+    "max abs e",
+    "rad",
+    "max over the ticks of abs(e_i) per motor; tables quote the worst motor's",
+    over="motor",
+    reduce="max",
+    seeds=True,
+)
+_TIP_METRICS = (
+    Metric(
+        "tip_rmse_um",
+        "tip RMSE",
+        "µm",
+        "RMS of the tool-tip position error abs(p_k - p_r(t_k)), the reference at the same instant",
+        reduce="value",
+        seeds=True,
+    ),
+    Metric(
+        "tip_max_um",
+        "tip max",
+        "µm",
+        "largest tool-tip position error abs(p_k - p_r(t_k))",
+        reduce="value",
+        seeds=True,
+    ),
+    Metric(
+        "contour_rmse_um",
+        "contour RMSE",
+        "µm",
+        "RMS of the contour error: the distance from p_k to the reference curve (the whole path)",
+        reduce="value",
+        seeds=True,
+    ),
+    Metric(
+        "contour_max_um",
+        "contour max",
+        "µm",
+        "largest contour error (distance from p_k to the reference curve)",
+        reduce="value",
+        seeds=True,
+    ),
+    Metric(
+        "axis_rmse_urad",
+        "axis RMSE",
+        "µrad",
+        "RMS angle between the plant's tool axis a_k and the reference axis t_r(t_k)",
+        reduce="value",
+        seeds=True,
+    ),
+)
+METRICS: tuple[Metric, ...] = (
+    Metric("controller", "law", "", "the law's registry name", kind="label"),
+    Metric(
+        "disturbance",
+        "disturbance",
+        "",
+        "the disturbance case (dis0, dis1, dis2, cut)",
+        kind="label",
+    ),
+    Metric("seed", "seed", "", "the noise seed", kind="label"),
+    Metric("variant", "variant", "", "the kinematics variant (exact or printed)", kind="label"),
+    Metric("plant", "plant", "", "the plant (nominal or cad)", kind="label"),
+    Metric(
+        "settle_s",
+        "settled start",
+        "s",
+        "the settled start's hold before the motion (0: from rest; docs/design.md)",
+        kind="label",
+    ),
+    Metric("drive", "drive", "", "the drive's name (ideal, or a servo drive file's)", kind="label"),
+    Metric(
+        "rmse_rad",
+        "RMSE per motor",
+        "rad",
+        "sqrt(mean over the ticks of e_i^2) per motor",
+        over="motor",
+    ),
+    _RMSE_ALL,
+    _MAX_ABS,
+    *_TIP_METRICS,
+    _steady(_RMSE_ALL),
+    _steady(_MAX_ABS),
+    *(_steady(m) for m in _TIP_METRICS),
+    Metric(
+        "chattering",
+        "chattering",
+        "N m/s",
+        f"total variation of each motor torque per second over t >= {CHATTER_SKIP:g} s; tables "
+        "quote the motors' mean",
+        over="motor",
+        window="steady",
+        reduce="mean",
+        seeds=True,
+        when=f"at least two ticks at t >= {CHATTER_SKIP:g} s (else its reason is in `undefined`)",
+    ),
+    Metric(
+        "tip_vibration_um",
+        "tip vibration",
+        "µm",
+        "RMS length of the tip error after its centred 21-tick moving average is taken away, "
+        "t >= 0.5 s",
+        reduce="value",
+        seeds=True,
+        window="steady",
+        when=f"a run longer than {STEADY_AFTER:g} s",
+    ),
+    Metric(
+        "screw_ripple_N",
+        "screw ripple",
+        "N",
+        "the same high-pass RMS of each screw's force, t >= 0.5 s; tables quote the screws' mean",
+        over="screw",
+        window="steady",
+        reduce="mean",
+        seeds=True,
+        when=f"a servo drive's run longer than {STEADY_AFTER:g} s",
+    ),
+    Metric("wrist_rmse_rad", "wrist RMSE C, A", "rad", "RMSE of theta_C and theta_A", over="wrist"),
+    Metric(
+        "loop_closure_max_m",
+        "loop closure max",
+        "m",
+        "largest distance between the paired A_i sites of the three connects",
+    ),
+    Metric("sim_time_s", "simulated time", "s", "the motion's simulated time (ticks x 1 ms)"),
+    Metric(
+        "wall_time_s",
+        "wall time",
+        "s",
+        "the whole run's wall time: reference sampling, set-up, stepping, metrics",
+        kind="time",
+    ),
+    Metric("realtime_factor", "real-time factor", "1", "sim_time_s / wall_time_s", kind="time"),
+    Metric(
+        "stepping_wall_s",
+        "stepping wall time",
+        "s",
+        "the part of wall_time_s spent stepping the physics with the law in the loop",
+        kind="time",
+    ),
+    Metric(
+        "setup_wall_s",
+        "set-up wall time",
+        "s",
+        "the part of wall_time_s before the first step (reference sampling, set-up)",
+        kind="time",
+    ),
+    Metric(
+        "startup_s",
+        "start-up time",
+        "s",
+        "before the run, outside wall_time_s: loading the compiled kernels from numba's cache",
+        kind="time",
+    ),
+    Metric(
+        "recording_wall_s",
+        "recording wall time",
+        "s",
+        "the cost of writing run.rrd",
+        kind="time",
+        when="a run that writes a recording",
+    ),
+    Metric(
+        "mujoco_warnings",
+        "MuJoCo warnings",
+        "",
+        "MuJoCo's warning counters over the run, by name",
+        kind="table",
+    ),
+    Metric(
+        "blocks",
+        "blocks",
+        "",
+        "a part program's per-block table (below)",
+        kind="table",
+        when="a part program's run",
+    ),
+    Metric(
+        "undefined",
+        "undefined",
+        "",
+        "each metric the run cannot define, by name, with the reason",
+        kind="table",
+        when="a metric is undefined",
+    ),
+)
+"""Every key a closed-loop run's metrics.json can hold, in table order (docs/metrics.md is
+generated from it: :func:`metrics_markdown`)."""
+
+METRIC = {m.key: m for m in METRICS}
+""":data:`METRICS` by key."""
+
+
+def heading(key: str) -> str:
+    """The table heading of a declared metric, with its unit (``"motor RMSE (rad)"``)."""
+    return METRIC[key].label
+
+
+def over_seeds() -> tuple[Metric, ...]:
+    """The metrics the report sets out over seeds, in table order."""
+    return tuple(m for m in METRICS if m.seeds)
+
+
+def check_declared(metrics: dict[str, Any]) -> None:
+    """Raise if ``metrics`` holds a key :data:`METRICS` does not declare (a programming
+    error: a new metric is declared there first)."""
+    undeclared = sorted(set(metrics) - set(METRIC))
+    if undeclared:
+        raise AssertionError(f"metrics.json keys not declared in sim.metrics.METRICS: {undeclared}")
+
+
+def metrics_markdown() -> str:
+    """docs/metrics.md's table of metrics.json's keys, from :data:`METRICS`."""
+    lines = [
+        "| key | heading | unit | definition | window | seeds | present |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for m in METRICS:
+        n = len(OVER_SUFFIXES[m.over])
+        key = f"`{m.key}`" + (f" [{n}: {m.over}]" if n else "")
+        seeds = "" if not m.seeds else f"mean, 95 % CI of the {m.reduce if n else 'value'}"
+        window = m.window if m.kind == "measure" else ""
+        lines.append(
+            f"| {key} | {m.heading} | {m.unit} | {m.definition} | {window} | {seeds} | "
+            f"{m.when or 'always'} |"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def chattering_index(
@@ -84,71 +390,6 @@ CHATTERING_UNDEFINED = (
 """Why a run's chattering index is undefined (``metrics["undefined"]["chattering"]``)."""
 STEADY_UNDEFINED = f"the run is shorter than the {STEADY_AFTER} s they leave out"
 """Why a run's ``*_steady`` metrics are undefined (``metrics["undefined"]["steady metrics"]``)."""
-
-
-BLOCK_COLUMNS = (
-    ("line", ""),
-    ("n", ""),
-    ("code", ""),
-    ("feed", "feed_unit"),
-    ("peak_feed", "feed_unit"),
-    ("feed_unit", ""),
-    ("t_start_s", "s"),
-    ("t_end_s", "s"),
-    ("ticks", ""),
-    ("contour_rmse_um", "µm"),
-    ("contour_max_um", "µm"),
-    ("tip_rmse_um", "µm"),
-    ("axis_max_urad", "µrad"),
-)
-"""The columns of a part program's per-block table (``metrics["blocks"]``, blocks.csv)."""
-
-
-def block_metrics(
-    trajectory: Reference, t: np.ndarray, errors: dict[str, np.ndarray]
-) -> list[dict[str, Any]] | None:
-    """Per block of a part program, its tool-tip errors over the ticks whose reference lies in
-    it (t in [block start, next block start); the hold before t = 0 belongs to none), or None
-    for a reference without blocks. Units in the keys (:data:`BLOCK_COLUMNS`); a block shorter
-    than a tick has ``ticks`` 0 and no error entries."""
-    from trimule_mj.path.program import ProgramTrajectory
-    from trimule_mj.sim.tooltip import tool_tip_metrics
-
-    if not isinstance(trajectory, ProgramTrajectory):
-        return None
-    starts = trajectory.key_times
-    which = np.searchsorted(starts, t, side="right") - 1
-    rows: list[dict[str, Any]] = []
-    plan = trajectory.block_rows()
-    for k, block in enumerate(trajectory.blocks):
-        window = np.flatnonzero(which == k)
-        row: dict[str, Any] = {
-            "line": block.line,
-            "n": block.n,
-            "code": block.code,
-            "feed": plan[k]["feed_per_min"],
-            "peak_feed": plan[k]["peak_per_min"],
-            "feed_unit": plan[k]["unit"],
-            "t_start_s": float(starts[k]),
-            "t_end_s": float(starts[k + 1]),
-            "ticks": int(len(window)),
-        }
-        if len(window):
-            over = tool_tip_metrics(errors, window)
-            row["contour_rmse_um"] = over["contour_rmse_um"]
-            row["contour_max_um"] = over["contour_max_um"]
-            row["tip_rmse_um"] = over["tip_rmse_um"]
-            row["axis_max_urad"] = float(1e6 * np.max(errors["tilt"][window]))
-        rows.append(row)
-    return rows
-
-
-def worst_blocks(blocks: list[dict[str, Any]], n: int = 5) -> list[dict[str, Any]]:
-    """The ``n`` cutting blocks (G1-G3; a G0 cuts no metal) with the largest contour RMSE,
-    worst first, among those the run reached (every reached block if none cuts)."""
-    ticked = [b for b in blocks if b["ticks"] > 0]
-    cutting = [b for b in ticked if b["code"] != "G0"] or ticked
-    return sorted(cutting, key=lambda b: -b["contour_rmse_um"])[:n]
 
 
 def compute_metrics(

@@ -26,9 +26,7 @@ from trimule_mj.experiments.study.report import write_outputs
 from trimule_mj.experiments.study.spec import (
     FORMAT_VERSION,
     METRIC_SKIP,
-    MOTOR_SUFFIXES,
     PLANT_MODEL_KINDS,
-    WRIST_SUFFIXES,
     StudySpec,
     canonical_json,
     expand_points,
@@ -46,6 +44,7 @@ from trimule_mj.outputs import (
 from trimule_mj.parameters import perturb
 from trimule_mj.plant.robot import Robot
 from trimule_mj.signals import signals_raise
+from trimule_mj.sim.metrics import METRIC, OVER_SUFFIXES
 from trimule_mj.tomlfile import TomlReader, is_int
 
 # ----------------------------------------------------------------------------- one point
@@ -104,19 +103,16 @@ def point_gain_set(point: Mapping[str, Any]) -> str:
 
 
 def flatten_metrics(metrics: Mapping[str, Any]) -> dict[str, Any]:
-    """metrics.json as flat columns: motor lists get .1 .2 .3, wrist lists .C .A, tables
-    (``mujoco_warnings``) their keys."""
+    """metrics.json as flat columns: a declared list gets its entries' suffixes (motor and
+    screw lists .1 .2 .3, wrist lists .C .A; :data:`trimule_mj.sim.metrics.OVER_SUFFIXES`),
+    tables (``mujoco_warnings``) their keys."""
     out: dict[str, Any] = {}
     for key, value in metrics.items():
         if key in METRIC_SKIP:
             continue
         if isinstance(value, list | tuple):
-            if key == "wrist_rmse_rad" and len(value) == 2:
-                suffixes: Sequence[str] = WRIST_SUFFIXES
-            elif len(value) == 3:
-                suffixes = MOTOR_SUFFIXES
-            else:
-                suffixes = [str(i) for i in range(len(value))]
+            declared = METRIC[key].over if key in METRIC else ""
+            suffixes: Sequence[str] = OVER_SUFFIXES[declared] or [str(i) for i in range(len(value))]
             for suffix, v in zip(suffixes, value, strict=False):
                 out[f"{key}.{suffix}"] = float(v)
         elif isinstance(value, Mapping):  # mujoco_warnings: one column per warning

@@ -23,7 +23,7 @@ from trimule_mj.parameters import (
     check_com_offsets,
     perturb,
 )
-from trimule_mj.sim.metrics import RUN_METRICS
+from trimule_mj.sim.metrics import METRICS, OVER_SUFFIXES
 from trimule_mj.sim.spec import SETTLE_MAX, check_settle
 from trimule_mj.tomlfile import INT64_MAX, Key, TomlReader, is_number, read_toml
 
@@ -43,30 +43,22 @@ NO_COM_OFFSET = ("platform",)
 """Parts whose centre of mass cannot be offset (``parts = ["all"]`` skips them)."""
 MAX_POINTS = 100_000
 """Largest study accepted (a guard against a grid that explodes combinatorially)."""
-TIME_COLUMNS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s", "startup_s")
+TIME_COLUMNS = tuple(c for m in METRICS if m.kind == "time" for c in m.columns)
 """Metric columns that measure wall time: they differ between two runs of the same point."""
-MOTOR_SUFFIXES = ("1", "2", "3")
-WRIST_SUFFIXES = ("C", "A")
-SUFFIXES = {"motor": MOTOR_SUFFIXES, "wrist": WRIST_SUFFIXES}
-"""Column suffixes of a metric's list, by what it runs over (:data:`RUN_METRICS`)."""
-METRIC_COLUMNS = tuple(
-    column
-    for key, over in RUN_METRICS
-    for column in ([f"{key}.{x}" for x in SUFFIXES[over]] if over else [key])
-)
-"""The metrics of metrics.json (:data:`trimule_mj.sim.metrics.RUN_METRICS`) flattened: lists
-get a motor or wrist suffix."""
+MOTOR_SUFFIXES = OVER_SUFFIXES["motor"]
+WRIST_SUFFIXES = OVER_SUFFIXES["wrist"]
+METRIC_COLUMNS = tuple(c for m in METRICS if m.kind in ("measure", "time") for c in m.columns)
+"""The numbers of metrics.json (:data:`trimule_mj.sim.metrics.METRICS`' measures and times)
+flattened, in their declared order: a list gets its entries' suffixes (``.1``, ``.C``). Every
+study table has these columns; a metric a run does not hold leaves its cells empty."""
 METRIC_SKIP = (
-    "controller",
-    "disturbance",
-    "seed",
-    "variant",
-    "plant",
-    "drive",
-    "settle_s",
-    "undefined",
+    *(m.key for m in METRICS if m.kind == "label"),
+    *(m.key for m in METRICS if m.kind == "table" and m.key != "mujoco_warnings"),
 )
-"""Keys of metrics.json that repeat the point's own columns."""
+"""Keys of metrics.json that are not a study row's numbers: the labels that repeat the point's
+own columns, the undefined metrics' reasons (a column of their own) and a part program's
+per-block table (its rows do not fit one row). MuJoCo's warning counters, a flat table, become
+one column each."""
 POINT_KEYS = (
     "id",
     "controller",
