@@ -904,7 +904,7 @@ def test_the_ablation_table_names_what_moves_each_law_most() -> None:
 
 def test_the_report_reads_a_drives_study_from_its_table(tmp_path: Path) -> None:
     from trimule_mj.experiments.ablation import ablation_table, read_drive_study
-    from trimule_mj.experiments.report_sections import ablation_section
+    from trimule_mj.experiments.report.drive import ablation_section
 
     assert read_drive_study(tmp_path) is None  # no table
     rows = []

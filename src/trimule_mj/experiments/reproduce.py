@@ -29,16 +29,15 @@ import os
 import sys
 import time
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from trimule_mj.argtypes import drive_source_arg, int_at_least, out_dir
-from trimule_mj.control import GainSet, bundled_gains, bundled_gains_path, load_gains
-from trimule_mj.control.gains import plain_table
 from trimule_mj.errors import InputError, TriMuleError
-from trimule_mj.experiments.ablation import DRIVE_STUDY_DIR, ablation_table, read_drive_study
+from trimule_mj.experiments.ablation import DRIVE_STUDY_DIR, read_drive_study
 from trimule_mj.experiments.case_study import (
     PAPER_MSMC_MAX_ABS_ERR_RAD,
     PAPER_MSMC_RMSE_RAD,
@@ -62,98 +61,16 @@ from trimule_mj.experiments.case_study import (
 )
 from trimule_mj.experiments.damping import DAMPING_STUDY_DIR, damping_ratios, read_damping_study
 from trimule_mj.experiments.figures import figure_captions, write_figures
-from trimule_mj.experiments.jobs import Job, drive_label, job_list, run_jobs
-from trimule_mj.experiments.report import read_table, versions, write_report
-from trimule_mj.experiments.report_sections import columns_of
+from trimule_mj.experiments.jobs import drive_label, run_jobs
+from trimule_mj.experiments.report import columns_of, read_table, versions, write_report
+from trimule_mj.experiments.report.damping import damping_summary
+from trimule_mj.experiments.report.drive import ablation_summary
+from trimule_mj.experiments.reproduce_plan import Plan, plan_reproduction
 from trimule_mj.experiments.seeds import ordering_tests, seed_statistics
-from trimule_mj.names import LAWS, PLANTS
+from trimule_mj.names import PLANTS
 
 DEFAULT_OUT = "out/reproduce"
 QUICK_OUT = "out/reproduce-quick"
-# ----------------------------------------------------------------------------- inputs
-
-
-def gain_files(
-    gains_dir: str | os.PathLike[str] | None, gain_set: str = "ideal"
-) -> dict[str, Path]:
-    """The gain file of each law (:data:`trimule_mj.names.LAWS`) in ``gain_set``: the bundled
-    one unless ``gains_dir`` holds ``<law>.toml`` (``<gain_set>/<law>.toml`` for a set other
-    than the ideal drive's).
-
-    Raises:
-        InputError: ``gains_dir`` is not a directory or holds none of the laws' files.
-    """
-    paths = {c: bundled_gains_path(c, gain_set) for c in LAWS}
-    if gains_dir is None:
-        return paths
-    folder = Path(gains_dir)
-    if not folder.is_dir():
-        raise InputError(f"--gains-dir {folder}: not a directory")
-    folder = folder if gain_set == "ideal" else folder / gain_set
-    found = {c: folder / f"{c}.toml" for c in LAWS if (folder / f"{c}.toml").is_file()}
-    if not found and gain_set == "ideal":
-        raise InputError(
-            f"--gains-dir {folder}: holds none of " + ", ".join(f"{c}.toml" for c in LAWS)
-        )
-    paths.update(found)
-    return paths
-
-
-def _gain_summary(
-    paths: Mapping[str, Path], gains: Mapping[str, GainSet], out: Path
-) -> dict[str, dict[str, Any]]:
-    """summary.json's entry of one gain set: per law its file (relative to ``out``, the
-    report's folder) and its gains."""
-    from trimule_mj.outputs import relative_to
-
-    return {
-        c: {
-            "path": relative_to(p, out),
-            "active": plain_table(gains[c].active),
-            "wrist": plain_table(gains[c].wrist),
-        }
-        for c, p in paths.items()
-    }
-
-
-def validate_inputs(
-    gain_paths: Mapping[str, Mapping[str, Path]], jobs: Sequence[Job]
-) -> dict[str, dict[str, GainSet]]:
-    """Load every gain file of every gain set and drive file, and check every run's spec,
-    before any work starts. Returns {gain set: {law: gains}}."""
-    from trimule_mj.control.gains import gain_set_of
-    from trimule_mj.path.motion import s_path
-    from trimule_mj.plant.drive import load_drive
-    from trimule_mj.sim.closed_loop import RunSpec, validate_spec
-
-    gains = {
-        name: {
-            c: load_gains(p, c) if p.is_file() else bundled_gains(c, name) for c, p in paths.items()
-        }
-        for name, paths in gain_paths.items()
-    }
-    drives = {j.drive: load_drive(j.drive) for j in jobs if j.kind == "run"}
-    trajectory = s_path()
-    for job in jobs:
-        if job.kind == "run":
-            drive = drives[job.drive]
-            validate_spec(
-                RunSpec(
-                    job.controller,
-                    job.disturbance,
-                    job.seed,
-                    VARIANT,
-                    job.duration,
-                    gains[gain_set_of(drive)][job.controller],
-                    plant=job.plant,
-                    settle=job.settle,
-                    drive=drive,
-                ),
-                trajectory,
-            )
-    return gains
-
-
 # ----------------------------------------------------------------------------- outputs
 
 
@@ -199,149 +116,170 @@ def reproduce(
         SimulationError: a run failed or diverged (named); nothing is written and an earlier
             report in ``out_dir`` is left untouched.
     """
-    from trimule_mj.experiments.program_report import program_summary
+    from trimule_mj.outputs import staged_output
+
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    plan = plan_reproduction(out_dir, quick, jobs, gains_dir, seeds, drive, servo_seeds)
+    damping_rows = None if damping_study is None else read_damping_study(damping_study)
+    drive_rows = None if drive_study is None else read_drive_study(drive_study)
+    with staged_output(plan.out, "reproduce") as tmp:
+        workers = min(plan.workers, len(plan.jobs))
+        outcomes = run_jobs(plan.jobs, workers, tmp / "runs", scheduler)
+        damping = None if damping_rows is None else damping_ratios(damping_rows)
+        found = _collect(plan, outcomes, tmp, damping)
+        studies = {
+            "drive_study": ablation_summary(drive_rows, drive_study, plan.out),
+            "damping_study": damping_summary(damping, damping_study, plan.out),
+        }
+        summary = _summary(plan, found, outcomes, studies, workers if scheduler is None else None)
+        summary["scheduler"] = scheduler
+        summary["jobs"] = len(plan.jobs)
+        summary["job_wall_time_s"] = {
+            f"{n}@seed{s}": o.wall_time_s for (n, s), o in outcomes.items()
+        }
+        summary["job_cpu_time_s_total"] = sum(o.cpu_time_s for o in outcomes.values())
+        summary["parent_cpu_time_s"] = time.process_time() - cpu0
+        summary["wall_time_s"] = time.perf_counter() - wall0
+        _write(tmp, summary, plan, found, Path(out_dir))
+    return summary
+
+
+@dataclass(frozen=True)
+class Collected:
+    """What the report is made of, computed from the finished jobs."""
+
+    runs: dict[str, dict[str, Any]]
+    seed_metrics: dict[str, list[dict[str, Any]]]
+    statistics: dict[str, dict[str, dict[str, Any]]]
+    tests: dict[str, Any]
+    readings: dict[str, tuple[list[str], dict[str, Any]]]
+    checks: dict[str, Any]
+    program: dict[str, Any]
+    dis1_identical: bool
+    figures: dict[str, str]
+    captions: dict[str, str]
+
+
+def _collect(
+    plan: Plan,
+    outcomes: Mapping[tuple[str, int], Any],
+    tmp: Path,
+    damping: dict[str, Any] | None,
+) -> Collected:
+    """The seed-0 metrics, every seed's, their statistics, tests and readings, the torque
+    checks, the program's entry and the figures (drawn into ``tmp/figures``)."""
+    from trimule_mj.experiments.report.program import program_summary
     from trimule_mj.experiments.runner import process_program, process_s_path
-    from trimule_mj.outputs import check_out_dir, relative_to, staged_output, write_json
+
+    run_jobs_ = [j for j in plan.jobs if j.kind == "run" and not j.program]
+    names = list(dict.fromkeys(j.name for j in run_jobs_))
+    seed0 = {n: outcomes[(n, SEED)] for n in names}
+    seed_metrics = {
+        n: [outcomes[(j.name, j.seed)].metrics for j in run_jobs_ if j.name == n] for n in names
+    }
+    # The motion's rows: a settled run draws its hold's noise after the motion's.
+    dis1 = [o.traces["disturbance"][o.traces["t"] >= 0.0] for n, o in seed0.items() if "-dis1" in n]
+    statistics = seed_statistics(seed_metrics)
+    columns = report_cases(PLANTS, plan.labels)
+    tangents = process_s_path().key_times[1:-1].tolist()
+    traces = {n: o.traces for n, o in seed0.items()}
+    runs = {n: o.metrics for n, o in seed0.items()}
+    checks = {p: outcomes[(torque_job(p), SEED)].check for p in PLANTS}
+    return Collected(
+        runs=runs,
+        seed_metrics=seed_metrics,
+        statistics=statistics,
+        tests={k.key: ordering_tests(seed_metrics, k) for k in columns},
+        readings={
+            k.key: read_table(
+                {run_name(c, d): _means(statistics[k.run(c, d)]) for c, d in RUNS}, plan.quick
+            )
+            for k in columns
+        },
+        checks=checks,
+        program=program_summary(
+            {j.controller: outcomes[(j.name, j.seed)].metrics for j in plan.jobs if j.program},
+            process_program(PROGRAM),
+        ),
+        dis1_identical=all(np.array_equal(dis1[0], d) for d in dis1[1:]),
+        figures=write_figures(checks, traces, runs, statistics, tangents, tmp / "figures", damping),
+        captions=figure_captions(traces, tangents),
+    )
+
+
+def _summary(
+    plan: Plan,
+    found: Collected,
+    outcomes: Mapping[tuple[str, int], Any],
+    studies: Mapping[str, Any],
+    workers: int | None,
+) -> dict[str, Any]:
+    """summary.json's entries, in its order, up to the jobs' times (each section's own entry
+    from its section: the program's, the torque check's, the studies', the gain sets')."""
+    from trimule_mj.experiments.report.appendix import gain_summary
+    from trimule_mj.experiments.report.torque import torque_summary
+    from trimule_mj.experiments.runner import process_s_path
+    from trimule_mj.outputs import relative_to
     from trimule_mj.sim.closed_loop import CHATTER_SKIP
     from trimule_mj.sim.metrics import STEADY_AFTER
 
-    wall0, cpu0 = time.perf_counter(), time.process_time()
-    out = check_out_dir(out_dir, "reproduce")
-    workers = (os.cpu_count() or 1) if jobs is None else int(jobs)
-    if workers < 1:
-        raise InputError(f"--jobs must be at least 1, got {workers}")
-    n_seeds = (QUICK_SEEDS if quick else SEEDS) if seeds is None else int(seeds)
-    if n_seeds < 1:
-        raise InputError(f"--seeds must be at least 1, got {n_seeds}")
-    n_servo = (QUICK_SERVO_SEEDS if quick else SERVO_SEEDS) if servo_seeds is None else servo_seeds
-    if n_servo < 1:
-        raise InputError(f"--servo-seeds must be at least 1, got {n_servo}")
-    from trimule_mj.plant.drive import load_drive
+    servo = plan.drive
+    return {
+        "quick": plan.quick,
+        "seed": SEED,
+        "seeds": plan.seeds,
+        "servo_seeds": plan.servo_seeds,
+        "variant": VARIANT,
+        "plants": list(PLANTS),
+        "drives": plan.labels,
+        "drive_files": {}
+        if servo is None
+        else {drive_label(plan.drives[1]): relative_to(servo.source, plan.out)},
+        "servo_steps_per_tick": 1 if servo is None else servo.steps_per_tick,
+        "horizon_s": QUICK_DURATION if plan.quick else None,
+        "torque_check_dt_s": plan.jobs[0].torque_dt,
+        "chatter_skip_s": CHATTER_SKIP,
+        "steady_after_s": STEADY_AFTER,
+        "settle_s": SETTLE_S,
+        "tangent_times_s": process_s_path().key_times[1:-1].tolist(),
+        "program": found.program,
+        "runs": found.runs,
+        "seed_metrics": found.seed_metrics,
+        "statistics": found.statistics,
+        "ordering_tests": found.tests,
+        "torque_check": torque_summary(found.checks),
+        "reading": {p: r[1] for p, r in found.readings.items()},
+        **studies,
+        "paper": {
+            "smc_rmse_rad": PAPER_SMC_RMSE_RAD,
+            "msmc_rmse_rad": PAPER_MSMC_RMSE_RAD,
+            "msmc_max_abs_err_rad_below": PAPER_MSMC_MAX_ABS_ERR_RAD,
+            "worst": PAPER_WORST,
+            "robust_spread": ROBUST_SPREAD,
+        },
+        "gains": gain_summary(plan.gain_paths["ideal"], plan.gains["ideal"], plan.out),
+        "servo_gains": gain_summary(plan.gain_paths["servo"], plan.gains["servo"], plan.out),
+        "dis1_disturbance_identical": found.dis1_identical,
+        "versions": versions(),
+        "workers": workers,
+    }
 
-    servo = load_drive(drive)  # a bad drive file stops here, before any run
-    drives = ("ideal",) if servo is None else ("ideal", drive)
-    labels = [drive_label(d) for d in drives]
-    gain_paths = {name: gain_files(gains_dir, name) for name in ("ideal", "servo")}
-    job_defs = job_list(gain_paths, quick, n_seeds, n_servo, drives)
-    gains_by_set = validate_inputs(gain_paths, job_defs)
-    damping_rows = None if damping_study is None else read_damping_study(damping_study)
-    drive_rows = None if drive_study is None else read_drive_study(drive_study)
-    with staged_output(out, "reproduce") as tmp:
-        workers = min(workers, len(job_defs))
-        outcomes = run_jobs(job_defs, workers, tmp / "runs", scheduler)
-        run_jobs_ = [j for j in job_defs if j.kind == "run" and not j.program]
-        program = program_summary(
-            {j.controller: outcomes[(j.name, j.seed)].metrics for j in job_defs if j.program},
-            process_program(PROGRAM),
-        )
-        names = list(dict.fromkeys(j.name for j in run_jobs_))
-        runs = {n: outcomes[(n, SEED)].metrics for n in names}
-        seed_metrics = {
-            n: [outcomes[(j.name, j.seed)].metrics for j in run_jobs_ if j.name == n] for n in names
-        }
-        checks = {p: outcomes[(torque_job(p), SEED)].check for p in PLANTS}
-        # The motion's rows: a settled run draws its hold's noise after the motion's.
-        dis1 = [
-            outcomes[(n, SEED)].traces["disturbance"][outcomes[(n, SEED)].traces["t"] >= 0.0]
-            for n in names
-            if "-dis1" in n
-        ]
-        statistics = seed_statistics(seed_metrics)
-        columns = report_cases(PLANTS, labels)
-        tests = {k.key: ordering_tests(seed_metrics, k) for k in columns}
-        readings = {
-            k.key: read_table(
-                {run_name(c, d): _means(statistics[k.run(c, d)]) for c, d in RUNS}, quick
-            )
-            for k in columns
-        }
-        damping = None if damping_rows is None else damping_ratios(damping_rows)
-        captions = figure_captions(
-            {n: outcomes[(n, SEED)].traces for n in names},
-            process_s_path().key_times[1:-1].tolist(),
-        )
-        figures = write_figures(
-            checks,
-            {n: outcomes[(n, SEED)].traces for n in names},
-            runs,
-            statistics,
-            process_s_path().key_times[1:-1].tolist(),
-            tmp / "figures",
-            damping,
-        )
-        for p, check in checks.items():
-            suffix = "" if p == "nominal" else f"_{p}"
-            arrays = {f"plant_{w}": v for w, v in check.plant.items()}
-            arrays.update({f"analytic_{w}_{v}": a for (w, v), a in check.analytic.items()})
-            np.savez(tmp / f"torque_check{suffix}.npz", t=check.t, **arrays)
-        cpu = sum(o.cpu_time_s for o in outcomes.values())
-        summary: dict[str, Any] = {
-            "quick": quick,
-            "seed": SEED,
-            "seeds": n_seeds,
-            "servo_seeds": n_servo,
-            "variant": VARIANT,
-            "plants": list(PLANTS),
-            "drives": labels,
-            "drive_files": {}
-            if servo is None
-            else {drive_label(drive): relative_to(servo.source, out)},
-            "servo_steps_per_tick": 1 if servo is None else servo.steps_per_tick,
-            "horizon_s": QUICK_DURATION if quick else None,
-            "torque_check_dt_s": job_defs[0].torque_dt,
-            "chatter_skip_s": CHATTER_SKIP,
-            "steady_after_s": STEADY_AFTER,
-            "settle_s": SETTLE_S,
-            "tangent_times_s": process_s_path().key_times[1:-1].tolist(),
-            "program": program,
-            "runs": runs,
-            "seed_metrics": seed_metrics,
-            "statistics": statistics,
-            "ordering_tests": tests,
-            "torque_check": {p: c.summary() for p, c in checks.items()},
-            "reading": {p: r[1] for p, r in readings.items()},
-            "drive_study": None
-            if drive_rows is None
-            else {
-                "folder": relative_to(Path(str(drive_study)).absolute(), out),
-                "table": ablation_table(drive_rows),
-            },
-            "damping_study": None
-            if damping is None
-            else {
-                "folder": relative_to(Path(str(damping_study)).absolute(), out),
-                "ratios": damping,
-            },
-            "paper": {
-                "smc_rmse_rad": PAPER_SMC_RMSE_RAD,
-                "msmc_rmse_rad": PAPER_MSMC_RMSE_RAD,
-                "msmc_max_abs_err_rad_below": PAPER_MSMC_MAX_ABS_ERR_RAD,
-                "worst": PAPER_WORST,
-                "robust_spread": ROBUST_SPREAD,
-            },
-            "gains": _gain_summary(gain_paths["ideal"], gains_by_set["ideal"], out),
-            "servo_gains": _gain_summary(gain_paths["servo"], gains_by_set["servo"], out),
-            "dis1_disturbance_identical": all(np.array_equal(dis1[0], d) for d in dis1[1:]),
-            "versions": versions(),
-            "workers": workers if scheduler is None else None,
-            "scheduler": scheduler,
-            "jobs": len(job_defs),
-            "job_wall_time_s": {f"{n}@seed{s}": o.wall_time_s for (n, s), o in outcomes.items()},
-            "job_cpu_time_s_total": cpu,
-        }
-        summary["parent_cpu_time_s"] = time.process_time() - cpu0
-        summary["wall_time_s"] = time.perf_counter() - wall0
-        write_json(tmp / "summary.json", summary)
-        write_report(
-            tmp / "report.md",
-            summary,
-            gains_by_set,
-            figures,
-            {p: r[0] for p, r in readings.items()},
-            Path(out_dir),
-            captions,
-        )
-    return summary
+
+def _write(tmp: Path, summary: dict[str, Any], plan: Plan, found: Collected, out: Path) -> None:
+    """The torque checks' arrays, summary.json and report.md into ``tmp``; ``out``: the
+    output folder as the user named it."""
+    from trimule_mj.outputs import write_json
+
+    for p, check in found.checks.items():
+        suffix = "" if p == "nominal" else f"_{p}"
+        arrays = {f"plant_{w}": v for w, v in check.plant.items()}
+        arrays.update({f"analytic_{w}_{v}": a for (w, v), a in check.analytic.items()})
+        np.savez(tmp / f"torque_check{suffix}.npz", t=check.t, **arrays)
+    write_json(tmp / "summary.json", summary)
+    sentences = {p: r[0] for p, r in found.readings.items()}
+    write_report(
+        tmp / "report.md", summary, plan.gains, found.figures, sentences, out, found.captions
+    )
 
 
 def _means(statistics: dict[str, dict[str, Any]]) -> dict[str, float]:

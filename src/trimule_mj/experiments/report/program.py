@@ -13,6 +13,7 @@ from trimule_mj.experiments.case_study import (
     SETTLE_S,
     program_run_name,
 )
+from trimule_mj.experiments.report.inputs import ReportInputs
 from trimule_mj.sim.metrics import heading, worst_blocks
 
 WORST_BLOCKS = 3
@@ -119,3 +120,8 @@ def program_section(summary: Mapping[str, Any]) -> list[str]:
         "",
     ]
     return L
+
+
+def section(report: ReportInputs) -> list[str]:
+    """The laws on the bundled five-axis program."""
+    return program_section(report.summary)

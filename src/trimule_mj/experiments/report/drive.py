@@ -1,0 +1,205 @@
+"""The report's servo-drive sections: each law on both drives, where they disagree, and the drive
+ablation."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from trimule_mj.experiments.case_study import (
+    PAPER_MSMC_RMSE_RAD,
+    PAPER_SMC_RMSE_RAD,
+    Case,
+    run_name,
+)
+from trimule_mj.experiments.report.claims import claim_verdicts
+from trimule_mj.experiments.report.common import holds_word, no_study, number, toward
+from trimule_mj.experiments.report.inputs import ReportInputs
+from trimule_mj.experiments.seeds import scalar_metrics
+from trimule_mj.names import DISTURBANCES, LAWS
+from trimule_mj.sim.metrics import heading
+
+DRIVE_COLUMNS = (
+    "rmse_rad_all",
+    "max_abs_err_rad",
+    "chattering",
+    "tip_rmse_um",
+    "contour_rmse_um",
+    "tip_vibration_um",
+    "screw_ripple_N",
+)
+"""The drive table's metrics: each law under each disturbance on both drives (seed 0)."""
+
+
+def drive_section(summary: Mapping[str, Any], figures: Mapping[str, str]) -> list[str]:
+    """The servo drive beside the ideal one: every law under every disturbance on both, the
+    claims whose verdict the drive changes, how far it moves the numbers toward the paper's,
+    and the ablation of a finished drives study. Empty without a second drive."""
+    drives = list(summary.get("drives", ["ideal"]))[1:]
+    if not drives:
+        return []
+    runs = summary["runs"]
+    ideal_c = summary["gains"]["smc"]["active"]["C"][0]
+    servo_c = summary["servo_gains"]["smc"]["active"]["C"][0]
+    L: list[str] = []
+    for drive in drives:
+        L += [
+            "",
+            f"## The {drive} drive beside the ideal drive",
+            "",
+            f"The {drive} drive (`{summary['drive_files'].get(drive, '')}`; docs/specification.md, "
+            "'Servo drives') gives every axis what a real one has and the laws never see: screw "
+            "and reducer compliance with the encoder on the motor (semi-closed loop), LuGre "
+            "friction, the current loop's lag, one tick of computation delay, encoder counts "
+            "and rates by a filtered backward difference. Its gains are designed by the "
+            f"ideal drive's rule at the largest bandwidth the drive allows ({servo_c:g} rad/s "
+            f"against the ideal drive's {ideal_c:g} rad/s; docs/tuning.md, 'The servo drive's "
+            "gains'): with "
+            "the ideal drive's gains every law limit-cycles on it. Seed 0, nominal plant, "
+            "from rest; each cell is ideal / "
+            f"{drive}. Tip vibration is what the tool tip's error keeps above a few tens of Hz, "
+            "screw ripple the same of the screw forces (mean of the three screws; "
+            "docs/metrics.md); the ideal drive's rigid screws have no ripple.",
+            "",
+            "| law | disturbance | " + " | ".join(heading(k) for k in DRIVE_COLUMNS) + " |",
+            "|" + "---|" * (2 + len(DRIVE_COLUMNS)),
+        ]
+        for c in LAWS:
+            for d in DISTURBANCES:
+                a = scalar_metrics(runs[run_name(c, d)])
+                b = scalar_metrics(runs[run_name(c, d, drive=drive)])
+                cells = [f"{number(a.get(k), 3)} / {number(b.get(k), 3)}" for k in DRIVE_COLUMNS]
+                L.append(f"| {c} | {d} | " + " | ".join(cells) + " |")
+        L += ["", f"### Where the ideal and the {drive} drive disagree", ""]
+        L += [" ".join(drive_differences(summary, drive)), ""]
+        L += [f"### How far the {drive} drive moves our numbers toward the paper's", ""]
+        L += [toward(summary, (Case(), "ideal"), (Case(drive=drive), drive)), ""]
+    return L + ablation_section(summary)
+
+
+def drive_differences(summary: Mapping[str, Any], drive: str) -> list[str]:
+    """In words: the paper's claims whose verdict on the nominal plant from rest differs
+    between the ideal drive and ``drive``."""
+    ideal, servo = Case().key, Case(drive=drive).key
+    out = [
+        f"'{claim}' {holds_word(v[ideal][0])} on the ideal drive ({v[ideal][1]}) and "
+        f"{holds_word(v[servo][0])} on the {drive} drive ({v[servo][1]})."
+        for claim, v in claim_verdicts(summary)
+        if v[ideal][0] != v[servo][0]
+    ]
+    return out or [f"No claim's verdict changes between the ideal and the {drive} drive."]
+
+
+def ablation_section(summary: Mapping[str, Any]) -> list[str]:
+    """The drive ablation of a finished ``trimule study drives``: one row per law and drive,
+    and per law the non-ideality that moves its RMSE the most."""
+    from trimule_mj.experiments.ablation import ALL, BASE, COLUMNS, LIMIT_CYCLE_RAD
+
+    L = ["### The ablation: which non-ideality moves the numbers", ""]
+    study = summary.get("drive_study")
+    if study is None:
+        return L + no_study("drives", "ablation", "--drive-study")
+    table = study["table"]
+    L += [
+        f"From the study in `{study['folder']}`: every law under dis1 on the ideal drive, on "
+        f"the compliant plant alone (`{BASE}`: the {ALL} drive's screws and reducers, exact "
+        "encoders and rates, no delay, no lag, no friction), on the compliant plant plus one "
+        f"non-ideality (`{BASE}-...`), on the {ALL} drive less one (`{ALL}-no-...`; all in "
+        f"drives/ablation/), and on the {ALL} drive whole; every "
+        "run with the servo gain set, so that the rows differ by the drive alone. Seed means "
+        "(seeds in the last column; a failed run, a divergence, is counted there and left "
+        "out).",
+        "",
+        "| law | drive | " + " | ".join(heading(k) for k in COLUMNS) + " | seeds (failed) |",
+        "|" + "---|" * (3 + len(COLUMNS)),
+    ]
+    for law, cells in table["laws"].items():
+        for drive in table["drives"]:
+            cell = cells[drive]
+            L.append(
+                f"| {law} | {drive} | "
+                + " | ".join(number(cell[k], 3) for k in COLUMNS)
+                + f" | {cell['seeds']} ({cell['failed']}) |"
+            )
+    cycles = {law: d for law, d in table["limit_cycles"].items() if d}
+    if cycles:
+        L += [
+            "",
+            f"In a limit cycle (seed-mean RMSE above {LIMIT_CYCLE_RAD:g} rad, 1.6 mm of limb; "
+            "the torque at its limits): "
+            + "; ".join(f"{law} on {', '.join(d)}" for law, d in cycles.items())
+            + ".",
+        ]
+    for key, words, ref in (
+        ("added", "Added alone to the compliant plant", "the compliant plant's"),
+        ("removed", f"Taken away alone from the {ALL} drive", f"the {ALL} drive's"),
+    ):
+        for pool, which in ((key, ""), (f"{key}_tracking", ", among the drives it tracks on")):
+            answer = table[pool]
+            if answer:
+                L += [
+                    "",
+                    f"{words}, the non-ideality that moves each law's RMSE the most{which} "
+                    "(largest |log ratio|): "
+                    + "; ".join(
+                        f"{law}: {v['what']} ({v['ratio']:.3g} times {ref} RMSE)"
+                        for law, v in answer.items()
+                    )
+                    + ".",
+                ]
+    return L + [""] + _ablation_toward_paper(table) + [""]
+
+
+def _ablation_toward_paper(table: Mapping[str, Any]) -> list[str]:
+    """How far each drive of the ablation moves SMC's and MSMC's RMSE from the ideal drive's
+    (servo gains) toward the paper's, in shares of the logarithmic gap."""
+    laws = table["laws"]
+    if "smc" not in laws or "msmc" not in laws or "ideal" not in table["drives"]:
+        return []
+    paper = {"smc": PAPER_SMC_RMSE_RAD, "msmc": PAPER_MSMC_RMSE_RAD}
+    L = [
+        "Toward the paper's dis1 RMSE (SMC "
+        f"{PAPER_SMC_RMSE_RAD} rad, MSMC {PAPER_MSMC_RMSE_RAD} rad) from the ideal drive with "
+        "the same gains: each drive's seed-mean RMSE and the share of the logarithmic gap it "
+        "closes, log(drive / ideal) / log(paper / ideal) (100 % reaches the paper's number, "
+        "more goes past it).",
+        "",
+        "| drive | SMC RMSE (rad) | SMC share | MSMC RMSE (rad) | MSMC share |",
+        "|---|---|---|---|---|",
+    ]
+    for drive in table["drives"]:
+        cells = []
+        for law in ("smc", "msmc"):
+            x, y = laws[law]["ideal"]["rmse_rad_all"], laws[law][drive]["rmse_rad_all"]
+            share = (
+                "-"
+                if not (x and y) or x == paper[law]
+                else f"{100 * math.log(y / x) / math.log(paper[law] / x):.0f} %"
+            )
+            cells += [number(y), share]
+        L.append(f"| {drive} | " + " | ".join(cells) + " |")
+    return L
+
+
+def section(report: ReportInputs) -> list[str]:
+    """Each law on both drives, where they disagree, and the drive ablation."""
+    return drive_section(report.summary, report.figures)
+
+
+def ablation_summary(
+    rows: Sequence[Mapping[str, Any]] | None, folder: str | os.PathLike[str] | None, out: Path
+) -> dict[str, Any] | None:
+    """summary.json's ``drive_study``: the ablation's table from a finished drives study's
+    ``rows`` (None: no study), with its folder named relative to the report's ``out``."""
+    from trimule_mj.experiments.ablation import ablation_table
+    from trimule_mj.outputs import relative_to
+
+    if rows is None:
+        return None
+    return {
+        "folder": relative_to(Path(str(folder)).absolute(), out),
+        "table": ablation_table(rows),
+    }
