@@ -1,0 +1,139 @@
+"""An arc block's words (G2, G3) checked and read into its in-plane centre and radius: offsets
+I J K relative to the start (the centre then moved onto the chord's bisector, so that the end
+point is exact) or a radius R (negative: the long way round). Every refusal names the word."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from trimule_mj.path.gcode.codes import Code, Plane
+from trimule_mj.path.gcode.geometry import (
+    FULL_CIRCLE_TOL,
+    chord,
+    in_plane,
+    onto_bisector,
+    radius_centre,
+)
+from trimule_mj.path.gcode.lexer import Line, Word
+from trimule_mj.path.gcode.units import Units
+
+RADIUS_TOL = 5e-5
+"""Largest difference between an arc's radius to its start and to its end (IJK format), and
+largest shortfall of an R-format radius against half the chord (m): 0.05 mm."""
+
+MIN_RADIUS = 1e-9
+"""Smallest arc radius accepted (m)."""
+
+
+def arc_centre(
+    line: Line,
+    code: str,
+    named: str,
+    given: Mapping[str, Word],
+    start: np.ndarray,
+    end: np.ndarray,
+    plane: Code,
+    units: Units,
+) -> tuple[np.ndarray, float]:
+    """The in-plane centre (2,) (m) and radius (m) of the arc ``code`` ("G2", "G3", written
+    as ``named``) from pose ``start`` to ``end`` (5,) in ``plane``, from its words ``given``.
+
+    Raises:
+        InputError: an offset out of the plane, R with offsets, neither, no in-plane end
+            point, radii that differ by more than :data:`RADIUS_TOL`, an R too short for the
+            chord or of zero, an R-format full circle, a radius below :data:`MIN_RADIUS`.
+    """
+    offsets, r_word = _arc_words(line, named, given, plane)
+    s, e = in_plane(start, plane.name), in_plane(end, plane.name)
+    assert plane.plane is not None
+    if r_word is None:
+        return _offset_centre(line, offsets, s, e, plane.plane, units)
+    return _radius_centre(line, code, r_word, s, e, plane.plane, units)
+
+
+def _arc_words(
+    line: Line, named: str, given: Mapping[str, Word], plane: Code
+) -> tuple[list[Word], Word | None]:
+    """The arc's offset words and its R word, checked against each other and the plane."""
+    assert plane.plane is not None
+    p = plane.plane
+    offset_names = " and ".join(p.offset_letters)
+    offsets = [w for w in given.values() if w.letter in "IJK"]
+    for w in offsets:
+        if w.letter not in p.offset_letters:
+            raise line.error(
+                w, f"not an arc offset in {plane.name} ({p.name} plane); expected {offset_names}"
+            )
+    r_word = given.get("R")
+    if r_word is not None and offsets:
+        raise line.error(
+            r_word,
+            f"an arc radius together with the offset {offsets[0].text}; expected either "
+            f"{offset_names} or R",
+        )
+    if r_word is None and not offsets:
+        raise line.error(
+            named, f"arc with neither offsets nor a radius; expected {offset_names} or R"
+        )
+    if not any(letter in given for letter in p.end_letters):
+        raise line.error(
+            named,
+            f"arc without an end point in the {p.name} plane; expected "
+            f"{' or '.join(p.end_letters)} (write the start's coordinates for a full circle)",
+        )
+    return offsets, r_word
+
+
+def _offset_centre(
+    line: Line, offsets: list[Word], s: np.ndarray, e: np.ndarray, plane: Plane, units: Units
+) -> tuple[np.ndarray, float]:
+    """The centre start + (I J K in the plane), moved onto the chord's bisector."""
+    ofs = np.zeros(3)
+    for w in offsets:
+        ofs["IJK".index(w.letter)] = units.to_m(w.value)
+    i1, i2, _ = plane.axes
+    c = s + np.array([ofs[i1], ofs[i2]])
+    r1 = float(np.hypot(*(s - c)))
+    r2 = float(np.hypot(*(e - c)))
+    first = offsets[0]
+    if abs(r1 - r2) > RADIUS_TOL:
+        raise line.error(
+            first,
+            f"radius to end {units.length_text(r2)} differs from radius to start "
+            f"{units.length_text(r1)} by {units.length_text(abs(r1 - r2))} (> 0.05 mm)",
+        )
+    c = onto_bisector(s, e, c)
+    radius = float(np.hypot(*(s - c)))
+    if not radius >= MIN_RADIUS:
+        raise line.error(first, f"arc radius {units.length_text(radius)} is too small")
+    return c, radius
+
+
+def _radius_centre(
+    line: Line, code: str, r_word: Word, s: np.ndarray, e: np.ndarray, plane: Plane, units: Units
+) -> tuple[np.ndarray, float]:
+    """The centre at |R| from both ends, on the side G2/G3 and R's sign say."""
+    if r_word.value == 0.0:
+        raise line.error(r_word, "arc radius must not be 0")
+    length = chord(s, e)
+    if length < FULL_CIRCLE_TOL:
+        offset_names = " and ".join(plane.offset_letters)
+        raise line.error(
+            r_word, f"an R-format arc cannot be a full circle; expected {offset_names}"
+        )
+    r = units.to_m(r_word.value)
+    radius = abs(r)
+    if radius < length / 2.0 - RADIUS_TOL:
+        raise line.error(
+            r_word,
+            f"radius too small to reach the end point {units.length_text(length)} away "
+            f"(> 0.05 mm short)",
+        )
+    radius = max(radius, length / 2.0)
+    if not radius >= MIN_RADIUS:
+        raise line.error(r_word, f"arc radius {units.length_text(radius)} is too small")
+    side = (1.0 if code == "G3" else -1.0) * math.copysign(1.0, r)
+    return radius_centre(s, e, radius, side), radius

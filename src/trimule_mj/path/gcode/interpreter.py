@@ -1,0 +1,342 @@
+"""The modal interpreter: the lexer's lines, one at a time, through the modal state (motion,
+plane, units, distance mode, feed, spindle) into work-frame blocks, events and notes.
+
+Which codes exist, their groups and the letters each takes come from a
+:class:`~trimule_mj.path.gcode.codes.Subset`: a word letter that some code takes is accepted
+only where a code that takes it is written on the line or, for a motion code, in effect.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+
+from trimule_mj.errors import InputError
+from trimule_mj.path.gcode.arcs import arc_centre
+from trimule_mj.path.gcode.codes import AXES, SUBSET, Subset, either
+from trimule_mj.path.gcode.geometry import MIN_MOVE, ArcShape, Block, arc_shape, frozen
+from trimule_mj.path.gcode.lexer import Line, Word, lines
+from trimule_mj.path.gcode.units import Units
+
+Codes = dict[str, tuple[str, Word]]
+"""The codes written on a line: modal group -> (code, its word)."""
+
+
+@dataclass(frozen=True)
+class Event:
+    """An M code that does not move: spindle on (M3), spindle off (M5), program end (M30).
+
+    Attributes:
+        line: 1-based line number.
+        n: N number on that line, or None.
+        code: "M3", "M5" or "M30".
+        value: spindle speed (rev/min) for M3: the S word on its line, else the last S before
+            it, else None; None for M5 and M30.
+        block_index: index in :attr:`Program.blocks` of the first motion block after the event
+            (``len(blocks)`` if none). M3 and M5 act before the motion on their line, M30 after.
+    """
+
+    line: int
+    n: int | None
+    code: str
+    value: float | None
+    block_index: int
+
+
+@dataclass(frozen=True, eq=False)
+class Program:
+    """A parsed part program.
+
+    Attributes:
+        source: the file name, for messages.
+        blocks: the motion blocks in order (a block that moves nothing is dropped and noted).
+        events: the M3, M5 and M30 events in order.
+        start: the start pose X Y Z (m) A C (rad) (5,): the end of a first motion block that is
+            a G0 with X, Y and Z in G90 (that move is not a block), else all zero.
+        notes: log lines: the initial positioning, dropped blocks.
+    """
+
+    source: str
+    blocks: tuple[Block, ...]
+    events: tuple[Event, ...]
+    start: np.ndarray
+    notes: tuple[str, ...]
+
+
+def parse_program(text: str, source: str = "<program>", subset: Subset = SUBSET) -> Program:
+    """The program in ``text``: its motion blocks, events and start pose (work frame, SI).
+
+    Args:
+        text: the program's text.
+        source: the file name, for messages.
+        subset: the codes and words accepted (the subset of docs/specification.md 7.4).
+
+    Raises:
+        InputError: a lexical error (with its column), an unsupported word or code, a word
+            that no code on its line takes, a broken block (two codes of a modal group, a
+            letter twice, an arc that does not close, a feed move before any F, ...), a word
+            after M30, or a program with no motion block; the message names the file, the
+            line, the N number and the word as written.
+    """
+    state = Interpreter(source, subset)
+    for line in lines(text, source):
+        state.line(line)
+    if not state.blocks:
+        raise InputError(
+            f"{source}: no motion block to run; expected a G0, G1, G2 or G3 move"
+            + (" after the initial positioning" if state.notes else "")
+        )
+    return Program(
+        source=source,
+        blocks=tuple(state.blocks),
+        events=tuple(state.events),
+        start=frozen(state.start),
+        notes=tuple(state.notes),
+    )
+
+
+class Interpreter:
+    """The modal state and the blocks read so far.
+
+    Args:
+        source: the file name, for messages.
+        subset: the codes and words accepted; the modal state starts at its defaults.
+    """
+
+    def __init__(self, source: str, subset: Subset = SUBSET) -> None:
+        self.source = source
+        self.subset = subset
+        self.modal: dict[str, str] = dict(subset.defaults)
+        self.units = Units(inch=self.modal.get("units") == "G20")
+        self.feed_tip: float | None = None
+        self.feed_raw: float | None = None
+        self.spindle: float | None = None
+        self.pos: np.ndarray | None = None
+        self.start = np.zeros(5)
+        self.ended: int | None = None
+        self.blocks: list[Block] = []
+        self.events: list[Event] = []
+        self.notes: list[str] = []
+
+    @property
+    def motion(self) -> str | None:
+        """The motion code in effect, None before the first."""
+        return self.modal.get("motion")
+
+    @property
+    def plane(self) -> str:
+        return self.modal["plane"]
+
+    @property
+    def incremental(self) -> bool:
+        return self.modal["distance"] == "G91"
+
+    def line(self, line: Line) -> None:
+        """Interpret one line: its codes, its settings, then its motion and its M codes."""
+        if not line.words:
+            return
+        if self.ended is not None:
+            raise line.error(
+                line.words[0],
+                f"after M30 (program end, line {self.ended}); expected only comments or %",
+            )
+        codes, given = self._read(line)
+        m_code = self._set_modes(line, codes, given)
+        if self._takes_words(line, codes, given):
+            assert self.motion is not None
+            self.move(line, self.motion, codes["motion"][1] if "motion" in codes else None, given)
+        if m_code == "M30":
+            self.events.append(Event(line.number, line.n, "M30", None, len(self.blocks)))
+            self.ended = line.number
+
+    def _read(self, line: Line) -> tuple[Codes, dict[str, Word]]:
+        """The line's codes by group and its other words by letter, each checked to exist and
+        to appear once (a group's code, a letter)."""
+        codes: Codes = {}
+        given: dict[str, Word] = {}
+        subset = self.subset
+        for w in line.words:
+            if w.letter in ("G", "M"):
+                name = w.code()
+                if name not in subset.by_name:
+                    reason = subset.refused_codes.get(name)
+                    what = f"unsupported code ({reason})" if reason else "unsupported code"
+                    raise line.error(w, f"{what}; {subset.expected}")
+                group = subset.by_name[name].group
+                if group in codes:
+                    raise line.error(
+                        w,
+                        f"a second {group} code on this line (after {codes[group][1].text}); "
+                        "expected one code per modal group",
+                    )
+                codes[group] = (name, w)
+            elif w.letter in subset.words:
+                if w.letter in given:
+                    raise line.error(
+                        w, f"{w.letter} twice on this line (first {given[w.letter].text})"
+                    )
+                given[w.letter] = w
+            else:
+                reason = subset.refused_letters.get(w.letter)
+                what = f"unsupported word ({reason})" if reason else "unsupported word"
+                raise line.error(w, f"{what}; {subset.expected}")
+        return codes, given
+
+    def _set_modes(self, line: Line, codes: Codes, given: dict[str, Word]) -> str | None:
+        """Apply the line's modal codes, then F and S (F in the units this line selects), and
+        record M3 and M5, which act before the line's motion; the line's M code."""
+        for group, (name, _) in codes.items():
+            if group != "M":
+                self.modal[group] = name
+        self.units = Units(inch=self.modal.get("units") == "G20")
+        if "F" in given:
+            f = given["F"]
+            if not f.value > 0.0:
+                raise line.error(f, "feed rate must be > 0")
+            self.feed_tip = self.units.to_m(f.value) / 60.0
+            self.feed_raw = f.value
+        if "S" in given:
+            s = given["S"]
+            if s.value < 0.0:
+                raise line.error(s, "spindle speed must be >= 0")
+            self.spindle = s.value
+        m_code = codes["M"][0] if "M" in codes else None
+        if m_code in ("M3", "M5"):
+            value = self.spindle if m_code == "M3" else None
+            self.events.append(Event(line.number, line.n, m_code, value, len(self.blocks)))
+        return m_code
+
+    def _takes_words(self, line: Line, codes: Codes, given: dict[str, Word]) -> bool:
+        """Check each word against the codes that take it: some code written on the line, or
+        the motion code in effect, must; True when the motion code takes one (the line moves).
+        """
+        active = {name for name, _ in codes.values()}
+        if self.motion is not None:
+            active.add(self.motion)
+        moves = False
+        for w in given.values():
+            takers = self.subset.letter_codes(w.letter)
+            if not takers:
+                continue  # N, F, S: any line
+            if active.isdisjoint(takers):
+                raise line.error(w, self._misplaced(w.letter, takers))
+            moves = moves or self.motion in takers
+        return moves
+
+    def _misplaced(self, letter: str, takers: tuple[str, ...]) -> str:
+        """Why ``letter`` is refused where no code that takes it (``takers``) is active."""
+        noun = self.subset.words[letter]
+        expected = either(takers)
+        modal = all(self.subset.by_name[t].group == "motion" for t in takers)
+        if self.motion is None and modal:
+            return f"{noun} with no motion code active; expected {expected} on or before this line"
+        if self.motion is None:
+            return f"{noun} with no code that takes it; expected {expected} on this line"
+        return f"{noun} in a {self.motion} block; expected {expected}" + (
+            "" if modal else " on this line"
+        )
+
+    def move(self, line: Line, code: str, code_word: Word | None, given: dict[str, Word]) -> None:
+        """The block ``code`` to the line's end point: the initial positioning (noted), a line,
+        an arc, or nothing (noted)."""
+        first = self.pos is None
+        base = np.zeros(5) if self.pos is None else self.pos
+        end = base.copy()
+        for k, letter in enumerate(AXES):
+            if letter in given:
+                value = given[letter].value
+                value = self.units.to_m(value) if k < 3 else math.radians(value)
+                end[k] = base[k] + value if self.incremental else value
+        if not np.all(np.isfinite(end)):
+            raise line.error(next(iter(given.values())), "position out of range")
+        words_text = " ".join(w.text for w in line.words if w.letter != "N")
+        if (
+            first
+            and code == "G0"
+            and not self.incremental
+            and all(letter in given for letter in "XYZ")
+        ):
+            self.pos = end
+            self.start = end.copy()
+            self.notes.append(
+                f"line {line.number}{self._n(line)}: {words_text}: initial positioning, "
+                "not simulated"
+            )
+            return
+        self.pos = base
+        named = code_word.text if code_word is not None else code
+        if code != "G0" and self.feed_tip is None:
+            raise line.error(
+                named, "feed move before any F word; expected an F word on or before this line"
+            )
+        block: Block | None
+        if code in ("G2", "G3"):
+            c, radius = arc_centre(
+                line, code, named, given, base, end, self.subset.by_name[self.plane], self.units
+            )
+            shape = arc_shape(self.plane, code == "G3", base, end, c, radius)
+            block = self._block(line, code, given, base, end, "tip", shape.length, shape)
+        else:
+            block = self.straight(line, code, given, base, end)
+        self.pos = end
+        if block is None:
+            self.notes.append(
+                f"line {line.number}{self._n(line)}: {words_text}: moves nothing, dropped"
+            )
+        else:
+            self.blocks.append(block)
+
+    @staticmethod
+    def _n(line: Line) -> str:
+        return f" (N{line.n})" if line.n is not None else ""
+
+    def _feed(self, code: str, kind: str) -> float:
+        if code == "G0":
+            return math.inf
+        assert self.feed_tip is not None and self.feed_raw is not None
+        return self.feed_tip if kind == "tip" else math.radians(self.feed_raw) / 60.0
+
+    def _block(
+        self,
+        line: Line,
+        code: str,
+        given: dict[str, Word],
+        start: np.ndarray,
+        end: np.ndarray,
+        kind: str,
+        length: float,
+        arc: ArcShape | None = None,
+    ) -> Block:
+        return Block(
+            line=line.number,
+            n=line.n,
+            text=line.text,
+            code=code,
+            words=MappingProxyType({k: w.number for k, w in given.items()}),
+            start=frozen(start),
+            end=frozen(end),
+            plane=self.plane,
+            kind=kind,
+            length=float(length),
+            feed=self._feed(code, kind),
+            center=None if arc is None else arc.center,
+            normal=None if arc is None else arc.normal,
+            radius=0.0 if arc is None else float(arc.radius),
+            sweep=0.0 if arc is None else float(arc.sweep),
+            rise=0.0 if arc is None else float(arc.rise),
+        )
+
+    def straight(
+        self, line: Line, code: str, given: dict[str, Word], start: np.ndarray, end: np.ndarray
+    ) -> Block | None:
+        """A line block, a block that only turns the head, or None if nothing moves."""
+        tip = float(np.linalg.norm(end[:3] - start[:3]))
+        if tip > MIN_MOVE:
+            return self._block(line, code, given, start, end, "tip", tip)
+        turn = float(np.hypot(*(end[3:] - start[3:])))
+        if turn > MIN_MOVE:
+            return self._block(line, code, given, start, end, "rotary", turn)
+        return None
