@@ -1,5 +1,6 @@
-"""Tests of the G-code reader (path/gcode.py): the S path program against SPath, hand-worked
-arcs, the bundled programs against an independent parser, refusals, block geometry and fuzz.
+"""Tests of the G-code reader (path/gcode/): the S path program against SPath, hand-worked
+arcs, the bundled programs against an independent parser, refusals, the code declaration and
+the per-code letter check, block geometry and fuzz.
 
 Units: programs are written in mm (G21) unless a test says G20; blocks hold m and rad.
 """
@@ -17,7 +18,17 @@ from hypothesis import strategies as st
 
 from trimule_mj.errors import InputError
 from trimule_mj.parameters import S_PATH
+from trimule_mj.path import gcode
 from trimule_mj.path.gcode import Block, Program, parse_program, s_path_gcode
+from trimule_mj.path.gcode.codes import (
+    CODES,
+    REFUSED_CODES,
+    REFUSED_LETTERS,
+    SUBSET,
+    WORDS,
+    Code,
+    Subset,
+)
 from trimule_mj.path.geometry import SPath
 
 MM = 1e-3
@@ -439,6 +450,117 @@ BAD = [
 def test_bad_program_is_refused(text: str, pattern: str) -> None:
     with pytest.raises(InputError, match=pattern):
         _parse(text)
+
+
+# ---------------------------------------------------------------------------------------------
+# Each code declared once, and a word's letter checked against the codes that take it
+
+SPEC = Path(__file__).resolve().parents[1] / "docs" / "specification.md"
+
+
+def test_the_lists_and_the_start_state_come_from_the_declaration() -> None:
+    assert gcode.G_CODES == tuple("G0 G1 G2 G3 G17 G18 G19 G20 G21 G54 G90 G91 G94".split())
+    assert gcode.M_CODES == ("M3", "M5", "M30")
+    assert gcode.MOTION_CODES == ("G0", "G1", "G2", "G3")
+    assert gcode.PLANES == ("G17", "G18", "G19")
+    assert gcode.EXPECTED == (
+        "expected one of G0 G1 G2 G3 G17 G18 G19 G20 G21 G54 G90 G91 G94 M3 M5 M30 "
+        "N F S X Y Z A C I J K R"
+    )
+    # docs/specification.md 7.4: "The modal state starts as G17 G21 G90 G94 G54"
+    assert sorted(SUBSET.defaults.values()) == ["G17", "G21", "G54", "G90", "G94"]
+    assert SUBSET.letter_codes("I") == ("G2", "G3")
+    assert SUBSET.letter_codes("X") == ("G0", "G1", "G2", "G3")
+    assert SUBSET.letter_codes("F") == ()
+    assert not set(gcode.G_CODES + gcode.M_CODES) & set(REFUSED_CODES)
+    assert not set(WORDS) & set(REFUSED_LETTERS)
+
+
+def test_the_docs_name_every_declared_code() -> None:
+    text = SPEC.read_text(encoding="utf-8")
+    section = text[text.index("### 7.4 Part programs") : text.index("## 8. The control loop")]
+    subset = section[section.index("**The subset.**") : section.index("**Work frame")]
+    missing = [c.name for c in CODES if not re.search(rf"\b{c.name}\b", subset)]
+    assert not missing, f"specification 7.4's subset does not name {missing}"
+    accepted = gcode.EXPECTED.removeprefix("expected one of ")
+    assert f"Accepted words: {accepted}," in (gcode.__doc__ or "").replace("\n", " ")
+
+
+@pytest.mark.parametrize("code", ["G0", "G1"])
+@pytest.mark.parametrize("letter", ["I", "J", "K", "R"])
+def test_an_arc_word_on_a_line_block_is_refused_naming_line_and_word(
+    code: str, letter: str
+) -> None:
+    with pytest.raises(InputError) as raised:
+        _parse(f"F100\nN40 {code} X1 {letter}2.5")
+    assert str(raised.value) == (
+        f"p.nc:2 (N40): {letter}2.5: arc word in a {code} block; expected G2 or G3"
+    )
+
+
+def test_the_modal_motion_code_decides_which_letters_a_line_takes() -> None:
+    arc = "F100\nG2 X10 Y0 I5 J0\n"
+    p = _parse(arc + "X0 Y0 I-5 J0")  # G2 in effect takes I and J
+    assert [b.code for b in p.blocks] == ["G2", "G2"]
+    assert p.blocks[1].words == {"X": "0", "Y": "0", "I": "-5", "J": "0"}
+    with pytest.raises(
+        InputError, match=r"^p\.nc:4: R3: arc word in a G1 block; expected G2 or G3$"
+    ):
+        _parse(arc + "G1 X0\nX1 R3")
+    with pytest.raises(
+        InputError,
+        match=r"^p\.nc:1: I5: arc word with no motion code active; expected G2 or G3 on or "
+        r"before this line$",
+    ):
+        _parse("I5")
+
+
+def _with_dwell() -> Subset:
+    """The subset and a throwaway G4 that alone takes P: one declaration and one word."""
+    dwell = Code("G4", "non-modal", "dwell for P seconds", takes=("P",))
+    return Subset(
+        codes=(*CODES, dwell),
+        words={**WORDS, "P": "dwell time"},
+        refused_codes={k: v for k, v in REFUSED_CODES.items() if k != "G4"},
+        refused_letters={k: v for k, v in REFUSED_LETTERS.items() if k != "P"},
+    )
+
+
+def test_a_letter_one_code_takes_is_refused_on_a_line_without_that_code() -> None:
+    subset = _with_dwell()
+    p = parse_program("F100\nG1 X1\nN30 G4 P2\nG1 X2", "p.nc", subset)
+    assert [(b.line, b.code, dict(b.words)) for b in p.blocks] == [
+        (2, "G1", {"X": "1"}),
+        (4, "G1", {"X": "2"}),
+    ]
+    refusals = {
+        "F100\nN30 G1 X1 P2": "p.nc:2 (N30): P2: dwell time in a G1 block; expected G4 on "
+        "this line",
+        # G4 is not modal: its P does not carry to the next line
+        "F100\nG1 X1\nG4 P1\nX2 P2": "p.nc:4: P2: dwell time in a G1 block; expected G4 on "
+        "this line",
+        "P2": "p.nc:1: P2: dwell time with no code that takes it; expected G4 on this line",
+    }
+    for text, message in refusals.items():
+        with pytest.raises(InputError) as raised:
+            parse_program(text, "p.nc", subset)
+        assert str(raised.value) == message, text
+    with pytest.raises(InputError, match=r"^p\.nc:2: G4: unsupported code \(dwell\)"):
+        _parse("F100\nG4 P2")  # the bundled subset still refuses it
+
+
+def test_a_subset_declared_twice_or_against_its_refusals_is_refused() -> None:
+    g1 = CODES[1]
+    with pytest.raises(ValueError, match="G1 declared twice"):
+        Subset((*CODES, g1), WORDS, REFUSED_CODES, REFUSED_LETTERS)
+    with pytest.raises(ValueError, match="G4 declared and refused"):
+        Subset((*CODES, Code("G4", "non-modal", "dwell")), WORDS, REFUSED_CODES, REFUSED_LETTERS)
+    with pytest.raises(ValueError, match="G4 takes P, which is not a declared word"):
+        Subset((*CODES, Code("G4", "x", "dwell", takes=("P",))), WORDS, {}, REFUSED_LETTERS)
+    with pytest.raises(ValueError, match="P declared and refused"):
+        Subset(CODES, {**WORDS, "P": "dwell time"}, REFUSED_CODES, REFUSED_LETTERS)
+    with pytest.raises(ValueError, match="two defaults in plane"):
+        Subset((*CODES, Code("G99", "plane", "x", default=True)), WORDS, {}, {})
 
 
 # ---------------------------------------------------------------------------------------------
