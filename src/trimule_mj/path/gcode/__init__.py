@@ -21,9 +21,10 @@ any, and the word as written::
     part.nc:3: column 9: "X1..2": not a number
 
 The modules: :mod:`~.codes` (the declaration), :mod:`~.lexer` (lines into words),
-:mod:`~.interpreter` (the modal state into blocks), :mod:`~.arcs` (an arc's words into its
-centre), :mod:`~.geometry` (a block's curve and distances), :mod:`~.units` (G20/G21) and
-:mod:`~.writer`: :func:`s_path_gcode` writes the paper's S path
+:mod:`~.words` (a line's words against the declaration), :mod:`~.interpreter` (the modal
+state into blocks), :mod:`~.arcs` (an arc's words into its centre), :mod:`~.geometry` (a
+block's curve and distances), :mod:`~.units` (G20/G21) and :mod:`~.writer`:
+:func:`s_path_gcode` writes the paper's S path
 (:class:`~trimule_mj.path.geometry.SPath`) as a program, path-frame (x', z') as work
 (X, Y) = (x', -z').
 """

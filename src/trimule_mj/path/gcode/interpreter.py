@@ -2,8 +2,8 @@
 plane, units, distance mode, feed, spindle) into work-frame blocks, events and notes.
 
 Which codes exist, their groups and the letters each takes come from a
-:class:`~trimule_mj.path.gcode.codes.Subset`: a word letter that some code takes is accepted
-only where a code that takes it is written on the line or, for a motion code, in effect.
+:class:`~trimule_mj.path.gcode.codes.Subset`; each line's words are checked against it first
+(:mod:`~trimule_mj.path.gcode.words`).
 """
 
 from __future__ import annotations
@@ -16,13 +16,11 @@ import numpy as np
 
 from trimule_mj.errors import InputError
 from trimule_mj.path.gcode.arcs import arc_centre
-from trimule_mj.path.gcode.codes import AXES, SUBSET, Subset, either
+from trimule_mj.path.gcode.codes import AXES, SUBSET, Subset
 from trimule_mj.path.gcode.geometry import MIN_MOVE, ArcShape, Block, arc_shape, frozen
 from trimule_mj.path.gcode.lexer import Line, Word, lines
 from trimule_mj.path.gcode.units import Units
-
-Codes = dict[str, tuple[str, Word]]
-"""The codes written on a line: modal group -> (code, its word)."""
+from trimule_mj.path.gcode.words import Codes, check_letters, read_words
 
 
 @dataclass(frozen=True)
@@ -143,47 +141,14 @@ class Interpreter:
                 line.words[0],
                 f"after M30 (program end, line {self.ended}); expected only comments or %",
             )
-        codes, given = self._read(line)
+        codes, given = read_words(line, self.subset)
         m_code = self._set_modes(line, codes, given)
-        if self._takes_words(line, codes, given):
+        if check_letters(line, self.subset, codes, given, self.motion):
             assert self.motion is not None
             self.move(line, self.motion, codes["motion"][1] if "motion" in codes else None, given)
         if m_code == "M30":
             self.events.append(Event(line.number, line.n, "M30", None, len(self.blocks)))
             self.ended = line.number
-
-    def _read(self, line: Line) -> tuple[Codes, dict[str, Word]]:
-        """The line's codes by group and its other words by letter, each checked to exist and
-        to appear once (a group's code, a letter)."""
-        codes: Codes = {}
-        given: dict[str, Word] = {}
-        subset = self.subset
-        for w in line.words:
-            if w.letter in ("G", "M"):
-                name = w.code()
-                if name not in subset.by_name:
-                    reason = subset.refused_codes.get(name)
-                    what = f"unsupported code ({reason})" if reason else "unsupported code"
-                    raise line.error(w, f"{what}; {subset.expected}")
-                group = subset.by_name[name].group
-                if group in codes:
-                    raise line.error(
-                        w,
-                        f"a second {group} code on this line (after {codes[group][1].text}); "
-                        "expected one code per modal group",
-                    )
-                codes[group] = (name, w)
-            elif w.letter in subset.words:
-                if w.letter in given:
-                    raise line.error(
-                        w, f"{w.letter} twice on this line (first {given[w.letter].text})"
-                    )
-                given[w.letter] = w
-            else:
-                reason = subset.refused_letters.get(w.letter)
-                what = f"unsupported word ({reason})" if reason else "unsupported word"
-                raise line.error(w, f"{what}; {subset.expected}")
-        return codes, given
 
     def _set_modes(self, line: Line, codes: Codes, given: dict[str, Word]) -> str | None:
         """Apply the line's modal codes, then F and S (F in the units this line selects), and
@@ -208,36 +173,6 @@ class Interpreter:
             value = self.spindle if m_code == "M3" else None
             self.events.append(Event(line.number, line.n, m_code, value, len(self.blocks)))
         return m_code
-
-    def _takes_words(self, line: Line, codes: Codes, given: dict[str, Word]) -> bool:
-        """Check each word against the codes that take it: some code written on the line, or
-        the motion code in effect, must; True when the motion code takes one (the line moves).
-        """
-        active = {name for name, _ in codes.values()}
-        if self.motion is not None:
-            active.add(self.motion)
-        moves = False
-        for w in given.values():
-            takers = self.subset.letter_codes(w.letter)
-            if not takers:
-                continue  # N, F, S: any line
-            if active.isdisjoint(takers):
-                raise line.error(w, self._misplaced(w.letter, takers))
-            moves = moves or self.motion in takers
-        return moves
-
-    def _misplaced(self, letter: str, takers: tuple[str, ...]) -> str:
-        """Why ``letter`` is refused where no code that takes it (``takers``) is active."""
-        noun = self.subset.words[letter]
-        expected = either(takers)
-        modal = all(self.subset.by_name[t].group == "motion" for t in takers)
-        if self.motion is None and modal:
-            return f"{noun} with no motion code active; expected {expected} on or before this line"
-        if self.motion is None:
-            return f"{noun} with no code that takes it; expected {expected} on this line"
-        return f"{noun} in a {self.motion} block; expected {expected}" + (
-            "" if modal else " on this line"
-        )
 
     def move(self, line: Line, code: str, code_word: Word | None, given: dict[str, Word]) -> None:
         """The block ``code`` to the line's end point: the initial positioning (noted), a line,
