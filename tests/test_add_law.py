@@ -1,6 +1,7 @@
 """A built-in law is one file and one registration line: a throwaway law added to a copy of the
-source tree runs through ``tm.simulate``, ``trimule run --controller`` and a study, with no
-other file edited.
+source tree is exported (``tm.Throwaway``), listed with the baselines (it does not declare
+itself one of the paper's) and in ``trimule run --help``, and runs through ``tm.simulate``,
+``trimule run --controller`` and a study, with no other file edited.
 
 The copy gets its own numba cache (the built-in tick recompiles with the new law in its
 dispatch), so this test costs one cold compile, about 20-40 s on two cores.
@@ -90,20 +91,29 @@ SIMULATE = textwrap.dedent("""
     import json
     import numpy as np
     import trimule_mj as tm
-    from trimule_mj.names import BASELINES, LAWS
+    from trimule_mj import control
+    from trimule_mj.control.registry import baseline_laws, paper_laws
+    from trimule_mj.experiments import case_study
+    from trimule_mj.names import LAWS
     from trimule_mj.sim import native
 
     before = native.python_registrations()
     r = tm.simulate("throwaway", disturbance="dis0", duration=0.2)
     law = tm.simulate("msmc", disturbance="dis0", duration=0.2)
     print(json.dumps({
-        "laws": list(LAWS), "baselines": list(BASELINES),
+        "laws": list(LAWS), "baselines": list(baseline_laws()), "paper": list(paper_laws()),
+        "case_study_baselines": list(case_study.BASELINES),
+        "exported": [tm.Throwaway is control.Throwaway, "Throwaway" in tm.__all__,
+                     "Throwaway" in control.__all__, "Throwaway" in dir(tm)],
         "python_runs": native.python_registrations() - before,
         "rmse": r.metrics["rmse_rad_all"], "msmc_rmse": law.metrics["rmse_rad_all"],
         "tau_differs": bool(np.any(r.traces["tau"][1:, :3] != law.traces["tau"][1:, :3])),
         "s_is_nan": bool(np.isnan(r.traces["s"]).all()),
     }))
 """)
+
+
+CLI = "from trimule_mj.cli import main; import sys; sys.exit(main())"
 
 
 @pytest.fixture(scope="module")
@@ -136,7 +146,15 @@ def test_an_added_law_runs_through_simulate(tree: Path) -> None:
     done = _run(tree, "-c", SIMULATE)
     assert done.returncode == 0, done.stderr[-3000:]
     facts = json.loads(done.stdout.strip().splitlines()[-1])
-    assert facts["laws"][-1] == "throwaway" and "throwaway" in facts["baselines"]
+    assert facts["laws"][-1] == "throwaway"
+    # It declares no ``paper = True``: a baseline, wherever the baselines are read.
+    assert (
+        facts["baselines"]
+        == facts["case_study_baselines"]
+        == ["ctc", "bl_smc", "st_smc", "throwaway"]
+    )
+    assert facts["paper"] == ["pid", "smc", "msmc"]
+    assert facts["exported"] == [True] * 4  # tm.Throwaway and trimule_mj.control.Throwaway
     assert facts["python_runs"] == 0  # the added law runs natively, as the built-ins do
     assert facts["tau_differs"] and facts["s_is_nan"]
     # A critically damped PD at the same bandwidth as MSMC's surface tracks as well to within
@@ -144,12 +162,22 @@ def test_an_added_law_runs_through_simulate(tree: Path) -> None:
     assert 0.0 < facts["rmse"] < 10 * facts["msmc_rmse"] + 1e-6
 
 
+def test_an_added_law_is_in_the_command_line_help(tree: Path) -> None:
+    done = _run(tree, "-c", CLI, "run", "--help")
+    assert done.returncode == 0, done.stderr[-3000:]
+    text = " ".join(done.stdout.split())
+    assert "--controller {pid,smc,msmc,ctc,bl_smc,st_smc,throwaway}" in text
+    assert (
+        "the paper's pid, smc, msmc (default) or the baselines ctc, bl_smc, st_smc, throwaway"
+        in text
+    )
+
+
 def test_an_added_law_runs_from_the_command_line_and_in_a_study(tree: Path) -> None:
-    cli = "from trimule_mj.cli import main; import sys; sys.exit(main())"
     run = _run(
         tree,
         "-c",
-        cli,
+        CLI,
         "run",
         "--controller",
         "throwaway",
@@ -164,7 +192,7 @@ def test_an_added_law_runs_from_the_command_line_and_in_a_study(tree: Path) -> N
     study = _run(
         tree,
         "-c",
-        cli,
+        CLI,
         "study",
         "throwaway.toml",
         "--out",

@@ -9,12 +9,20 @@ import pytest
 from numba import njit
 
 import trimule_mj as tm
-from trimule_mj import names
+from trimule_mj import control, names
 from trimule_mj.control import observation as ob
 from trimule_mj.control.base import NO_STATE, BuiltinLaw
 from trimule_mj.control.pid import WRIST_GAINS
-from trimule_mj.control.registry import REGISTRY, law_class, law_classes, law_number
+from trimule_mj.control.registry import (
+    REGISTRY,
+    baseline_laws,
+    law_class,
+    law_classes,
+    law_number,
+    paper_laws,
+)
 from trimule_mj.errors import TriMuleError
+from trimule_mj.experiments import case_study
 from trimule_mj.layout import Layout, slot
 from trimule_mj.sim import native, plant_side, ticks
 
@@ -108,11 +116,15 @@ def test_observation_round_trips_and_hides_the_model_unless_asked() -> None:
 
 def test_the_registry_is_the_one_list_of_built_in_laws() -> None:
     assert names.LAWS == tuple(REGISTRY)
-    assert names.CONTROLLERS == ("pid", "smc", "msmc")  # the paper's, in the paper's order
-    assert names.BASELINES == ("ctc", "bl_smc", "st_smc")
+    assert paper_laws() == ("pid", "smc", "msmc")  # the paper's, in the paper's order
+    assert baseline_laws() == ("ctc", "bl_smc", "st_smc")
+    assert (case_study.CONTROLLERS, case_study.BASELINES) == (paper_laws(), baseline_laws())
     for number, cls in enumerate(law_classes()):
         assert issubclass(cls, BuiltinLaw) and cls.name == names.LAWS[number]
         assert law_number(cls.name) == number
+        # Both faces export it under its class name, and list it in __all__.
+        assert getattr(tm, cls.__name__) is cls and getattr(control, cls.__name__) is cls
+        assert cls.__name__ in tm.__all__ and cls.__name__ in control.__all__
         assert ticks.BUILTIN_LAWS[number] is cls.kernel  # the dispatch's order is the registry's
         assert cls.__doc__ and cls.summary and cls.gains.slots
         law = cls(**cls.design(_design_inputs()))

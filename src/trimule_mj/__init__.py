@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from trimule_mj.control.registry import class_names
 from trimule_mj.errors import (
     ConvergenceError,
     InputError,
@@ -19,50 +20,38 @@ from trimule_mj.errors import (
 )
 
 if TYPE_CHECKING:
-    from trimule_mj.control import (
-        MSMC,
-        PID,
-        SMC,
-        BoundaryLayerSMC,
-        CompiledLaw,
-        ComputedTorque,
-        Law,
-        NumbaLaw,
-        Observation,
-        SuperTwistingSMC,
-    )
-    from trimule_mj.control.user import load_user_law
-    from trimule_mj.parameters import (
-        RATE_LIMITS,
-        S_PATH,
-        TRIMULE,
-        RateLimits,
-        SPathParameters,
-        TriMuleParameters,
-    )
-    from trimule_mj.path.files import load_path
-    from trimule_mj.path.geometry import ToolPath
-    from trimule_mj.path.motion import Trajectory, s_path
-    from trimule_mj.path.program import ProgramTrajectory, WorkOffset, load_program
-    from trimule_mj.plant.robot import Robot, load_robot
-    from trimule_mj.sim.api import simulate
-    from trimule_mj.sim.closed_loop import RunResult
+    # Static types of the public names that are not laws (``X as X``: a re-export). A
+    # built-in law's class (tm.MSMC, ...) is not named here: that would be a hand list of the
+    # laws beside the registry. The type checker sees it through ``__getattr__`` below as a
+    # ``type[BuiltinLaw]`` (what every registered class is, law_class checks it); import it
+    # from its module (trimule_mj.control.msmc) for its own type.
+    from trimule_mj.control import BuiltinLaw
+    from trimule_mj.control import CompiledLaw as CompiledLaw
+    from trimule_mj.control import Law as Law
+    from trimule_mj.control import NumbaLaw as NumbaLaw
+    from trimule_mj.control import Observation as Observation
+    from trimule_mj.control.user import load_user_law as load_user_law
+    from trimule_mj.parameters import RATE_LIMITS as RATE_LIMITS
+    from trimule_mj.parameters import S_PATH as S_PATH
+    from trimule_mj.parameters import TRIMULE as TRIMULE
+    from trimule_mj.parameters import RateLimits as RateLimits
+    from trimule_mj.parameters import SPathParameters as SPathParameters
+    from trimule_mj.parameters import TriMuleParameters as TriMuleParameters
+    from trimule_mj.path.files import load_path as load_path
+    from trimule_mj.path.geometry import ToolPath as ToolPath
+    from trimule_mj.path.motion import Trajectory as Trajectory
+    from trimule_mj.path.motion import s_path as s_path
+    from trimule_mj.path.program import ProgramTrajectory as ProgramTrajectory
+    from trimule_mj.path.program import WorkOffset as WorkOffset
+    from trimule_mj.path.program import load_program as load_program
+    from trimule_mj.plant.robot import Robot as Robot
+    from trimule_mj.plant.robot import load_robot as load_robot
+    from trimule_mj.sim.api import simulate as simulate
+    from trimule_mj.sim.closed_loop import RunResult as RunResult
 
 __version__ = "0.1.0"
 
 _LAZY = {
-    "trimule_mj.control": (
-        "MSMC",
-        "PID",
-        "SMC",
-        "BoundaryLayerSMC",
-        "CompiledLaw",
-        "ComputedTorque",
-        "Law",
-        "NumbaLaw",
-        "Observation",
-        "SuperTwistingSMC",
-    ),
     "trimule_mj.control.user": ("load_user_law",),
     "trimule_mj.parameters": (
         "RATE_LIMITS",
@@ -79,18 +68,34 @@ _LAZY = {
     "trimule_mj.plant.robot": ("Robot", "load_robot"),
     "trimule_mj.sim.api": ("simulate",),
     "trimule_mj.sim.closed_loop": ("RunResult",),
+    # Every built-in law's class, under the name its registry line gives (tm.MSMC, ...).
+    "trimule_mj.control": (
+        "CompiledLaw",
+        "Law",
+        "NumbaLaw",
+        "Observation",
+        *class_names().values(),
+    ),
 }
 _MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
 
 
-def __getattr__(name: str) -> Any:
-    """A public name's object, imported from its module on first use (then cached here)."""
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module 'trimule_mj' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
+if TYPE_CHECKING:
+
+    def __getattr__(name: str) -> type[BuiltinLaw]:
+        """For the type checker: a name not imported above is a registered law's class."""
+        ...
+
+else:
+
+    def __getattr__(name: str) -> Any:
+        """A public name's object, imported from its module on first use (then cached here)."""
+        module = _MODULE_OF.get(name)
+        if module is None:
+            raise AttributeError(f"module 'trimule_mj' has no attribute {name!r}")
+        value = getattr(importlib.import_module(module), name)
+        globals()[name] = value
+        return value
 
 
 def __dir__() -> list[str]:
@@ -98,38 +103,11 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
-    "MSMC",
-    "PID",
-    "RATE_LIMITS",
-    "SMC",
-    "S_PATH",
-    "TRIMULE",
-    "BoundaryLayerSMC",
-    "CompiledLaw",
-    "ComputedTorque",
     "ConvergenceError",
     "InputError",
-    "Law",
-    "NumbaLaw",
-    "Observation",
-    "ProgramTrajectory",
-    "RateLimits",
-    "Robot",
-    "RunResult",
-    "SPathParameters",
     "SimulationError",
     "SingularityError",
-    "SuperTwistingSMC",
     "TriMuleError",
-    "Trajectory",
-    "ToolPath",
-    "TriMuleParameters",
-    "WorkOffset",
     "WorkspaceError",
-    "load_path",
-    "load_program",
-    "load_robot",
-    "load_user_law",
-    "s_path",
-    "simulate",
+    *sorted(_MODULE_OF),
 ]

@@ -139,7 +139,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             drive=load_drive(args.drive),
         )
     else:
-        controller = args.controller or "msmc"
+        controller = args.controller or DEFAULT_CONTROLLER
         gains = load_gains(args.gains, controller) if args.gains else None
         spec = RunSpec(
             controller,
@@ -306,6 +306,22 @@ def _torques_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+DEFAULT_CONTROLLER = "msmc"
+"""The law ``trimule run`` runs without --controller or --law."""
+
+
+def _controller_help() -> str:
+    """--controller's help, from the laws' declarations (the paper's, then the baselines)."""
+    from trimule_mj.control.registry import baseline_laws, paper_laws
+
+    def listed(laws: tuple[str, ...]) -> str:
+        return ", ".join(f"{n} (default)" if n == DEFAULT_CONTROLLER else n for n in laws)
+
+    return f"a built-in law: the paper's {listed(paper_laws())} or the baselines " + listed(
+        baseline_laws()
+    )
+
+
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The argument parser of ``trimule`` and its subcommands.
 
@@ -373,8 +389,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         "--controller",
         choices=LAWS,
         default=None,
-        help="a built-in law: the paper's pid, smc, msmc (default) or the "
-        "baselines ctc, bl_smc, st_smc",
+        help=_controller_help() if full or only == "run" else "a built-in law",
     )
     which.add_argument(
         "--law",

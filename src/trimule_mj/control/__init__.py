@@ -4,7 +4,9 @@ The plant side of a tick (encoders, saturation, disturbances, traces) is not her
 :mod:`trimule_mj.sim.plant_side`.
 
 The names load on first use (module ``__getattr__``), so that :mod:`.registry` can be read
-without loading numba.
+without loading numba. The built-in laws' classes are not listed here: each is exported under
+the class name its registry line gives (:func:`.registry.class_names`), so that a law added to
+the registry is ``trimule_mj.control.<Class>`` with no other edit.
 """
 
 from __future__ import annotations
@@ -12,55 +14,57 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from trimule_mj.control.registry import REGISTRY
+
 if TYPE_CHECKING:
-    from trimule_mj.control.base import BuiltinLaw, CompiledLaw, ControlOutput, Law, NumbaLaw
-    from trimule_mj.control.bl_smc import BoundaryLayerSMC
-    from trimule_mj.control.ctc import ComputedTorque
-    from trimule_mj.control.gains import GainSet, bundled_gains, bundled_gains_path, load_gains
-    from trimule_mj.control.msmc import MSMC
-    from trimule_mj.control.observation import Observation
-    from trimule_mj.control.pid import PID, WristPID
-    from trimule_mj.control.smc import SMC
-    from trimule_mj.control.st_smc import SuperTwistingSMC
+    # Static types of the names that are not laws. A law's class is not named here: that
+    # would be a hand list of the laws beside the registry. The type checker sees it through
+    # ``__getattr__`` below as a ``type[BuiltinLaw]`` (what every registered class is,
+    # law_class checks it); its own module (trimule_mj.control.msmc:MSMC) gives its own type.
+    # (``X as X``: a re-export, as ruff and mypy read it.)
+    from trimule_mj.control.base import BuiltinLaw as BuiltinLaw
+    from trimule_mj.control.base import CompiledLaw as CompiledLaw
+    from trimule_mj.control.base import ControlOutput as ControlOutput
+    from trimule_mj.control.base import Law as Law
+    from trimule_mj.control.base import NumbaLaw as NumbaLaw
+    from trimule_mj.control.gains import GainSet as GainSet
+    from trimule_mj.control.gains import bundled_gains as bundled_gains
+    from trimule_mj.control.gains import bundled_gains_path as bundled_gains_path
+    from trimule_mj.control.gains import load_gains as load_gains
+    from trimule_mj.control.observation import Observation as Observation
+    from trimule_mj.control.pid import WristPID as WristPID
 
-_LAZY = {
-    "base": ("BuiltinLaw", "CompiledLaw", "ControlOutput", "Law", "NumbaLaw"),
-    "bl_smc": ("BoundaryLayerSMC",),
-    "ctc": ("ComputedTorque",),
-    "gains": ("GainSet", "bundled_gains", "bundled_gains_path", "load_gains"),
-    "msmc": ("MSMC",),
-    "observation": ("Observation",),
-    "pid": ("PID", "WristPID"),
-    "smc": ("SMC",),
-    "st_smc": ("SuperTwistingSMC",),
+_SUPPORT = {
+    "trimule_mj.control.base": ("BuiltinLaw", "CompiledLaw", "ControlOutput", "Law", "NumbaLaw"),
+    "trimule_mj.control.gains": ("GainSet", "bundled_gains", "bundled_gains_path", "load_gains"),
+    "trimule_mj.control.observation": ("Observation",),
+    "trimule_mj.control.pid": ("WristPID",),
 }
-_MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
+"""The public names that are not built-in laws, by module."""
+_MODULE_OF = {name: module for module, names in _SUPPORT.items() for name in names} | {
+    target.partition(":")[2]: target.partition(":")[0] for target in REGISTRY.values()
+}
+"""Every public name -> its module: the names above and each registered law's class."""
 
 
-def __getattr__(name: str) -> Any:
-    """A public name's object, imported from its module on first use."""
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module 'trimule_mj.control' has no attribute {name!r}")
-    return getattr(importlib.import_module(f"trimule_mj.control.{module}"), name)
+if TYPE_CHECKING:
+
+    def __getattr__(name: str) -> type[BuiltinLaw]:
+        """For the type checker: a name not imported above is a registered law's class."""
+        ...
+
+else:
+
+    def __getattr__(name: str) -> Any:
+        """A public name's object, imported from its module on first use."""
+        module = _MODULE_OF.get(name)
+        if module is None:
+            raise AttributeError(f"module 'trimule_mj.control' has no attribute {name!r}")
+        return getattr(importlib.import_module(module), name)
 
 
-__all__ = [
-    "MSMC",
-    "PID",
-    "SMC",
-    "BoundaryLayerSMC",
-    "BuiltinLaw",
-    "CompiledLaw",
-    "ComputedTorque",
-    "ControlOutput",
-    "GainSet",
-    "Law",
-    "NumbaLaw",
-    "Observation",
-    "SuperTwistingSMC",
-    "WristPID",
-    "bundled_gains",
-    "bundled_gains_path",
-    "load_gains",
-]
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_MODULE_OF))
+
+
+__all__ = sorted(_MODULE_OF)

@@ -67,6 +67,25 @@ def law_classes() -> tuple[type[BuiltinLaw], ...]:
     return tuple(law_class(name) for name in REGISTRY)
 
 
+def paper_laws() -> tuple[str, ...]:
+    """The paper's laws (PID, SMC, MSMC), in registry order (the paper's, worst first): every
+    built-in law that declares ``paper = True``. Loads the declarations (numba)."""
+    return tuple(cls.name for cls in law_classes() if cls.paper)
+
+
+def baseline_laws() -> tuple[str, ...]:
+    """The baselines, in registry order: every built-in law that does not declare itself one of
+    the paper's (``paper = False``, the default). Loads the declarations (numba)."""
+    return tuple(cls.name for cls in law_classes() if not cls.paper)
+
+
+def class_names() -> dict[str, str]:
+    """Each built-in law's public class name, by law name (``{"msmc": "MSMC", ...}``), read
+    from the table without loading anything: the names ``trimule_mj`` and
+    ``trimule_mj.control`` export."""
+    return {name: target.partition(":")[2] for name, target in REGISTRY.items()}
+
+
 def law_number(name: str) -> int:
     """The dispatch number of built-in law ``name`` (its position in :data:`REGISTRY`)."""
     return list(REGISTRY).index(name)

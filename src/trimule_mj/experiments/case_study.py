@@ -44,8 +44,21 @@ PROGRAM_DISTURBANCE = "dis1"
 """The program runs' disturbance: the paper's main case."""
 PROGRAM_LAWS: tuple[str, ...] = LAWS
 """The laws run on the program (seed 0, nominal plant, ideal drive, settled start)."""
-BASELINES: tuple[str, ...] = ("ctc", "bl_smc", "st_smc")
-"""The laws that are not the paper's: the program section names the best of them."""
+
+
+def __getattr__(name: str) -> tuple[str, ...]:
+    """CONTROLLERS, the paper's laws (PID, SMC, MSMC, worst first), and BASELINES, the laws
+    that are not the paper's (the program section names the best of them), each read from the
+    laws' declarations (``paper``; :func:`~trimule_mj.control.registry.paper_laws`,
+    :func:`~trimule_mj.control.registry.baseline_laws`) on first use: the declarations load
+    numba, the rest of this module does not."""
+    if name in ("CONTROLLERS", "BASELINES"):
+        from trimule_mj.control.registry import baseline_laws, paper_laws
+
+        value = paper_laws() if name == "CONTROLLERS" else baseline_laws()
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def program_run_name(controller: str) -> str:
