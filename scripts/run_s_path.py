@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 import trimule_mj as tm
-from trimule_mj.names import CONTROLLERS, PAPER_DISTURBANCES
+from trimule_mj.control.registry import paper_laws
+from trimule_mj.names import PAPER_DISTURBANCES
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
 
@@ -40,7 +41,7 @@ def main() -> int:
 
     metrics = {}
     print(f"{'controller':>10} {'RMSE (rad)':>11} {'max |e| (rad)':>14} {'chattering (N m/s)':>19}")
-    for controller in CONTROLLERS:
+    for controller in paper_laws():
         spec = RunSpec(controller, args.disturbance, args.seed, duration=duration)
         result = run_closed_loop(robot, path, spec)  # raises SimulationError if it diverges
         m = result.metrics

@@ -21,7 +21,8 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 REGISTRY_LINE = '    "throwaway": "trimule_mj.control.throwaway:Throwaway",\n'
-"""The one line the registry needs (after the last built-in law's)."""
+"""The one line the registry (``trimule_mj.names.REGISTRY``) needs, after the last built-in
+law's."""
 
 THROWAWAY = textwrap.dedent('''
     """A throwaway law: model-based PD with a bias, to show what adding a law takes."""
@@ -124,9 +125,9 @@ def tree(tmp_path_factory: pytest.TempPathFactory) -> Path:
         shutil.copytree(
             REPO / part, root / part, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc")
         )
-    control = root / "src" / "trimule_mj" / "control"
-    (control / "throwaway.py").write_text(THROWAWAY)
-    registry = control / "registry.py"
+    package = root / "src" / "trimule_mj"
+    (package / "control" / "throwaway.py").write_text(THROWAWAY)
+    registry = package / "names.py"  # names.REGISTRY
     text = registry.read_text()
     anchor = '    "st_smc": "trimule_mj.control.st_smc:SuperTwistingSMC",\n'
     assert anchor in text

@@ -11,9 +11,9 @@ import pytest
 
 import trimule_mj as tm
 from trimule_mj.path.motion import s_path
+from trimule_mj.record.outputs import write_run_outputs
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 from trimule_mj.sim.metrics import compute_metrics
-from trimule_mj.sim.outputs import write_run_outputs
 from trimule_mj.sim.tooltip import axis_angle
 
 

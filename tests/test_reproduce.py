@@ -18,6 +18,7 @@ from scipy import stats
 from trimule_mj.control import bundled_gains_path
 from trimule_mj.experiments.case_study import (
     BASELINES,
+    CONTROLLERS,
     EXTENDED_RUNS,
     PROGRAM_LAWS,
     QUICK_SEEDS,
@@ -30,7 +31,7 @@ from trimule_mj.experiments.case_study import (
 )
 from trimule_mj.experiments.report import read_table
 from trimule_mj.experiments.reproduce import QUICK_OUT, add_arguments, main_reproduce
-from trimule_mj.names import CONTROLLERS, PLANTS
+from trimule_mj.names import PLANTS
 from trimule_mj.outputs import MARKER, marker_command
 from trimule_mj.sim.metrics import worst_blocks
 from trimule_mj.sim.torque_check import PLANTS as WRIST_MODES

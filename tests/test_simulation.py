@@ -264,7 +264,8 @@ def test_cli_run_loads_the_robot_once_validates_once_and_records_the_simulated_p
 ) -> None:
     from trimule_mj import cli
     from trimule_mj.plant.robot import plant_model
-    from trimule_mj.sim import closed_loop, outputs
+    from trimule_mj.record import outputs
+    from trimule_mj.sim import closed_loop
 
     calls = {"load_robot": 0, "validate_spec": 0}
     real_load, real_validate = tm.load_robot, closed_loop.validate_spec

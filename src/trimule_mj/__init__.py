@@ -1,7 +1,9 @@
 """trimule-mj: the TriMule 5-DOF hybrid robot in MuJoCo with sliding-mode control.
 
 The public names load on first use (module ``__getattr__``): ``import trimule_mj`` stays
-light, and numba, SciPy and MuJoCo load only with what needs them.
+light, and numba, SciPy and MuJoCo load only with what needs them. Importing any module of the
+package runs this one first, so at import it reads only the lowest layer (the errors and the
+law registry's names, :data:`trimule_mj.names.REGISTRY`).
 """
 
 from __future__ import annotations
@@ -9,7 +11,6 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from trimule_mj.control.registry import class_names
 from trimule_mj.errors import (
     ConvergenceError,
     InputError,
@@ -18,6 +19,7 @@ from trimule_mj.errors import (
     TriMuleError,
     WorkspaceError,
 )
+from trimule_mj.names import REGISTRY
 
 if TYPE_CHECKING:
     # Static types of the public names that are not laws (``X as X``: a re-export). A
@@ -25,6 +27,7 @@ if TYPE_CHECKING:
     # laws beside the registry. The type checker sees it through ``__getattr__`` below as a
     # ``type[BuiltinLaw]`` (what every registered class is, law_class checks it); import it
     # from its module (trimule_mj.control.msmc) for its own type.
+    from trimule_mj.api import simulate as simulate
     from trimule_mj.control import BuiltinLaw
     from trimule_mj.control import CompiledLaw as CompiledLaw
     from trimule_mj.control import Law as Law
@@ -46,7 +49,6 @@ if TYPE_CHECKING:
     from trimule_mj.path.program import load_program as load_program
     from trimule_mj.plant.robot import Robot as Robot
     from trimule_mj.plant.robot import load_robot as load_robot
-    from trimule_mj.sim.api import simulate as simulate
     from trimule_mj.sim.closed_loop import RunResult as RunResult
 
 __version__ = "0.1.0"
@@ -66,7 +68,7 @@ _LAZY = {
     "trimule_mj.path.motion": ("Trajectory", "s_path"),
     "trimule_mj.path.program": ("ProgramTrajectory", "WorkOffset", "load_program"),
     "trimule_mj.plant.robot": ("Robot", "load_robot"),
-    "trimule_mj.sim.api": ("simulate",),
+    "trimule_mj.api": ("simulate",),
     "trimule_mj.sim.closed_loop": ("RunResult",),
     # Every built-in law's class, under the name its registry line gives (tm.MSMC, ...).
     "trimule_mj.control": (
@@ -74,7 +76,7 @@ _LAZY = {
         "Law",
         "NumbaLaw",
         "Observation",
-        *class_names().values(),
+        *(target.partition(":")[2] for target in REGISTRY.values()),
     ),
 }
 _MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}

@@ -10,7 +10,6 @@ import argparse
 import math
 import os
 from collections.abc import Callable
-from typing import Any
 
 from trimule_mj.errors import InputError
 
@@ -168,21 +167,3 @@ def check_duration(
     n_ticks = round(value / tick)
     check_memory(n_ticks * bytes_per_tick, f"{n_ticks:.3g} control ticks", f"{label} = {value!r}")
     return float(value)
-
-
-def drive_arg(text: str) -> Any:
-    """``--drive``: "ideal" (None), "servo" or a drive file, loaded and checked while the
-    command line is read (a bad file is refused before any work)."""
-    from trimule_mj.plant.drive import load_drive
-
-    try:
-        return load_drive(text)
-    except InputError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-def drive_source_arg(text: str) -> str:
-    """``--drive`` of a command that passes the drive on by name: the text itself, after the
-    drive it names is loaded and checked (:func:`drive_arg`)."""
-    drive_arg(text)
-    return text

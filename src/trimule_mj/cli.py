@@ -9,7 +9,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from trimule_mj.argtypes import (
-    drive_arg,
     int_at_least,
     nonnegative_seconds,
     out_dir,
@@ -18,6 +17,7 @@ from trimule_mj.argtypes import (
 )
 from trimule_mj.errors import InputError, TriMuleError
 from trimule_mj.names import DISTURBANCES, LAWS, PLANTS, VARIANTS, disturbance_argument
+from trimule_mj.plant.drive import drive_argument
 
 if TYPE_CHECKING:
     from trimule_mj.path.program import Reference
@@ -118,8 +118,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from trimule_mj.control.user import load_user_law
     from trimule_mj.plant.drive import load_drive
     from trimule_mj.plant.robot import plant_model
+    from trimule_mj.record.outputs import write_run_outputs
     from trimule_mj.sim.closed_loop import RunSpec, law_name, run_closed_loop
-    from trimule_mj.sim.outputs import write_run_outputs
 
     if args.law_gains and not args.law:
         raise InputError("--law-gains goes with --law FILE.py:NAME")
@@ -291,7 +291,7 @@ def _torques_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--drive",
-        type=drive_arg,
+        type=drive_argument,
         default=None,
         metavar="NAME|FILE.toml",
         help="the drives: ideal (default) or servo or a drive file; a servo drive's motors "
@@ -445,7 +445,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     p.add_argument(
         "--drive",
         default=None,
-        type=drive_arg,
+        type=drive_argument,
         metavar="ideal|servo|FILE.toml",
         help="the drives: ideal (rigid, exact, no delay; default), servo (drives/servo.toml: "
         "screw compliance, friction, current loop, one tick of delay, encoder counts) or "

@@ -1,27 +1,30 @@
-"""The package's name lists, each defined once: laws, disturbance cases, model variants, joints."""
+"""The package's name lists, each defined once: laws, disturbance cases, model variants, joints.
+
+The lowest layer: it imports nothing of the package but its errors."""
 
 from __future__ import annotations
 
-from trimule_mj.control.registry import REGISTRY
 from trimule_mj.errors import InputError
 
+REGISTRY: dict[str, str] = {
+    "pid": "trimule_mj.control.pid:PID",
+    "smc": "trimule_mj.control.smc:SMC",
+    "msmc": "trimule_mj.control.msmc:MSMC",
+    "ctc": "trimule_mj.control.ctc:ComputedTorque",
+    "bl_smc": "trimule_mj.control.bl_smc:BoundaryLayerSMC",
+    "st_smc": "trimule_mj.control.st_smc:SuperTwistingSMC",
+}
+"""The registry of the built-in laws, one registration line each: law name -> ``module:Class``
+of its declaration (a :class:`~trimule_mj.control.base.BuiltinLaw` in a file of its own under
+``trimule_mj/control/``); the position is its dispatch number. Only the names are here, in the
+package's lowest layer, so that every layer reads them without loading control;
+:mod:`trimule_mj.control.registry` loads the classes."""
+
 LAWS: tuple[str, ...] = tuple(REGISTRY)
-"""Every built-in law of the active motors, in the registry's order
-(:mod:`trimule_mj.control.registry`; each is declared in its own file)."""
-
-
-def __getattr__(name: str) -> tuple[str, ...]:
-    """CONTROLLERS (the paper's three laws of the active motors, in the paper's order, worst
-    first) and BASELINES (the laws the paper does not compare against), read from each law's
-    declaration (``paper``) on first use: the declarations load numba, the names above do not."""
-    if name in ("CONTROLLERS", "BASELINES"):
-        from trimule_mj.control.registry import law_class
-
-        paper = name == "CONTROLLERS"
-        value = tuple(law for law in LAWS if law_class(law).paper == paper)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'trimule_mj.names' has no attribute {name!r}")
+"""Every built-in law of the active motors, in the registry's order. Which of them are the
+paper's and which are baselines, each declares (``paper``):
+:func:`trimule_mj.control.registry.paper_laws` and
+:func:`~trimule_mj.control.registry.baseline_laws`."""
 
 
 DISTURBANCES = ("dis0", "dis1", "dis2", "cut")

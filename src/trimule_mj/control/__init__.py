@@ -5,7 +5,7 @@ The plant side of a tick (encoders, saturation, disturbances, traces) is not her
 
 The names load on first use (module ``__getattr__``), so that :mod:`.registry` can be read
 without loading numba. The built-in laws' classes are not listed here: each is exported under
-the class name its registry line gives (:func:`.registry.class_names`), so that a law added to
+the class name its registry line gives (:data:`trimule_mj.names.REGISTRY`), so that a law added to
 the registry is ``trimule_mj.control.<Class>`` with no other edit.
 """
 
@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from trimule_mj.control.registry import REGISTRY
+from trimule_mj.names import REGISTRY
 
 if TYPE_CHECKING:
     # Static types of the names that are not laws. A law's class is not named here: that

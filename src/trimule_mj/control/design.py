@@ -137,8 +137,8 @@ def gain_files(robot: Robot, gain_set: str = "ideal") -> dict[str, str]:
 
 
 if __name__ == "__main__":
-    from trimule_mj import load_robot
     from trimule_mj.control.registry import gain_set_dir
+    from trimule_mj.plant.robot import load_robot
 
     for gain_set in GAIN_SETS:
         for name, text in gain_files(load_robot(), gain_set).items():

@@ -1,11 +1,13 @@
-"""The built-in laws: one registration line each, in the order of their compiled dispatch.
+"""The built-in laws' declarations, loaded from their registration lines.
 
 A law is declared in a file of its own under ``trimule_mj/control/`` as a
-:class:`~trimule_mj.control.base.BuiltinLaw` subclass (name, gains, state, kernel, docstring,
-gain design). Adding one takes that file and one line here; the name lists
-(:mod:`trimule_mj.names`), the gain-file validation, the compiled dispatch and the gain design
-all read the class. The table names the class by module path so that reading the names costs
-nothing (the command line parses without loading numba).
+:class:`~trimule_mj.control.base.BuiltinLaw` subclass (name, paper or baseline, gains, state,
+kernel, docstring, gain design). Adding one takes that file and one line in
+:data:`trimule_mj.names.REGISTRY` (``name -> module:Class``, in the order of the compiled
+dispatch). The table sits in :mod:`trimule_mj.names`, the package's lowest layer, so that
+reading the names costs nothing and imports no control module; this module loads the classes,
+and the name lists, the public class names, the paper's laws and the baselines, the
+gain-file validation, the compiled dispatch and the gain design all read them from here.
 """
 
 from __future__ import annotations
@@ -14,18 +16,21 @@ import importlib
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from trimule_mj.names import REGISTRY
+
 if TYPE_CHECKING:
     from trimule_mj.control.base import BuiltinLaw
 
-REGISTRY: dict[str, str] = {
-    "pid": "trimule_mj.control.pid:PID",
-    "smc": "trimule_mj.control.smc:SMC",
-    "msmc": "trimule_mj.control.msmc:MSMC",
-    "ctc": "trimule_mj.control.ctc:ComputedTorque",
-    "bl_smc": "trimule_mj.control.bl_smc:BoundaryLayerSMC",
-    "st_smc": "trimule_mj.control.st_smc:SuperTwistingSMC",
-}
-"""Law name -> ``module:Class`` of its declaration; the position is its dispatch number."""
+__all__ = [
+    "REGISTRY",
+    "baseline_laws",
+    "gain_set_dir",
+    "law_class",
+    "law_classes",
+    "law_number",
+    "paper_laws",
+    "repo_gains_dir",
+]
 
 _CLASSES: dict[str, type[BuiltinLaw]] = {}
 
@@ -77,13 +82,6 @@ def baseline_laws() -> tuple[str, ...]:
     """The baselines, in registry order: every built-in law that does not declare itself one of
     the paper's (``paper = False``, the default). Loads the declarations (numba)."""
     return tuple(cls.name for cls in law_classes() if not cls.paper)
-
-
-def class_names() -> dict[str, str]:
-    """Each built-in law's public class name, by law name (``{"msmc": "MSMC", ...}``), read
-    from the table without loading anything: the names ``trimule_mj`` and
-    ``trimule_mj.control`` export."""
-    return {name: target.partition(":")[2] for name, target in REGISTRY.items()}
 
 
 def law_number(name: str) -> int:

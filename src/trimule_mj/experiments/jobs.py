@@ -217,7 +217,7 @@ def write_run(outcome: JobOutcome, runs_dir: Path, job: Job) -> None:
     from trimule_mj.experiments.runner import process_robot
     from trimule_mj.plant.drive import load_drive
     from trimule_mj.plant.robot import plant_model
-    from trimule_mj.sim.outputs import write_run_outputs
+    from trimule_mj.record.outputs import write_run_outputs
 
     plant, drive = job.plant, job.drive
     model = (

@@ -11,6 +11,7 @@ import numpy as np
 
 from trimule_mj.control import GainSet
 from trimule_mj.experiments.case_study import (
+    CONTROLLERS,
     PAPER_MSMC_MAX_ABS_ERR_RAD,
     PAPER_MSMC_RMSE_RAD,
     PAPER_SMC_RMSE_RAD,
@@ -22,7 +23,7 @@ from trimule_mj.experiments.case_study import (
     VARIANT,
     run_name,
 )
-from trimule_mj.names import CONTROLLERS, PAPER_DISTURBANCES
+from trimule_mj.names import PAPER_DISTURBANCES
 from trimule_mj.parameters import TRIMULE
 from trimule_mj.sim.torque_check import PLANTS
 

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from trimule_mj.argtypes import drive_source_arg, int_at_least, out_dir
+from trimule_mj.argtypes import int_at_least, out_dir
 from trimule_mj.control import GainSet, bundled_gains, bundled_gains_path, load_gains
 from trimule_mj.control.gains import plain_table
 from trimule_mj.errors import InputError, TriMuleError
@@ -67,6 +67,7 @@ from trimule_mj.experiments.report import read_table, versions, write_report
 from trimule_mj.experiments.report_sections import columns_of
 from trimule_mj.experiments.seeds import ordering_tests, seed_statistics
 from trimule_mj.names import LAWS, PLANTS
+from trimule_mj.plant.drive import drive_source_argument
 
 DEFAULT_OUT = "out/reproduce"
 QUICK_OUT = "out/reproduce-quick"
@@ -388,7 +389,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--drive",
         default="servo",
-        type=drive_source_arg,
+        type=drive_source_argument,
         metavar="NAME|FILE.toml",
         help="the drive the report sets beside the ideal one: servo (default, the bundled "
         "drives/servo.toml), a drive file, or ideal (none)",

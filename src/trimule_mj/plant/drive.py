@@ -263,6 +263,25 @@ def load_drive(drive: str | os.PathLike[str] | ServoDrive | None) -> ServoDrive 
     return parse_drive(read_drive_doc(path), str(path), path.stem)
 
 
+def drive_argument(text: str) -> ServoDrive | None:
+    """An argparse type, ``--drive``: "ideal" (None), "servo" or a drive file, loaded and
+    checked while the command line is read (a bad file is refused before any work, with
+    :func:`load_drive`'s message)."""
+    import argparse
+
+    try:
+        return load_drive(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def drive_source_argument(text: str) -> str:
+    """``--drive`` of a command that passes the drive on by name: the text itself, after the
+    drive it names is loaded and checked (:func:`drive_argument`)."""
+    drive_argument(text)
+    return text
+
+
 BASE_DEPTH = 8
 """The longest chain of ``base`` files a drive file may stand on (a loop is refused)."""
 

@@ -85,7 +85,7 @@ class RunResult:
     traces: dict[str, np.ndarray]
     metrics: dict[str, Any] = field(default_factory=dict)
     recording: Path | None = None
-    """The run's Rerun recording, if one was written (:func:`trimule_mj.sim.api.simulate`)."""
+    """The run's Rerun recording, if one was written (:func:`trimule_mj.api.simulate`)."""
 
 
 def resolve_gains(spec: RunSpec) -> GainSet:
