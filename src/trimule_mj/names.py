@@ -1,6 +1,7 @@
 """The package's name lists, each defined once: laws, disturbance cases, model variants, joints.
 
-The lowest layer: it imports nothing of the package but its errors."""
+The lowest layer: it imports nothing of the package but its errors.
+"""
 
 from __future__ import annotations
 

@@ -5,8 +5,8 @@ The plant side of a tick (encoders, saturation, disturbances, traces) is not her
 
 The names load on first use (module ``__getattr__``), so that :mod:`.registry` can be read
 without loading numba. The built-in laws' classes are not listed here: each is exported under
-the class name its registry line gives (:data:`trimule_mj.names.REGISTRY`), so that a law added to
-the registry is ``trimule_mj.control.<Class>`` with no other edit.
+the class name its registry line gives (:data:`trimule_mj.names.REGISTRY`), so that a law
+added to the registry is ``trimule_mj.control.<Class>`` with no other edit.
 """
 
 from __future__ import annotations
