@@ -18,6 +18,7 @@ from scipy import stats
 from trimule_mj.control import bundled_gains_path
 from trimule_mj.experiments.case_study import (
     BASELINES,
+    CONTROLLERS,
     EXTENDED_RUNS,
     PROGRAM_LAWS,
     QUICK_SEEDS,
@@ -30,7 +31,7 @@ from trimule_mj.experiments.case_study import (
 )
 from trimule_mj.experiments.report import read_table
 from trimule_mj.experiments.reproduce import QUICK_OUT, add_arguments, main_reproduce
-from trimule_mj.names import CONTROLLERS, LAWS, PLANTS
+from trimule_mj.names import LAWS, PLANTS
 from trimule_mj.outputs import MARKER, marker_command
 from trimule_mj.sim.metrics import worst_blocks
 from trimule_mj.sim.torque_check import PLANTS as WRIST_MODES
@@ -405,3 +406,17 @@ def test_example_script_runs_in_quick_mode(tmp_path: Path, script: str) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert any((tmp_path / "o").iterdir())
+
+
+def test_the_integrators_sentence_follows_the_laws_declarations() -> None:
+    """The damping section says the laws whose ratio holds over the whole grid integrate the
+    error exactly when they are the laws that declare an ``integrator`` (PID, ST-SMC)."""
+    from trimule_mj.control.registry import integrating_laws
+    from trimule_mj.experiments.report.damping import _integrators
+
+    laws = list(integrating_laws())
+    assert laws == ["pid", "st_smc"]
+    sentence = _integrators(laws)
+    assert sentence.startswith(" Both integrate the error (PID's integrator, the super-twisting")
+    assert _integrators(["pid"]) == "" and _integrators([*laws, "msmc"]) == ""
+    assert _integrators([]) == ""

@@ -221,6 +221,9 @@ class BuiltinLaw(CompiledLaw):
     Class attributes a subclass sets:
         name: the law's name (:data:`trimule_mj.names.LAWS`, the gain file's ``controller``).
         paper: True for the paper's three laws (PID, SMC, MSMC), False for a baseline.
+        integrator: what in the law integrates the tracking error ("PID's integrator"), or
+            "" if nothing does (the report says which laws can build up a torque against a
+            slowly varying load).
         summary: one line on what the law is (the gain file's header).
         uses_model: whether its kernel reads M_J, C_J, G_J.
         kernel: its compiled kernel, ``staticmethod(kernel)``.
@@ -232,6 +235,7 @@ class BuiltinLaw(CompiledLaw):
     """
 
     paper: ClassVar[bool] = False
+    integrator: ClassVar[str] = ""
     summary: ClassVar[str] = ""
     gains: ClassVar[Layout]
     state_layout: ClassVar[Layout] = NO_STATE

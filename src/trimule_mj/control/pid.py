@@ -92,6 +92,7 @@ class PID(BuiltinLaw):
 
     name = "pid"
     paper = True
+    integrator = "PID's integrator"
     summary = "PID on each motor, tuned by pole placement on the identified inertia."
     uses_model = False
     kernel = staticmethod(pid_law)

@@ -1,11 +1,13 @@
-"""The built-in laws: one registration line each, in the order of their compiled dispatch.
+"""The built-in laws' declarations, loaded from their registration lines.
 
 A law is declared in a file of its own under ``trimule_mj/control/`` as a
-:class:`~trimule_mj.control.base.BuiltinLaw` subclass (name, gains, state, kernel, docstring,
-gain design). Adding one takes that file and one line here; the name lists
-(:mod:`trimule_mj.names`), the gain-file validation, the compiled dispatch and the gain design
-all read the class. The table names the class by module path so that reading the names costs
-nothing (the command line parses without loading numba).
+:class:`~trimule_mj.control.base.BuiltinLaw` subclass (name, paper or baseline, gains, state,
+kernel, docstring, gain design). Adding one takes that file and one line in
+:data:`trimule_mj.names.REGISTRY` (``name -> module:Class``, in the order of the compiled
+dispatch). The table sits in :mod:`trimule_mj.names`, the package's lowest layer, so that
+reading the names costs nothing and imports no control module; this module loads the classes,
+and the name lists, the public class names, the paper's laws and the baselines, the
+gain-file validation, the compiled dispatch and the gain design all read them from here.
 """
 
 from __future__ import annotations
@@ -14,18 +16,21 @@ import importlib
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from trimule_mj.names import REGISTRY
+
 if TYPE_CHECKING:
     from trimule_mj.control.base import BuiltinLaw
 
-REGISTRY: dict[str, str] = {
-    "pid": "trimule_mj.control.pid:PID",
-    "smc": "trimule_mj.control.smc:SMC",
-    "msmc": "trimule_mj.control.msmc:MSMC",
-    "ctc": "trimule_mj.control.ctc:ComputedTorque",
-    "bl_smc": "trimule_mj.control.bl_smc:BoundaryLayerSMC",
-    "st_smc": "trimule_mj.control.st_smc:SuperTwistingSMC",
-}
-"""Law name -> ``module:Class`` of its declaration; the position is its dispatch number."""
+__all__ = [
+    "REGISTRY",
+    "baseline_laws",
+    "gain_set_dir",
+    "law_class",
+    "law_classes",
+    "law_number",
+    "paper_laws",
+    "repo_gains_dir",
+]
 
 _CLASSES: dict[str, type[BuiltinLaw]] = {}
 
@@ -65,6 +70,24 @@ def law_class(name: str) -> type[BuiltinLaw]:
 def law_classes() -> tuple[type[BuiltinLaw], ...]:
     """Every built-in law's declaration, in dispatch order."""
     return tuple(law_class(name) for name in REGISTRY)
+
+
+def paper_laws() -> tuple[str, ...]:
+    """The paper's laws (PID, SMC, MSMC), in registry order (the paper's, worst first): every
+    built-in law that declares ``paper = True``. Loads the declarations (numba)."""
+    return tuple(cls.name for cls in law_classes() if cls.paper)
+
+
+def baseline_laws() -> tuple[str, ...]:
+    """The baselines, in registry order: every built-in law that does not declare itself one of
+    the paper's (``paper = False``, the default). Loads the declarations (numba)."""
+    return tuple(cls.name for cls in law_classes() if not cls.paper)
+
+
+def integrating_laws() -> dict[str, str]:
+    """{law: what integrates its error} of every built-in law that declares an ``integrator``,
+    in registry order. Loads the declarations (numba)."""
+    return {cls.name: cls.integrator for cls in law_classes() if cls.integrator}
 
 
 def law_number(name: str) -> int:

@@ -67,6 +67,7 @@ class SuperTwistingSMC(BuiltinLaw):
     """
 
     name = "st_smc"
+    integrator = "the super-twisting term"
     summary = "Super-twisting SMC on the surface of eq. (42)."
     uses_model = True
     kernel = staticmethod(st_smc_law)

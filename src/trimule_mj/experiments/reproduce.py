@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from trimule_mj.argtypes import drive_source_arg, int_at_least, out_dir
+from trimule_mj.argtypes import int_at_least, out_dir
 from trimule_mj.errors import InputError, TriMuleError
 from trimule_mj.experiments.ablation import DRIVE_STUDY_DIR, read_drive_study
 from trimule_mj.experiments.case_study import (
@@ -68,6 +68,7 @@ from trimule_mj.experiments.report.drive import ablation_summary
 from trimule_mj.experiments.reproduce_plan import Plan, plan_reproduction
 from trimule_mj.experiments.seeds import ordering_tests, seed_statistics
 from trimule_mj.names import PLANTS
+from trimule_mj.plant.drive import drive_source_argument
 
 DEFAULT_OUT = "out/reproduce"
 QUICK_OUT = "out/reproduce-quick"
@@ -336,7 +337,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--drive",
         default="servo",
-        type=drive_source_arg,
+        type=drive_source_argument,
         metavar="NAME|FILE.toml",
         help="the drive the report sets beside the ideal one: servo (default, the bundled "
         "drives/servo.toml), a drive file, or ideal (none)",

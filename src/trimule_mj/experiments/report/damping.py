@@ -63,15 +63,29 @@ def damping_section(summary: Mapping[str, Any], figures: Mapping[str, str]) -> l
             f"at the largest level, {max(msmc['damping']):.3g} N m s/rad (dis2's motor "
             f"damping), MSMC's RMSE is {at:.3g} times its dis1 RMSE. Over the whole grid the "
             f"ratio stays within {ROBUST_SPREAD:g} for: {', '.join(whole) or 'no law'}."
-            + (
-                " Both integrate the error (PID's integrator, the super-twisting term) and so "
-                "can build up a torque against a slowly varying viscous load; that is a "
-                "reading of the table, not a test."
-                if whole == ["pid", "st_smc"]
-                else ""
-            ),
+            + _integrators(whole),
         ]
     return L + [""]
+
+
+def _integrators(laws: list[str]) -> str:
+    """The sentence saying that the laws whose ratio holds over the whole grid are exactly
+    those that integrate the error (each law's declared ``integrator``); "" otherwise."""
+    from trimule_mj.control.registry import integrating_laws
+
+    integrating = integrating_laws()
+    if not laws or set(laws) != set(integrating):
+        return ""
+    subject = (
+        "It integrates"
+        if len(laws) == 1
+        else ("Both" if len(laws) == 2 else "All") + (" integrate")
+    )
+    return (
+        f" {subject} the error ({', '.join(integrating[law] for law in laws)}) and so can "
+        "build up a torque against a slowly varying viscous load; that is a reading of the "
+        "table, not a test."
+    )
 
 
 def section(report: ReportInputs) -> list[str]:

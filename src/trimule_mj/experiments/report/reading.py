@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from trimule_mj.experiments.case_study import (
+    CONTROLLERS,
     PAPER_MSMC_MAX_ABS_ERR_RAD,
     PAPER_MSMC_RMSE_RAD,
     PAPER_SMC_RMSE_RAD,
@@ -14,7 +15,7 @@ from trimule_mj.experiments.case_study import (
     ROBUST_SPREAD,
     run_name,
 )
-from trimule_mj.names import CONTROLLERS, PAPER_DISTURBANCES
+from trimule_mj.names import PAPER_DISTURBANCES
 
 
 def read_table(
