@@ -122,6 +122,7 @@ LAYER_OF = {
     "envs": "experiments",
     "experiments": "experiments",
     "cli": "cli",
+    "cli_parser": "cli",
 }
 """Each top-level module or subpackage of ``trimule_mj`` -> its layer (a new one must be
 placed here)."""
