@@ -16,7 +16,7 @@ from gymnasium.utils.env_checker import check_env
 import trimule_mj as tm
 from trimule_mj.control import bundled_gains
 from trimule_mj.envs import ENV_ID, TrackingEnv, observation
-from trimule_mj.path.program import bundled_program_path
+from trimule_mj.path.programs import bundled_program_path
 
 TRACES = ("theta", "theta_dot", "tau", "qpos", "e", "e_dot", "s", "epsilon")
 

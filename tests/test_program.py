@@ -19,13 +19,9 @@ from trimule_mj.model.limits import limit_margins
 from trimule_mj.parameters import RATE_LIMITS, S_PATH
 from trimule_mj.path.gcode import parse_program
 from trimule_mj.path.planner import s_curve_time
-from trimule_mj.path.program import (
-    BUNDLED_PROGRAMS,
-    ProgramTrajectory,
-    bundled_program_path,
-    default_work_offset,
-    head_axis,
-)
+from trimule_mj.path.program import ProgramTrajectory
+from trimule_mj.path.programs import BUNDLED_PROGRAMS, bundled_program_path
+from trimule_mj.path.work import default_work_offset, head_axis
 from trimule_mj.sim.tooltip import plant_tool_tip
 
 DT = 1e-3

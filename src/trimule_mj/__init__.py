@@ -45,8 +45,8 @@ if TYPE_CHECKING:
     from trimule_mj.path.motion import Trajectory as Trajectory
     from trimule_mj.path.motion import s_path as s_path
     from trimule_mj.path.program import ProgramTrajectory as ProgramTrajectory
-    from trimule_mj.path.program import WorkOffset as WorkOffset
-    from trimule_mj.path.program import load_program as load_program
+    from trimule_mj.path.programs import load_program as load_program
+    from trimule_mj.path.work import WorkOffset as WorkOffset
     from trimule_mj.plant.robot import Robot as Robot
     from trimule_mj.plant.robot import load_robot as load_robot
     from trimule_mj.sim.closed_loop import RunResult as RunResult
@@ -66,7 +66,9 @@ _LAZY = {
     "trimule_mj.path.files": ("load_path",),
     "trimule_mj.path.geometry": ("ToolPath",),
     "trimule_mj.path.motion": ("Trajectory", "s_path"),
-    "trimule_mj.path.program": ("ProgramTrajectory", "WorkOffset", "load_program"),
+    "trimule_mj.path.program": ("ProgramTrajectory",),
+    "trimule_mj.path.programs": ("load_program",),
+    "trimule_mj.path.work": ("WorkOffset",),
     "trimule_mj.plant.robot": ("Robot", "load_robot"),
     "trimule_mj.api": ("simulate",),
     "trimule_mj.sim.closed_loop": ("RunResult",),

@@ -197,7 +197,7 @@ def _print_worst_blocks(blocks: list[dict[str, object]]) -> None:
 
 def _reference(args: argparse.Namespace) -> Reference:
     """The reference ``--path`` names (the S path by default), placed by --work-offset/-tilt."""
-    from trimule_mj.path.program import load_reference
+    from trimule_mj.path.programs import load_reference
 
     return load_reference(args.path, work_origin=args.work_offset, work_tilt=args.work_tilt)
 

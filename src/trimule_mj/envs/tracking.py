@@ -189,7 +189,8 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         action_limit: float | None = None,
     ) -> None:
         from trimule_mj.path.motion import Trajectory
-        from trimule_mj.path.program import ProgramTrajectory, load_reference
+        from trimule_mj.path.program import ProgramTrajectory
+        from trimule_mj.path.programs import load_reference
         from trimule_mj.plant.robot import load_robot
         from trimule_mj.sim.api import law_spec
 

@@ -81,7 +81,7 @@ def process_s_path() -> Trajectory:
 @functools.cache
 def process_program(name: str) -> Any:
     """The bundled part program ``paths/<name>``, loaded and planned once per process."""
-    from trimule_mj.path.program import bundled_program_path, load_program
+    from trimule_mj.path.programs import bundled_program_path, load_program
 
     return load_program(bundled_program_path(name))
 

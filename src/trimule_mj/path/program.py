@@ -20,32 +20,25 @@ C = 0 is the S path's tool axis. Units: m, rad, s.
 from __future__ import annotations
 
 import math
-import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from trimule_mj.errors import InputError, SimulationError, SingularityError, WorkspaceError
+from trimule_mj.errors import InputError, SingularityError, WorkspaceError
 from trimule_mj.model.joint_motion import first_refused_pose
 from trimule_mj.model.limits import limit_margins
-from trimule_mj.model.rotations import rot_x
 from trimule_mj.parameters import (
     RATE_LIMITS,
-    S_PATH,
     TRIMULE,
     RateLimits,
-    SPathParameters,
     TriMuleParameters,
 )
-from trimule_mj.path.gcode import Block, Program, parse_program
+from trimule_mj.path.gcode import Block, Program
 from trimule_mj.path.motion import Trajectory
 from trimule_mj.path.planner import BlockSamples, FeedPlan, plan_feed
-
-PROGRAM_SUFFIXES = (".nc", ".ngc", ".gcode", ".tap")
-"""File suffixes read as G-code programs (others: path files, :mod:`trimule_mj.path.files`)."""
+from trimule_mj.path.work import WorkOffset, default_work_offset, head_axis
 
 SAMPLE_STEP = 5e-4
 """Largest spacing of the planner's samples along a tip block (m)."""
@@ -59,72 +52,6 @@ TICK = 1e-3
 State = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 """Tool tip, its velocity and acceleration, tool axis, its first and second time derivative,
 each (N, 3) in B4-xyz (m, m/s, m/s^2; 1, 1/s, 1/s^2)."""
-
-
-@dataclass(frozen=True)
-class WorkOffset:
-    """The program's work frame on the robot (G54): x = origin + R_w x_w.
-
-    Attributes:
-        origin: the program zero in B4-xyz (3,) (m).
-        tilt: the work plane's tilt about x (rad); R_w = R_x(tilt - 90 deg), so that the work Z
-            axis is the A = C = 0 tool axis reversed.
-    """
-
-    origin: tuple[float, float, float]
-    tilt: float
-
-    def __post_init__(self) -> None:
-        values = (*self.origin, self.tilt)
-        if len(self.origin) != 3 or not all(math.isfinite(v) for v in values):
-            raise InputError(
-                f"work offset origin {self.origin!r} m, tilt {self.tilt!r} rad: expected three "
-                "finite coordinates and a finite angle"
-            )
-
-    @property
-    def rotation(self) -> np.ndarray:
-        """R_w (3, 3): work axes in B4-xyz."""
-        return rot_x(self.tilt - math.pi / 2.0)
-
-    def to_base(self, points: npt.ArrayLike) -> np.ndarray:
-        """Work-frame points (N, 3) (m) in B4-xyz."""
-        return np.asarray(self.origin) + np.asarray(points, dtype=float) @ self.rotation.T
-
-    def to_work(self, points: npt.ArrayLike) -> np.ndarray:
-        """B4-xyz points (N, 3) (m) in the work frame."""
-        return (np.asarray(points, dtype=float) - np.asarray(self.origin)) @ self.rotation
-
-
-def default_work_offset(
-    params: TriMuleParameters = TRIMULE, spath: SPathParameters = S_PATH
-) -> WorkOffset:
-    """The default G54: the program zero at the S path's centre P3 (the workspace centre with
-    the tool down the S path's axis), the work plane the S path's plane (tilt = gamma)."""
-    axis = rot_x(spath.gamma) @ np.array([0.0, -1.0, 0.0])
-    origin = params.workspace_centre + np.array([0.0, 0.0, params.l4]) + params.tool_length * axis
-    return WorkOffset((float(origin[0]), float(origin[1]), float(origin[2])), spath.gamma)
-
-
-def head_axis(ac: np.ndarray, rate: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The virtual head's tool axis in the work frame and its derivatives along sigma.
-
-    Args:
-        ac: (N, 2) programmed A and C (rad).
-        rate: (2,) dA/dsigma, dC/dsigma (constant within a block).
-
-    Returns:
-        (t_w, t_w', t_w''), each (N, 3).
-    """
-    a, c = ac[:, 0], ac[:, 1]
-    sa, ca, sc, cc = np.sin(a), np.cos(a), np.sin(c), np.cos(c)
-    da, dc = float(rate[0]), float(rate[1])
-    t = np.column_stack([-sc * sa, cc * sa, -ca])
-    t_a = np.column_stack([-sc * ca, cc * ca, sa])
-    t_c = np.column_stack([-cc * sa, -sc * sa, np.zeros_like(a)])
-    t_ac = np.column_stack([-cc * ca, -sc * ca, np.zeros_like(a)])
-    t_cc = np.column_stack([sc * sa, -cc * sa, np.zeros_like(a)])
-    return t, t_a * da + t_c * dc, -t * da * da + 2.0 * t_ac * da * dc + t_cc * dc * dc
 
 
 def block_label(block: Block) -> str:
@@ -404,111 +331,6 @@ class ProgramTrajectory:
                 }
             )
         return rows
-
-
-def load_program(
-    file: str | os.PathLike[str],
-    params: TriMuleParameters = TRIMULE,
-    *,
-    work: WorkOffset | None = None,
-    limits: RateLimits = RATE_LIMITS,
-) -> ProgramTrajectory:
-    """A G-code program file as a closed-loop reference (exit-2 errors name file and line).
-
-    Args:
-        file: the program (UTF-8 text).
-        params: the robot.
-        work: where the program zero sits (None: :func:`default_work_offset`).
-        limits: the planning limits.
-
-    Raises:
-        InputError: the file is missing or unreadable, not UTF-8, a word is unsupported or
-            malformed, an arc is inconsistent, or a block leaves the workspace.
-    """
-    path = Path(file)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"{file}: cannot read the program: {exc.strerror or exc}") from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{file}: not valid UTF-8 text at byte {exc.start}") from None
-    program = parse_program(text, str(file))
-    try:
-        return ProgramTrajectory(program, params, work, limits, name=path.stem)
-    except SimulationError as exc:
-        raise SimulationError(f"{file}: planning the feed failed: {exc}") from None
-
-
-def load_reference(
-    file: str | os.PathLike[str] | None,
-    params: TriMuleParameters = TRIMULE,
-    *,
-    work_origin: tuple[float, float, float] | None = None,
-    work_tilt: float | None = None,
-) -> Reference:
-    """What ``--path FILE`` names: None the paper's S path, a ``.toml`` path file
-    (:func:`~trimule_mj.path.files.load_path`) or a G-code program (:data:`PROGRAM_SUFFIXES`,
-    :func:`load_program`), its work frame moved to ``work_origin`` (B4-xyz, m) and tilted by
-    ``work_tilt`` (rad) where given (defaults: :func:`default_work_offset`).
-
-    Raises:
-        InputError: an unknown suffix, a work offset for something that is not a program, or
-            any error of the loader.
-    """
-    from trimule_mj.path.files import load_path
-    from trimule_mj.path.motion import s_path
-
-    moved = work_origin is not None or work_tilt is not None
-    if file is not None and is_program(file):
-        base = default_work_offset(params)
-        work = WorkOffset(
-            base.origin if work_origin is None else work_origin,
-            base.tilt if work_tilt is None else work_tilt,
-        )
-        return load_program(file, params, work=work)
-    if moved:
-        raise InputError(
-            "--work-offset and --work-tilt place a G-code program "
-            f"({', '.join(PROGRAM_SUFFIXES)}), not {'the S path' if file is None else file}"
-        )
-    if file is None:
-        return s_path(params)
-    if Path(file).suffix.lower() != ".toml":
-        raise InputError(
-            f"{file}: unknown path file suffix {Path(file).suffix!r}; expected .toml (a path "
-            f"file) or a G-code program ({', '.join(PROGRAM_SUFFIXES)})"
-        )
-    return load_path(file, params)
-
-
-BUNDLED_PROGRAMS = ("s_path.nc", "pocket.nc", "five_axis.nc")
-"""The part programs in ``paths/`` (docs/specification.md section 7.4)."""
-
-
-def bundled_program_path(name: str) -> Path:
-    """The bundled program ``paths/<name>`` (in the wheel, or the source tree)."""
-    from importlib import resources
-
-    packaged = resources.files("trimule_mj") / "paths" / name
-    if packaged.is_file():
-        return Path(str(packaged))
-    return Path(__file__).resolve().parents[3] / "paths" / name
-
-
-def is_program(file: str | os.PathLike[str]) -> bool:
-    """Whether ``file`` is read as a G-code program (by its suffix, :data:`PROGRAM_SUFFIXES`)."""
-    return Path(file).suffix.lower() in PROGRAM_SUFFIXES
-
-
-def rapid_ticks(trajectory: object, t: np.ndarray) -> np.ndarray | None:
-    """(N,) bool: the ticks at ``t`` (s) in a program's G0 blocks (they cut no metal), or None
-    for a reference without blocks."""
-    if not isinstance(trajectory, ProgramTrajectory):
-        return None
-    rapid = np.array([b.code == "G0" for b in trajectory.blocks])
-    return rapid[trajectory.block_index(t)]
 
 
 Reference = Trajectory | ProgramTrajectory

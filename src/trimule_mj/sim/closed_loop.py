@@ -25,7 +25,8 @@ from trimule_mj.control.pid import WristPID
 from trimule_mj.errors import InputError, SimulationError
 from trimule_mj.model.compiled import FastModel
 from trimule_mj.parameters import TriMuleParameters
-from trimule_mj.path.program import Reference, rapid_ticks
+from trimule_mj.path.program import Reference
+from trimule_mj.path.programs import rapid_ticks
 from trimule_mj.plant.disturbance import make_disturbance
 from trimule_mj.plant.probe import CONNECT_SITES
 from trimule_mj.plant.robot import Robot, plant_model

@@ -447,26 +447,7 @@ def compute_metrics(
     }
     steady = t >= STEADY_AFTER
     if model is not None and trajectory is not None and "qpos" in traces:
-        from trimule_mj.sim.tooltip import plant_tool_tip, tool_tip_errors, tool_tip_metrics
-
-        tip, axis = plant_tool_tip(model, traces["qpos"]) if tip_axis is None else tip_axis
-        tip_r = trajectory.tool_tip(t) if tip_r is None else tip_r
-        errors = tool_tip_errors(tip, axis, t, trajectory, tip_r)
-        metrics.update(tool_tip_metrics(errors, slice(None)))
-        if steady.any():
-            steady_metrics = tool_tip_metrics(errors, steady)
-            metrics.update({f"{key}_steady": value for key, value in steady_metrics.items()})
-        blocks = block_metrics(trajectory, t, errors)
-        if blocks is not None:
-            metrics["blocks"] = blocks
-        traces["tip"], traces["tip_r"] = tip, tip_r
-        traces["contour"] = errors["contour"]
-        if steady.any():
-            shake = vibration(tip[steady] - tip_r[steady])
-            if len(shake):
-                metrics["tip_vibration_um"] = float(
-                    1e6 * np.sqrt(np.mean(np.sum(shake**2, axis=1)))
-                )
+        metrics.update(_tool_tip_entries(traces, model, trajectory, tip_axis, tip_r, steady))
     if "screw_force" in traces and steady.any():
         ripple = vibration(traces["screw_force"][steady])
         if len(ripple):
@@ -479,3 +460,37 @@ def compute_metrics(
     if undefined:
         metrics["undefined"] = undefined
     return metrics
+
+
+def _tool_tip_entries(
+    traces: dict[str, np.ndarray],
+    model: mujoco.MjModel,
+    trajectory: Reference,
+    tip_axis: tuple[np.ndarray, np.ndarray] | None,
+    tip_r: np.ndarray | None,
+    steady: np.ndarray,
+) -> dict[str, Any]:
+    """The tool-tip metrics (whole run, steady window), a program's blocks and the tip's
+    vibration, in metrics.json's order (:func:`compute_metrics`' arguments); ``traces`` gains
+    ``tip``, ``tip_r`` and ``contour``."""
+    from trimule_mj.sim.tooltip import plant_tool_tip, tool_tip_errors, tool_tip_metrics
+
+    t = traces["t"]
+    out: dict[str, Any] = {}
+    tip, axis = plant_tool_tip(model, traces["qpos"]) if tip_axis is None else tip_axis
+    tip_r = trajectory.tool_tip(t) if tip_r is None else tip_r
+    errors = tool_tip_errors(tip, axis, t, trajectory, tip_r)
+    out.update(tool_tip_metrics(errors, slice(None)))
+    if steady.any():
+        steady_metrics = tool_tip_metrics(errors, steady)
+        out.update({f"{key}_steady": value for key, value in steady_metrics.items()})
+    blocks = block_metrics(trajectory, t, errors)
+    if blocks is not None:
+        out["blocks"] = blocks
+    traces["tip"], traces["tip_r"] = tip, tip_r
+    traces["contour"] = errors["contour"]
+    if steady.any():
+        shake = vibration(tip[steady] - tip_r[steady])
+        if len(shake):
+            out["tip_vibration_um"] = float(1e6 * np.sqrt(np.mean(np.sum(shake**2, axis=1))))
+    return out

@@ -1,0 +1,128 @@
+"""Part programs from files: a G-code file read, placed and timed as a closed-loop reference, the
+bundled programs, and which reference a path argument names."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from trimule_mj.errors import InputError, SimulationError
+from trimule_mj.parameters import (
+    RATE_LIMITS,
+    TRIMULE,
+    RateLimits,
+    TriMuleParameters,
+)
+from trimule_mj.path.gcode import parse_program
+from trimule_mj.path.program import ProgramTrajectory, Reference
+from trimule_mj.path.work import WorkOffset, default_work_offset
+
+PROGRAM_SUFFIXES = (".nc", ".ngc", ".gcode", ".tap")
+"""File suffixes read as G-code programs (others: path files, :mod:`trimule_mj.path.files`)."""
+
+
+def load_program(
+    file: str | os.PathLike[str],
+    params: TriMuleParameters = TRIMULE,
+    *,
+    work: WorkOffset | None = None,
+    limits: RateLimits = RATE_LIMITS,
+) -> ProgramTrajectory:
+    """A G-code program file as a closed-loop reference (exit-2 errors name file and line).
+
+    Args:
+        file: the program (UTF-8 text).
+        params: the robot.
+        work: where the program zero sits (None: :func:`default_work_offset`).
+        limits: the planning limits.
+
+    Raises:
+        InputError: the file is missing or unreadable, not UTF-8, a word is unsupported or
+            malformed, an arc is inconsistent, or a block leaves the workspace.
+    """
+    path = Path(file)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{file}: cannot read the program: {exc.strerror or exc}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{file}: not valid UTF-8 text at byte {exc.start}") from None
+    program = parse_program(text, str(file))
+    try:
+        return ProgramTrajectory(program, params, work, limits, name=path.stem)
+    except SimulationError as exc:
+        raise SimulationError(f"{file}: planning the feed failed: {exc}") from None
+
+
+def load_reference(
+    file: str | os.PathLike[str] | None,
+    params: TriMuleParameters = TRIMULE,
+    *,
+    work_origin: tuple[float, float, float] | None = None,
+    work_tilt: float | None = None,
+) -> Reference:
+    """What ``--path FILE`` names: None the paper's S path, a ``.toml`` path file
+    (:func:`~trimule_mj.path.files.load_path`) or a G-code program (:data:`PROGRAM_SUFFIXES`,
+    :func:`load_program`), its work frame moved to ``work_origin`` (B4-xyz, m) and tilted by
+    ``work_tilt`` (rad) where given (defaults: :func:`default_work_offset`).
+
+    Raises:
+        InputError: an unknown suffix, a work offset for something that is not a program, or
+            any error of the loader.
+    """
+    from trimule_mj.path.files import load_path
+    from trimule_mj.path.motion import s_path
+
+    moved = work_origin is not None or work_tilt is not None
+    if file is not None and is_program(file):
+        base = default_work_offset(params)
+        work = WorkOffset(
+            base.origin if work_origin is None else work_origin,
+            base.tilt if work_tilt is None else work_tilt,
+        )
+        return load_program(file, params, work=work)
+    if moved:
+        raise InputError(
+            "--work-offset and --work-tilt place a G-code program "
+            f"({', '.join(PROGRAM_SUFFIXES)}), not {'the S path' if file is None else file}"
+        )
+    if file is None:
+        return s_path(params)
+    if Path(file).suffix.lower() != ".toml":
+        raise InputError(
+            f"{file}: unknown path file suffix {Path(file).suffix!r}; expected .toml (a path "
+            f"file) or a G-code program ({', '.join(PROGRAM_SUFFIXES)})"
+        )
+    return load_path(file, params)
+
+
+BUNDLED_PROGRAMS = ("s_path.nc", "pocket.nc", "five_axis.nc")
+"""The part programs in ``paths/`` (docs/specification.md section 7.4)."""
+
+
+def bundled_program_path(name: str) -> Path:
+    """The bundled program ``paths/<name>`` (in the wheel, or the source tree)."""
+    from importlib import resources
+
+    packaged = resources.files("trimule_mj") / "paths" / name
+    if packaged.is_file():
+        return Path(str(packaged))
+    return Path(__file__).resolve().parents[3] / "paths" / name
+
+
+def is_program(file: str | os.PathLike[str]) -> bool:
+    """Whether ``file`` is read as a G-code program (by its suffix, :data:`PROGRAM_SUFFIXES`)."""
+    return Path(file).suffix.lower() in PROGRAM_SUFFIXES
+
+
+def rapid_ticks(trajectory: object, t: np.ndarray) -> np.ndarray | None:
+    """(N,) bool: the ticks at ``t`` (s) in a program's G0 blocks (they cut no metal), or None
+    for a reference without blocks."""
+    if not isinstance(trajectory, ProgramTrajectory):
+        return None
+    rapid = np.array([b.code == "G0" for b in trajectory.blocks])
+    return rapid[trajectory.block_index(t)]
