@@ -71,13 +71,7 @@ def _torques_arguments(p: argparse.ArgumentParser) -> None:
         help=f"sampling step along the path in s (default {TORQUE_DT}, or less on a program "
         "whose shortest block would hold fewer than two steps)",
     )
-    p.add_argument(
-        "--plant",
-        choices=PLANTS,
-        default="nominal",
-        help="simulated plant: nominal (axisymmetric links, as the model) or cad "
-        "(motors beside the screws, off-axis masses; default nominal)",
-    )
+    _plant_argument(p)
     p.add_argument(
         "--drive",
         type=drive_argument,
@@ -160,6 +154,17 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="measure floor, closed loop, model and reproduce costs")
     _bench_arguments(p)
     return parser
+
+
+def _plant_argument(p: argparse.ArgumentParser) -> None:
+    """--plant, the simulated plant (``trimule run`` and ``trimule torques``)."""
+    p.add_argument(
+        "--plant",
+        choices=PLANTS,
+        default="nominal",
+        help="simulated plant: nominal (axisymmetric links, as the model) or cad "
+        "(motors beside the screws, off-axis masses; default nominal)",
+    )
 
 
 def _view_arguments(p: argparse.ArgumentParser) -> None:
@@ -249,13 +254,7 @@ def _run_arguments(p: argparse.ArgumentParser, law_help: bool) -> None:
         help="hold the path's first pose this long (s) before the motion, the law running "
         "(a settled start; default 0: from rest, as the paper's figures)",
     )
-    p.add_argument(
-        "--plant",
-        choices=PLANTS,
-        default="nominal",
-        help="simulated plant: nominal (axisymmetric links, as the model) or cad "
-        "(motors beside the screws, off-axis masses; default nominal)",
-    )
+    _plant_argument(p)
     p.add_argument(
         "--drive",
         default=None,
