@@ -29,7 +29,7 @@ from trimule_mj.experiments.bench.closed_loop import closed_loop_costs, servo_co
 from trimule_mj.experiments.bench.command import run_benchmarks
 from trimule_mj.experiments.bench.common import BENCH_SPEC, BenchProgress, bench_spec
 from trimule_mj.experiments.bench.environment import env_costs
-from trimule_mj.experiments.bench.floor import floor_replay, floor_us_per_step
+from trimule_mj.experiments.bench.floor import floor_replay
 from trimule_mj.experiments.bench.model import model_costs, model_eval_native_us
 from trimule_mj.experiments.bench.programs import (
     fresh_run,
@@ -48,7 +48,6 @@ __all__ = [
     "closed_loop_costs",
     "env_costs",
     "floor_replay",
-    "floor_us_per_step",
     "format_table",
     "fresh_run",
     "model_costs",

@@ -10,34 +10,8 @@ import mujoco.rollout
 import numpy as np
 
 import trimule_mj
-from trimule_mj.experiments.bench.common import best_of
 from trimule_mj.sim import plant_side as io
 from trimule_mj.sim.closed_loop import RunSpec, prepare_run
-
-
-def floor_us_per_step(
-    robot: trimule_mj.Robot, joints0: np.ndarray, n_steps: int, repeats: int
-) -> float:
-    """(a) us per physics step of mujoco.rollout with constant (gravity-holding) ctrl."""
-    from trimule_mj.plant.probe import PlantProbe
-
-    model = robot.model
-    data = mujoco.MjData(model)
-    qpos, qvel = robot.plant_state(joints0, np.zeros(5))
-    probe = PlantProbe(robot)
-    probe.set_state(qpos, qvel)
-    hold, _ = probe.inverse_dynamics(np.zeros(model.nv))
-    data.qpos[:], data.qvel[:] = qpos, qvel
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    state0 = np.empty(mujoco.mj_stateSize(model, spec))
-    mujoco.mj_getState(model, data, state0, spec)
-    ctrl = np.tile(hold, (1, n_steps, 1))
-    mujoco.rollout.rollout(model, data, state0[None], ctrl[:, :10])  # warm-up
-    return (
-        1e6
-        * best_of(lambda: mujoco.rollout.rollout(model, data, state0[None], ctrl), repeats)
-        / n_steps
-    )
 
 
 def floor_replay(
