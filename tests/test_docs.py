@@ -110,3 +110,27 @@ def test_no_tracked_file_refers_outside_the_repository() -> None:
                 if needle.encode() in line:
                     offenders.append(f"{path.relative_to(ROOT)}:{number}: {needle}")
     assert not offenders, "references to files outside the repository:\n" + "\n".join(offenders)
+
+
+def test_the_module_map_names_files_that_exist() -> None:
+    """docs/architecture.md's "What each part owns": every file or folder a row's first cell
+    names exists under src/trimule_mj (a bare name lives in the folder of the cell's previous
+    path), so the map cannot keep a module that moved."""
+    import re
+
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    table = text.split("## What each part owns", 1)[1].split("\n## ", 1)[0]
+    package = ROOT / "src" / "trimule_mj"
+    missing, named = [], 0
+    for row in table.splitlines():
+        if not row.startswith("| `"):
+            continue
+        folder = package
+        for item in re.findall(r"`([^`]+)`", row.split("|")[1]):
+            path = package / item if "/" in item else folder / item
+            if "/" in item:
+                folder = path if item.endswith("/") else path.parent
+            named += 1
+            if not path.exists():
+                missing.append(item)
+    assert named > 40 and not missing, missing
