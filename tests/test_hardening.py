@@ -32,7 +32,8 @@ from hypothesis import strategies as st
 from trimule_mj.cli import main
 from trimule_mj.control import bundled_gains_path, load_gains
 from trimule_mj.errors import InputError
-from trimule_mj.experiments.study.spec import bundled_studies_dir, expand_points, load_study
+from trimule_mj.experiments.study.points import expand_points
+from trimule_mj.experiments.study.spec import bundled_studies_dir, load_study
 from trimule_mj.tomlfile import read_toml
 
 SRC = Path(__file__).resolve().parents[1] / "src"

@@ -245,8 +245,8 @@ def test_every_key_of_every_kind_of_run_is_declared_and_every_constant_one_prese
     it declares as always present is there, and the readers derived from the declaration take
     them (the study's flat columns, the seed statistics)."""
     from trimule_mj.experiments.seeds import scalar_metrics
+    from trimule_mj.experiments.study.columns import METRIC_COLUMNS
     from trimule_mj.experiments.study.execution import flatten_metrics
-    from trimule_mj.experiments.study.spec import METRIC_COLUMNS
     from trimule_mj.sim.metrics import METRIC, METRICS, over_seeds
 
     servo = tm.simulate("pid", duration=0.6, settle=0.02, drive="servo", progress=False).metrics

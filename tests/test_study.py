@@ -549,23 +549,23 @@ def test_a_user_law_is_loaded_when_the_study_starts_not_while_parsing(
 
 
 def test_the_schema_is_the_documented_format() -> None:
-    from trimule_mj.experiments.study import spec as spec_module
+    from trimule_mj.experiments.study import schema
 
     docs = (REPO / "docs" / "studies.md").read_text()
     tables = [
-        spec_module.STUDY,
-        spec_module.UNCERTAINTY,
-        spec_module.SEEDS_TABLE,
-        spec_module.PART_DIMENSION,
-        spec_module.UNCERTAINTY["motor_damping"].fields,
+        schema.STUDY,
+        schema.UNCERTAINTY,
+        schema.SEEDS_TABLE,
+        schema.PART_DIMENSION,
+        schema.UNCERTAINTY["motor_damping"].fields,
     ]
     for table in tables:
         assert table is not None
         for key, field in table.items():
             assert f"{key} " in docs or f"{key} =" in docs or f"`{key}`" in docs, key
             assert field.doc, key
-    assert set(spec_module.UNCERTAINTY) - {"mode", "samples", "seed", "levels"} == set(
-        st.spec.UNCERTAINTY_KINDS
+    assert set(schema.UNCERTAINTY) - {"mode", "samples", "seed", "levels"} == set(
+        st.uncertainty.UNCERTAINTY_KINDS
     )
 
 

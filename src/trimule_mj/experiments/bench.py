@@ -262,7 +262,8 @@ def model_eval_native_us(
 def study_points(quick: bool) -> list[dict[str, Any]]:
     """The points :func:`study_runs_per_s` runs: the robustness study's (quick mode: its first
     3 points, for 0.2 s each)."""
-    from trimule_mj.experiments.study.spec import expand_points, load_study
+    from trimule_mj.experiments.study.points import expand_points
+    from trimule_mj.experiments.study.spec import load_study
 
     points = expand_points(load_study("robustness"))
     if quick:

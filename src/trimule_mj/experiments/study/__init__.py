@@ -7,11 +7,13 @@ perturb_parameters`); the controller keeps the nominal analytic model. Sample i 
 plant for every controller, disturbance and seed (a paired comparison).
 
 Points run in local worker processes, or on a Dask ``distributed`` cluster when a scheduler
-address is given (:mod:`trimule_mj.experiments.runner`). The package: :mod:`.spec` (the
-format and the points), :mod:`.execution` (running and resuming), :mod:`.report` (the
-table, figures and worst.md), :mod:`.cli`. Every result is written to
-``<out>/points/<id>.json`` as it arrives, so an interrupted study keeps what finished and a
-re-run only runs the missing points. At the end the table (``results.parquet``,
+address is given (:mod:`trimule_mj.experiments.runner`). The package: :mod:`.schema` (the
+format's keys), :mod:`.spec` (a spec read and checked), :mod:`.uncertainty` (the plants'
+dimensions), :mod:`.sweep` (the laws, seeds, drives and gains), :mod:`.points` (the plants
+sampled and the points), :mod:`.columns` (the table's columns), :mod:`.execution` (running
+and resuming), :mod:`.report` (the table, figures and worst.md), :mod:`.cli`. Every result
+is written to ``<out>/points/<id>.json`` as it arrives, so an interrupted study keeps what
+finished and a re-run only runs the missing points. At the end the table (``results.parquet``,
 ``results.csv``, one row per point sorted by id), the figures (``figures/*.png``),
 ``worst.md`` and ``summary.json`` are assembled from those files.
 
@@ -22,6 +24,7 @@ A point that diverges (SimulationError) or has an input the run rejects (InputEr
 from __future__ import annotations
 
 from trimule_mj.experiments.study.cli import add_arguments, main, main_study
+from trimule_mj.experiments.study.columns import METRIC_COLUMNS, TIME_COLUMNS
 from trimule_mj.experiments.study.execution import (
     StudyOutcome,
     execute_study,
@@ -31,19 +34,10 @@ from trimule_mj.experiments.study.execution import (
     run_point,
     run_study,
 )
+from trimule_mj.experiments.study.points import expand_points, point_id, uncertainty_samples
 from trimule_mj.experiments.study.report import read_table, worst_cases_markdown, write_table
-from trimule_mj.experiments.study.spec import (
-    METRIC_COLUMNS,
-    TIME_COLUMNS,
-    Dimension,
-    StudySpec,
-    expand_points,
-    load_study,
-    parse_study,
-    point_id,
-    resolve_spec_path,
-    uncertainty_samples,
-)
+from trimule_mj.experiments.study.spec import StudySpec, load_study, parse_study, resolve_spec_path
+from trimule_mj.experiments.study.uncertainty import Dimension
 from trimule_mj.parameters import perturb
 
 __all__ = [

@@ -22,17 +22,16 @@ from trimule_mj.experiments.runner import (
     process_s_path,
     run_tasks,
 )
+from trimule_mj.experiments.study.columns import METRIC_SKIP
+from trimule_mj.experiments.study.points import expand_points
 from trimule_mj.experiments.study.report import write_outputs
 from trimule_mj.experiments.study.spec import (
-    FORMAT_VERSION,
-    METRIC_SKIP,
-    PLANT_MODEL_KINDS,
     StudySpec,
     canonical_json,
-    expand_points,
     load_study,
     resolve_spec_path,
 )
+from trimule_mj.experiments.study.uncertainty import PLANT_MODEL_KINDS
 from trimule_mj.outputs import (
     atomic_write_text,
     check_out_path,
@@ -46,6 +45,9 @@ from trimule_mj.plant.robot import Robot
 from trimule_mj.signals import signals_raise
 from trimule_mj.sim.metrics import METRIC, OVER_SUFFIXES
 from trimule_mj.tomlfile import TomlReader, is_int
+
+FORMAT_VERSION = 1
+"""Version of the study directory layout (``study.json``)."""
 
 # ----------------------------------------------------------------------------- one point
 

@@ -9,14 +9,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from trimule_mj.experiments.study.spec import (
-    METRIC_COLUMNS,
+from trimule_mj.experiments.study.columns import (
+    INT_COLUMNS,
     MOTOR_SUFFIXES,
-    UNCERTAINTY,
-    Dimension,
-    StudySpec,
+    STRING_COLUMNS,
     study_point_columns,
+    table_columns,
 )
+from trimule_mj.experiments.study.schema import UNCERTAINTY
+from trimule_mj.experiments.study.spec import StudySpec
+from trimule_mj.experiments.study.uncertainty import Dimension
 from trimule_mj.outputs import atomic_write_text
 
 if TYPE_CHECKING:
@@ -25,38 +27,8 @@ if TYPE_CHECKING:
 # ----------------------------------------------------------------------------- outputs
 
 
-def table_columns(rows: Sequence[Mapping[str, Any]], point_cols: Sequence[str]) -> list[str]:
-    """Columns of the table: the point's, status, error and undefined (the metrics the run
-    left undefined, with their reasons: their cells are empty), every metric
-    (METRIC_COLUMNS, then any further metric a row holds, in order of appearance)."""
-    fixed = {*point_cols, *ROW_TEXT_COLUMNS, *METRIC_COLUMNS}
-    extra: dict[str, None] = {}
-    for row in rows:
-        for key in row:
-            if key not in fixed:
-                extra.setdefault(key, None)
-    return [*point_cols, *ROW_TEXT_COLUMNS, *METRIC_COLUMNS, *extra]
-
-
-ROW_TEXT_COLUMNS = ("status", "error", "undefined")
-"""A row's outcome: ``ok`` or ``failed``, the failure's message, the undefined metrics' reasons."""
-
-
 WORST_PER_CONTROLLER = 5
 """Rows of worst.md per controller."""
-
-_STRING_COLS = (
-    "id",
-    "controller",
-    "disturbance",
-    "variant",
-    "plant",
-    "drive",
-    "gain_set",
-    "gains",
-    *ROW_TEXT_COLUMNS,
-)
-_INT_COLS = ("seed", "sample")
 
 
 def write_table(out: Path, rows: Sequence[Mapping[str, Any]], point_cols: Sequence[str]) -> Path:
@@ -77,9 +49,9 @@ def write_table(out: Path, rows: Sequence[Mapping[str, Any]], point_cols: Sequen
     arrays = {}
     for c in cols:
         values = [row.get(c) for row in rows]
-        if c in _STRING_COLS:
+        if c in STRING_COLUMNS:
             typ = pa.string()
-        elif c in _INT_COLS:
+        elif c in INT_COLUMNS:
             typ = pa.int64()
         else:
             typ = pa.float64()
@@ -101,7 +73,7 @@ def write_table(out: Path, rows: Sequence[Mapping[str, Any]], point_cols: Sequen
                     ""
                     if row.get(c) is None
                     else repr(float(row[c]))
-                    if c not in _STRING_COLS + _INT_COLS
+                    if c not in STRING_COLUMNS + INT_COLUMNS
                     else row[c]
                     for c in cols
                 ]
@@ -249,8 +221,18 @@ def worst_cases_markdown(spec: StudySpec, rows: Sequence[Mapping[str, Any]]) -> 
             f"{name}: undefined for {count} of the {len(ok)} ok points, so absent from "
             f"results.csv, never 0 (its `undefined` column says why): {why}.",
         ]
-    lines += [
-        "",
+    lines += ["", *_summary_table(spec, rows)]
+    samples_shown: set[int] = set()
+    lines += _worst_sections(spec, ok, samples_shown)
+    lines += _failed_section(failed, samples_shown)
+    lines += _plants_section(spec, rows, samples_shown)
+    return "\n".join(lines) + "\n"
+
+
+def _summary_table(spec: StudySpec, rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """worst.md's table of ok and failed points and their errors, per controller and
+    disturbance."""
+    lines = [
         "| controller | disturbance | ok | failed | median rmse_rad_all (rad) "
         "| max rmse_rad_all (rad) | largest max abs e (rad) |",
         "|---|---|---|---|---|---|---|",
@@ -267,7 +249,15 @@ def worst_cases_markdown(spec: StudySpec, rows: Sequence[Mapping[str, Any]]) -> 
                 else "- | - | -"
             )
             lines.append(f"| {c} | {d} | {len(vals)} | {nf} | {stats} |")
-    samples_shown: set[int] = set()
+    return lines
+
+
+def _worst_sections(
+    spec: StudySpec, ok: Sequence[Mapping[str, Any]], samples_shown: set[int]
+) -> list[str]:
+    """One section per controller: its :data:`WORST_PER_CONTROLLER` largest rmse_rad_all; adds
+    their samples to ``samples_shown``."""
+    lines: list[str] = []
     for c in spec.controllers:
         mine = [r for r in ok if r["controller"] == c]
         worst = sorted(mine, key=lambda r: (-r["rmse_rad_all"], r["id"]))[:WORST_PER_CONTROLLER]
@@ -286,32 +276,42 @@ def worst_cases_markdown(spec: StudySpec, rows: Sequence[Mapping[str, Any]]) -> 
                 f"| {r['rmse_rad_all']:.5g} | {'-' if err is None else f'{err:.5g}'} |"
             )
             samples_shown.add(int(r["sample"]))
-    lines += ["", "## Failed points", ""]
+    return lines
+
+
+def _failed_section(failed: Sequence[Mapping[str, Any]], samples_shown: set[int]) -> list[str]:
+    """The failed points and their messages; adds their samples to ``samples_shown``."""
+    lines = ["", "## Failed points", ""]
     if not failed:
-        lines.append("None.")
-    else:
-        lines += [
-            "| id | controller | disturbance | seed | sample | error |",
-            "|---|---|---|---|---|---|",
-        ]
-        for r in sorted(failed, key=lambda r: (r["controller"], r["id"])):
-            lines.append(
-                f"| {r['id']} | {r['controller']} | {r['disturbance']} | {r['seed']} "
-                f"| {r['sample']} | {_cell(r['error'])} |"
-            )
-            samples_shown.add(int(r["sample"]))
-    if spec.dimensions and samples_shown:
-        lines += [
-            "",
-            "## The plants above",
-            "",
-            "| sample | " + " | ".join(dimension_header(d) for d in spec.dimensions) + " |",
-            "|---|" + "---|" * len(spec.dimensions),
-        ]
-        by_sample = {int(r["sample"]): r for r in rows}
-        for n in sorted(samples_shown):
-            r = by_sample[n]
-            lines.append(
-                f"| {n} | " + " | ".join(f"{r[d.column]:.6g}" for d in spec.dimensions) + " |"
-            )
-    return "\n".join(lines) + "\n"
+        return [*lines, "None."]
+    lines += [
+        "| id | controller | disturbance | seed | sample | error |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in sorted(failed, key=lambda r: (r["controller"], r["id"])):
+        lines.append(
+            f"| {r['id']} | {r['controller']} | {r['disturbance']} | {r['seed']} "
+            f"| {r['sample']} | {_cell(r['error'])} |"
+        )
+        samples_shown.add(int(r["sample"]))
+    return lines
+
+
+def _plants_section(
+    spec: StudySpec, rows: Sequence[Mapping[str, Any]], samples_shown: set[int]
+) -> list[str]:
+    """The uncertainty values of the samples shown above (none without dimensions)."""
+    if not spec.dimensions or not samples_shown:
+        return []
+    lines = [
+        "",
+        "## The plants above",
+        "",
+        "| sample | " + " | ".join(dimension_header(d) for d in spec.dimensions) + " |",
+        "|---|" + "---|" * len(spec.dimensions),
+    ]
+    by_sample = {int(r["sample"]): r for r in rows}
+    for n in sorted(samples_shown):
+        r = by_sample[n]
+        lines.append(f"| {n} | " + " | ".join(f"{r[d.column]:.6g}" for d in spec.dimensions) + " |")
+    return lines
