@@ -677,7 +677,7 @@ def test_every_column_of_worst_md_holds_its_headers_kind(tmp_path, cluster) -> N
     """Each column of worst.md holds what its header names: a sample index under "sample",
     a plant name under "plant", a number of the header's unit under a metric, and the same
     value as the point's row of the table."""
-    from trimule_mj.experiments.study import report as st_report
+    from trimule_mj.experiments.study import worst
     from trimule_mj.names import DISTURBANCES, PLANTS
 
     spec_path = write_spec(tmp_path, BASE + UNCERTAIN + LIMP_PID)
@@ -709,7 +709,7 @@ def test_every_column_of_worst_md_holds_its_headers_kind(tmp_path, cluster) -> N
         "failed": lambda v: count(v) <= len(rows),
         "error": lambda v: "Error" in v,
     }
-    dims = {st_report.dimension_header(d): d for d in spec.dimensions}
+    dims = {worst.dimension_header(d): d for d in spec.dimensions}
     point_keys = {"id", "controller", "disturbance", "seed", "sample", "plant", "error"}
     tables = _markdown_tables((out / "worst.md").read_text())
     headers = [h for h, _ in tables]

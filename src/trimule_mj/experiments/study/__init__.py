@@ -11,11 +11,11 @@ address is given (:mod:`trimule_mj.experiments.runner`). The package: :mod:`.sch
 format's keys), :mod:`.spec` (a spec read and checked), :mod:`.uncertainty` (the plants'
 dimensions), :mod:`.sweep` (the laws, seeds, drives and gains), :mod:`.points` (the plants
 sampled and the points), :mod:`.columns` (the table's columns), :mod:`.execution` (running
-and resuming), :mod:`.report` (the table, figures and worst.md), :mod:`.cli`. Every result
-is written to ``<out>/points/<id>.json`` as it arrives, so an interrupted study keeps what
-finished and a re-run only runs the missing points. At the end the table (``results.parquet``,
-``results.csv``, one row per point sorted by id), the figures (``figures/*.png``),
-``worst.md`` and ``summary.json`` are assembled from those files.
+and resuming), :mod:`.report` (the table and figures), :mod:`.worst` (worst.md), :mod:`.cli`.
+Every result is written to ``<out>/points/<id>.json`` as it arrives, so an interrupted study
+keeps what finished and a re-run only runs the missing points. At the end the table
+(``results.parquet``, ``results.csv``, one row per point sorted by id), the figures
+(``figures/*.png``), ``worst.md`` and ``summary.json`` are assembled from those files.
 
 A point that diverges (SimulationError) or has an input the run rejects (InputError) is a
 ``failed`` row with its message; it never stops the study.
@@ -35,9 +35,10 @@ from trimule_mj.experiments.study.execution import (
     run_study,
 )
 from trimule_mj.experiments.study.points import expand_points, point_id, uncertainty_samples
-from trimule_mj.experiments.study.report import read_table, worst_cases_markdown, write_table
+from trimule_mj.experiments.study.report import read_table, write_table
 from trimule_mj.experiments.study.spec import StudySpec, load_study, parse_study, resolve_spec_path
 from trimule_mj.experiments.study.uncertainty import Dimension
+from trimule_mj.experiments.study.worst import worst_cases_markdown
 from trimule_mj.parameters import perturb
 
 __all__ = [
