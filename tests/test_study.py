@@ -549,23 +549,23 @@ def test_a_user_law_is_loaded_when_the_study_starts_not_while_parsing(
 
 
 def test_the_schema_is_the_documented_format() -> None:
-    from trimule_mj.experiments.study import spec as spec_module
+    from trimule_mj.experiments.study import schema
 
     docs = (REPO / "docs" / "studies.md").read_text()
     tables = [
-        spec_module.STUDY,
-        spec_module.UNCERTAINTY,
-        spec_module.SEEDS_TABLE,
-        spec_module.PART_DIMENSION,
-        spec_module.UNCERTAINTY["motor_damping"].fields,
+        schema.STUDY,
+        schema.UNCERTAINTY,
+        schema.SEEDS_TABLE,
+        schema.PART_DIMENSION,
+        schema.UNCERTAINTY["motor_damping"].fields,
     ]
     for table in tables:
         assert table is not None
         for key, field in table.items():
             assert f"{key} " in docs or f"{key} =" in docs or f"`{key}`" in docs, key
             assert field.doc, key
-    assert set(spec_module.UNCERTAINTY) - {"mode", "samples", "seed", "levels"} == set(
-        st.spec.UNCERTAINTY_KINDS
+    assert set(schema.UNCERTAINTY) - {"mode", "samples", "seed", "levels"} == set(
+        st.uncertainty.UNCERTAINTY_KINDS
     )
 
 
@@ -677,7 +677,7 @@ def test_every_column_of_worst_md_holds_its_headers_kind(tmp_path, cluster) -> N
     """Each column of worst.md holds what its header names: a sample index under "sample",
     a plant name under "plant", a number of the header's unit under a metric, and the same
     value as the point's row of the table."""
-    from trimule_mj.experiments.study import report as st_report
+    from trimule_mj.experiments.study import worst
     from trimule_mj.names import DISTURBANCES, PLANTS
 
     spec_path = write_spec(tmp_path, BASE + UNCERTAIN + LIMP_PID)
@@ -709,7 +709,7 @@ def test_every_column_of_worst_md_holds_its_headers_kind(tmp_path, cluster) -> N
         "failed": lambda v: count(v) <= len(rows),
         "error": lambda v: "Error" in v,
     }
-    dims = {st_report.dimension_header(d): d for d in spec.dimensions}
+    dims = {worst.dimension_header(d): d for d in spec.dimensions}
     point_keys = {"id", "controller", "disturbance", "seed", "sample", "plant", "error"}
     tables = _markdown_tables((out / "worst.md").read_text())
     headers = [h for h, _ in tables]

@@ -9,54 +9,20 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from trimule_mj.experiments.study.spec import (
-    METRIC_COLUMNS,
-    MOTOR_SUFFIXES,
-    UNCERTAINTY,
-    Dimension,
-    StudySpec,
+from trimule_mj.experiments.study.columns import (
+    INT_COLUMNS,
+    STRING_COLUMNS,
     study_point_columns,
+    table_columns,
 )
+from trimule_mj.experiments.study.spec import StudySpec
+from trimule_mj.experiments.study.worst import max_abs_err, worst_cases_markdown
 from trimule_mj.outputs import atomic_write_text
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 # ----------------------------------------------------------------------------- outputs
-
-
-def table_columns(rows: Sequence[Mapping[str, Any]], point_cols: Sequence[str]) -> list[str]:
-    """Columns of the table: the point's, status, error and undefined (the metrics the run
-    left undefined, with their reasons: their cells are empty), every metric
-    (METRIC_COLUMNS, then any further metric a row holds, in order of appearance)."""
-    fixed = {*point_cols, *ROW_TEXT_COLUMNS, *METRIC_COLUMNS}
-    extra: dict[str, None] = {}
-    for row in rows:
-        for key in row:
-            if key not in fixed:
-                extra.setdefault(key, None)
-    return [*point_cols, *ROW_TEXT_COLUMNS, *METRIC_COLUMNS, *extra]
-
-
-ROW_TEXT_COLUMNS = ("status", "error", "undefined")
-"""A row's outcome: ``ok`` or ``failed``, the failure's message, the undefined metrics' reasons."""
-
-
-WORST_PER_CONTROLLER = 5
-"""Rows of worst.md per controller."""
-
-_STRING_COLS = (
-    "id",
-    "controller",
-    "disturbance",
-    "variant",
-    "plant",
-    "drive",
-    "gain_set",
-    "gains",
-    *ROW_TEXT_COLUMNS,
-)
-_INT_COLS = ("seed", "sample")
 
 
 def write_table(out: Path, rows: Sequence[Mapping[str, Any]], point_cols: Sequence[str]) -> Path:
@@ -77,9 +43,9 @@ def write_table(out: Path, rows: Sequence[Mapping[str, Any]], point_cols: Sequen
     arrays = {}
     for c in cols:
         values = [row.get(c) for row in rows]
-        if c in _STRING_COLS:
+        if c in STRING_COLUMNS:
             typ = pa.string()
-        elif c in _INT_COLS:
+        elif c in INT_COLUMNS:
             typ = pa.int64()
         else:
             typ = pa.float64()
@@ -101,7 +67,7 @@ def write_table(out: Path, rows: Sequence[Mapping[str, Any]], point_cols: Sequen
                     ""
                     if row.get(c) is None
                     else repr(float(row[c]))
-                    if c not in _STRING_COLS + _INT_COLS
+                    if c not in STRING_COLUMNS + INT_COLUMNS
                     else row[c]
                     for c in cols
                 ]
@@ -115,13 +81,6 @@ def read_table(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     import pyarrow.parquet as pq
 
     return pq.read_table(path).to_pylist()
-
-
-def _max_err(row: Mapping[str, Any]) -> float | None:
-    values = [row.get(f"max_abs_err_rad.{s}") for s in MOTOR_SUFFIXES]
-    if any(v is None for v in values):
-        return None
-    return max(float(v) for v in values if v is not None)
 
 
 def write_outputs(out: Path, spec: StudySpec, rows: Sequence[Mapping[str, Any]]) -> Path:
@@ -148,7 +107,7 @@ def write_outputs(out: Path, spec: StudySpec, rows: Sequence[Mapping[str, Any]])
 
 def _metric(row: Mapping[str, Any], metric: str) -> float | None:
     if metric == "max_abs_err_rad":
-        return _max_err(row)
+        return max_abs_err(row)
     v = row.get(metric)
     return None if v is None else float(v)
 
@@ -200,118 +159,3 @@ def distribution_figure(
         save_figure(fig, tmp)
         os.replace(tmp, path)
     return fig
-
-
-def _cell(text: Any) -> str:
-    return str(text).replace("|", "\\|").replace("\n", " ")
-
-
-def dimension_header(d: Dimension) -> str:
-    """A worst.md header for an uncertainty dimension's column, with its unit when its name
-    does not carry it (``motor_damping (N m s/rad)``; ``com_offset_m.osc``; factors bare)."""
-    unit = UNCERTAINTY[d.kind].unit
-    return f"{d.column} ({unit})" if unit and not d.kind.endswith(f"_{unit}") else d.column
-
-
-def undefined_reasons(rows: Sequence[Mapping[str, Any]]) -> dict[str, tuple[int, str]]:
-    """Per metric left undefined by some ok rows (their ``undefined`` column): how many rows,
-    and the reason (the first row's)."""
-    out: dict[str, tuple[int, str]] = {}
-    for row in rows:
-        if row.get("status") != "ok" or not row.get("undefined"):
-            continue
-        for item in str(row["undefined"]).split("; "):
-            name, _, why = item.partition(": ")
-            count, first = out.get(name, (0, why))
-            out[name] = (count + 1, first)
-    return out
-
-
-def worst_cases_markdown(spec: StudySpec, rows: Sequence[Mapping[str, Any]]) -> str:
-    """worst.md: per-controller summary, the largest rmse_rad_all per controller, failures,
-    and the plants (uncertainty samples) they ran on; a metric some runs left undefined is
-    named with its reason (its cells in results.csv are empty, never 0)."""
-    ok = [r for r in rows if r["status"] == "ok"]
-    failed = [r for r in rows if r["status"] != "ok"]
-    lines = [
-        f"# Study {spec.name}: worst cases",
-        "",
-        f"{len(rows)} points ({len(spec.controllers)} controllers x {len(spec.disturbances)} "
-        f"disturbances x {len(spec.seeds)} seeds x {spec.samples} plants, uncertainty mode "
-        f"{spec.mode!r} on the {spec.plant} plant, {spec.duration_s:g} s each): {len(ok)} ok, "
-        f"{len(failed)} failed. Errors are in motor-angle rad (docs/metrics.md); `sample` is "
-        "the index of the uncertainty sample, the same plant for every controller, "
-        "disturbance and seed.",
-    ]
-    for name, (count, why) in undefined_reasons(ok).items():
-        lines += [
-            "",
-            f"{name}: undefined for {count} of the {len(ok)} ok points, so absent from "
-            f"results.csv, never 0 (its `undefined` column says why): {why}.",
-        ]
-    lines += [
-        "",
-        "| controller | disturbance | ok | failed | median rmse_rad_all (rad) "
-        "| max rmse_rad_all (rad) | largest max abs e (rad) |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for c in spec.controllers:
-        for d in spec.disturbances:
-            sel = [r for r in rows if r["controller"] == c and r["disturbance"] == d]
-            vals = [r["rmse_rad_all"] for r in sel if r["status"] == "ok"]
-            errs = [e for r in sel if r["status"] == "ok" and (e := _max_err(r)) is not None]
-            nf = sum(r["status"] != "ok" for r in sel)
-            stats = (
-                f"{np.median(vals):.4g} | {max(vals):.4g} | {max(errs):.4g}"
-                if vals and errs
-                else "- | - | -"
-            )
-            lines.append(f"| {c} | {d} | {len(vals)} | {nf} | {stats} |")
-    samples_shown: set[int] = set()
-    for c in spec.controllers:
-        mine = [r for r in ok if r["controller"] == c]
-        worst = sorted(mine, key=lambda r: (-r["rmse_rad_all"], r["id"]))[:WORST_PER_CONTROLLER]
-        lines += ["", f"## {c}: largest rmse_rad_all", ""]
-        if not worst:
-            lines.append("No point of this controller finished.")
-            continue
-        lines += [
-            "| id | disturbance | seed | sample | rmse_rad_all (rad) | max abs e (rad) |",
-            "|---|---|---|---|---|---|",
-        ]
-        for r in worst:
-            err = _max_err(r)
-            lines.append(
-                f"| {r['id']} | {r['disturbance']} | {r['seed']} | {r['sample']} "
-                f"| {r['rmse_rad_all']:.5g} | {'-' if err is None else f'{err:.5g}'} |"
-            )
-            samples_shown.add(int(r["sample"]))
-    lines += ["", "## Failed points", ""]
-    if not failed:
-        lines.append("None.")
-    else:
-        lines += [
-            "| id | controller | disturbance | seed | sample | error |",
-            "|---|---|---|---|---|---|",
-        ]
-        for r in sorted(failed, key=lambda r: (r["controller"], r["id"])):
-            lines.append(
-                f"| {r['id']} | {r['controller']} | {r['disturbance']} | {r['seed']} "
-                f"| {r['sample']} | {_cell(r['error'])} |"
-            )
-            samples_shown.add(int(r["sample"]))
-    if spec.dimensions and samples_shown:
-        lines += [
-            "",
-            "## The plants above",
-            "",
-            "| sample | " + " | ".join(dimension_header(d) for d in spec.dimensions) + " |",
-            "|---|" + "---|" * len(spec.dimensions),
-        ]
-        by_sample = {int(r["sample"]): r for r in rows}
-        for n in sorted(samples_shown):
-            r = by_sample[n]
-            lines.append(
-                f"| {n} | " + " | ".join(f"{r[d.column]:.6g}" for d in spec.dimensions) + " |"
-            )
-    return "\n".join(lines) + "\n"
