@@ -54,14 +54,15 @@ BAD_KEYS = [
     ("timing", "physics_dt_s", "3e-4", "divides the 0.001 s control period"),
     ("timing", "physics_dt_s", "-1e-5", "expected a positive number"),
     ("timing", "delay_ticks", "2", "expected 0 or 1"),
-    ("current_loop", "bandwidth_hz", "5.0", "expected 0 (no lag) or 10..1e5 Hz"),
+    ("current_loop", "bandwidth_hz", "5.0", "expected 0 (no lag) or 10..100000 Hz"),
     ("encoder", "bits", "7", "expected 0 (exact) or 8..32"),
     ("encoder", "bits", "33", "expected 0 (exact) or 8..32"),
     ("encoder", "velocity", '"observer"', "expected one of ['difference', 'exact']"),
-    ("encoder", "velocity_filter_hz", "600.0", "below the 500 Hz Nyquist rate"),
+    ("encoder", "velocity_filter_hz", "600.0", "expected >= 0 and < 500 Hz (the Nyquist rate)"),
     ("screw", "stiffness_N_per_m", "0.0", "expected a positive number"),
     ("screw", "damping_N_s_per_m", "-1.0", "expected >= 0"),
     ("wrist", "gear_ratio", "0.5", "expected >= 1"),
+    ("wrist", "gear_ratio", "0.0", "expected >= 1"),
     ("wrist", "stiffness_N_m_per_rad", "-2.0", "expected a positive number"),
     ("friction.screw", "coulomb_N_m", "-0.1", "expected >= 0"),
     ("friction.screw", "static_N_m", "0.01", "expected >= coulomb_N_m"),
@@ -88,6 +89,56 @@ def test_a_bad_key_of_a_drive_file_is_named_with_its_value(
     message = str(info.value)
     assert message.startswith(f"{bad}: {table}.{key} = "), message
     assert expected in message and "\n" not in message
+
+
+def test_the_gear_ratio_is_a_reduction_one_and_up(tmp_path: Path) -> None:
+    # One bound, declared once (drive_params.PARAMS): a reducer's ratio is >= 1, 1 a direct
+    # drive; the schema (which said > 0) and the check (>= 1) disagreed before.
+    direct = tmp_path / "direct.toml"
+    direct.write_text('version = 1\nbase = "servo"\n[wrist]\ngear_ratio = 1\n')
+    drive = load_drive(direct)
+    assert drive is not None and drive.wrist_gear == 1.0
+    assert drive.counts_per_rad()[3] == drive.counts_per_rad()[0]
+    with pytest.raises(InputError, match=r"drive servo.*wrist\.gear_ratio = 0\.9: expected >= 1$"):
+        SERVO.with_changes(wrist_gear=0.9, source="")
+
+
+def test_every_key_bound_and_field_comes_from_the_declaration() -> None:
+    from dataclasses import fields
+
+    from trimule_mj.plant.drive import SCHEMA, ServoDrive
+    from trimule_mj.plant.drive_params import FRICTION_PARAMS, PARAMS
+
+    names = [f.name for f in fields(ServoDrive)]
+    assert names == [
+        "name",
+        "source",
+        *[p.field for p in PARAMS],
+        "screw_friction",
+        "wrist_friction",
+    ]
+    assert [f.name for f in fields(Friction)] == [p.field for p in FRICTION_PARAMS]
+    for p in PARAMS:
+        key = SCHEMA[p.table].fields[p.name]  # type: ignore[index]
+        assert (key.kind, key.unit, key.required) == (p.kind, p.unit, p.default is None)
+        # a value just outside the bound is refused with the declared message
+        bad = p.bound.low - 1 if p.kind in ("number", "integer") and p.bound.low > 0 else None
+        if bad is not None and p.rule is None:
+            with pytest.raises(InputError, match=f"{p.key} = "):
+                SERVO.with_changes(**{p.field: p.type(bad)})
+    for axis in ("screw", "wrist"):
+        table = SCHEMA["friction"].fields[axis].fields  # type: ignore[index]
+        assert list(table) == [p.key for p in FRICTION_PARAMS]
+
+
+def test_the_ideal_drive_packs_the_ideal_values() -> None:
+    from trimule_mj.plant.drive import plant_side_values
+
+    # Each parameter's ideal value is the switch off: what the ideal drive always packed.
+    assert plant_side_values(None, "icfg") == {"delay_ticks": 0, "velocity_mode": 0}
+    assert plant_side_values(None, "consts") == {"counts": (0.0,) * 5, "vel_alpha": 0.0}
+    servo = plant_side_values(SERVO, "consts")
+    assert servo["counts"] == SERVO.counts_per_rad() and servo["vel_alpha"] > 0
 
 
 def SERVO_TEXT() -> str:

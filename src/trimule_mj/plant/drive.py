@@ -22,34 +22,56 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, replace
+from dataclasses import make_dataclass, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 from trimule_mj.errors import InputError
+from trimule_mj.plant.drive_params import (
+    BITS_RANGE,
+    CONTROL_PERIOD_S,
+    FRICTION_AXES,
+    FRICTION_PARAMS,
+    PARAMS,
+    TABLES,
+    DriveParam,
+)
 from trimule_mj.tomlfile import Key, TomlReader, read_toml
+
+__all__ = [
+    "BASE_DEPTH",
+    "BITS_RANGE",
+    "CONTROL_PERIOD_S",
+    "DRIVES",
+    "SCHEMA",
+    "STEPS_PER_PERIOD",
+    "Friction",
+    "ServoDrive",
+    "axial_modes",
+    "bundled_drive_path",
+    "check_timestep",
+    "drive_label",
+    "load_drive",
+    "parse_drive",
+    "plant_side_values",
+    "read_drive_doc",
+]
 
 DRIVES = ("ideal", "servo")
 """The drives by name: ``ideal`` (rigid, exact, no delay) and the bundled servo drive."""
-CONTROL_PERIOD_S = 1.0e-3
-"""The controllers' sampling period (s), which every physics timestep must divide."""
-BITS_RANGE = (8, 32)
-"""Encoder resolutions a drive file may give (bits per motor revolution; 0: exact)."""
 STEPS_PER_PERIOD = 20
 """Fewest physics steps per period of the plant's fastest drive mode (the timestep check)."""
 
 
-@dataclass(frozen=True)
-class Friction:
-    """LuGre friction of one kind of axis (motor side: N m, rad/s).
+def _attributes(params: tuple[DriveParam, ...]) -> str:
+    return "\n".join(
+        f"    {p.field}: {p.doc}" + (f" ({p.unit})" if p.unit else "") + "." for p in params
+    )
 
-    The steady friction at a constant rate w is g(w) sgn(w) + viscous w, with
-    g(w) = coulomb + (static - coulomb) exp(-(w / stribeck)^2); the bristles' stiffness
-    sigma_0 = ``bristle`` makes it continuous through zero rate (a pre-sliding spring of
-    deflection coulomb / sigma_0), and their damping sigma_1 is critical for the axis's
-    inertia J: sigma_1 = 2 sqrt(sigma_0 J) (:meth:`bristle_damping`).
-    """
+
+class _FrictionMethods:
+    """What a :class:`Friction` computes from its fields."""
 
     coulomb: float
     static: float
@@ -71,44 +93,30 @@ class Friction:
         return 2.0 * math.sqrt(self.bristle * inertia)
 
 
-@dataclass(frozen=True)
-class ServoDrive:
-    """A servo drive of every axis (one drive file). Motor side for the screws (N m, rad of
-    motor angle), output side for the wrist (N m, rad of the hinge).
+_FRICTION_DOC = f"""LuGre friction of one kind of axis (motor side: N m, rad/s).
 
-    Attributes:
-        name: the file's stem, for run names (``servo``).
-        source: the file it was read from.
-        physics_dt: the plant's timestep (s); it divides the control period.
-        delay_ticks: 1: the torque computed at tick k acts from tick k + 1; 0: within tick k.
-        bandwidth_hz: the current loop's bandwidth (Hz); 0: no lag.
-        bits: encoder counts per motor revolution, 2^bits; 0: exact angles.
-        velocity: "difference" (backward difference of the counts) or "exact" (MuJoCo's qvel).
-        velocity_filter_hz: cut-off of a first-order low-pass on the difference (Hz); 0: none.
-        screw_stiffness, screw_damping: the screw's axial spring (N/m) and damper (N s/m).
-        wrist_gear: the wrist reducers' ratio (the encoder sits on the motor).
-        wrist_stiffness, wrist_damping: the reducers' torsional spring (N m/rad) and damper
-            (N m s/rad), at the output.
-        friction: whether the axes have friction.
-        screw_friction, wrist_friction: the LuGre parameters (:class:`Friction`).
-    """
+The steady friction at a constant rate w is g(w) sgn(w) + viscous w, with
+g(w) = coulomb + (static - coulomb) exp(-(w / stribeck)^2); the bristles' stiffness
+sigma_0 = ``bristle`` makes it continuous through zero rate (a pre-sliding spring of
+deflection coulomb / sigma_0), and their damping sigma_1 is critical for the axis's
+inertia J: sigma_1 = 2 sqrt(sigma_0 J) (:meth:`bristle_damping`). Its fields are
+:data:`~trimule_mj.plant.drive_params.FRICTION_PARAMS`'s.
+
+Attributes:
+{_attributes(FRICTION_PARAMS)}
+"""
+
+
+class _DriveMethods:
+    """What a :class:`ServoDrive` computes from its fields."""
 
     name: str
     source: str
     physics_dt: float
-    delay_ticks: int
-    bandwidth_hz: float
     bits: int
-    velocity: str
-    velocity_filter_hz: float
-    screw_stiffness: float
-    screw_damping: float
     wrist_gear: float
-    wrist_stiffness: float
-    wrist_damping: float
-    friction: bool
-    screw_friction: Friction
-    wrist_friction: Friction
+    bandwidth_hz: float
+    velocity_filter_hz: float
 
     @property
     def steps_per_tick(self) -> int:
@@ -135,100 +143,101 @@ class ServoDrive:
 
     def with_changes(self, **changes: Any) -> ServoDrive:
         """A copy with some fields changed (an ablation's drive), checked like a file's."""
-        drive = replace(self, **changes)
+        drive = cast("ServoDrive", replace(self, **changes))  # type: ignore[type-var]
         _check_drive(drive)
         return drive
 
 
-def _friction_keys(what: str) -> dict[str, Key]:
-    return {
-        "coulomb_N_m": Key("number", f"{what}: Coulomb friction torque", unit="N m"),
-        "static_N_m": Key("number", f"{what}: static (breakaway) torque", unit="N m"),
-        "stribeck_rad_per_s": Key("number", f"{what}: Stribeck rate", unit="rad/s", positive=True),
-        "viscous_N_m_s_per_rad": Key("number", f"{what}: viscous friction", unit="N m s/rad"),
-        "bristle_N_m_per_rad": Key(
-            "number", f"{what}: LuGre bristle stiffness", unit="N m/rad", positive=True
+_DRIVE_DOC = f"""A servo drive of every axis (one drive file). Motor side for the screws (N m,
+rad of motor angle), output side for the wrist (N m, rad of the hinge). Its fields are
+:data:`~trimule_mj.plant.drive_params.PARAMS`'s, declared once there with their keys, bounds
+and where they act.
+
+Attributes:
+    name: the file's stem, for run names (``servo``).
+    source: the file it was read from.
+{_attributes(PARAMS)}
+    screw_friction, wrist_friction: the LuGre parameters (:class:`Friction`).
+"""
+
+if TYPE_CHECKING:
+
+    class Friction(_FrictionMethods):
+        def __init__(self, **fields: Any) -> None: ...
+
+    class ServoDrive(_DriveMethods):
+        screw_friction: Friction
+        wrist_friction: Friction
+
+        def __init__(self, **fields: Any) -> None: ...
+        def __getattr__(self, field: str) -> Any: ...
+
+else:
+    # The dataclasses' fields are the declarations' (frozen: hashable, comparable, picklable
+    # by name from this module).
+    Friction = make_dataclass(
+        "Friction",
+        [(p.field, p.type) for p in FRICTION_PARAMS],
+        bases=(_FrictionMethods,),
+        frozen=True,
+        namespace={"__doc__": _FRICTION_DOC, "__module__": __name__},
+    )
+    ServoDrive = make_dataclass(
+        "ServoDrive",
+        [
+            ("name", str),
+            ("source", str),
+            *[(p.field, p.type) for p in PARAMS],
+            *[(f"{axis}_friction", Friction) for axis in FRICTION_AXES],
+        ],
+        bases=(_DriveMethods,),
+        frozen=True,
+        namespace={"__doc__": _DRIVE_DOC, "__module__": __name__},
+    )
+
+
+def _key(p: DriveParam) -> Key:
+    """A parameter's :class:`Key`: required unless it has a default; a positive bound is
+    checked as the file is read (the rest by :func:`_check_drive`)."""
+    low = p.bound.low
+    minimum = 0 if p.bound.zero or not math.isfinite(low) else int(low)
+    return Key(
+        p.kind,
+        p.doc,
+        required=p.default is None,
+        default=p.default,
+        unit=p.unit,
+        positive=p.bound.positive,
+        minimum=minimum if p.kind == "integer" else None,
+        choices=p.choices,
+    )
+
+
+def _schema() -> dict[str, Key]:
+    tables: dict[str, dict[str, Key]] = {table: {} for table in TABLES}
+    for p in PARAMS:
+        tables[p.table][p.name] = _key(p)
+    friction = {p.key: _key(p) for p in FRICTION_PARAMS}
+    for axis, doc in FRICTION_AXES.items():
+        fields = {name: replace(key, doc=f"{axis}: {key.doc}") for name, key in friction.items()}
+        tables["friction"][axis] = Key("table", doc, fields=fields)
+    schema = {
+        "version": Key("integer", "drive file format version (1)", required=True, minimum=1),
+        "base": Key(
+            "string",
+            'the drive this file changes: a bundled name ("servo") or a drive file, relative '
+            "to this one; the file's own keys replace the base's",
         ),
     }
+    for table, doc in TABLES.items():
+        required = any(p.default is None for p in PARAMS if p.table == table)
+        schema[table] = Key("table", doc, required=required, fields=tables[table])
+    return schema
 
 
-SCHEMA: dict[str, Key] = {
-    "version": Key("integer", "drive file format version (1)", required=True, minimum=1),
-    "base": Key(
-        "string",
-        'the drive this file changes: a bundled name ("servo") or a drive file, relative to '
-        "this one; the file's own keys replace the base's",
-    ),
-    "timing": Key(
-        "table",
-        "the plant's timestep and the computation delay",
-        required=True,
-        fields={
-            "physics_dt_s": Key("number", "physics timestep", unit="s", positive=True),
-            "delay_ticks": Key("integer", "ticks between a sample and its torque (0 or 1)"),
-        },
-    ),
-    "current_loop": Key(
-        "table",
-        "the torque (current) loop",
-        required=True,
-        fields={"bandwidth_hz": Key("number", "bandwidth (0: no lag)", unit="Hz")},
-    ),
-    "encoder": Key(
-        "table",
-        "the encoders and the rate estimate",
-        required=True,
-        fields={
-            "bits": Key("integer", "counts per motor revolution 2^bits (0: exact)"),
-            "velocity": Key(
-                "choice", "the law's rates", default="difference", choices=("difference", "exact")
-            ),
-            "velocity_filter_hz": Key(
-                "number", "low-pass on the rate estimate (0: none)", unit="Hz", default=0.0
-            ),
-        },
-    ),
-    "screw": Key(
-        "table",
-        "the ball screws' axial stiffness",
-        required=True,
-        fields={
-            "stiffness_N_per_m": Key("number", "axial stiffness", unit="N/m", positive=True),
-            "damping_N_s_per_m": Key("number", "axial damping", unit="N s/m"),
-        },
-    ),
-    "wrist": Key(
-        "table",
-        "the wrist reducers",
-        required=True,
-        fields={
-            "gear_ratio": Key("number", "reduction ratio", positive=True),
-            "stiffness_N_m_per_rad": Key(
-                "number", "torsional stiffness", unit="N m/rad", positive=True
-            ),
-            "damping_N_m_s_per_rad": Key("number", "torsional damping", unit="N m s/rad"),
-        },
-    ),
-    "friction": Key(
-        "table",
-        "friction of the axes",
-        required=True,
-        fields={
-            "enabled": Key("bool", "whether the axes have friction", default=True),
-            "screw": Key("table", "each screw motor's shaft", fields=_friction_keys("screw")),
-            "wrist": Key("table", "each wrist axis", fields=_friction_keys("wrist")),
-        },
-    ),
-}
-"""Every key of a drive file (docs/specification.md, section 4.7, says the same)."""
-
-_REQUIRED = {
-    "timing": ("physics_dt_s", "delay_ticks"),
-    "current_loop": ("bandwidth_hz",),
-    "encoder": ("bits",),
-    "screw": ("stiffness_N_per_m", "damping_N_s_per_m"),
-    "wrist": ("gear_ratio", "stiffness_N_m_per_rad", "damping_N_m_s_per_rad"),
-}
+SCHEMA: dict[str, Key] = _schema()
+"""Every key of a drive file, derived from :data:`~trimule_mj.plant.drive_params.PARAMS`
+(docs/specification.md, section 4.7, says the same)."""
 
 
 def bundled_drive_path(name: str = "servo") -> Path:
@@ -301,7 +310,8 @@ def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
 
 
 def parse_drive(doc: dict[str, Any], source: str, name: str = "servo") -> ServoDrive:
-    """A drive file's parsed TOML, every key checked (:data:`SCHEMA`).
+    """A drive file's parsed TOML, every key checked (:data:`SCHEMA`, and each parameter's
+    bound).
 
     Raises:
         InputError: ``SOURCE: key = value: expected ...`` for the first bad key, or the
@@ -311,101 +321,64 @@ def parse_drive(doc: dict[str, Any], source: str, name: str = "servo") -> ServoD
     d = r.fields(doc, "", SCHEMA)
     if d["version"] != 1:
         raise r.fail("version", d["version"], "expected 1 (this package reads version 1)")
-    for table, keys in _REQUIRED.items():
-        for key in keys:
-            if key not in d[table]:
-                raise r.missing(f"{table}.{key}")
-    t, c, e, s, w, f = (
-        d[k] for k in ("timing", "current_loop", "encoder", "screw", "wrist", "friction")
-    )
-    frictions = {}
-    for axis in ("screw", "wrist"):
-        if f["enabled"] and axis not in f:
+    values = {p.field: p.type(d.get(p.table, {}).get(p.name, p.default)) for p in PARAMS}
+    f = d.get("friction", {})
+    for axis in FRICTION_AXES:
+        if values["friction"] and axis not in f:
             raise r.missing(f"friction.{axis}", "or friction.enabled = false")
-        values = f.get(axis, {})
-        for key in _friction_keys(axis):
-            if f["enabled"] and key not in values:
-                raise r.missing(f"friction.{axis}.{key}")
-        frictions[axis] = Friction(
-            float(values.get("coulomb_N_m", 0.0)),
-            float(values.get("static_N_m", 0.0)),
-            float(values.get("stribeck_rad_per_s", 1.0)),
-            float(values.get("viscous_N_m_s_per_rad", 0.0)),
-            float(values.get("bristle_N_m_per_rad", 1.0)),
-        )
-    drive = ServoDrive(
-        name=name,
-        source=source,
-        physics_dt=float(t["physics_dt_s"]),
-        delay_ticks=int(t["delay_ticks"]),
-        bandwidth_hz=float(c["bandwidth_hz"]),
-        bits=int(e["bits"]),
-        velocity=str(e["velocity"]),
-        velocity_filter_hz=float(e["velocity_filter_hz"]),
-        screw_stiffness=float(s["stiffness_N_per_m"]),
-        screw_damping=float(s["damping_N_s_per_m"]),
-        wrist_gear=float(w["gear_ratio"]),
-        wrist_stiffness=float(w["stiffness_N_m_per_rad"]),
-        wrist_damping=float(w["damping_N_m_s_per_rad"]),
-        friction=bool(f["enabled"]),
-        screw_friction=frictions["screw"],
-        wrist_friction=frictions["wrist"],
-    )
+        given = f.get(axis, {})
+        for p in FRICTION_PARAMS:
+            if values["friction"] and p.key not in given:
+                raise r.missing(f"friction.{axis}.{p.key}")
+        fields = {p.field: p.type(given.get(p.key, p.ideal)) for p in FRICTION_PARAMS}
+        values[f"{axis}_friction"] = Friction(**fields)
+    drive = ServoDrive(name=name, source=source, **values)
     _check_drive(drive, r)
     return drive
 
 
 def _check_drive(drive: ServoDrive, r: TomlReader | None = None) -> None:
-    """Every bound of a drive's values (the file's keys named in the message)."""
+    """Every bound of a drive's values, as its parameters declare them (the file's keys named
+    in the message)."""
     r = r or TomlReader(drive.source or f"drive {drive.name}")
-    ticks = CONTROL_PERIOD_S / drive.physics_dt
-    if not (drive.physics_dt > 0 and abs(ticks - round(ticks)) < 1e-9 * ticks and ticks >= 1):
-        raise r.fail(
-            "timing.physics_dt_s",
-            drive.physics_dt,
-            f"expected a positive timestep that divides the {CONTROL_PERIOD_S} s control period",
-        )
-    if drive.delay_ticks not in (0, 1):
-        raise r.fail("timing.delay_ticks", drive.delay_ticks, "expected 0 or 1")
-    if not (drive.bandwidth_hz == 0 or 10.0 <= drive.bandwidth_hz <= 1.0e5):
-        raise r.fail(
-            "current_loop.bandwidth_hz", drive.bandwidth_hz, "expected 0 (no lag) or 10..1e5 Hz"
-        )
-    lo, hi = BITS_RANGE
-    if not (drive.bits == 0 or lo <= drive.bits <= hi):
-        raise r.fail("encoder.bits", drive.bits, f"expected 0 (exact) or {lo}..{hi}")
-    nyquist = 0.5 / CONTROL_PERIOD_S
-    if not (0 <= drive.velocity_filter_hz < nyquist):
-        raise r.fail(
-            "encoder.velocity_filter_hz",
-            drive.velocity_filter_hz,
-            f"expected 0 (none) or a cut-off below the {nyquist:g} Hz Nyquist rate",
-        )
-    if not drive.screw_stiffness > 0:
-        raise r.fail("screw.stiffness_N_per_m", drive.screw_stiffness, "expected > 0")
-    if not drive.screw_damping >= 0:
-        raise r.fail("screw.damping_N_s_per_m", drive.screw_damping, "expected >= 0")
-    if not drive.wrist_gear >= 1:
-        raise r.fail("wrist.gear_ratio", drive.wrist_gear, "expected >= 1")
-    if not drive.wrist_stiffness > 0:
-        raise r.fail("wrist.stiffness_N_m_per_rad", drive.wrist_stiffness, "expected > 0")
-    if not drive.wrist_damping >= 0:
-        raise r.fail("wrist.damping_N_m_s_per_rad", drive.wrist_damping, "expected >= 0")
+    values = {p.field: getattr(drive, p.field) for p in PARAMS}
+    for p in PARAMS:
+        problem = p.problem(values[p.field], values)
+        if problem:
+            raise r.fail(p.key, values[p.field], problem)
     if drive.friction:
-        for axis, fr in (("screw", drive.screw_friction), ("wrist", drive.wrist_friction)):
-            key = f"friction.{axis}"
-            if not fr.coulomb >= 0:
-                raise r.fail(f"{key}.coulomb_N_m", fr.coulomb, "expected >= 0")
-            if not fr.static >= fr.coulomb:
-                raise r.fail(
-                    f"{key}.static_N_m", fr.static, f"expected >= coulomb_N_m ({fr.coulomb})"
-                )
-            if not fr.stribeck > 0:
-                raise r.fail(f"{key}.stribeck_rad_per_s", fr.stribeck, "expected > 0")
-            if not fr.viscous >= 0:
-                raise r.fail(f"{key}.viscous_N_m_s_per_rad", fr.viscous, "expected >= 0")
-            if not fr.bristle > 0:
-                raise r.fail(f"{key}.bristle_N_m_per_rad", fr.bristle, "expected > 0")
+        for axis in FRICTION_AXES:
+            fr = getattr(drive, f"{axis}_friction")
+            record = {p.field: getattr(fr, p.field) for p in FRICTION_PARAMS}
+            for p in FRICTION_PARAMS:
+                problem = p.problem(record[p.field], record)
+                if problem:
+                    raise r.fail(f"friction.{axis}.{p.key}", record[p.field], problem)
+
+
+_IDEAL = ServoDrive(
+    name="ideal",
+    source="",
+    **{p.field: p.ideal for p in PARAMS},
+    **{
+        f"{axis}_friction": Friction(**{p.field: p.ideal for p in FRICTION_PARAMS})
+        for axis in FRICTION_AXES
+    },
+)
+"""Every parameter at its ideal value: what the ideal drive (None) packs into the plant side."""
+
+
+def plant_side_values(drive: ServoDrive | None, layout: str) -> dict[str, Any]:
+    """What ``drive`` packs into the plant side's buffer ``layout`` (``"icfg"`` or
+    ``"consts"``): each parameter's declared slot (:class:`~.drive_params.Acts`) by name. The
+    ideal drive (None) packs every parameter's ideal value, at which the plant kernels'
+    arithmetic is the ideal drive's."""
+    d = _IDEAL if drive is None else drive
+    return {
+        p.acts.slot.name: getattr(d, p.field) if p.acts.value is None else p.acts.value(d)
+        for p in PARAMS
+        if p.acts is not None and p.acts.layout == layout
+    }
 
 
 def axial_modes(drive: ServoDrive, params: Any, r_A: Any = None) -> Any:

@@ -142,8 +142,7 @@ def prepare_run(
         spec.variant == "exact",
         pairs,
         hold,
-        0 if drive is None else drive.delay_ticks,
-        drive is not None and drive.velocity == "difference",
+        drive,
     )
     if isinstance(law, CompiledLaw):
         run: Any = compiled_tick(law.kernel)
@@ -153,7 +152,6 @@ def prepare_run(
         law_gains, law_state = np.zeros(0), np.zeros(0)
     fast = FastModel(p, spec.variant)
     limits = [p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2
-    counts = (0.0,) * 5 if drive is None else drive.counts_per_rad()
     consts = io.pack_constants(
         plant.encoder_scale,
         limits,
@@ -162,11 +160,10 @@ def prepare_run(
         wrist.kernel_gains(),
         fast.parameter_vector,
         law_gains,
-        counts,
-        0.0 if drive is None else drive.velocity_alpha(),
+        drive,
     )
     theta0 = qpos0[plant.encoder_qpos] * plant.encoder_scale
-    c = np.asarray(counts)
+    c = io.CONSTS.view(consts, "counts")
     theta0 = np.where(c > 0, np.floor(theta0 * c) / np.where(c > 0, c, 1.0), theta0)
     work = io.pack_work(fast.r_A, wrist.integral, law_state, theta0)
     schedule = io.pack_schedule(

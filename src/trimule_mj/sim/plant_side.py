@@ -25,6 +25,7 @@ Each layout is declared once (:mod:`trimule_mj.layout`); the kernels read its of
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -35,6 +36,10 @@ from trimule_mj.control.pid import N_WRIST_GAINS, WRIST_GAINS, W, pid_torque
 from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout, slot
 from trimule_mj.model.compiled import N_PARAMS, model_terms_from_encoders
+from trimule_mj.plant.drive_params import drive_slots
+
+if TYPE_CHECKING:
+    from trimule_mj.plant.drive import ServoDrive
 
 TRACE = Layout(
     "trace",
@@ -64,15 +69,13 @@ ICFG = Layout(
         slot("exact", (), "", "1 for the exact model variant, 0 for the paper's"),
         slot("n_pairs", (), "", "connect site pairs checked for loop closure"),
         slot("hold_ticks", (), "", "ticks of the settled start's hold, before the path's t = 0"),
-        slot(
-            "delay_ticks", (), "", "1: the torque of tick k acts from tick k + 1 (a drive's delay)"
-        ),
-        slot("velocity_mode", (), "", "0: the encoder rates are qvel; 1: the counts' difference"),
+        *drive_slots("icfg"),
     ],
     tail=slot("site_pairs", (), "", "2 n_pairs site ids, pair by pair"),
     dtype=np.int64,
 )
-"""The run's addresses and switches (int64)."""
+"""The run's addresses and switches (int64); the servo drive's switches (``delay_ticks``,
+``velocity_mode``) are its parameters' (:data:`~trimule_mj.plant.drive_params.PARAMS`)."""
 I = ICFG.at  # noqa: E741 - the icfg's offsets, as O is the observation's
 
 CONSTS = Layout(
@@ -84,12 +87,12 @@ CONSTS = Layout(
         slot("dt", (), "s", "control period"),
         slot("wrist", WRIST_GAINS.size, "", "the wrist PID's gains (layout WRIST_GAINS)"),
         slot("pvec", N_PARAMS, "", "the analytic model's parameter vector (model.compiled)"),
-        slot("counts", 5, "1/rad", "encoder counts per radian of each reading (0: exact)"),
-        slot("vel_alpha", (), "", "the rate estimate's low-pass coefficient per tick (0: none)"),
+        *drive_slots("consts"),
     ],
     tail=slot("law_gains", (), "", "the law's gain vector (its own layout)"),
 )
-"""The run's constants (float64)."""
+"""The run's constants (float64); the servo drive's (``counts``, ``vel_alpha``) are its
+parameters'."""
 F = CONSTS.at
 
 WORK = Layout(
@@ -105,13 +108,12 @@ WORK = Layout(
         slot("tau", 5, "N m", "the drive torques scratch (no allocation in the tick)"),
         slot("wrist_e", 2, "rad", "the wrist errors scratch"),
         slot("wrist_e_dot", 2, "rad/s", "the wrist error rates scratch"),
-        slot("enc_prev", 5, "rad", "the previous tick's encoder angles (the rate estimate)"),
-        slot("vel_filt", 5, "rad/s", "the filtered rate estimate"),
-        slot("tau_pending", 5, "N m", "the torques that act from the next tick (delay)"),
+        *drive_slots("work"),
     ],
     tail=slot("law_state", (), "", "the law's state vector (its own layout)"),
 )
-"""What changes from tick to tick (float64)."""
+"""What changes from tick to tick (float64); the servo drive's state (``tau_pending``,
+``enc_prev``, ``vel_filt``) is declared by its parameters."""
 K = WORK.at
 
 SCHEDULE = Layout(
@@ -323,13 +325,14 @@ def pack_config(
     exact: bool,
     site_pairs: npt.ArrayLike,
     hold_ticks: int = 0,
-    delay_ticks: int = 0,
-    difference_rates: bool = False,
+    drive: ServoDrive | None = None,
 ) -> np.ndarray:
     """``icfg``: the encoder joints' qpos and dof addresses (5 each), the tool site and body
     ids, the two switches, the (n, 2) connect site pairs of the loop-closure check, the
-    settled start's hold, and a servo drive's delay (0 or 1 tick) and rate estimate (the
-    counts' difference, or qvel)."""
+    settled start's hold, and the drive's switches (None: the ideal drive's;
+    :func:`~trimule_mj.plant.drive.plant_side_values`)."""
+    from trimule_mj.plant.drive import plant_side_values
+
     pairs = np.asarray(site_pairs, dtype=np.int64).reshape(-1, 2)
     return ICFG.pack(
         {
@@ -341,8 +344,7 @@ def pack_config(
             "exact": int(exact),
             "n_pairs": len(pairs),
             "hold_ticks": int(hold_ticks),
-            "delay_ticks": int(delay_ticks),
-            "velocity_mode": int(bool(difference_rates)),
+            **plant_side_values(drive, "icfg"),
         },
         tail=pairs,
     )
@@ -356,12 +358,14 @@ def pack_constants(
     wrist_gains: npt.ArrayLike,
     pvec: npt.ArrayLike,
     law_gains: npt.ArrayLike,
-    counts: npt.ArrayLike = (0.0,) * 5,
-    vel_alpha: float = 0.0,
+    drive: ServoDrive | None = None,
 ) -> np.ndarray:
     """``consts``: encoder scale (5), torque limits (5, N m), divergence limit (rad), control
     period (s), wrist gains (:data:`WRIST_GAINS`), the model's parameter vector, the law's
-    gains, and a servo drive's encoder counts per radian (5; 0: exact) and rate filter."""
+    gains, and the drive's constants (None: the ideal drive's;
+    :func:`~trimule_mj.plant.drive.plant_side_values`)."""
+    from trimule_mj.plant.drive import plant_side_values
+
     return CONSTS.pack(
         {
             "scale": scale,
@@ -370,8 +374,7 @@ def pack_constants(
             "dt": dt,
             "wrist": wrist_gains,
             "pvec": pvec,
-            "counts": counts,
-            "vel_alpha": vel_alpha,
+            **plant_side_values(drive, "consts"),
         },
         tail=law_gains,
     )
