@@ -71,19 +71,8 @@ def test_compiled_tick_equals_reference(robot, controller: str, variant: str) ->
         probe.set_state(qpos, qvel)
         status = run(
             k,
-            qpos,
-            qvel,
-            probe.data.site_xpos,
-            probe.data.site_xmat,
-            probe.data.xipos,
-            ctrl,
-            qfrc,
-            xfrc,
-            icfg,
-            consts,
-            schedule,
-            rows,
-            work,
+            (qpos, qvel, probe.data.site_xpos, probe.data.site_xmat, probe.data.xipos, ctrl)
+            + (qfrc, xfrc, icfg, consts, schedule, rows, work),
         )
         # The tool force acts at the tool tip: the same generalized force as mj_applyFT.
         qfrc_ft = np.zeros(robot.model.nv)
@@ -155,8 +144,7 @@ def test_torques_saturate_at_the_drive_limits(robot) -> None:
     schedule = io.pack_schedule(
         ref, np.zeros((1, 5)), np.zeros((1, 5)), np.zeros((1, 3)), np.zeros((1, 3))
     )
-    status = compiled_tick(law.kernel)(
-        0,
+    arrays = io.TickArrays(
         qpos,
         qvel,
         probe.data.site_xpos,
@@ -171,6 +159,7 @@ def test_torques_saturate_at_the_drive_limits(robot) -> None:
         rows,
         work,
     )
+    status = compiled_tick(law.kernel)(0, tuple(arrays))
     assert status == io.OK
     # e > 0 on motors 1, 3 and theta_C pushes the torque negative, and the other way round.
     np.testing.assert_array_equal(ctrl, limits * np.array([-1, 1, -1, -1, 1]))

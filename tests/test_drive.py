@@ -356,10 +356,7 @@ def test_the_tick_runs_at_the_start_of_its_period_on_a_substepped_plant(robot: R
     )
     steps = prepared.n_steps // prepared.n_ticks
     assert steps == SERVO.steps_per_tick == 16
-    session = NativeRun(
-        prepared.tick, prepared.data, prepared.icfg, prepared.consts, prepared.schedule,
-        prepared.rows, prepared.work, CONTROL_DT,
-    )  # fmt: skip
+    session = NativeRun(prepared.tick, prepared.data, prepared.arrays, CONTROL_DT)
     seen = []
     with session as run:
         for _ in range(prepared.n_steps):

@@ -91,16 +91,38 @@ def test_divergence_from_the_native_callback_names_the_tick(robot, s_path) -> No
 
 
 def _session(prepared):  # noqa: ANN001, ANN202
-    return native.NativeRun(
-        prepared.tick,
-        prepared.data,
-        prepared.icfg,
-        prepared.consts,
-        prepared.schedule,
-        prepared.rows,
-        prepared.work,
-        CONTROL_DT,
+    return native.NativeRun(prepared.tick, prepared.data, prepared.arrays, CONTROL_DT)
+
+
+def test_the_tick_arrays_are_declared_once_and_read_by_name(robot, s_path) -> None:
+    prepared = prepare_run(robot, s_path, RunSpec("msmc", "dis1", 0, duration=0.01))
+    arrays = prepared.arrays
+    assert type(arrays) is tuple and len(arrays) == len(io.TickArrays._fields) == 13
+    named = io.TickArrays(*arrays)
+    assert named.work is prepared.work and named.icfg is prepared.icfg
+    assert np.shares_memory(named.qfrc_applied, prepared.data.qfrc_applied)
+    # the native row holds each array's address in the declaration's order
+    assert native.array_columns(native.R) == tuple(
+        getattr(native.R, name) for name in io.TickArrays._fields
     )
+
+    @njit
+    def work_and_icfg(arrays):  # noqa: ANN001, ANN202
+        return io.tick_array(arrays, "work"), io.tick_array(arrays, "icfg")
+
+    work, icfg = work_and_icfg(arrays)
+    assert np.shares_memory(work, prepared.work) and icfg.dtype == np.int64
+    assert io.tick_array(arrays, "schedule") is prepared.schedule
+    obs, gains, state, out = io.law_io(arrays)
+    assert np.shares_memory(obs, prepared.work) and np.shares_memory(gains, prepared.consts)
+    assert len(obs) == io.WORK.slot("obs").size and len(out) == io.WORK.slot("out").size
+
+    @njit
+    def misspelt(arrays):  # noqa: ANN001, ANN202
+        return io.tick_array(arrays, "wrok")
+
+    with pytest.raises(Exception, match="wrok"):
+        misspelt(arrays)
 
 
 def test_two_runs_stepped_alternately_each_get_their_own_traces(robot, s_path) -> None:
@@ -209,4 +231,9 @@ def test_a_native_run_refuses_an_array_it_cannot_hand_to_machine_code(
         a.flags.writeable = False
     arrays[which] = a
     with pytest.raises(ValueError, match=f"{which} must be a writable C-contiguous"):
-        NativeRun(prepared.tick, prepared.data, *arrays.values(), CONTROL_DT)
+        NativeRun(
+            prepared.tick,
+            prepared.data,
+            io.tick_arrays(prepared.data, *arrays.values()),
+            CONTROL_DT,
+        )

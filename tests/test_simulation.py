@@ -56,6 +56,17 @@ def test_dis2_damping_goes_into_a_copy_of_the_plant(robot, s_path) -> None:
     assert np.array_equal(robot.model.dof_damping, before)
 
 
+def test_a_result_carries_the_model_it_stepped(robot, s_path) -> None:
+    # The plant the run stepped, not the robot's: dis2's damping is in it (the robot's model
+    # keeps none), a servo drive's timestep and rotors too; its qpos indexes the traces'.
+    dis2 = run_closed_loop(robot, s_path, RunSpec("msmc", "dis2", 0, duration=0.01))
+    assert dis2.model is not None and dis2.model is not robot.model
+    assert np.any(dis2.model.dof_damping != robot.model.dof_damping)
+    servo = tm.simulate("pid", disturbance="dis0", duration=0.01, drive="servo")
+    assert servo.model is not None and servo.model.opt.timestep == 6.25e-5
+    assert servo.traces["qpos"].shape[1] == servo.model.nq > robot.model.nq
+
+
 def test_diverging_gains_fail_cleanly_and_remove_the_callback(robot, s_path) -> None:
     # A limp PID cannot hold the platform: it falls under gravity until the error passes the
     # divergence bound (torque saturation keeps every stiff gain set bounded on this plant).

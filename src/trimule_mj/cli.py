@@ -117,7 +117,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from trimule_mj.control import load_gains
     from trimule_mj.control.user import load_user_law
     from trimule_mj.plant.drive import load_drive
-    from trimule_mj.plant.robot import plant_model
     from trimule_mj.sim.closed_loop import RunSpec, law_name, run_closed_loop
     from trimule_mj.sim.outputs import write_run_outputs
 
@@ -156,13 +155,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     robot = load_robot()
     # Validates the spec before any work.
     result = run_closed_loop(robot, trajectory, spec, progress=False if args.no_progress else None)
-    model = None  # the recording draws the simulated plant: the robot's, or the cad plant
-    if not args.no_rrd:
-        model = (
-            robot.model
-            if args.plant == "nominal" and spec.drive is None
-            else plant_model(robot.params, args.plant, drive=spec.drive)
-        )
+    # The recording draws the plant the run stepped.
+    model = None if args.no_rrd else result.model
     tips = None if args.no_rrd else trajectory.tool_tip(result.traces["t"][::40])
     write_run_outputs(result, Path(args.out), model, tips, trajectory)
     m = result.metrics

@@ -47,7 +47,6 @@ from trimule_mj.errors import InputError, SimulationError, TriMuleError
 from trimule_mj.names import LAWS
 from trimule_mj.sim import plant_side as io
 from trimule_mj.sim.metrics import CONTROL_DT
-from trimule_mj.sim.plant_side import F, K, actuate, sense
 
 N_PLAIN = OBS.at.M_J
 """Entries of the observation without the model terms (they come last in its layout)."""
@@ -91,55 +90,26 @@ class _ActionLaw:
 
 class _EnvTick:
     """One tick of the environment inside MuJoCo's control callback: the action (plus the
-    residual law's torque) -> the package's actuation (wrist PID, saturation, disturbance)."""
+    residual law's torque) -> the package's actuation (wrist PID, saturation, disturbance).
 
-    def __init__(self, kernel: Any) -> None:
+    Args:
+        kernel: the residual law's kernel, or None.
+        law_io: the run's (obs, gains, state, out) views (:func:`plant_side.law_io`).
+    """
+
+    def __init__(self, kernel: Any, law_io: tuple[np.ndarray, ...]) -> None:
         self.kernel = kernel
+        self.law_io = law_io
+        self.tau = OUTPUT.view(law_io[3], "tau")
         self.action = np.zeros(3)
 
-    def __call__(
-        self,
-        k: int,
-        qpos: np.ndarray,
-        qvel: np.ndarray,
-        site_xpos: np.ndarray,
-        site_xmat: np.ndarray,
-        xipos: np.ndarray,
-        ctrl: np.ndarray,
-        qfrc_applied: np.ndarray,
-        xfrc_applied: np.ndarray,
-        icfg: np.ndarray,
-        consts: np.ndarray,
-        schedule: np.ndarray,
-        rows: np.ndarray,
-        work: np.ndarray,
-    ) -> int:
-        out = work[K.out : K.out + OUTPUT.size]
-        tau = OUTPUT.view(out, "tau")
+    def __call__(self, k: int, arrays: io.Arrays) -> int:
         if self.kernel is not None:
-            self.kernel(
-                work[K.obs : K.obs + N_OBS], consts[F.law_gains :], work[K.law_state :], out
-            )
-            tau += self.action
+            self.kernel(*self.law_io)
+            self.tau += self.action
         else:
-            tau[:] = self.action
-        return int(
-            actuate(
-                k,
-                qpos,
-                site_xpos,
-                site_xmat,
-                xipos,
-                ctrl,
-                qfrc_applied,
-                xfrc_applied,
-                icfg,
-                consts,
-                schedule,
-                rows,
-                work,
-            )
-        )
+            self.tau[:] = self.action
+        return int(io.actuate(k, arrays))
 
 
 class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -267,7 +237,9 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self._wall0 = time.perf_counter()
         prepared = prepare_run(self.robot, self.trajectory, spec)
         kernel = prepared.law.kernel if self.residual_to is not None else None
-        self._tick = _EnvTick(kernel)
+        views = io.law_io(prepared.arrays)
+        self._obs = views[0]
+        self._tick = _EnvTick(kernel, views)
         self._session = prepared.session(self._tick, through_python=True)
         self._prepared = prepared
         self._steps_per_tick = prepared.n_steps // prepared.n_ticks
@@ -282,13 +254,10 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._observation(), {"t": float(prepared.t[0]), "tick": 0}
 
     def _sense(self) -> int:
-        p = self._prepared
-        return int(
-            sense(self._k, p.data.qpos, p.data.qvel, p.icfg, p.consts, p.schedule, p.rows, p.work)
-        )
+        return int(io.sense(self._k, self._prepared.arrays))
 
     def _observation(self) -> np.ndarray:
-        return self._prepared.work[K.obs : K.obs + self.n_obs].copy()
+        return self._obs[: self.n_obs].copy()
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply ``action`` (N m) over one control tick; see the module docstring."""
@@ -379,13 +348,13 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.record is not None and self.result is not None:
             from trimule_mj.record import write_run_recording
 
-            result, p = self.result, self._prepared
+            result = self.result
             tips = self.trajectory.tool_tip(result.traces["t"][::40])
             write_run_recording(
                 self.record,
                 result.traces,
                 result.metrics,
-                p.model,
+                result.model,
                 f"env-{self.run_spec.label()}",
                 reference_tip=tips,
             )

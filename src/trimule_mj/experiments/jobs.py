@@ -204,8 +204,8 @@ def run_job(job: Job) -> JobOutcome:
     )
     with RUN_LOCK:
         result = run_closed_loop(robot, trajectory, spec, progress=False)
-    if job.seed != SEED:
-        result.traces = {}
+    if job.seed != SEED:  # only seed 0's run is written: its traces and model travel back
+        result.traces, result.model = {}, None
     return JobOutcome(
         job.name, job.seed, time.perf_counter() - wall0, time.process_time() - cpu0, result=result
     )
@@ -214,20 +214,12 @@ def run_job(job: Job) -> JobOutcome:
 def write_run(outcome: JobOutcome, runs_dir: Path, job: Job) -> None:
     """Write a seed-0 run's metrics.json, traces.npz and run.rrd into ``runs_dir/<name>``
     (a program run's contour.png too)."""
-    from trimule_mj.experiments.runner import process_robot
-    from trimule_mj.plant.drive import load_drive
-    from trimule_mj.plant.robot import plant_model
     from trimule_mj.sim.outputs import write_run_outputs
 
-    plant, drive = job.plant, job.drive
-    model = (
-        process_robot().model
-        if plant == "nominal" and drive == "ideal"
-        else plant_model(plant=plant, drive=load_drive(drive))
-    )
     reference = job_reference(job)
     tips = reference.tool_tip(outcome.traces["t"][::40])
-    write_run_outputs(outcome.result, runs_dir / outcome.name, model, tips, reference)
+    result = outcome.result
+    write_run_outputs(result, runs_dir / outcome.name, result.model, tips, reference)
 
 
 def run_jobs(

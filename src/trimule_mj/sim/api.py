@@ -13,7 +13,7 @@ from trimule_mj.names import LAWS
 from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.path.motion import Trajectory, s_path
 from trimule_mj.path.program import ProgramTrajectory, Reference
-from trimule_mj.plant.robot import Robot, load_robot, plant_model
+from trimule_mj.plant.robot import Robot, load_robot
 from trimule_mj.sim.closed_loop import RunResult, RunSpec, law_name, run_closed_loop
 
 
@@ -147,13 +147,8 @@ def simulate(
             if record is True
             else Path(record)
         )
-        model = (
-            robot.model
-            if kind == "nominal" and params in (None, robot.params) and spec.drive is None
-            else plant_model(params or robot.params, kind, drive=spec.drive)
-        )
         tips = trajectory.tool_tip(result.traces["t"][::40])
         result.recording = write_run_recording(
-            target, result.traces, result.metrics, model, spec.label(), reference_tip=tips
+            target, result.traces, result.metrics, result.model, spec.label(), reference_tip=tips
         )
     return result

@@ -336,7 +336,7 @@ def collect_run(
     metrics["setup_wall_s"] = float(step0 - wall0)
     # Before the spec: this process loading (or, on a cold cache, compiling) the kernels.
     metrics["startup_s"] = float(startup)
-    return RunResult(spec, traces, metrics)
+    return RunResult(spec, traces, metrics, model=prepared.model)
 
 
 def servo_traces(drive: Any, plant: Robot, qpos: np.ndarray) -> dict[str, np.ndarray]:

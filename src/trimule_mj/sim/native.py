@@ -71,19 +71,10 @@ ROW = Layout(
     [
         slot("key", (), "", "the run's mjData* (0: a free row); published last, retracted first"),
         slot("tick", (), "", "a user law's row tick (C function address), 0 for a built-in law"),
-        slot("qpos", (), "", "address of data.qpos"),
-        slot("qvel", (), "", "address of data.qvel"),
-        slot("site_xpos", (), "", "address of data.site_xpos"),
-        slot("site_xmat", (), "", "address of data.site_xmat"),
-        slot("xipos", (), "", "address of data.xipos"),
-        slot("ctrl", (), "", "address of data.ctrl"),
-        slot("qfrc", (), "", "address of data.qfrc_applied"),
-        slot("xfrc", (), "", "address of data.xfrc_applied"),
-        slot("icfg", (), "", "address of icfg"),
-        slot("consts", (), "", "address of consts"),
-        slot("schedule", (), "", "address of schedule"),
-        slot("rows", (), "", "address of the trace rows"),
-        slot("work", (), "", "address of work"),
+        *[
+            slot(name, (), "", f"address of the tick array {name}")
+            for name in io.TickArrays._fields
+        ],
         slot("nq", (), "", "nq"),
         slot("nv", (), "", "nv"),
         slot("nu", (), "", "nu"),
@@ -131,14 +122,11 @@ def _table_address(typingctx: Any) -> Any:
     return types.int64(), codegen
 
 
-_ND = np.ndarray
-
-
 @njit(**JIT)
-def _views(
-    row_address: int,
-) -> tuple[_ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND, _ND]:
-    """The run's arrays, in the tick's argument order, from the row at ``row_address``."""
+def _views(row_address: int) -> io.Arrays:
+    """The run's tick arrays (:class:`~trimule_mj.sim.plant_side.TickArrays`, in its order)
+    from the row at ``row_address``: each array's address and shape from the row
+    (:func:`self_check` holds the order to the declaration)."""
     row = carray(pointer(row_address), (N_COLUMNS,), np.int64)  # type: ignore[call-arg]
     f64 = np.float64
     return (
@@ -148,8 +136,8 @@ def _views(
         carray(pointer(row[R.site_xmat]), (row[R.nsite], 9), f64),
         carray(pointer(row[R.xipos]), (row[R.nbody], 3), f64),
         carray(pointer(row[R.ctrl]), (row[R.nu],), f64),
-        carray(pointer(row[R.qfrc]), (row[R.nv],), f64),
-        carray(pointer(row[R.xfrc]), (row[R.nbody], 6), f64),
+        carray(pointer(row[R.qfrc_applied]), (row[R.nv],), f64),
+        carray(pointer(row[R.xfrc_applied]), (row[R.nbody], 6), f64),
         carray(pointer(row[R.icfg]), (row[R.nicfg],), np.int64),
         carray(pointer(row[R.consts]), (row[R.nconsts],), f64),
         carray(pointer(row[R.schedule]), (row[R.nticks], row[R.nschedule]), f64),
@@ -199,7 +187,7 @@ def _run_tick(law: int, function: int, row: int, k: int) -> int:
     """Tick k of the run at ``row``: built-in law number ``law`` (>= 0), else the row tick at
     ``function``."""
     if law >= 0:
-        return ticks.builtin_tick(law, k, *_views(row))
+        return ticks.builtin_tick(law, k, _views(row))
     return call_row_tick(function, row, k)  # type: ignore[call-arg]
 
 
@@ -295,7 +283,7 @@ def row_tick(tick: Any) -> CFunc | None:
         return None
 
     def user_row(row: int, k: int) -> int:
-        return tick(k, *_views(row))  # type: ignore[no-any-return]
+        return tick(k, _views(row))  # type: ignore[no-any-return]
 
     return _cfunc(tick, lambda: _compile(user_row, _ROW_SIG, cache=False))
 
@@ -343,11 +331,11 @@ class PythonRowTick:
     which the stepping loop raises or reports after the chunk of steps.
 
     Args:
-        tick: ``tick(k, qpos, ..., work) -> status`` (:mod:`~trimule_mj.sim.ticks`).
-        arrays: the tick's arrays after ``k``, in its argument order.
+        tick: ``tick(k, arrays) -> status`` (:mod:`~trimule_mj.sim.ticks`).
+        arrays: the tick's arrays (:class:`~trimule_mj.sim.plant_side.TickArrays`).
     """
 
-    def __init__(self, tick: Any, arrays: tuple[_ND, ...]) -> None:
+    def __init__(self, tick: Any, arrays: io.Arrays) -> None:
         self._tick = tick
         self._args = arrays
         self.why = ""
@@ -357,7 +345,7 @@ class PythonRowTick:
 
     def _call(self, row: int, k: int) -> int:
         try:
-            return int(self._tick(k, *self._args))
+            return int(self._tick(k, self._args))
         except ticks.LawFailure as exc:
             self.why = str(exc)
             return io.BAD_TORQUE
@@ -379,8 +367,8 @@ class NativeRun:
         tick: the law's tick: a built-in law's (:class:`~.ticks.BuiltinTick`), a compiled
             one (:func:`~.ticks.compiled_tick`) or a Python law's (:class:`~.ticks.PythonTick`).
         data: the run's MjData.
-        icfg, consts, schedule, rows, work: the run's arrays (:mod:`~.plant_side`), kept alive
-            by this object while registered.
+        arrays: the tick's arrays (:func:`~trimule_mj.sim.plant_side.tick_arrays` of
+            ``data`` and the run's own), kept alive by this object while registered.
         dt: control period (s).
         through_python: run a compiled tick from Python (:class:`PythonRowTick`), as a Python
             law's always is; the traces are the same bits, the cost is Python's.
@@ -390,42 +378,19 @@ class NativeRun:
         self,
         tick: Any,
         data: mujoco.MjData,
-        icfg: _ND,
-        consts: _ND,
-        schedule: _ND,
-        rows: _ND,
-        work: _ND,
+        arrays: io.Arrays,
         dt: float,
         through_python: bool = False,
     ) -> None:
-        for name, a, dtype in (
-            ("icfg", icfg, np.int64),
-            ("consts", consts, np.float64),
-            ("schedule", schedule, np.float64),
-            ("rows", rows, np.float64),
-            ("work", work, np.float64),
-        ):
+        run = dict(zip(io.TickArrays._fields, arrays, strict=True))
+        for name in io.RUN_ARRAYS:
+            a, dtype = run[name], np.int64 if name == "icfg" else np.float64
             if a.dtype != dtype or not a.flags.c_contiguous or not a.flags.writeable:
                 raise ValueError(f"{name} must be a writable C-contiguous {dtype.__name__} array")
-        if schedule.shape[0] != rows.shape[0]:
+        if run["schedule"].shape[0] != run["rows"].shape[0]:
             raise ValueError("schedule and rows must have one row per tick")
         self._tick = tick
-        # The tick's arrays after k, in its argument order (MjData's never move).
-        self._arrays = (
-            data.qpos,
-            data.qvel,
-            data.site_xpos,
-            data.site_xmat,
-            data.xipos,
-            data.ctrl,
-            data.qfrc_applied,
-            data.xfrc_applied,
-            icfg,
-            consts,
-            schedule,
-            rows,
-            work,
-        )
+        self._arrays = tuple(arrays)  # a plain tuple (MjData's arrays never move)
         self.python: PythonRowTick | None = None
         self.row_tick: Any = None
         if through_python or isinstance(tick, ticks.PythonTick):
@@ -434,25 +399,25 @@ class NativeRun:
             self.row_tick = row_tick(tick)
         self.dispatch = dispatcher()
         self.time_offset = verified_time_offset(data)
-        self._keep = (data, icfg, consts, schedule, rows, work)
+        self._data = data
         self._dt = dt
         self.slot = -1
         self._packed: np.ndarray | None = None  # the row, packed on the first entry
 
     def _row(self) -> np.ndarray:
-        data, icfg, consts, schedule, rows, work = self._keep
+        a = io.TickArrays(*self._arrays)
         row = np.zeros(N_COLUMNS, dtype=np.int64)
-        for col, a in zip(array_columns(R), self._arrays, strict=True):
-            row[col] = a.ctypes.data
+        for col, array in zip(array_columns(R), self._arrays, strict=True):
+            row[col] = array.ctypes.data
         if self.row_tick is None:
             row[R.law], row[R.tick] = self._tick.law, 0
         else:
             row[R.law], row[R.tick] = -1, int(self.row_tick.address or 0)
-        row[R.nq], row[R.nv], row[R.nu] = len(data.qpos), len(data.qvel), len(data.ctrl)
-        row[R.nsite], row[R.nbody] = len(data.site_xpos), len(data.xipos)
-        row[R.nicfg], row[R.nconsts], row[R.nwork] = len(icfg), len(consts), len(work)
-        row[R.nticks], row[R.ncols] = rows.shape
-        row[R.nschedule] = schedule.shape[1]
+        row[R.nq], row[R.nv], row[R.nu] = len(a.qpos), len(a.qvel), len(a.ctrl)
+        row[R.nsite], row[R.nbody] = len(a.site_xpos), len(a.xipos)
+        row[R.nicfg], row[R.nconsts], row[R.nwork] = len(a.icfg), len(a.consts), len(a.work)
+        row[R.nticks], row[R.ncols] = a.rows.shape
+        row[R.nschedule] = a.schedule.shape[1]
         row[R.last_tick] = -1
         row[R.status] = io.OK
         row.view(np.float64)[R.dt] = self._dt
@@ -471,7 +436,7 @@ class NativeRun:
             self.slot = int(free[0])
             _ROWS[self.slot, 1:] = row[1:]
             _TABLE[H_TIME_OFFSET] = self.time_offset
-            _ROWS[self.slot, R.key] = self._keep[0]._address  # published last
+            _ROWS[self.slot, R.key] = self._data._address  # published last
             if _ACTIVE[0] == 0:
                 _PREVIOUS[:] = [mujoco.get_mjcb_control()]
                 mujoco.set_mjcb_control(self.dispatch.ctypes)
@@ -510,22 +475,9 @@ _SELF_CHECKED: list[bool] = []
 
 def array_columns(r: Any) -> tuple[int, ...]:
     """The columns of a row (offsets ``r``, :data:`R`) that hold the addresses of a tick's
-    arrays, in the tick's argument order (the order :func:`_views` rebuilds them in)."""
-    return (
-        r.qpos,
-        r.qvel,
-        r.site_xpos,
-        r.site_xmat,
-        r.xipos,
-        r.ctrl,
-        r.qfrc,
-        r.xfrc,
-        r.icfg,
-        r.consts,
-        r.schedule,
-        r.rows,
-        r.work,
-    )
+    arrays, in :class:`~trimule_mj.sim.plant_side.TickArrays` order (the order :func:`_views`
+    rebuilds them in)."""
+    return tuple(getattr(r, name) for name in io.TickArrays._fields)
 
 
 def self_check(data: mujoco.MjData, offsets: Any = None) -> None:

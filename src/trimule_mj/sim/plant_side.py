@@ -5,9 +5,11 @@ state), fills the law's observation vector (evaluating the analytic model throug
 kinematics when the law uses it) and checks for divergence; :func:`actuate` takes the law's
 torques, checks them, adds the wrist PID, saturates, writes ``ctrl``, the disturbance
 torques into ``qfrc_applied`` and the milling force into ``xfrc_applied``, and one trace row
-with the loop-closure residual. Besides the MjData arrays they take four named arrays (few
-arguments: each costs the Python-to-machine-code call about 0.3 us, and this call is made
-1000 times per simulated second):
+with the loop-closure residual. Both take the tick's arrays, :class:`TickArrays`, declared
+once: every tick (compiled, Python-called or the environment's) is ``tick(k, arrays) ->
+status`` and reads ``tick_array(arrays, "name")``. They are MjData's eight and the run's five
+named arrays (a tuple of arrays costs the Python-to-machine-code call what as many arguments
+do, about 0.3 us each, and this call is made 1000 times per simulated second):
 
 * ``icfg`` (int64, layout :data:`ICFG`): addresses and switches of the run;
 * ``consts`` (float64, :data:`CONSTS`): the run's constants, with the wrist gains, the model
@@ -25,11 +27,12 @@ Each layout is declared once (:mod:`trimule_mj.layout`); the kernels read its of
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from trimule_mj.control.observation import N_OBS, N_OUT, OBS, OUT, OUTPUT, O
 from trimule_mj.control.pid import N_WRIST_GAINS, WRIST_GAINS, W, pid_torque
@@ -132,6 +135,112 @@ S = SCHEDULE.at
 LAYOUTS = (TRACE, ICFG, CONSTS, WORK, SCHEDULE)
 """Every buffer of a tick (the observation and output are the law's, in control.observation)."""
 
+
+class TickArrays(NamedTuple):
+    """The arrays of one control tick, in the order every tick takes them: ``tick(k, arrays)``
+    with ``arrays`` a plain tuple in this order (:func:`tick_arrays`; numba types a plain
+    tuple's items in C, a named tuple's in Python, 2.5 us a call). Compiled code reads
+    ``tick_array(arrays, "name")`` (:func:`tick_array`). MjData's arrays first (they never
+    move), then the run's.
+    """
+
+    qpos: np.ndarray
+    """MjData.qpos (nq,)."""
+    qvel: np.ndarray
+    """MjData.qvel (nv,)."""
+    site_xpos: np.ndarray
+    """MjData.site_xpos (nsite, 3)."""
+    site_xmat: np.ndarray
+    """MjData.site_xmat (nsite, 9)."""
+    xipos: np.ndarray
+    """MjData.xipos (nbody, 3)."""
+    ctrl: np.ndarray
+    """MjData.ctrl (nu,)."""
+    qfrc_applied: np.ndarray
+    """MjData.qfrc_applied (nv,)."""
+    xfrc_applied: np.ndarray
+    """MjData.xfrc_applied (nbody, 6)."""
+    icfg: np.ndarray
+    """The run's addresses and switches (:data:`ICFG`, int64)."""
+    consts: np.ndarray
+    """The run's constants and the law's gains (:data:`CONSTS`)."""
+    schedule: np.ndarray
+    """The reference, disturbance and tool force per tick (rows of :data:`SCHEDULE`)."""
+    rows: np.ndarray
+    """The trace buffer (rows of :data:`TRACE`)."""
+    work: np.ndarray
+    """What changes from tick to tick, the law's state its tail (:data:`WORK`)."""
+
+
+def tick_array(arrays: Arrays, name: str) -> np.ndarray:
+    """The tick array called ``name`` (a :class:`TickArrays` field) of a tick's ``arrays``.
+
+    Compiled code calls it with a literal name, ``tick_array(arrays, "work")``, which numba
+    resolves to the array's position at compile time (a tuple of arrays of several types is
+    indexed by constants only); a misspelt name fails the compile.
+    """
+    return arrays[_position(name)]
+
+
+def _position(name: str) -> int:
+    if name not in TickArrays._fields:
+        raise KeyError(f"no tick array {name!r}; the tick's arrays are {TickArrays._fields}")
+    return TickArrays._fields.index(name)
+
+
+@overload(tick_array)
+def _tick_array(arrays: Any, name: Any) -> Any:
+    if not isinstance(name, types.StringLiteral):
+        return None
+    position = _position(name.literal_value)
+
+    def at(arrays: Any, name: Any) -> Any:
+        return arrays[position]
+
+    return at
+
+
+MJDATA_ARRAYS = TickArrays._fields[: TickArrays._fields.index("icfg")]
+"""The tick arrays that are MjData's, by their MjData names."""
+RUN_ARRAYS = TickArrays._fields[len(MJDATA_ARRAYS) :]
+"""The tick arrays that are the run's own (:data:`LAYOUTS`)."""
+Arrays = tuple[np.ndarray, ...]
+"""The type of a tick's arrays (a plain tuple in :class:`TickArrays` order)."""
+
+
+def tick_arrays(
+    data: Any,
+    icfg: np.ndarray,
+    consts: np.ndarray,
+    schedule: np.ndarray,
+    rows: np.ndarray,
+    work: np.ndarray,
+) -> Arrays:
+    """A run's tick arrays: ``data``'s (an MjData) and its own, a plain tuple in
+    :class:`TickArrays` order."""
+    return tuple(getattr(data, name) for name in MJDATA_ARRAYS) + (
+        icfg,
+        consts,
+        schedule,
+        rows,
+        work,
+    )
+
+
+@njit(**JIT)
+def law_io(arrays: Arrays) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What a law kernel takes, ``kernel(obs, gains, state, out)``: views of the tick arrays'
+    observation, the law's gains, its state and its output vector (called from Python, views
+    of the same memory too)."""
+    work, consts = tick_array(arrays, "work"), tick_array(arrays, "consts")
+    return (
+        work[K.obs : K.obs + N_OBS],
+        consts[F.law_gains :],
+        work[K.law_state :],
+        work[K.out : K.out + N_OUT],
+    )
+
+
 OK = 0
 """Status: the tick ran."""
 DIVERGED = 1
@@ -145,20 +254,22 @@ LAW_RAISED = 4
 
 
 @njit(**JIT)
-def sense(
-    k: int,
-    qpos: np.ndarray,
-    qvel: np.ndarray,
-    icfg: np.ndarray,
-    consts: np.ndarray,
-    schedule: np.ndarray,
-    rows: np.ndarray,
-    work: np.ndarray,
-) -> int:
+def sense(k: int, arrays: Arrays) -> int:
     """Encoders -> trace row k (angles, rates) and the observation vector; OK or a failure.
 
     The law's output vector is set to NaN first: what a law leaves unwritten stays NaN.
     """
+    qpos, qvel, icfg = (
+        tick_array(arrays, "qpos"),
+        tick_array(arrays, "qvel"),
+        tick_array(arrays, "icfg"),
+    )
+    consts, schedule, rows, work = (
+        tick_array(arrays, "consts"),
+        tick_array(arrays, "schedule"),
+        tick_array(arrays, "rows"),
+        tick_array(arrays, "work"),
+    )
     for i in range(N_OUT):
         work[K.out + i] = np.nan
     obs = work[K.obs : K.obs + N_OBS]
@@ -229,26 +340,32 @@ def sense(
 
 
 @njit(**JIT)
-def actuate(
-    k: int,
-    qpos: np.ndarray,
-    site_xpos: np.ndarray,
-    site_xmat: np.ndarray,
-    xipos: np.ndarray,
-    ctrl: np.ndarray,
-    qfrc_applied: np.ndarray,
-    xfrc_applied: np.ndarray,
-    icfg: np.ndarray,
-    consts: np.ndarray,
-    schedule: np.ndarray,
-    rows: np.ndarray,
-    work: np.ndarray,
-) -> int:
+def actuate(k: int, arrays: Arrays) -> int:
     """The law's output -> wrist PID, saturation, ctrl, disturbance, tool force, trace row k.
 
     The trace row also takes the plant's tool tip and axis from MuJoCo's own kinematics of
     this state (``site_xpos``, ``site_xmat``): what the metrics judge, never seen by a law.
     """
+    qpos, site_xpos, site_xmat = (
+        tick_array(arrays, "qpos"),
+        tick_array(arrays, "site_xpos"),
+        tick_array(arrays, "site_xmat"),
+    )
+    xipos, ctrl, icfg, consts = (
+        tick_array(arrays, "xipos"),
+        tick_array(arrays, "ctrl"),
+        tick_array(arrays, "icfg"),
+        tick_array(arrays, "consts"),
+    )
+    qfrc_applied, xfrc_applied = (
+        tick_array(arrays, "qfrc_applied"),
+        tick_array(arrays, "xfrc_applied"),
+    )
+    schedule, rows, work = (
+        tick_array(arrays, "schedule"),
+        tick_array(arrays, "rows"),
+        tick_array(arrays, "work"),
+    )
     out = work[K.out : K.out + N_OUT]
     for j in range(3):
         if not math.isfinite(out[OUT.tau + j]):

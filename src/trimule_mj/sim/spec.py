@@ -86,6 +86,10 @@ class RunResult:
     metrics: dict[str, Any] = field(default_factory=dict)
     recording: Path | None = None
     """The run's Rerun recording, if one was written (:func:`trimule_mj.sim.api.simulate`)."""
+    model: mujoco.MjModel | None = None
+    """The plant model the run stepped (its plant and drive, the disturbance's damping in it):
+    what its recording draws and its qpos columns index; None once dropped (a study's runs
+    past seed 0 keep neither traces nor model)."""
 
 
 def resolve_gains(spec: RunSpec) -> GainSet:
@@ -153,9 +157,10 @@ def check_settle(settle: object, label: str = "settle") -> float:
 class PreparedRun:
     """A run ready to step: its plant, MjData at the trajectory's first state, and arrays.
 
-    ``icfg``, ``consts``, ``schedule``, ``rows`` and ``work`` are the tick's arrays
-    (:mod:`trimule_mj.sim.plant_side`); ``tick`` the law's compiled tick (None for a
-    Python law, whose tick is ``python_tick``).
+    ``icfg``, ``consts``, ``schedule``, ``rows`` and ``work`` are the run's own arrays
+    (:mod:`trimule_mj.sim.plant_side`), ``arrays`` every tick array with MjData's
+    (:class:`~trimule_mj.sim.plant_side.TickArrays`); ``tick`` the law's compiled tick (None
+    for a Python law, whose tick is ``python_tick``).
     """
 
     spec: RunSpec
@@ -176,6 +181,14 @@ class PreparedRun:
     reference: tuple[np.ndarray, np.ndarray, np.ndarray]
     disturbance: Any
     reference_tip: np.ndarray
+    arrays: tuple[np.ndarray, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        from trimule_mj.sim.plant_side import tick_arrays
+
+        self.arrays = tick_arrays(
+            self.data, self.icfg, self.consts, self.schedule, self.rows, self.work
+        )
 
     def session(self, tick: Any, through_python: bool = False) -> Any:
         """A :class:`~trimule_mj.sim.native.NativeRun` of this run's arrays with ``tick``
@@ -183,14 +196,4 @@ class PreparedRun:
         from trimule_mj.sim.metrics import CONTROL_DT
         from trimule_mj.sim.native import NativeRun
 
-        return NativeRun(
-            tick,
-            self.data,
-            self.icfg,
-            self.consts,
-            self.schedule,
-            self.rows,
-            self.work,
-            CONTROL_DT,
-            through_python=through_python,
-        )
+        return NativeRun(tick, self.data, self.arrays, CONTROL_DT, through_python=through_python)

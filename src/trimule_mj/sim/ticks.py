@@ -1,13 +1,13 @@
 """One control tick: the plant kernels around a law, compiled together or with Python between.
 
 A compiled law's tick is one machine-code call: :func:`~trimule_mj.sim.plant_side.sense`,
-the law's kernel on views of the run's arrays, then
-:func:`~trimule_mj.sim.plant_side.actuate`. Every tick function has the signature
+the law's kernel on views of the run's arrays (:func:`~trimule_mj.sim.plant_side.law_io`),
+then :func:`~trimule_mj.sim.plant_side.actuate`. Every tick function has the signature
 
-    tick(k, qpos, qvel, site_xpos, site_xmat, xipos, ctrl, qfrc_applied, xfrc_applied,
-         icfg, consts, schedule, rows, work) -> status
+    tick(k, arrays) -> status
 
-(arrays as in :mod:`~trimule_mj.sim.plant_side`). The built-in laws share one function,
+with ``arrays`` the tick's arrays declared once, :class:`~trimule_mj.sim.plant_side.TickArrays`
+(a plain tuple in its order). The built-in laws share one function,
 :func:`builtin_tick`, which calls the kernel of law number ``law`` of the registry
 (:mod:`trimule_mj.control.registry`) and which numba caches on disk (it cannot cache a
 function that receives another compiled function as an argument, but it can one that finds
@@ -30,9 +30,7 @@ from numba.core.errors import NumbaExperimentalFeatureWarning
 from trimule_mj.control.observation import N_OBS, N_OUT, OUTPUT, Observation
 from trimule_mj.control.registry import law_classes
 from trimule_mj.jit import JIT
-from trimule_mj.sim.plant_side import OK, F, K, actuate, sense
-
-_ND = np.ndarray
+from trimule_mj.sim.plant_side import OK, Arrays, K, actuate, law_io, sense, tick_array
 
 BUILTIN_LAWS = tuple(law.kernel for law in law_classes())
 """The built-in law kernels, by their number in :func:`builtin_tick` (the registry's order)."""
@@ -53,99 +51,34 @@ def first_class_quiet() -> Iterator[None]:
 
 
 @njit(**JIT)
-def builtin_tick(
-    law: int,
-    k: int,
-    qpos: _ND,
-    qvel: _ND,
-    site_xpos: _ND,
-    site_xmat: _ND,
-    xipos: _ND,
-    ctrl: _ND,
-    qfrc_applied: _ND,
-    xfrc_applied: _ND,
-    icfg: _ND,
-    consts: _ND,
-    schedule: _ND,
-    rows: _ND,
-    work: _ND,
-) -> int:
+def builtin_tick(law: int, k: int, arrays: Arrays) -> int:
     """The tick of built-in law number ``law`` (of :data:`BUILTIN_LAWS`).
 
     One compiled function for every built-in law: the plant kernels and the model are compiled
     into it once, not once per law; the loop over the kernels is unrolled at compile time, so
     each law's kernel is a direct call.
     """
-    status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
+    status = sense(k, arrays)
     if status != OK:
         return status
-    obs, gains = work[K.obs : K.obs + N_OBS], consts[F.law_gains :]
-    state, out = work[K.law_state :], work[K.out : K.out + N_OUT]
+    obs, gains, state, out = law_io(arrays)
     number = 0
     for kernel in literal_unroll(BUILTIN_LAWS):
         if number == law:
             kernel(obs, gains, state, out)
         number += 1
-    return actuate(
-        k,
-        qpos,
-        site_xpos,
-        site_xmat,
-        xipos,
-        ctrl,
-        qfrc_applied,
-        xfrc_applied,
-        icfg,
-        consts,
-        schedule,
-        rows,
-        work,
-    )
+    return actuate(k, arrays)
 
 
 class BuiltinTick:
-    """A built-in law's tick: ``tick(k, qpos, ..., work) -> status`` calls :func:`builtin_tick`
-    with the law's number (``law``), which the native callback passes on directly."""
+    """A built-in law's tick: ``tick(k, arrays) -> status`` calls :func:`builtin_tick` with
+    the law's number (``law``), which the native callback passes on directly."""
 
     def __init__(self, law: int) -> None:
         self.law = law
 
-    def __call__(
-        self,
-        k: int,
-        qpos: _ND,
-        qvel: _ND,
-        site_xpos: _ND,
-        site_xmat: _ND,
-        xipos: _ND,
-        ctrl: _ND,
-        qfrc_applied: _ND,
-        xfrc_applied: _ND,
-        icfg: _ND,
-        consts: _ND,
-        schedule: _ND,
-        rows: _ND,
-        work: _ND,
-    ) -> int:
-        return int(
-            builtin_tick(
-                self.law,
-                k,
-                qpos,
-                qvel,
-                site_xpos,
-                site_xmat,
-                xipos,
-                ctrl,
-                qfrc_applied,
-                xfrc_applied,
-                icfg,
-                consts,
-                schedule,
-                rows,
-                work,
-            )
-        )
+    def __call__(self, k: int, arrays: Arrays) -> int:
+        return int(builtin_tick(self.law, k, arrays))
 
 
 BUILTIN_TICKS = {kernel: BuiltinTick(law) for law, kernel in enumerate(BUILTIN_LAWS)}
@@ -166,46 +99,13 @@ def compiled_tick(kernel: Any) -> Any:
     if kernel not in _TICKS:
 
         @njit(error_model="numpy")
-        def tick(
-            k: int,
-            qpos: _ND,
-            qvel: _ND,
-            site_xpos: _ND,
-            site_xmat: _ND,
-            xipos: _ND,
-            ctrl: _ND,
-            qfrc_applied: _ND,
-            xfrc_applied: _ND,
-            icfg: _ND,
-            consts: _ND,
-            schedule: _ND,
-            rows: _ND,
-            work: _ND,
-        ) -> int:
-            status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
+        def tick(k: int, arrays: Arrays) -> int:
+            status = sense(k, arrays)
             if status != OK:
                 return status
-            kernel(
-                work[K.obs : K.obs + N_OBS],
-                consts[F.law_gains :],
-                work[K.law_state :],
-                work[K.out : K.out + N_OUT],
-            )
-            return actuate(
-                k,
-                qpos,
-                site_xpos,
-                site_xmat,
-                xipos,
-                ctrl,
-                qfrc_applied,
-                xfrc_applied,
-                icfg,
-                consts,
-                schedule,
-                rows,
-                work,
-            )
+            obs, gains, state, out = law_io(arrays)
+            kernel(obs, gains, state, out)
+            return actuate(k, arrays)
 
         _TICKS[kernel] = tick
     return _TICKS[kernel]
@@ -227,27 +127,12 @@ class PythonTick:
         self.law = law
         self.uses_model = uses_model
 
-    def __call__(
-        self,
-        k: int,
-        qpos: _ND,
-        qvel: _ND,
-        site_xpos: _ND,
-        site_xmat: _ND,
-        xipos: _ND,
-        ctrl: _ND,
-        qfrc_applied: _ND,
-        xfrc_applied: _ND,
-        icfg: _ND,
-        consts: _ND,
-        schedule: _ND,
-        rows: _ND,
-        work: _ND,
-    ) -> int:
+    def __call__(self, k: int, arrays: Arrays) -> int:
         """Run tick k; returns the plant's status, raises LawFailure if the law misbehaves."""
-        status = sense(k, qpos, qvel, icfg, consts, schedule, rows, work)
+        status = sense(k, arrays)
         if status != OK:
             return int(status)
+        work = tick_array(arrays, "work")
         obs = Observation.from_vector(work[K.obs : K.obs + N_OBS], self.uses_model)
         try:
             tau = self.law(obs)
@@ -267,20 +152,4 @@ class PythonTick:
         if not np.all(np.isfinite(tau)):
             raise LawFailure(f"returned non-finite torques {tau.tolist()} N m")
         OUTPUT.view(work[K.out : K.out + N_OUT], "tau")[:] = tau
-        return int(
-            actuate(
-                k,
-                qpos,
-                site_xpos,
-                site_xmat,
-                xipos,
-                ctrl,
-                qfrc_applied,
-                xfrc_applied,
-                icfg,
-                consts,
-                schedule,
-                rows,
-                work,
-            )
-        )
+        return int(actuate(k, arrays))
