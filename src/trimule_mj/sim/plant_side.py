@@ -172,6 +172,10 @@ class TickArrays(NamedTuple):
     """What changes from tick to tick, the law's state its tail (:data:`WORK`)."""
 
 
+POSITION = {name: i for i, name in enumerate(TickArrays._fields)}
+"""Each tick array's position in the tuple a tick receives, by name."""
+
+
 def tick_array(arrays: Arrays, name: str) -> np.ndarray:
     """The tick array called ``name`` (a :class:`TickArrays` field) of a tick's ``arrays``.
 
@@ -179,13 +183,13 @@ def tick_array(arrays: Arrays, name: str) -> np.ndarray:
     resolves to the array's position at compile time (a tuple of arrays of several types is
     indexed by constants only); a misspelt name fails the compile.
     """
-    return arrays[_position(name)]
+    return arrays[POSITION[name] if name in POSITION else _position(name)]
 
 
 def _position(name: str) -> int:
-    if name not in TickArrays._fields:
+    if name not in POSITION:
         raise KeyError(f"no tick array {name!r}; the tick's arrays are {TickArrays._fields}")
-    return TickArrays._fields.index(name)
+    return POSITION[name]
 
 
 @overload(tick_array)

@@ -126,14 +126,28 @@ class PythonTick:
     def __init__(self, law: Any, uses_model: bool) -> None:
         self.law = law
         self.uses_model = uses_model
+        self._arrays: Arrays | None = None
+        self._views: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
+
+    def _views_of(self, arrays: Arrays) -> tuple[np.ndarray, np.ndarray]:
+        """The observation vector and the output's torques of ``arrays``: views, made once
+        per run (a run hands its tick the same arrays every tick)."""
+        if arrays is not self._arrays:
+            work = tick_array(arrays, "work")
+            out = work[K.out : K.out + N_OUT]
+            self._arrays, self._views = (
+                arrays,
+                (work[K.obs : K.obs + N_OBS], OUTPUT.view(out, "tau")),
+            )
+        return self._views
 
     def __call__(self, k: int, arrays: Arrays) -> int:
         """Run tick k; returns the plant's status, raises LawFailure if the law misbehaves."""
         status = sense(k, arrays)
         if status != OK:
             return int(status)
-        work = tick_array(arrays, "work")
-        obs = Observation.from_vector(work[K.obs : K.obs + N_OBS], self.uses_model)
+        vector, out_tau = self._views_of(arrays)
+        obs = Observation.from_vector(vector, self.uses_model)
         try:
             tau = self.law(obs)
         except Exception as exc:  # the law's own error, whatever it is, ends the run
@@ -151,5 +165,5 @@ class PythonTick:
             raise LawFailure(f"returned an array of shape {tau.shape}, expected (3,)")
         if not np.all(np.isfinite(tau)):
             raise LawFailure(f"returned non-finite torques {tau.tolist()} N m")
-        OUTPUT.view(work[K.out : K.out + N_OUT], "tau")[:] = tau
+        out_tau[:] = tau
         return int(actuate(k, arrays))
