@@ -124,7 +124,7 @@ def _table_address(typingctx: Any) -> Any:
 
 @njit(**JIT)
 def _views(row_address: int) -> io.Arrays:
-    """The run's tick arrays (:class:`~trimule_mj.sim.plant_side.TickArrays`, in its order)
+    """The run's tick arrays (:class:`~trimule_mj.sim.tick_arrays.TickArrays`, in its order)
     from the row at ``row_address``: each array's address and shape from the row
     (:func:`self_check` holds the order to the declaration)."""
     row = carray(pointer(row_address), (N_COLUMNS,), np.int64)  # type: ignore[call-arg]
@@ -332,7 +332,7 @@ class PythonRowTick:
 
     Args:
         tick: ``tick(k, arrays) -> status`` (:mod:`~trimule_mj.sim.ticks`).
-        arrays: the tick's arrays (:class:`~trimule_mj.sim.plant_side.TickArrays`).
+        arrays: the tick's arrays (:class:`~trimule_mj.sim.tick_arrays.TickArrays`).
     """
 
     def __init__(self, tick: Any, arrays: io.Arrays) -> None:
@@ -367,7 +367,7 @@ class NativeRun:
         tick: the law's tick: a built-in law's (:class:`~.ticks.BuiltinTick`), a compiled
             one (:func:`~.ticks.compiled_tick`) or a Python law's (:class:`~.ticks.PythonTick`).
         data: the run's MjData.
-        arrays: the tick's arrays (:func:`~trimule_mj.sim.plant_side.tick_arrays` of
+        arrays: the tick's arrays (:func:`~trimule_mj.sim.tick_arrays.tick_arrays` of
             ``data`` and the run's own), kept alive by this object while registered.
         dt: control period (s).
         through_python: run a compiled tick from Python (:class:`PythonRowTick`), as a Python
@@ -475,7 +475,7 @@ _SELF_CHECKED: list[bool] = []
 
 def array_columns(r: Any) -> tuple[int, ...]:
     """The columns of a row (offsets ``r``, :data:`R`) that hold the addresses of a tick's
-    arrays, in :class:`~trimule_mj.sim.plant_side.TickArrays` order (the order :func:`_views`
+    arrays, in :class:`~trimule_mj.sim.tick_arrays.TickArrays` order (the order :func:`_views`
     rebuilds them in)."""
     return tuple(getattr(r, name) for name in io.TickArrays._fields)
 

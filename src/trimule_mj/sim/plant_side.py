@@ -6,10 +6,11 @@ kinematics when the law uses it) and checks for divergence; :func:`actuate` take
 torques, checks them, adds the wrist PID, saturates, writes ``ctrl``, the disturbance
 torques into ``qfrc_applied`` and the milling force into ``xfrc_applied``, and one trace row
 with the loop-closure residual. Both take the tick's arrays, :class:`TickArrays`, declared
-once: every tick (compiled, Python-called or the environment's) is ``tick(k, arrays) ->
-status`` and reads ``tick_array(arrays, "name")``. They are MjData's eight and the run's five
-named arrays (a tuple of arrays costs the Python-to-machine-code call what as many arguments
-do, about 0.3 us each, and this call is made 1000 times per simulated second):
+once (:mod:`trimule_mj.sim.tick_arrays`, re-exported here): every tick (compiled,
+Python-called or the environment's) is ``tick(k, arrays) -> status`` and reads
+``tick_array(arrays, "name")``. They are MjData's eight and the run's five named arrays (a
+tuple of arrays costs the Python-to-machine-code call what as many arguments do, about 0.3 us
+each, and this call is made 1000 times per simulated second):
 
 * ``icfg`` (int64, layout :data:`ICFG`): addresses and switches of the run;
 * ``consts`` (float64, :data:`CONSTS`): the run's constants, with the wrist gains, the model
@@ -27,12 +28,11 @@ Each layout is declared once (:mod:`trimule_mj.layout`); the kernels read its of
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-from numba import njit, types
-from numba.extending import overload
+from numba import njit
 
 from trimule_mj.control.observation import N_OBS, N_OUT, OBS, OUT, OUTPUT, O
 from trimule_mj.control.pid import N_WRIST_GAINS, WRIST_GAINS, W, pid_torque
@@ -40,6 +40,12 @@ from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout, slot
 from trimule_mj.model.compiled import N_PARAMS, model_terms_from_encoders
 from trimule_mj.plant.drive_params import drive_slots
+from trimule_mj.sim.tick_arrays import MJDATA_ARRAYS as MJDATA_ARRAYS
+from trimule_mj.sim.tick_arrays import RUN_ARRAYS as RUN_ARRAYS
+from trimule_mj.sim.tick_arrays import Arrays as Arrays
+from trimule_mj.sim.tick_arrays import TickArrays as TickArrays
+from trimule_mj.sim.tick_arrays import tick_array as tick_array
+from trimule_mj.sim.tick_arrays import tick_arrays as tick_arrays
 
 if TYPE_CHECKING:
     from trimule_mj.plant.drive import ServoDrive
@@ -134,101 +140,6 @@ S = SCHEDULE.at
 
 LAYOUTS = (TRACE, ICFG, CONSTS, WORK, SCHEDULE)
 """Every buffer of a tick (the observation and output are the law's, in control.observation)."""
-
-
-class TickArrays(NamedTuple):
-    """The arrays of one control tick, in the order every tick takes them: ``tick(k, arrays)``
-    with ``arrays`` a plain tuple in this order (:func:`tick_arrays`; numba types a plain
-    tuple's items in C, a named tuple's in Python, 2.5 us a call). Compiled code reads
-    ``tick_array(arrays, "name")`` (:func:`tick_array`). MjData's arrays first (they never
-    move), then the run's.
-    """
-
-    qpos: np.ndarray
-    """MjData.qpos (nq,)."""
-    qvel: np.ndarray
-    """MjData.qvel (nv,)."""
-    site_xpos: np.ndarray
-    """MjData.site_xpos (nsite, 3)."""
-    site_xmat: np.ndarray
-    """MjData.site_xmat (nsite, 9)."""
-    xipos: np.ndarray
-    """MjData.xipos (nbody, 3)."""
-    ctrl: np.ndarray
-    """MjData.ctrl (nu,)."""
-    qfrc_applied: np.ndarray
-    """MjData.qfrc_applied (nv,)."""
-    xfrc_applied: np.ndarray
-    """MjData.xfrc_applied (nbody, 6)."""
-    icfg: np.ndarray
-    """The run's addresses and switches (:data:`ICFG`, int64)."""
-    consts: np.ndarray
-    """The run's constants and the law's gains (:data:`CONSTS`)."""
-    schedule: np.ndarray
-    """The reference, disturbance and tool force per tick (rows of :data:`SCHEDULE`)."""
-    rows: np.ndarray
-    """The trace buffer (rows of :data:`TRACE`)."""
-    work: np.ndarray
-    """What changes from tick to tick, the law's state its tail (:data:`WORK`)."""
-
-
-POSITION = {name: i for i, name in enumerate(TickArrays._fields)}
-"""Each tick array's position in the tuple a tick receives, by name."""
-
-
-def tick_array(arrays: Arrays, name: str) -> np.ndarray:
-    """The tick array called ``name`` (a :class:`TickArrays` field) of a tick's ``arrays``.
-
-    Compiled code calls it with a literal name, ``tick_array(arrays, "work")``, which numba
-    resolves to the array's position at compile time (a tuple of arrays of several types is
-    indexed by constants only); a misspelt name fails the compile.
-    """
-    return arrays[POSITION[name] if name in POSITION else _position(name)]
-
-
-def _position(name: str) -> int:
-    if name not in POSITION:
-        raise KeyError(f"no tick array {name!r}; the tick's arrays are {TickArrays._fields}")
-    return POSITION[name]
-
-
-@overload(tick_array)
-def _tick_array(arrays: Any, name: Any) -> Any:
-    if not isinstance(name, types.StringLiteral):
-        return None
-    position = _position(name.literal_value)
-
-    def at(arrays: Any, name: Any) -> Any:
-        return arrays[position]
-
-    return at
-
-
-MJDATA_ARRAYS = TickArrays._fields[: TickArrays._fields.index("icfg")]
-"""The tick arrays that are MjData's, by their MjData names."""
-RUN_ARRAYS = TickArrays._fields[len(MJDATA_ARRAYS) :]
-"""The tick arrays that are the run's own (:data:`LAYOUTS`)."""
-Arrays = tuple[np.ndarray, ...]
-"""The type of a tick's arrays (a plain tuple in :class:`TickArrays` order)."""
-
-
-def tick_arrays(
-    data: Any,
-    icfg: np.ndarray,
-    consts: np.ndarray,
-    schedule: np.ndarray,
-    rows: np.ndarray,
-    work: np.ndarray,
-) -> Arrays:
-    """A run's tick arrays: ``data``'s (an MjData) and its own, a plain tuple in
-    :class:`TickArrays` order."""
-    return tuple(getattr(data, name) for name in MJDATA_ARRAYS) + (
-        icfg,
-        consts,
-        schedule,
-        rows,
-        work,
-    )
 
 
 @njit(**JIT)

@@ -159,7 +159,7 @@ class PreparedRun:
 
     ``icfg``, ``consts``, ``schedule``, ``rows`` and ``work`` are the run's own arrays
     (:mod:`trimule_mj.sim.plant_side`), ``arrays`` every tick array with MjData's
-    (:class:`~trimule_mj.sim.plant_side.TickArrays`); ``tick`` the law's compiled tick (None
+    (:class:`~trimule_mj.sim.tick_arrays.TickArrays`); ``tick`` the law's compiled tick (None
     for a Python law, whose tick is ``python_tick``).
     """
 
@@ -184,7 +184,7 @@ class PreparedRun:
     arrays: tuple[np.ndarray, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        from trimule_mj.sim.plant_side import tick_arrays
+        from trimule_mj.sim.tick_arrays import tick_arrays
 
         self.arrays = tick_arrays(
             self.data, self.icfg, self.consts, self.schedule, self.rows, self.work

@@ -6,7 +6,7 @@ then :func:`~trimule_mj.sim.plant_side.actuate`. Every tick function has the sig
 
     tick(k, arrays) -> status
 
-with ``arrays`` the tick's arrays declared once, :class:`~trimule_mj.sim.plant_side.TickArrays`
+with ``arrays`` the tick's arrays declared once, :class:`~trimule_mj.sim.tick_arrays.TickArrays`
 (a plain tuple in its order). The built-in laws share one function,
 :func:`builtin_tick`, which calls the kernel of law number ``law`` of the registry
 (:mod:`trimule_mj.control.registry`) and which numba caches on disk (it cannot cache a
