@@ -5,9 +5,12 @@ state), fills the law's observation vector (evaluating the analytic model throug
 kinematics when the law uses it) and checks for divergence; :func:`actuate` takes the law's
 torques, checks them, adds the wrist PID, saturates, writes ``ctrl``, the disturbance
 torques into ``qfrc_applied`` and the milling force into ``xfrc_applied``, and one trace row
-with the loop-closure residual. Besides the MjData arrays they take four named arrays (few
-arguments: each costs the Python-to-machine-code call about 0.3 us, and this call is made
-1000 times per simulated second):
+with the loop-closure residual. Both take the tick's arrays, :class:`TickArrays`, declared
+once (:mod:`trimule_mj.sim.tick_arrays`, re-exported here): every tick (compiled,
+Python-called or the environment's) is ``tick(k, arrays) -> status`` and reads
+``tick_array(arrays, "name")``. They are MjData's eight and the run's five named arrays (a
+tuple of arrays costs the Python-to-machine-code call what as many arguments do, about 0.3 us
+each, and this call is made 1000 times per simulated second):
 
 * ``icfg`` (int64, layout :data:`ICFG`): addresses and switches of the run;
 * ``consts`` (float64, :data:`CONSTS`): the run's constants, with the wrist gains, the model
@@ -25,6 +28,7 @@ Each layout is declared once (:mod:`trimule_mj.layout`); the kernels read its of
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -35,6 +39,16 @@ from trimule_mj.control.pid import N_WRIST_GAINS, WRIST_GAINS, W, pid_torque
 from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout, slot
 from trimule_mj.model.compiled import N_PARAMS, model_terms_from_encoders
+from trimule_mj.plant.drive_params import drive_slots
+from trimule_mj.sim.tick_arrays import MJDATA_ARRAYS as MJDATA_ARRAYS
+from trimule_mj.sim.tick_arrays import RUN_ARRAYS as RUN_ARRAYS
+from trimule_mj.sim.tick_arrays import Arrays as Arrays
+from trimule_mj.sim.tick_arrays import TickArrays as TickArrays
+from trimule_mj.sim.tick_arrays import tick_array as tick_array
+from trimule_mj.sim.tick_arrays import tick_arrays as tick_arrays
+
+if TYPE_CHECKING:
+    from trimule_mj.plant.drive import ServoDrive
 
 TRACE = Layout(
     "trace",
@@ -64,15 +78,13 @@ ICFG = Layout(
         slot("exact", (), "", "1 for the exact model variant, 0 for the paper's"),
         slot("n_pairs", (), "", "connect site pairs checked for loop closure"),
         slot("hold_ticks", (), "", "ticks of the settled start's hold, before the path's t = 0"),
-        slot(
-            "delay_ticks", (), "", "1: the torque of tick k acts from tick k + 1 (a drive's delay)"
-        ),
-        slot("velocity_mode", (), "", "0: the encoder rates are qvel; 1: the counts' difference"),
+        *drive_slots("icfg"),
     ],
     tail=slot("site_pairs", (), "", "2 n_pairs site ids, pair by pair"),
     dtype=np.int64,
 )
-"""The run's addresses and switches (int64)."""
+"""The run's addresses and switches (int64); the servo drive's switches (``delay_ticks``,
+``velocity_mode``) are its parameters' (:data:`~trimule_mj.plant.drive_params.PARAMS`)."""
 I = ICFG.at  # noqa: E741 - the icfg's offsets, as O is the observation's
 
 CONSTS = Layout(
@@ -84,12 +96,12 @@ CONSTS = Layout(
         slot("dt", (), "s", "control period"),
         slot("wrist", WRIST_GAINS.size, "", "the wrist PID's gains (layout WRIST_GAINS)"),
         slot("pvec", N_PARAMS, "", "the analytic model's parameter vector (model.compiled)"),
-        slot("counts", 5, "1/rad", "encoder counts per radian of each reading (0: exact)"),
-        slot("vel_alpha", (), "", "the rate estimate's low-pass coefficient per tick (0: none)"),
+        *drive_slots("consts"),
     ],
     tail=slot("law_gains", (), "", "the law's gain vector (its own layout)"),
 )
-"""The run's constants (float64)."""
+"""The run's constants (float64); the servo drive's (``counts``, ``vel_alpha``) are its
+parameters'."""
 F = CONSTS.at
 
 WORK = Layout(
@@ -105,13 +117,12 @@ WORK = Layout(
         slot("tau", 5, "N m", "the drive torques scratch (no allocation in the tick)"),
         slot("wrist_e", 2, "rad", "the wrist errors scratch"),
         slot("wrist_e_dot", 2, "rad/s", "the wrist error rates scratch"),
-        slot("enc_prev", 5, "rad", "the previous tick's encoder angles (the rate estimate)"),
-        slot("vel_filt", 5, "rad/s", "the filtered rate estimate"),
-        slot("tau_pending", 5, "N m", "the torques that act from the next tick (delay)"),
+        *drive_slots("work"),
     ],
     tail=slot("law_state", (), "", "the law's state vector (its own layout)"),
 )
-"""What changes from tick to tick (float64)."""
+"""What changes from tick to tick (float64); the servo drive's state (``tau_pending``,
+``enc_prev``, ``vel_filt``) is declared by its parameters."""
 K = WORK.at
 
 SCHEDULE = Layout(
@@ -130,6 +141,21 @@ S = SCHEDULE.at
 LAYOUTS = (TRACE, ICFG, CONSTS, WORK, SCHEDULE)
 """Every buffer of a tick (the observation and output are the law's, in control.observation)."""
 
+
+@njit(**JIT)
+def law_io(arrays: Arrays) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What a law kernel takes, ``kernel(obs, gains, state, out)``: views of the tick arrays'
+    observation, the law's gains, its state and its output vector (called from Python, views
+    of the same memory too)."""
+    work, consts = tick_array(arrays, "work"), tick_array(arrays, "consts")
+    return (
+        work[K.obs : K.obs + N_OBS],
+        consts[F.law_gains :],
+        work[K.law_state :],
+        work[K.out : K.out + N_OUT],
+    )
+
+
 OK = 0
 """Status: the tick ran."""
 DIVERGED = 1
@@ -143,20 +169,22 @@ LAW_RAISED = 4
 
 
 @njit(**JIT)
-def sense(
-    k: int,
-    qpos: np.ndarray,
-    qvel: np.ndarray,
-    icfg: np.ndarray,
-    consts: np.ndarray,
-    schedule: np.ndarray,
-    rows: np.ndarray,
-    work: np.ndarray,
-) -> int:
+def sense(k: int, arrays: Arrays) -> int:
     """Encoders -> trace row k (angles, rates) and the observation vector; OK or a failure.
 
     The law's output vector is set to NaN first: what a law leaves unwritten stays NaN.
     """
+    qpos, qvel, icfg = (
+        tick_array(arrays, "qpos"),
+        tick_array(arrays, "qvel"),
+        tick_array(arrays, "icfg"),
+    )
+    consts, schedule, rows, work = (
+        tick_array(arrays, "consts"),
+        tick_array(arrays, "schedule"),
+        tick_array(arrays, "rows"),
+        tick_array(arrays, "work"),
+    )
     for i in range(N_OUT):
         work[K.out + i] = np.nan
     obs = work[K.obs : K.obs + N_OBS]
@@ -227,26 +255,32 @@ def sense(
 
 
 @njit(**JIT)
-def actuate(
-    k: int,
-    qpos: np.ndarray,
-    site_xpos: np.ndarray,
-    site_xmat: np.ndarray,
-    xipos: np.ndarray,
-    ctrl: np.ndarray,
-    qfrc_applied: np.ndarray,
-    xfrc_applied: np.ndarray,
-    icfg: np.ndarray,
-    consts: np.ndarray,
-    schedule: np.ndarray,
-    rows: np.ndarray,
-    work: np.ndarray,
-) -> int:
+def actuate(k: int, arrays: Arrays) -> int:
     """The law's output -> wrist PID, saturation, ctrl, disturbance, tool force, trace row k.
 
     The trace row also takes the plant's tool tip and axis from MuJoCo's own kinematics of
     this state (``site_xpos``, ``site_xmat``): what the metrics judge, never seen by a law.
     """
+    qpos, site_xpos, site_xmat = (
+        tick_array(arrays, "qpos"),
+        tick_array(arrays, "site_xpos"),
+        tick_array(arrays, "site_xmat"),
+    )
+    xipos, ctrl, icfg, consts = (
+        tick_array(arrays, "xipos"),
+        tick_array(arrays, "ctrl"),
+        tick_array(arrays, "icfg"),
+        tick_array(arrays, "consts"),
+    )
+    qfrc_applied, xfrc_applied = (
+        tick_array(arrays, "qfrc_applied"),
+        tick_array(arrays, "xfrc_applied"),
+    )
+    schedule, rows, work = (
+        tick_array(arrays, "schedule"),
+        tick_array(arrays, "rows"),
+        tick_array(arrays, "work"),
+    )
     out = work[K.out : K.out + N_OUT]
     for j in range(3):
         if not math.isfinite(out[OUT.tau + j]):
@@ -323,13 +357,14 @@ def pack_config(
     exact: bool,
     site_pairs: npt.ArrayLike,
     hold_ticks: int = 0,
-    delay_ticks: int = 0,
-    difference_rates: bool = False,
+    drive: ServoDrive | None = None,
 ) -> np.ndarray:
     """``icfg``: the encoder joints' qpos and dof addresses (5 each), the tool site and body
     ids, the two switches, the (n, 2) connect site pairs of the loop-closure check, the
-    settled start's hold, and a servo drive's delay (0 or 1 tick) and rate estimate (the
-    counts' difference, or qvel)."""
+    settled start's hold, and the drive's switches (None: the ideal drive's;
+    :func:`~trimule_mj.plant.drive.plant_side_values`)."""
+    from trimule_mj.plant.drive import plant_side_values
+
     pairs = np.asarray(site_pairs, dtype=np.int64).reshape(-1, 2)
     return ICFG.pack(
         {
@@ -341,8 +376,7 @@ def pack_config(
             "exact": int(exact),
             "n_pairs": len(pairs),
             "hold_ticks": int(hold_ticks),
-            "delay_ticks": int(delay_ticks),
-            "velocity_mode": int(bool(difference_rates)),
+            **plant_side_values(drive, "icfg"),
         },
         tail=pairs,
     )
@@ -356,12 +390,14 @@ def pack_constants(
     wrist_gains: npt.ArrayLike,
     pvec: npt.ArrayLike,
     law_gains: npt.ArrayLike,
-    counts: npt.ArrayLike = (0.0,) * 5,
-    vel_alpha: float = 0.0,
+    drive: ServoDrive | None = None,
 ) -> np.ndarray:
     """``consts``: encoder scale (5), torque limits (5, N m), divergence limit (rad), control
     period (s), wrist gains (:data:`WRIST_GAINS`), the model's parameter vector, the law's
-    gains, and a servo drive's encoder counts per radian (5; 0: exact) and rate filter."""
+    gains, and the drive's constants (None: the ideal drive's;
+    :func:`~trimule_mj.plant.drive.plant_side_values`)."""
+    from trimule_mj.plant.drive import plant_side_values
+
     return CONSTS.pack(
         {
             "scale": scale,
@@ -370,8 +406,7 @@ def pack_constants(
             "dt": dt,
             "wrist": wrist_gains,
             "pvec": pvec,
-            "counts": counts,
-            "vel_alpha": vel_alpha,
+            **plant_side_values(drive, "consts"),
         },
         tail=law_gains,
     )
