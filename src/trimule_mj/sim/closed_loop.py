@@ -110,21 +110,7 @@ def prepare_run(
         f"{n_ticks} control ticks",
         f"duration = {duration!r} s",
     )
-    t_motion = np.arange(n_motion) * dt
-    ref, ref_dot, ref_ddot, tip_r = _reference(trajectory, n_motion, dt)
-    tip_vel, axes = None, None
-    if spec.disturbance == "cut":
-        tip_vel, axes = trajectory.cartesian(t_motion)[1], trajectory.tool_axes(t_motion)
-        rapid = rapid_ticks(trajectory, t_motion)
-        if rapid is not None:  # a G0 cuts no metal
-            tip_vel[rapid] = 0.0
-    disturbance = make_disturbance(spec.disturbance, t_motion, spec.seed, tip_vel, axes, hold)
-    t = (np.arange(n_ticks) - hold) * dt  # the path's time: the hold before t = 0
-    if hold:  # held at the first pose, at rest
-        ref = np.vstack([np.repeat(ref[:1], hold, axis=0), ref])
-        ref_dot = np.vstack([np.zeros((hold, 5)), ref_dot])
-        ref_ddot = np.vstack([np.zeros((hold, 5)), ref_ddot])
-        tip_r = np.vstack([np.repeat(tip_r[:1], hold, axis=0), tip_r])
+    t, (ref, ref_dot, ref_ddot), tip_r, disturbance = _schedule(trajectory, spec, n_motion, hold)
     disturbance.apply_to_model(model, plant)
     law, wrist = _law_and_wrist(spec, gains)
     reset = getattr(law, "reset", None)
@@ -137,6 +123,74 @@ def prepare_run(
     data.qpos[:] = qpos0
     data.qvel[:] = qvel0
 
+    run, icfg, consts, work = _packed(robot, plant, model, spec, law, wrist, hold, qpos0)
+    schedule = io.pack_schedule(
+        ref, ref_dot, ref_ddot, disturbance.motor_torque, disturbance.tool_force
+    )
+    rows = io.TRACE.new(model.nq, rows=n_ticks)
+    n_steps = n_ticks * steps_per_tick
+    tick = run if isinstance(law, CompiledLaw) else None
+    return PreparedRun(
+        spec,
+        law,
+        model,
+        data,
+        tick,
+        run,
+        icfg,
+        consts,
+        schedule,
+        rows,
+        work,
+        n_ticks,
+        hold,
+        n_steps,
+        t,
+        (ref, ref_dot, ref_ddot),
+        disturbance,
+        tip_r,
+    )
+
+
+def _schedule(
+    trajectory: Reference, spec: RunSpec, n_motion: int, hold: int
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray, Any]:
+    """The run's tick times (s; the hold's negative), its reference (theta_r and its two
+    derivatives, with the hold at the first pose at rest), the reference tool tip (m) and the
+    disturbance (its draws from ``spec.seed``)."""
+    dt = CONTROL_DT
+    t_motion = np.arange(n_motion) * dt
+    ref, ref_dot, ref_ddot, tip_r = _reference(trajectory, n_motion, dt)
+    tip_vel, axes = None, None
+    if spec.disturbance == "cut":
+        tip_vel, axes = trajectory.cartesian(t_motion)[1], trajectory.tool_axes(t_motion)
+        rapid = rapid_ticks(trajectory, t_motion)
+        if rapid is not None:  # a G0 cuts no metal
+            tip_vel[rapid] = 0.0
+    disturbance = make_disturbance(spec.disturbance, t_motion, spec.seed, tip_vel, axes, hold)
+    t = (np.arange(hold + n_motion) - hold) * dt  # the path's time: the hold before t = 0
+    if hold:  # held at the first pose, at rest
+        ref = np.vstack([np.repeat(ref[:1], hold, axis=0), ref])
+        ref_dot = np.vstack([np.zeros((hold, 5)), ref_dot])
+        ref_ddot = np.vstack([np.zeros((hold, 5)), ref_ddot])
+        tip_r = np.vstack([np.repeat(tip_r[:1], hold, axis=0), tip_r])
+    return t, (ref, ref_dot, ref_ddot), tip_r, disturbance
+
+
+def _packed(
+    robot: Robot,
+    plant: Robot,
+    model: mujoco.MjModel,
+    spec: RunSpec,
+    law: Any,
+    wrist: Any,
+    hold: int,
+    qpos0: np.ndarray,
+) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
+    """The run's tick (compiled or Python-called) and its packed plant side: the integer
+    configuration, the constants and the work state (:mod:`trimule_mj.sim.plant_side`)."""
+    dt = CONTROL_DT
+    drive = spec.drive
     p = robot.params
     uses_model = bool(getattr(law, "uses_model", False))
     pairs = [[model.site(a).id, model.site(b).id] for a, b in CONNECT_SITES]
@@ -173,32 +227,7 @@ def prepare_run(
     c = io.CONSTS.view(consts, "counts")
     theta0 = np.where(c > 0, np.floor(theta0 * c) / np.where(c > 0, c, 1.0), theta0)
     work = io.pack_work(fast.r_A, wrist.integral, law_state, theta0)
-    schedule = io.pack_schedule(
-        ref, ref_dot, ref_ddot, disturbance.motor_torque, disturbance.tool_force
-    )
-    rows = io.TRACE.new(model.nq, rows=n_ticks)
-    n_steps = n_ticks * steps_per_tick
-    tick = run if isinstance(law, CompiledLaw) else None
-    return PreparedRun(
-        spec,
-        law,
-        model,
-        data,
-        tick,
-        run,
-        icfg,
-        consts,
-        schedule,
-        rows,
-        work,
-        n_ticks,
-        hold,
-        n_steps,
-        t,
-        (ref, ref_dot, ref_ddot),
-        disturbance,
-        tip_r,
-    )
+    return run, icfg, consts, work
 
 
 def run_closed_loop(
