@@ -101,3 +101,20 @@ def test_bench_progress_follows_its_option(monkeypatch: pytest.MonkeyPatch) -> N
         with pytest.raises(Stop):
             main(argv)
     assert seen == [False, None]
+
+
+def test_the_step_profile_script_prints_every_stage_of_both_plants() -> None:
+    """scripts/profile_step.py --quick (what docs/design.md's profile came from) runs and
+    names every stage of both plants; its numbers are timings, asserted nothing of."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "profile_step.py"
+    proc = subprocess.run(
+        [sys.executable, str(script), "--quick"], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout
+    assert out.count("constraint solver (mj_fwdConstraint)") == 2
+    assert "ideal plant" in out and "servo plant" in out and "constraint rows 9" in out
