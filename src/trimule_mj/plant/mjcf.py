@@ -91,6 +91,7 @@ def build_mjcf(
     home_qpos: np.ndarray | None = None,
     cad: CadPlant | None = None,
     drive: ServoDrive | None = None,
+    timestep: float | None = None,
 ) -> str:
     """The MJCF text of the TriMule robot alone (``models/trimule.xml``) for ``params``.
 
@@ -112,10 +113,23 @@ def build_mjcf(
             with the screw's or the reducer's stiffness and damping; the drives act on the
             rotors through the current loop's lag, LuGre friction acts on every rotor, and
             the timestep is the drive's. None: the ideal drive (the bundled file).
+        timestep: the ideal drive's physics step (s), a whole fraction of the 1 ms control
+            tick, with the loops' solref time constant at twice it (as the bundled 1 ms plant's
+            2 ms): the plant of the step-convergence study (docs/design.md). None: the
+            bundled :data:`TIMESTEP` and :data:`EQUALITY_SOLREF`.
+
+    Raises:
+        ValueError: a ``timestep`` with a servo ``drive`` (the drive names its own step).
 
     Returns:
         The XML document as a string.
     """
+    if timestep is not None and drive is not None:
+        raise ValueError("a servo drive names its own physics step (timing.physics_dt_s)")
+    step = TIMESTEP if timestep is None else timestep
+    if drive is not None:
+        step = drive.physics_dt
+    solref = EQUALITY_SOLREF if timestep is None else f"{_f(2.0 * timestep)} 1"
     p = params
     full = {} if cad is None else cad.inertials(p)
     solids = {} if cad is None else cad.solids(p)
@@ -196,7 +210,7 @@ def build_mjcf(
 
   <!-- Gravity along -y. Contacts are off: the robot touches nothing in this study.
        Euler integration at 1 ms, the control period of the paper's controllers. -->
-  <option timestep="{_f(TIMESTEP if drive is None else drive.physics_dt)}" gravity="0 {-p.gravity!r} 0">
+  <option timestep="{_f(step)}" gravity="0 {-p.gravity!r} 0">
     <flag contact="disable"/>
   </option>
 
@@ -225,7 +239,7 @@ def build_mjcf(
          reflected rotor mass on each slide makes these rows badly scaled, so the loop-closure
          error is a measured result (tests/test_model_file.py), not zero. -->
     <default class="spherical_joint">
-      <equality solref="{EQUALITY_SOLREF}" solimp="{EQUALITY_SOLIMP}"/>
+      <equality solref="{solref}" solimp="{EQUALITY_SOLIMP}"/>
     </default>
     <!-- The motor's ctrl is its torque (N m): gear 2 pi / p turns it into the slide force. -->
     <default class="screw_motor">

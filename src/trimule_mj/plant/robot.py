@@ -79,12 +79,29 @@ def robot_xml(params: TriMuleParameters = TRIMULE, plant: str = "nominal") -> st
     return build_mjcf(params, home_qpos(params), plant_cad(plant))
 
 
+def check_step(timestep: float) -> None:
+    """An ideal plant's physics step (s): positive and a whole fraction of the 1 ms control
+    tick (n steps a tick, n >= 1).
+
+    Raises:
+        InputError: naming the value and what it must be.
+    """
+    tick = 1e-3
+    n = tick / timestep if timestep > 0 else 0.0
+    if not (timestep > 0 and n >= 1 - 1e-9 and abs(n - round(n)) < 1e-9 * n):
+        raise InputError(
+            f"timestep = {timestep!r} s: expected 1 ms divided by a whole number of steps "
+            "(1e-3, 5e-4, ..., 6.25e-5, ...)"
+        )
+
+
 def plant_model(
     params: TriMuleParameters = TRIMULE,
     plant: str = "nominal",
     *,
     keyframe: bool = False,
     drive: ServoDrive | None = None,
+    timestep: float | None = None,
 ) -> mujoco.MjModel:
     """The scene's compiled model for ``params`` and ``plant``, built in memory.
 
@@ -98,6 +115,9 @@ def plant_model(
     reducer compliance, current loop and friction (:func:`~trimule_mj.plant.mjcf.build_mjcf`);
     None: the ideal drive. A servo plant has no keyframe.
 
+    ``timestep``: the ideal drive's physics step (s), with the loops' solref at twice it
+    (:func:`~trimule_mj.plant.mjcf.build_mjcf`); None: the bundled 1 ms.
+
     Raises:
         InputError: an unknown plant name, or a keyframe asked of a servo plant.
     """
@@ -109,6 +129,12 @@ def plant_model(
             raise InputError("a servo plant has no home keyframe (keyframe=True)")
         check_timestep(drive, params)
         robot = build_mjcf(params, cad=cad, drive=drive)
+        return mujoco.MjModel.from_xml_string(build_scene(params), {ROBOT_FILE: robot.encode()})
+    if timestep is not None:
+        if keyframe:
+            raise InputError("a plant at another timestep has no home keyframe (keyframe=True)")
+        check_step(timestep)
+        robot = build_mjcf(params, cad=cad, timestep=timestep)
         return mujoco.MjModel.from_xml_string(build_scene(params), {ROBOT_FILE: robot.encode()})
     robot = robot_xml(params, plant) if keyframe else build_mjcf(params, cad=cad)
     return mujoco.MjModel.from_xml_string(build_scene(params), {ROBOT_FILE: robot.encode()})
