@@ -3,6 +3,7 @@ vectorised processes, failures and outputs."""
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -45,6 +46,50 @@ def test_a_zero_residual_to_msmc_is_simulate_msmc_bit_for_bit(drive) -> None:
     assert {k for k in ref.metrics if k not in timing} <= set(info["metrics"])
 
 
+@pytest.mark.parametrize("drive", [None, "servo"])
+def test_four_ticks_a_step_hold_a_zero_residual_and_give_simulate_bit_for_bit(drive) -> None:
+    duration = 0.4 if drive is None else 0.15  # 400 ticks, and 150: a last step of 2
+    env = TrackingEnv("dis1", residual_to="msmc", duration=duration, drive=drive, ticks_per_step=4)
+    env.reset(seed=3)
+    rewards, ticks, done = [], [], False
+    while not done:
+        _, reward, terminated, truncated, info = env.step(np.zeros(3))
+        rewards.append(reward)
+        ticks.append(info["ticks"])
+        done = terminated or truncated
+    assert truncated and not terminated
+    ours = env.unwrapped.result
+    ref = tm.simulate("msmc", disturbance="dis1", seed=3, duration=duration, drive=drive)
+    for key in TRACES:
+        np.testing.assert_array_equal(ours.traces[key], ref.traces[key], err_msg=key)
+    n = len(ref.traces["t"])
+    assert len(rewards) == math.ceil(n / 4) and sum(ticks) == n
+    assert ticks[:-1] == [4] * (len(ticks) - 1) and ticks[-1] == n - 4 * (len(ticks) - 1)
+    # Each tick's reward is -|e|^2 at the observation after it (the last tick's: the last one
+    # sensed), and a step's the sum of its ticks'.
+    e = ref.traces["e"][:, :3]
+    per_tick = [-float(e[min(i + 1, n - 1)] @ e[min(i + 1, n - 1)]) for i in range(n)]
+    assert rewards == [sum(per_tick[i : i + 4], 0.0) for i in range(0, n, 4)]
+
+
+def test_a_held_custom_reward_sees_each_ticks_observation() -> None:
+    env = TrackingEnv("dis1", duration=0.01, reward=lambda o, a: float(o.t), ticks_per_step=4)
+    env.reset(seed=0)
+    _, reward, *_, info = env.step(np.zeros(3))
+    assert info["tick"] == 0 and info["ticks"] == 4 and info["t"] == pytest.approx(0.004)
+    assert reward == pytest.approx(0.001 + 0.002 + 0.003 + 0.004)
+
+
+def test_a_held_action_stops_at_the_failed_tick_with_the_same_reason() -> None:
+    push = np.array([20.0, -20.0, 20.0])
+    seen = []
+    for k in (1, 10):
+        env = TrackingEnv("dis0", duration=2.0, ticks_per_step=k)
+        _, info = _episode(env, 0, lambda obs: push)
+        seen.append((info["failure"], info["tick"] + info["ticks"]))
+    assert "diverged" in seen[0][0] and seen[1] == seen[0]
+
+
 def test_msmc_torques_from_each_observation_give_simulate_msmc() -> None:
     law, _ = bundled_gains("msmc").build()
     law.reset()
@@ -69,6 +114,7 @@ def test_gymnasiums_checker_passes() -> None:
             TrackingEnv(duration=0.05, residual_to="st_smc", model_terms=True),
             skip_render_check=True,
         )
+        check_env(TrackingEnv(duration=0.05, ticks_per_step=10), skip_render_check=True)
 
 
 def test_seeding_is_deterministic() -> None:
@@ -97,6 +143,20 @@ def test_four_environments_in_processes() -> None:
         for _ in range(25):  # past the end: the vector resets the finished episodes itself
             obs, reward, terminated, truncated, info = envs.step(np.zeros((4, 3)))
         assert np.all(np.isfinite(reward)) and not terminated.any()
+    finally:
+        envs.close()
+    # Held for 3 ticks: 7 steps an episode (the last of 2 ticks), the option passed through.
+    envs = gym.make_vec(
+        ENV_ID, num_envs=2, vectorization_mode="async", duration=0.02, ticks_per_step=3
+    )
+    try:
+        envs.reset(seed=[0, 1])
+        ticks = []
+        for _ in range(7):
+            obs, reward, terminated, truncated, info = envs.step(np.zeros((2, 3)))
+            ticks.append(info["ticks"].tolist())
+        assert ticks == [[3, 3]] * 6 + [[2, 2]] and truncated.all() and not terminated.any()
+        assert obs.shape == (2, 23) and np.all(np.isfinite(reward))
     finally:
         envs.close()
 
@@ -138,6 +198,9 @@ def test_bad_arguments_are_refused_before_any_run() -> None:
         TrackingEnv(residual_to="pid", model_terms=True)
     with pytest.raises(tm.InputError, match="disturbance"):
         TrackingEnv(disturbance="dis9")
+    for bad in (0, -2, 2.5, True, "4"):
+        with pytest.raises(tm.InputError, match=f"ticks_per_step = {bad!r}: expected a whole"):
+            TrackingEnv(ticks_per_step=bad)
     env = TrackingEnv(duration=0.05)
     with pytest.raises(tm.InputError, match="before reset"):
         env.step(np.zeros(3))

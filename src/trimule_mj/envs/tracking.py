@@ -1,12 +1,15 @@
-"""The closed-loop plant as a Gymnasium environment: one control tick per ``step``.
+"""The closed-loop plant as a Gymnasium environment: one control tick per ``step``, or k.
 
 The environment is :func:`trimule_mj.simulate`'s run with the law taken out: the same plant,
 path (or part program), disturbance, drive, encoder-only observation, wrist PID, torque
-saturation and failure checks, stepped one 1 kHz tick at a time by the caller. Each tick runs
-as a :func:`simulate` tick does, in MuJoCo's control callback: the encoders are read
-(``sense``) at the end of the previous ``step`` (or in ``reset``) and handed out as the
-observation; ``step(action)`` writes the motor torques and applies them with the wrist's PID,
-the saturation and the disturbance (``actuate``), then steps the physics over the tick.
+saturation and failure checks, stepped one 1 kHz tick at a time by the caller, or
+``ticks_per_step=k`` ticks at a time with the action held. Each tick runs as a
+:func:`simulate` tick does, in MuJoCo's control callback: the encoders are read (``sense``)
+at the end of the previous ``step`` (or in ``reset``) and handed out as the observation;
+``step(action)`` writes the motor torques and applies them with the wrist's PID, the
+saturation and the disturbance (``actuate``), then steps the physics over the tick. The k - 1
+ticks after the first of a step sense in the callback, as :func:`simulate`'s do, and apply
+the same action (the same residual on the law's fresh torque).
 
 Spaces (SI units):
 
@@ -21,10 +24,14 @@ Spaces (SI units):
 
 Reward: by default -sum(e_i^2) over the three motors at the new observation (rad^2), the
 negative squared tracking error; ``reward=f(obs: Observation, action: ndarray) -> float``
-replaces it. ``terminated`` is True when the run fails (divergence, the law's torques, the
-plant's own checks), with the reason in ``info["failure"]``; ``truncated`` at the end of the
-path (or ``duration``). The last step's ``info["metrics"]`` holds the episode's metrics as
-metrics.json does, and ``env.unwrapped.result`` its :class:`~trimule_mj.sim.spec.RunResult`.
+replaces it. With k ticks a step it is the sum of the k ticks' rewards, each at the
+observation after its tick (the last one's is the step's observation). ``terminated`` is True
+when the run fails (divergence, the law's torques, the plant's own checks), with the reason in
+``info["failure"]``, the step stopping at the failed tick; ``truncated`` at the end of the
+path (or ``duration``), whose last step may run fewer than k ticks: ``info["ticks"]`` is the
+number of ticks a step ran (its rewards' count). The last step's ``info["metrics"]`` holds
+the episode's metrics as metrics.json does, and ``env.unwrapped.result`` its
+:class:`~trimule_mj.sim.spec.RunResult`.
 ``record=PATH`` writes the episode's Rerun recording on ``close()``; ``render_mode="rgb_array"``
 renders the plant with MuJoCo's renderer (it needs an OpenGL context: ``MUJOCO_GL=egl`` or
 ``osmesa`` on a machine without a display).
@@ -92,18 +99,40 @@ class _EnvTick:
     """One tick of the environment inside MuJoCo's control callback: the action (plus the
     residual law's torque) -> the package's actuation (wrist PID, saturation, disturbance).
 
+    A step's first tick uses the observation sensed before it (by ``reset`` or the previous
+    step); each later tick of the step senses first, as :func:`simulate`'s tick does, and
+    keeps its observation in :attr:`seen` for the previous tick's reward.
+
     Args:
         kernel: the residual law's kernel, or None.
         law_io: the run's (obs, gains, state, out) views (:func:`plant_side.law_io`).
+        n_obs: the observation's length (23 or 44).
+        ticks_per_step: the ticks of one step (:attr:`seen` has a row for each but the last).
     """
 
-    def __init__(self, kernel: Any, law_io: tuple[np.ndarray, ...]) -> None:
+    def __init__(
+        self, kernel: Any, law_io: tuple[np.ndarray, ...], n_obs: int, ticks_per_step: int
+    ) -> None:
         self.kernel = kernel
         self.law_io = law_io
+        self.obs = law_io[0][:n_obs]
         self.tau = OUTPUT.view(law_io[3], "tau")
         self.action = np.zeros(3)
+        self.seen = np.empty((max(ticks_per_step - 1, 1), n_obs))
+        self.first = 0
+        self.filled = 0
+
+    def start(self, action: np.ndarray, first: int) -> None:
+        """Hold ``action`` from tick ``first`` on, with no observation seen yet."""
+        self.action, self.first, self.filled = action, first, 0
 
     def __call__(self, k: int, arrays: io.Arrays) -> int:
+        if k != self.first:  # a later tick of the step senses itself, as simulate's does
+            status = int(io.sense(k, arrays))
+            if status != io.OK:
+                return status
+            self.seen[self.filled] = self.obs
+            self.filled += 1
         if self.kernel is not None:
             self.kernel(*self.law_io)
             self.tau += self.action
@@ -113,7 +142,8 @@ class _EnvTick:
 
 
 class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
-    """Track a path (the S path by default) with the three motor torques, one tick a step.
+    """Track a path (the S path by default) with the three motor torques, one tick a step
+    (or ``ticks_per_step``, the action held).
 
     Args:
         disturbance: dis0, dis1, dis2 or cut (:data:`trimule_mj.names.DISTURBANCES`).
@@ -133,6 +163,8 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         width, height: rgb_array frame size (pixels).
         action_limit: the action Box's bound (N m; default the motor torque limit): a
             residual learner's range. The package saturates the torque it applies either way.
+        ticks_per_step: control ticks one ``step`` runs with its action held (an int >= 1;
+            1: one tick a step). The reward is the sum of the ticks' rewards.
 
     Raises:
         InputError: a bad argument, before anything is built.
@@ -157,6 +189,7 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         width: int = 480,
         height: int = 360,
         action_limit: float | None = None,
+        ticks_per_step: int = 1,
     ) -> None:
         from trimule_mj.path.motion import Trajectory
         from trimule_mj.path.program import ProgramTrajectory
@@ -170,6 +203,15 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             raise InputError(f"render_mode = {render_mode!r}: expected None or 'rgb_array'")
         if reward is not None and not callable(reward):
             raise InputError(f"reward = {reward!r}: expected a function (obs, action) -> float")
+        whole = isinstance(ticks_per_step, int | np.integer) and not isinstance(
+            ticks_per_step, bool
+        )
+        if not (whole and ticks_per_step >= 1):
+            raise InputError(
+                f"ticks_per_step = {ticks_per_step!r}: expected a whole number of control "
+                "ticks >= 1"
+            )
+        self.ticks_per_step = int(ticks_per_step)
         self.robot = load_robot()
         if isinstance(path, Trajectory | ProgramTrajectory):
             self.trajectory = path
@@ -240,7 +282,7 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         kernel = prepared.law.kernel if self.residual_to is not None else None
         views = io.law_io(prepared.arrays)
         self._obs = views[0]
-        self._tick = _EnvTick(kernel, views)
+        self._tick = _EnvTick(kernel, views, self.n_obs, self.ticks_per_step)
         self._session = prepared.session(self._tick, through_python=True)
         self._prepared = prepared
         self._steps_per_tick = prepared.n_steps // prepared.n_ticks
@@ -261,7 +303,8 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._obs[: self.n_obs].copy()
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Apply ``action`` (N m) over one control tick; see the module docstring."""
+        """Apply ``action`` (N m) over ``ticks_per_step`` control ticks (fewer at the path's
+        end or at a failure); see the module docstring."""
         from trimule_mj.sim.stepping import _failure, _plant_failure
 
         if self._done or self._tick is None:
@@ -269,12 +312,16 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         a = np.asarray(action, dtype=float).reshape(-1)
         if a.shape != (3,) or not np.all(np.isfinite(a)):
             raise InputError(f"action = {action!r}: expected 3 finite motor torques (N m)")
-        self._tick.action = a
-        p = self._prepared
+        tick, p = self._tick, self._prepared
+        tick.start(a, self._k)
         info: dict[str, Any] = {"tick": self._k}
+        ticks = min(self.ticks_per_step, p.n_ticks - self._k)
         t0 = time.perf_counter()
         with self._session as run:
-            mujoco.mj_step(p.model, p.data, self._steps_per_tick)
+            for _ in range(ticks):  # tick by tick, to stop at a failed one
+                mujoco.mj_step(p.model, p.data, self._steps_per_tick)
+                if run.status != io.OK:
+                    break
             status, fail_time = run.status, run.fail_time
         self._stepping += time.perf_counter() - t0
         failure = ""
@@ -282,7 +329,7 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             failure = str(_failure(p, self._session, status, fail_time))
         else:
             failure = _plant_failure(p.data)
-        self._k += 1
+        self._k += ticks
         terminated = truncated = False
         if not failure and self._k < p.n_ticks:
             status = self._sense()
@@ -299,13 +346,17 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
                 info["metrics"] = self.result.metrics
             except TriMuleError as exc:  # the loops opened: the package's own check
                 terminated, info["failure"] = True, str(exc)
+        rewards = [self._reward(row, a) for row in tick.seen[: tick.filled]]
+        reward = sum(rewards, 0.0) + self._reward(obs, a)  # the ticks' rewards, in their order
+        info["t"] = float(obs[OBS.at.t])
+        info["ticks"] = tick.filled + 1
+        return obs, reward, terminated, truncated, info
+
+    def _reward(self, obs: np.ndarray, action: np.ndarray) -> float:
         if self.reward_fn is tracking_reward:  # without building an Observation
             e = obs[OBS.at.e : OBS.at.e + 3]
-            reward = -float(e @ e)
-        else:
-            reward = float(self.reward_fn(observation(obs), a))
-        info["t"] = float(obs[OBS.at.t])
-        return obs, reward, terminated, truncated, info
+            return -float(e @ e)
+        return float(self.reward_fn(observation(obs), action))
 
     def _collect(self) -> Any:
         from trimule_mj.sim.closed_loop import collect_run
