@@ -9,6 +9,7 @@ import pytest
 
 from trimule_mj.experiments import bench
 from trimule_mj.experiments.bench import (
+    HELD_TICKS,
     format_table,
     run_benchmarks,
     study_points,
@@ -72,7 +73,15 @@ def test_quick_benchmark_reports_every_measurement(capsys: pytest.CaptureFixture
     env = out["env"]  # the Gymnasium environment's step beside the native tick
     assert env["steps"] == round(out["simulated_s"] / 1e-3) and env["steps_per_s"] > 0
     assert env["ratio_to_native_tick"] == env["us_per_step"] / out["closed_loop_us_per_step"]
+    assert env["ticks_per_step"] == 1 and env["ticks_per_s"] == env["steps_per_s"]
     assert "Gymnasium env step" in table
+    # ... and with the action held over HELD_TICKS ticks, measured in the same run.
+    held = out["env_held"]
+    assert held["ticks_per_step"] == HELD_TICKS
+    assert held["steps"] == math.ceil(env["steps"] / HELD_TICKS)
+    assert held["ticks_per_s"] == pytest.approx(held["steps_per_s"] * env["steps"] / held["steps"])
+    assert held["speedup_per_tick"] == held["ticks_per_s"] / env["ticks_per_s"] > 0
+    assert f"with ticks_per_step={HELD_TICKS}" in table and "ticks/s/core" in table
     for what in (
         "the measured run",
         "one control tick",

@@ -13,7 +13,9 @@ kinematics + (M_J, C_J, G_J) timed inside compiled code, and from Python, beside
 reference; (e) the batched analytic torque; (f) one control tick under each law, a Python
 user law and a compiled user law; (g) the robustness study's throughput, runs per second on
 one core (a tiny study in quick mode); the cost of writing a run's Rerun recording
-(``recording_wall_s``) and of ``trimule reproduce``. Nothing here asserts a time: CI runs
+(``recording_wall_s``) and of ``trimule reproduce``; (h) the Gymnasium environment's step,
+one tick a step (``env``) and with the action held for :data:`HELD_TICKS` ticks
+(``env_held``), in steps and ticks per second, interleaved. Nothing here asserts a time: CI runs
 ``--quick`` only to keep the benchmark working.
 
 One measurement family a module: ``floor`` (a), ``closed_loop`` (b, c: both callbacks, the
@@ -28,7 +30,7 @@ from __future__ import annotations
 from trimule_mj.experiments.bench.closed_loop import closed_loop_costs, servo_costs, threaded_runs
 from trimule_mj.experiments.bench.command import run_benchmarks
 from trimule_mj.experiments.bench.common import BENCH_SPEC, BenchProgress, bench_spec
-from trimule_mj.experiments.bench.environment import env_costs
+from trimule_mj.experiments.bench.environment import HELD_TICKS, env_costs
 from trimule_mj.experiments.bench.floor import floor_replay
 from trimule_mj.experiments.bench.model import model_costs, model_eval_native_us
 from trimule_mj.experiments.bench.programs import (
@@ -43,6 +45,7 @@ from trimule_mj.experiments.bench.ticks import tick_costs, tick_laws
 
 __all__ = [
     "BENCH_SPEC",
+    "HELD_TICKS",
     "BenchProgress",
     "bench_spec",
     "closed_loop_costs",

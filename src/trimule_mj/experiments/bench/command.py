@@ -18,7 +18,7 @@ from trimule_mj.experiments.bench.closed_loop import (
     warm_up,
 )
 from trimule_mj.experiments.bench.common import BenchProgress, bench_spec, physics_steps
-from trimule_mj.experiments.bench.environment import env_costs
+from trimule_mj.experiments.bench.environment import HELD_TICKS, env_costs
 from trimule_mj.experiments.bench.model import model_costs
 from trimule_mj.experiments.bench.programs import (
     fresh_run,
@@ -78,8 +78,8 @@ def _run_benchmarks(
     fresh = fresh_run(duration, repeats, done=bar.step)
     bar.start("two native runs in two threads")
     threads = threaded_runs(robot, path, spec, repeats, done=bar.step)
-    bar.start("the Gymnasium environment, one step per tick")
-    env = env_costs(duration, repeats)
+    bar.start(f"the Gymnasium environment, 1 and {HELD_TICKS} ticks per step")
+    env = env_costs(duration, repeats, (1, HELD_TICKS))
     bar.step()
     reproduce_s = None
     if reproduce:
@@ -88,6 +88,7 @@ def _run_benchmarks(
         bar.step()
     n_steps = physics_steps(robot, duration)
     floor, wall = closed["floor_us_per_step"], closed["closed_loop_wall_s"]
+    native_tick = closed["closed_loop_us_per_step"]  # the ideal plant: one physics step a tick
     return {
         "quick": quick,
         "repeats": repeats,
@@ -104,9 +105,11 @@ def _run_benchmarks(
         "tick_us": ticks,
         "servo": servo,
         "two_native_runs_in_two_threads": threads,
-        "env": {
-            **env,
-            "ratio_to_native_tick": env["us_per_step"] / closed["closed_loop_us_per_step"],
+        "env": {**env[1], "ratio_to_native_tick": env[1]["us_per_tick"] / native_tick},
+        "env_held": {
+            **env[HELD_TICKS],
+            "ratio_to_native_tick": env[HELD_TICKS]["us_per_tick"] / native_tick,
+            "speedup_per_tick": env[HELD_TICKS]["ticks_per_s"] / env[1]["ticks_per_s"],
         },
         "study_runs_per_s_per_core": study_rate,
         "study_runs": study_runs,

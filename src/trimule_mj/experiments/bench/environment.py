@@ -1,29 +1,56 @@
-"""(h) The Gymnasium environment's step, one control tick a step."""
+"""(h) The Gymnasium environment's step: one control tick a step, and k ticks a step."""
 
 from __future__ import annotations
 
+import time
+from typing import Any
+
 import numpy as np
 
-from trimule_mj.experiments.bench.common import best_of
+HELD_TICKS = 10
+"""The held measurement's ``ticks_per_step``: a 100 Hz learner on the 1 kHz loop."""
 
 
-def env_costs(duration: float, repeats: int) -> dict[str, float]:
-    """(h) The Gymnasium environment (:mod:`trimule_mj.envs`): best us per ``step`` over an
-    episode of ``duration`` s with MSMC's torque and a zero residual (``residual_to="msmc"``;
-    the same bits as the native run), and the steps per second on this one core."""
+def env_costs(
+    duration: float, repeats: int, ticks_per_step: tuple[int, ...] = (1, HELD_TICKS)
+) -> dict[int, dict[str, Any]]:
+    """(h) The Gymnasium environment (:mod:`trimule_mj.envs`) at each ``ticks_per_step``:
+    best us per ``step`` and per tick over an episode of ``duration`` s with MSMC's torque and
+    a zero residual (``residual_to="msmc"``; the same bits as the native run at any k), and
+    the steps and ticks per second on this one core. The k's episodes are interleaved, repeat
+    by repeat, so that each k meets the same machine."""
     from trimule_mj.envs.tracking import TrackingEnv
 
-    env = TrackingEnv("dis1", residual_to="msmc", duration=duration)
     zero = np.zeros(3)
+    envs = {
+        k: TrackingEnv("dis1", residual_to="msmc", duration=duration, ticks_per_step=k)
+        for k in ticks_per_step
+    }
 
-    def episode() -> int:
+    def episode(env: TrackingEnv) -> tuple[int, int]:
         env.reset(seed=0)
-        n, done = 0, False
+        steps = ticks = 0
+        done = False
         while not done:
-            _, _, terminated, truncated, _ = env.step(zero)
-            n, done = n + 1, terminated or truncated
-        return n
+            _, _, terminated, truncated, info = env.step(zero)
+            steps, ticks, done = steps + 1, ticks + info["ticks"], terminated or truncated
+        return steps, ticks
 
-    steps = episode()  # loads the kernels
-    best = best_of(episode, repeats)
-    return {"us_per_step": 1e6 * best / steps, "steps_per_s": steps / best, "steps": steps}
+    counts = {k: episode(env) for k, env in envs.items()}  # loads the kernels
+    best = dict.fromkeys(envs, float("inf"))
+    for _ in range(repeats):
+        for k, env in envs.items():
+            t0 = time.perf_counter()
+            episode(env)
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return {
+        k: {
+            "ticks_per_step": k,
+            "us_per_step": 1e6 * best[k] / steps,
+            "us_per_tick": 1e6 * best[k] / ticks,
+            "steps_per_s": steps / best[k],
+            "ticks_per_s": ticks / best[k],
+            "steps": steps,
+        }
+        for k, (steps, ticks) in counts.items()
+    }

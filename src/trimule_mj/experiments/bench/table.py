@@ -76,19 +76,29 @@ def _model_rows(out: dict[str, Any]) -> list[Row]:
 
 
 def _tick_rows(out: dict[str, Any]) -> list[Row]:
-    """One tick under each law against the floor, and the Gymnasium environment's step."""
+    """One tick under each law against the floor, and the Gymnasium environment's step at
+    one tick a step and with the action held over several."""
     floor = out["floor_us_per_step"]
     rows = [
         (f"tick: {name}", f"{us:.2f} us/tick", f"{us / floor:.2f}x floor")
         for name, us in out["tick_us"].items()
     ]
-    env = out["env"]
+    env, held = out["env"], out["env_held"]
     rows.append(
         (
             "Gymnasium env step (MSMC + zero residual)",
             f"{env['us_per_step']:.2f} us/step",
             f"{env['ratio_to_native_tick']:.1f}x native callback, "
             f"{env['steps_per_s']:.0f} steps/s/core",
+        )
+    )
+    rows.append(
+        (
+            f"  with ticks_per_step={held['ticks_per_step']} (action held)",
+            f"{held['us_per_step']:.2f} us/step",
+            f"{held['steps_per_s']:.0f} steps/s, {held['ticks_per_s']:.0f} ticks/s/core "
+            f"({held['speedup_per_tick']:.2f}x k=1's; {held['ratio_to_native_tick']:.1f}x "
+            "native callback a tick)",
         )
     )
     return rows
