@@ -1,7 +1,8 @@
 """Gymnasium environments of the TriMule plant (``import trimule_mj.envs`` registers them).
 
 ``trimule/STracking-v0``: :class:`~trimule_mj.envs.tracking.TrackingEnv`, the closed loop of
-:func:`trimule_mj.simulate` with the law outside, one 1 kHz control tick per step::
+:func:`trimule_mj.simulate` with the law outside, one 1 kHz control tick per step (or
+``ticks_per_step=k`` ticks, the action held)::
 
     import gymnasium as gym
     import trimule_mj.envs  # noqa: F401 - registers trimule/STracking-v0
