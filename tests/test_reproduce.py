@@ -29,6 +29,7 @@ from trimule_mj.experiments.case_study import (
     report_cases,
     run_name,
 )
+from trimule_mj.experiments.progress import JobBar, warm_rate
 from trimule_mj.experiments.report import read_table
 from trimule_mj.experiments.reproduce import QUICK_OUT, add_arguments, main_reproduce
 from trimule_mj.names import LAWS, PLANTS
@@ -420,3 +421,42 @@ def test_the_integrators_sentence_follows_the_laws_declarations() -> None:
     assert sentence.startswith(" Both integrate the error (PID's integrator, the super-twisting")
     assert _integrators(["pid"]) == "" and _integrators([*laws, "msmc"]) == ""
     assert _integrators([]) == ""
+
+
+def test_warm_rate_starts_with_its_clock() -> None:
+    assert warm_rate(1, 90.0, None) is None  # no clock yet: no rate, no time left
+    assert warm_rate(2, 90.0, (90.0, 2)) is None  # nothing finished since it started
+    assert warm_rate(6, 94.0, (90.0, 2)) == 1.0
+
+
+def test_the_job_bar_leaves_each_workers_compile_out_of_its_time_left(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A fake first job per worker that takes 82 s (the compile), then 2 s jobs: the bar shows
+    no time left until both have finished, then the warm jobs' rate, not hours."""
+    from trimule_mj.experiments import jobs as jobs_module
+    from trimule_mj.experiments import runner
+    from trimule_mj.experiments.jobs import Job, run_jobs
+
+    now = [1000.0]
+    monkeypatch.setattr("tqdm.std.time", lambda: now[0])
+    monkeypatch.setattr(JobBar, "monitor_interval", 0)
+    work = [Job(f"torques-{i}", "torques") for i in range(191)]
+    shown: list[str] = []
+
+    def fake_tasks(func, items, workers, scheduler, keys):  # type: ignore[no-untyped-def]
+        assert workers == 2 and scheduler is None
+        for i in range(len(items)):
+            if i > 0:
+                out = capsys.readouterr().err
+                shown.append(out.replace("\r", "\n").strip().splitlines()[-1])
+            now[0] += 82.0 if i < 2 else 2.0
+            yield runner.Outcome(i, jobs_module.JobOutcome(items[i].name, 0, 1.0, 1.0), None)
+
+    monkeypatch.setattr(runner, "run_tasks", fake_tasks)
+    outcomes = run_jobs(work, 2, Path("unused"))
+    assert len(outcomes) == 191
+    assert "1/191 [01:22<?" in shown[0]
+    assert "2/191 [02:44<?" in shown[1]  # the second worker's compile: still no estimate
+    # 3 jobs done, 1 since the clock started 2 s earlier: 188 left at 2 s a job.
+    assert "3/191 [02:46<06:16,  2.00s/job" in shown[2]

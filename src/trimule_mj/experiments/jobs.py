@@ -228,6 +228,10 @@ def run_jobs(
     """Run ``jobs`` (:func:`trimule_mj.experiments.runner.run_tasks`) with a progress bar on
     stderr, writing each seed-0 run's outputs into ``runs_dir`` as it arrives.
 
+    The bar's rate and time left count from when each worker's first job (which holds its
+    compile on a cold cache) has finished: :class:`~trimule_mj.experiments.progress.JobBar`;
+    on a scheduler, from the first job.
+
     Returns:
         {(name, seed): outcome}.
 
@@ -236,13 +240,13 @@ def run_jobs(
             started are cancelled and the running ones terminated.
         TriMuleError: the scheduler cannot be reached.
     """
-    from tqdm import tqdm
-
+    from trimule_mj.experiments.progress import JobBar
     from trimule_mj.experiments.runner import run_tasks
 
     outcomes: dict[tuple[str, int], JobOutcome] = {}
     keys = [f"trimule-reproduce-{j.name}-seed{j.seed}-{os.getpid()}-{time.time_ns()}" for j in jobs]
-    with tqdm(total=len(jobs), desc="reproduce", unit="job", file=sys.stderr) as bar:
+    cold = 1 if scheduler else workers
+    with JobBar(total=len(jobs), desc="reproduce", unit="job", file=sys.stderr, cold=cold) as bar:
         for done in run_tasks(
             run_job, jobs, workers=None if scheduler else workers, scheduler=scheduler, keys=keys
         ):
