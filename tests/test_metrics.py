@@ -14,6 +14,7 @@ from trimule_mj.path.motion import s_path
 from trimule_mj.record.outputs import write_run_outputs
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 from trimule_mj.sim.metrics import compute_metrics
+from trimule_mj.sim.outputs import TRACE_KEYS
 from trimule_mj.sim.tooltip import axis_angle
 
 
@@ -169,6 +170,13 @@ def test_a_run_too_short_for_the_chattering_index_has_none_and_says_why(robot, t
     written = json.loads((tmp_path / "short" / "metrics.json").read_text())
     assert "chattering" not in written
     assert written["undefined"]["chattering"] == CHATTERING_UNDEFINED
+    # traces.npz holds every trace of the run, one row per tick, bit for bit.
+    with np.load(tmp_path / "short" / "traces.npz") as traces:
+        assert set(traces.files) == {k for k in TRACE_KEYS if k in run.traces}
+        for k in traces.files:
+            assert len(traces[k]) == len(run.traces["t"]) == 300, k
+            assert traces[k].dtype == run.traces[k].dtype, k
+            assert traces[k].tobytes() == np.ascontiguousarray(run.traces[k]).tobytes(), k
 
 
 def test_the_chattering_index_needs_two_ticks_after_its_skip() -> None:

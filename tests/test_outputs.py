@@ -9,8 +9,10 @@ import signal
 import subprocess
 import sys
 import textwrap
+import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from trimule_mj import outputs
@@ -21,6 +23,7 @@ from trimule_mj.outputs import (
     check_out_file,
     marker_command,
     output_lock,
+    save_npz,
     staged_output,
 )
 
@@ -309,3 +312,24 @@ def test_a_report_names_files_relative_to_its_folder_and_bundled_ones_by_name(tm
     )
     assert relative_to(bundled_gains_path("pid"), report) == "controllers/pid.toml (bundled)"
     assert relative_to("drive servo", report) == "drive servo"  # no file name: as it is
+
+
+def test_an_npz_is_deflated_and_gives_back_every_bit(tmp_path: Path) -> None:
+    rng = np.random.default_rng(7)
+    arrays = {
+        "t": np.arange(2000) * 1e-3,
+        "theta": rng.standard_normal((2000, 5)),
+        "tool_force": np.zeros((2000, 3)),
+        "settling": rng.random(2000) < 0.25,
+        "odd": np.array([np.nan, -0.0, np.inf, 5e-324, -np.inf]),
+    }
+    save_npz(tmp_path / "a.npz", arrays)
+    with zipfile.ZipFile(tmp_path / "a.npz") as z:
+        infos = {i.filename: i for i in z.infolist()}
+    assert sorted(infos) == sorted(f"{k}.npy" for k in arrays)
+    assert all(i.compress_type == zipfile.ZIP_DEFLATED for i in infos.values())
+    assert infos["tool_force.npy"].compress_size < infos["tool_force.npy"].file_size / 100
+    with np.load(tmp_path / "a.npz") as back:
+        for k, v in arrays.items():
+            assert back[k].dtype == v.dtype and back[k].shape == v.shape, k
+            assert back[k].tobytes() == v.tobytes(), k  # bit for bit: NaN, -0.0, subnormals

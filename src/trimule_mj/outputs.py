@@ -463,9 +463,14 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 def save_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
-    """Write ``arrays`` uncompressed to the ``.npz`` file ``path``, one entry per key."""
+    """Write ``arrays`` to the ``.npz`` file ``path``, one entry per key, deflated.
+
+    Lossless (zip's deflate, ``np.savez_compressed``): ``np.load`` gives back every array
+    bit for bit. Floating-point traces deflate by about 15 %; a zero array (``tool_force``
+    outside ``cut``) to almost nothing.
+    """
     # numpy's stubs type **kwds as if a key could be allow_pickle: pass them as one mapping.
-    np.savez(path, **dict(arrays))  # type: ignore[arg-type]
+    np.savez_compressed(path, **dict(arrays))  # type: ignore[arg-type]
 
 
 def relative_to(path: str | os.PathLike[str], folder: str | os.PathLike[str]) -> str:
