@@ -85,12 +85,17 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
     for name in FIGURES:
         data = (out / "figures" / name).read_bytes()
         assert data[:8] == PNG_SIGNATURE and len(data) > 10_000, name
+    summary = json.loads((out / "summary.json").read_text())
+    # A recording for each run the figures draw (the paper's cases from rest), none for the rest.
+    assert summary["recordings"] == [k.run(c, d) for k in CASES if not k.settled for c, d in RUNS]
     for name in RUN_NAMES:
         run = out / "runs" / name
         assert (run / "traces.npz").stat().st_size > 0
         assert json.loads((run / "metrics.json").read_text())["seed"] == 0
-        assert (run / "run.rrd").is_file()
-    summary = json.loads((out / "summary.json").read_text())
+        assert (run / "run.rrd").is_file() == (name in summary["recordings"]), name
+    report = (out / "report.md").read_text()
+    for name in summary["recordings"]:
+        assert f"`{name}`" in report.split("## What was run")[1].split("\n## ")[0]
     assert {"runs", "torque_check", "versions", "wall_time_s", "seed", "gains"} <= set(summary)
     assert sorted(summary["runs"]) == sorted(RUN_NAMES)
     assert summary["seed"] == 0 and summary["quick"] is True and summary["seeds"] == QUICK_SEEDS
@@ -100,7 +105,9 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
         assert set(summary["torque_check"][plant]) == set(WRIST_MODES)
     for name, metrics in summary["runs"].items():
         on_disk = json.loads((out / "runs" / name / "metrics.json").read_text())
-        assert on_disk.pop("recording_wall_s") > 0.0  # the run's file adds its recording's cost
+        # The run's file adds its recording's cost, where it has one.
+        recorded = name in summary["recordings"]
+        assert (on_disk.pop("recording_wall_s", 0.0) > 0.0) == recorded, name
         assert metrics == on_disk
         assert metrics["sim_time_s"] == pytest.approx(1.0)
         assert metrics["plant"] == ("cad" if "-cad" in name else "nominal")
@@ -155,7 +162,8 @@ def test_reproduce_on_a_dask_scheduler_gives_the_local_numbers(
     for name, metrics in local["runs"].items():
         same = {k: v for k, v in metrics.items() if k not in TIME_KEYS}
         assert {k: v for k, v in remote["runs"][name].items() if k not in TIME_KEYS} == same
-        assert (out / "runs" / name / "run.rrd").is_file()  # written by the parent
+        recorded = name in local["recordings"]
+        assert (out / "runs" / name / "run.rrd").is_file() == recorded  # written by the parent
     assert remote["torque_check"] == local["torque_check"]
 
 

@@ -211,15 +211,31 @@ def run_job(job: Job) -> JobOutcome:
     )
 
 
+def records(job: Job) -> bool:
+    """Whether a job's seed-0 run leaves a recording (run.rrd): the paper's cases
+    (:data:`RUNS`) from rest on each plant and drive, the runs Figs. 8 and 9 draw and the
+    report names. The settled starts, the extended table and the program runs leave their
+    metrics.json and traces.npz alone (docs/design.md, Outputs)."""
+    return (
+        job.kind == "run"
+        and not job.program
+        and job.settle == 0.0
+        and (job.controller, job.disturbance) in RUNS
+    )
+
+
 def write_run(outcome: JobOutcome, runs_dir: Path, job: Job) -> None:
-    """Write a seed-0 run's metrics.json, traces.npz and run.rrd into ``runs_dir/<name>``
-    (a program run's contour.png too)."""
+    """Write a seed-0 run's metrics.json and traces.npz into ``runs_dir/<name>``, and run.rrd
+    where :func:`records` says (a program run's contour.png too)."""
     from trimule_mj.record.outputs import write_run_outputs
 
     reference = job_reference(job)
-    tips = reference.tool_tip(outcome.traces["t"][::40])
     result = outcome.result
-    write_run_outputs(result, runs_dir / outcome.name, result.model, tips, reference)
+    if records(job):
+        tips = reference.tool_tip(outcome.traces["t"][::40])
+        write_run_outputs(result, runs_dir / outcome.name, result.model, tips, reference)
+    else:
+        write_run_outputs(result, runs_dir / outcome.name, trajectory=reference)
 
 
 def run_jobs(

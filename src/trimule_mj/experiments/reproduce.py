@@ -15,7 +15,8 @@ writes into the output directory (all or nothing):
   residuals), Fig. 7, Fig. 8 and Fig. 9 per plant, RMSE bars, the damping sweep;
 - ``summary.json``: seed-0 metrics by run, every seed's metrics, the statistics and tests,
   the torque-check summaries, versions, wall and CPU times;
-- ``runs/<name>/``: ``metrics.json``, ``traces.npz`` and ``run.rrd`` of each run's seed 0.
+- ``runs/<name>/``: ``metrics.json`` and ``traces.npz`` of each run's seed 0, and ``run.rrd``
+  of the paper's cases from rest (:func:`~trimule_mj.experiments.jobs.records`).
 
 A failed or diverged run stops the command (exit 1, the message names the run and the
 reason) and nothing is written: a missing output directory stays missing, and an output
@@ -61,7 +62,7 @@ from trimule_mj.experiments.case_study import (
 )
 from trimule_mj.experiments.damping import DAMPING_STUDY_DIR, damping_ratios, read_damping_study
 from trimule_mj.experiments.figures import figure_captions, write_figures
-from trimule_mj.experiments.jobs import drive_label, run_jobs
+from trimule_mj.experiments.jobs import drive_label, records, run_jobs
 from trimule_mj.experiments.report import columns_of, read_table, versions, write_report
 from trimule_mj.experiments.report.damping import damping_summary
 from trimule_mj.experiments.report.drive import ablation_summary
@@ -245,6 +246,7 @@ def _summary(
         "tangent_times_s": process_s_path().key_times[1:-1].tolist(),
         "program": found.program,
         "runs": found.runs,
+        "recordings": [j.name for j in plan.jobs if records(j) and j.seed == SEED],
         "seed_metrics": found.seed_metrics,
         "statistics": found.statistics,
         "ordering_tests": found.tests,
@@ -269,13 +271,13 @@ def _summary(
 def _write(tmp: Path, summary: dict[str, Any], plan: Plan, found: Collected, out: Path) -> None:
     """The torque checks' arrays, summary.json and report.md into ``tmp``; ``out``: the
     output folder as the user named it."""
-    from trimule_mj.outputs import write_json
+    from trimule_mj.outputs import save_npz, write_json
 
     for p, check in found.checks.items():
         suffix = "" if p == "nominal" else f"_{p}"
         arrays = {f"plant_{w}": v for w, v in check.plant.items()}
         arrays.update({f"analytic_{w}_{v}": a for (w, v), a in check.analytic.items()})
-        np.savez(tmp / f"torque_check{suffix}.npz", t=check.t, **arrays)
+        save_npz(tmp / f"torque_check{suffix}.npz", {"t": check.t, **arrays})
     write_json(tmp / "summary.json", summary)
     sentences = {p: r[0] for p, r in found.readings.items()}
     write_report(

@@ -60,7 +60,7 @@ def what_was_run(summary: Mapping[str, Any]) -> list[str]:
         f"only, to keep the job within its time budget. "
         + servo
         + f"The figures and `runs/<name>/` "
-        f"(metrics.json, traces.npz, run.rrd) are seed {SEED}'s; the other seeds' metrics "
+        f"(metrics.json, traces.npz) are seed {SEED}'s; the other seeds' metrics "
         "are in summary.json (`seed_metrics`, `statistics`).",
         "",
     ]
@@ -75,8 +75,12 @@ def section(report: ReportInputs) -> list[str]:
         *generated(summary),
         *what_was_run(summary),
         f"Open a run's recording with `trimule view {view}` (paths relative to the folder "
-        "`trimule reproduce` ran in; any run name of the tables works in place of "
-        "`msmc-dis1`).",
+        "`trimule reproduce` ran in). The runs the figures draw keep a recording (run.rrd), "
+        "any of them in place of `msmc-dis1`: "
+        + ", ".join(f"`{name}`" for name in summary["recordings"])
+        + ". The other runs' folders hold their metrics.json and traces.npz; `trimule run` "
+        "with the options their name and metrics.json give makes one again with its "
+        f"recording (seed {SEED} draws the same noise).",
         "",
         f"The dis1 runs of seed {SEED} share one disturbance sequence: "
         + ("identical" if same else "NOT identical (unexpected)")
