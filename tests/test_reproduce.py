@@ -440,8 +440,9 @@ def test_warm_rate_starts_with_its_clock() -> None:
 def test_the_job_bar_leaves_each_workers_compile_out_of_its_time_left(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """A fake first job per worker that takes 82 s (the compile), then 2 s jobs: the bar shows
-    no time left until both have finished, then the warm jobs' rate, not hours."""
+    """Two torque checks of 20 s, then each worker's first run taking 82 s (the controller's
+    compile), then 2 s runs: the bar shows no time left until both first runs have finished,
+    then the warm runs' rate, not hours."""
     from trimule_mj.experiments import jobs as jobs_module
     from trimule_mj.experiments import runner
     from trimule_mj.experiments.jobs import Job, run_jobs
@@ -449,7 +450,10 @@ def test_the_job_bar_leaves_each_workers_compile_out_of_its_time_left(
     now = [1000.0]
     monkeypatch.setattr("tqdm.std.time", lambda: now[0])
     monkeypatch.setattr(JobBar, "monitor_interval", 0)
-    work = [Job(f"torques-{i}", "torques") for i in range(191)]
+    # Seed 1: runs whose outcomes are kept, not written (only seed 0's are).
+    work = [Job(f"torques-{i}", "torques") for i in range(2)]
+    work += [Job(f"run-{i}", "run", "msmc", "dis1", seed=1) for i in range(189)]
+    took = [20.0, 20.0, 82.0, 82.0] + [2.0] * 187
     shown: list[str] = []
 
     def fake_tasks(func, items, workers, scheduler, keys):  # type: ignore[no-untyped-def]
@@ -458,13 +462,15 @@ def test_the_job_bar_leaves_each_workers_compile_out_of_its_time_left(
             if i > 0:
                 out = capsys.readouterr().err
                 shown.append(out.replace("\r", "\n").strip().splitlines()[-1])
-            now[0] += 82.0 if i < 2 else 2.0
-            yield runner.Outcome(i, jobs_module.JobOutcome(items[i].name, 0, 1.0, 1.0), None)
+            now[0] += took[i]
+            yield runner.Outcome(i, jobs_module.JobOutcome(items[i].name, 1, 1.0, 1.0), None)
 
     monkeypatch.setattr(runner, "run_tasks", fake_tasks)
     outcomes = run_jobs(work, 2, Path("unused"))
     assert len(outcomes) == 191
-    assert "1/191 [01:22<?" in shown[0]
-    assert "2/191 [02:44<?" in shown[1]  # the second worker's compile: still no estimate
-    # 3 jobs done, 1 since the clock started 2 s earlier: 188 left at 2 s a job.
-    assert "3/191 [02:46<06:16,  2.00s/job" in shown[2]
+    assert "1/191 [00:20<?" in shown[0]
+    assert "2/191 [00:40<?" in shown[1]  # torque checks: no controller compiled yet
+    assert "3/191 [02:02<?" in shown[2]  # a worker's first run: its compile
+    assert "4/191 [03:24<?" in shown[3]  # the other worker's
+    # 5 jobs done, 1 since the clock started 2 s earlier: 186 left at 2 s a job.
+    assert "5/191 [03:26<06:12,  2.00s/job" in shown[4]

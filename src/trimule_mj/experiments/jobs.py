@@ -244,9 +244,9 @@ def run_jobs(
     """Run ``jobs`` (:func:`trimule_mj.experiments.runner.run_tasks`) with a progress bar on
     stderr, writing each seed-0 run's outputs into ``runs_dir`` as it arrives.
 
-    The bar's rate and time left count from when each worker's first job (which holds its
-    compile on a cold cache) has finished: :class:`~trimule_mj.experiments.progress.JobBar`;
-    on a scheduler, from the first job.
+    The bar's rate and time left count from when each worker's first closed-loop run (which
+    compiles the controller on a cold cache) has finished
+    (:class:`~trimule_mj.experiments.progress.JobBar`); on a scheduler, from the first run.
 
     Returns:
         {(name, seed): outcome}.
@@ -275,7 +275,7 @@ def run_jobs(
                 write_run(outcome, runs_dir, job)
             outcomes[(job.name, job.seed)] = outcome
             bar.set_postfix_str(f"{job.name} seed {job.seed}", refresh=False)
-            bar.update()
+            bar.update(compiling=job.kind == "run")
     return outcomes
 
 

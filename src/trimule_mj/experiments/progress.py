@@ -4,8 +4,9 @@ On a cold cache each worker process compiles the kernels inside its first job (a
 ``sim.native.announce_cold_compile``), and the jobs after it take seconds. tqdm's own
 estimate divides the time so far by the jobs done, so the first jobs' compile made the first
 run promise hours (``1/191 [01:22<4:21:03]``) for a job that ends in minutes. Here the clock
-of the rate starts when each worker's first job has finished; until then the time left
-shows as ``?``. The elapsed time stays the whole run's.
+of the rate starts when each worker's first closed-loop run (where the controller compiles)
+has finished; until then the time left shows as ``?``. The elapsed time stays the whole
+run's.
 """
 
 from __future__ import annotations
@@ -30,11 +31,11 @@ def warm_rate(n: int, now: float, start: tuple[float, int] | None) -> float | No
 
 
 class JobBar(tqdm):  # type: ignore[type-arg]
-    """A tqdm bar of jobs whose rate and time left leave out the first ``cold`` jobs.
+    """A tqdm bar of jobs whose rate and time left leave out the jobs that compile.
 
     Args:
-        cold: the jobs whose time holds the compile: one per worker process (each compiles
-            in its first job); the clock starts when that many have finished.
+        cold: the compiling jobs whose time holds the compile: one per worker process (each
+            compiles in its first); the clock starts when that many have finished.
         **kwargs: tqdm's.
     """
 
@@ -45,10 +46,14 @@ class JobBar(tqdm):  # type: ignore[type-arg]
         if self.cold == 0:
             self.clock = (self._time(), self.n)
 
-    def update(self, n: float | None = 1) -> bool | None:
-        """Count ``n`` more jobs done; the ``cold``-th starts the clock of the rate."""
-        if self.clock is None and self.n + (n or 0) >= self.cold:
-            self.clock = (self._time(), int(self.n + (n or 0)))
+    def update(self, n: float | None = 1, compiling: bool = True) -> bool | None:
+        """Count ``n`` more jobs done, of a kind that compiles in a worker's first one or not
+        (a torque check compiles no controller); the ``cold``-th compiling one starts the
+        clock of the rate, and every job done before it is left out of the rate."""
+        if self.clock is None and compiling:
+            self.cold -= int(n or 0)
+            if self.cold <= 0:
+                self.clock = (self._time(), int(self.n + (n or 0)))
         return super().update(n)
 
     @property
