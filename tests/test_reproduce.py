@@ -29,6 +29,7 @@ from trimule_mj.experiments.case_study import (
     report_cases,
     run_name,
 )
+from trimule_mj.experiments.progress import JobBar, warm_rate
 from trimule_mj.experiments.report import read_table
 from trimule_mj.experiments.reproduce import QUICK_OUT, add_arguments, main_reproduce
 from trimule_mj.names import LAWS, PLANTS
@@ -84,12 +85,17 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
     for name in FIGURES:
         data = (out / "figures" / name).read_bytes()
         assert data[:8] == PNG_SIGNATURE and len(data) > 10_000, name
+    summary = json.loads((out / "summary.json").read_text())
+    # A recording for each run the figures draw (the paper's cases from rest), none for the rest.
+    assert summary["recordings"] == [k.run(c, d) for k in CASES if not k.settled for c, d in RUNS]
     for name in RUN_NAMES:
         run = out / "runs" / name
         assert (run / "traces.npz").stat().st_size > 0
         assert json.loads((run / "metrics.json").read_text())["seed"] == 0
-        assert (run / "run.rrd").is_file()
-    summary = json.loads((out / "summary.json").read_text())
+        assert (run / "run.rrd").is_file() == (name in summary["recordings"]), name
+    report = (out / "report.md").read_text()
+    for name in summary["recordings"]:
+        assert f"`{name}`" in report.split("## What was run")[1].split("\n## ")[0]
     assert {"runs", "torque_check", "versions", "wall_time_s", "seed", "gains"} <= set(summary)
     assert sorted(summary["runs"]) == sorted(RUN_NAMES)
     assert summary["seed"] == 0 and summary["quick"] is True and summary["seeds"] == QUICK_SEEDS
@@ -99,7 +105,9 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
         assert set(summary["torque_check"][plant]) == set(WRIST_MODES)
     for name, metrics in summary["runs"].items():
         on_disk = json.loads((out / "runs" / name / "metrics.json").read_text())
-        assert on_disk.pop("recording_wall_s") > 0.0  # the run's file adds its recording's cost
+        # The run's file adds its recording's cost, where it has one.
+        recorded = name in summary["recordings"]
+        assert (on_disk.pop("recording_wall_s", 0.0) > 0.0) == recorded, name
         assert metrics == on_disk
         assert metrics["sim_time_s"] == pytest.approx(1.0)
         assert metrics["plant"] == ("cad" if "-cad" in name else "nominal")
@@ -154,7 +162,8 @@ def test_reproduce_on_a_dask_scheduler_gives_the_local_numbers(
     for name, metrics in local["runs"].items():
         same = {k: v for k, v in metrics.items() if k not in TIME_KEYS}
         assert {k: v for k, v in remote["runs"][name].items() if k not in TIME_KEYS} == same
-        assert (out / "runs" / name / "run.rrd").is_file()  # written by the parent
+        recorded = name in local["recordings"]
+        assert (out / "runs" / name / "run.rrd").is_file() == recorded  # written by the parent
     assert remote["torque_check"] == local["torque_check"]
 
 
@@ -420,3 +429,48 @@ def test_the_integrators_sentence_follows_the_laws_declarations() -> None:
     assert sentence.startswith(" Both integrate the error (PID's integrator, the super-twisting")
     assert _integrators(["pid"]) == "" and _integrators([*laws, "msmc"]) == ""
     assert _integrators([]) == ""
+
+
+def test_warm_rate_starts_with_its_clock() -> None:
+    assert warm_rate(1, 90.0, None) is None  # no clock yet: no rate, no time left
+    assert warm_rate(2, 90.0, (90.0, 2)) is None  # nothing finished since it started
+    assert warm_rate(6, 94.0, (90.0, 2)) == 1.0
+
+
+def test_the_job_bar_leaves_each_workers_compile_out_of_its_time_left(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Two torque checks of 20 s, then each worker's first run taking 82 s (the controller's
+    compile), then 2 s runs: the bar shows no time left until both first runs have finished,
+    then the warm runs' rate, not hours."""
+    from trimule_mj.experiments import jobs as jobs_module
+    from trimule_mj.experiments import runner
+    from trimule_mj.experiments.jobs import Job, run_jobs
+
+    now = [1000.0]
+    monkeypatch.setattr("tqdm.std.time", lambda: now[0])
+    monkeypatch.setattr(JobBar, "monitor_interval", 0)
+    # Seed 1: runs whose outcomes are kept, not written (only seed 0's are).
+    work = [Job(f"torques-{i}", "torques") for i in range(2)]
+    work += [Job(f"run-{i}", "run", "msmc", "dis1", seed=1) for i in range(189)]
+    took = [20.0, 20.0, 82.0, 82.0] + [2.0] * 187
+    shown: list[str] = []
+
+    def fake_tasks(func, items, workers, scheduler, keys):  # type: ignore[no-untyped-def]
+        assert workers == 2 and scheduler is None
+        for i in range(len(items)):
+            if i > 0:
+                out = capsys.readouterr().err
+                shown.append(out.replace("\r", "\n").strip().splitlines()[-1])
+            now[0] += took[i]
+            yield runner.Outcome(i, jobs_module.JobOutcome(items[i].name, 1, 1.0, 1.0), None)
+
+    monkeypatch.setattr(runner, "run_tasks", fake_tasks)
+    outcomes = run_jobs(work, 2, Path("unused"))
+    assert len(outcomes) == 191
+    assert "1/191 [00:20<?" in shown[0]
+    assert "2/191 [00:40<?" in shown[1]  # torque checks: no controller compiled yet
+    assert "3/191 [02:02<?" in shown[2]  # a worker's first run: its compile
+    assert "4/191 [03:24<?" in shown[3]  # the other worker's
+    # 5 jobs done, 1 since the clock started 2 s earlier: 186 left at 2 s a job.
+    assert "5/191 [03:26<06:12,  2.00s/job" in shown[4]

@@ -211,15 +211,31 @@ def run_job(job: Job) -> JobOutcome:
     )
 
 
+def records(job: Job) -> bool:
+    """Whether a job's seed-0 run leaves a recording (run.rrd): the paper's cases
+    (:data:`RUNS`) from rest on each plant and drive, the runs Figs. 8 and 9 draw and the
+    report names. The settled starts, the extended table and the program runs leave their
+    metrics.json and traces.npz alone (docs/design.md, Outputs)."""
+    return (
+        job.kind == "run"
+        and not job.program
+        and job.settle == 0.0
+        and (job.controller, job.disturbance) in RUNS
+    )
+
+
 def write_run(outcome: JobOutcome, runs_dir: Path, job: Job) -> None:
-    """Write a seed-0 run's metrics.json, traces.npz and run.rrd into ``runs_dir/<name>``
-    (a program run's contour.png too)."""
+    """Write a seed-0 run's metrics.json and traces.npz into ``runs_dir/<name>``, and run.rrd
+    where :func:`records` says (a program run's contour.png too)."""
     from trimule_mj.record.outputs import write_run_outputs
 
     reference = job_reference(job)
-    tips = reference.tool_tip(outcome.traces["t"][::40])
     result = outcome.result
-    write_run_outputs(result, runs_dir / outcome.name, result.model, tips, reference)
+    if records(job):
+        tips = reference.tool_tip(outcome.traces["t"][::40])
+        write_run_outputs(result, runs_dir / outcome.name, result.model, tips, reference)
+    else:
+        write_run_outputs(result, runs_dir / outcome.name, trajectory=reference)
 
 
 def run_jobs(
@@ -227,6 +243,10 @@ def run_jobs(
 ) -> dict[tuple[str, int], JobOutcome]:
     """Run ``jobs`` (:func:`trimule_mj.experiments.runner.run_tasks`) with a progress bar on
     stderr, writing each seed-0 run's outputs into ``runs_dir`` as it arrives.
+
+    The bar's rate and time left count from when each worker's first closed-loop run (which
+    compiles the controller on a cold cache) has finished
+    (:class:`~trimule_mj.experiments.progress.JobBar`); on a scheduler, from the first run.
 
     Returns:
         {(name, seed): outcome}.
@@ -236,13 +256,13 @@ def run_jobs(
             started are cancelled and the running ones terminated.
         TriMuleError: the scheduler cannot be reached.
     """
-    from tqdm import tqdm
-
+    from trimule_mj.experiments.progress import JobBar
     from trimule_mj.experiments.runner import run_tasks
 
     outcomes: dict[tuple[str, int], JobOutcome] = {}
     keys = [f"trimule-reproduce-{j.name}-seed{j.seed}-{os.getpid()}-{time.time_ns()}" for j in jobs]
-    with tqdm(total=len(jobs), desc="reproduce", unit="job", file=sys.stderr) as bar:
+    cold = 1 if scheduler else workers
+    with JobBar(total=len(jobs), desc="reproduce", unit="job", file=sys.stderr, cold=cold) as bar:
         for done in run_tasks(
             run_job, jobs, workers=None if scheduler else workers, scheduler=scheduler, keys=keys
         ):
@@ -255,7 +275,7 @@ def run_jobs(
                 write_run(outcome, runs_dir, job)
             outcomes[(job.name, job.seed)] = outcome
             bar.set_postfix_str(f"{job.name} seed {job.seed}", refresh=False)
-            bar.update()
+            bar.update(compiling=job.kind == "run")
     return outcomes
 
 
