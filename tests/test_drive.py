@@ -158,6 +158,15 @@ def test_unknown_and_missing_keys_are_named(tmp_path: Path) -> None:
         load_drive("stepper")
 
 
+def test_a_friction_key_is_required_only_while_friction_is_enabled() -> None:
+    doc = read_toml(load_path(), "drive file")
+    del doc["friction"]["screw"]["coulomb_N_m"]
+    with pytest.raises(InputError, match=r"x.toml: missing key friction\.screw\.coulomb_N_m"):
+        parse_drive(doc, "x.toml")
+    doc["friction"]["enabled"] = False  # a partial table of a drive without friction
+    assert parse_drive(doc, "x.toml").friction is False
+
+
 def load_path() -> Path:
     from trimule_mj.plant.drive import bundled_drive_path
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import make_dataclass, replace
 from importlib import resources
 from pathlib import Path
@@ -219,7 +220,12 @@ def _schema() -> dict[str, Key]:
         tables[p.table][p.name] = _key(p)
     friction = {p.key: _key(p) for p in FRICTION_PARAMS}
     for axis, doc in FRICTION_AXES.items():
-        fields = {name: replace(key, doc=f"{axis}: {key.doc}") for name, key in friction.items()}
+        # Required only while friction is enabled: parse_drive checks that, so a file that
+        # turns friction off may keep a partial table.
+        fields = {
+            name: replace(key, doc=f"{axis}: {key.doc}", required=False)
+            for name, key in friction.items()
+        }
         tables["friction"][axis] = Key("table", doc, fields=fields)
     schema = {
         "version": Key("integer", "drive file format version (1)", required=True, minimum=1),
@@ -360,19 +366,24 @@ def _check_drive(drive: ServoDrive, r: TomlReader | None = None) -> None:
     """Every bound of a drive's values, as its parameters declare them (the file's keys named
     in the message)."""
     r = r or TomlReader(drive.source or f"drive {drive.name}")
-    values = {p.field: getattr(drive, p.field) for p in PARAMS}
-    for p in PARAMS:
-        problem = p.problem(values[p.field], values)
-        if problem:
-            raise r.fail(p.key, values[p.field], problem)
+    _check_record(r, PARAMS, drive)
     if drive.friction:
         for axis in FRICTION_AXES:
-            fr = getattr(drive, f"{axis}_friction")
-            record = {p.field: getattr(fr, p.field) for p in FRICTION_PARAMS}
-            for p in FRICTION_PARAMS:
-                problem = p.problem(record[p.field], record)
-                if problem:
-                    raise r.fail(f"friction.{axis}.{p.key}", record[p.field], problem)
+            _check_record(
+                r, FRICTION_PARAMS, getattr(drive, f"{axis}_friction"), f"friction.{axis}."
+            )
+
+
+def _check_record(
+    r: TomlReader, params: Sequence[DriveParam], record: Any, prefix: str = ""
+) -> None:
+    """Every bound of ``params`` on ``record``'s fields (a drive or one axis's friction); the
+    message names the file's key, ``prefix`` + the parameter's."""
+    values = {p.field: getattr(record, p.field) for p in params}
+    for p in params:
+        problem = p.problem(values[p.field], values)
+        if problem:
+            raise r.fail(prefix + p.key, values[p.field], problem)
 
 
 _IDEAL = ServoDrive(
