@@ -12,26 +12,24 @@ docs/design.md ("Speed") quotes one run.
 from __future__ import annotations
 
 import argparse
-import time
 from collections.abc import Callable
 
 import mujoco
 import numpy as np
 
-from trimule_mj.model import kinematics as kin
+from trimule_mj.experiments.bench.common import best_of
 from trimule_mj.plant.drive import load_drive
-from trimule_mj.plant.robot import Robot, load_robot, plant_model
+from trimule_mj.plant.robot import Robot, home_joints, load_robot, plant_model
 
 
 def best_us(call: Callable[[], object], n: int, repeats: int = 5) -> float:
     """Best wall time per call (us) of ``n`` calls of ``call``, over ``repeats`` tries."""
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+
+    def calls() -> None:
         for _ in range(n):
             call()
-        best = min(best, (time.perf_counter() - t0) / n)
-    return 1e6 * best
+
+    return 1e6 * best_of(calls, repeats) / n
 
 
 def stages(m: mujoco.MjModel, d: mujoco.MjData) -> dict[str, Callable[[], object]]:
@@ -55,10 +53,9 @@ def stages(m: mujoco.MjModel, d: mujoco.MjData) -> dict[str, Callable[[], object
 
 def profile(robot: Robot, model: mujoco.MjModel, label: str, n: int) -> None:
     """Print ``model``'s stage costs at the workspace centre, at rest."""
-    p = robot.params
-    theta = np.concatenate([p.screw_ratio * kin.limb_lengths(p.workspace_centre, p), p.home_wrist])
     d = mujoco.MjData(model)
-    d.qpos[:], d.qvel[:] = Robot(model, p).plant_state(theta, np.zeros(5))
+    theta = home_joints(robot.params)
+    d.qpos[:], d.qvel[:] = Robot(model, robot.params).plant_state(theta, np.zeros(5))
     mujoco.mj_forward(model, d)
     empty = best_us(mujoco.mj_resetCallbacks, n)
     print(

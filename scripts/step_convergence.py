@@ -17,36 +17,10 @@ import argparse
 import json
 import sys
 
-import numpy as np
-
-from trimule_mj.control import bundled_gains
+from trimule_mj.experiments.convergence import STEPS, seed_mean
 from trimule_mj.names import LAWS
-from trimule_mj.path.motion import s_path
 from trimule_mj.plant.drive import bundled_drive_path, load_drive
 from trimule_mj.plant.robot import Robot, load_robot, plant_model
-from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
-
-STEPS = (1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5, 3.125e-5, 1.5625e-5)
-"""The physics steps studied (s): 1 ms halved six times."""
-
-
-def seed_mean(robot: Robot, law: str, seeds: int, duration: float, drive: object = None) -> float:
-    """``law``'s RMSE (rad) under dis1 on ``robot``'s plant, mean over seeds 0 .. seeds - 1."""
-    trajectory = s_path()
-    gains = bundled_gains(law, "ideal")
-    return float(
-        np.mean(
-            [
-                run_closed_loop(
-                    robot,
-                    trajectory,
-                    RunSpec(law, "dis1", s, duration=duration, gains=gains, drive=drive),
-                    progress=False,
-                ).metrics["rmse_rad_all"]
-                for s in range(seeds)
-            ]
-        )
-    )
 
 
 def main() -> int:
@@ -77,7 +51,7 @@ def main() -> int:
         table[f"{h:g}"] = row
         previous = row
     if args.rigid and not args.quick:
-        drive = load_drive(str(bundled_drive_path("rigid_limit")))
+        drive = load_drive(bundled_drive_path("rigid_limit"))
         row = {law: seed_mean(base, law, seeds, duration, drive) for law in LAWS}
         print("| rigid limit | " + " | ".join(f"{v:.6f}" for v in row.values()) + " |")
         table["rigid_limit"] = row

@@ -5,18 +5,17 @@ ideal plant's step") gives the whole study (scripts/step_convergence.py)."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
-from trimule_mj.control import bundled_gains
 from trimule_mj.errors import InputError
+from trimule_mj.experiments.convergence import seed_mean
 from trimule_mj.names import LAWS
 from trimule_mj.parameters import TRIMULE
-from trimule_mj.path.motion import s_path
 from trimule_mj.plant.mjcf import build_mjcf
 from trimule_mj.plant.robot import Robot, plant_model
-from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 
+STEP = 6.25e-5
+"""The converged step (s)."""
 SEEDS = 3
 DURATION = 4.0
 """Seeds and seconds of the S path per law and step: the study's runs, fewer seeds."""
@@ -24,26 +23,15 @@ TOLERANCE = {law: 0.02 if law == "msmc" else 0.01 for law in LAWS}
 """How far a law's seed-mean RMSE may move when the step halves (the convergence criterion)."""
 
 
-def _seed_mean(robot: Robot, law: str) -> float:
-    gains = bundled_gains(law, "ideal")
-    return float(
-        np.mean(
-            [
-                run_closed_loop(
-                    robot, s_path(), RunSpec(law, "dis1", s, duration=DURATION, gains=gains)
-                ).metrics["rmse_rad_all"]
-                for s in range(SEEDS)
-            ]
-        )
-    )
-
-
 def test_every_law_has_converged_at_a_62_5_us_step() -> None:
-    coarse = Robot(plant_model(TRIMULE, timestep=6.25e-5), TRIMULE)
-    fine = Robot(plant_model(TRIMULE, timestep=3.125e-5), TRIMULE)
-    assert coarse.model.opt.timestep == 6.25e-5 and fine.model.opt.timestep == 3.125e-5
-    assert list(coarse.model.eq_solref[0]) == [1.25e-4, 1.0]
-    moved = {law: _seed_mean(fine, law) / _seed_mean(coarse, law) - 1.0 for law in LAWS}
+    coarse = Robot(plant_model(TRIMULE, timestep=STEP), TRIMULE)
+    fine = Robot(plant_model(TRIMULE, timestep=STEP / 2), TRIMULE)
+    assert coarse.model.opt.timestep == STEP and fine.model.opt.timestep == STEP / 2
+    assert list(coarse.model.eq_solref[0]) == [2 * STEP, 1.0]  # the loops' solref at 2 h
+    moved = {
+        law: seed_mean(fine, law, SEEDS, DURATION) / seed_mean(coarse, law, SEEDS, DURATION) - 1.0
+        for law in LAWS
+    }
     assert all(abs(moved[law]) < TOLERANCE[law] for law in LAWS), moved
 
 
@@ -54,7 +42,9 @@ def test_the_bundled_step_builds_the_bundled_plant() -> None:
 
 @pytest.mark.parametrize("step", [3e-4, 0.0, -1e-4, 2e-3, float("nan")])
 def test_a_step_that_does_not_divide_the_tick_is_refused_naming_it(step: float) -> None:
-    with pytest.raises(InputError, match=r"timestep = .*: expected 1 ms divided by a whole"):
+    with pytest.raises(
+        InputError, match=r"timestep = .*: expected a positive timestep that divides"
+    ):
         plant_model(TRIMULE, timestep=step)
 
 

@@ -177,11 +177,17 @@ class DriveParam:
         return self.rule(value, values) if self.rule is not None else ""
 
 
-def _divides_period(dt: float, values: Mapping[str, Any]) -> str:
-    ticks = CONTROL_PERIOD_S / dt
+def divides_period(dt: float) -> str:
+    """ "" if the physics step ``dt`` (s) divides the control period into whole steps, else
+    what it must be (the drive files' rule and the ideal plant's at another step)."""
+    ticks = CONTROL_PERIOD_S / dt if dt > 0 else 0.0
     if abs(ticks - round(ticks)) < 1e-9 * ticks and ticks >= 1:
         return ""
     return f"expected a positive timestep that divides the {CONTROL_PERIOD_S} s control period"
+
+
+def _divides_period(dt: float, values: Mapping[str, Any]) -> str:
+    return divides_period(dt)
 
 
 def _at_least_coulomb(static: float, values: Mapping[str, Any]) -> str:

@@ -50,13 +50,17 @@ def bundled_model_path() -> Path:
     return bundled_models_dir() / SCENE_FILE
 
 
-def home_qpos(params: TriMuleParameters = TRIMULE) -> np.ndarray:
-    """Loop-consistent qpos of the workspace centre: q4 mid-stroke, untilted, tool down."""
-    model = mujoco.MjModel.from_xml_string(build_mjcf(params))
-    robot = Robot(model, params)
+def home_joints(params: TriMuleParameters = TRIMULE) -> np.ndarray:
+    """The joints theta (5,) (rad) of the workspace centre: q4 mid-stroke, untilted, tool
+    down (motor angles of the limbs' lengths there, and the home wrist)."""
     r_A = params.workspace_centre
-    theta = np.concatenate([params.screw_ratio * kin.limb_lengths(r_A, params), params.home_wrist])
-    return robot.plant_state(theta, np.zeros(5))[0]
+    return np.concatenate([params.screw_ratio * kin.limb_lengths(r_A, params), params.home_wrist])
+
+
+def home_qpos(params: TriMuleParameters = TRIMULE) -> np.ndarray:
+    """Loop-consistent qpos of the workspace centre (:func:`home_joints`)."""
+    model = mujoco.MjModel.from_xml_string(build_mjcf(params))
+    return Robot(model, params).plant_state(home_joints(params), np.zeros(5))[0]
 
 
 def plant_cad(plant: str) -> CadPlant | None:
@@ -80,19 +84,17 @@ def robot_xml(params: TriMuleParameters = TRIMULE, plant: str = "nominal") -> st
 
 
 def check_step(timestep: float) -> None:
-    """An ideal plant's physics step (s): positive and a whole fraction of the 1 ms control
-    tick (n steps a tick, n >= 1).
+    """An ideal plant's physics step (s): positive and a whole fraction of the control period
+    (:func:`~trimule_mj.plant.drive_params.divides_period`, the drive files' rule).
 
     Raises:
         InputError: naming the value and what it must be.
     """
-    tick = 1e-3
-    n = tick / timestep if timestep > 0 else 0.0
-    if not (timestep > 0 and n >= 1 - 1e-9 and abs(n - round(n)) < 1e-9 * n):
-        raise InputError(
-            f"timestep = {timestep!r} s: expected 1 ms divided by a whole number of steps "
-            "(1e-3, 5e-4, ..., 6.25e-5, ...)"
-        )
+    from trimule_mj.plant.drive_params import divides_period
+
+    problem = divides_period(timestep)
+    if problem:
+        raise InputError(f"timestep = {timestep!r} s: {problem}")
 
 
 def plant_model(
@@ -119,24 +121,27 @@ def plant_model(
     (:func:`~trimule_mj.plant.mjcf.build_mjcf`); None: the bundled 1 ms.
 
     Raises:
-        InputError: an unknown plant name, or a keyframe asked of a servo plant.
+        InputError: an unknown plant name, a keyframe asked of a servo plant or of a plant at
+            another step, a ``timestep`` with a servo drive (which names its own), or a step
+            that does not divide the control period.
     """
     cad = plant_cad(plant)
+    if drive is not None or timestep is not None:
+        if keyframe:
+            raise InputError("only the bundled ideal plant has a home keyframe (keyframe=True)")
+        if drive is not None and timestep is not None:
+            raise InputError("a servo drive names its own physics step (timing.physics_dt_s)")
     if drive is not None:
         from trimule_mj.plant.drive import check_timestep
 
-        if keyframe:
-            raise InputError("a servo plant has no home keyframe (keyframe=True)")
         check_timestep(drive, params)
-        robot = build_mjcf(params, cad=cad, drive=drive)
-        return mujoco.MjModel.from_xml_string(build_scene(params), {ROBOT_FILE: robot.encode()})
     if timestep is not None:
-        if keyframe:
-            raise InputError("a plant at another timestep has no home keyframe (keyframe=True)")
         check_step(timestep)
-        robot = build_mjcf(params, cad=cad, timestep=timestep)
-        return mujoco.MjModel.from_xml_string(build_scene(params), {ROBOT_FILE: robot.encode()})
-    robot = robot_xml(params, plant) if keyframe else build_mjcf(params, cad=cad)
+    robot = (
+        robot_xml(params, plant)
+        if keyframe
+        else build_mjcf(params, cad=cad, drive=drive, timestep=timestep)
+    )
     return mujoco.MjModel.from_xml_string(build_scene(params), {ROBOT_FILE: robot.encode()})
 
 
