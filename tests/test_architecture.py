@@ -104,6 +104,7 @@ LAYER_OF = {
     "errors": "foundation",
     "names": "foundation",
     "layout": "foundation",
+    "lazy": "foundation",
     "jit": "foundation",
     "tomlfile": "foundation",
     "signals": "foundation",

@@ -8,8 +8,7 @@ law registry's names, :data:`trimule_mj.names.REGISTRY`).
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from trimule_mj.errors import (
     ConvergenceError,
@@ -19,6 +18,7 @@ from trimule_mj.errors import (
     TriMuleError,
     WorkspaceError,
 )
+from trimule_mj.lazy import lazy_face, module_of
 from trimule_mj.names import REGISTRY
 
 if TYPE_CHECKING:
@@ -81,8 +81,9 @@ _LAZY = {
         *(target.partition(":")[2] for target in REGISTRY.values()),
     ),
 }
-_MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
-
+# A public name's object is imported from its module on first use, then cached here.
+_MODULE_OF = module_of(_LAZY)
+_getattr, __dir__ = lazy_face("trimule_mj", _MODULE_OF, globals(), cache=True)
 
 if TYPE_CHECKING:
 
@@ -91,19 +92,7 @@ if TYPE_CHECKING:
         ...
 
 else:
-
-    def __getattr__(name: str) -> Any:
-        """A public name's object, imported from its module on first use (then cached here)."""
-        module = _MODULE_OF.get(name)
-        if module is None:
-            raise AttributeError(f"module 'trimule_mj' has no attribute {name!r}")
-        value = getattr(importlib.import_module(module), name)
-        globals()[name] = value
-        return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_MODULE_OF))
+    __getattr__ = _getattr
 
 
 __all__ = [

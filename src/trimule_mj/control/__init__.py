@@ -11,9 +11,9 @@ added to the registry is ``trimule_mj.control.<Class>`` with no other edit.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from trimule_mj.lazy import lazy_face, module_of
 from trimule_mj.names import REGISTRY
 
 if TYPE_CHECKING:
@@ -41,12 +41,11 @@ _SUPPORT = {
     "trimule_mj.control.pid": ("WristPID",),
 }
 """The public names that are not built-in laws, by module."""
-_MODULE_OF = {name: module for module, names in _SUPPORT.items() for name in names} | {
+_MODULE_OF = module_of(_SUPPORT) | {
     target.partition(":")[2]: target.partition(":")[0] for target in REGISTRY.values()
 }
 """Every public name -> its module: the names above and each registered law's class."""
-
-
+_getattr, __dir__ = lazy_face("trimule_mj.control", _MODULE_OF, globals())
 if TYPE_CHECKING:
 
     def __getattr__(name: str) -> type[BuiltinLaw]:
@@ -54,17 +53,7 @@ if TYPE_CHECKING:
         ...
 
 else:
-
-    def __getattr__(name: str) -> Any:
-        """A public name's object, imported from its module on first use."""
-        module = _MODULE_OF.get(name)
-        if module is None:
-            raise AttributeError(f"module 'trimule_mj.control' has no attribute {name!r}")
-        return getattr(importlib.import_module(module), name)
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_MODULE_OF))
+    __getattr__ = _getattr
 
 
 __all__ = sorted(_MODULE_OF)

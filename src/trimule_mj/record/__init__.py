@@ -16,8 +16,9 @@ recording is written.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from trimule_mj.lazy import lazy_face, module_of
 
 if TYPE_CHECKING:
     from trimule_mj.record.blueprint import compare_blueprint as compare_blueprint
@@ -105,19 +106,9 @@ _LAZY = {
         "viewer_command",
     ),
 }
-_MODULE_OF = {name: module for module, names in _LAZY.items() for name in names}
-
-
-def __getattr__(name: str) -> Any:
-    """A public name's object, imported from its module on first use."""
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module 'trimule_mj.record' has no attribute {name!r}")
-    return getattr(importlib.import_module(module), name)
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_MODULE_OF))
+# A public name's object, imported from its module on first use.
+_MODULE_OF = module_of(_LAZY)
+__getattr__, __dir__ = lazy_face("trimule_mj.record", _MODULE_OF, globals())
 
 
 __all__ = sorted(_MODULE_OF)
