@@ -10,18 +10,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from trimule_mj.sim.metrics import metrics_markdown
+from trimule_mj.sim.metrics import with_metrics_table
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "metrics.md"
-BEGIN = "<!-- metrics table: generated from trimule_mj.sim.metrics.METRICS -->\n"
-END = "<!-- end of metrics table -->\n"
-
-
-def with_table(text: str) -> str:
-    """``text`` (docs/metrics.md) with the table between its markers made anew."""
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    return head + BEGIN + metrics_markdown() + END + tail
 
 
 def main() -> int:
@@ -29,7 +20,7 @@ def main() -> int:
     parser.add_argument("--check", action="store_true", help="only check, write nothing")
     args = parser.parse_args()
     text = DOC.read_text()
-    new = with_table(text)
+    new = with_metrics_table(text)
     if args.check:
         if new != text:
             print(f"{DOC}: the metrics table differs from METRICS", file=sys.stderr)

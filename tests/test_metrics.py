@@ -11,6 +11,7 @@ import pytest
 
 import trimule_mj as tm
 from trimule_mj.path.motion import s_path
+from trimule_mj.path.programs import bundled_program_path
 from trimule_mj.record.outputs import write_run_outputs
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
 from trimule_mj.sim.metrics import compute_metrics
@@ -231,12 +232,11 @@ def test_docs_metrics_table_is_the_declaration() -> None:
     (``scripts/metrics_table.py`` rewrites it)."""
     from pathlib import Path
 
-    from trimule_mj.sim.metrics import metrics_markdown
+    from trimule_mj.sim.metrics import METRICS_TABLE_BEGIN, with_metrics_table
 
     text = (Path(__file__).resolve().parents[1] / "docs" / "metrics.md").read_text()
-    begin = "<!-- metrics table: generated from trimule_mj.sim.metrics.METRICS -->\n"
-    table = text.split(begin, 1)[1].split("<!-- end of metrics table -->", 1)[0]
-    assert table == metrics_markdown()
+    assert text.count(METRICS_TABLE_BEGIN) == 1
+    assert with_metrics_table(text) == text
 
 
 def test_a_key_metrics_json_does_not_declare_is_refused() -> None:
@@ -258,7 +258,9 @@ def test_every_key_of_every_kind_of_run_is_declared_and_every_constant_one_prese
     from trimule_mj.sim.metrics import METRIC, METRICS, over_seeds
 
     servo = tm.simulate("pid", duration=0.6, settle=0.02, drive="servo", progress=False).metrics
-    program = tm.simulate("msmc", path=tm.load_program("paths/s_path.nc"), duration=0.2).metrics
+    program = tm.simulate(
+        "msmc", path=tm.load_program(bundled_program_path("s_path.nc")), duration=0.2
+    ).metrics
     always = {m.key for m in METRICS if not m.when}
     for metrics in (servo, program):
         assert set(metrics) <= set(METRIC)

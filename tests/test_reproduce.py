@@ -34,7 +34,7 @@ from trimule_mj.experiments.report import read_table
 from trimule_mj.experiments.reproduce import QUICK_OUT, add_arguments, main_reproduce
 from trimule_mj.names import LAWS, PLANTS
 from trimule_mj.outputs import MARKER, marker_command
-from trimule_mj.sim.metrics import worst_blocks
+from trimule_mj.sim.blocks import worst_blocks
 from trimule_mj.sim.torque_check import PLANTS as WRIST_MODES
 
 REPO = Path(__file__).resolve().parents[1]

@@ -84,17 +84,6 @@ def read_drive_study(folder: str | os.PathLike[str]) -> list[dict[str, Any]] | N
     return rows
 
 
-def _value(row: Mapping[str, Any], key: str) -> float | None:
-    """A study row's metric, a list metric's columns (.1 .2 .3) reduced as declared
-    (:meth:`trimule_mj.sim.metrics.Metric.scalar`); None if absent."""
-    metric = METRIC[key]
-    parts = [row.get(c) for c in metric.columns]
-    if all(p is not None and not math.isnan(float(p)) for p in parts):
-        values = [float(p) for p in parts]  # type: ignore[arg-type]
-        return metric.scalar(values if metric.over else values[0])
-    return None
-
-
 def ablation_table(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """{"drives": [...], "laws": {law: {drive: {metric: seed mean, "seeds": n, "failed": n}}},
     "added": {law: {...}}, "removed": {law: {...}}} from the study's rows.
@@ -124,7 +113,7 @@ def ablation_table(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             ok = [r for r in mine if r["status"] == "ok"]
             cell: dict[str, Any] = {"seeds": len(ok), "failed": len(mine) - len(ok)}
             for key in COLUMNS:
-                values = [v for v in (_value(r, key) for r in ok) if v is not None]
+                values = [v for v in (METRIC[key].row_value(r) for r in ok) if v is not None]
                 cell[key] = float(np.mean(values)) if values else None
             table[law][drive] = cell
     answers: dict[str, dict[str, dict[str, Any]]] = {

@@ -15,7 +15,6 @@ import numpy as np
 
 from trimule_mj.outputs import save_npz, staged_output, write_json
 from trimule_mj.sim.closed_loop import RunResult
-from trimule_mj.sim.metrics import check_declared
 from trimule_mj.sim.outputs import TRACE_KEYS
 
 
@@ -56,7 +55,6 @@ def write_run_outputs(
             )
             # Apart from the run's wall_time_s, which ends with the metrics.
             metrics["recording_wall_s"] = time.perf_counter() - t0
-            check_declared(metrics)
             names.append("run.rrd")
         if "blocks" in metrics and "contour" in result.traces:
             from trimule_mj.path.outputs import program_figure

@@ -2,19 +2,21 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
-from trimule_mj.sim.blocks import block_metrics, worst_blocks
+from trimule_mj.sim.blocks import block_metrics
 
 if TYPE_CHECKING:
     import mujoco
 
     from trimule_mj.path.program import Reference
 
-__all__ = ["METRICS", "Metric", "block_metrics", "compute_metrics", "heading", "worst_blocks"]
+__all__ = ["METRICS", "Metric", "compute_metrics", "heading"]
 
 CONTROL_DT = 0.001
 """Control period (s): 1 kHz."""
@@ -114,6 +116,15 @@ class Metric:
         if self.reduce == "value":
             return float(value)
         raise ValueError(f"{self.key} is not quoted as one number")
+
+    def row_value(self, row: Mapping[str, Any]) -> float | None:
+        """The one number a table quotes of this metric in a study's flat ``row`` (its
+        :attr:`columns` reduced as :meth:`scalar` does); None if a column is absent or NaN."""
+        parts = [row.get(c) for c in self.columns]
+        if any(p is None or math.isnan(float(p)) for p in parts):
+            return None
+        values = [float(p) for p in parts]  # type: ignore[arg-type]
+        return self.scalar(values if self.over else values[0])
 
 
 def _steady(m: Metric) -> Metric:
@@ -347,6 +358,19 @@ def check_declared(metrics: dict[str, Any]) -> None:
     undeclared = sorted(set(metrics) - set(METRIC))
     if undeclared:
         raise AssertionError(f"metrics.json keys not declared in sim.metrics.METRICS: {undeclared}")
+
+
+METRICS_TABLE_BEGIN = "<!-- metrics table: generated from trimule_mj.sim.metrics.METRICS -->\n"
+METRICS_TABLE_END = "<!-- end of metrics table -->\n"
+"""The markers around docs/metrics.md's generated table."""
+
+
+def with_metrics_table(text: str) -> str:
+    """``text`` (docs/metrics.md) with the table between its markers made anew from
+    :data:`METRICS` (:func:`metrics_markdown`)."""
+    head, rest = text.split(METRICS_TABLE_BEGIN, 1)
+    _, tail = rest.split(METRICS_TABLE_END, 1)
+    return head + METRICS_TABLE_BEGIN + metrics_markdown() + METRICS_TABLE_END + tail
 
 
 def metrics_markdown() -> str:

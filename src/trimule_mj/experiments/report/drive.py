@@ -34,7 +34,7 @@ DRIVE_COLUMNS = (
 """The drive table's metrics: each law under each disturbance on both drives (seed 0)."""
 
 
-def drive_section(summary: Mapping[str, Any], figures: Mapping[str, str]) -> list[str]:
+def drive_section(summary: Mapping[str, Any]) -> list[str]:
     """The servo drive beside the ideal one: every law under every disturbance on both, the
     claims whose verdict the drive changes, how far it moves the numbers toward the paper's,
     and the ablation of a finished drives study. Empty without a second drive."""
@@ -186,7 +186,7 @@ def _ablation_toward_paper(table: Mapping[str, Any]) -> list[str]:
 
 def section(report: ReportInputs) -> list[str]:
     """Each law on both drives, where they disagree, and the drive ablation."""
-    return drive_section(report.summary, report.figures)
+    return drive_section(report.summary)
 
 
 def ablation_summary(

@@ -14,7 +14,8 @@ from trimule_mj.experiments.case_study import (
     program_run_name,
 )
 from trimule_mj.experiments.report.inputs import ReportInputs
-from trimule_mj.sim.metrics import heading, worst_blocks
+from trimule_mj.sim.blocks import worst_blocks
+from trimule_mj.sim.metrics import heading
 
 WORST_BLOCKS = 3
 """Blocks the report lists per law, worst contour RMSE first."""

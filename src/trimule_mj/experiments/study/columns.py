@@ -7,7 +7,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from trimule_mj.experiments.study.spec import StudySpec
-from trimule_mj.sim.metrics import METRICS, OVER_SUFFIXES
+from trimule_mj.sim.metrics import METRICS
 
 POINT_KEYS = (
     "id",
@@ -25,8 +25,6 @@ POINT_KEYS = (
 """The point's columns before its uncertainty values (:func:`study_point_columns`)."""
 TIME_COLUMNS = tuple(c for m in METRICS if m.kind == "time" for c in m.columns)
 """Metric columns that measure wall time: they differ between two runs of the same point."""
-MOTOR_SUFFIXES = OVER_SUFFIXES["motor"]
-"""The suffixes of a per-motor metric's columns (``max_abs_err_rad.1``, ...)."""
 METRIC_COLUMNS = tuple(c for m in METRICS if m.kind in ("measure", "time") for c in m.columns)
 """The numbers of metrics.json (:data:`trimule_mj.sim.metrics.METRICS`' measures and times)
 flattened, in their declared order: a list gets its entries' suffixes (``.1``, ``.C``). Every

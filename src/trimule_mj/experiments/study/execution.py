@@ -43,7 +43,7 @@ from trimule_mj.outputs import (
 from trimule_mj.parameters import perturb
 from trimule_mj.plant.robot import Robot
 from trimule_mj.signals import signals_raise
-from trimule_mj.sim.metrics import METRIC, OVER_SUFFIXES
+from trimule_mj.sim.metrics import METRIC
 from trimule_mj.tomlfile import TomlReader, is_int
 
 FORMAT_VERSION = 1
@@ -113,10 +113,10 @@ def flatten_metrics(metrics: Mapping[str, Any]) -> dict[str, Any]:
         if key in METRIC_SKIP:
             continue
         if isinstance(value, list | tuple):
-            declared = METRIC[key].over if key in METRIC else ""
-            suffixes: Sequence[str] = OVER_SUFFIXES[declared] or [str(i) for i in range(len(value))]
-            for suffix, v in zip(suffixes, value, strict=False):
-                out[f"{key}.{suffix}"] = float(v)
+            declared = key in METRIC and METRIC[key].over
+            names = METRIC[key].columns if declared else [f"{key}.{i}" for i in range(len(value))]
+            for name, v in zip(names, value, strict=False):
+                out[name] = float(v)
         elif isinstance(value, Mapping):  # mujoco_warnings: one column per warning
             for name, v in value.items():
                 out[f"{key}.{name}"] = float(v)

@@ -16,8 +16,9 @@ from trimule_mj.experiments.study.columns import (
     table_columns,
 )
 from trimule_mj.experiments.study.spec import StudySpec
-from trimule_mj.experiments.study.worst import max_abs_err, worst_cases_markdown
+from trimule_mj.experiments.study.worst import worst_cases_markdown
 from trimule_mj.outputs import atomic_write_text
+from trimule_mj.sim.metrics import METRIC
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -106,10 +107,7 @@ def write_outputs(out: Path, spec: StudySpec, rows: Sequence[Mapping[str, Any]])
 
 
 def _metric(row: Mapping[str, Any], metric: str) -> float | None:
-    if metric == "max_abs_err_rad":
-        return max_abs_err(row)
-    v = row.get(metric)
-    return None if v is None else float(v)
+    return METRIC[metric].row_value(row)
 
 
 def distribution_figure(

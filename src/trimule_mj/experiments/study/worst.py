@@ -8,21 +8,19 @@ from typing import Any
 
 import numpy as np
 
-from trimule_mj.experiments.study.columns import MOTOR_SUFFIXES
 from trimule_mj.experiments.study.schema import UNCERTAINTY
 from trimule_mj.experiments.study.spec import StudySpec
 from trimule_mj.experiments.study.uncertainty import Dimension
+from trimule_mj.sim.metrics import METRIC
 
 WORST_PER_CONTROLLER = 5
 """Rows of worst.md per controller."""
 
 
 def max_abs_err(row: Mapping[str, Any]) -> float | None:
-    """The largest max |e| over the three motors of a row (None if a motor's is missing)."""
-    values = [row.get(f"max_abs_err_rad.{s}") for s in MOTOR_SUFFIXES]
-    if any(v is None for v in values):
-        return None
-    return max(float(v) for v in values if v is not None)
+    """The largest max |e| over the three motors of a row (None if a motor's is missing),
+    as the declaration reduces it (:meth:`trimule_mj.sim.metrics.Metric.row_value`)."""
+    return METRIC["max_abs_err_rad"].row_value(row)
 
 
 def _cell(text: Any) -> str:
