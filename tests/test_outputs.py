@@ -312,6 +312,11 @@ def test_a_report_names_files_relative_to_its_folder_and_bundled_ones_by_name(tm
     )
     assert relative_to(bundled_gains_path("pid"), report) == "controllers/pid.toml (bundled)"
     assert relative_to("drive servo", report) == "drive servo"  # no file name: as it is
+    # A file of the clone outside the bundled folders is the user's: relative, not "bundled".
+    repo = bundled_gains_path("pid").parents[1]
+    assert relative_to(repo / "out" / "g" / "msmc.toml", repo / "out" / "reproduce") == (
+        "../g/msmc.toml"
+    )
 
 
 def test_an_npz_is_deflated_and_gives_back_every_bit(tmp_path: Path) -> None:

@@ -473,6 +473,11 @@ def save_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
     np.savez_compressed(path, **dict(arrays))  # type: ignore[arg-type]
 
 
+BUNDLED = ("controllers", "drives", "studies", "paths", "models")
+"""The repository's folders the wheel bundles (pyproject.toml's force-include; ``controllers``
+is ``trimule_mj/gains`` in the wheel, the others keep their names)."""
+
+
 def relative_to(path: str | os.PathLike[str], folder: str | os.PathLike[str]) -> str:
     """``path`` as a report inside ``folder`` names it, so that a copy of the report names no
     machine's absolute paths: a file the package bundles by its place in the repository
@@ -487,10 +492,9 @@ def relative_to(path: str | os.PathLike[str], folder: str | os.PathLike[str]) ->
     file = Path(os.path.abspath(head))
     package = Path(__file__).resolve().parent
     repo = package.parents[1]
-    roots = [(package.parent, " (bundled)")]
-    if (repo / "pyproject.toml").is_file():
-        roots.insert(0, (repo, " (bundled)"))
-    for root, mark in roots:
-        if file.is_relative_to(root):
-            return file.relative_to(root).as_posix() + mark + sep + rest
+    folders = [repo / name for name in BUNDLED] if (repo / "pyproject.toml").is_file() else []
+    folders += [package / ("gains" if name == "controllers" else name) for name in BUNDLED]
+    for bundled in folders:
+        if file.is_relative_to(bundled):
+            return file.relative_to(bundled.parent).as_posix() + " (bundled)" + sep + rest
     return Path(os.path.relpath(file, os.path.abspath(folder))).as_posix() + sep + rest

@@ -204,8 +204,10 @@ def run_job(job: Job) -> JobOutcome:
     )
     with RUN_LOCK:
         result = run_closed_loop(robot, trajectory, spec, progress=False)
-    if job.seed != SEED:  # only seed 0's run is written: its traces and model travel back
-        result.traces, result.model = {}, None
+    if job.seed != SEED:  # only seed 0's run is written: its traces travel back
+        result.traces = {}
+    if job.seed != SEED or not records(job):  # the model only where it draws a recording
+        result.model = None
     return JobOutcome(
         job.name, job.seed, time.perf_counter() - wall0, time.process_time() - cpu0, result=result
     )

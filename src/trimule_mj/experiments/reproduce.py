@@ -133,7 +133,7 @@ def reproduce(
             "drive_study": ablation_summary(drive_rows, drive_study, plan.out),
             "damping_study": damping_summary(damping, damping_study, plan.out),
         }
-        summary = _summary(plan, found, outcomes, studies, workers if scheduler is None else None)
+        summary = _summary(plan, found, studies, workers if scheduler is None else None)
         summary["scheduler"] = scheduler
         summary["jobs"] = len(plan.jobs)
         summary["job_wall_time_s"] = {
@@ -160,6 +160,7 @@ class Collected:
     dis1_identical: bool
     figures: dict[str, str]
     captions: dict[str, str]
+    tangent_times: list[float]
 
 
 def _collect(
@@ -206,13 +207,13 @@ def _collect(
         dis1_identical=all(np.array_equal(dis1[0], d) for d in dis1[1:]),
         figures=write_figures(checks, traces, runs, statistics, tangents, tmp / "figures", damping),
         captions=figure_captions(traces, tangents),
+        tangent_times=tangents,
     )
 
 
 def _summary(
     plan: Plan,
     found: Collected,
-    outcomes: Mapping[tuple[str, int], Any],
     studies: Mapping[str, Any],
     workers: int | None,
 ) -> dict[str, Any]:
@@ -220,7 +221,6 @@ def _summary(
     from its section: the program's, the torque check's, the studies', the gain sets')."""
     from trimule_mj.experiments.report.appendix import gain_summary
     from trimule_mj.experiments.report.torque import torque_summary
-    from trimule_mj.experiments.runner import process_s_path
     from trimule_mj.outputs import relative_to
     from trimule_mj.sim.closed_loop import CHATTER_SKIP
     from trimule_mj.sim.metrics import STEADY_AFTER
@@ -243,7 +243,7 @@ def _summary(
         "chatter_skip_s": CHATTER_SKIP,
         "steady_after_s": STEADY_AFTER,
         "settle_s": SETTLE_S,
-        "tangent_times_s": process_s_path().key_times[1:-1].tolist(),
+        "tangent_times_s": found.tangent_times,
         "program": found.program,
         "runs": found.runs,
         "recordings": [j.name for j in plan.jobs if records(j) and j.seed == SEED],

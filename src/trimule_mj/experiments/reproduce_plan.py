@@ -97,10 +97,14 @@ class Plan:
     servo_seeds: int
     drive: ServoDrive | None
     drives: tuple[str, ...]
-    labels: list[str]
     gain_paths: dict[str, dict[str, Path]]
     jobs: list[Job]
     gains: dict[str, dict[str, GainSet]]
+
+    @property
+    def labels(self) -> list[str]:
+        """The drives as the report and the run names name them (:func:`drive_label`)."""
+        return [drive_label(d) for d in self.drives]
 
 
 def plan_reproduction(
@@ -132,7 +136,4 @@ def plan_reproduction(
     gain_paths = {name: gain_files(gains_dir, name) for name in ("ideal", "servo")}
     job_defs = job_list(gain_paths, quick, n_seeds, n_servo, drives)
     gains = validate_inputs(gain_paths, job_defs)
-    labels = [drive_label(d) for d in drives]
-    return Plan(
-        out, quick, workers, n_seeds, n_servo, servo, drives, labels, gain_paths, job_defs, gains
-    )
+    return Plan(out, quick, workers, n_seeds, n_servo, servo, drives, gain_paths, job_defs, gains)
