@@ -19,6 +19,10 @@ from pathlib import Path
 
 import pytest
 
+from trimule_mj.cli_parser import DEFAULT_CONTROLLER
+from trimule_mj.control.registry import baseline_laws, paper_laws
+from trimule_mj.names import LAWS
+
 REPO = Path(__file__).resolve().parents[1]
 REGISTRY_LINE = '    "throwaway": "trimule_mj.control.throwaway:Throwaway",\n'
 """The one line the registry (``trimule_mj.names.REGISTRY``) needs, after the last built-in
@@ -152,9 +156,9 @@ def test_an_added_law_runs_through_simulate(tree: Path) -> None:
     assert (
         facts["baselines"]
         == facts["case_study_baselines"]
-        == ["ctc", "bl_smc", "st_smc", "throwaway"]
+        == [*baseline_laws(), "throwaway"]  # this tree's, the throwaway last
     )
-    assert facts["paper"] == ["pid", "smc", "msmc"]
+    assert facts["paper"] == list(paper_laws())
     assert facts["exported"] == [True] * 4  # tm.Throwaway and trimule_mj.control.Throwaway
     assert facts["python_runs"] == 0  # the added law runs natively, as the built-ins do
     assert facts["tau_differs"] and facts["s_is_nan"]
@@ -167,11 +171,10 @@ def test_an_added_law_is_in_the_command_line_help(tree: Path) -> None:
     done = _run(tree, "-c", CLI, "run", "--help")
     assert done.returncode == 0, done.stderr[-3000:]
     text = " ".join(done.stdout.split())
-    assert "--controller {pid,smc,msmc,ctc,bl_smc,st_smc,throwaway}" in text
-    assert (
-        "the paper's pid, smc, msmc (default) or the baselines ctc, bl_smc, st_smc, throwaway"
-        in text
-    )
+    assert f"--controller {{{','.join([*LAWS, 'throwaway'])}}}" in text
+    paper = ", ".join(f"{n} (default)" if n == DEFAULT_CONTROLLER else n for n in paper_laws())
+    baselines = ", ".join([*baseline_laws(), "throwaway"])
+    assert f"the paper's {paper} or the baselines {baselines}" in text
 
 
 def test_an_added_law_runs_from_the_command_line_and_in_a_study(tree: Path) -> None:

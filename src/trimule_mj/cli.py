@@ -219,14 +219,28 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from trimule_mj.experiments import reproduce
+
+    return reproduce.main_reproduce(args)
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    from trimule_mj.experiments import study
+
+    return study.main_study(args)
+
+
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "path": _cmd_path,
     "torques": _cmd_torques,
     "view": _cmd_view,
     "run": _cmd_run,
+    "reproduce": _cmd_reproduce,
+    "study": _cmd_study,
     "bench": _cmd_bench,
 }
-"""The subcommands this module runs (reproduce and study name their own in the parser)."""
+"""Every subcommand's function, by name (each imports what it runs when it runs)."""
 COMPILING_COMMANDS = ("run", "reproduce", "study", "torques", "bench", "path")
 """Subcommands that call compiled kernels: on a cold cache they say first that they compile."""
 
@@ -238,9 +252,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     words = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(only=next((w for w in words if not w.startswith("-")), ""))
     args = parser.parse_args(words)
-    func: Callable[[argparse.Namespace], int] = (
-        getattr(args, "func", None) or COMMANDS[args.command]
-    )
+    func = COMMANDS[args.command]
     try:
         with output_command(args.command):
             if args.command in COMPILING_COMMANDS:

@@ -5,7 +5,6 @@ themselves are :mod:`trimule_mj.cli`'s, :mod:`trimule_mj.experiments.reproduce`'
 from __future__ import annotations
 
 import argparse
-from typing import TYPE_CHECKING
 
 from trimule_mj.argtypes import (
     int_at_least,
@@ -16,9 +15,6 @@ from trimule_mj.argtypes import (
 )
 from trimule_mj.names import DISTURBANCES, LAWS, PLANTS, VARIANTS, disturbance_argument
 from trimule_mj.plant.drive import drive_argument
-
-if TYPE_CHECKING:
-    pass
 
 
 def _path_arguments(p: argparse.ArgumentParser, flag: str = "--path") -> None:
@@ -142,14 +138,12 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         from trimule_mj.experiments import reproduce
 
         reproduce.add_arguments(p)
-        p.set_defaults(func=reproduce.main_reproduce)
 
     p = sub.add_parser("study", help="Monte-Carlo robustness study on Dask: table, figures, worst")
     if full or only == "study":
         from trimule_mj.experiments import study
 
         study.add_arguments(p)
-        p.set_defaults(func=study.main_study)
 
     p = sub.add_parser("bench", help="measure floor, closed loop, model and reproduce costs")
     _bench_arguments(p)
