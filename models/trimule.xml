@@ -11,7 +11,7 @@
 
   <!-- Gravity along -y. Contacts are off: the robot touches nothing in this study.
        Euler integration at 1 ms, the control period of the paper's controllers. -->
-  <option timestep="0.001" gravity="0 -9.81 0">
+  <option timestep="6.25e-05" gravity="0 -9.81 0">
     <flag contact="disable"/>
   </option>
 
@@ -40,7 +40,7 @@
          reflected rotor mass on each slide makes these rows badly scaled, so the loop-closure
          error is a measured result (tests/test_model_file.py), not zero. -->
     <default class="spherical_joint">
-      <equality solref="0.002 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
+      <equality solref="0.000125 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
     </default>
     <!-- The motor's ctrl is its torque (N m): gear 2 pi / p turns it into the slide force. -->
     <default class="screw_motor">

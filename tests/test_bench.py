@@ -57,7 +57,10 @@ def test_quick_benchmark_reports_every_measurement(capsys: pytest.CaptureFixture
     assert servo["steps_per_tick"] == load_drive("servo").steps_per_tick
     assert servo["step_cost_ratio"] == servo["closed_loop_us_per_step"] / servo["floor_us_per_step"]
     assert servo["floor_replay_max_dq"] == 0.0  # the floor replays the servo run itself
+    assert servo["run_ratio"] == servo["run_us_per_step"] / servo["floor_us_per_step"]
+    assert servo["run_ratio"] >= servo["step_cost_ratio"]  # the call holds its stepping
     assert "servo drive: closed loop" in format_table(out)
+    assert "servo drive: the whole run call" in format_table(out)
     threads = out["two_native_runs_in_two_threads"]
     assert threads["speedup"] == threads["sequential_s"] / threads["threads_s"] > 0
     table = format_table(out)
@@ -121,9 +124,18 @@ def test_the_step_profile_script_prints_every_stage_of_both_plants() -> None:
 
     script = Path(__file__).resolve().parents[1] / "scripts" / "profile_step.py"
     proc = subprocess.run(
-        [sys.executable, str(script), "--quick"], capture_output=True, text=True, timeout=120
+        [sys.executable, str(script), "--quick", "--options"],
+        capture_output=True,
+        text=True,
+        timeout=180,
     )
     assert proc.returncode == 0, proc.stderr
     out = proc.stdout
     assert out.count("constraint solver (mj_fwdConstraint)") == 2
     assert "ideal plant" in out and "servo plant" in out and "constraint rows 9" in out
+    # The options' replay: the bundled plant against itself strays by nothing; a solver that
+    # is not Newton's changes the trace (so the departure column can tell).
+    import re
+
+    rows = dict(re.findall(r"^  (as bundled|solver CG) .*max \|dq\| (\S+)", out, re.M))
+    assert float(rows["as bundled"]) == 0.0 and float(rows["solver CG"]) > 1e-12

@@ -36,8 +36,11 @@ def test_every_law_has_converged_at_a_62_5_us_step() -> None:
 
 
 def test_the_bundled_step_builds_the_bundled_plant() -> None:
-    """``timestep=1e-3`` is the bundled file's text, its solref 2 ms included."""
-    assert build_mjcf(TRIMULE, timestep=1e-3) == build_mjcf(TRIMULE)
+    """``timestep=TIMESTEP`` is the bundled file's text, its solref at twice it included."""
+    from trimule_mj.plant.mjcf import TIMESTEP
+
+    assert build_mjcf(TRIMULE, timestep=TIMESTEP) == build_mjcf(TRIMULE)
+    assert build_mjcf(TRIMULE, timestep=1e-3) != build_mjcf(TRIMULE)
 
 
 @pytest.mark.parametrize("step", [3e-4, 0.0, -1e-4, 2e-3, float("nan")])

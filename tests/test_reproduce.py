@@ -141,6 +141,31 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
         assert f"| {law} | {program['laws'][law]['contour_rmse_um']:.4g} |" in section
 
 
+def test_the_job_measures_its_floor_and_splits_it_by_section(quick_report: Path) -> None:
+    """summary.json's floor: every job in one section, a cost per tick for each plant the runs
+    stepped, the runs' floors from those costs and their ticks, and the ratio the report
+    quotes (timings: nothing is asserted of their size)."""
+    from trimule_mj.experiments.job_floor import section_of
+    from trimule_mj.experiments.reproduce_plan import plan_reproduction
+
+    summary = json.loads((quick_report / "summary.json").read_text())
+    floor = summary["floor"]
+    plan = plan_reproduction(quick_report, True, 2, None, None, "servo", None)
+    assert sum(s["jobs"] for s in floor["sections"].values()) == summary["jobs"] == len(plan.jobs)
+    assert set(floor["sections"]) == {section_of(j) for j in plan.jobs}
+    plants = {f"{j.plant} plant, {j.drive} drive" for j in plan.jobs if j.kind == "run"}
+    assert set(floor["us_per_tick"]) == plants
+    assert floor["us_per_tick"]["nominal plant, servo drive"] > 0
+    total = sum(s["floor_s"] for s in floor["sections"].values())
+    assert floor["floor_s"] == pytest.approx(total / floor["workers"])
+    expected = (summary["wall_time_s"] - floor["measured_in_s"]) / floor["floor_s"]
+    assert floor["ratio"] == pytest.approx(expected)
+    assert (
+        f"the job took {floor['ratio']:.2f} times its floor"
+        in (quick_report / "report.md").read_text()
+    )
+
+
 TIME_KEYS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s", "startup_s")
 
 

@@ -78,13 +78,11 @@ START_WORDS = {False: "from rest", True: "settled"}
 REPORT_DRIVES: tuple[str, ...] = ("ideal", "servo")
 """The drives the report compares: the paper's ideal drive and the bundled servo drive
 (docs/specification.md section 4.7), each with its own bundled gain set (docs/tuning.md)."""
-SERVO_SEEDS = 3
-"""Seeds per noisy paper case on the servo drive (``--servo-seeds``; fewer than the ideal
-drive's SEEDS: a servo run steps the plant 16 times per tick, and the main job keeps within
-120 s warm on two cores: with 4 seeds and 20 steps per tick it took 114-123 s, with 3 seeds
-111-115 s, and with 3 seeds and 16 steps 90-92 s, 2026-12-18). The
-paired t-test runs on 3 pairs (2 degrees of freedom: it finds large differences only); the
-Wilcoxon test's smallest p-value is then 1/8, so it never reaches 0.05."""
+SERVO_SEEDS = SEEDS
+"""Seeds per noisy paper case on the servo drive (``--servo-seeds``): as many as the ideal
+drive's, so that the servo claims stand on the same tests (the Wilcoxon test's smallest
+p-value with 8 pairs is 1/128; with the 3 seeds of the first servo drive it was 1/8, never
+reaching 0.05). The main job's budget per section: docs/design.md, "The main job's cost"."""
 QUICK_SERVO_SEEDS = 1
 """Seeds per noisy servo case under ``--quick``."""
 

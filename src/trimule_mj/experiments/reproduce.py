@@ -118,6 +118,7 @@ def reproduce(
         SimulationError: a run failed or diverged (named); nothing is written and an earlier
             report in ``out_dir`` is left untouched.
     """
+    from trimule_mj.experiments.job_floor import job_floor
     from trimule_mj.outputs import staged_output
 
     wall0, cpu0 = time.perf_counter(), time.process_time()
@@ -127,6 +128,9 @@ def reproduce(
     with staged_output(plan.out, "reproduce") as tmp:
         workers = min(plan.workers, len(plan.jobs))
         outcomes = run_jobs(plan.jobs, workers, tmp / "runs", scheduler)
+        floor0 = time.perf_counter()
+        floor = job_floor(plan.jobs, outcomes, workers)
+        floor["measured_in_s"] = time.perf_counter() - floor0
         damping = None if damping_rows is None else damping_ratios(damping_rows)
         found = _collect(plan, outcomes, tmp, damping)
         studies = {
@@ -142,6 +146,9 @@ def reproduce(
         summary["job_cpu_time_s_total"] = sum(o.cpu_time_s for o in outcomes.values())
         summary["parent_cpu_time_s"] = time.process_time() - cpu0
         summary["wall_time_s"] = time.perf_counter() - wall0
+        # The job's own time against its floor, without the floor's measurement.
+        floor["ratio"] = (summary["wall_time_s"] - floor["measured_in_s"]) / floor["floor_s"]
+        summary["floor"] = floor
         _write(tmp, summary, plan, found, Path(out_dir))
     return summary
 

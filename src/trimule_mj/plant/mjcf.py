@@ -34,14 +34,21 @@ ROBOT_FILE = "trimule.xml"
 SCENE_FILE = "scene.xml"
 """File name of the scene's MJCF (in ``models/``): the robot, floor, light and skybox."""
 
-EQUALITY_SOLREF = "0.002 1"
-"""Equality time constant 2 ms (= 2 x timestep, the smallest MuJoCo accepts), critical damping."""
+TIMESTEP = 6.25e-5
+"""The ideal plant's physics timestep (s): 16 steps per 1 ms control tick, the step at which it
+converges (docs/design.md, "The ideal plant's step")."""
+
+EQUALITY_SOLREF = f"{2.0 * TIMESTEP!r} 1"
+"""The ideal plant's loop time constant, 2 x :data:`TIMESTEP` (the smallest MuJoCo accepts),
+critical damping."""
+
+SERVO_EQUALITY_SOLREF = "0.002 1"
+"""The servo plant's loop time constant (2 ms, critical damping): the ideal plant's of its 1 ms
+step, kept when the ideal plant's step became 62.5 us, as the servo plant's tuned gains and its
+rigid limit were measured with it."""
 
 EQUALITY_SOLIMP = "0.9999 0.9999 0.001 0.5 2"
 """Impedance 0.9999 at every violation: the stiffest loops the soft-constraint model allows."""
-
-TIMESTEP = 0.001
-"""Physics timestep (s)."""
 
 _REGENERATE = "regenerate with `python scripts/generate_models.py` (tests/test_model_file.py checks for drift)"
 
@@ -114,8 +121,8 @@ def build_mjcf(
             rotors through the current loop's lag, LuGre friction acts on every rotor, and
             the timestep is the drive's. None: the ideal drive (the bundled file).
         timestep: the ideal drive's physics step (s), a whole fraction of the 1 ms control
-            tick, with the loops' solref time constant at twice it (as the bundled 1 ms plant's
-            2 ms): the plant of the step-convergence study (docs/design.md). None: the
+            tick, with the loops' solref time constant at twice it (as the bundled plant's):
+            the plants of the step-convergence study (docs/design.md). None: the
             bundled :data:`TIMESTEP` and :data:`EQUALITY_SOLREF`.
 
     Raises:
@@ -129,7 +136,10 @@ def build_mjcf(
     step = TIMESTEP if timestep is None else timestep
     if drive is not None:
         step = drive.physics_dt
-    solref = EQUALITY_SOLREF if timestep is None else f"{_f(2.0 * timestep)} 1"
+    if drive is not None:
+        solref = SERVO_EQUALITY_SOLREF
+    else:
+        solref = EQUALITY_SOLREF if timestep is None else f"{_f(2.0 * timestep)} 1"
     p = params
     full = {} if cad is None else cad.inertials(p)
     solids = {} if cad is None else cad.solids(p)

@@ -118,7 +118,8 @@ def plant_model(
     None: the ideal drive. A servo plant has no keyframe.
 
     ``timestep``: the ideal drive's physics step (s), with the loops' solref at twice it
-    (:func:`~trimule_mj.plant.mjcf.build_mjcf`); None: the bundled 1 ms.
+    (:func:`~trimule_mj.plant.mjcf.build_mjcf`); None: the bundled step
+    (:data:`~trimule_mj.plant.mjcf.TIMESTEP`).
 
     Raises:
         InputError: an unknown plant name, a keyframe asked of a servo plant or of a plant at

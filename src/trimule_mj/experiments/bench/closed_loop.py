@@ -93,7 +93,8 @@ def servo_costs(
 ) -> dict[str, Any]:
     """The measured run on the servo drive against its own floor: MuJoCo stepping the same
     servo plant (its physics steps per tick) with the run's torques and disturbance
-    (us per physics step; the law runs once per tick, not per step). 1 + 1 per repeat steps."""
+    (us per physics step; the law runs once per tick, not per step), the stepping alone and
+    the whole call (``run_ratio``). 1 + 1 per repeat steps."""
     from dataclasses import replace
 
     from trimule_mj.plant.drive import load_drive
@@ -118,11 +119,14 @@ def servo_costs(
     n_steps = n_ticks * steps_per_tick
     floor = 1e6 * min(floors) / n_steps
     closed = 1e6 * min(m["stepping_wall_s"] for m in runs) / n_steps
+    run_us = 1e6 * min(m["wall_time_s"] for m in runs) / n_steps
     return {
         "steps_per_tick": steps_per_tick,
         "floor_us_per_step": floor,
         "closed_loop_us_per_step": closed,
         "step_cost_ratio": closed / floor,
+        "run_us_per_step": run_us,
+        "run_ratio": run_us / floor,
         "floor_replay_max_dq": replay,
     }
 

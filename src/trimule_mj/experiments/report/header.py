@@ -22,6 +22,14 @@ def generated(summary: Mapping[str, Any]) -> list[str]:
         f"{summary['parent_cpu_time_s']:.0f} s in the parent process (outputs, recordings, "
         "figures); the wall time exceeds their share of the cores when the machine is shared.",
     ]
+    if "floor" in summary:
+        f = summary["floor"]
+        L[-1] += (
+            f" MuJoCo's own stepping of the same runs along their own torques (the floor, "
+            f"measured in this job in {f['measured_in_s']:.1f} s, not counted) takes "
+            f"{f['floor_s']:.1f} s on {f['workers']} workers: the job took {f['ratio']:.2f} "
+            "times its floor."
+        )
     if quick:
         L += [
             "",
