@@ -61,6 +61,12 @@ def test_quick_benchmark_reports_every_measurement(capsys: pytest.CaptureFixture
     assert servo["run_ratio"] >= servo["step_cost_ratio"]  # the call holds its stepping
     assert "servo drive: closed loop" in format_table(out)
     assert "servo drive: the whole run call" in format_table(out)
+    # The study's runs step the plant most of their time; the program is planned and run.
+    assert 0.0 < out["study_stepping_share"] < 1.0
+    program = out["program"]
+    assert program["cycle_s"] == pytest.approx(0.2)  # quick mode: its first 0.2 s
+    assert program["realtime_factor"] == program["cycle_s"] / program["run_s"]
+    assert program["plan_s"] > 0.0 and "five-axis program" in format_table(out)
     threads = out["two_native_runs_in_two_threads"]
     assert threads["speedup"] == threads["sequential_s"] / threads["threads_s"] > 0
     table = format_table(out)
@@ -70,7 +76,7 @@ def test_quick_benchmark_reports_every_measurement(capsys: pytest.CaptureFixture
     # total it announced.
     err = capsys.readouterr().err
     counts = [(int(a), int(b)) for a, b in re.findall(r"trimule bench: (\d+)/(\d+) steps", err)]
-    total = 7 + 4 * out["repeats"] + len(tick_laws(True)) + len(study_points(True))
+    total = 8 + 4 * out["repeats"] + len(tick_laws(True)) + len(study_points(True))
     assert counts[0] == (0, total) and counts[-1] == (total, total)
     assert [n for n, _ in counts] == sorted(n for n, _ in counts)
     env = out["env"]  # the Gymnasium environment's step beside the native tick

@@ -22,6 +22,7 @@ from trimule_mj.experiments.bench.environment import HELD_TICKS, env_costs
 from trimule_mj.experiments.bench.model import model_costs
 from trimule_mj.experiments.bench.programs import (
     fresh_run,
+    program_cycle,
     recording_wall,
     reproduce_wall,
     study_points,
@@ -42,7 +43,7 @@ def run_benchmarks(
             it when stderr is a terminal.
     """
     repeats = 2 if quick else 5
-    total = 7 + 4 * repeats + len(tick_laws(quick)) + len(study_points(quick)) + int(reproduce)
+    total = 8 + 4 * repeats + len(tick_laws(quick)) + len(study_points(quick)) + int(reproduce)
     bar = BenchProgress(total, sys.stderr.isatty() if progress is None else bool(progress))
     try:
         return _run_benchmarks(quick, reproduce, repeats, bar)
@@ -73,7 +74,10 @@ def _run_benchmarks(
     model = model_costs(robot, path, quick, repeats)
     bar.step()
     bar.start("the robustness study's points on one core")
-    study_rate, study_runs = study_runs_per_s(quick, done=bar.step)
+    study_rate, study_runs, study_stepping = study_runs_per_s(quick, done=bar.step)
+    bar.start("the bundled five-axis part program: plan and run")
+    program = program_cycle(quick, repeats)
+    bar.step()
     bar.start("trimule run in fresh processes")
     fresh = fresh_run(duration, repeats, done=bar.step)
     bar.start("two native runs in two threads")
@@ -113,6 +117,8 @@ def _run_benchmarks(
         },
         "study_runs_per_s_per_core": study_rate,
         "study_runs": study_runs,
+        "study_stepping_share": study_stepping,
+        "program": program,
         "versions": versions(),
         "machine": machine(),
     }

@@ -29,19 +29,41 @@ def study_points(quick: bool) -> list[dict[str, Any]]:
     return points
 
 
-def study_runs_per_s(quick: bool, done: Callable[[], object] | None = None) -> tuple[float, int]:
+def study_runs_per_s(
+    quick: bool, done: Callable[[], object] | None = None
+) -> tuple[float, int, float]:
     """(g) The robustness study's points (:func:`study_points`) run one after another on one
-    core: (runs/s, runs); ``done`` is called after each point (inside the timing: a progress
-    bar's update costs microseconds against a run's tenths of a second)."""
+    core: (runs/s, runs, the share of the time its runs spent stepping the plant: what is not
+    physics is the study's own cost per point); ``done`` is called after each point (inside
+    the timing: a progress bar's update costs microseconds against a run's tenths of a
+    second)."""
     from trimule_mj.experiments.study.execution import run_point
 
     points = study_points(quick)
+    stepping = 0.0
     t0 = time.perf_counter()
     for point in points:
-        run_point(point)
+        stepping += run_point(point).get("stepping_wall_s", 0.0)
         if done is not None:
             done()
-    return len(points) / (time.perf_counter() - t0), len(points)
+    elapsed = time.perf_counter() - t0
+    return len(points) / elapsed, len(points), stepping / elapsed
+
+
+def program_cycle(quick: bool, repeats: int) -> dict[str, float]:
+    """(g') The bundled five-axis part program: planning it (parse, feed plan, sampling; s),
+    running MSMC along it (s, the whole ``simulate`` call), its cycle (the program's simulated
+    time, s) and the run's real-time factor, best of ``repeats``. Quick mode runs its first
+    0.2 s."""
+    from trimule_mj.path.programs import bundled_program_path, load_program
+
+    file = bundled_program_path("five_axis.nc")
+    program = load_program(file)
+    duration = 0.2 if quick else None
+    plan = best_of(lambda: load_program(file), repeats)
+    run = best_of(lambda: trimule_mj.simulate("msmc", path=program, duration=duration), repeats)
+    cycle = 0.2 if quick else float(program.duration)
+    return {"plan_s": plan, "run_s": run, "cycle_s": cycle, "realtime_factor": cycle / run}
 
 
 def recording_wall(

@@ -139,7 +139,13 @@ def _program_rows(out: dict[str, Any]) -> list[Row]:
         (
             "robustness study",
             f"{out['study_runs_per_s_per_core']:.2f} runs/s/core",
-            f"{out['study_runs']} runs",
+            f"{out['study_runs']} runs, {100 * out['study_stepping_share']:.0f} % stepping",
+        ),
+        (
+            "five-axis program: plan / MSMC run",
+            f"{out['program']['plan_s']:.3f} / {out['program']['run_s']:.3f} s",
+            f"cycle {out['program']['cycle_s']:.2f} s, "
+            f"{out['program']['realtime_factor']:.1f}x real time",
         ),
         (
             "Rerun recording of the run",
