@@ -921,9 +921,9 @@ def test_the_report_reads_a_drives_study_from_its_table(tmp_path: Path) -> None:
     table = ablation_table(read)
     text = "\n".join(ablation_section({"drive_study": {"folder": "F", "table": table}}))
     assert "| smc | compliant | 0.004 |" in text and "| msmc | servo | 0.01 |" in text
-    # toward the paper's 0.039 / 0.011 rad from the ideal drive's 0.002 / 0.001 rad
-    import math
-
-    share = 100 * math.log(0.02 / 0.002) / math.log(0.039 / 0.002)
-    assert f"| servo | 0.02 | {share:.0f} % |" in text
+    # against the paper's 0.039 / 0.011 rad from the ideal drive's 0.002 / 0.001 rad: closer
+    # on the same side; no share of a gap, which would score a move past the paper as progress
+    assert f"| servo | 0.02 | {0.039 / 0.02:.3g} times below: closer | 0.01 | " in text
+    assert f"| ideal | 0.002 | {0.039 / 0.002:.3g} times below | 0.001 |" in text
+    assert "% |" not in text and "|log(ours / paper)|" in text
     assert "No finished drives study" in "\n".join(ablation_section({"drive_study": None}))

@@ -23,6 +23,7 @@ from trimule_mj.experiments.report.common import (
     toward,
 )
 from trimule_mj.experiments.report.inputs import ReportInputs
+from trimule_mj.experiments.seeds import ORDERINGS
 
 Verdict = tuple[bool, str]
 """Whether a claim holds on one plant and start, and the numbers behind it."""
@@ -47,11 +48,7 @@ def claim_verdicts(summary: Mapping[str, Any]) -> list[tuple[str, dict[str, Verd
             for k in columns
         }
 
-    rows = [
-        ("PID worse than SMC in RMSE (dis1)", ordering("rmse_pid_gt_smc")),
-        ("SMC worse than MSMC in RMSE (dis1)", ordering("rmse_smc_gt_msmc")),
-        ("MSMC smoother than SMC (chattering, dis1)", ordering("chattering_smc_gt_msmc")),
-    ]
+    rows = [(f"{o.claim} (dis1)", ordering(o.key)) for o in ORDERINGS]
     cells = {}
     for k in columns:
         hi = stats[k.run("msmc", "dis1")]["max_abs_err_rad"]["ci95"][1]
@@ -151,7 +148,9 @@ def claims_section(summary: Mapping[str, Any]) -> list[str]:
         "with the law running, so that it holds gravity when the motion starts; the hold is "
         "not in the metrics).",
         "",
-        "| claim (paper, Section 5) | " + " | ".join(k.words for k in columns) + " |",
+        "| claim (paper, Section 5 and its conclusions) | "
+        + " | ".join(k.words for k in columns)
+        + " |",
         "|" + "---|" * (1 + len(columns)),
     ]
     if drives:
@@ -175,7 +174,7 @@ def claims_section(summary: Mapping[str, Any]) -> list[str]:
     L += [" ".join(start_differences(summary)), ""]
     if "cad" in summary["plants"] and "nominal" in summary["plants"]:
         L += [
-            "### How far the cad plant moves our numbers toward the paper's",
+            "### How the cad plant moves our numbers against the paper's",
             "",
             toward(summary, (Case(), "nominal"), (Case("cad"), "cad")),
             "",

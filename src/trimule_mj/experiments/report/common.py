@@ -23,20 +23,36 @@ ALPHA = 1.0 - CONFIDENCE
 
 
 def test_words(summary: Mapping[str, Any]) -> str:
-    """How the orderings are tested, with the smallest Wilcoxon p-value each seed count
-    allows (1 / 2^n, one-sided)."""
+    """How the orderings are tested: the t-test's assumption, and what the sign test and the
+    Wilcoxon test can reach with each seed count (2^-n at best, one-sided)."""
     counts = [summary["seeds"]] + (
         [summary["servo_seeds"]] if len(summary.get("drives", [])) > 1 else []
     )
+    counts = list(dict.fromkeys(counts))
     floors = " and ".join(f"with {n} seeds 1/{2**n} = {1 / 2**n:.2g}" for n in counts)
+    short = [n for n in counts if 1 / 2**n >= ALPHA]
     return (
         "The orderings are tested paired across seeds: seed s draws the same noise for every "
-        "law, so the per-seed difference removes the noise draw's share. The primary test is "
-        "the one-sided paired t-test (scipy.stats.ttest_rel, alternative 'greater'): each RMSE "
-        "averages 16 000 ticks, so its per-seed differences are close to normal; the Wilcoxon "
-        "signed-rank test (scipy.stats.wilcoxon), free of that assumption, is printed beside "
-        f"it (its smallest possible p-value is {floors}). A claim 'holds' when the seed-mean "
-        f"difference has the paper's sign and the t-test's p < {ALPHA:.2g}."
+        "law, so the per-seed difference removes the noise draw's share, and the seeds are "
+        "independent draws. The primary test is the one-sided paired t-test "
+        "(scipy.stats.ttest_rel, alternative 'greater', p_t); it assumes the per-seed "
+        "differences normal, which is assumed, not shown (the ticks within a run are "
+        "correlated, so a run's tick count is no argument for it). Beside it stand the "
+        "Wilcoxon signed-rank test (scipy.stats.wilcoxon, p_W; a symmetric distribution) and "
+        "the sign test (p_s; nothing but independent seeds): 'k of n seeds' counts the seeds "
+        "whose difference has the paper's sign, and p_s is the chance of at least k of n if "
+        "each seed's sign were a fair coin's, so 'n of n' happens by chance with probability "
+        f"2^-n. The smallest p_W and p_s possible are {floors}"
+        + (
+            "; with "
+            + " or ".join(str(n) for n in short)
+            + " seeds neither can reach "
+            + f"{ALPHA:.2g}, so a verdict there rests on the t-test's assumption"
+            if short
+            else ""
+        )
+        + f". A claim 'holds' when the seed-mean difference has the paper's sign and "
+        f"p_t < {ALPHA:.2g}."
     )
 
 
@@ -69,9 +85,12 @@ def test_holds(test: Mapping[str, Any]) -> bool:
 
 
 def test_detail(test: Mapping[str, Any]) -> str:
+    """An ordering test's numbers: the mean difference, p_t and p_W, and how many seeds agree
+    with the sign test's p beside it (its chance of happening by luck)."""
     return (
         f"mean diff {test['mean_diff']:.3g}; p_t {number(test['p_t'])}, "
-        f"p_W {number(test['p_wilcoxon'])}; every seed: {'yes' if test['all_seeds'] else 'no'}"
+        f"p_W {number(test['p_wilcoxon'])}; {test['positive_seeds']} of {test['n']} seeds, "
+        f"p_s {number(test['p_sign'])}"
     )
 
 
@@ -90,9 +109,41 @@ def no_study(name: str, lacks: str, option: str) -> list[str]:
     ]
 
 
+def from_paper(ours: float, paper: float) -> str:
+    """Where ``ours`` sits against the paper's value, as the factor between them:
+    ``2.4 times below``, ``7.5 times above``, ``at``."""
+    r = ours / paper
+    return "at" if r == 1.0 else f"{r:.3g} times above" if r > 1.0 else f"{1 / r:.3g} times below"
+
+
+def paper_move(before: float, after: float, paper: float) -> str:
+    """How a move from ``before`` to ``after`` stands to the paper's value, by the
+    log-distance |log(ours / paper)|: ``closer`` or ``farther`` on the same side of it,
+    ``overshot`` when it crosses it (with whether it ends closer or farther than it started),
+    ``no closer`` when the distance stays; ``-`` for a value that is not positive."""
+    if not (before > 0.0 and after > 0.0 and paper > 0.0):
+        return "-"
+    x, y = math.log(before / paper), math.log(after / paper)
+    nearer = "closer" if abs(y) < abs(x) else "farther" if abs(y) > abs(x) else "no closer"
+    if x * y < 0.0:
+        return f"overshot (crossed the paper's value; ends {nearer} than it started)"
+    return nearer
+
+
+MOVE_WORDS = (
+    "The distance to the paper's value is the log-distance |log(ours / paper)|, read as the "
+    "factor between the two (2 times above and 2 times below are equally far): 'closer' and "
+    "'farther' say whether a move shrinks or grows it on the same side of the paper's value; "
+    "'overshot' says the move crossed the paper's value (from below it to above, or back), "
+    "so that a move past it never counts as progress."
+)
+"""How the report defines its moves toward the paper (:func:`paper_move`)."""
+
+
 def toward(summary: Mapping[str, Any], first: tuple[Case, str], second: tuple[Case, str]) -> str:
-    """How far the second (case, label) moves the first's dis1 seed means (from rest) toward
-    the paper's numbers, in shares of the logarithmic gap."""
+    """How the second (case, label) moves the first's dis1 seed means (from rest) against the
+    paper's numbers: where each sits as a factor from the paper's, and whether the move is
+    closer, farther or overshot (:func:`paper_move`)."""
     (a, name), (b, label) = first, second
     stats = summary["statistics"]
 
@@ -116,17 +167,9 @@ def toward(summary: Mapping[str, Any], first: tuple[Case, str], second: tuple[Ca
             "times",
         )
     )
-    parts = []
-    for what, x, y, paper, unit in values:
-        gap = math.log(paper / x)
-        closed = math.log(y / x) / gap if gap else 0.0
-        parts.append(
-            f"{what}: {name} {x:.3g}, {label} {y:.3g}, paper {paper:.3g} {unit} "
-            f"({100 * closed:.1f} % of the logarithmic gap closed)"
-        )
-    return (
-        "Seed means under dis1, from rest. "
-        + "; ".join(parts)
-        + f". The share closed is log({label} / {name}) / log(paper / {name}): 0 % is no "
-        "move, 100 % the paper's number, above 100 % past it, negative a move away from it."
-    )
+    parts = [
+        f"{what}: {name} {x:.3g} ({from_paper(x, paper)} the paper's {paper:.3g} {unit}), "
+        f"{label} {y:.3g} ({from_paper(y, paper)}): {paper_move(x, y, paper)}"
+        for what, x, y, paper, unit in values
+    ]
+    return "Seed means under dis1, from rest. " + "; ".join(parts) + ". " + MOVE_WORDS

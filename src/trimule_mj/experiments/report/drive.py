@@ -3,7 +3,6 @@ ablation."""
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -16,11 +15,19 @@ from trimule_mj.experiments.case_study import (
     run_name,
 )
 from trimule_mj.experiments.report.claims import claim_verdicts
-from trimule_mj.experiments.report.common import holds_word, no_study, number, toward
+from trimule_mj.experiments.report.common import (
+    MOVE_WORDS,
+    from_paper,
+    holds_word,
+    no_study,
+    number,
+    paper_move,
+    toward,
+)
 from trimule_mj.experiments.report.inputs import ReportInputs
-from trimule_mj.experiments.seeds import scalar_metrics
+from trimule_mj.experiments.seeds import ORDERINGS, scalar_metrics
 from trimule_mj.names import DISTURBANCES, LAWS
-from trimule_mj.sim.metrics import heading
+from trimule_mj.sim.metrics import METRIC, heading
 
 DRIVE_COLUMNS = (
     "rmse_rad_all",
@@ -75,14 +82,16 @@ def drive_section(summary: Mapping[str, Any]) -> list[str]:
                 L.append(f"| {c} | {d} | " + " | ".join(cells) + " |")
         L += ["", f"### Where the ideal and the {drive} drive disagree", ""]
         L += [" ".join(drive_differences(summary, drive)), ""]
-        L += [f"### How far the {drive} drive moves our numbers toward the paper's", ""]
+        L += [f"### How the {drive} drive moves our numbers against the paper's", ""]
         L += [toward(summary, (Case(), "ideal"), (Case(drive=drive), drive)), ""]
     return L + ablation_section(summary)
 
 
 def drive_differences(summary: Mapping[str, Any], drive: str) -> list[str]:
     """In words: the paper's claims whose verdict on the nominal plant from rest differs
-    between the ideal drive and ``drive``."""
+    between the ideal drive and ``drive``, and every ordering of :data:`ORDERINGS` that
+    ``drive`` reverses (its seed means the other way round from the paper's), with where the
+    paper says it."""
     ideal, servo = Case().key, Case(drive=drive).key
     out = [
         f"'{claim}' {holds_word(v[ideal][0])} on the ideal drive ({v[ideal][1]}) and "
@@ -90,7 +99,32 @@ def drive_differences(summary: Mapping[str, Any], drive: str) -> list[str]:
         for claim, v in claim_verdicts(summary)
         if v[ideal][0] != v[servo][0]
     ]
-    return out or [f"No claim's verdict changes between the ideal and the {drive} drive."]
+    out = out or [f"No claim's verdict changes between the ideal and the {drive} drive."]
+    return out + reversals(summary, Case(drive=drive))
+
+
+def reversals(summary: Mapping[str, Any], case: Case) -> list[str]:
+    """In words: each ordering of :data:`ORDERINGS` whose seed-mean difference under dis1 in
+    ``case`` has the sign opposite to the paper's, with the one-sided paired t-test of the
+    reverse ordering (1 - p_t), the seeds that go the reverse way, and the paper's words it
+    contradicts."""
+    stats, tests = summary["statistics"], summary["ordering_tests"][case.key]
+    out = []
+    for o in ORDERINGS:
+        test = tests[o.key]
+        if not test["mean_diff"] < 0.0:
+            continue
+        worse, better = (stats[case.run(c, "dis1")][o.metric]["mean"] for c in (o.worse, o.better))
+        unit = METRIC[o.metric].unit
+        p_reverse = "-" if test["p_t"] is None else number(1.0 - test["p_t"])
+        out.append(
+            f"On the {case.drive} drive {o.worse.upper()} beats {o.better.upper()} in "
+            f"{METRIC[o.metric].heading} under dis1: {worse:.3g} {unit} against "
+            f"{better:.3g} {unit} (seed means; the reverse ordering's paired t-test p "
+            f"{p_reverse}, {test['n'] - test['positive_seeds']} of {test['n']} seeds the "
+            f"reverse way). That contradicts the paper's {o.source}."
+        )
+    return out
 
 
 def ablation_section(summary: Mapping[str, Any]) -> list[str]:
@@ -154,32 +188,35 @@ def ablation_section(summary: Mapping[str, Any]) -> list[str]:
 
 
 def _ablation_toward_paper(table: Mapping[str, Any]) -> list[str]:
-    """How far each drive of the ablation moves SMC's and MSMC's RMSE from the ideal drive's
-    (servo gains) toward the paper's, in shares of the logarithmic gap."""
+    """How each drive of the ablation moves SMC's and MSMC's RMSE from the ideal drive's
+    (servo gains) against the paper's: where each sits as a factor from the paper's and
+    whether the move is closer, farther or overshot (:func:`paper_move`)."""
     laws = table["laws"]
     if "smc" not in laws or "msmc" not in laws or "ideal" not in table["drives"]:
         return []
     paper = {"smc": PAPER_SMC_RMSE_RAD, "msmc": PAPER_MSMC_RMSE_RAD}
     L = [
-        "Toward the paper's dis1 RMSE (SMC "
-        f"{PAPER_SMC_RMSE_RAD} rad, MSMC {PAPER_MSMC_RMSE_RAD} rad) from the ideal drive with "
-        "the same gains: each drive's seed-mean RMSE and the share of the logarithmic gap it "
-        "closes, log(drive / ideal) / log(paper / ideal) (100 % reaches the paper's number, "
-        "more goes past it).",
+        "Against the paper's dis1 RMSE (SMC "
+        f"{PAPER_SMC_RMSE_RAD} rad, MSMC {PAPER_MSMC_RMSE_RAD} rad), from the ideal drive with "
+        "the same gains: each drive's seed-mean RMSE, where it sits from the paper's, and the "
+        f"move from the ideal drive's. {MOVE_WORDS}",
         "",
-        "| drive | SMC RMSE (rad) | SMC share | MSMC RMSE (rad) | MSMC share |",
+        "| drive | SMC RMSE (rad) | SMC against the paper | MSMC RMSE (rad) "
+        "| MSMC against the paper |",
         "|---|---|---|---|---|",
     ]
     for drive in table["drives"]:
         cells = []
         for law in ("smc", "msmc"):
             x, y = laws[law]["ideal"]["rmse_rad_all"], laws[law][drive]["rmse_rad_all"]
-            share = (
+            where = (
                 "-"
-                if not (x and y) or x == paper[law]
-                else f"{100 * math.log(y / x) / math.log(paper[law] / x):.0f} %"
+                if not (x and y)
+                else from_paper(y, paper[law])
+                if drive == "ideal"
+                else f"{from_paper(y, paper[law])}: {paper_move(x, y, paper[law])}"
             )
-            cells += [number(y), share]
+            cells += [number(y), where]
         L.append(f"| {drive} | " + " | ".join(cells) + " |")
     return L
 
