@@ -169,3 +169,62 @@ def test_the_drives_disagreement_says_when_pid_beats_msmc_and_what_it_contradict
     for o in ORDERINGS:
         summary["ordering_tests"]["nominal-servo"][o.key]["mean_diff"] = 1.0
     assert "beats" not in " ".join(drive_differences(summary, "servo"))
+
+
+def test_the_rmse_bars_caption_says_per_column_where_ours_sit_against_the_paper() -> None:
+    from trimule_mj.experiments.report.tracking import bars_caption
+
+    text = bars_caption(_summary())
+    assert "order of magnitude" not in text
+    stats_ = _summary()["statistics"]
+    for law, paper in (("smc", PAPER_SMC_RMSE_RAD), ("msmc", PAPER_MSMC_RMSE_RAD)):
+        part = text.split(f"{law.upper()}'s {paper:g} rad (ours: ")[1].split(")")[0]
+        for case, words in ((Case(), "nominal plant"), (Case(drive="servo"), "servo drive")):
+            ours = stats_[case.run(law, "dis1")]["rmse_rad_all"]["mean"]
+            side = "below" if ours < paper else "above"
+            ratio = max(ours / paper, paper / ours)
+            assert f"{ratio:.3g} times {side} it on the {words}" in part
+    assert "below it on the nominal plant" in text and "above it on the servo drive" in text
+
+
+def test_msmc_is_set_against_pid_under_the_same_disturbance_only() -> None:
+    from trimule_mj.experiments.report.tracking import msmc_against_pid
+    from trimule_mj.names import DISTURBANCES, LAWS
+
+    rmse = {"dis0": (0.001, 0.0001), "dis1": (0.003, 0.001), "dis2": (0.003, 0.006)}
+    rmse["cut"] = (0.003, 0.002)
+    runs = {
+        run_name(c, d, drive=drive): {"rmse_rad_all": rmse[d][c == "msmc"]}
+        for c in LAWS
+        for d in DISTURBANCES
+        for drive in ("ideal", "servo")
+    }
+    text = msmc_against_pid(runs, "servo")
+    assert "servo drive" in text
+    assert "below PID's under dis0 (0.0001 against 0.001 rad), dis1 (0.001 against" in text
+    assert "not below it under dis2 (0.006 against 0.003 rad)" in text
+    for d in DISTURBANCES:
+        runs[run_name("msmc", d)]["rmse_rad_all"] = 1.0
+    assert "MSMC's motor RMSE is not below PID's under dis0" in msmc_against_pid(runs, "ideal")
+
+
+def test_the_fig6_text_describes_the_path_from_its_segments() -> None:
+    from trimule_mj.experiments.report.torque import path_words
+    from trimule_mj.experiments.runner import process_s_path
+    from trimule_mj.path.geometry import Arc, Line
+
+    s_path = process_s_path()
+    text = path_words(s_path.name, s_path.path.segments, s_path.key_times.tolist())
+    radii = [1e3 * seg.radius for seg in s_path.path.segments]
+    assert text.startswith(f"the S path's four arcs (radii {radii[0]:.3g}, {radii[1]:.3g}")
+    assert "line" not in text
+    assert f"at t = {s_path.key_times[2]:.3g} s" in text  # the turn reverses at P3
+    # A line, an arc and a line: another path, another sentence.
+    segments = [
+        Line((0.0, 0.0), (0.1, 0.0)),
+        Arc((0.1, 0.05), 0.05, -1.5707963267948966, 1.5707963267948966),
+        Line((0.15, 0.05), (0.15, 0.2)),
+    ]
+    text = path_words("L path", segments, [0.0, 1.0, 2.0, 3.0])
+    assert text.startswith("the L path's two lines and one arc (radius 50 mm, in order;")
+    assert "0 -> 20 1/m at t = 1 s, 20 -> 0 1/m at t = 2 s" in text

@@ -177,6 +177,10 @@ def test_quick_report_links_figures_and_sets_numbers_beside_the_paper(quick_repo
             assert f"| {run_name(c, d)} | {case.words} |" in report
     for c, d in EXTENDED_RUNS:
         assert f"| {c} | {d} |" in report
+    # Every disturbance the report names is defined before its first row; cut, ours, too.
+    first_cut = re.search(r"\bcut\b", report)
+    assert first_cut is not None
+    assert report[first_cut.start() :].startswith("cut` (ours, not the paper's) is dis1 plus")
     assert "0.039 -> 0.011 rad" in report and "Quick mode" in report
     assert mujoco.__version__ in report
     # A copy of the report names no machine's paths: the bundled files by their place in
@@ -317,7 +321,7 @@ def test_reading_follows_the_numbers_not_the_paper() -> None:
     assert facts["msmc_rmse_spread_max_over_min"] == pytest.approx(8.0)
     assert set(facts["rmse_rad_all_dis1"]) == set(CONTROLLERS)
     assert "PID has the largest RMSE, as in the paper and also the largest max |e|" in text
-    assert "MSMC under dis2 is below PID under dis1" in text
+    assert "PID under dis1" not in text  # MSMC under dis2 is not set against another case
     assert "not reproduced here" in text
 
 
@@ -344,7 +348,7 @@ def test_reading_of_a_paper_like_table() -> None:
     assert "MSMC's chattering index is 0.25 of SMC's (below it: a smoother drive torque" in text
     assert "dis0 is 0.909 times dis1's and dis2 1.18 times" in text
     assert "the largest (dis2) 1.3 times the smallest (dis0)" in text
-    assert "MSMC under dis2 is below PID under dis1 (0.05 rad)" in text
+    assert "PID under dis1" not in text  # like with like: no case set against another
     assert text.endswith("within a factor of 1.5, it is reproduced here.")
     assert facts["msmc_within_paper_bound"] and facts["msmc_cases_within_spread"]
 

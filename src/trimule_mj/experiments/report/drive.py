@@ -25,6 +25,7 @@ from trimule_mj.experiments.report.common import (
     toward,
 )
 from trimule_mj.experiments.report.inputs import ReportInputs
+from trimule_mj.experiments.report.tracking import msmc_against_pid
 from trimule_mj.experiments.seeds import ORDERINGS, scalar_metrics
 from trimule_mj.names import DISTURBANCES, LAWS
 from trimule_mj.sim.metrics import METRIC, heading
@@ -80,6 +81,7 @@ def drive_section(summary: Mapping[str, Any]) -> list[str]:
                 b = scalar_metrics(runs[run_name(c, d, drive=drive)])
                 cells = [f"{number(a.get(k), 3)} / {number(b.get(k), 3)}" for k in DRIVE_COLUMNS]
                 L.append(f"| {c} | {d} | " + " | ".join(cells) + " |")
+        L += ["", msmc_against_pid(runs, drive)]
         L += ["", f"### Where the ideal and the {drive} drive disagree", ""]
         L += [" ".join(drive_differences(summary, drive)), ""]
         L += [f"### How the {drive} drive moves our numbers against the paper's", ""]

@@ -149,7 +149,7 @@ def reading_sentences(facts: Mapping[str, Any], quick: bool) -> list[str]:
 
 def _spread_sentence(facts: Mapping[str, Any]) -> str:
     """MSMC's RMSE across the disturbance cases against the paper's "relatively small"."""
-    rmse, msmc_cases = facts["rmse_rad_all_dis1"], facts["msmc_rmse_by_disturbance"]
+    msmc_cases = facts["msmc_rmse_by_disturbance"]
     spread = facts["msmc_rmse_spread_max_over_min"]
     hi = max(msmc_cases, key=msmc_cases.__getitem__)
     lo = min(msmc_cases, key=msmc_cases.__getitem__)
@@ -158,10 +158,8 @@ def _spread_sentence(facts: Mapping[str, Any]) -> str:
         "Across the disturbance cases MSMC's RMSE is "
         + ", ".join(f"{msmc_cases[d]:.3g} rad ({d})" for d in PAPER_DISTURBANCES)
         + f": dis0 is {rel['dis0']:.3g} times dis1's and dis2 {rel['dis2']:.3g} times, the "
-        f"largest ({hi}) {spread:.3g} times the smallest ({lo}); MSMC under dis2 is "
-        + ("above" if msmc_cases["dis2"] > rmse["pid"] else "below")
-        + f" PID under dis1 ({rmse['pid']:.3g} rad). The paper shows this spread only as "
-        "curves (Fig. 9) and calls the difference relatively small; taking that as the "
-        f"three within a factor of {ROBUST_SPREAD:g}, it is "
+        f"largest ({hi}) {spread:.3g} times the smallest ({lo}). The paper shows this "
+        "spread only as curves (Fig. 9) and calls the difference relatively small; taking "
+        f"that as the three within a factor of {ROBUST_SPREAD:g}, it is "
         + ("reproduced here." if facts["msmc_cases_within_spread"] else "not reproduced here.")
     )

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from trimule_mj.experiments.report.common import vector
@@ -11,6 +12,48 @@ from trimule_mj.sim.torque_check import PLANTS
 
 WRIST_LABELS = {"locked_wrist": "wrist locked", "full": "wrist moving"}
 """How the torque check's two wrist modes read in a caption."""
+
+
+COUNT_WORDS = ("no", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine")
+"""Small counts as words; larger ones stay digits."""
+
+
+def _count(n: int, noun: str) -> str:
+    word = COUNT_WORDS[n] if n < len(COUNT_WORDS) else str(n)
+    return f"{word} {noun}" + ("" if n == 1 else "s")
+
+
+def curvature(segment: Any) -> float:
+    """A segment's signed curvature in the path plane (1/m): 1 / R with the sign of an arc's
+    sweep (> 0 turning from +x' towards +z'), 0 on a line."""
+    return math.copysign(1.0 / segment.radius, segment.sweep) if segment.kind == "arc" else 0.0
+
+
+def path_words(name: str, segments: Sequence[Any], key_times: Sequence[float]) -> str:
+    """What a path is made of, from its segments (:mod:`trimule_mj.path.geometry`): ``the S
+    path's four arcs (radii 65.1, 89.8, 89.8 and 65.1 mm; ...)``, with the signed curvature
+    (1/m) before and after each join at its time (s; ``key_times``: the path's start, the
+    end of every segment)."""
+    kinds = [seg.kind for seg in segments]
+    parts = [_count(kinds.count(k), k) for k in dict.fromkeys(kinds)]
+    radii = [f"{1e3 * seg.radius:.3g}" for seg in segments if seg.kind == "arc"]
+    what = " and ".join(parts)
+    if radii:
+        listed = ", ".join(radii[:-1]) + " and " + radii[-1] if len(radii) > 1 else radii[0]
+        what += f" ({'radii' if len(radii) > 1 else 'radius'} {listed} mm" + (
+            "" if kinds.count("arc") == len(kinds) else ", in order"
+        )
+    k = [curvature(seg) for seg in segments]
+    joins = [
+        f"{k[i]:.3g} -> {k[i + 1]:.3g} 1/m at t = {key_times[i + 1]:.3g} s"
+        for i in range(len(segments) - 1)
+        if k[i] != k[i + 1]
+    ]
+    if radii:
+        what += ("; signed curvature " + ", ".join(joins) if joins else "") + ")"
+    elif joins:
+        what += " (signed curvature " + ", ".join(joins) + ")"
+    return f"the {name}'s {what}"
 
 
 def torque_table(summary: dict[str, dict[str, dict[str, Any]]]) -> list[str]:
@@ -32,8 +75,11 @@ def torque_table(summary: dict[str, dict[str, dict[str, Any]]]) -> list[str]:
 
 def section(report: ReportInputs) -> list[str]:
     """Fig. 6: the torque check's tables per plant and its figures with their captions."""
+    from trimule_mj.experiments.runner import process_s_path
+
     summary = report.summary
     checks = summary["torque_check"]
+    trajectory = process_s_path()
     L = [
         "## Fig. 6: the torque check",
         "",
@@ -43,9 +89,9 @@ def section(report: ReportInputs) -> list[str]:
         "hold; `full` lets the wrist follow its commands, whose relative motion the model's "
         "lumped wrist does not see. The dotted lines are the path's tangent points (t = "
         + ", ".join(f"{t:.3g}" for t in summary.get("tangent_times_s", []))
-        + " s) where "
-        "the curvature jumps between the S path's arcs and lines: the centripetal "
-        "acceleration, and with it the torque, steps there.",
+        + " s) where the curvature jumps between "
+        + path_words(trajectory.name, trajectory.path.segments, trajectory.key_times.tolist())
+        + ": the centripetal acceleration, and with it the torque, steps there.",
         "",
     ]
     for plant in checks:

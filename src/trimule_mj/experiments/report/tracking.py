@@ -7,10 +7,12 @@ from collections.abc import Mapping
 from typing import Any
 
 from trimule_mj.experiments.case_study import (
+    PAPER_MSMC_RMSE_RAD,
+    PAPER_SMC_RMSE_RAD,
     RUNS,
     run_name,
 )
-from trimule_mj.experiments.report.common import columns_of, interval, number
+from trimule_mj.experiments.report.common import columns_of, from_paper, interval, number
 from trimule_mj.experiments.report.inputs import ReportInputs
 from trimule_mj.experiments.seeds import scalar_metrics
 from trimule_mj.names import DISTURBANCES, LAWS
@@ -179,9 +181,62 @@ def section(report: ReportInputs) -> list[str]:
     L += [
         f"![RMSE per run](figures/{report.figures['rmse']})",
         "",
-        "*RMSE bars: the seed mean per case and plant with its 95 % interval; the dashed "
-        "marks are the paper's SMC and MSMC values, an order of magnitude above ours.*",
+        f"*{bars_caption(summary)}*",
         "",
     ]
     L += ["## Extended table: every law, every disturbance (nominal plant, seed 0)", ""]
-    return L + extended_table(summary["runs"])
+    L += [cut_words(), "", *extended_table(summary["runs"]), ""]
+    return L + [msmc_against_pid(summary["runs"], "ideal")]
+
+
+def bars_caption(summary: Mapping[str, Any]) -> str:
+    """The RMSE bars' caption: where our dis1 seed means of SMC and MSMC sit against the
+    paper's values, column by column of the figure (a factor above or below)."""
+    from trimule_mj.experiments.figures import COLUMN_WORDS, FIGURE_COLUMNS, figure_columns
+
+    stats = summary["statistics"]
+    columns = figure_columns(stats)
+    parts = []
+    for law, paper in (("smc", PAPER_SMC_RMSE_RAD), ("msmc", PAPER_MSMC_RMSE_RAD)):
+        ours = {
+            c: stats[FIGURE_COLUMNS[c].run(law, "dis1")]["rmse_rad_all"]["mean"] for c in columns
+        }
+        where = [f"{from_paper(ours[c], paper)} it on the {COLUMN_WORDS[c]}" for c in columns]
+        parts.append(f"{law.upper()}'s {paper:g} rad (ours: {', '.join(where)})")
+    return (
+        "RMSE bars: the seed mean per case and column with its 95 % interval; the dashed "
+        "marks are the paper's dis1 values, " + " and ".join(parts) + "."
+    )
+
+
+def cut_words() -> str:
+    """What the ``cut`` disturbance is, said where the report first names it."""
+    from trimule_mj.plant.disturbance import MILLING
+
+    return (
+        "`cut` (ours, not the paper's) is dis1 plus a slot-milling force at the tool tip: "
+        f"Al7075-T6 with a {MILLING.flutes}-flute end mill at {MILLING.spindle_rpm:g} rpm "
+        f"({MILLING.tooth_passing_hz:g} Hz tooth passing) and {MILLING.axial_depth_mm:g} mm "
+        "axial depth, the feed per tooth from the path's speed, Altintas's linear edge-force "
+        "model (docs/specification.md, section 6)."
+    )
+
+
+def msmc_against_pid(runs: Mapping[str, Mapping[str, Any]], drive: str) -> str:
+    """MSMC's RMSE against PID's under each disturbance, like with like (the same case,
+    seed 0, nominal plant, from rest, on ``drive``)."""
+    below: list[str] = []
+    above: list[str] = []
+    for d in DISTURBANCES:
+        pid, msmc = (
+            scalar_metrics(runs[run_name(c, d, drive=drive)])["rmse_rad_all"]
+            for c in ("pid", "msmc")
+        )
+        (below if msmc < pid else above).append(f"{d} ({msmc:.3g} against {pid:.3g} rad)")
+    said = [f"below PID's under {', '.join(below)}"] if below else []
+    pids = "it" if below else "PID's"
+    said += [f"not below {pids} under {', '.join(above)}"] if above else []
+    return (
+        f"Like with like (each disturbance against itself; seed 0, nominal plant, {drive} "
+        f"drive), MSMC's motor RMSE is " + "; ".join(said) + "."
+    )
