@@ -302,26 +302,70 @@ def test_running_rms_of_a_sine_is_its_amplitude_over_root_two() -> None:
     np.testing.assert_allclose(rms[100:-100], 3e-3 / np.sqrt(2), rtol=1e-2)
 
 
+def _seeds(centres: dict[str, float], wobble: float) -> dict[str, list[float]]:
+    """Per-seed RMS of each law (rad), four seeds paired: the law's value times 1 +/- wobble,
+    the laws' draws independent of each other."""
+    signs = {
+        law: np.array([1, -1, 1, -1])[np.roll(np.arange(4), k)] for k, law in enumerate(centres)
+    }
+    return {law: list(v * (1.0 + wobble * signs[law])) for law, v in centres.items()}
+
+
 def test_fig8_caption_names_the_narrowest_and_widest_band_from_the_data() -> None:
     traces = _fig8({"PID": 2e-3, "SMC": 3e-3, "MSMC": 1e-3}, hold=0.3)
-    text = F.fig8_caption(traces, TRANSIENT_S)
+    seeds = _seeds({"PID": 2e-3, "SMC": 3e-3, "MSMC": 1e-3}, 0.01)
+    text = F.fig8_caption(traces, TRANSIENT_S, seeds)
     rms = {}
     for law, tr in traces.items():
         late = tr["t"] >= TRANSIENT_S
         rms[law] = np.sqrt(np.mean(tr["e"][late, :3] ** 2))
     assert "MSMC's band is the narrowest and SMC's the widest" in text
+    assert f"{F.MARGIN_SDS:g} standard deviations of that gap over the 4 seeds" in text
     for law, v in rms.items():
         assert f"{law} {v:.2e} rad" in text
     assert "1.00e+00" not in text  # the hold's error is not counted
     # another order, another sentence: nothing is hard-coded
-    text = F.fig8_caption(_fig8({"PID": 4e-3, "SMC": 1e-3, "MSMC": 2e-3}))
+    text = F.fig8_caption(
+        _fig8({"PID": 4e-3, "SMC": 1e-3, "MSMC": 2e-3}),
+        seeds=_seeds({"PID": 4e-3, "SMC": 1e-3, "MSMC": 2e-3}, 0.01),
+    )
     assert "SMC's band is the narrowest and PID's the widest" in text
+
+
+def test_fig8_caption_names_no_widest_band_within_seed_to_seed_variation() -> None:
+    traces = _fig8({"PID": 2.9e-3, "SMC": 3e-3, "MSMC": 1e-3})
+    rms = {law: F.errors._law_rms(tr, TRANSIENT_S)[0] for law, tr in traces.items()}
+    gap = rms["SMC"] - rms["PID"]
+    assert 0 < gap < 0.05 * rms["SMC"]  # a few per cent apart in seed 0
+    # Seeds that move the gap by more than half of it: PID and SMC alike.
+    text = F.fig8_caption(traces, seeds=_seeds({"PID": 2.9e-3, "SMC": 3e-3, "MSMC": 1e-3}, 0.05))
+    assert "MSMC's band is the narrowest and PID's and SMC's bands, alike, are the widest" in text
+    assert "motor by motor" not in text
+    # Seeds that hardly move it: the gap is beyond their variation, SMC is the widest.
+    text = F.fig8_caption(traces, seeds=_seeds({"PID": 2.9e-3, "SMC": 3e-3, "MSMC": 1e-3}, 1e-4))
+    assert "MSMC's band is the narrowest and SMC's the widest" in text
+    # One seed, or none: no variation to judge by, so no band is named.
+    for seeds in (None, {law: [v] for law, v in rms.items()}):
+        text = F.fig8_caption(traces, seeds=seeds)
+        assert "the bands are alike" in text and "narrowest" not in text
+        assert "no seed-to-seed variation" in text
+
+
+def test_band_groups_split_only_beyond_the_margin() -> None:
+    total = {"A": 1.0, "B": 1.1, "C": 2.0}
+    seeds = {"A": [1.0, 1.0, 1.0], "B": [1.1, 1.3, 0.9], "C": [2.0, 2.01, 1.99]}
+    # A-B: gap 0.1 against 2 x sd([0.1, 0.3, -0.1]) = 0.4: alike; B-C: 0.9 against 2 x 0.2.
+    assert F.band_groups(total, seeds) == [["A", "B"], ["C"]]
+    seeds["B"] = [1.1, 1.1, 1.1]
+    assert F.band_groups(total, seeds) == [["A"], ["B"], ["C"]]
+    assert F.band_groups(total, None) == [["A", "B", "C"]]
 
 
 def test_fig8_caption_says_when_motors_order_differently() -> None:
     traces = _fig8({"PID": 2e-3, "SMC": 2.5e-3, "MSMC": 1e-3})
     traces["PID"]["e"][:, 1] *= 3.0  # PID widest on e2 only
-    text = F.fig8_caption(traces)
+    rms = {law: F.errors._law_rms(tr, TRANSIENT_S)[0] for law, tr in traces.items()}
+    text = F.fig8_caption(traces, seeds=_seeds(rms, 1e-3))
     assert "PID (e2)" in text and "SMC (e1)" in text
 
 

@@ -206,7 +206,7 @@ def _collect(
         ),
         dis1_identical=all(np.array_equal(dis1[0], d) for d in dis1[1:]),
         figures=write_figures(checks, traces, runs, statistics, tangents, tmp / "figures", damping),
-        captions=figure_captions(traces, tangents),
+        captions=figure_captions(traces, tangents, seed_metrics=seed_metrics),
         tangent_times=tangents,
     )
 

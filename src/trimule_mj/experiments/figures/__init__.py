@@ -14,14 +14,22 @@ from trimule_mj.experiments.figures.common import (
     figure_columns,
     running_rms,
 )
-from trimule_mj.experiments.figures.errors import disturbance_figure, error_figure, fig8_caption
+from trimule_mj.experiments.figures.errors import (
+    MARGIN_SDS,
+    band_groups,
+    disturbance_figure,
+    error_figure,
+    fig8_caption,
+)
 from trimule_mj.experiments.figures.figure_set import figure_captions, iter_figures, write_figures
 from trimule_mj.experiments.figures.torques import torque_comparison_figure, torque_figure
 
 __all__ = [
     "COLUMN_WORDS",
     "FIGURE_COLUMNS",
+    "MARGIN_SDS",
     "WRIST_WORDS",
+    "band_groups",
     "case_figure",
     "disturbance_figure",
     "error_figure",

@@ -4,7 +4,7 @@ caption."""
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from matplotlib.artist import Artist
@@ -175,16 +175,58 @@ def _error_legend(
     legend_below(fig, handles, labels)
 
 
+MARGIN_SDS = 2.0
+"""Fig. 8's caption names a band narrower or wider than the next in its order only when seed
+0's gap between the two exceeds this many standard deviations of that gap over the seeds
+(paired by seed): a gap another seed's draw would rarely reverse."""
+
+
+def band_groups(
+    total: Mapping[str, float], seeds: Mapping[str, Sequence[float]] | None
+) -> list[list[str]]:
+    """The laws in order of their band (``total``: seed 0's RMS, rad), narrowest first,
+    grouped where they are alike: a new group starts only where seed 0's gap to the previous
+    law exceeds :data:`MARGIN_SDS` standard deviations of the same gap over the seeds
+    (``seeds``: {law: the RMS after the transient per seed, paired by seed}). Fewer than two
+    seeds of a pair leave its variation unknown, and the two alike."""
+    order = sorted(total, key=lambda law: total[law])
+    groups = [[order[0]]]
+    for lo, hi in zip(order, order[1:], strict=False):
+        a = np.asarray((seeds or {}).get(lo, ()), float)
+        b = np.asarray((seeds or {}).get(hi, ()), float)
+        apart = False
+        if a.size >= 2 and a.size == b.size:
+            spread = float(np.std(b - a, ddof=1))
+            apart = total[hi] - total[lo] > MARGIN_SDS * spread
+        if apart:
+            groups.append([hi])
+        else:
+            groups[-1].append(hi)
+    return groups
+
+
+def _named(group: list[str], end: str) -> str:
+    if len(group) == 1:
+        return f"{group[0]}'s band is the {end}"
+    return " and ".join(f"{law}'s" for law in group) + f" bands, alike, are the {end}"
+
+
 def fig8_caption(
-    traces: Mapping[str, Mapping[str, np.ndarray]], transient: float = TRANSIENT_S
+    traces: Mapping[str, Mapping[str, np.ndarray]],
+    transient: float = TRANSIENT_S,
+    seeds: Mapping[str, Sequence[float]] | None = None,
 ) -> str:
     """Fig. 8's comparative sentence, computed from the data the figure draws: which law's
     error band after the start transient is the narrowest and which the widest (RMS over
-    the three motors, rad), motor by motor if that differs, and the start transient's peak.
+    the three motors, rad), each named only by a margin beyond seed-to-seed variation
+    (:func:`band_groups`), seed 0's motor-by-motor order where it differs, and the start
+    transient's peak.
 
     Args:
         traces: {law label: traces}, as :func:`error_figure` takes them (``t`` s, ``e`` rad).
         transient: where the after-transient window starts (s).
+        seeds: {law label: RMS over the three motors after ``transient`` per seed (rad),
+            paired by seed}; None or one seed: no seed-to-seed variation, so no band is named.
     """
     laws = list(traces)
     rms = {law: _law_rms(traces[law], transient) for law in laws}
@@ -199,24 +241,27 @@ def fig8_caption(
             f"over the three motors is {sci(total[order[0]])} rad."
         )
     else:
-        text = (
-            f"After the start transient (t >= {transient:g} s) {order[0]}'s band is the "
-            f"narrowest and {order[-1]}'s the widest (RMS over the three motors: {listed})"
+        groups = band_groups(total, seeds)
+        n = min((len(v) for v in (seeds or {}).values()), default=0)
+        rule = (
+            f"a band is named narrower or wider than the next only when seed 0's gap exceeds "
+            f"{MARGIN_SDS:g} standard deviations of that gap over the {n} seeds"
+            if n >= 2
+            else "with one seed there is no seed-to-seed variation to judge a gap by, so "
+            "none is named narrower or wider"
         )
-        per_motor = [{law: float(rms[law][1][i]) for law in order} for i in range(3)]
-        widest = [max(m, key=m.__getitem__) for m in per_motor]
-        narrowest = [min(m, key=m.__getitem__) for m in per_motor]
-        parts = []
-        if any(w != order[-1] for w in widest):
-            parts.append(
-                "the widest motor by motor is "
-                + ", ".join(f"{w} (e{i + 1})" for i, w in enumerate(widest))
+        head = f"After the start transient (t >= {transient:g} s) "
+        if len(groups) == 1:
+            text = head + f"the bands are alike (RMS over the three motors: {listed}; {rule})"
+        else:
+            text = (
+                head
+                + _named(groups[0], "narrowest")
+                + " and "
+                + _named(groups[-1], "widest").replace(" band is the ", " the ")
+                + f" (RMS over the three motors: {listed}; {rule})"
             )
-        if any(w != order[0] for w in narrowest):
-            parts.append(
-                "the narrowest " + ", ".join(f"{w} (e{i + 1})" for i, w in enumerate(narrowest))
-            )
-        text += ("; " + " and ".join(parts) if parts else "") + "."
+        text += _motor_order(rms, groups) + "."
     peaks = {}
     for law in laws:
         tr = traces[law]
@@ -233,3 +278,21 @@ def fig8_caption(
             + "."
         )
     return text
+
+
+def _motor_order(rms: Mapping[str, tuple[float, np.ndarray]], groups: list[list[str]]) -> str:
+    """Seed 0's motor-by-motor widest and narrowest where they differ from a band the caption
+    names (a group of one); nothing where it names none."""
+    laws = [law for g in groups for law in g]
+    per_motor = [{law: float(rms[law][1][i]) for law in laws} for i in range(3)]
+    parts = []
+    for group, pick, end in ((groups[-1], max, "widest"), (groups[0], min, "narrowest")):
+        if len(group) != 1 or len(groups) == 1:
+            continue
+        found = [pick(m, key=m.__getitem__) for m in per_motor]
+        if any(w != group[0] for w in found):
+            parts.append(
+                f"seed 0's {end} motor by motor is "
+                + ", ".join(f"{w} (e{i + 1})" for i, w in enumerate(found))
+            )
+    return ("; " + " and ".join(parts)) if parts else ""

@@ -11,6 +11,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from trimule_mj.experiments.case_study import (
+    FIG8_RUNS,
     SEED,
     TRANSIENT_S,
 )
@@ -19,11 +20,13 @@ from trimule_mj.experiments.figures.cases import case_figure, fig9_caption
 from trimule_mj.experiments.figures.common import (
     COLUMN_WORDS,
     DIS1_WORDS,
+    LABEL,
     WRIST_WORDS,
     column_suffix,
     fig8_traces,
     fig9_traces,
     figure_columns,
+    run_on,
 )
 from trimule_mj.experiments.figures.errors import disturbance_figure, error_figure, fig8_caption
 from trimule_mj.experiments.figures.torques import torque_comparison_figure
@@ -36,16 +39,38 @@ def figure_captions(
     traces: Mapping[str, Mapping[str, np.ndarray]],
     tangent_times: Sequence[float],
     transient: float = TRANSIENT_S,
+    seed_metrics: Mapping[str, Sequence[Mapping[str, Any]]] | None = None,
 ) -> dict[str, str]:
     """The computed sentences of Figs. 8 and 9 per plant, keyed as :func:`write_figures`'
     files (``fig8 nominal``, ``fig9 cad``, ...), from the same {run name: seed-0 traces} and
-    tangent times (s) :func:`write_figures` draws."""
+    tangent times (s) :func:`write_figures` draws; ``seed_metrics`` ({run name: every seed's
+    metrics}) gives Fig. 8 its seed-to-seed variation (:func:`fig8_seeds`)."""
     out: dict[str, str] = {}
     for plant in figure_columns(traces):
-        out[f"fig8 {plant}"] = fig8_caption(fig8_traces(traces, plant), transient)
+        out[f"fig8 {plant}"] = fig8_caption(
+            fig8_traces(traces, plant), transient, fig8_seeds(seed_metrics, plant, transient)
+        )
         out[f"fig9 {plant}"] = fig9_caption(
             fig9_traces(traces, plant), tangent_times, skip=transient
         )
+    return out
+
+
+def fig8_seeds(
+    seed_metrics: Mapping[str, Sequence[Mapping[str, Any]]] | None, plant: str, transient: float
+) -> dict[str, list[float]] | None:
+    """Fig. 8's laws' RMS after the transient per seed on ``plant`` ({law label: rad}, paired
+    by seed): each seed's ``rmse_rad_all_steady``, whose window (motion time t >=
+    :data:`~trimule_mj.sim.metrics.STEADY_AFTER`) is the caption's only when ``transient``
+    is that time; None otherwise, or without seed metrics."""
+    from trimule_mj.sim.metrics import STEADY_AFTER
+
+    if seed_metrics is None or transient != STEADY_AFTER:
+        return None
+    out = {}
+    for name in FIG8_RUNS:
+        values = [m.get("rmse_rad_all_steady") for m in seed_metrics[run_on(name, plant)]]
+        out[LABEL[name.split("-")[0]]] = [float(v) for v in values if v is not None]
     return out
 
 
