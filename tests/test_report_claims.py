@@ -118,6 +118,8 @@ def test_the_tests_words_state_each_seed_counts_floor_and_no_tick_count_argument
         assert ("neither can reach" in words) == bool(short)
         if short:
             assert "with " + " or ".join(map(str, short)) + " seeds neither" in words
+    one = common.test_words(_summary(8, 1))
+    assert "with 1 seed 1/2 = 0.5" in one and "with 1 seed neither can reach" in one
 
 
 def test_a_move_past_the_papers_value_is_an_overshoot_never_progress() -> None:

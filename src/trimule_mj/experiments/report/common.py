@@ -22,6 +22,11 @@ ALPHA = 1.0 - CONFIDENCE
 """Significance level of the ordering tests (one-sided)."""
 
 
+def seeds(n: int) -> str:
+    """``1 seed``, ``8 seeds``."""
+    return f"{n} seed" + ("" if n == 1 else "s")
+
+
 def test_words(summary: Mapping[str, Any]) -> str:
     """How the orderings are tested: the t-test's assumption, and what the sign test and the
     Wilcoxon test can reach with each seed count (2^-n at best, one-sided)."""
@@ -29,7 +34,7 @@ def test_words(summary: Mapping[str, Any]) -> str:
         [summary["servo_seeds"]] if len(summary.get("drives", [])) > 1 else []
     )
     counts = list(dict.fromkeys(counts))
-    floors = " and ".join(f"with {n} seeds 1/{2**n} = {1 / 2**n:.2g}" for n in counts)
+    floors = " and ".join(f"with {seeds(n)} 1/{2**n} = {1 / 2**n:.2g}" for n in counts)
     short = [n for n in counts if 1 / 2**n >= ALPHA]
     return (
         "The orderings are tested paired across seeds: seed s draws the same noise for every "
@@ -46,7 +51,8 @@ def test_words(summary: Mapping[str, Any]) -> str:
         + (
             "; with "
             + " or ".join(str(n) for n in short)
-            + " seeds neither can reach "
+            + (" seed" if short == [1] else " seeds")
+            + " neither can reach "
             + f"{ALPHA:.2g}, so a verdict there rests on the t-test's assumption"
             if short
             else ""
@@ -89,7 +95,7 @@ def test_detail(test: Mapping[str, Any]) -> str:
     with the sign test's p beside it (its chance of happening by luck)."""
     return (
         f"mean diff {test['mean_diff']:.3g}; p_t {number(test['p_t'])}, "
-        f"p_W {number(test['p_wilcoxon'])}; {test['positive_seeds']} of {test['n']} seeds, "
+        f"p_W {number(test['p_wilcoxon'])}; {test['positive_seeds']} of {seeds(test['n'])}, "
         f"p_s {number(test['p_sign'])}"
     )
 
