@@ -15,10 +15,12 @@ import pytest
 import trimule_mj as tm
 from trimule_mj.control import bundled_gains
 from trimule_mj.errors import InputError
-from trimule_mj.plant.drive import Friction, load_drive, parse_drive
+from trimule_mj.plant.drive import Friction, bundled_drive_path, load_drive, parse_drive
+from trimule_mj.plant.drive_params import PARAMS
 from trimule_mj.plant.mjcf import ROTOR_JOINTS, friction_actuator
 from trimule_mj.plant.robot import Robot, plant_model
 from trimule_mj.sim.closed_loop import RunSpec, prepare_run, run_closed_loop
+from trimule_mj.sim.plant_side import TRACE
 from trimule_mj.tomlfile import read_toml
 
 SERVO = load_drive("servo")
@@ -28,6 +30,12 @@ assert SERVO is not None
 COMPLIANT = SERVO.with_changes(
     bits=0, velocity="exact", delay_ticks=0, bandwidth_hz=0.0, friction=False
 )
+
+_RIGID = load_drive(bundled_drive_path("rigid_limit"))
+RIGID_LIMIT_MOTORS = {
+    p.field: getattr(_RIGID, p.field) for p in PARAMS if p.table in ("motor", "start")
+}
+"""The rigid limit's motors and start: the ideal drive's limits, unheld (rigid_limit.toml)."""
 
 
 @pytest.fixture(scope="module")
@@ -314,9 +322,10 @@ def test_the_current_loop_is_a_first_order_lag_limited_after_it() -> None:
         tm.s_path().sample(np.array([0.0]))[0][0], np.zeros(5)
     )
     tau = SERVO.current_time_constant
-    command = np.array([1.0, -2.0, 0.5, 30.0, -100.0])  # the last beyond the 50 N m limit
+    limits = np.array(SERVO.motor_values("peak_torque"))  # the motors' peak
+    command = np.array([0.1, -0.2, 1.5, 0.3, -1.2]) * limits  # two beyond it
+    assert sum(np.abs(command) > limits) == 2
     data.ctrl[:] = command
-    limits = np.array([robot.params.motor_torque_limit] * 3 + [robot.params.wrist_torque_limit] * 2)
     h = model.opt.timestep
     for i in range(1, 41):
         mujoco.mj_step(model, data)
@@ -346,7 +355,7 @@ class TickTagged:
 @pytest.mark.parametrize("delay", [0, 1])
 def test_the_torque_of_tick_k_acts_from_tick_k_plus_delay(robot: Robot, delay: int) -> None:
     law = TickTagged()
-    drive = SERVO.with_changes(delay_ticks=delay)
+    drive = SERVO.with_changes(delay_ticks=delay, held_start=False)  # tick 0's: no hold
     spec = RunSpec("tagged", "dis0", 0, "exact", 0.02, law=law, drive=drive)
     r = run_closed_loop(robot, tm.s_path(), spec, progress=False)
     n = len(r.traces["t"])
@@ -378,7 +387,7 @@ def test_the_tick_runs_at_the_start_of_its_period_on_a_substepped_plant(robot: R
 
 def test_the_law_sees_encoder_counts_and_their_difference(robot: Robot) -> None:
     drive = SERVO.with_changes(velocity_filter_hz=0.0)
-    r = tm.simulate("ctc", disturbance="dis0", duration=0.05, drive=drive, progress=False)
+    r = tm.simulate("ctc", disturbance="dis0", duration=0.3, drive=drive, progress=False)
     theta, rate = r.traces["theta"], r.traces["theta_dot"]
     counts = np.array(SERVO.counts_per_rad())
     whole = theta * counts
@@ -421,6 +430,7 @@ def test_the_rigid_limit_is_the_ideal_drive(robot: Robot) -> None:
     # the bundled stiffness the RMSE is 0.6 % apart. Bounds: about twice the measured values.
     dt = 1e-5
     rigid = COMPLIANT.with_changes(
+        **RIGID_LIMIT_MOTORS,
         screw_stiffness=64 * SERVO.screw_stiffness,
         wrist_stiffness=64 * SERVO.wrist_stiffness,
         physics_dt=dt,
@@ -563,3 +573,124 @@ def test_the_torque_check_on_a_servo_drive_adds_the_motors_friction(robot: Robot
     assert np.all(servo.analytic[("full", "exact")] == ideal.analytic[("full", "exact")])
     off = SERVO.with_changes(friction=False)
     assert not friction_torques(off, rate).any()
+
+
+# ----------------------------------------------------------------------------- the motors
+
+
+class Bang:
+    """A Python law that asks five times the screw motors' peak torque, its sign flipping
+    every tick."""
+
+    name = "bang"
+    uses_model = False
+
+    def reset(self) -> None:
+        self.k = 0
+
+    def __call__(self, obs: object) -> np.ndarray:
+        self.k += 1
+        return np.full(3, 5.0 * SERVO.screw_peak_torque * (-1.0) ** self.k)
+
+
+def test_the_torque_limit_is_the_motors_peak_at_every_physics_step(robot: Robot) -> None:
+    # The law's command beyond the peak is clipped by the plant side (the traced torque is
+    # the peak itself), and the force MuJoCo applies at each of the 16 physics steps of a tick
+    # (through the current loop's lag) never exceeds it; the lag lets it reach 97 % of it.
+    path = tm.s_path()
+    prepared = prepare_run(
+        robot, path, RunSpec("bang", "dis0", 0, "exact", 0.1, law=Bang(), drive=SERVO)
+    )
+    peak = np.array(SERVO.motor_values("peak_torque"))
+    forces = []
+    with prepared.session(prepared.python_tick, through_python=True):
+        for _ in range(prepared.n_steps):
+            mujoco.mj_step(prepared.model, prepared.data)
+            forces.append(prepared.data.actuator_force[:5].copy())
+    force = np.abs(np.array(forces))
+    assert len(force) == 100 * SERVO.steps_per_tick
+    assert np.all(force <= peak * (1 + 1e-12))
+    assert np.all(force[:, :3].max(axis=0) > 0.97 * peak[:3])
+    traced = np.abs(TRACE.view(prepared.rows, "tau")[2:, :3])  # tick 0, 1: the held start's
+    assert traced == pytest.approx(np.full_like(traced, SERVO.screw_peak_torque), rel=1e-15)
+
+
+def test_the_motor_checks_against_a_hand_computed_trace() -> None:
+    # 1000 ticks. Screw 1: a square wave of +-3 N m (RMS 3); screw 2: a sine of amplitude
+    # 3 N m over 5 whole periods (RMS 3 / sqrt 2 = 2.1213); screw 3: -2.5 N m (RMS 2.5); C: 40 N m
+    # at the output (the 200 W motor's 0.637 N m times 50 is 31.85); A: 0. Rated: 2.39 N m the
+    # screws, 31.85 N m the wrist: over are 1, 3 and C. Screw 1's rotor turns at 700 rad/s,
+    # over the 628.3 rad/s (6000 rev/min) the motor allows; the others at 100 rad/s or still.
+    from trimule_mj.sim.metrics import motor_metrics
+
+    n = 1000
+    k = np.arange(n)
+    tau = np.zeros((n, 5))
+    tau[:, 0] = np.where(k % 2 == 0, 3.0, -3.0)
+    tau[:, 1] = 3.0 * np.sin(2 * np.pi * 5 * k / n)
+    tau[:, 2] = -2.5
+    tau[:, 3] = 40.0
+    angle = np.zeros((n, 5))
+    angle[:, 0] = 700.0 * 1e-3 * k
+    angle[:, 1] = -100.0 * 1e-3 * k
+    m = motor_metrics({"tau": tau, "theta": angle, "theta_rotor": angle}, SERVO)
+    rms = [3.0, 3.0 / math.sqrt(2.0), 2.5, 40.0, 0.0]
+    assert m["torque_rms_Nm"] == pytest.approx(rms, rel=1e-12, abs=1e-15)
+    assert m["torque_peak_Nm"] == pytest.approx([3.0, 3.0, 2.5, 40.0, 0.0], rel=1e-3)
+    rated = [2.39] * 3 + [0.637 * 50.0] * 2
+    assert m["torque_rms_ratio"] == pytest.approx(np.array(rms) / rated, rel=1e-12)
+    assert m["over_rated"] == "1 3 C"
+    assert m["speed_max_rad_s"] == pytest.approx([700.0, 100.0, 0.0, 0.0, 0.0], rel=1e-9)
+    assert m["over_speed"] == "1"
+    ideal = motor_metrics({"tau": tau, "theta": angle})
+    assert "over_rated" not in ideal and "torque_rms_ratio" not in ideal  # no motor table
+    assert ideal["torque_rms_Nm"] == m["torque_rms_Nm"]
+
+
+# ----------------------------------------------------------------------------- the held start
+
+
+@pytest.mark.parametrize("law", ["pid", "ctc", "msmc"])
+def test_the_held_start_keeps_every_axis_within_one_encoder_count(robot: Robot, law: str) -> None:
+    # The first pose held 0.5 s (the reference constant) from the servo-on held state: every
+    # encoder stays within one count of its start (6.0e-6 rad on a screw motor, 1.2e-7 rad
+    # on a wrist hinge); the same hold from an unheld start falls by thousands of counts.
+    counts = np.array(SERVO.counts_per_rad())
+
+    def moved(drive: object) -> np.ndarray:
+        r = tm.simulate(law, disturbance="dis0", duration=0.002, settle=0.5, drive=drive,
+                        progress=False)  # fmt: skip
+        theta = r.traces["theta"][r.traces["t"] < 0.0]
+        return np.round(np.abs(theta - theta[0]).max(axis=0) * counts)
+
+    assert np.all(moved(SERVO) <= 1)
+    assert moved(SERVO.with_changes(held_start=False))[:3].max() > 1000
+
+
+def test_the_held_state_is_the_plants_static_equilibrium(robot: Robot) -> None:
+    # The held plant under its holding torques, every rotor free: MuJoCo's accelerations at
+    # the held state are those of the soft loops' regularisation (below 0.05 rad/s^2 of
+    # rotor), the screws carry the load (the three slides' springs stretched by F / k, a few
+    # micrometres), and the torques agree with the analytic model's G_J (its plant, built
+    # under the model's assumptions, to 1e-5 N m).
+    from trimule_mj.model.compiled import FastModel
+    from trimule_mj.plant.probe import held_state
+
+    model = plant_model(robot.params, drive=SERVO)
+    plant = Robot(model, robot.params)
+    theta0 = tm.s_path().sample(np.array([0.0]))[0][0]
+    qpos, torque = held_state(plant, SERVO, theta0)
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    data.ctrl[:5] = torque
+    data.act[:5] = torque
+    mujoco.mj_forward(model, data)
+    assert np.abs(data.qacc[plant.encoder_dof]).max() < 0.05
+    stretch = (
+        qpos[plant.actuated_qpos[:3]] - qpos[plant.encoder_qpos[:3]] / plant.params.screw_ratio
+    )
+    force = -SERVO.screw_stiffness * stretch
+    assert force / plant.params.screw_ratio == pytest.approx(torque[:3], rel=1e-9)
+    assert 1e-7 < np.abs(stretch).max() < 1e-5
+    G_J = FastModel(robot.params).terms(theta0, np.zeros(5))[2]
+    assert torque[:3] == pytest.approx(G_J, abs=1e-5)

@@ -73,6 +73,13 @@ class Law(ABC):
     def reset(self) -> None:  # noqa: B027 - a no-op for the stateless laws, by design
         """Forget any internal state (integrators) before a new run."""
 
+    def hold(self, torque: np.ndarray) -> None:  # noqa: B027 - no-op: a model term holds
+        """Start held (a servo drive's held start, docs/design.md): set the state so that at
+        zero error and rest the law applies ``torque`` (3,) (N m), the holding torque of the
+        analytic model at the start's encoder angles (its G_J). A law with a model term
+        already applies it and has nothing to set (this default); an integrating law without
+        one (PID) starts its integrators there. Called after :meth:`reset`."""
+
     @abstractmethod
     def __call__(self, obs: Observation) -> np.ndarray:
         """(3,) motor torques (N m) for one tick's observation."""

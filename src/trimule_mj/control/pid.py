@@ -67,6 +67,16 @@ def pid_torque(
         tau_out[i] = -(kp[i] * e[i] + ki[i] * integral[i] + kd[i] * e_dot[i])
 
 
+def hold_integral(
+    integral: np.ndarray, ki: np.ndarray, integral_limit: float, torque: npt.ArrayLike
+) -> None:
+    """Set ``integral`` (rad s) in place so that -K_i integral = ``torque`` (N m) on each axis,
+    clamped to |K_i integral| <= ``integral_limit`` (N m) as :func:`pid_torque` clamps it; an
+    axis with K_i = 0 keeps 0."""
+    tau = np.clip(np.asarray(torque, dtype=float), -integral_limit, integral_limit)
+    integral[:] = np.where(ki > 0.0, -tau / np.where(ki > 0.0, ki, 1.0), 0.0)
+
+
 @njit(**JIT)
 def pid_law(obs: np.ndarray, gains: np.ndarray, state: np.ndarray, out: np.ndarray) -> None:
     """The PID's kernel: :func:`pid_torque` on the motors; ``state`` is the (3,) integral."""
@@ -104,6 +114,12 @@ class PID(BuiltinLaw):
         """The integrators (rad s): the kernel's state."""
         return STATE.view(self.state, "integral")
 
+    def hold(self, torque: np.ndarray) -> None:
+        """Start held: the integrators at the holding ``torque`` (3,) (N m),
+        K_i integral = -torque (clamped as the kernel clamps it; an axis without K_i holds
+        nothing)."""
+        hold_integral(self.integral, np.asarray(self.ki, float), self.integral_limit_Nm, torque)
+
     @classmethod
     def design(cls, d: DesignInputs) -> dict[str, Any]:
         """A triple pole at -BANDWIDTH on the identified inertia (docs/tuning.md)."""
@@ -126,6 +142,11 @@ class WristPID:
     def reset(self) -> None:
         """Zero the integrators."""
         self.integral[:] = 0.0
+
+    def hold(self, torque: npt.ArrayLike) -> None:
+        """Start held: the integrators at the holding ``torque`` (2,) (N m), as
+        :meth:`PID.hold`."""
+        hold_integral(self.integral, self.ki, self.integral_limit, torque)
 
     def torque(self, e: npt.ArrayLike, e_dot: npt.ArrayLike, dt: float) -> np.ndarray:
         """(2,) wrist torques (N m) for errors e (rad), e_dot (rad/s), period dt (s)."""

@@ -54,3 +54,23 @@ def wrist_frames(
     R_Ab = R_C @ rot_x(theta_a)
     t = R_Ab[..., :, 2]
     return WristFrames(P, R_C, R_Ab, t, P + params.tool_length * t)
+
+
+def wrist_holding_torque(
+    pose: PlatformPose, theta_c: float, theta_a: float, params: TriMuleParameters = TRIMULE
+) -> np.ndarray:
+    """(2,) the torques (N m) that hold the wrist's hinges (theta_C, theta_A) still against
+    gravity on a platform pose at rest: the analytic model's wrist gravity term.
+
+    Both axes pass through P. The A-axis body's centre of mass lies ``a_axis_com`` along the
+    tool axis from P, the C-axis body's ``c_axis_com`` behind P along z_A; the A hinge holds
+    the A body's weight about the C body's x axis, the C hinge both bodies' about z_A:
+    tau = -u . sum_b (r_b x m_b g).
+    """
+    w = wrist_frames(pose, theta_c, theta_a, params)
+    g = np.array([0.0, -params.gravity, 0.0])
+    r_a = w.R_Abody @ np.array([0.0, 0.0, params.a_axis_com])
+    r_c = w.R_C @ np.array([0.0, 0.0, -params.c_axis_com])
+    moment_a = np.cross(r_a, params.a_axis.mass * g)
+    moment_c = np.cross(r_c, params.c_axis.mass * g)
+    return -np.array([w.R_C[:, 2] @ (moment_a + moment_c), w.R_C[:, 0] @ moment_a])

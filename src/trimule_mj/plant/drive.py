@@ -57,6 +57,7 @@ __all__ = [
     "parse_drive",
     "plant_side_values",
     "read_drive_doc",
+    "torque_limits",
 ]
 
 DRIVES = ("ideal", "servo")
@@ -141,6 +142,15 @@ class _DriveMethods:
         """The rate filter's coefficient per tick, 1 - exp(-2 pi f T) (0: no filter)."""
         f = self.velocity_filter_hz
         return 1.0 - math.exp(-2.0 * math.pi * f * CONTROL_PERIOD_S) if f > 0 else 0.0
+
+    def motor_values(self, quantity: str) -> tuple[float, ...]:
+        """The motors' ``quantity`` ("rated_torque", "peak_torque" or "max_speed") for the five
+        drives (3 screw motors, C, A) where the actuators act: at a screw motor's shaft (N m,
+        rad/s), at a wrist reducer's output (the motor's torque times the gear ratio, its
+        speed divided by it)."""
+        screw, wrist = getattr(self, f"screw_{quantity}"), getattr(self, f"wrist_{quantity}")
+        g = self.wrist_gear if quantity == "max_speed" else 1.0 / self.wrist_gear
+        return (float(screw),) * 3 + (float(wrist) / g,) * 2
 
     def with_changes(self, **changes: Any) -> ServoDrive:
         """A copy with some fields changed (an ablation's drive), checked like a file's."""
@@ -409,6 +419,16 @@ def plant_side_values(drive: ServoDrive | None, layout: str) -> dict[str, Any]:
         for p in PARAMS
         if p.acts is not None and p.acts.layout == layout
     }
+
+
+def torque_limits(drive: ServoDrive | None, params: Any) -> tuple[float, ...]:
+    """The five drives' torque limits (N m; 3 screw motors, then C and A at the wrist's output):
+    a servo drive's motors' peak torque (:meth:`ServoDrive.motor_values`), the ideal drive's
+    ``params.motor_torque_limit`` and ``params.wrist_torque_limit`` (the paper's drive has no
+    motor table; docs/specification.md, section 4.7)."""
+    if drive is None:
+        return (params.motor_torque_limit,) * 3 + (params.wrist_torque_limit,) * 2
+    return drive.motor_values("peak_torque")
 
 
 def axial_modes(drive: ServoDrive, params: Any, r_A: Any = None) -> Any:

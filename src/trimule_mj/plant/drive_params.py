@@ -190,6 +190,16 @@ def _divides_period(dt: float, values: Mapping[str, Any]) -> str:
     return divides_period(dt)
 
 
+def _at_least(field: str, key: str) -> Callable[[float, Mapping[str, Any]], str]:
+    """The rule "at least the value of ``field``" (its drive-file key ``key`` in the message)."""
+
+    def rule(x: float, values: Mapping[str, Any]) -> str:
+        low = values[field]
+        return "" if x >= low else f"expected >= {key} ({_g(low)})"
+
+    return rule
+
+
 def _at_least_coulomb(static: float, values: Mapping[str, Any]) -> str:
     coulomb = values["coulomb"]
     return "" if static >= coulomb else f"expected >= coulomb_N_m ({coulomb})"
@@ -202,6 +212,8 @@ TABLES: dict[str, str] = {
     "screw": "the ball screws' axial stiffness",
     "wrist": "the wrist reducers",
     "friction": "friction of the axes",
+    "motor": "the motors as sized: rated and peak torque and highest speed, at the motor shaft",
+    "start": "the state a run starts in",
 }
 """The drive file's tables, in file order, with what each holds."""
 
@@ -334,6 +346,52 @@ PARAMS: tuple[DriveParam, ...] = (
         "friction.enabled",
         "bool",
         doc="whether the axes have friction (the tables friction.screw and friction.wrist)",
+        default=True,
+        ideal=False,
+    ),
+    *(
+        param
+        for axis, where in (
+            ("screw", "a screw motor"),
+            ("wrist", "a wrist motor, before its reducer"),
+        )
+        for param in (
+            DriveParam(
+                f"{axis}_rated_torque",
+                f"motor.{axis}_rated_torque_N_m",
+                "number",
+                doc=f"the rated (continuous) torque of {where}: the RMS torque a run may ask",
+                unit="N m",
+                bound=POSITIVE,
+                ideal=math.inf,
+            ),
+            DriveParam(
+                f"{axis}_peak_torque",
+                f"motor.{axis}_peak_torque_N_m",
+                "number",
+                doc=f"the peak (instantaneous) torque of {where}: the drive's torque limit",
+                unit="N m",
+                bound=POSITIVE,
+                rule=_at_least(f"{axis}_rated_torque", f"motor.{axis}_rated_torque_N_m"),
+                ideal=math.inf,
+            ),
+            DriveParam(
+                f"{axis}_max_speed",
+                f"motor.{axis}_max_speed_rad_per_s",
+                "number",
+                doc=f"the highest speed of {where}",
+                unit="rad/s",
+                bound=POSITIVE,
+                ideal=math.inf,
+            ),
+        )
+    ),
+    DriveParam(
+        "held_start",
+        "start.held",
+        "bool",
+        doc="the run starts held at servo-on: the plant in static equilibrium under gravity, "
+        "the drives applying the holding torque, each law's integrators holding it",
         default=True,
         ideal=False,
     ),

@@ -401,7 +401,7 @@ def _servo_parts(p: TriMuleParameters, drive: ServoDrive | None) -> dict[str, st
 {reducers}
   </tendon>
 """
-    limits = [p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2
+    limits = drive.motor_values("peak_torque")  # the motors' peak, at the rotor hinges
     drives = []
     for name, joint, limit in zip(("motor1", "motor2", "motor3", "motor_C", "motor_A"),
                                   ROTOR_JOINTS, limits, strict=True):  # fmt: skip
@@ -411,7 +411,8 @@ def _servo_parts(p: TriMuleParameters, drive: ServoDrive | None) -> dict[str, st
                           f'dynprm="{_f(tau)}" gainprm="1" actearly="true" {rng}/>')  # fmt: skip
         else:
             drives.append(f'    <motor name="{name}" joint="{joint}" gear="1" {rng}/>')
-    actuators = "\n    <!-- The drives: torque commands on the rotors"
+    actuators = ("\n    <!-- The drives: torque commands on the rotors, limited to the motors' "
+                 "peak torque (the wrist's at the reducer's output)")
     actuators += (f", through the current loop's lag (tau = {tau:.4g} s), limited after it" if tau > 0
                   else " (no current-loop lag)") + ". -->\n" + "\n".join(drives)  # fmt: skip
     if drive.friction:

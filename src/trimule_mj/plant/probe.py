@@ -12,6 +12,7 @@ for (tau, lambda) at a loop-consistent (qpos, qvel, qacc).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -19,6 +20,9 @@ import numpy.typing as npt
 
 from trimule_mj.errors import InputError
 from trimule_mj.plant.robot import Robot
+
+if TYPE_CHECKING:
+    from trimule_mj.plant.drive import ServoDrive
 
 CONNECT_SITES = (("A1_limb", "A1_platform"), ("A2_limb", "A2_platform"), ("A3_limb", "A3_platform"))
 
@@ -174,3 +178,92 @@ def kinematics_of_rows(
     site_xpos = next(stacked)[:, site_ids]
     site_xmat = next(stacked).reshape(k, model.nsite, 3, 3)[:, site_ids]
     return xpos, xquat, site_xpos, site_xmat
+
+
+def held_state(
+    robot: Robot, drive: ServoDrive, joints5: npt.ArrayLike, iterations: int = 3
+) -> tuple[np.ndarray, np.ndarray]:
+    """A servo plant held at servo-on: its rotors at ``joints5`` (rad; the encoders' angles),
+    the rest in static equilibrium under gravity, the screws and reducers deflected by the
+    load; and the torques the drives apply to hold it there (docs/design.md, "The held start").
+
+    The load side's holding forces f (N on the three slides, N m on the wrist hinges) solve
+    the closed chain's statics with the plant's own terms, c = S^T f + J_eq^T lambda on every
+    dof but the rotors' (c: MuJoCo's bias, gravity at rest); the screws and reducers carry them
+    as a deflection, q = (p / 2 pi) theta_m - f / k and theta = theta_m - f / k_w; the loops
+    are closed again at the deflected slides, and f is solved there anew (``iterations``
+    times: a few micrometres move f by parts in 1e-6). The drives' torques at the rotors are
+    then (p / 2 pi) f on a screw motor and f on a wrist rotor (output side).
+
+    Args:
+        robot: the servo plant (its rotors are the encoders' joints).
+        drive: its servo drive (the screws' and reducers' stiffness).
+        joints5: the rotors' angles theta_1..3 (motor angles), theta_C, theta_A (rad).
+        iterations: how often f is solved at the deflected state.
+
+    Returns:
+        (qpos of the held plant, the five drives' holding torques (N m)).
+
+    Raises:
+        InputError: ``robot`` is not a servo plant.
+    """
+    if not robot.servo:
+        raise InputError("held_state needs a servo plant (a drive's rotors)")
+    theta_m = np.asarray(joints5, dtype=float).reshape(5)
+    probe = PlantProbe(robot)
+    m = robot.model
+    s = robot.params.screw_ratio
+    load_dofs = np.setdiff1d(np.arange(m.nv), robot.encoder_dof)
+    S = np.zeros((m.nv, 5))
+    S[robot.actuated_dof, np.arange(5)] = 1.0
+    stiffness = np.array([drive.screw_stiffness] * 3 + [drive.wrist_stiffness] * 2)
+    load = theta_m.copy()
+    f = np.zeros(5)
+    for _ in range(iterations + 1):
+        qpos, _ = robot.plant_state(load, np.zeros(5))
+        qpos[robot.encoder_qpos] = theta_m
+        probe.set_state(qpos)
+        J, _ = probe.equality_jacobian()
+        A = np.hstack([S[load_dofs], J[:, load_dofs].T])
+        f = np.linalg.solve(A, probe.data.qfrc_bias[load_dofs])[:5]
+        # The deflection in encoder units: s (f / k) on a slide's motor angle, f / k_w on a hinge.
+        load = theta_m - np.r_[s * f[:3] / stiffness[:3], f[3:] / stiffness[3:]]
+    return _static_solve(probe, qpos, np.r_[f[:3] / s, f[3:]], load_dofs)
+
+
+def _static_solve(
+    probe: PlantProbe, qpos: np.ndarray, torque: np.ndarray, free: np.ndarray, steps: int = 3
+) -> tuple[np.ndarray, np.ndarray]:
+    """Newton on MuJoCo's own accelerations at rest: the ``free`` dofs' positions (hinges and
+    slides, one qpos per dof) and the five drives' torques such that qacc = 0 with the drives'
+    command and current-loop state at ``torque`` (N m). The rigid statics of
+    :func:`held_state` leave the loops' soft constraints (solref, solimp) out; this takes them
+    in, so the held plant does not sag by the few tens of nanometres they give (a few encoder
+    counts of rotor). Finite-difference Jacobian, ``steps`` updates."""
+    m, d = probe.model, probe.data
+    acts = m.actuator_actadr[:5]
+
+    def qacc(q: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        d.qpos[:], d.qvel[:] = q, 0.0
+        d.ctrl[:5] = tau
+        d.act[acts[acts >= 0]] = tau[acts >= 0]
+        mujoco.mj_forward(m, d)
+        return d.qacc.copy()
+
+    q, tau = qpos.copy(), torque.copy()
+    h_q, h_tau = 1e-9, 1e-6
+    for _ in range(steps):
+        r = qacc(q, tau)
+        J = np.zeros((m.nv, len(free) + 5))
+        for c, dof in enumerate(free):
+            dq = q.copy()
+            dq[m.jnt_qposadr[m.dof_jntid[dof]]] += h_q
+            J[:, c] = (qacc(dq, tau) - r) / h_q
+        for k in range(5):
+            dt = tau.copy()
+            dt[k] += h_tau
+            J[:, len(free) + k] = (qacc(q, dt) - r) / h_tau
+        x = np.linalg.lstsq(J, -r, rcond=None)[0]
+        q[m.jnt_qposadr[m.dof_jntid[free]]] += x[: len(free)]
+        tau = tau + x[len(free) :]
+    return q, tau

@@ -23,12 +23,15 @@ from trimule_mj.control.base import CompiledLaw
 from trimule_mj.control.gains import GainSet
 from trimule_mj.control.pid import WristPID
 from trimule_mj.errors import InputError, SimulationError
+from trimule_mj.model import kinematics as kin
 from trimule_mj.model.compiled import FastModel
+from trimule_mj.model.wrist import wrist_holding_torque
 from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.path.program import Reference
 from trimule_mj.path.programs import rapid_ticks
 from trimule_mj.plant.disturbance import make_disturbance
-from trimule_mj.plant.probe import CONNECT_SITES
+from trimule_mj.plant.drive import plant_side_values, torque_limits
+from trimule_mj.plant.probe import CONNECT_SITES, held_state
 from trimule_mj.plant.robot import Robot, plant_model
 from trimule_mj.sim import plant_side as io
 from trimule_mj.sim.metrics import (
@@ -120,10 +123,14 @@ def prepare_run(
 
     data = mujoco.MjData(model)
     qpos0, qvel0 = plant.plant_state(ref[0], np.zeros(5))
+    holding = None
+    if drive is not None and drive.held_start:  # servo-on: held in static equilibrium
+        qpos0, holding = held_state(plant, drive, qpos0[plant.encoder_qpos])
+        _apply_holding(model, data, holding)
     data.qpos[:] = qpos0
     data.qvel[:] = qvel0
 
-    run, icfg, consts, work = _packed(robot, plant, model, spec, law, wrist, hold, qpos0)
+    run, icfg, consts, work = _packed(robot, plant, model, spec, law, wrist, hold, qpos0, holding)
     schedule = io.pack_schedule(
         ref, ref_dot, ref_ddot, disturbance.motor_torque, disturbance.tool_force
     )
@@ -186,9 +193,14 @@ def _packed(
     wrist: Any,
     hold: int,
     qpos0: np.ndarray,
+    holding: np.ndarray | None = None,
 ) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
     """The run's tick (compiled or Python-called) and its packed plant side: the integer
-    configuration, the constants and the work state (:mod:`trimule_mj.sim.plant_side`)."""
+    configuration, the constants and the work state (:mod:`trimule_mj.sim.plant_side`).
+
+    ``holding`` (N m, 5): a held start's drive torques (:func:`held_state`), the delayed
+    command's start; the law and the wrist PID then start holding what the analytic model
+    says holds the encoders' start angles (:func:`_hold_law`)."""
     dt = CONTROL_DT
     drive = spec.drive
     p = robot.params
@@ -205,14 +217,19 @@ def _packed(
         hold,
         drive,
     )
+    fast = FastModel(p, spec.variant)
+    theta0 = qpos0[plant.encoder_qpos] * plant.encoder_scale
+    c = np.asarray(plant_side_values(drive, "consts")["counts"], dtype=float)  # 0: exact
+    theta0 = np.where(c > 0, np.floor(theta0 * c) / np.where(c > 0, c, 1.0), theta0)
+    if holding is not None:
+        _hold_law(fast, law, wrist, theta0, p)
     if isinstance(law, CompiledLaw):
         run: Any = compiled_tick(law.kernel)
         law_gains, law_state = law.gain_vector(), law.state
     else:
         run = PythonTick(law, uses_model)
         law_gains, law_state = np.zeros(0), np.zeros(0)
-    fast = FastModel(p, spec.variant)
-    limits = [p.motor_torque_limit] * 3 + [p.wrist_torque_limit] * 2
+    limits = torque_limits(drive, p)  # a servo drive's motors' peak, the ideal drive's own
     consts = io.pack_constants(
         plant.encoder_scale,
         limits,
@@ -223,11 +240,31 @@ def _packed(
         law_gains,
         drive,
     )
-    theta0 = qpos0[plant.encoder_qpos] * plant.encoder_scale
-    c = io.CONSTS.view(consts, "counts")
-    theta0 = np.where(c > 0, np.floor(theta0 * c) / np.where(c > 0, c, 1.0), theta0)
-    work = io.pack_work(fast.r_A, wrist.integral, law_state, theta0)
+    pending = np.zeros(5) if holding is None else holding
+    work = io.pack_work(fast.r_A, wrist.integral, law_state, theta0, pending)
     return run, icfg, consts, work
+
+
+def _apply_holding(model: mujoco.MjModel, data: mujoco.MjData, torque: np.ndarray) -> None:
+    """A held start's drives (``torque``, N m, the five drive actuators in order): the command
+    and the current loop's filter state at the holding torque."""
+    for k in range(5):
+        data.ctrl[k] = torque[k]
+        if model.actuator_actadr[k] >= 0:  # the current loop's lag (filterexact)
+            data.act[model.actuator_actadr[k]] = torque[k]
+
+
+def _hold_law(fast: FastModel, law: Any, wrist: WristPID, theta0: np.ndarray, p: Any) -> None:
+    """A held start's law side, from what the controller can know: the analytic model at the
+    encoders' start angles ``theta0`` (rad). The law holds G_J (:meth:`Law.hold`; a law without
+    ``hold`` starts as it is), the wrist PID the model's wrist gravity term
+    (:func:`~trimule_mj.model.wrist.wrist_holding_torque`)."""
+    G_J = fast.terms(theta0, np.zeros(5))[2].copy()
+    hold = getattr(law, "hold", None)
+    if callable(hold):
+        hold(G_J)
+    pose = kin.platform_pose(fast.r_A)
+    wrist.hold(wrist_holding_torque(pose, float(theta0[3]), float(theta0[4]), p))
 
 
 def run_closed_loop(

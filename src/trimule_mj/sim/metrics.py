@@ -50,7 +50,7 @@ def vibration(x: np.ndarray, dt: float = CONTROL_DT) -> np.ndarray:
 
 Kind = Literal["label", "measure", "time", "table"]
 Window = Literal["whole", "steady"]
-Over = Literal["", "motor", "wrist", "screw"]
+Over = Literal["", "motor", "wrist", "screw", "drive"]
 Reduce = Literal["value", "max", "mean"]
 
 OVER_SUFFIXES: dict[str, tuple[str, ...]] = {
@@ -58,9 +58,21 @@ OVER_SUFFIXES: dict[str, tuple[str, ...]] = {
     "motor": ("1", "2", "3"),
     "wrist": ("C", "A"),
     "screw": ("1", "2", "3"),
+    "drive": ("1", "2", "3", "C", "A"),
 }
 """The entries of a metric's list, by what it runs over: the three active motors, the wrist's
-C and A hinges, the three screws ("": one number). A study's columns suffix them (``.1``)."""
+C and A hinges, the three screws, the five drives (the three screw motors, then C and A; ""
+: one number). A study's columns suffix them (``.1``)."""
+
+MOTOR_WINDOW = (
+    "over the motion (t >= 0; a settled start's hold left out, as every metric leaves it out: "
+    "it holds the first pose at its gravity torque, a lighter duty that would only lower the "
+    "RMS); the motors' thermal time constants (minutes) are far longer than a run, so the "
+    "run's RMS stands for the path repeated back to back"
+)
+"""The window of the motor checks (docs/metrics.md)."""
+NO_MOTOR_TABLE = "a servo drive's run (the ideal drive has no motor table: not applicable)"
+"""When the checks against a motor table are present."""
 
 
 @dataclass(frozen=True)
@@ -268,6 +280,56 @@ METRICS: tuple[Metric, ...] = (
     ),
     Metric("wrist_rmse_rad", "wrist RMSE C, A", "rad", "RMSE of theta_C and theta_A", over="wrist"),
     Metric(
+        "torque_rms_Nm",
+        "RMS torque",
+        "N m",
+        "RMS of each drive's torque command (after the limit; the wrist's at its output), "
+        + MOTOR_WINDOW,
+        over="drive",
+    ),
+    Metric(
+        "torque_peak_Nm",
+        "peak torque",
+        "N m",
+        "largest abs of each drive's torque command over the motion (within the limit: the "
+        "drive clips at it)",
+        over="drive",
+    ),
+    Metric(
+        "speed_max_rad_s",
+        "top speed",
+        "rad/s",
+        "largest abs of each drive's true speed over the motion (a rotor's, or on the ideal "
+        "drive the joint's motor angle; the wrist's at its output), per-tick difference",
+        over="drive",
+        when="a run's traces (at least two ticks)",
+    ),
+    Metric(
+        "torque_rms_ratio",
+        "RMS / rated torque",
+        "1",
+        "torque_rms_Nm over the motor's rated torque per drive (1: at rated; above 1 the motor "
+        "overheats); tables quote the worst drive's",
+        over="drive",
+        reduce="max",
+        seeds=True,
+        when=NO_MOTOR_TABLE,
+    ),
+    Metric(
+        "over_rated",
+        "over rated",
+        "",
+        "the drives whose RMS torque exceeds the motor's rated torque (1 2 3 C A), '' if none",
+        when=NO_MOTOR_TABLE,
+    ),
+    Metric(
+        "over_speed",
+        "over speed",
+        "",
+        "the drives whose top speed exceeds the motor's highest speed (1 2 3 C A), '' if none",
+        when=NO_MOTOR_TABLE + " with `speed_max_rad_s`",
+    ),
+    Metric(
         "loop_closure_max_m",
         "loop closure max",
         "m",
@@ -469,6 +531,7 @@ def compute_metrics(
         "wall_time_s": float(wall),
         "realtime_factor": float(sim_time / wall),
     }
+    metrics.update(motor_metrics(traces, getattr(spec, "drive", None)))
     steady = t >= STEADY_AFTER
     if model is not None and trajectory is not None and "qpos" in traces:
         metrics.update(_tool_tip_entries(traces, model, trajectory, tip_axis, tip_r, steady))
@@ -484,6 +547,36 @@ def compute_metrics(
     if undefined:
         metrics["undefined"] = undefined
     return metrics
+
+
+def motor_metrics(traces: Mapping[str, np.ndarray], drive: Any = None) -> dict[str, Any]:
+    """The motor checks of a run's (motion) traces: each drive's RMS and peak torque (N m) of
+    ``tau`` and top speed (rad/s; the per-tick difference of ``theta_rotor``, a servo plant's
+    true rotor angles, else of ``theta``), and with a servo ``drive``'s motor table
+    (:meth:`~trimule_mj.plant.drive.ServoDrive.motor_values`) the RMS over rated and the
+    drives over rated or over speed, named by :data:`OVER_SUFFIXES` ``["drive"]``."""
+    tau = np.asarray(traces["tau"], dtype=float)
+    rms = np.sqrt(np.mean(tau**2, axis=0))
+    out: dict[str, Any] = {
+        "torque_rms_Nm": rms.tolist(),
+        "torque_peak_Nm": np.max(np.abs(tau), axis=0).tolist(),
+    }
+    angle = traces.get("theta_rotor", traces.get("theta"))
+    top = None
+    if angle is not None and len(angle) > 1:  # a run's traces have them (a bare trace may not)
+        top = np.max(np.abs(np.diff(np.asarray(angle, dtype=float), axis=0)), axis=0)
+        top /= CONTROL_DT
+        out["speed_max_rad_s"] = top.tolist()
+    if drive is None:
+        return out
+    names = OVER_SUFFIXES["drive"]
+    rated = np.asarray(drive.motor_values("rated_torque"))
+    out["torque_rms_ratio"] = (rms / rated).tolist()
+    out["over_rated"] = " ".join(n for n, x in zip(names, rms > rated, strict=True) if x)
+    if top is not None:
+        fastest = np.asarray(drive.motor_values("max_speed"))
+        out["over_speed"] = " ".join(n for n, x in zip(names, top > fastest, strict=True) if x)
+    return out
 
 
 def _tool_tip_entries(

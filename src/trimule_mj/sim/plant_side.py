@@ -417,12 +417,19 @@ def pack_work(
     wrist_integral: npt.ArrayLike,
     law_state: npt.ArrayLike,
     enc_prev: npt.ArrayLike = (0.0,) * 5,
+    tau_pending: npt.ArrayLike = (0.0,) * 5,
 ) -> np.ndarray:
     """``work``: zeros, with the FK warm start r_A (m), the wrist integrators (rad s), the
-    law's state and the encoders' previous reading (rad: the first tick's, so that its rate
-    estimate is zero, the plant at rest) in their slots."""
+    law's state, the encoders' previous reading (rad: the first tick's, so that its rate
+    estimate is zero, the plant at rest) and the delayed torques that act at the first tick
+    (N m: a held start's holding torques) in their slots."""
     return WORK.pack(
-        {"r_state": r_state, "wrist_integral": wrist_integral, "enc_prev": enc_prev},
+        {
+            "r_state": r_state,
+            "wrist_integral": wrist_integral,
+            "enc_prev": enc_prev,
+            "tau_pending": tau_pending,
+        },
         tail=law_state,
     )
 
