@@ -230,7 +230,10 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             )
         self.model_terms = model_terms
         self.n_obs = N_OBS if model_terms else N_PLAIN
-        limit = self.robot.params.motor_torque_limit
+        from trimule_mj.plant.drive import torque_limits
+
+        # The drives' limit: a servo drive's screw motors' peak, the ideal drive's own.
+        limit = float(torque_limits(self.run_spec.drive, self.robot.params)[0])
         if action_limit is not None:
             if not (isinstance(action_limit, int | float) and 0 < action_limit <= limit):
                 raise InputError(

@@ -302,7 +302,6 @@ METRICS: tuple[Metric, ...] = (
         "largest abs of each drive's true speed over the motion (a rotor's, or on the ideal "
         "drive the joint's motor angle; the wrist's at its output), per-tick difference",
         over="drive",
-        when="a run's traces (at least two ticks)",
     ),
     Metric(
         "torque_rms_ratio",
@@ -327,7 +326,7 @@ METRICS: tuple[Metric, ...] = (
         "over speed",
         "",
         "the drives whose top speed exceeds the motor's highest speed (1 2 3 C A), '' if none",
-        when=NO_MOTOR_TABLE + " with `speed_max_rad_s`",
+        when=NO_MOTOR_TABLE,
     ),
     Metric(
         "loop_closure_max_m",
