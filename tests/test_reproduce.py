@@ -147,13 +147,16 @@ def test_the_job_measures_its_floor_and_splits_it_by_section(quick_report: Path)
     quotes (timings: nothing is asserted of their size)."""
     from trimule_mj.experiments.job_floor import section_of
     from trimule_mj.experiments.reproduce_plan import plan_reproduction
+    from trimule_mj.plant.drive import drive_label
 
     summary = json.loads((quick_report / "summary.json").read_text())
     floor = summary["floor"]
     plan = plan_reproduction(quick_report, True, 2, None, None, "servo", None)
     assert sum(s["jobs"] for s in floor["sections"].values()) == summary["jobs"] == len(plan.jobs)
     assert set(floor["sections"]) == {section_of(j) for j in plan.jobs}
-    plants = {f"{j.plant} plant, {j.drive} drive" for j in plan.jobs if j.kind == "run"}
+    plants = {
+        f"{j.plant} plant, {drive_label(j.drive)} drive" for j in plan.jobs if j.kind != "torques"
+    }
     assert set(floor["us_per_tick"]) == plants
     assert floor["us_per_tick"]["nominal plant, servo drive"] > 0
     total = sum(s["floor_s"] for s in floor["sections"].values())
@@ -164,6 +167,32 @@ def test_the_job_measures_its_floor_and_splits_it_by_section(quick_report: Path)
         f"the job took {floor['ratio']:.2f} times its floor"
         in (quick_report / "report.md").read_text()
     )
+
+
+def test_the_drive_ablation_runs_inside_the_main_job(quick_report: Path) -> None:
+    """With no finished drives study, the job runs the ablation itself: every law and drive of
+    the bundled study, seed 0, and the report's ablation says where its numbers come from."""
+    from trimule_mj.experiments.case_study import ablation_duration
+    from trimule_mj.experiments.study.spec import load_study
+    from trimule_mj.plant.drive import drive_label
+
+    summary = json.loads((quick_report / "summary.json").read_text())
+    study = summary["drive_study"]
+    spec = load_study("drives")
+    assert study["folder"] is None and study["duration_s"] == ablation_duration(True)
+    table = study["table"]
+    assert list(table["laws"]) == list(spec.controllers)
+    assert sorted(table["drives"]) == sorted(drive_label(d) for d in spec.drives)
+    for law, cells in table["laws"].items():
+        assert all(c["seeds"] == 1 and c["failed"] == 0 for c in cells.values()), law
+    # The ablation's runs are not the report's runs, and they write no run folder.
+    assert not any(n.startswith("ablation-") for n in summary["runs"])
+    assert not any(p.name.startswith("ablation-") for p in (quick_report / "runs").iterdir())
+    assert summary["floor"]["sections"]["drive ablation"]["jobs"] == len(spec.drives) * len(
+        spec.controllers
+    )
+    report = (quick_report / "report.md").read_text()
+    assert "From this job's own ablation runs (seed 0, the first 1 s of the S path" in report
 
 
 TIME_KEYS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s", "startup_s")

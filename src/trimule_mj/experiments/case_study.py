@@ -83,7 +83,22 @@ SERVO_SEEDS = SEEDS
 drive's, so that the servo claims stand on the same tests (the Wilcoxon test's smallest
 p-value with 8 pairs is 1/128; with the 3 seeds of the first servo drive it was 1/8, never
 reaching 0.05). The main job's budget per section: docs/design.md, "The main job's cost"."""
+ABLATION_DURATION = 4.0
+"""Seconds of the S path each run of the drive ablation in the main job covers (seed 0, dis1,
+every law and drive of the bundled ``drives`` study): 78 servo-plant runs of 4 s, a quarter of
+the path, about as long as the servo paper cases of 8 seeds' other sections' share of the budget
+allows (docs/design.md, "The main job's cost"); the path's first quarter holds its first arc
+and join, where the laws' errors peak. A finished ``trimule study drives`` (the whole path, 2
+seeds) replaces it in the report (``--drive-study``). Quick mode: QUICK_DURATION."""
 QUICK_SERVO_SEEDS = 1
+
+
+def ablation_duration(quick: bool) -> float:
+    """The main job's ablation runs' length (s): :data:`ABLATION_DURATION`, or
+    :data:`QUICK_DURATION` in quick mode."""
+    return QUICK_DURATION if quick else ABLATION_DURATION
+
+
 """Seeds per noisy servo case under ``--quick``."""
 
 

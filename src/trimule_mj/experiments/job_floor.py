@@ -18,14 +18,17 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from trimule_mj.experiments.jobs import Job, JobOutcome, job_reference
+from trimule_mj.plant.drive import drive_label
 from trimule_mj.sim.closed_loop import CONTROL_DT
 
 
 def section_of(job: Job) -> str:
-    """The main job's section a job belongs to, for the budget: the torque checks, the part
-    program, or the S-path runs by drive, plant and start."""
+    """The main job's section a job belongs to, for the budget: the torque checks, the drive
+    ablation, the part program, or the S-path runs by drive, plant and start."""
     if job.kind == "torques":
         return "torque checks"
+    if job.kind == "ablation":
+        return "drive ablation"
     if job.program:
         return f"part program ({job.drive} drive)"
     start = ", settled" if job.settle else ""
@@ -48,7 +51,7 @@ def _plant_costs(
     chosen: dict[tuple[str, str], tuple[int, Job, JobOutcome]] = {}
     for job in jobs:
         outcome = outcomes[(job.name, job.seed)]
-        if job.kind != "run" or not outcome.traces or job.disturbance == "cut":
+        if job.kind == "torques" or not outcome.traces or job.disturbance == "cut":
             continue
         key, n = (job.plant, job.drive), len(outcome.traces["t"])
         if key not in chosen or n > chosen[key][0]:
@@ -78,7 +81,7 @@ def job_floor(
     sections: dict[str, dict[str, float]] = {}
     for job in jobs:
         outcome = outcomes[(job.name, job.seed)]
-        if job.kind == "run":
+        if job.kind != "torques":
             floor = _ticks(job, outcome) * costs[(job.plant, job.drive)]
         else:
             floor = outcome.wall_time_s
@@ -90,6 +93,8 @@ def job_floor(
     return {
         "workers": workers,
         "floor_s": total / workers,
-        "us_per_tick": {f"{p} plant, {d} drive": 1e6 * c for (p, d), c in costs.items()},
+        "us_per_tick": {
+            f"{p} plant, {drive_label(d)} drive": 1e6 * c for (p, d), c in costs.items()
+        },
         "sections": sections,
     }

@@ -32,6 +32,7 @@ from trimule_mj.experiments.case_study import (
     SETTLE_S,
     STARTS,
     VARIANT,
+    ablation_duration,
     program_run_name,
     run_name,
     torque_job,
@@ -47,7 +48,8 @@ class Job:
 
     Attributes:
         name: run name (``pid-dis1``, ``pid-dis1-cad``, ...) or a torque check's.
-        kind: "run" or "torques".
+        kind: "run", "torques", or "ablation" (a run of the drive ablation: its metrics go
+            to the ablation's table, not to the report's runs, and it writes no run folder).
         controller, disturbance, seed, duration: the run's spec (duration None: whole path).
         gains_path: the gain file the worker loads (validated beforehand).
         torque_dt: sampling step of the torque check (s).
@@ -162,7 +164,60 @@ def job_list(
         )
         for law in PROGRAM_LAWS
     ]
+    if len(drives) > 1:
+        jobs += ablation_jobs(gain_paths, quick)
     return jobs + later
+
+
+ABLATION_PREFIX = "ablation"
+"""The drive ablation's run names: ``ablation-<law>-<drive label>``."""
+
+
+def ablation_jobs(gain_paths: Mapping[str, Mapping[str, Path]], quick: bool) -> list[Job]:
+    """The drive ablation in the main job: every law and drive of the bundled ``drives`` study
+    (``studies/drives.toml``) under its disturbance, seed 0, over the first
+    :data:`~trimule_mj.experiments.case_study.ABLATION_DURATION` s of the S path, each law
+    with the servo gain set on every drive (so that the rows differ by the drive alone)."""
+    from trimule_mj.experiments.study.spec import load_study
+
+    study = load_study("drives")
+    duration = ablation_duration(quick)
+    paths = gain_paths[study.gain_set]
+    return [
+        Job(
+            f"{ABLATION_PREFIX}-{law}-{drive_label(drive)}",
+            "ablation",
+            law,
+            disturbance,
+            SEED,
+            duration,
+            str(paths[law]),
+            drive=drive,
+        )
+        for drive in study.drives
+        for law in study.controllers
+        for disturbance in study.disturbances
+    ]
+
+
+def ablation_rows(
+    jobs: Sequence[Job], outcomes: Mapping[tuple[str, int], JobOutcome]
+) -> list[dict[str, Any]]:
+    """The drive ablation's runs as rows of a drives study's table (controller, drive, status
+    and the flattened metrics), what :func:`~trimule_mj.experiments.ablation.ablation_table`
+    reads."""
+    from trimule_mj.experiments.study.execution import flatten_metrics
+
+    return [
+        {
+            "controller": job.controller,
+            "drive": job.drive,
+            "status": "ok",
+            **flatten_metrics(outcomes[(job.name, job.seed)].metrics),
+        }
+        for job in jobs
+        if job.kind == "ablation"
+    ]
 
 
 def job_reference(job: Job) -> Any:

@@ -56,13 +56,14 @@ from trimule_mj.experiments.case_study import (
     SERVO_SEEDS,
     SETTLE_S,
     VARIANT,
+    ablation_duration,
     report_cases,
     run_name,
     torque_job,
 )
 from trimule_mj.experiments.damping import DAMPING_STUDY_DIR, damping_ratios, read_damping_study
 from trimule_mj.experiments.figures import figure_captions, write_figures
-from trimule_mj.experiments.jobs import drive_label, records, run_jobs
+from trimule_mj.experiments.jobs import ablation_rows, drive_label, records, run_jobs
 from trimule_mj.experiments.report import columns_of, read_table, versions, write_report
 from trimule_mj.experiments.report.damping import damping_summary
 from trimule_mj.experiments.report.drive import ablation_summary
@@ -133,8 +134,14 @@ def reproduce(
         floor["measured_in_s"] = time.perf_counter() - floor0
         damping = None if damping_rows is None else damping_ratios(damping_rows)
         found = _collect(plan, outcomes, tmp, damping)
+        if drive_rows is None and any(j.kind == "ablation" for j in plan.jobs):
+            drive_rows, drive_source = ablation_rows(plan.jobs, outcomes), None
+        else:
+            drive_source = drive_study
         studies = {
-            "drive_study": ablation_summary(drive_rows, drive_study, plan.out),
+            "drive_study": ablation_summary(
+                drive_rows, drive_source, plan.out, ablation_duration(plan.quick)
+            ),
             "damping_study": damping_summary(damping, damping_study, plan.out),
         }
         summary = _summary(plan, found, studies, workers if scheduler is None else None)

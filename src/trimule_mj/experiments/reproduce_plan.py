@@ -64,10 +64,10 @@ def validate_inputs(
         }
         for name, paths in gain_paths.items()
     }
-    drives = {j.drive: load_drive(j.drive) for j in jobs if j.kind == "run"}
+    drives = {j.drive: load_drive(j.drive) for j in jobs if j.kind != "torques"}
     trajectory = s_path()
     for job in jobs:
-        if job.kind == "run":
+        if job.kind != "torques":
             drive = drives[job.drive]
             validate_spec(
                 RunSpec(

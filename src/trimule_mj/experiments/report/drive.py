@@ -139,8 +139,15 @@ def ablation_section(summary: Mapping[str, Any]) -> list[str]:
     if study is None:
         return L + no_study("drives", "ablation", "--drive-study")
     table = study["table"]
+    source = (
+        f"From this job's own ablation runs (seed 0, the first {study['duration_s']:g} s of "
+        "the S path; a finished `trimule study drives`, the whole path on 2 seeds, replaces "
+        "them with `--drive-study DIR`)"
+        if study["folder"] is None
+        else f"From the study in `{study['folder']}`"
+    )
     L += [
-        f"From the study in `{study['folder']}`: every law under dis1 on the ideal drive, on "
+        f"{source}: every law under dis1 on the ideal drive, on "
         f"the compliant plant alone (`{BASE}`: the {ALL} drive's screws and reducers, exact "
         "encoders and rates, no delay, no lag, no friction), on the compliant plant plus one "
         f"non-ideality (`{BASE}-...`), on the {ALL} drive less one (`{ALL}-no-...`; all in "
@@ -229,16 +236,21 @@ def section(report: ReportInputs) -> list[str]:
 
 
 def ablation_summary(
-    rows: Sequence[Mapping[str, Any]] | None, folder: str | os.PathLike[str] | None, out: Path
+    rows: Sequence[Mapping[str, Any]] | None,
+    folder: str | os.PathLike[str] | None,
+    out: Path,
+    duration: float | None = None,
 ) -> dict[str, Any] | None:
     """summary.json's ``drive_study``: the ablation's table from a finished drives study's
-    ``rows`` (None: no study), with its folder named relative to the report's ``out``."""
+    ``rows`` (None: no study), with its folder named relative to the report's ``out``; or,
+    with ``folder`` None, from the main job's own ablation runs of ``duration`` s (seed 0)."""
     from trimule_mj.experiments.ablation import ablation_table
     from trimule_mj.outputs import relative_to
 
     if rows is None:
         return None
     return {
-        "folder": relative_to(Path(str(folder)).absolute(), out),
+        "folder": None if folder is None else relative_to(Path(str(folder)).absolute(), out),
+        "duration_s": duration if folder is None else None,
         "table": ablation_table(rows),
     }
