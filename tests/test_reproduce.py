@@ -532,3 +532,17 @@ def test_the_job_bar_leaves_each_workers_compile_out_of_its_time_left(
     assert "4/191 [03:24<?" in shown[3]  # the other worker's
     # 5 jobs done, 1 since the clock started 2 s earlier: 186 left at 2 s a job.
     assert "5/191 [03:26<06:12,  2.00s/job" in shown[4]
+
+
+@pytest.mark.parametrize("quick", [False, True])
+def test_the_main_job_computes_no_run_twice(tmp_path: Path, quick: bool) -> None:
+    """Every job of the plan is a different computation (its whole spec differs), and every
+    (name, seed) is one job: sections added to the job must share runs, not repeat them."""
+    from dataclasses import astuple, replace
+
+    from trimule_mj.experiments.reproduce_plan import plan_reproduction
+
+    jobs = plan_reproduction(tmp_path / "out", quick, 2, None, None, "servo", None).jobs
+    specs = [astuple(replace(j, name="")) for j in jobs]
+    assert len(set(specs)) == len(specs)
+    assert len({(j.name, j.seed) for j in jobs}) == len(jobs)
