@@ -167,6 +167,21 @@ def test_the_job_measures_its_floor_and_splits_it_by_section(quick_report: Path)
         f"the job took {floor['ratio']:.2f} times its floor"
         in (quick_report / "report.md").read_text()
     )
+    # scripts/job_budget.py prints the budget docs/design.md quotes from this summary.
+    import subprocess
+    import sys
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "job_budget.py"
+    proc = subprocess.run(
+        [sys.executable, str(script), str(quick_report / "summary.json")],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("\n") == len(floor["sections"]) + 3
+    assert f"| {floor['ratio']:.2f} |" in proc.stdout.splitlines()[-1]
+    bad = subprocess.run([sys.executable, str(script), "no-such.json"], capture_output=True)
+    assert bad.returncode == 2 and bad.stderr.count(b"\n") == 1
 
 
 def test_the_drive_ablation_runs_inside_the_main_job(quick_report: Path) -> None:
