@@ -21,7 +21,7 @@ import pytest
 
 from trimule_mj.cli_parser import DEFAULT_CONTROLLER
 from trimule_mj.control.registry import baseline_laws, paper_laws
-from trimule_mj.names import LAWS
+from trimule_mj.names import LAWS, REGISTRY
 
 REPO = Path(__file__).resolve().parents[1]
 REGISTRY_LINE = '    "throwaway": "trimule_mj.control.throwaway:Throwaway",\n'
@@ -133,7 +133,8 @@ def tree(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (package / "control" / "throwaway.py").write_text(THROWAWAY)
     registry = package / "names.py"  # names.REGISTRY
     text = registry.read_text()
-    anchor = '    "st_smc": "trimule_mj.control.st_smc:SuperTwistingSMC",\n'
+    last = list(REGISTRY)[-1]  # the throwaway goes last, after every registered law
+    anchor = f'    "{last}": "{REGISTRY[last]}",\n'
     assert anchor in text
     registry.write_text(text.replace(anchor, anchor + REGISTRY_LINE))
     (root / "throwaway.toml").write_text(STUDY)

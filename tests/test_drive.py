@@ -135,8 +135,18 @@ def test_the_ideal_drive_packs_the_ideal_values() -> None:
     from trimule_mj.plant.drive import plant_side_values
 
     # Each parameter's ideal value is the switch off: what the ideal drive always packed.
-    assert plant_side_values(None, "icfg") == {"delay_ticks": 0, "velocity_mode": 0}
-    assert plant_side_values(None, "consts") == {"counts": (0.0,) * 5, "vel_alpha": 0.0}
+    assert plant_side_values(None, "icfg") == {
+        "delay_ticks": 0,
+        "velocity_mode": 0,
+        "velocity_loop": 0,
+    }
+    # the velocity loop's period is inert while its switch is off (no loop runs)
+    assert plant_side_values(None, "consts") == {
+        "counts": (0.0,) * 5,
+        "vel_alpha": 0.0,
+        "loop_dt": 1e-3,
+        "loop_alpha": 0.0,
+    }
     servo = plant_side_values(SERVO, "consts")
     assert servo["counts"] == SERVO.counts_per_rad() and servo["vel_alpha"] > 0
 

@@ -59,6 +59,17 @@ def oracle_torques(controller: str, traces: dict, gains: dict, variant: str) -> 
         if controller == "ctc":
             tau[k] = M @ (r_ddot[k] - g["kd"] * e_dot[k] - g["kp"] * e[k]) + model_rate
             continue
+        if controller == "cascade":  # the velocity loop at the tick: the ideal drive's
+            r_dot = theta_dot[k, :3] - e_dot[k]
+            omega = r_dot - g["kv"] * e[k]
+            share = g["model_ff"]
+            ff = (1 - share) * g["inertia"] * r_ddot[k] + share * (M @ r_ddot[k] + C @ r_dot + G)
+            err = omega - theta_dot[k, :3]
+            integral += err * dt
+            bound = g["integral_limit_Nm"] / g["ki_w"]
+            integral = np.clip(integral, -bound, bound)
+            tau[k] = ff + g["kp_w"] * err + g["ki_w"] * integral
+            continue
         s = g["C"] * e[k] + e_dot[k]
         s_out[k] = s
         if controller == "smc":
@@ -94,6 +105,8 @@ def test_each_law_in_the_loop_equals_its_equation(controller: str, variant: str)
     distinct = bundled.with_active(
         **{k: (v * spread).tolist() for k, v in bundled.active.items() if np.ndim(v) == 1}
     )
+    if controller == "cascade":  # both feedforwards at once: J's and the model's
+        distinct = distinct.with_active(model_ff=0.5)
     spec = RunSpec(controller, "dis1", 2, variant=variant, duration=DURATION, gains=distinct)
     run = run_closed_loop(robot, tm.s_path(), spec)
     gains = distinct.active

@@ -117,7 +117,7 @@ def test_observation_round_trips_and_hides_the_model_unless_asked() -> None:
 def test_the_registry_is_the_one_list_of_built_in_laws() -> None:
     assert names.LAWS == tuple(REGISTRY)
     assert paper_laws() == ("pid", "smc", "msmc")  # the paper's, in the paper's order
-    assert baseline_laws() == ("ctc", "bl_smc", "st_smc")
+    assert baseline_laws() == ("ctc", "bl_smc", "st_smc", "cascade")
     assert (case_study.CONTROLLERS, case_study.BASELINES) == (paper_laws(), baseline_laws())
     for number, cls in enumerate(law_classes()):
         assert issubclass(cls, BuiltinLaw) and cls.name == names.LAWS[number]

@@ -139,6 +139,7 @@ def test_every_built_in_law_runs_through_the_public_interface(name: str) -> None
         "ctc": 0.0226,
         "bl_smc": 0.00255,
         "st_smc": 0.00310,
+        "cascade": 0.0498,  # 2026-12-24: no gravity feedforward; its integrator takes it up
     }
     assert max(by_name.metrics["max_abs_err_rad"]) < 1.5 * measured[name]
 

@@ -14,6 +14,7 @@ REGISTRY: dict[str, str] = {
     "ctc": "trimule_mj.control.ctc:ComputedTorque",
     "bl_smc": "trimule_mj.control.bl_smc:BoundaryLayerSMC",
     "st_smc": "trimule_mj.control.st_smc:SuperTwistingSMC",
+    "cascade": "trimule_mj.control.cascade:Cascade",
 }
 """The registry of the built-in laws, one registration line each: law name -> ``module:Class``
 of its declaration (a :class:`~trimule_mj.control.base.BuiltinLaw` in a file of its own under

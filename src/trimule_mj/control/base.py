@@ -194,6 +194,13 @@ class DesignInputs:
         gain_set: the drive the gains are designed for, "ideal" or "servo"
             (:data:`trimule_mj.control.design.GAIN_SETS`): the key of a law's switching
             parameters.
+        motor_inertia: (3,) the motors' identified inertia J (kg m^2, rotor included).
+        motor_mass_matrix: (3, 3) the analytic model's M_J at the workspace centre (kg m^2),
+            whose diagonal that is (its coupling sets what decentralized gains see).
+        rotor_inertia: the rotor's own J_m (kg m^2).
+        screw_ratio: motor angle per limb length, 2 pi / p (rad/m).
+        drive: the servo drive the set is designed for
+            (:class:`~trimule_mj.plant.drive.ServoDrive`), None for the ideal drive.
     """
 
     bandwidth: float
@@ -201,6 +208,11 @@ class DesignInputs:
     surface: dict[str, np.ndarray]
     motor_torque_limit: float
     gain_set: str = "ideal"
+    motor_inertia: np.ndarray | None = None
+    motor_mass_matrix: np.ndarray | None = None
+    rotor_inertia: float = 0.0
+    screw_ratio: float = 0.0
+    drive: Any = None
 
 
 def switching_gains(table: dict[str, dict[str, float]], d: DesignInputs) -> dict[str, Any]:
@@ -221,6 +233,11 @@ class BuiltinLaw(CompiledLaw):
     Class attributes a subclass sets:
         name: the law's name (:data:`trimule_mj.names.LAWS`, the gain file's ``controller``).
         paper: True for the paper's three laws (PID, SMC, MSMC), False for a baseline.
+        command: what it sends the drives (:data:`~trimule_mj.plant.drive_params.COMMAND_MODES`):
+            "torque" (``out.tau``), or "velocity" (``out.omega_cmd`` and ``out.tau_ff`` for a
+            drive's velocity loop, and ``out.tau``, its own loop at the tick, for a drive
+            without one); a velocity law gives the drive's loop its gains
+            (:meth:`velocity_loop_gains`).
         integrator: what in the law integrates the tracking error ("PID's integrator"), or
             "" if nothing does (the report says which laws can build up a torque against a
             slowly varying load).
@@ -235,6 +252,7 @@ class BuiltinLaw(CompiledLaw):
     """
 
     paper: ClassVar[bool] = False
+    command: ClassVar[str] = "torque"
     integrator: ClassVar[str] = ""
     summary: ClassVar[str] = ""
     gains: ClassVar[Layout]
@@ -271,6 +289,11 @@ class BuiltinLaw(CompiledLaw):
     def gain_vector(self) -> np.ndarray:
         """The gains packed in :attr:`gains` order (the kernel's layout)."""
         return self.gains.pack(self.gain_values)
+
+    def velocity_loop_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """A velocity law's gains of the drive's velocity loop: K_p (3,) N m s/rad and K_i (3,)
+        N m/rad; zeros for a torque law (no drive loop runs)."""
+        return np.zeros(3), np.zeros(3)
 
     @classmethod
     @abstractmethod

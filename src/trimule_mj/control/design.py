@@ -94,11 +94,28 @@ def design_inputs(
     """The inputs every law's gains in ``gain_set`` (:data:`GAIN_SETS`) are designed from, for
     ``robot`` (its identified inertias and torque limit); ``bandwidth`` (rad/s) replaces the
     set's own (the bandwidth search of scripts/tune_switching.py)."""
+    from trimule_mj.plant.drive import load_drive
+
     w = GAIN_SETS[gain_set] if bandwidth is None else bandwidth
     three = np.full(3, w)
-    pid = pole_placement_pid(identified_inertias(robot)[:3], w)
+    inertia = identified_inertias(robot)[:3]
+    pid = pole_placement_pid(inertia, w)
     surface = {"C": three, "k": three.copy()}
-    return DesignInputs(w, pid, surface, robot.params.motor_torque_limit, gain_set)
+    p = robot.params
+    drive = load_drive(gain_set)
+    M_J = dyn.joint_space_terms_at(p.workspace_centre, np.zeros(3), *p.home_wrist, "exact", p).M_J
+    return DesignInputs(
+        w,
+        pid,
+        surface,
+        p.motor_torque_limit,
+        gain_set,
+        inertia,
+        M_J,
+        p.rotor_inertia,
+        p.screw_ratio,
+        drive,
+    )
 
 
 def _value(x: Any) -> str:

@@ -46,6 +46,8 @@ OUTPUT = Layout(
         slot("tau", 3, "N m", "the law's motor torques, before the package saturates them"),
         slot("s", 3, "rad/s", "the sliding variable, for the trace; NaN (as given) if none"),
         slot("epsilon", 3, "rad/s^2", "the switching gain in use, for the trace; NaN if none"),
+        slot("omega_cmd", 3, "rad/s", "a velocity law's velocity command; NaN (as given) if none"),
+        slot("tau_ff", 3, "N m", "a velocity law's torque feedforward; NaN (as given) if none"),
     ],
 )
 """The output vector of one tick."""

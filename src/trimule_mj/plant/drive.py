@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any, cast
 from trimule_mj.errors import InputError
 from trimule_mj.plant.drive_params import (
     BITS_RANGE,
+    COMMAND_MODES,
     CONTROL_PERIOD_S,
     FRICTION_AXES,
     FRICTION_PARAMS,
@@ -50,6 +51,7 @@ __all__ = [
     "Friction",
     "ServoDrive",
     "axial_modes",
+    "check_command",
     "bundled_drive_path",
     "check_timestep",
     "drive_label",
@@ -409,6 +411,32 @@ def plant_side_values(drive: ServoDrive | None, layout: str) -> dict[str, Any]:
         for p in PARAMS
         if p.acts is not None and p.acts.layout == layout
     }
+
+
+def check_command(drive: ServoDrive | None, command: object, law: str) -> bool:
+    """Whether ``law``, which commands ``command`` (``"torque"`` or ``"velocity"``,
+    :data:`~trimule_mj.plant.drive_params.COMMAND_MODES`), drives through the velocity loop of
+    ``drive``: True for a velocity law on a drive whose ``velocity_loop.mode`` is
+    ``"velocity"``; False for a torque law, and for a velocity law on the ideal drive (which
+    takes torque only: the law closes its velocity loop itself, at the tick).
+
+    Raises:
+        InputError: an unknown command, or a velocity law on a servo drive that takes torque
+            only (``velocity_loop.mode = "torque"``).
+    """
+    if command not in COMMAND_MODES:
+        raise InputError(
+            f"law {law!r}: command = {command!r}: expected one of {list(COMMAND_MODES)}"
+        )
+    if command == "torque" or drive is None:
+        return False
+    if drive.command_mode != "velocity":
+        raise TomlReader(drive.source or f"drive {drive.name}").fail(
+            "velocity_loop.mode",
+            drive.command_mode,
+            f"expected 'velocity': law {law!r} commands velocity, and this drive takes torque only",
+        )
+    return True
 
 
 def axial_modes(drive: ServoDrive, params: Any, r_A: Any = None) -> Any:

@@ -202,6 +202,7 @@ TABLES: dict[str, str] = {
     "screw": "the ball screws' axial stiffness",
     "wrist": "the wrist reducers",
     "friction": "friction of the axes",
+    "velocity_loop": "the drive's own velocity loop, for a law that commands velocity",
 }
 """The drive file's tables, in file order, with what each holds."""
 
@@ -340,6 +341,103 @@ PARAMS: tuple[DriveParam, ...] = (
 )
 """Every parameter of a servo drive, in drive-file order (docs/specification.md, section 4.7,
 gives each one's value and source)."""
+
+# ---------------------------------------------------------------- the drive's velocity loop
+# A block of its own (docs/specification.md section 4.8): the drive's command modes and the
+# velocity loop a law that commands velocity (``command = "velocity"``, the cascade) runs on.
+
+COMMAND_MODES = ("torque", "velocity")
+"""What a drive takes from the law: a torque (its current loop only), or a velocity and a
+torque feedforward (its velocity loop, then its current loop)."""
+
+
+def _loop_divides_tick(steps: int, values: Mapping[str, Any]) -> str:
+    per_tick = round(CONTROL_PERIOD_S / values["physics_dt"])
+    if steps >= 1 and per_tick % steps == 0:
+        return ""
+    return f"expected a divisor of the {per_tick} physics steps of a tick"
+
+
+def _below_loop_nyquist(f: float, values: Mapping[str, Any]) -> str:
+    nyquist = 0.5 / (values["velocity_loop_steps"] * values["physics_dt"])
+    return "" if f < nyquist else f"expected < {_g(nyquist)} Hz (the velocity loop's Nyquist rate)"
+
+
+def velocity_loop_period(drive: Any) -> float:
+    """The velocity loop's period (s): ``velocity_loop.steps`` physics steps."""
+    return float(drive.velocity_loop_steps * drive.physics_dt)
+
+
+def velocity_loop_alpha(drive: Any) -> float:
+    """The velocity loop's rate filter, its coefficient per loop update,
+    1 - exp(-2 pi f T_v) (0: no filter)."""
+    f = drive.velocity_loop_filter_hz
+    return 1.0 - math.exp(-2.0 * math.pi * f * velocity_loop_period(drive)) if f > 0 else 0.0
+
+
+VELOCITY_LOOP_PARAMS: tuple[DriveParam, ...] = (
+    DriveParam(
+        "command_mode",
+        "velocity_loop.mode",
+        "choice",
+        doc=(
+            '"torque": the drive takes torque commands only; "velocity": it also runs a '
+            "velocity loop on a velocity law's command (a torque law's torque passes it by)"
+        ),
+        choices=COMMAND_MODES,
+        default="torque",
+        ideal="torque",
+        acts=Acts(
+            "icfg",
+            slot("velocity_loop", (), "", "1: the drive has its velocity loop (mode velocity)"),
+            value=lambda drive: int(drive.command_mode == "velocity"),
+            state=(
+                slot("omega_pending", 3, "rad/s", "the velocity command of the next tick"),
+                slot("ff_pending", 3, "N m", "the torque feedforward of the next tick"),
+                slot("omega_cmd", 3, "rad/s", "the velocity command the loop follows"),
+                slot("tau_ff", 3, "N m", "the torque feedforward the loop adds"),
+                slot("loop_prev", 3, "rad", "the encoder angles at the last loop update"),
+                slot("loop_rate", 3, "rad/s", "the loop's own filtered rate estimate"),
+                slot("loop_integral", 3, "N m", "the loop's integral term, K_i int(e_w)"),
+            ),
+        ),
+    ),
+    DriveParam(
+        "velocity_loop_steps",
+        "velocity_loop.steps",
+        "integer",
+        doc="physics steps per velocity-loop update (1: every step); it divides a tick's steps",
+        bound=Bound(1),
+        rule=_loop_divides_tick,
+        default=1,
+        ideal=1,
+        acts=Acts(
+            "consts",
+            slot("loop_dt", (), "s", "the velocity loop's period"),
+            value=velocity_loop_period,
+        ),
+    ),
+    DriveParam(
+        "velocity_loop_filter_hz",
+        "velocity_loop.filter_hz",
+        "number",
+        doc="cut-off of the loop's first-order low-pass on its counts' difference (0: none)",
+        unit="Hz",
+        bound=NON_NEGATIVE,
+        rule=_below_loop_nyquist,
+        default=0.0,
+        ideal=0.0,
+        acts=Acts(
+            "consts",
+            slot("loop_alpha", (), "", "the loop's rate filter coefficient per update (0: none)"),
+            value=velocity_loop_alpha,
+        ),
+    ),
+)
+"""The drive's velocity loop, one block (``[velocity_loop]`` of a drive file); a law that
+commands velocity brings its gains (:class:`~trimule_mj.control.cascade.Cascade`)."""
+
+PARAMS = PARAMS + VELOCITY_LOOP_PARAMS
 
 FRICTION_PARAMS: tuple[DriveParam, ...] = (
     DriveParam(

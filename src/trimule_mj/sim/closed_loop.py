@@ -28,6 +28,7 @@ from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.path.program import Reference
 from trimule_mj.path.programs import rapid_ticks
 from trimule_mj.plant.disturbance import make_disturbance
+from trimule_mj.plant.drive import check_command
 from trimule_mj.plant.probe import CONNECT_SITES
 from trimule_mj.plant.robot import Robot, plant_model
 from trimule_mj.sim import plant_side as io
@@ -193,6 +194,7 @@ def _packed(
     drive = spec.drive
     p = robot.params
     uses_model = bool(getattr(law, "uses_model", False))
+    velocity = check_command(drive, getattr(law, "command", "torque"), law_name(law))
     pairs = [[model.site(a).id, model.site(b).id] for a, b in CONNECT_SITES]
     icfg = io.pack_config(
         plant.encoder_qpos,
@@ -204,6 +206,7 @@ def _packed(
         pairs,
         hold,
         drive,
+        velocity,
     )
     if isinstance(law, CompiledLaw):
         run: Any = compiled_tick(law.kernel)
@@ -222,6 +225,7 @@ def _packed(
         fast.parameter_vector,
         law_gains,
         drive,
+        law.velocity_loop_gains() if velocity else ((0.0,) * 3, (0.0,) * 3),
     )
     theta0 = qpos0[plant.encoder_qpos] * plant.encoder_scale
     c = io.CONSTS.view(consts, "counts")

@@ -50,7 +50,7 @@ from trimule_mj.sim import plant_side as io
 from trimule_mj.sim import ticks
 from trimule_mj.sim.mjdata_access import address, call_row_tick, pointer, verified_time_offset
 
-_SYMBOL = "trimule_mj_native_table_v2"
+_SYMBOL = "trimule_mj_native_table_v3"
 """The external symbol holding the table's address (bump the suffix when the layout changes)."""
 _CELL = ctypes.c_int64(0)
 llvm.add_symbol(_SYMBOL, ctypes.addressof(_CELL))
@@ -92,6 +92,8 @@ ROW = Layout(
         slot("fail_time", (), "s", "d->time of the failed tick (float64 bits)"),
         slot("calls", (), "", "ticks run"),
         slot("law", (), "", "built-in law number, -1 for a user law"),
+        slot("loop_dt", (), "s", "the drive velocity loop's period (float64 bits; 0: no loop)"),
+        slot("last_loop", (), "", "the last velocity-loop update index run (-1 before)"),
     ],
     dtype=np.int64,
 )
@@ -172,14 +174,24 @@ def _dispatch(m: Any, d: Any) -> None:
     # The tick whose period holds t: MuJoCo's summed time falls a little below k dt, and a
     # servo plant steps several times per tick (floor, not round, from the tick's start).
     k = int(math.floor(t / floats[r, R.dt] + TICK_SLACK))
-    if k == table[r, R.last_tick] or k >= table[r, R.nticks]:
+    if k >= table[r, R.nticks]:
         return
-    table[r, R.last_tick] = k
-    table[r, R.calls] += 1
-    status = _run_tick(table[r, R.law], table[r, R.tick], base + 8 * (HEADER + N_COLUMNS * r), k)
-    if status != io.OK:
-        table[r, R.status] = status
-        floats[r, R.fail_time] = t
+    new_tick = k != table[r, R.last_tick]
+    if new_tick:
+        table[r, R.last_tick] = k
+        table[r, R.calls] += 1
+        row = base + 8 * (HEADER + N_COLUMNS * r)
+        status = _run_tick(table[r, R.law], table[r, R.tick], row, k)
+        if status != io.OK:
+            table[r, R.status] = status
+            floats[r, R.fail_time] = t
+            return
+    loop_dt = floats[r, R.loop_dt]
+    if loop_dt > 0.0:  # the drive's velocity loop, at its own rate between the ticks
+        j = int(math.floor(t / loop_dt + TICK_SLACK))
+        if j != table[r, R.last_loop]:
+            table[r, R.last_loop] = j
+            _drive_step(base + 8 * (HEADER + N_COLUMNS * r), k, new_tick)
 
 
 @njit(**JIT)
@@ -189,6 +201,13 @@ def _run_tick(law: int, function: int, row: int, k: int) -> int:
     if law >= 0:
         return ticks.builtin_tick(law, k, _views(row))
     return call_row_tick(function, row, k)  # type: ignore[call-arg]
+
+
+@njit(**JIT)
+def _drive_step(row: int, k: int, record: bool) -> None:
+    """One update of the drive velocity loop of the run at ``row`` (tick k; ``record``: the
+    tick's first, :func:`~trimule_mj.sim.plant_side.drive_step`)."""
+    io.drive_step(k, record, _views(row))
 
 
 _ROW_SIG = types.int64(types.int64, types.int64)
@@ -419,8 +438,11 @@ class NativeRun:
         row[R.nticks], row[R.ncols] = a.rows.shape
         row[R.nschedule] = a.schedule.shape[1]
         row[R.last_tick] = -1
+        row[R.last_loop] = -1
         row[R.status] = io.OK
         row.view(np.float64)[R.dt] = self._dt
+        loop = a.icfg[io.I.velocity_command] == 1 and a.icfg[io.I.velocity_loop] == 1
+        row.view(np.float64)[R.loop_dt] = a.consts[io.F.loop_dt] if loop else 0.0
         return row
 
     def __enter__(self) -> NativeRun:

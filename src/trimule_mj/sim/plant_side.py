@@ -78,6 +78,7 @@ ICFG = Layout(
         slot("exact", (), "", "1 for the exact model variant, 0 for the paper's"),
         slot("n_pairs", (), "", "connect site pairs checked for loop closure"),
         slot("hold_ticks", (), "", "ticks of the settled start's hold, before the path's t = 0"),
+        slot("velocity_command", (), "", "1 if the law commands velocity (command velocity)"),
         *drive_slots("icfg"),
     ],
     tail=slot("site_pairs", (), "", "2 n_pairs site ids, pair by pair"),
@@ -96,6 +97,8 @@ CONSTS = Layout(
         slot("dt", (), "s", "control period"),
         slot("wrist", WRIST_GAINS.size, "", "the wrist PID's gains (layout WRIST_GAINS)"),
         slot("pvec", N_PARAMS, "", "the analytic model's parameter vector (model.compiled)"),
+        slot("loop_kp", 3, "N m s/rad", "the drive velocity loop's proportional gain (the law's)"),
+        slot("loop_ki", 3, "N m/rad", "the drive velocity loop's integral gain (the law's)"),
         *drive_slots("consts"),
     ],
     tail=slot("law_gains", (), "", "the law's gain vector (its own layout)"),
@@ -282,8 +285,12 @@ def actuate(k: int, arrays: Arrays) -> int:
         tick_array(arrays, "work"),
     )
     out = work[K.out : K.out + N_OUT]
+    loop = icfg[I.velocity_command] == 1 and icfg[I.velocity_loop] == 1
     for j in range(3):
-        if not math.isfinite(out[OUT.tau + j]):
+        if loop:
+            if not (math.isfinite(out[OUT.omega_cmd + j]) and math.isfinite(out[OUT.tau_ff + j])):
+                return BAD_TORQUE
+        elif not math.isfinite(out[OUT.tau + j]):
             return BAD_TORQUE
     tau = work[K.tau : K.tau + 5]
     for j in range(3):
@@ -308,6 +315,16 @@ def actuate(k: int, arrays: Arrays) -> int:
     )
     delayed = icfg[I.delay_ticks] == 1
     for j in range(5):
+        if loop and j < 3:  # the drive's velocity loop writes ctrl (drive_step)
+            if delayed:
+                work[K.omega_cmd + j] = work[K.omega_pending + j]
+                work[K.tau_ff + j] = work[K.ff_pending + j]
+                work[K.omega_pending + j] = out[OUT.omega_cmd + j]
+                work[K.ff_pending + j] = out[OUT.tau_ff + j]
+            else:
+                work[K.omega_cmd + j] = out[OUT.omega_cmd + j]
+                work[K.tau_ff + j] = out[OUT.tau_ff + j]
+            continue
         limit = consts[F.limits + j]
         tau[j] = min(max(tau[j], -limit), limit)
         if delayed:  # this tick's torque acts from the next; the last tick's acts now
@@ -348,6 +365,58 @@ def actuate(k: int, arrays: Arrays) -> int:
     return OK
 
 
+@njit(**JIT)
+def drive_step(k: int, record: bool, arrays: Arrays) -> None:
+    """One update of the drive's velocity loop on the three screw motors (a run whose law
+    commands velocity on a drive with the loop, ``icfg.velocity_command`` and
+    ``icfg.velocity_loop``): called by the native callback every ``consts.loop_dt`` of
+    physics time, after tick k's :func:`actuate` at the tick's first step.
+
+    The loop's own rate estimate is the backward difference of the encoder counts over its
+    period T_v, low-passed (``consts.loop_alpha``); the torque is
+
+    .. math:: \\tau = \\tau_{ff} + K_p e_\\omega + K_i \\int e_\\omega
+
+    with e_w = omega_c - the estimate (rad/s), limited at the torque limit (the integral held
+    while the torque is limited and the error drives it further), written to ``ctrl`` (the
+    current loop's input); ``record``: the tick's first update, whose torque is the trace
+    row's ``tau`` (N m).
+    """
+    qpos, ctrl, icfg = (
+        tick_array(arrays, "qpos"),
+        tick_array(arrays, "ctrl"),
+        tick_array(arrays, "icfg"),
+    )
+    consts, rows, work = (
+        tick_array(arrays, "consts"),
+        tick_array(arrays, "rows"),
+        tick_array(arrays, "work"),
+    )
+    dt, alpha = consts[F.loop_dt], consts[F.loop_alpha]
+    for j in range(3):
+        theta = qpos[icfg[I.qpos_adr + j]] * consts[F.scale + j]
+        counts = consts[F.counts + j]
+        if counts > 0.0:
+            theta = math.floor(theta * counts) / counts
+        rate = (theta - work[K.loop_prev + j]) / dt
+        work[K.loop_prev + j] = theta
+        if alpha > 0.0:
+            rate = work[K.loop_rate + j] + alpha * (rate - work[K.loop_rate + j])
+        work[K.loop_rate + j] = rate
+        err = work[K.omega_cmd + j] - rate
+        integral = work[K.loop_integral + j] + consts[F.loop_ki + j] * err * dt
+        limit = consts[F.limits + j]
+        u = work[K.tau_ff + j] + consts[F.loop_kp + j] * err + integral
+        if abs(u) > limit and u * err > 0.0:  # limited: the integral does not wind up
+            integral = work[K.loop_integral + j]
+            u = work[K.tau_ff + j] + consts[F.loop_kp + j] * err + integral
+        work[K.loop_integral + j] = integral
+        u = min(max(u, -limit), limit)
+        ctrl[j] = u
+        if record:
+            rows[k, COL.tau + j] = u
+
+
 def pack_config(
     qpos_adr: npt.ArrayLike,
     dof_adr: npt.ArrayLike,
@@ -358,11 +427,13 @@ def pack_config(
     site_pairs: npt.ArrayLike,
     hold_ticks: int = 0,
     drive: ServoDrive | None = None,
+    velocity_command: bool = False,
 ) -> np.ndarray:
     """``icfg``: the encoder joints' qpos and dof addresses (5 each), the tool site and body
     ids, the two switches, the (n, 2) connect site pairs of the loop-closure check, the
-    settled start's hold, and the drive's switches (None: the ideal drive's;
-    :func:`~trimule_mj.plant.drive.plant_side_values`)."""
+    settled start's hold, the drive's switches (None: the ideal drive's;
+    :func:`~trimule_mj.plant.drive.plant_side_values`) and whether the law commands velocity
+    (a velocity law on a drive with its velocity loop drives through :func:`drive_step`)."""
     from trimule_mj.plant.drive import plant_side_values
 
     pairs = np.asarray(site_pairs, dtype=np.int64).reshape(-1, 2)
@@ -376,6 +447,7 @@ def pack_config(
             "exact": int(exact),
             "n_pairs": len(pairs),
             "hold_ticks": int(hold_ticks),
+            "velocity_command": int(velocity_command),
             **plant_side_values(drive, "icfg"),
         },
         tail=pairs,
@@ -391,11 +463,13 @@ def pack_constants(
     pvec: npt.ArrayLike,
     law_gains: npt.ArrayLike,
     drive: ServoDrive | None = None,
+    loop_gains: tuple[npt.ArrayLike, npt.ArrayLike] = ((0.0,) * 3, (0.0,) * 3),
 ) -> np.ndarray:
     """``consts``: encoder scale (5), torque limits (5, N m), divergence limit (rad), control
     period (s), wrist gains (:data:`WRIST_GAINS`), the model's parameter vector, the law's
-    gains, and the drive's constants (None: the ideal drive's;
-    :func:`~trimule_mj.plant.drive.plant_side_values`)."""
+    gains, the drive's constants (None: the ideal drive's;
+    :func:`~trimule_mj.plant.drive.plant_side_values`) and a velocity law's gains of the
+    drive's velocity loop, (K_p (3,) N m s/rad, K_i (3,) N m/rad)."""
     from trimule_mj.plant.drive import plant_side_values
 
     return CONSTS.pack(
@@ -406,6 +480,8 @@ def pack_constants(
             "dt": dt,
             "wrist": wrist_gains,
             "pvec": pvec,
+            "loop_kp": loop_gains[0],
+            "loop_ki": loop_gains[1],
             **plant_side_values(drive, "consts"),
         },
         tail=law_gains,
@@ -420,9 +496,15 @@ def pack_work(
 ) -> np.ndarray:
     """``work``: zeros, with the FK warm start r_A (m), the wrist integrators (rad s), the
     law's state and the encoders' previous reading (rad: the first tick's, so that its rate
-    estimate is zero, the plant at rest) in their slots."""
+    estimate, and the drive velocity loop's, is zero, the plant at rest) in their slots."""
+    prev = np.asarray(enc_prev, dtype=float)
     return WORK.pack(
-        {"r_state": r_state, "wrist_integral": wrist_integral, "enc_prev": enc_prev},
+        {
+            "r_state": r_state,
+            "wrist_integral": wrist_integral,
+            "enc_prev": prev,
+            "loop_prev": prev[:3],
+        },
         tail=law_state,
     )
 

@@ -93,7 +93,9 @@ def servo_costs(
 ) -> dict[str, Any]:
     """The measured run on the servo drive against its own floor: MuJoCo stepping the same
     servo plant (its physics steps per tick) with the run's torques and disturbance
-    (us per physics step; the law runs once per tick, not per step). 1 + 1 per repeat steps."""
+    (us per physics step; the law runs once per tick, not per step), and the cascade's run,
+    whose drive velocity loop runs at every physics step, against the same floor. 1 + 1 per
+    repeat steps."""
     from dataclasses import replace
 
     from trimule_mj.plant.drive import load_drive
@@ -104,7 +106,9 @@ def servo_costs(
     floor_run, replay = floor_replay(robot, path, servo_spec, first.traces)
     floor_run()
     bar.step()
-    floors, runs = [], []
+    cascade_spec = replace(servo_spec, controller="cascade", name=f"{spec.name}-cascade-servo")
+    run_closed_loop(robot, path, cascade_spec, progress=False)
+    floors, runs, cascades = [], [], []
     for k in range(repeats):
         bar.start(f"servo drive: floor and native callback, repeat {k + 1} of {repeats}")
         t0 = time.perf_counter()
@@ -112,17 +116,22 @@ def servo_costs(
         floors.append(time.perf_counter() - t0)
         clear_reference_cache()
         runs.append(run_closed_loop(robot, path, servo_spec, progress=False).metrics)
+        clear_reference_cache()
+        cascades.append(run_closed_loop(robot, path, cascade_spec, progress=False).metrics)
         bar.step()
     n_ticks = len(first.traces["t"])
     steps_per_tick = servo_spec.drive.steps_per_tick  # type: ignore[union-attr]
     n_steps = n_ticks * steps_per_tick
     floor = 1e6 * min(floors) / n_steps
     closed = 1e6 * min(m["stepping_wall_s"] for m in runs) / n_steps
+    cascade = 1e6 * min(m["stepping_wall_s"] for m in cascades) / n_steps
     return {
         "steps_per_tick": steps_per_tick,
         "floor_us_per_step": floor,
         "closed_loop_us_per_step": closed,
         "step_cost_ratio": closed / floor,
+        "cascade_us_per_step": cascade,
+        "cascade_cost_ratio": cascade / floor,
         "floor_replay_max_dq": replay,
     }
 

@@ -119,6 +119,11 @@ def _servo_rows(out: dict[str, Any]) -> list[Row]:
             f"{sv['step_cost_ratio']:.2f}x its floor (replay strays by "
             f"{sv['floor_replay_max_dq']:.1e})",
         ),
+        (
+            "servo drive: cascade, velocity loop every step",
+            f"{sv['cascade_us_per_step']:.2f} us/step",
+            f"{sv['cascade_cost_ratio']:.2f}x its floor",
+        ),
     ]
 
 
