@@ -67,6 +67,10 @@ BAD_KEYS = [
     ("friction.screw", "coulomb_N_m", "-0.1", "expected >= 0"),
     ("friction.screw", "static_N_m", "0.01", "expected >= coulomb_N_m"),
     ("friction.wrist", "stribeck_rad_per_s", "0.0", "expected a positive number"),
+    ("velocity_loop", "mode", '"speed"', "expected one of ['torque', 'velocity']"),
+    ("velocity_loop", "steps", "3", "expected a divisor of the 16 physics steps of a tick"),
+    ("velocity_loop", "steps", "0", "expected a positive integer"),
+    ("velocity_loop", "filter_hz", "9000.0", "expected < 8000 Hz (the velocity loop's Nyquist"),
 ]
 
 

@@ -220,3 +220,22 @@ def closed_loop_bandwidth(
     closed = np.abs(L / (1.0 + L))
     below = np.flatnonzero(closed < 1.0 / math.sqrt(2.0))
     return float(FREQUENCIES[below[0]])
+
+
+def closed_loop_step(
+    mode: Axis, lags: LoopLags, loop: VelocityLoop, mean_inertia: float, t: np.ndarray
+) -> np.ndarray:
+    """One mode's closed velocity loop's response to a unit step of the command at times
+    ``t`` (s), from its frequency response T = L / (1 + L) (causal and stable: the step
+    response is (2 / pi) int_0^inf Re T(jw) sin(w t) / w dw, on a uniform grid of w up to
+    the top of :data:`FREQUENCIES`)."""
+    w = np.linspace(0.5, FREQUENCIES[-1], 100_000)
+    L = mode_loop(mode, lags, loop.kappa, mean_inertia, loop.corner, w)
+    real = (L / (1.0 + L)).real
+    dw = w[1] - w[0]
+    return np.array([2.0 / math.pi * float(np.sum(real * np.sin(w * x) / w)) * dw for x in t])
+
+
+def rise_time(t: np.ndarray, y: np.ndarray) -> float:
+    """The 10-90 % rise time (s) of a unit step response ``y`` sampled at ``t`` (s)."""
+    return float(t[np.argmax(y >= 0.9)] - t[np.argmax(y >= 0.1)])
