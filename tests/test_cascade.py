@@ -87,9 +87,8 @@ def test_the_drive_velocity_loop_rises_as_designed_in_every_mode(robot, mode: in
     # along an eigenvector of M_J at the path's first pose, on the servo plant (compliant
     # screws, friction, counts, current loop, one tick of delay). Oracle: the design's own
     # mode loop (cascade_design.mode_loop) at that pose and in that direction, its step
-    # response from its frequency response. Measured 2026-12-24: rise 3.06 / 8.56 / 15.25 ms
-    # against 3.10 / 8.60 / 13.3 ms designed (the slowest mode 15 % slower: friction and the
-    # integral's slow tail load it most).
+    # response from its frequency response. Measured 2026-12-24: rise 1.00 / 2.63 / 4.56 ms
+    # against 0.98 / 2.65 / 4.53 ms designed, overshoot 15 / 13 / 19 % against 18 / 14 / 19 %.
     p = robot.params
     d = design_inputs(robot, "servo")
     loop = designed_loop(d)
@@ -112,10 +111,12 @@ def test_the_drive_velocity_loop_rises_as_designed_in_every_mode(robot, mode: in
     _, lags = loop_plant(d)
     s2 = p.screw_ratio**2
     here = modes(M, p.rotor_inertia, SERVO.screw_stiffness / s2, SERVO.screw_damping / s2)
-    ts = np.linspace(0.0, 0.04, 401)
+    ts = np.linspace(0.0, 0.02, 801)
     gain_inertia = float(u @ (d.motor_inertia * u))  # what kappa multiplies along u
-    designed = rise_time(ts, closed_loop_step(here[mode], lags, loop, gain_inertia, ts))
-    assert measured == pytest.approx(designed, rel=0.2)
+    y = closed_loop_step(here[mode], lags, loop, gain_inertia, ts)
+    assert measured == pytest.approx(rise_time(ts, y), rel=0.15)
+    overshoot = (along[late] - before).max() / (after - before)
+    assert overshoot == pytest.approx(y.max(), abs=0.05)
     assert np.abs(ctrl).max() <= p.motor_torque_limit
 
 
