@@ -121,11 +121,11 @@ def test_the_drive_velocity_loop_rises_as_designed_in_every_mode(robot, mode: in
 
 
 def test_the_velocity_loop_runs_at_every_physics_step_within_the_torque_limit(robot) -> None:
-    # A 250 rad/s step asks for more torque than the drive has (K_p 250 rad/s = 29 N m on
+    # A 250 rad/s step asks for more torque than the drive has (K_p 250 rad/s = 101 N m on
     # motor 1): the loop's torque reaches the limit and never passes it at any physics step,
     # it changes within a tick (the trace keeps the tick's first), and the integral held while
-    # limited leaves an overshoot of under 10 % (measured 2026-12-24: 7.5 %). The run ends
-    # before the limbs reach their range (0.09 s).
+    # limited leaves an overshoot of under 10 % (measured 2026-12-24: 5.0 %, 30 steps at the
+    # limit). The run ends before the limbs reach their range (0.09 s).
     p = robot.params
     loop = designed_loop(design_inputs(robot, "servo"))
     law = VelocitySteps(np.ones(3), loop.kp, loop.ki, 0.0, 0.0, 0.02, 250.0)
