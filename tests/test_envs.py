@@ -47,6 +47,24 @@ def test_a_zero_residual_to_msmc_is_simulate_msmc_bit_for_bit(drive) -> None:
 
 
 @pytest.mark.parametrize("drive", [None, "servo"])
+def test_a_residual_to_the_cascade_acts_on_either_drive(drive) -> None:
+    # Zero: simulate's cascade bit for bit; 0.5 N m: the torque it first acts in (tick 0 on
+    # the ideal drive, tick 1 behind the servo drive's delay, from the same state) is 0.5 N m
+    # higher, on the servo drive through the torque feedforward its velocity loop adds.
+    duration = 0.05
+    env = TrackingEnv("dis1", residual_to="cascade", duration=duration, drive=drive)
+    _episode(env, 3, lambda obs: np.zeros(3))
+    ref = tm.simulate("cascade", disturbance="dis1", seed=3, duration=duration, drive=drive)
+    for key in TRACES:
+        np.testing.assert_array_equal(env.result.traces[key], ref.traces[key], err_msg=key)
+    _episode(env, 3, lambda obs: np.full(3, 0.5))
+    moved = env.result.traces["tau"][:, :3] - ref.traces["tau"][:, :3]
+    first = 0 if drive is None else 1
+    np.testing.assert_allclose(moved[first], 0.5, rtol=0, atol=1e-12)
+    assert np.all(moved[:first] == 0.0)
+
+
+@pytest.mark.parametrize("drive", [None, "servo"])
 def test_four_ticks_a_step_hold_a_zero_residual_and_give_simulate_bit_for_bit(drive) -> None:
     duration = 0.4 if drive is None else 0.15  # 400 ticks, and 150: a last step of 2
     env = TrackingEnv("dis1", residual_to="msmc", duration=duration, drive=drive, ticks_per_step=4)

@@ -117,6 +117,7 @@ class _EnvTick:
         self.law_io = law_io
         self.obs = law_io[0][:n_obs]
         self.tau = OUTPUT.view(law_io[3], "tau")
+        self.tau_ff = OUTPUT.view(law_io[3], "tau_ff")
         self.action = np.zeros(3)
         self.seen = np.empty((max(ticks_per_step - 1, 1), n_obs))
         self.first = 0
@@ -136,6 +137,9 @@ class _EnvTick:
         if self.kernel is not None:
             self.kernel(*self.law_io)
             self.tau += self.action
+            # a velocity law's torque feedforward too: a drive with its velocity loop adds
+            # that after the loop and leaves tau aside (NaN, unused, for a torque law)
+            self.tau_ff += self.action
         else:
             self.tau[:] = self.action
         return int(io.actuate(k, arrays))

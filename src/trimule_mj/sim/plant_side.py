@@ -314,8 +314,8 @@ def actuate(k: int, arrays: Arrays) -> int:
         tau[3:],
     )
     delayed = icfg[I.delay_ticks] == 1
-    for j in range(5):
-        if loop and j < 3:  # the drive's velocity loop writes ctrl (drive_step)
+    if loop:  # the command the drive's velocity loop follows (drive_step), through the delay
+        for j in range(3):
             if delayed:
                 work[K.omega_cmd + j] = work[K.omega_pending + j]
                 work[K.tau_ff + j] = work[K.ff_pending + j]
@@ -324,9 +324,11 @@ def actuate(k: int, arrays: Arrays) -> int:
             else:
                 work[K.omega_cmd + j] = out[OUT.omega_cmd + j]
                 work[K.tau_ff + j] = out[OUT.tau_ff + j]
-            continue
+    for j in range(5):
         limit = consts[F.limits + j]
         tau[j] = min(max(tau[j], -limit), limit)
+        if loop and j < 3:  # the drive's velocity loop writes the screws' ctrl
+            continue
         if delayed:  # this tick's torque acts from the next; the last tick's acts now
             ctrl[j] = work[K.tau_pending + j]
             work[K.tau_pending + j] = tau[j]
