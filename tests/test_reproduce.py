@@ -419,14 +419,16 @@ def test_example_script_runs_in_quick_mode(tmp_path: Path, script: str) -> None:
 
 def test_the_integrators_sentence_follows_the_laws_declarations() -> None:
     """The damping section says the laws whose ratio holds over the whole grid integrate the
-    error exactly when they are the laws that declare an ``integrator`` (PID, ST-SMC)."""
+    error exactly when they are the laws that declare an ``integrator`` (PID, ST-SMC, and the
+    cascade, whose velocity loop integrates omega_c - theta_dot = -(e_dot + K_v e))."""
     from trimule_mj.control.registry import integrating_laws
     from trimule_mj.experiments.report.damping import _integrators
 
     laws = list(integrating_laws())
-    assert laws == ["pid", "st_smc"]
+    assert laws == ["pid", "st_smc", "cascade"]
     sentence = _integrators(laws)
-    assert sentence.startswith(" Both integrate the error (PID's integrator, the super-twisting")
+    assert sentence.startswith(" All integrate the error (PID's integrator, the super-twisting")
+    assert _integrators(laws[:2]) == ""  # the damping study without the cascade: no sentence
     assert _integrators(["pid"]) == "" and _integrators([*laws, "msmc"]) == ""
     assert _integrators([]) == ""
 
