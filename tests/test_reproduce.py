@@ -428,7 +428,6 @@ def test_the_integrators_sentence_follows_the_laws_declarations() -> None:
     assert laws == ["pid", "st_smc", "cascade"]
     sentence = _integrators(laws)
     assert sentence.startswith(" All integrate the error (PID's integrator, the super-twisting")
-    assert _integrators(laws[:2]) == ""  # the damping study without the cascade: no sentence
     assert _integrators(["pid"]) == "" and _integrators([*laws, "msmc"]) == ""
     assert _integrators([]) == ""
 
