@@ -75,6 +75,10 @@ BAD_KEYS = [
     ("friction.screw", "coulomb_N_m", "-0.1", "expected >= 0"),
     ("friction.screw", "static_N_m", "0.01", "expected >= coulomb_N_m"),
     ("friction.wrist", "stribeck_rad_per_s", "0.0", "expected a positive number"),
+    ("velocity_loop", "mode", '"speed"', "expected one of ['torque', 'velocity']"),
+    ("velocity_loop", "steps", "3", "expected a divisor of the 16 physics steps of a tick"),
+    ("velocity_loop", "steps", "0", "expected a positive integer"),
+    ("velocity_loop", "filter_hz", "9000.0", "expected < 8000 Hz (the velocity loop's Nyquist"),
 ]
 
 
@@ -143,8 +147,18 @@ def test_the_ideal_drive_packs_the_ideal_values() -> None:
     from trimule_mj.plant.drive import plant_side_values
 
     # Each parameter's ideal value is the switch off: what the ideal drive always packed.
-    assert plant_side_values(None, "icfg") == {"delay_ticks": 0, "velocity_mode": 0}
-    assert plant_side_values(None, "consts") == {"counts": (0.0,) * 5, "vel_alpha": 0.0}
+    assert plant_side_values(None, "icfg") == {
+        "delay_ticks": 0,
+        "velocity_mode": 0,
+        "velocity_loop": 0,
+    }
+    # the velocity loop's period is inert while its switch is off (no loop runs)
+    assert plant_side_values(None, "consts") == {
+        "counts": (0.0,) * 5,
+        "vel_alpha": 0.0,
+        "loop_dt": 1e-3,
+        "loop_alpha": 0.0,
+    }
     servo = plant_side_values(SERVO, "consts")
     assert servo["counts"] == SERVO.counts_per_rad() and servo["vel_alpha"] > 0
 
@@ -650,7 +664,7 @@ def test_the_motor_checks_against_a_hand_computed_trace() -> None:
 # ----------------------------------------------------------------------------- the held start
 
 
-@pytest.mark.parametrize("law", ["pid", "ctc", "msmc"])
+@pytest.mark.parametrize("law", ["pid", "ctc", "msmc", "cascade"])
 def test_the_held_start_keeps_every_axis_within_one_encoder_count(robot: Robot, law: str) -> None:
     # The first pose held 0.5 s (the reference constant) from the servo-on held state: every
     # encoder stays within one count of its start (6.0e-6 rad on a screw motor, 1.2e-7 rad

@@ -124,6 +124,11 @@ def _servo_rows(out: dict[str, Any]) -> list[Row]:
             f"{sv['run_us_per_step']:.2f} us/step",
             f"{sv['run_ratio']:.2f}x its floor",
         ),
+        (
+            "servo drive: cascade, velocity loop every step",
+            f"{sv['cascade_us_per_step']:.2f} us/step",
+            f"{sv['cascade_cost_ratio']:.2f}x its floor",
+        ),
     ]
 
 
