@@ -205,6 +205,24 @@ def test_path_files_are_exit_0_or_2_and_leave_nothing(
         assert sorted(p.name for p in path.parent.iterdir()) == ["path.toml"]
 
 
+def test_a_path_file_of_astronomical_sizes_is_refused_not_overflowed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The example hypothesis found: an arc of radius 1.3e157 mm about a centre as far, where
+    the gap to the previous segment's end squared overflowed a float (a RuntimeWarning, a
+    traceback under -W error): the gap is measured without squaring and the file refused."""
+    text = S_PATH_FILE.read_text()
+    text = text.replace("radius_mm = 89.84936091522907", "radius_mm = 1.3e157", 1)
+    text = text.replace(
+        "center_mm = [87.27320347547476, 21.3610770328529]", "center_mm = [1.3e157, -1.3e157]"
+    )
+    with file_with(text.encode(), "path.toml") as path:
+        code, err = outcome(
+            ["path", "--file", str(path), "--out", str(path.parent / "out")], capsys
+        )
+    assert code == 2 and "does not start where segment 0 (arc) ends: gap 3.114e+154 m" in err
+
+
 @FEW
 @given(data=st.data())
 def test_study_specs_are_accepted_or_refused_by_name(data: st.DataObject) -> None:

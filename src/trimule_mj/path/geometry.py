@@ -203,7 +203,7 @@ class ToolPath:
             prev, seg = self.segments[i - 1], self.segments[i]
             end_prev, t_prev = self._end(prev)
             start, t_next = self._start(seg)
-            gap = float(np.linalg.norm(start - end_prev))
+            gap = math.hypot(*(start - end_prev))  # no overflow, whatever the file's sizes
             if gap > POSITION_TOL:
                 raise InputError(
                     f"{segment_label(i, seg)} does not start where {segment_label(i - 1, prev)} "
