@@ -137,25 +137,31 @@ def test_gain_file_for_another_controller_is_refused(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("gain_set", ["ideal", "servo"])
 def test_bundled_gain_files_are_the_documented_design(robot: tm.Robot, gain_set: str) -> None:
-    from trimule_mj.control.design import GAIN_SETS, gain_files, identified_inertias
-    from trimule_mj.control.registry import gain_set_dir
+    from trimule_mj.control.design import GAIN_SETS, gain_files, identified_inertias, law_bandwidth
+    from trimule_mj.control.registry import REGISTRY, gain_set_dir
 
     for name, text in gain_files(robot, gain_set).items():
         assert (gain_set_dir(gain_set) / f"{name}.toml").read_text() == text, (
             f"{name}.toml of the {gain_set} set drifted; run python -m trimule_mj.control.design"
         )
     # The PID's triple pole: I s^3 + kd s^2 + kp s + ki = I (s + w)^3 on each drive, motors
-    # and wrist, at the set's bandwidth; the sliding laws' C = k = w.
-    w = GAIN_SETS[gain_set]
+    # at the PID's bandwidth in the set and wrist at the set's; the sliding laws' C = k at
+    # theirs (the ideal set: one for all; the servo set: each law's acceptance search).
     pid = load_gains(bundled_gains_path("pid", gain_set))
     inertia = identified_inertias(robot)
     for i in range(5):
         g = pid.active if i < 3 else pid.wrist
         j = i if i < 3 else i - 3
+        w = law_bandwidth("pid", gain_set) if i < 3 else GAIN_SETS[gain_set]
         poly = [inertia[i], g["kd"][j], g["kp"][j], g["ki"][j]]
         np.testing.assert_allclose(np.roots(poly), -w, rtol=1e-4)
-    smc = load_gains(bundled_gains_path("smc", gain_set))
-    assert smc.active["C"].tolist() == smc.active["k"].tolist() == [w] * 3
+    for name in REGISTRY:
+        gains = load_gains(bundled_gains_path(name, gain_set))
+        if "C" in gains.active:
+            w = law_bandwidth(name, gain_set)
+            assert gains.active["C"].tolist() == gains.active["k"].tolist() == [w] * 3, name
+        if gain_set == "ideal":
+            assert law_bandwidth(name, gain_set) == GAIN_SETS["ideal"]
 
 
 def test_a_servo_run_takes_the_servo_gain_set_unless_given_gains() -> None:

@@ -35,6 +35,17 @@ SERVO_BANDWIDTH = 35.0
 largest on a grid stepping by sqrt(2) down from BANDWIDTH at which the PID keeps a 2x gain
 margin on the bundled servo drive (scripts/tune_switching.py --bandwidth)."""
 
+SERVO_LAW_BANDWIDTH: dict[str, float] = {}
+"""The bandwidth (rad/s) of a law's linear part in the servo gain set where the acceptance
+search (scripts/tune_servo.py, docs/tuning.md section 5) lowered it below
+:data:`SERVO_BANDWIDTH`; a law not listed keeps SERVO_BANDWIDTH. The wrist's PID keeps
+SERVO_BANDWIDTH under every law."""
+
+SERVO_UNABLE: tuple[str, ...] = ()
+"""The laws the acceptance search found unable to meet the acceptance limits at any gains of
+their form on the bundled servo drive (docs/tuning.md section 5); their servo gains are the
+point nearest the limits."""
+
 GAIN_SETS: dict[str, float] = {"ideal": BANDWIDTH, "servo": SERVO_BANDWIDTH}
 """The bundled gain sets, named after the drive each was designed for, and their bandwidth
 (rad/s): ``controllers/<law>.toml`` (ideal) and ``controllers/servo/<law>.toml``."""
@@ -88,13 +99,27 @@ def wrist_table(robot: Robot, gain_set: str = "ideal") -> str:
     return "\n".join(lines + _gain_lines(WRIST_GAINS, values)) + "\n"
 
 
+def law_bandwidth(law: str, gain_set: str = "ideal") -> float:
+    """The bandwidth (rad/s) of ``law``'s linear part in ``gain_set``: the set's own
+    (:data:`GAIN_SETS`), or in the servo set the acceptance search's
+    (:data:`SERVO_LAW_BANDWIDTH`)."""
+    if gain_set == "servo":
+        return SERVO_LAW_BANDWIDTH.get(law, SERVO_BANDWIDTH)
+    return GAIN_SETS[gain_set]
+
+
 def design_inputs(
-    robot: Robot, gain_set: str = "ideal", bandwidth: float | None = None
+    robot: Robot, gain_set: str = "ideal", bandwidth: float | None = None, law: str = ""
 ) -> DesignInputs:
     """The inputs every law's gains in ``gain_set`` (:data:`GAIN_SETS`) are designed from, for
     ``robot`` (its identified inertias and torque limit); ``bandwidth`` (rad/s) replaces the
-    set's own (the bandwidth search of scripts/tune_switching.py)."""
-    w = GAIN_SETS[gain_set] if bandwidth is None else bandwidth
+    set's own (the searches of scripts/tune_switching.py and scripts/tune_servo.py); ``law``
+    given, the set's bandwidth is that law's (:func:`law_bandwidth`)."""
+    w = (
+        (GAIN_SETS[gain_set] if not law else law_bandwidth(law, gain_set))
+        if bandwidth is None
+        else bandwidth
+    )
     three = np.full(3, w)
     pid = pole_placement_pid(identified_inertias(robot)[:3], w)
     surface = {"C": three, "k": three.copy()}
@@ -131,9 +156,12 @@ def gain_file_text(law: type[BuiltinLaw], robot: Robot, d: DesignInputs | None =
 
 
 def gain_files(robot: Robot, gain_set: str = "ideal") -> dict[str, str]:
-    """The text of each built-in law's (names.LAWS) file in ``gain_set``."""
-    d = design_inputs(robot, gain_set)
-    return {law.name: gain_file_text(law, robot, d) for law in law_classes()}
+    """The text of each built-in law's (names.LAWS) file in ``gain_set``, each at its own
+    bandwidth (:func:`law_bandwidth`)."""
+    return {
+        law.name: gain_file_text(law, robot, design_inputs(robot, gain_set, law=law.name))
+        for law in law_classes()
+    }
 
 
 if __name__ == "__main__":

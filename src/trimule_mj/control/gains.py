@@ -70,7 +70,8 @@ def bundled_gains(controller: str, gain_set: str = "ideal") -> GainSet:
     from trimule_mj.plant.robot import load_robot
 
     robot = load_robot()
-    text = gain_file_text(law_class(controller), robot, design_inputs(robot, gain_set))
+    d = design_inputs(robot, gain_set, law=controller)
+    text = gain_file_text(law_class(controller), robot, d)
     return parse_gains(tomllib.loads(text), f"the designed gains of {controller} (no {path})")
 
 

@@ -315,6 +315,16 @@ METRICS: tuple[Metric, ...] = (
         when=NO_MOTOR_TABLE,
     ),
     Metric(
+        "torque_peak_ratio",
+        "peak / peak torque",
+        "1",
+        "torque_peak_Nm over the motor's peak torque per drive (the drive's limit: at most 1); "
+        "tables quote the worst drive's",
+        over="drive",
+        reduce="max",
+        when=NO_MOTOR_TABLE,
+    ),
+    Metric(
         "over_rated",
         "over rated",
         "",
@@ -327,6 +337,23 @@ METRICS: tuple[Metric, ...] = (
         "",
         "the drives whose top speed exceeds the motor's highest speed (1 2 3 C A), '' if none",
         when=NO_MOTOR_TABLE,
+    ),
+    Metric(
+        "accepted",
+        "accepted",
+        "",
+        "whether the run meets the acceptance limits that judge its disturbance case "
+        "(trimule_mj.sim.acceptance; docs/tuning.md): under dis0 screw ripple, tip vibration "
+        "and torque, under any other case torque only",
+        when=f"{NO_MOTOR_TABLE} longer than {STEADY_AFTER:g} s (else its reason is in `undefined`)",
+    ),
+    Metric(
+        "acceptance_failures",
+        "acceptance failures",
+        "",
+        "each acceptance limit the run breaks, '; '-separated (`screw_ripple_N 2.79e+04 N > "
+        "39.6 N`), '' if none",
+        when="`accepted` is present",
     ),
     Metric(
         "loop_closure_max_m",
@@ -538,6 +565,8 @@ def compute_metrics(
         ripple = vibration(traces["screw_force"][steady])
         if len(ripple):
             metrics["screw_ripple_N"] = np.sqrt(np.mean(ripple**2, axis=0)).tolist()
+    if getattr(spec, "drive", None) is not None:
+        verdict(metrics, undefined)
     if steady.any():
         metrics["rmse_rad_all_steady"] = float(np.sqrt(np.mean(e[steady, :3] ** 2)))
         metrics["max_abs_err_rad_steady"] = np.max(np.abs(e[steady, :3]), axis=0).tolist()
@@ -546,6 +575,25 @@ def compute_metrics(
     if undefined:
         metrics["undefined"] = undefined
     return metrics
+
+
+ACCEPTANCE_UNDEFINED = "the run lacks {}, which an acceptance limit of its case bounds"
+"""Why a servo run has no verdict (``metrics["undefined"]["accepted"]``)."""
+
+
+def verdict(metrics: dict[str, Any], undefined: dict[str, str]) -> None:
+    """Add a servo run's verdict against the acceptance limits to ``metrics`` (``accepted``,
+    ``acceptance_failures``; :func:`trimule_mj.sim.acceptance.acceptance`), or, for a run that
+    lacks a limited metric, the reason to ``undefined``."""
+    from trimule_mj.sim.acceptance import acceptance, unjudged
+
+    missing = unjudged(metrics)
+    if missing:
+        undefined["accepted"] = ACCEPTANCE_UNDEFINED.format(", ".join(missing))
+        return
+    ok, failures = acceptance(metrics)
+    metrics["accepted"] = ok
+    metrics["acceptance_failures"] = "; ".join(failures)
 
 
 def motor_metrics(traces: Mapping[str, np.ndarray], drive: Any = None) -> dict[str, Any]:
@@ -571,6 +619,8 @@ def motor_metrics(traces: Mapping[str, np.ndarray], drive: Any = None) -> dict[s
     names = OVER_SUFFIXES["drive"]
     rated = np.asarray(drive.motor_values("rated_torque"))
     out["torque_rms_ratio"] = (rms / rated).tolist()
+    peak = np.asarray(drive.motor_values("peak_torque"))
+    out["torque_peak_ratio"] = (np.asarray(out["torque_peak_Nm"]) / peak).tolist()
     out["over_rated"] = " ".join(n for n, x in zip(names, rms > rated, strict=True) if x)
     if top is not None:
         fastest = np.asarray(drive.motor_values("max_speed"))

@@ -38,8 +38,21 @@ DRIVE_COLUMNS = (
     "contour_rmse_um",
     "tip_vibration_um",
     "screw_ripple_N",
+    "torque_rms_ratio",
 )
-"""The drive table's metrics: each law under each disturbance on both drives (seed 0)."""
+"""The drive table's metrics: each law under each disturbance on both drives (seed 0); its last
+column is the servo run's verdict against the acceptance limits (:func:`verdict_cell`)."""
+
+
+def verdict_cell(m: Mapping[str, Any]) -> str:
+    """A servo run's verdict against the acceptance limits (trimule_mj.sim.acceptance) for the
+    drive table: "yes", "no: " and the metrics it breaks, or "-" for a run without one."""
+    if "accepted" not in m:
+        return "-"
+    if m["accepted"]:
+        return "yes"
+    broken = [part.split(" ", 1)[0] for part in str(m["acceptance_failures"]).split("; ")]
+    return "no: " + ", ".join(METRIC[k].heading for k in broken)
 
 
 def drive_section(summary: Mapping[str, Any]) -> list[str]:
@@ -70,16 +83,23 @@ def drive_section(summary: Mapping[str, Any]) -> list[str]:
             "from rest; each cell is ideal / "
             f"{drive}. Tip vibration is what the tool tip's error keeps above a few tens of Hz, "
             "screw ripple the same of the screw forces (mean of the three screws; "
-            "docs/metrics.md); the ideal drive's rigid screws have no ripple.",
+            "docs/metrics.md); the ideal drive's rigid screws have no ripple, and the ideal "
+            "drive has no motor table to rate its torque against. The last column is the "
+            f"{drive} run's verdict against the acceptance limits (docs/tuning.md, 'Acceptance "
+            "limits': under dis0 no self-excited vibration and torque within rating, under the "
+            "other cases torque within rating).",
             "",
-            "| law | disturbance | " + " | ".join(heading(k) for k in DRIVE_COLUMNS) + " |",
-            "|" + "---|" * (2 + len(DRIVE_COLUMNS)),
+            "| law | disturbance | "
+            + " | ".join(heading(k) for k in DRIVE_COLUMNS)
+            + f" | accepted ({drive}) |",
+            "|" + "---|" * (3 + len(DRIVE_COLUMNS)),
         ]
         for c in LAWS:
             for d in DISTURBANCES:
                 a = scalar_metrics(runs[run_name(c, d)])
                 b = scalar_metrics(runs[run_name(c, d, drive=drive)])
                 cells = [f"{number(a.get(k), 3)} / {number(b.get(k), 3)}" for k in DRIVE_COLUMNS]
+                cells.append(verdict_cell(runs[run_name(c, d, drive=drive)]))
                 L.append(f"| {c} | {d} | " + " | ".join(cells) + " |")
         L += ["", msmc_against_pid(runs, drive)]
         L += ["", f"### Where the ideal and the {drive} drive disagree", ""]

@@ -1,0 +1,137 @@
+"""The acceptance limits (trimule_mj.sim.acceptance), a run's verdict and the servo gain set
+searched under them (docs/tuning.md section 5)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import trimule_mj as tm
+from trimule_mj.sim.acceptance import (
+    Limit,
+    acceptance,
+    acceptance_limits,
+    limits_markdown,
+    s_path_peak_screw_force,
+    unjudged,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def passing(disturbance: str = "dis0") -> dict:
+    """Hand-made metrics of a run inside every limit: each limited metric at half its bound
+    (lists: every entry)."""
+    half = {lim.key: lim.bound / 2 for lim in acceptance_limits()}
+    return {
+        "disturbance": disturbance,
+        "screw_ripple_N": [half["screw_ripple_N"]] * 3,
+        "tip_vibration_um": half["tip_vibration_um"],
+        "torque_rms_ratio": [half["torque_rms_ratio"]] * 5,
+        "torque_peak_ratio": [half["torque_peak_ratio"]] * 5,
+    }
+
+
+def test_a_run_inside_every_limit_is_accepted() -> None:
+    assert acceptance(passing()) == (True, [])
+    assert unjudged(passing()) == []
+
+
+@pytest.mark.parametrize("key", [lim.key for lim in acceptance_limits()])
+def test_each_limit_trips_alone_on_its_worst_entry(key: str) -> None:
+    lim = next(lim for lim in acceptance_limits() if lim.key == key)
+    m = passing()
+    over = lim.bound * 1.01
+    if isinstance(m[key], list):
+        m[key] = [*m[key][:-1], over]  # one screw or drive over, the others well inside
+    else:
+        m[key] = over
+    ok, failures = acceptance(m)
+    assert not ok and len(failures) == 1 and failures[0].startswith(f"{key} ")
+    m[key] = [lim.bound] * len(m[key]) if isinstance(m[key], list) else lim.bound
+    assert acceptance(m) == (True, [])  # at the bound is within it
+
+
+def test_a_nan_fails_its_limit() -> None:
+    m = passing()
+    m["tip_vibration_um"] = math.nan
+    ok, failures = acceptance(m)
+    assert not ok and failures[0].startswith("tip_vibration_um nan")
+
+
+def test_the_vibration_limits_judge_dis0_only_and_the_torque_limits_every_case() -> None:
+    m = passing("dis1")  # dis1's noise rings the screws by itself (250 N on a PID run)
+    m["screw_ripple_N"] = [1e4] * 3
+    m["tip_vibration_um"] = 100.0
+    assert acceptance(m) == (True, [])
+    m["torque_rms_ratio"][0] = 1.5
+    assert acceptance(m) == (False, ["torque_rms_ratio 1.5 > 1"])
+    assert {lim.key for lim in acceptance_limits() if lim.applies("cut")} == {
+        "torque_rms_ratio",
+        "torque_peak_ratio",
+    }
+
+
+def test_a_run_without_a_limited_metric_cannot_be_judged() -> None:
+    m = passing()
+    del m["tip_vibration_um"]
+    assert unjudged(m) == ["tip_vibration_um"]
+    with pytest.raises(ValueError, match="cannot be judged: it has no tip_vibration_um"):
+        acceptance(m)
+    del m["screw_ripple_N"]
+    assert acceptance({**m, "disturbance": "dis1"}) == (True, [])
+
+
+def test_limits_given_explicitly_replace_the_bundled_ones() -> None:
+    tight = (Limit("tip_vibration_um", 1.0, "µm", (), "1 µm", "a test"),)
+    assert acceptance(passing("dis2"), tight) == (False, ["tip_vibration_um 2.5 µm > 1 µm"])
+
+
+def test_the_ripple_bound_is_5_percent_of_the_peak_screw_force_a_servo_run_carries() -> None:
+    """The S path's peak screw force from the plant's inverse dynamics, against the peak of
+    the screw-force trace of a PID run on the servo drive (the force the springs carry, with
+    the PID's tracking error and friction in it): within 3 %."""
+    from trimule_mj.plant.drive import load_drive
+    from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+
+    peak = s_path_peak_screw_force()
+    spec = RunSpec("pid", "dis0", 0, drive=load_drive("servo"))
+    run = run_closed_loop(tm.load_robot(), tm.s_path(), spec)
+    np.testing.assert_allclose(np.max(np.abs(run.traces["screw_force"])), peak, rtol=0.03)
+    ripple = next(lim for lim in acceptance_limits() if lim.key == "screw_ripple_N")
+    assert ripple.bound == pytest.approx(0.05 * peak, rel=1e-12)
+
+
+def test_docs_carry_the_limits_table() -> None:
+    assert limits_markdown() in (ROOT / "docs" / "tuning.md").read_text()
+
+
+def test_a_servo_run_writes_its_verdict_and_an_ideal_run_none() -> None:
+    from trimule_mj.plant.drive import load_drive
+    from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+
+    robot, path, servo = tm.load_robot(), tm.s_path(), load_drive("servo")
+    m = run_closed_loop(robot, path, RunSpec("pid", "dis0", 0, duration=1.0, drive=servo)).metrics
+    ok, failures = acceptance(m)
+    assert m["accepted"] is ok and m["acceptance_failures"] == "; ".join(failures)
+    assert max(m["torque_peak_ratio"]) <= 1.0
+    short = RunSpec("pid", "dis0", 0, duration=0.2, drive=servo)
+    m = run_closed_loop(robot, path, short).metrics
+    assert "accepted" not in m and "tip_vibration_um" in m["undefined"]["accepted"]
+    m = run_closed_loop(robot, path, RunSpec("pid", "dis0", 0, duration=1.0)).metrics
+    assert "accepted" not in m and "accepted" not in m.get("undefined", {})
+
+
+def test_the_report_table_shows_the_verdict() -> None:
+    from trimule_mj.experiments.report.drive import verdict_cell
+
+    assert verdict_cell({"rmse_rad_all": 0.1}) == "-"
+    assert verdict_cell({"accepted": True, "acceptance_failures": ""}) == "yes"
+    failures = "screw_ripple_N 2.79e+04 N > 39.6 N; torque_rms_ratio 2.7 > 1"
+    assert (
+        verdict_cell({"accepted": False, "acceptance_failures": failures})
+        == "no: screw ripple, RMS / rated torque"
+    )
