@@ -65,7 +65,7 @@ GRIDS: dict[str, dict[str, list[float]]] = {
         "epsilon": [125.0 * 2**i for i in range(6)],
         "phi": [10.0, 30.0, 100.0, 300.0, 1000.0],
     },
-    "st_smc": {"k1": [15.625 * 2**i for i in range(5)], "k2": [1e2, 1e3, 1e4]},
+    "st_smc": {"k1": [3.90625 * 2**i for i in range(7)], "k2": [1e2, 3e2, 1e3, 3e3, 1e4]},
 }
 """Per law its switching parameters' grid, the first key the switching gain (doubling along
 it, so that a point's margin test is the next point up); each up to the previous servo

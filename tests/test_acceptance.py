@@ -135,3 +135,62 @@ def test_the_report_table_shows_the_verdict() -> None:
         verdict_cell({"accepted": False, "acceptance_failures": failures})
         == "no: screw ripple, RMS / rated torque"
     )
+
+
+SEARCH_LOG = ROOT / "docs" / "tuning_servo_accept.txt"
+"""The whole output of the last acceptance search (scripts/tune_servo.py, docs/tuning.md
+section 5)."""
+
+
+def searched() -> dict[str, tuple[str, float, dict[str, float]]]:
+    """{law: ("chosen" or "unable", bandwidth (rad/s), switching point)} from the search log:
+    the chosen point, or for a law the search found unable the point nearest the limits."""
+    import ast
+    import re
+
+    found = re.finditer(
+        r"^(chosen|unable) (\w+): (?:.*?nearest )?w=([\d.]+) (\{[^}]*\})",
+        SEARCH_LOG.read_text(),
+        re.MULTILINE,
+    )
+    return {m[2]: (m[1], float(m[3]), ast.literal_eval(m[4])) for m in found}
+
+
+def test_the_servo_gain_files_are_the_searched_points() -> None:
+    """Every law's bundled servo file holds what the search's log chose (its bandwidth, its
+    switching parameters), and the laws the log calls unable are those design.SERVO_UNABLE
+    names: the tables design.py and the laws' SWITCHING carry are the search's result."""
+    from trimule_mj.control import bundled_gains
+    from trimule_mj.control.design import SERVO_UNABLE, law_bandwidth
+    from trimule_mj.control.registry import REGISTRY
+
+    log = searched()
+    assert set(log) == set(REGISTRY)
+    for law, (verdict, w, point) in log.items():
+        assert law_bandwidth(law, "servo") == pytest.approx(w, rel=1e-3), law
+        active = bundled_gains(law, "servo").active
+        for key, value in point.items():
+            assert active[key].tolist() == [value] * 3, (law, key)
+        assert (verdict == "unable") == (law in SERVO_UNABLE), law
+
+
+def accepted_laws() -> list[str]:
+    from trimule_mj.control.design import SERVO_UNABLE
+    from trimule_mj.names import REGISTRY
+
+    return [law for law in REGISTRY if law not in SERVO_UNABLE]
+
+
+@pytest.mark.parametrize("law", accepted_laws())
+def test_the_bundled_servo_gains_meet_the_limits_under_dis0(law: str) -> None:
+    """A second of the S path on the servo drive under dis0 (seed 0, the bundled servo gains):
+    an axial-mode limit cycle shows within it (the old servo gains' SMC rang at 35 kN in the
+    first second), so every law docs/tuning.md calls accepted is accepted by its verdict. The
+    RMS torque over the whole path and the whole-path vibration are the search's own check
+    (docs/tuning.md section 5's table)."""
+    from trimule_mj.plant.drive import load_drive
+    from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+
+    spec = RunSpec(law, "dis0", 0, duration=1.0, drive=load_drive("servo"))
+    m = run_closed_loop(tm.load_robot(), tm.s_path(), spec).metrics
+    assert m["accepted"], m["acceptance_failures"]

@@ -14,9 +14,10 @@ from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout
 from trimule_mj.model.compiled.linalg import stack_3
 
-SWITCHING = {"ideal": {"epsilon": 4000.0, "phi": 3.0}, "servo": {"epsilon": 4000.0, "phi": 10.0}}
+SWITCHING = {"ideal": {"epsilon": 4000.0, "phi": 3.0}, "servo": {"epsilon": 2000.0, "phi": 100.0}}
 """Boundary-layer SMC's switching gain epsilon (rad/s^2) and half-width phi (rad/s) per gain
-set: the grid search of docs/tuning.md."""
+set: the grid search of
+docs/tuning.md (the servo set's under the acceptance limits, section 5)."""
 
 GAINS = Layout(
     "bl_smc_gains",

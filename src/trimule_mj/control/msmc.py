@@ -14,9 +14,9 @@ from trimule_mj.control.smc import C_GAIN, K_GAIN, sliding_torque
 from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout
 
-SWITCHING = {"ideal": {"h": 4.0e5, "delta": 0.03}, "servo": {"h": 2.5e4, "delta": 0.03}}
+SWITCHING = {"ideal": {"h": 4.0e5, "delta": 0.03}, "servo": {"h": 6250.0, "delta": 0.03}}
 """MSMC's h (rad/s^2) and delta (s/rad) of eq. (52) per gain set: the grid search of
-docs/tuning.md."""
+docs/tuning.md (the servo set's under the acceptance limits, section 5)."""
 
 GAINS = Layout(
     "msmc_gains",

@@ -13,9 +13,9 @@ from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout
 from trimule_mj.model.compiled.linalg import stack_3
 
-SWITCHING = {"ideal": {"epsilon": 2000.0}, "servo": {"epsilon": 4000.0}}
+SWITCHING = {"ideal": {"epsilon": 2000.0}, "servo": {"epsilon": 62.5}}
 """SMC's fixed switching gain epsilon (rad/s^2) per gain set: the grid search of
-docs/tuning.md."""
+docs/tuning.md (the servo set's under the acceptance limits, section 5)."""
 
 C_GAIN = gain("C", 3, "1/s", "sliding-surface slope, shared by the sliding-mode laws")
 """The sliding-surface slopes C of eq. (42)."""

@@ -15,9 +15,10 @@ from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout, slot
 from trimule_mj.model.compiled.linalg import stack_3
 
-SWITCHING = {"ideal": {"k1": 1000.0, "k2": 1.0e5}, "servo": {"k1": 250.0, "k2": 1.0e4}}
+SWITCHING = {"ideal": {"k1": 1000.0, "k2": 1.0e5}, "servo": {"k1": 15.625, "k2": 3000.0}}
 """Super-twisting SMC's square-root gain k_1 (rad^(1/2)/s^(3/2)) and integral gain k_2
-(rad/s^3) per gain set: the grid search of docs/tuning.md."""
+(rad/s^3) per gain set: the grid search of
+docs/tuning.md (the servo set's under the acceptance limits, section 5)."""
 
 GAINS = Layout(
     "st_smc_gains",
