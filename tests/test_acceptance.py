@@ -91,15 +91,23 @@ def test_limits_given_explicitly_replace_the_bundled_ones() -> None:
 
 
 def test_the_ripple_bound_is_5_percent_of_the_peak_screw_force_a_servo_run_carries() -> None:
-    """The S path's peak screw force from the plant's inverse dynamics, against the peak of
-    the screw-force trace of a PID run on the servo drive (the force the springs carry, with
-    the PID's tracking error and friction in it): within 3 %."""
+    """The S path's peak screw force from the analytic model, against the plant's closed-chain
+    inverse dynamics with the wrist moving (to 0.05 N) and against the peak of the
+    screw-force trace of a PID run on the servo drive (the force the springs carry, with the
+    PID's tracking error and friction in it: within 3 %)."""
     from trimule_mj.plant.drive import load_drive
     from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+    from trimule_mj.sim.torque_check import plant_torques
 
     peak = s_path_peak_screw_force()
+    robot, path = tm.load_robot(), tm.s_path()
+    t = np.linspace(path.start_time, path.end_time, 801)  # the bound's own 0.02 s step
+    theta, theta_dot, theta_ddot = path.sample(t)
+    plant = plant_torques(robot, theta, theta_dot, theta_ddot)  # the wrist moving
+    load = plant - robot.params.rotor_inertia * theta_ddot[:, :3]
+    assert np.max(np.abs(load)) * robot.params.screw_ratio == pytest.approx(peak, abs=0.05)
     spec = RunSpec("pid", "dis0", 0, drive=load_drive("servo"))
-    run = run_closed_loop(tm.load_robot(), tm.s_path(), spec)
+    run = run_closed_loop(robot, path, spec)
     np.testing.assert_allclose(np.max(np.abs(run.traces["screw_force"])), peak, rtol=0.03)
     ripple = next(lim for lim in acceptance_limits() if lim.key == "screw_ripple_N")
     assert ripple.bound == pytest.approx(0.05 * peak, rel=1e-12)

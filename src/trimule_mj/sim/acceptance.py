@@ -76,8 +76,8 @@ LIMIT_SPECS: tuple[tuple[str, str, tuple[str, ...], str, str], ...] = (
         "screw_ripple_N",
         "N",
         QUIET_CASES,
-        f"{RIPPLE_SHARE:.0%} of the S path's peak screw force (the plant's closed-chain inverse "
-        "dynamics along the path, the rotor's own inertia torque taken away, through the screw "
+        f"{RIPPLE_SHARE:.0%} of the S path's peak screw force (the analytic model's driving "
+        "torque along the path, the rotor's own inertia torque taken away, through the screw "
         "ratio 2 pi / p), worst screw",
         "a force that alternates at the axial modes' frequency is fatigue on the screw, the nut "
         "and the support bearings and noise on the machine; with no disturbance the loop itself "
@@ -118,23 +118,23 @@ are computed by :func:`acceptance_limits`."""
 
 @functools.cache
 def s_path_peak_screw_force() -> float:
-    """The largest axial force (N) any of the three screws carries along the S path on the
-    nominal plant, wrist moving: the plant's closed-chain inverse dynamics (the torque check's
-    plant side, :func:`trimule_mj.sim.torque_check.plant_torques`) less the rotor's own inertia
-    torque I_m theta_ddot, times the screw ratio 2 pi / p. About 0.8 kN, under a second to
-    compute; cached per process."""
+    """The largest axial force (N) any of the three screws carries along the S path: the
+    analytic model's driving torque (eq. 40, exact variant; the torque check's analytic side,
+    :func:`trimule_mj.sim.torque_check.parameter_torques`) less the rotor's own inertia torque
+    I_m theta_ddot, times the screw ratio 2 pi / p. About 0.8 kN; the plant's closed-chain
+    inverse dynamics with the wrist moving gives the same peak to 0.01 N (tested). From the
+    parameters alone, so that judging a run loads no MuJoCo model; cached per process."""
+    from trimule_mj.parameters import TRIMULE
     from trimule_mj.path.motion import s_path
-    from trimule_mj.plant.robot import load_robot
-    from trimule_mj.sim.torque_check import plant_torques
+    from trimule_mj.sim.torque_check import parameter_torques
 
-    robot = load_robot()
-    path = s_path(robot.params)
+    path = s_path(TRIMULE)
     n = int(round(path.duration / PEAK_FORCE_DT)) + 1
     t = path.start_time + PEAK_FORCE_DT * np.arange(n)
     theta, theta_dot, theta_ddot = path.sample(t)
-    tau = plant_torques(robot, theta, theta_dot, theta_ddot)
-    load = tau - robot.params.rotor_inertia * theta_ddot[:, :3]
-    return float(np.max(np.abs(load)) * robot.params.screw_ratio)
+    tau = parameter_torques(TRIMULE, theta, theta_dot, theta_ddot)
+    load = tau - TRIMULE.rotor_inertia * theta_ddot[:, :3]
+    return float(np.max(np.abs(load)) * TRIMULE.screw_ratio)
 
 
 @functools.cache

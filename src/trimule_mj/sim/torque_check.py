@@ -23,6 +23,7 @@ import numpy as np
 
 from trimule_mj.model.compiled import forward_kinematics, pack_parameters, torques_batch
 from trimule_mj.names import TORQUE_PLANTS, VARIANTS, check_plant, check_variant
+from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.path.program import Reference
 from trimule_mj.plant.probe import PlantProbe
 from trimule_mj.plant.robot import Robot, plant_model
@@ -104,10 +105,22 @@ def analytic_torques(
     Batched through the compiled model: forward kinematics warm-started sample to sample,
     then the terms and torques of all samples in one compiled call.
     """
+    return parameter_torques(robot.params, theta, theta_dot, theta_ddot, variant)
+
+
+def parameter_torques(
+    params: TriMuleParameters,
+    theta: np.ndarray,
+    theta_dot: np.ndarray,
+    theta_ddot: np.ndarray,
+    variant: str = "exact",
+) -> np.ndarray:
+    """:func:`analytic_torques` from the robot's parameters alone: no MuJoCo model is loaded
+    (so MuJoCo's last-loaded XML, which ``mj_saveLastXML`` writes, stays the caller's)."""
     check_variant(variant)
-    pvec = pack_parameters(robot.params)
-    s = robot.params.screw_ratio
-    r_A = forward_kinematics(theta[:, :3] / s, robot.params.workspace_centre, pvec)
+    pvec = pack_parameters(params)
+    s = params.screw_ratio
+    r_A = forward_kinematics(theta[:, :3] / s, params.workspace_centre, pvec)
     return torques_batch(
         r_A,
         np.ascontiguousarray(theta_dot[:, :3]),
