@@ -1,6 +1,6 @@
 """The cascade's velocity loop, designed by a phase margin on the axis it drives.
 
-The rule (docs/tuning.md section 5), as a machine-tool drive is commissioned:
+The rule (docs/tuning.md section 6), as a machine-tool drive is commissioned:
 
 1. **The loop.** A PI on the motor rate, C(s) = K_p (1 + omega_i / s), its corner
    omega_i = :data:`PI_CORNER` omega_c (the slowest mode's), on the axis seen from the motor:
