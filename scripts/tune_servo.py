@@ -38,7 +38,7 @@ import numpy as np
 import trimule_mj as tm
 from trimule_mj.control.design import SERVO_BANDWIDTH, design_inputs, gain_file_text
 from trimule_mj.control.gains import GainSet, parse_gains
-from trimule_mj.control.registry import REGISTRY, law_class
+from trimule_mj.control.registry import law_class, searched_laws
 from trimule_mj.errors import SimulationError
 from trimule_mj.names import PAPER_DISTURBANCES
 from trimule_mj.plant.drive import load_drive
@@ -196,14 +196,14 @@ class Search:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--law", action="append", choices=list(REGISTRY), help="only this law (repeatable)"
+        "--law", action="append", choices=list(searched_laws()), help="only this law (repeatable)"
     )
     parser.add_argument("--workers", type=int, default=2, help="parallel processes (2)")
     args = parser.parse_args()
     start = time.perf_counter()
     lines = []
     with ProcessPoolExecutor(args.workers) as pool:
-        for law in args.law or list(REGISTRY):
+        for law in args.law or list(searched_laws()):
             lines.append(Search(law, pool).choose())
             print(lines[-1], flush=True)
     print(f"search done in {time.perf_counter() - start:.0f} s on {args.workers} workers")

@@ -170,10 +170,10 @@ def test_the_servo_gain_files_are_the_searched_points() -> None:
     names: the tables design.py and the laws' SWITCHING carry are the search's result."""
     from trimule_mj.control import bundled_gains
     from trimule_mj.control.design import SERVO_UNABLE, law_bandwidth
-    from trimule_mj.control.registry import REGISTRY
+    from trimule_mj.control.registry import searched_laws
 
     log = searched()
-    assert set(log) == set(REGISTRY)
+    assert set(log) == set(searched_laws())
     for law, (verdict, w, point) in log.items():
         assert law_bandwidth(law, "servo") == pytest.approx(w, rel=1e-3), law
         active = bundled_gains(law, "servo").active

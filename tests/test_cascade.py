@@ -26,7 +26,7 @@ from trimule_mj.control.observation import OUT, O
 from trimule_mj.errors import InputError
 from trimule_mj.model import dynamics as dyn
 from trimule_mj.model import kinematics as kin
-from trimule_mj.plant.drive import load_drive
+from trimule_mj.plant.drive import load_drive, torque_limits
 from trimule_mj.sim import plant_side as io
 from trimule_mj.sim.closed_loop import RunSpec, prepare_run
 from trimule_mj.sim.metrics import CONTROL_DT
@@ -117,20 +117,21 @@ def test_the_drive_velocity_loop_rises_as_designed_in_every_mode(robot, mode: in
     assert measured == pytest.approx(rise_time(ts, y), rel=0.15)
     overshoot = (along[late] - before).max() / (after - before)
     assert overshoot == pytest.approx(y.max(), abs=0.05)
-    assert np.abs(ctrl).max() <= p.motor_torque_limit
+    assert np.abs(ctrl).max() <= torque_limits(SERVO, p)[0]
 
 
 def test_the_velocity_loop_runs_at_every_physics_step_within_the_torque_limit(robot) -> None:
     # A 250 rad/s step asks for more torque than the drive has (K_p 250 rad/s = 101 N m on
     # motor 1): the loop's torque reaches the limit and never passes it at any physics step,
     # it changes within a tick (the trace keeps the tick's first), and the integral held while
-    # limited leaves an overshoot of under 10 % (measured 2026-12-24: 5.0 %, 30 steps at the
-    # limit). The run ends before the limbs reach their range (0.09 s).
+    # limited leaves an overshoot of under 10 % (measured 2026-12-24: 4.1 %, 86 steps at the
+    # screw motors' 8.36 N m peak). The run ends before
+    # the limbs reach their range (0.09 s).
     p = robot.params
     loop = designed_loop(design_inputs(robot, "servo"))
     law = VelocitySteps(np.ones(3), loop.kp, loop.ki, 0.0, 0.0, 0.02, 250.0)
     t, rates, ctrl, prepared = _step_run(robot, law, 0.085)
-    limit = p.motor_torque_limit
+    limit = torque_limits(SERVO, p)[0]  # the screw motors' peak
     assert np.abs(ctrl).max() == limit
     per_tick = ctrl.reshape(-1, SERVO.steps_per_tick, 3)
     assert np.ptp(per_tick, axis=1).max() > 0.1  # N m within one tick

@@ -248,6 +248,10 @@ class BuiltinLaw(CompiledLaw):
         integrator: what in the law integrates the tracking error ("PID's integrator"), or
             "" if nothing does (the report says which laws can build up a torque against a
             slowly varying load).
+        shared_bandwidth: True (the default) if its linear part follows the one closed-loop
+            bandwidth of every law (docs/tuning.md section 1), which the gain searches vary;
+            False for a law tuned by a rule of its own (the cascade's loop shaping, section
+            6), which the searches leave out.
         summary: one line on what the law is (the gain file's header).
         uses_model: whether its kernel reads M_J, C_J, G_J.
         kernel: its compiled kernel, ``staticmethod(kernel)``.
@@ -261,6 +265,7 @@ class BuiltinLaw(CompiledLaw):
     paper: ClassVar[bool] = False
     command: ClassVar[str] = "torque"
     integrator: ClassVar[str] = ""
+    shared_bandwidth: ClassVar[bool] = True
     summary: ClassVar[str] = ""
     gains: ClassVar[Layout]
     state_layout: ClassVar[Layout] = NO_STATE

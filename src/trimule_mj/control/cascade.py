@@ -127,6 +127,7 @@ class Cascade(BuiltinLaw):
     name = "cascade"
     command = "velocity"
     integrator = "the velocity loop's integrator"
+    shared_bandwidth = False  # loop-shaped by its own rule (docs/tuning.md section 6)
     summary = "Industrial cascade: P position loop with feedforward over a PI velocity loop."
     uses_model = True
     kernel = staticmethod(cascade_law)

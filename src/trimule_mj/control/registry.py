@@ -90,6 +90,13 @@ def integrating_laws() -> dict[str, str]:
     return {cls.name: cls.integrator for cls in law_classes() if cls.integrator}
 
 
+def searched_laws() -> tuple[str, ...]:
+    """The laws the gain searches tune (scripts/tune_switching.py, scripts/tune_servo.py), in
+    registry order: every built-in law on the shared bandwidth (``shared_bandwidth = True``);
+    a law tuned by its own rule is left out. Loads the declarations (numba)."""
+    return tuple(cls.name for cls in law_classes() if cls.shared_bandwidth)
+
+
 def law_number(name: str) -> int:
     """The dispatch number of built-in law ``name`` (its position in :data:`REGISTRY`)."""
     return list(REGISTRY).index(name)
