@@ -40,6 +40,8 @@ if TYPE_CHECKING:
     from trimule_mj.parameters import RateLimits as RateLimits
     from trimule_mj.parameters import SPathParameters as SPathParameters
     from trimule_mj.parameters import TriMuleParameters as TriMuleParameters
+    from trimule_mj.path.excitation import ExcitationTrajectory as ExcitationTrajectory
+    from trimule_mj.path.excitation import load_excitation as load_excitation
     from trimule_mj.path.files import load_path as load_path
     from trimule_mj.path.geometry import ToolPath as ToolPath
     from trimule_mj.path.motion import Trajectory as Trajectory
@@ -63,6 +65,7 @@ _LAZY = {
         "SPathParameters",
         "TriMuleParameters",
     ),
+    "trimule_mj.path.excitation": ("ExcitationTrajectory", "load_excitation"),
     "trimule_mj.path.files": ("load_path",),
     "trimule_mj.path.geometry": ("ToolPath",),
     "trimule_mj.path.motion": ("Trajectory", "s_path"),

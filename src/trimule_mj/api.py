@@ -15,6 +15,7 @@ from typing import Any
 
 from trimule_mj.errors import InputError
 from trimule_mj.parameters import TriMuleParameters
+from trimule_mj.path.excitation import ExcitationTrajectory
 from trimule_mj.path.motion import Trajectory, s_path
 from trimule_mj.path.program import ProgramTrajectory, Reference
 from trimule_mj.plant.robot import Robot, load_robot
@@ -83,10 +84,10 @@ def simulate(
     """
     robot = _nominal_robot()
     trajectory = s_path() if path is None else path
-    if not isinstance(trajectory, Trajectory | ProgramTrajectory):
+    if not isinstance(trajectory, Trajectory | ProgramTrajectory | ExcitationTrajectory):
         raise InputError(
-            f"path must be a Trajectory, a ProgramTrajectory (tm.load_program) or None, got "
-            f"{type(path).__name__}"
+            f"path must be a Trajectory, a ProgramTrajectory (tm.load_program), an "
+            f"ExcitationTrajectory (tm.load_excitation) or None, got {type(path).__name__}"
         )
     kind = plant if isinstance(plant, str) else "nominal"
     params = plant if isinstance(plant, TriMuleParameters) else None

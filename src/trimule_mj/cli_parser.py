@@ -26,8 +26,10 @@ def _path_arguments(p: argparse.ArgumentParser, flag: str = "--path") -> None:
         default=None,
         metavar="FILE",
         help="a part program (.nc, .ngc, .gcode, .tap: G-code, docs/specification.md 7.4; "
-        "bundled ones in paths/) or a path file of lines and arcs (.toml: "
-        "trimule_mj.path.files) instead of the paper's S path",
+        "bundled ones in paths/), a path file of lines and arcs (.toml: "
+        "trimule_mj.path.files), an excitation file (.toml: trimule_mj.path.excitation) or "
+        "'excitation', the bundled identification excitation (docs/identification.md), "
+        "instead of the paper's S path",
     )
     p.add_argument(
         "--work-offset",

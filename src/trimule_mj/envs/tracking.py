@@ -191,8 +191,9 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         action_limit: float | None = None,
         ticks_per_step: int = 1,
     ) -> None:
+        from trimule_mj.path.excitation import ExcitationTrajectory
         from trimule_mj.path.motion import Trajectory
-        from trimule_mj.path.program import ProgramTrajectory
+        from trimule_mj.path.program import ProgramTrajectory, Reference
         from trimule_mj.path.programs import load_reference
         from trimule_mj.plant.robot import load_robot
         from trimule_mj.sim.api import law_spec
@@ -213,7 +214,8 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             )
         self.ticks_per_step = int(ticks_per_step)
         self.robot = load_robot()
-        if isinstance(path, Trajectory | ProgramTrajectory):
+        self.trajectory: Reference
+        if isinstance(path, Trajectory | ProgramTrajectory | ExcitationTrajectory):
             self.trajectory = path
         else:
             self.trajectory = load_reference(None if path is None else str(path))

@@ -106,8 +106,10 @@ def write_path_outputs(
         if isinstance(traj, ProgramTrajectory):
             program_figure(traj, tmp / PROGRAM_PLOT)
             write_blocks_csv(traj, tmp / BLOCKS_CSV)
-        else:
+        elif isinstance(traj, Trajectory):
             _plot_path(traj, tmp / PLOT_NAMES[0])
+        else:
+            tip_figure(traj, t, tip, tmp / PLOT_NAMES[0])
         _plot_speed(traj, t, speed, tmp / PLOT_NAMES[1])
         _plot_joints(t, theta, theta_dot, tmp / PLOT_NAMES[2])
     return {
@@ -228,6 +230,30 @@ def path_figure(traj: Trajectory, file: Path | None = None) -> Figure:
     ax.set_xlabel("x' (mm)")
     ax.set_ylabel("z' (mm)")
     ax.set_title(f"{traj.name} in the path frame, length {1e3 * traj.length:.3f} mm")
+    ax.grid(True, alpha=0.3)
+    return _finish(fig, file)
+
+
+def tip_figure(traj: Reference, t: np.ndarray, tip: np.ndarray, file: Path | None = None) -> Figure:
+    """``path_xz.png`` of a path given in joint space (an excitation): the tool tip (``tip``
+    in m, drawn in mm) in the base frame's x-z plane, its start marked; written to ``file`` if
+    given. Returns the Figure, its layout fitted."""
+    fig = _new((6.0, 5.0))
+    ax = fig.add_subplot()
+    pts = 1e3 * tip
+    ax.plot(pts[:, 0], pts[:, 2], lw=1.0)
+    ax.plot(pts[:1, 0], pts[:1, 2], "o", color="k", ms=4)
+    ax.annotate(
+        f"start, {t[0]:.2f} s",
+        (pts[0, 0], pts[0, 2]),
+        xytext=(6, 6),
+        textcoords="offset points",
+        fontsize=8,
+    )
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("z (mm)")
+    ax.set_title(f"{traj.name}: tool tip in the base x-z plane, {1e3 * traj.length:.1f} mm")
     ax.grid(True, alpha=0.3)
     return _finish(fig, file)
 

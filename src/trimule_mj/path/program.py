@@ -35,6 +35,7 @@ from trimule_mj.parameters import (
     RateLimits,
     TriMuleParameters,
 )
+from trimule_mj.path.excitation import ExcitationTrajectory
 from trimule_mj.path.gcode import Block, Program
 from trimule_mj.path.motion import Trajectory
 from trimule_mj.path.planner import BlockSamples, FeedPlan, plan_feed
@@ -333,5 +334,6 @@ class ProgramTrajectory:
         return rows
 
 
-Reference = Trajectory | ProgramTrajectory
-"""What a closed-loop run follows: a path timed by a motion law, or a part program."""
+Reference = Trajectory | ProgramTrajectory | ExcitationTrajectory
+"""What a closed-loop run follows: a path timed by a motion law, a part program, or an
+excitation (:mod:`trimule_mj.path.excitation`)."""

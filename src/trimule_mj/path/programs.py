@@ -65,8 +65,10 @@ def load_reference(
     work_origin: tuple[float, float, float] | None = None,
     work_tilt: float | None = None,
 ) -> Reference:
-    """What ``--path FILE`` names: None the paper's S path, a ``.toml`` path file
-    (:func:`~trimule_mj.path.files.load_path`) or a G-code program (:data:`PROGRAM_SUFFIXES`,
+    """What ``--path FILE`` names: None the paper's S path, ``excitation`` the bundled
+    excitation (:mod:`trimule_mj.path.excitation`), a ``.toml`` path file
+    (:func:`~trimule_mj.path.files.load_path`) or excitation file (it has
+    ``base_frequency_hz``), or a G-code program (:data:`PROGRAM_SUFFIXES`,
     :func:`load_program`), its work frame moved to ``work_origin`` (B4-xyz, m) and tilted by
     ``work_tilt`` (rad) where given (defaults: :func:`default_work_offset`).
 
@@ -74,9 +76,18 @@ def load_reference(
         InputError: an unknown suffix, a work offset for something that is not a program, or
             any error of the loader.
     """
+    from trimule_mj.path.excitation import (
+        EXCITATION_NAME,
+        bundled_excitation_path,
+        is_excitation_file,
+        load_excitation,
+    )
     from trimule_mj.path.files import load_path
     from trimule_mj.path.motion import s_path
 
+    excitation = file is not None and (
+        os.fspath(file) == EXCITATION_NAME or is_excitation_file(file)
+    )
     moved = work_origin is not None or work_tilt is not None
     if file is not None and is_program(file):
         base = default_work_offset(params)
@@ -92,10 +103,14 @@ def load_reference(
         )
     if file is None:
         return s_path(params)
+    if excitation:
+        named = os.fspath(file) == EXCITATION_NAME
+        return load_excitation(bundled_excitation_path() if named else file, params)
     if Path(file).suffix.lower() != ".toml":
         raise InputError(
             f"{file}: unknown path file suffix {Path(file).suffix!r}; expected .toml (a path "
-            f"file) or a G-code program ({', '.join(PROGRAM_SUFFIXES)})"
+            f"or excitation file), {EXCITATION_NAME!r} or a G-code program "
+            f"({', '.join(PROGRAM_SUFFIXES)})"
         )
     return load_path(file, params)
 
