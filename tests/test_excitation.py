@@ -105,13 +105,19 @@ def _perturbed(kind: str) -> tuple[str, str, str]:
     if kind == "larger":  # theta_1's coefficients three times larger: past its range
         row = "a_rad_s = [" + ", ".join(repr(float(x)) for x in series.a[0]) + "]"
         bigger = "a_rad_s = [" + ", ".join(repr(3.0 * float(x)) for x in series.a[0]) + "]"
-        return row, bigger, "theta_1 angle"
+        return row, bigger, "theta_1 angle .* is beyond its limit"
+    if kind == "shifted":  # the start 20 rad (32 mm of limb 1) off: past a Hooke angle
+        start = home_joints()
+        row = "start_rad = [" + ", ".join(repr(float(x)) for x in start) + "]"
+        start[0] += 20.0
+        moved = "start_rad = [" + ", ".join(repr(float(x)) for x in start) + "]"
+        return row, moved, "leaves the workspace at t = .*Hooke joint .* limit"
     # Twice the base frequency: the same rates, twice the accelerations.
     row = f"base_frequency_hz = {series.base_frequency!r}"
-    return row, f"base_frequency_hz = {2.0 * series.base_frequency!r}", "acceleration"
+    return row, f"base_frequency_hz = {2.0 * series.base_frequency!r}", "acceleration .* limit"
 
 
-@pytest.mark.parametrize("kind", ["larger", "faster"])
+@pytest.mark.parametrize("kind", ["larger", "shifted", "faster"])
 def test_an_excitation_that_leaves_a_limit_is_refused_with_one_line(
     kind: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -122,7 +128,7 @@ def test_an_excitation_that_leaves_a_limit_is_refused_with_one_line(
     assert row in text
     bad = tmp_path / "bad.toml"
     bad.write_text(text.replace(row, changed, 1), encoding="utf-8")
-    with pytest.raises(tm.InputError, match=f"bad.toml: .*{limit}.* is beyond its limit"):
+    with pytest.raises(tm.InputError, match=f"bad.toml: .*{limit}"):
         load_excitation(bad)
     argv = ["run", "--controller", "pid", "--duration", "0.1", "--no-rrd"]
     assert main([*argv, "--path", str(bad), "--out", str(tmp_path / "out")]) == 2

@@ -188,35 +188,39 @@ def check_excitation(
     """Refuse a series that passes a limit at any 1 kHz tick, with one line naming the joint,
     the time, the value and the limit.
 
-    The limits, in this order: the joint ranges (:func:`~trimule_mj.model.limits.limit_margins`
-    bounds); the speed, acceleration and jerk limits of ``limits``
-    (:meth:`RateLimits.joint_vectors`); the module's workspace and conditioning checks on the
-    platform pose the motor angles reach (:func:`module_poses_ok`, the message from
-    :func:`check_module_pose`) and the wrist's (:func:`wrist_ok`, :func:`check_wrist`).
+    The limits, in this order: the joint ranges (a negative
+    :func:`~trimule_mj.model.limits.limit_margins`); the speed, acceleration and jerk limits
+    of ``limits`` (:meth:`RateLimits.joint_vectors`); the module's workspace and conditioning
+    checks on the platform pose the motor angles reach (:func:`module_poses_ok`, the message
+    from :func:`check_module_pose`) and the wrist's (:func:`wrist_ok`, :func:`check_wrist`).
 
     Raises:
         InputError: the first tick that passes a limit.
     """
+    from trimule_mj.model.limits import limit_margins
+
     t = tick_times(series.duration)
     theta, rate, accel, jerk = series.evaluate(t)
-    s = params.screw_ratio
-    lo = np.array([params.limb_min * s] * 3 + [-params.theta_c_limit, params.theta_a_min])
-    hi = np.array([params.limb_max * s] * 3 + [params.theta_c_limit, params.theta_a_max])
+    margins = limit_margins(theta, params)
+    if np.any(margins < 0.0):
+        i = int(np.argmin(margins))
+        k = next(k for k in range(len(t)) if limit_margins(theta[k], params)[i] < 0.0)
+        raise InputError(
+            f"{source}: {JOINT_NAMES[i]} angle {theta[k, i]:.6g} rad at t = {t[k]:.3f} s is "
+            f"beyond its limit by {-float(limit_margins(theta[k], params)[i]):.3g} rad"
+        )
     V, A, J = limits.joint_vectors(params)
-    kinds = (
-        ("angle", theta, "rad", None),
+    for kind, values, unit, bound in (
         ("speed", rate, "rad/s", V),
         ("acceleration", accel, "rad/s^2", A),
         ("jerk", jerk, "rad/s^3", J),
-    )
-    for kind, values, unit, bound in kinds:
-        bad = (values < lo) | (values > hi) if bound is None else np.abs(values) > bound
+    ):
+        bad = np.abs(values) > bound
         if bad.any():
             k, i = (int(x) for x in np.argwhere(bad)[0])
-            limit = f"[{lo[i]:.6g}, {hi[i]:.6g}]" if bound is None else f"+/-{bound[i]:.6g}"
             raise InputError(
                 f"{source}: {JOINT_NAMES[i]} {kind} {values[k, i]:.6g} {unit} at t = "
-                f"{t[k]:.3f} s is beyond its limit {limit} {unit}"
+                f"{t[k]:.3f} s is beyond its limit +/-{bound[i]:.6g} {unit}"
             )
     try:
         r_A = platform_positions(theta, params)
