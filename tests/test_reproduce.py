@@ -208,6 +208,12 @@ def test_the_drive_ablation_runs_inside_the_main_job(quick_report: Path) -> None
     )
     report = (quick_report / "report.md").read_text()
     assert "From this job's own ablation runs (seed 0, the first 1 s of the S path" in report
+    # The servo column's "from rest" is the held start its drive file declares.
+    from trimule_mj.plant.drive import load_drive
+
+    held = load_drive("servo").held_start
+    assert summary["servo_held_start"] is held
+    assert ("there 'from rest' is the servo-on held start" in report) is held
 
 
 TIME_KEYS = ("wall_time_s", "realtime_factor", "stepping_wall_s", "setup_wall_s", "startup_s")

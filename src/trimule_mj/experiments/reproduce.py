@@ -252,6 +252,7 @@ def _summary(
         if servo is None
         else {drive_label(plan.drives[1]): relative_to(servo.source, plan.out)},
         "servo_steps_per_tick": 1 if servo is None else servo.steps_per_tick,
+        "servo_held_start": servo is not None and servo.held_start,
         "horizon_s": QUICK_DURATION if plan.quick else None,
         "torque_check_dt_s": plan.jobs[0].torque_dt,
         "chatter_skip_s": CHATTER_SKIP,

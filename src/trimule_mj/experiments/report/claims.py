@@ -161,7 +161,14 @@ def claims_section(summary: Mapping[str, Any]) -> list[str]:
             + ", ".join(drives)
             + " drive (screw compliance, friction, current loop, one tick of delay, encoder "
             "counts; docs/specification.md, 'Servo drives') from rest, with the gains designed "
-            "for it (docs/tuning.md, 'The servo drive's gains').",
+            "for it (docs/tuning.md, 'The servo drive's gains')"
+            + (
+                ": there 'from rest' is the servo-on held start, the axes held in static "
+                "equilibrium by their drives when the motion starts, as a real axis is "
+                "(docs/design.md, 'The held start')."
+                if summary.get("servo_held_start")
+                else "."
+            ),
             "",
         ]
     L += [
