@@ -81,7 +81,11 @@ def test_quick_benchmark_reports_every_measurement(capsys: pytest.CaptureFixture
     assert [n for n, _ in counts] == sorted(n for n, _ in counts)
     env = out["env"]  # the Gymnasium environment's step beside the native tick
     assert env["steps"] == round(out["simulated_s"] / 1e-3) and env["steps_per_s"] > 0
-    assert env["ratio_to_native_tick"] == env["us_per_step"] / out["closed_loop_us_per_step"]
+    from trimule_mj.plant.mjcf import TIMESTEP
+
+    assert out["steps_per_tick"] == round(1e-3 / TIMESTEP)  # a native tick steps that often
+    native_tick = out["closed_loop_us_per_step"] * out["steps_per_tick"]
+    assert env["ratio_to_native_tick"] == env["us_per_step"] / native_tick
     assert env["ticks_per_step"] == 1 and env["ticks_per_s"] == env["steps_per_s"]
     assert "Gymnasium env step" in table
     # ... and with the action held over HELD_TICKS ticks, measured in the same run.

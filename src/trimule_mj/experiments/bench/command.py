@@ -29,6 +29,7 @@ from trimule_mj.experiments.bench.programs import (
     study_runs_per_s,
 )
 from trimule_mj.experiments.bench.ticks import tick_costs, tick_laws
+from trimule_mj.sim.closed_loop import CONTROL_DT
 
 
 def run_benchmarks(
@@ -92,11 +93,13 @@ def _run_benchmarks(
         bar.step()
     n_steps = physics_steps(robot, duration)
     floor, wall = closed["floor_us_per_step"], closed["closed_loop_wall_s"]
-    native_tick = closed["closed_loop_us_per_step"]  # the ideal plant: one physics step a tick
+    steps_per_tick = round(CONTROL_DT / robot.model.opt.timestep)  # the ideal plant's
+    native_tick = closed["closed_loop_us_per_step"] * steps_per_tick
     return {
         "quick": quick,
         "repeats": repeats,
         "simulated_s": duration,
+        "steps_per_tick": steps_per_tick,
         **closed,
         "fresh_run": fresh,
         "fresh_run_ratio": 1e6 * fresh["wall_time_s"] / n_steps / floor,

@@ -76,9 +76,9 @@ def _model_rows(out: dict[str, Any]) -> list[Row]:
 
 
 def _tick_rows(out: dict[str, Any]) -> list[Row]:
-    """One tick under each law against the floor, and the Gymnasium environment's step at
-    one tick a step and with the action held over several."""
-    floor = out["floor_us_per_step"]
+    """One tick under each law against the floor's tick (its physics steps), and the Gymnasium
+    environment's step at one tick a step and with the action held over several."""
+    floor = out["floor_us_per_step"] * out["steps_per_tick"]
     rows = [
         (f"tick: {name}", f"{us:.2f} us/tick", f"{us / floor:.2f}x floor")
         for name, us in out["tick_us"].items()
@@ -88,7 +88,7 @@ def _tick_rows(out: dict[str, Any]) -> list[Row]:
         (
             "Gymnasium env step (MSMC + zero residual)",
             f"{env['us_per_step']:.2f} us/step",
-            f"{env['ratio_to_native_tick']:.1f}x native callback, "
+            f"{env['ratio_to_native_tick']:.2f}x a native tick, "
             f"{env['steps_per_s']:.0f} steps/s/core",
         )
     )
@@ -97,8 +97,8 @@ def _tick_rows(out: dict[str, Any]) -> list[Row]:
             f"  with ticks_per_step={held['ticks_per_step']} (action held)",
             f"{held['us_per_step']:.2f} us/step",
             f"{held['steps_per_s']:.0f} steps/s, {held['ticks_per_s']:.0f} ticks/s/core "
-            f"({held['speedup_per_tick']:.2f}x k=1's; {held['ratio_to_native_tick']:.1f}x "
-            "native callback a tick)",
+            f"({held['speedup_per_tick']:.2f}x k=1's; {held['ratio_to_native_tick']:.2f}x "
+            "a native tick, per tick)",
         )
     )
     return rows

@@ -13,7 +13,7 @@ from trimule_mj.control.base import NumbaLaw
 from trimule_mj.control.observation import OUT, O, Observation
 from trimule_mj.jit import JIT
 from trimule_mj.names import LAWS
-from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+from trimule_mj.sim.closed_loop import CONTROL_DT, RunSpec, run_closed_loop
 
 
 class _PythonGravityPD:
@@ -61,9 +61,9 @@ def tick_costs(
     quick: bool = False,
     done: Callable[[], object] | None = None,
 ) -> dict[str, float]:
-    """(f) best us per control tick (one physics step, the callback and the law) per law of
-    :func:`tick_laws`; ``done`` is called after each law's runs."""
-    n_ticks = int(round(duration / 0.001))
+    """(f) best us per control tick (the tick's physics steps, the callback and the law) per
+    law of :func:`tick_laws`; ``done`` is called after each law's runs."""
+    n_ticks = int(round(duration / CONTROL_DT))
     out = {}
     for name, law in tick_laws(quick).items():
         obj = None if isinstance(law, str) else law
