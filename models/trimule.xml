@@ -10,9 +10,11 @@
   <compiler angle="degree" autolimits="true"/>
 
   <!-- Gravity along -y. Contacts are off: the robot touches nothing in this study.
-       Euler integration at 1 ms, the control period of the paper's controllers. -->
+       Semi-implicit Euler at 6.25e-05 s (16 steps per 1 ms control tick).
+       Constraint islands are off: the three loops form one island, and discovering it every
+       step costs about 2.5 % of the step and changes no bit of the motion. -->
   <option timestep="6.25e-05" gravity="0 -9.81 0">
-    <flag contact="disable"/>
+    <flag contact="disable" island="disable"/>
   </option>
 
   <default>

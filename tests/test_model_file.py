@@ -179,3 +179,32 @@ def test_compiled_limits_match_parameters(robot: tm.Robot) -> None:
     wrist = robot.actuated_dof[3:]
     np.testing.assert_array_equal(m.dof_armature[wrist], p.wrist_armature)
     assert np.all(m.dof_damping == 0) and np.all(m.dof_frictionloss == 0)  # ideal joints
+
+
+def test_constraint_islands_are_off_and_change_no_bit() -> None:
+    """The bundled plant disables MuJoCo's constraint islands (its three loops are one island;
+    finding it every step costs about 2.5 % of the step): a replay of the same torques with
+    them on gives the same motion bit for bit (docs/design.md, Speed)."""
+    import copy
+
+    import mujoco.rollout
+    import numpy as np
+
+    import trimule_mj as tm
+
+    r = tm.simulate("msmc", disturbance="dis1", duration=0.1)
+    off = tm.load_robot().model
+    assert off.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND
+    on = copy.copy(off)
+    on.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
+    steps = round(1e-3 / off.opt.timestep)
+    ctrl = np.repeat(r.traces["tau"], steps, axis=0)[None]
+    full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    states = []
+    for m in (off, on):
+        d = mujoco.MjData(m)
+        d.qpos[:] = r.traces["qpos"][0]
+        state = np.empty(mujoco.mj_stateSize(m, full))
+        mujoco.mj_getState(m, d, state, full)
+        states.append(mujoco.rollout.rollout(m, d, state[None], ctrl)[0])
+    assert np.array_equal(states[0], states[1])

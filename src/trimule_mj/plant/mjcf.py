@@ -219,9 +219,11 @@ def build_mjcf(
   <compiler angle="degree" autolimits="true"/>
 
   <!-- Gravity along -y. Contacts are off: the robot touches nothing in this study.
-       Euler integration at 1 ms, the control period of the paper's controllers. -->
+       Semi-implicit Euler at {_f(step)} s ({round(1e-3 / step)} steps per 1 ms control tick).
+       Constraint islands are off: the three loops form one island, and discovering it every
+       step costs about 2.5 % of the step and changes no bit of the motion. -->
   <option timestep="{_f(step)}" gravity="0 {-p.gravity!r} 0">
-    <flag contact="disable"/>
+    <flag contact="disable" island="disable"/>
   </option>
 
   <default>
