@@ -6,9 +6,13 @@ the excitation's length; the closed loop on the ideal drive against the issue's 
 
 from __future__ import annotations
 
+import tomllib
+from pathlib import Path
+
 import numpy as np
 import pytest
 
+from trimule_mj.cli import main
 from trimule_mj.errors import InputError
 from trimule_mj.experiments import identify as idm
 from trimule_mj.model.regressor import N_MOTORS, regressor
@@ -80,6 +84,12 @@ def test_a_rank_deficient_regressor_is_refused() -> None:
         idm.weighted_least_squares(Yb, Yb @ _truth(), np.ones(rate[:, :3].shape, bool))
 
 
+@pytest.fixture(scope="module")
+def ideal() -> idm.Identification:
+    """One identification on the nominal plant, ideal drive, seed 0 (the closed loop)."""
+    return idm.identify()
+
+
 @pytest.mark.xfail(
     strict=True,
     reason="the plant's moving wrist loads the screws with terms the model (assumption 4) "
@@ -87,9 +97,88 @@ def test_a_rank_deficient_regressor_is_refused() -> None:
     "'locked_wrist'); times the regressor's condition number (about 2000) the rigid-body "
     "estimates miss by 3-1e5 %",
 )
-def test_ideal_drive_closed_loop_within_a_tenth_of_a_percent() -> None:
-    r = idm.identify()
+def test_ideal_drive_closed_loop_within_a_tenth_of_a_percent(ideal: idm.Identification) -> None:
+    r = ideal
     rigid = np.array([idm.is_rigid(n) for n in r.names]) & np.isfinite(r.relative_error)
     assert np.max(np.abs(r.relative_error[rigid])) < 1e-3, dict(
         zip(r.names, r.relative_error, strict=True)
     )
+
+
+def test_identify_writes_the_parameters_and_the_report(
+    ideal: idm.Identification, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The command with the fixture's run in place of its own (the same call, made once)."""
+    calls: list[dict[str, object]] = []
+
+    def run(**kwargs: object) -> idm.Identification:
+        calls.append(kwargs)
+        return ideal
+
+    monkeypatch.setattr(idm, "identify", run)
+    out = tmp_path / "id"
+    assert main(["identify", "--out", str(out), "--seed", "0"]) == 0
+    assert calls == [{"plant": "nominal", "drive": None, "seed": 0}]
+    doc = tomllib.loads((out / idm.IDENTIFIED_FILE).read_text())
+    assert doc["plant"] == "nominal" and doc["drive"] == "ideal"
+    assert doc["parameters_sha256"] == idm.parameters_digest()
+    assert [p["name"] for p in doc["parameter"]] == list(ideal.names)
+    np.testing.assert_array_equal([p["value"] for p in doc["parameter"]], ideal.beta)
+    np.testing.assert_array_equal([p["std"] for p in doc["parameter"]], ideal.std)
+    assert [p["unit"] for p in doc["parameter"]] == list(ideal.units)
+    report = (out / idm.REPORT_FILE).read_text()
+    rows = [line for line in report.splitlines() if line.startswith("| ") and "---" not in line]
+    assert len(rows) == len(ideal.names) + 1  # the header
+    k = ideal.names.index("rotor.Ia")
+    assert f"{100 * ideal.relative_error[k]:+.4g} %" in rows[k + 1]
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--drive", "nosuch"], "nosuch"),
+        (["--drive", "missing.toml"], "missing.toml"),
+        (["--plant", "steel"], "steel"),
+        (["--seed", "-1"], "-1"),
+    ],
+)
+def test_bad_input_is_exit_2_naming_it_and_writes_nothing(
+    argv: list[str],
+    needle: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        main(["identify", "--out", "o", *argv])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("trimule identify: error:") and needle in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_existing_foreign_out_folder_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("keep")
+    with pytest.raises(SystemExit) as exc:
+        main(["identify", "--out", str(foreign)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert str(foreign) in err
+    assert sorted(p.name for p in foreign.iterdir()) == ["notes.txt"]
+
+
+def test_a_failed_identification_leaves_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def rank_deficient(**kwargs: object) -> idm.Identification:
+        raise InputError("identification: the regressor is rank-deficient on the data")
+
+    monkeypatch.setattr(idm, "identify", rank_deficient)
+    assert main(["identify", "--out", str(tmp_path / "o")]) == 2
+    assert "rank-deficient" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

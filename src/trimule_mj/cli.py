@@ -219,6 +219,25 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from trimule_mj.experiments.identify import identify, write_identification
+    from trimule_mj.outputs import staged_output
+
+    with staged_output(Path(args.out), "identify") as tmp:
+        result = identify(plant=args.plant, drive=args.drive, seed=args.seed)
+        write_identification(result, tmp)
+    worst = max(
+        (abs(e), n) for e, n in zip(result.relative_error, result.names, strict=True) if e == e
+    )
+    print(
+        f"identified {len(result.names)} base parameters on the {args.plant} plant, "
+        f"{result.drive} drive: largest relative error {100 * worst[0]:.3g} % ({worst[1]}), "
+        f"condition {result.estimate.condition:.4g}"
+    )
+    print(f"wrote {args.out}")
+    return 0
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from trimule_mj.experiments import reproduce
 
@@ -239,9 +258,10 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "reproduce": _cmd_reproduce,
     "study": _cmd_study,
     "bench": _cmd_bench,
+    "identify": _cmd_identify,
 }
 """Every subcommand's function, by name (each imports what it runs when it runs)."""
-COMPILING_COMMANDS = ("run", "reproduce", "study", "torques", "bench", "path")
+COMPILING_COMMANDS = ("run", "reproduce", "study", "torques", "bench", "path", "identify")
 """Subcommands that call compiled kernels: on a cold cache they say first that they compile."""
 
 

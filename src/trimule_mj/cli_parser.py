@@ -149,6 +149,11 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="measure floor, closed loop, model and reproduce costs")
     _bench_arguments(p)
+
+    p = sub.add_parser(
+        "identify", help="identify the base parameters and friction from the excitation"
+    )
+    _identify_arguments(p)
     return parser
 
 
@@ -285,4 +290,23 @@ def _bench_arguments(p: argparse.ArgumentParser) -> None:
         "--no-progress",
         action="store_true",
         help="no progress bar of the measurements on stderr (shown on a terminal only)",
+    )
+
+
+def _identify_arguments(p: argparse.ArgumentParser) -> None:
+    """``trimule identify``'s arguments."""
+    p.add_argument(
+        "--drive",
+        default=None,
+        type=drive_argument,
+        metavar="ideal|servo|FILE.toml",
+        help="the drives the excitation runs on: ideal (default), servo or a drive file",
+    )
+    _plant_argument(p)
+    p.add_argument("--seed", type=int_at_least(0), default=0, help="seed of every random draw")
+    p.add_argument(
+        "--out",
+        default="out/identify",
+        type=out_dir("identify"),
+        help="output directory: identified.toml, report.md (default out/identify)",
     )
