@@ -6,6 +6,7 @@ the excitation's length; the closed loop on the ideal drive against the issue's 
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from pathlib import Path
 
@@ -44,6 +45,28 @@ def test_exact_data_returns_the_truth_to_round_off() -> None:
     assert np.max(err) < 1e-12 * np.max(np.abs(tau)) * est.condition
     nonzero = np.abs(truth) > idm.ZERO_TRUTH * np.max(np.abs(truth))
     assert np.max(np.abs(est.beta[nonzero] / truth[nonzero] - 1.0)) < 1e-9
+
+
+def test_the_processing_alone_meets_the_goal() -> None:
+    """The excitation's own exact angles sampled every 1 ms, torques Y pi at the same
+    instants (no hold, so no half-tick alignment): filter, differences and decimation leave
+    every base parameter within 0.1 % of the truth (rod.ZZ, the worst excited, at 0.03 %)."""
+    ref = idm.excitation()
+    t = np.arange(0.0, ref.duration, 1e-3)
+    theta, rate, accel = ref.sample(t)
+    base = idm.identification_base()
+    truth = _truth()
+    tau = base.base_regressor(regressor(theta, rate, accel)) @ truth
+    s = idm.process(t, theta, tau, dataclasses.replace(idm.PROCESSING, align_half_tick=False))
+    Yb = base.base_regressor(regressor(s.theta, s.theta_dot, s.theta_ddot))
+    est = idm.weighted_least_squares(Yb, s.tau, s.keep)
+    nonzero = np.abs(truth) > idm.ZERO_TRUTH * np.max(np.abs(truth))
+    error = np.abs(est.beta[nonzero] / truth[nonzero] - 1.0)
+    assert np.max(error) < 1e-3, dict(zip(np.array(base.names)[nonzero], error, strict=True))
+    # The zero ones (passive.YY's cancelling inertias, the friction) in torque: under 1e-6
+    # of the peak torque over the excitation's rows.
+    scale = np.sqrt(np.mean(Yb[..., ~nonzero] ** 2, axis=(0, 1)))
+    assert np.all(np.abs(est.beta[~nonzero]) * scale < 1e-6 * np.max(np.abs(tau)))
 
 
 def test_standard_deviations_fall_as_one_over_root_n() -> None:
@@ -92,10 +115,11 @@ def ideal() -> idm.Identification:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="the plant's moving wrist loads the screws with terms the model (assumption 4) "
-    "lacks: 0.10-0.29 % of the peak torque (trimule torques --path excitation, 'full' against "
-    "'locked_wrist'); times the regressor's condition number (about 2000) the rigid-body "
-    "estimates miss by 3-1e5 %",
+    reason="the closed loop's torques differ from the model by 0.10-0.29 % of the peak "
+    "torque: the plant's moving wrist loads the screws with terms the model (assumption 4) "
+    "lacks (trimule torques --path excitation, 'full' against 'locked_wrist'), and a "
+    "remainder not yet traced (docs/identification.md); times the regressor's condition "
+    "number (about 2200) the rigid-body estimates miss by 2.9 % to 1.5e5 %",
 )
 def test_ideal_drive_closed_loop_within_a_tenth_of_a_percent(ideal: idm.Identification) -> None:
     r = ideal

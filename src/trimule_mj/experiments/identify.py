@@ -13,15 +13,15 @@ simulated plant as a lab does it on the machine:
    (``scipy.signal.filtfilt``: forward and backward, no delay; :data:`CUTOFF_HZ`,
    :data:`FILTER_ORDER`, odd padding over :data:`PAD_PERIODS`), the torques too so that
    both sides of tau = Y beta see the same filter (Gautier's parallel filtering). Rates and
-   accelerations are central differences of the filtered angles (``numpy.gradient``, second
-   order, at the 1 kHz tick). The commanded torque at tick k acts on the plant over
-   [t_k, t_k+1) (a zero-order hold), so the central difference at t_k sees the mean of
-   tau_k-1 and tau_k: the torques are taken as that mean (a half tick of alignment). Then
-   the samples are decimated by :data:`DECIMATION` (the filtered signals hold nothing above
-   the cut-off, well below the decimated Nyquist frequency), the first and last
-   :data:`EDGE_S` seconds are dropped (the filter's and the differences' end effects), and
-   so are, per motor, the rows where the filtered rate is below :data:`MIN_RATE_FRACTION` of
-   the motor's speed limit, where the Coulomb column sign(theta_dot) is not known.
+   accelerations are central differences of the filtered angles (five-point stencils,
+   fourth order, at the 1 kHz tick: :func:`central_differences`). The commanded torque at
+   tick k acts on the plant over [t_k, t_k+1) (a zero-order hold), so the torque acting at
+   t_k is taken as the mean of tau_k-1 and tau_k (a half tick of alignment). Then the
+   samples are decimated by :data:`DECIMATION` (the filtered signals hold nothing above the
+   cut-off, below the decimated Nyquist frequency), the first and last :data:`EDGE_S`
+   seconds are dropped (the filter's and the differences' end effects), and so are, per
+   motor, the rows where the filtered rate is below :data:`MIN_RATE_FRACTION` of the motor's
+   speed limit, where the Coulomb column sign(theta_dot) is not known.
 3. **Weighted least squares** (:func:`weighted_least_squares`). The base regressor Y_b (the
    exact variant's base columns, :func:`~trimule_mj.model.regressor.nominal_base`) stacked
    over the kept rows. An ordinary least-squares pass gives each motor's residual standard
@@ -67,9 +67,12 @@ from trimule_mj.parameters import RATE_LIMITS, TRIMULE, TriMuleParameters
 VARIANT = "exact"
 """The regressor variant identified: the plant is rigid-body dynamics, the exact variant."""
 
-CUTOFF_HZ = 20.0
-"""The Butterworth low-pass cut-off (Hz): 20 times the excitation's top harmonic (1 Hz), so
-the filter's magnitude at the band's top is 1 - 1e-10 (order 4, squared by filtfilt)."""
+CUTOFF_HZ = 30.0
+"""The Butterworth low-pass cut-off (Hz): 30 times the excitation's top harmonic (1 Hz) and
+below the decimated Nyquist frequency (50 Hz). On the excitation's own exact states sampled
+at 1 kHz (``test_the_processing_alone_meets_the_goal``), 10, 20, 30 and 40 Hz leave a torque
+residual of 6.6e-6, 1.2e-6, 2.6e-7 and 4.4e-8 N m rms on motor 1 and rod.ZZ (the worst
+excited) 22 %, 2.7 %, 0.031 % and 0.061 % from the truth; order 8 at 20 Hz 6.4e-5 N m."""
 
 FILTER_ORDER = 4
 """The Butterworth filter's order (filtfilt doubles its roll-off)."""
@@ -79,7 +82,7 @@ DECIMATION = 10
 
 PAD_PERIODS = 10.0
 """filtfilt extends the signal at each end by its odd reflection (about the end value) over
-this many periods of the cut-off (0.5 s at 20 Hz), so that the filter's start-up transient
+this many periods of the cut-off (0.33 s at 30 Hz), so that the filter's start-up transient
 has died out before the data begin (the excitation rests at both ends: the reflection of a
 pose at rest is the same pose)."""
 
@@ -133,6 +136,19 @@ class Samples:
     keep: np.ndarray
 
 
+def central_differences(x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """First and second derivatives of samples x (N, ...) every dt (s) by the five-point
+    central differences (truncation (omega dt)^4 / 30 and / 90 of a harmonic omega: 5e-11 at
+    1 Hz and 1 ms); the two samples at each end, where the stencil does not fit, are NaN
+    (:func:`process` drops them with its edges)."""
+    d1 = np.full_like(x, np.nan)
+    d2 = np.full_like(x, np.nan)
+    m2, m1, c, p1, p2 = x[:-4], x[1:-3], x[2:-2], x[3:-1], x[4:]
+    d1[2:-2] = (m2 - 8.0 * m1 + 8.0 * p1 - p2) / (12.0 * dt)
+    d2[2:-2] = (-m2 + 16.0 * m1 - 30.0 * c + 16.0 * p1 - p2) / (12.0 * dt * dt)
+    return d1, d2
+
+
 def process(
     t: npt.ArrayLike,
     theta: npt.ArrayLike,
@@ -165,8 +181,7 @@ def process(
         pad = min(len(t_) - 1, int(round(PAD_PERIODS / (processing.cutoff_hz * dt))))
         th = scipy.signal.filtfilt(b, a, th, axis=0, padlen=pad)
         tq = scipy.signal.filtfilt(b, a, tq, axis=0, padlen=pad)
-    rate = np.gradient(th, dt, axis=0)
-    accel = np.gradient(rate, dt, axis=0)
+    rate, accel = central_differences(th, dt)
     edge = max(2, int(round(processing.edge_s / dt)))
     index = np.arange(edge, len(t_) - edge, processing.decimation)
     speed = RATE_LIMITS.joint_vectors(params)[0][:N_MOTORS]
