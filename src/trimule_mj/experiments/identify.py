@@ -504,7 +504,7 @@ def report_markdown(r: Identification) -> str:
         "encoder angles only (docs/identification.md).",
         "",
         f"Processing: zero-phase Butterworth (filtfilt), order {r.processing.order}, cut-off "
-        f"{r.processing.cutoff_hz} Hz, on angles and torques; central differences; "
+        f"{r.processing.cutoff_hz} Hz, on angles and torques; five-point central differences; "
         f"decimation by {r.processing.decimation}; {r.processing.edge_s} s dropped at each "
         f"end; rows under {100 * r.processing.min_rate_fraction:g} % of the speed limit "
         f"dropped. Rows per motor {list(map(int, r.estimate.rows))}; weights (OLS residual "
