@@ -635,7 +635,7 @@ def test_the_motor_checks_against_a_hand_computed_trace() -> None:
     # at the output (the 200 W motor's 0.637 N m times 50 is 31.85); A: 0. Rated: 2.39 N m the
     # screws, 31.85 N m the wrist: over are 1, 3 and C. Screw 1's rotor turns at 700 rad/s,
     # over the 628.3 rad/s (6000 rev/min) the motor allows; the others at 100 rad/s or still.
-    from trimule_mj.sim.metrics import motor_metrics
+    from trimule_mj.sim.run_metrics import motor_metrics
 
     n = 1000
     k = np.arange(n)

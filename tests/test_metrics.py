@@ -14,8 +14,8 @@ from trimule_mj.path.motion import s_path
 from trimule_mj.path.programs import bundled_program_path
 from trimule_mj.record.outputs import write_run_outputs
 from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
-from trimule_mj.sim.metrics import compute_metrics
 from trimule_mj.sim.outputs import TRACE_KEYS
+from trimule_mj.sim.run_metrics import compute_metrics
 from trimule_mj.sim.tooltip import axis_angle
 
 
@@ -161,7 +161,8 @@ def test_joint_metrics_equal_their_definitions(robot) -> None:
 def test_a_run_too_short_for_the_chattering_index_has_none_and_says_why(robot, tmp_path) -> None:
     """The index skips the first 0.5 s: a 0.3 s run has no value (not 0.0), and metrics.json
     says why in ``undefined``."""
-    from trimule_mj.sim.metrics import CHATTER_SKIP, CHATTERING_UNDEFINED
+    from trimule_mj.sim.metrics import CHATTER_SKIP
+    from trimule_mj.sim.run_metrics import CHATTERING_UNDEFINED
 
     run = run_closed_loop(robot, s_path(), RunSpec("smc", "dis1", 3, duration=0.3))
     assert "chattering" not in run.metrics
@@ -182,7 +183,7 @@ def test_a_run_too_short_for_the_chattering_index_has_none_and_says_why(robot, t
 
 def test_the_chattering_index_needs_two_ticks_after_its_skip() -> None:
     from trimule_mj.sim.closed_loop import compute_metrics
-    from trimule_mj.sim.metrics import chattering_index
+    from trimule_mj.sim.run_metrics import chattering_index
 
     rng = np.random.default_rng(4)
     for n, defined in ((500, False), (501, False), (502, True), (503, True)):

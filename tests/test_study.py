@@ -631,7 +631,7 @@ def test_damping_study_runs_from_its_bundled_spec(tmp_path) -> None:
 def test_a_study_of_short_runs_shows_no_chattering_and_says_why(tmp_path, cluster) -> None:
     """0.3 s runs leave the chattering index undefined (it skips the first 0.5 s): the table's
     cells are empty (null), never 0.0, the undefined column and worst.md say why."""
-    from trimule_mj.sim.metrics import CHATTERING_UNDEFINED, STEADY_UNDEFINED
+    from trimule_mj.sim.run_metrics import CHATTERING_UNDEFINED, STEADY_UNDEFINED
 
     spec = write_spec(tmp_path, BASE + UNCERTAIN)
     out = tmp_path / "short"

@@ -34,13 +34,8 @@ from trimule_mj.plant.drive import check_command, plant_side_values, torque_limi
 from trimule_mj.plant.probe import CONNECT_SITES, held_state
 from trimule_mj.plant.robot import Robot, plant_model
 from trimule_mj.sim import plant_side as io
-from trimule_mj.sim.metrics import (
-    CHATTER_SKIP,
-    CONTROL_DT,
-    chattering_index,
-    check_declared,
-    compute_metrics,
-)
+from trimule_mj.sim.metrics import CHATTER_SKIP, CONTROL_DT, check_declared
+from trimule_mj.sim.run_metrics import chattering_index, compute_metrics
 from trimule_mj.sim.spec import PreparedRun, RunResult, RunSpec, resolve_gains, validate_spec
 from trimule_mj.sim.stepping import (
     CHECK_EVERY,
