@@ -116,7 +116,7 @@ class Cascade(BuiltinLaw):
     velocity loop :math:`\\tau = \\tau_{ff} + K_{p\\omega} e_\\omega + K_{i\\omega} \\int
     e_\\omega`, e_w = omega_c - theta_dot. On a drive with its own velocity loop
     (``velocity_loop.mode = "velocity"``) the drive closes it at its own rate on its own rate
-    estimate (:func:`~trimule_mj.sim.plant_side.drive_step`); on the ideal drive, which takes
+    estimate (:func:`~trimule_mj.sim.drive_loop.drive_step`); on the ideal drive, which takes
     torque only, the law closes it at the tick on the encoder rates. The wrist keeps the
     package's wrist PID, as under every law.
 

@@ -70,13 +70,15 @@ def _plant_costs(
 def job_floor(
     jobs: Sequence[Job], outcomes: Mapping[tuple[str, int], JobOutcome], workers: int
 ) -> dict[str, Any]:
-    """The job's floor (s) on ``workers`` workers, its plants' cost per tick (us) and each
-    section's floor (s, on one worker) beside its jobs' summed wall time (s).
+    """The job's floor (s) on ``workers`` workers, its plants' cost per tick (us), each
+    section's floor (s, on one worker) beside its jobs' summed wall time (s), and how long
+    measuring it took (s, which the job's ratio to its floor leaves out).
 
     Raises:
         KeyError: a run whose plant has no run to measure it on (every plant has a seed-0 run
             in the main job's plan).
     """
+    start = time.perf_counter()
     costs = _plant_costs(jobs, outcomes)
     sections: dict[str, dict[str, float]] = {}
     for job in jobs:
@@ -97,4 +99,5 @@ def job_floor(
             f"{p} plant, {drive_label(d)} drive": 1e6 * c for (p, d), c in costs.items()
         },
         "sections": sections,
+        "measured_in_s": time.perf_counter() - start,
     }

@@ -129,19 +129,11 @@ def reproduce(
     with staged_output(plan.out, "reproduce") as tmp:
         workers = min(plan.workers, len(plan.jobs))
         outcomes = run_jobs(plan.jobs, workers, tmp / "runs", scheduler)
-        floor0 = time.perf_counter()
         floor = job_floor(plan.jobs, outcomes, workers)
-        floor["measured_in_s"] = time.perf_counter() - floor0
         damping = None if damping_rows is None else damping_ratios(damping_rows)
         found = _collect(plan, outcomes, tmp, damping)
-        if drive_rows is None and any(j.kind == "ablation" for j in plan.jobs):
-            drive_rows, drive_source = ablation_rows(plan.jobs, outcomes), None
-        else:
-            drive_source = drive_study
         studies = {
-            "drive_study": ablation_summary(
-                drive_rows, drive_source, plan.out, ablation_duration(plan.quick)
-            ),
+            "drive_study": _drive_study(plan, outcomes, drive_rows, drive_study),
             "damping_study": damping_summary(damping, damping_study, plan.out),
         }
         summary = _summary(plan, found, studies, workers if scheduler is None else None)
@@ -158,6 +150,19 @@ def reproduce(
         summary["floor"] = floor
         _write(tmp, summary, plan, found, Path(out_dir))
     return summary
+
+
+def _drive_study(
+    plan: Plan,
+    outcomes: Mapping[tuple[str, int], Any],
+    rows: list[dict[str, Any]] | None,
+    folder: str | os.PathLike[str] | None,
+) -> dict[str, Any] | None:
+    """summary.json's ``drive_study``: a finished study's ``rows`` (from ``folder``), else the
+    job's own ablation runs, else None."""
+    if rows is None and any(j.kind == "ablation" for j in plan.jobs):
+        rows, folder = ablation_rows(plan.jobs, outcomes), None
+    return ablation_summary(rows, folder, plan.out, ablation_duration(plan.quick))
 
 
 @dataclass(frozen=True)

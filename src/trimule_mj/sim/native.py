@@ -46,8 +46,8 @@ from numba.extending import intrinsic
 
 from trimule_mj.jit import JIT
 from trimule_mj.layout import Layout, slot
+from trimule_mj.sim import drive_loop, ticks
 from trimule_mj.sim import plant_side as io
-from trimule_mj.sim import ticks
 from trimule_mj.sim.mjdata_access import address, call_row_tick, pointer, verified_time_offset
 
 _SYMBOL = "trimule_mj_native_table_v3"
@@ -206,8 +206,8 @@ def _run_tick(law: int, function: int, row: int, k: int) -> int:
 @njit(**JIT)
 def _drive_step(row: int, k: int, record: bool) -> None:
     """One update of the drive velocity loop of the run at ``row`` (tick k; ``record``: the
-    tick's first, :func:`~trimule_mj.sim.plant_side.drive_step`)."""
-    io.drive_step(k, record, _views(row))
+    tick's first, :func:`~trimule_mj.sim.drive_loop.drive_step`)."""
+    drive_loop.drive_step(k, record, _views(row))
 
 
 _ROW_SIG = types.int64(types.int64, types.int64)

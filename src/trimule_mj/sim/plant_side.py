@@ -314,7 +314,9 @@ def actuate(k: int, arrays: Arrays) -> int:
         tau[3:],
     )
     delayed = icfg[I.delay_ticks] == 1
-    if loop:  # the command the drive's velocity loop follows (drive_step), through the delay
+    if (
+        loop
+    ):  # the command the drive's velocity loop follows (drive_loop.drive_step), through the delay
         for j in range(3):
             if delayed:
                 work[K.omega_cmd + j] = work[K.omega_pending + j]
@@ -367,58 +369,6 @@ def actuate(k: int, arrays: Arrays) -> int:
     return OK
 
 
-@njit(**JIT)
-def drive_step(k: int, record: bool, arrays: Arrays) -> None:
-    """One update of the drive's velocity loop on the three screw motors (a run whose law
-    commands velocity on a drive with the loop, ``icfg.velocity_command`` and
-    ``icfg.velocity_loop``): called by the native callback every ``consts.loop_dt`` of
-    physics time, after tick k's :func:`actuate` at the tick's first step.
-
-    The loop's own rate estimate is the backward difference of the encoder counts over its
-    period T_v, low-passed (``consts.loop_alpha``); the torque is
-
-    .. math:: \\tau = \\tau_{ff} + K_p e_\\omega + K_i \\int e_\\omega
-
-    with e_w = omega_c - the estimate (rad/s), limited at the torque limit (the integral held
-    while the torque is limited and the error drives it further), written to ``ctrl`` (the
-    current loop's input); ``record``: the tick's first update, whose torque is the trace
-    row's ``tau`` (N m).
-    """
-    qpos, ctrl, icfg = (
-        tick_array(arrays, "qpos"),
-        tick_array(arrays, "ctrl"),
-        tick_array(arrays, "icfg"),
-    )
-    consts, rows, work = (
-        tick_array(arrays, "consts"),
-        tick_array(arrays, "rows"),
-        tick_array(arrays, "work"),
-    )
-    dt, alpha = consts[F.loop_dt], consts[F.loop_alpha]
-    for j in range(3):
-        theta = qpos[icfg[I.qpos_adr + j]] * consts[F.scale + j]
-        counts = consts[F.counts + j]
-        if counts > 0.0:
-            theta = math.floor(theta * counts) / counts
-        rate = (theta - work[K.loop_prev + j]) / dt
-        work[K.loop_prev + j] = theta
-        if alpha > 0.0:
-            rate = work[K.loop_rate + j] + alpha * (rate - work[K.loop_rate + j])
-        work[K.loop_rate + j] = rate
-        err = work[K.omega_cmd + j] - rate
-        integral = work[K.loop_integral + j] + consts[F.loop_ki + j] * err * dt
-        limit = consts[F.limits + j]
-        u = work[K.tau_ff + j] + consts[F.loop_kp + j] * err + integral
-        if abs(u) > limit and u * err > 0.0:  # limited: the integral does not wind up
-            integral = work[K.loop_integral + j]
-            u = work[K.tau_ff + j] + consts[F.loop_kp + j] * err + integral
-        work[K.loop_integral + j] = integral
-        u = min(max(u, -limit), limit)
-        ctrl[j] = u
-        if record:
-            rows[k, COL.tau + j] = u
-
-
 def pack_config(
     qpos_adr: npt.ArrayLike,
     dof_adr: npt.ArrayLike,
@@ -435,7 +385,8 @@ def pack_config(
     ids, the two switches, the (n, 2) connect site pairs of the loop-closure check, the
     settled start's hold, the drive's switches (None: the ideal drive's;
     :func:`~trimule_mj.plant.drive.plant_side_values`) and whether the law commands velocity
-    (a velocity law on a drive with its velocity loop drives through :func:`drive_step`)."""
+    (a velocity law on a drive with its velocity loop drives through
+    :func:`~trimule_mj.sim.drive_loop.drive_step`)."""
     from trimule_mj.plant.drive import plant_side_values
 
     pairs = np.asarray(site_pairs, dtype=np.int64).reshape(-1, 2)
