@@ -16,6 +16,7 @@ import pytest
 from trimule_mj.cli import main
 from trimule_mj.errors import InputError
 from trimule_mj.experiments import identify as idm
+from trimule_mj.experiments import identify_outputs as outputs
 from trimule_mj.model.regressor import N_MOTORS, regressor
 
 
@@ -143,14 +144,14 @@ def test_identify_writes_the_parameters_and_the_report(
     out = tmp_path / "id"
     assert main(["identify", "--out", str(out), "--seed", "0"]) == 0
     assert calls == [{"plant": "nominal", "drive": None, "seed": 0}]
-    doc = tomllib.loads((out / idm.IDENTIFIED_FILE).read_text())
+    doc = tomllib.loads((out / outputs.IDENTIFIED_FILE).read_text())
     assert doc["plant"] == "nominal" and doc["drive"] == "ideal"
-    assert doc["parameters_sha256"] == idm.parameters_digest()
+    assert doc["parameters_sha256"] == outputs.parameters_digest()
     assert [p["name"] for p in doc["parameter"]] == list(ideal.names)
     np.testing.assert_array_equal([p["value"] for p in doc["parameter"]], ideal.beta)
     np.testing.assert_array_equal([p["std"] for p in doc["parameter"]], ideal.std)
     assert [p["unit"] for p in doc["parameter"]] == list(ideal.units)
-    report = (out / idm.REPORT_FILE).read_text()
+    report = (out / outputs.REPORT_FILE).read_text()
     rows = [line for line in report.splitlines() if line.startswith("| ") and "---" not in line]
     assert len(rows) == len(ideal.names) + 1  # the header
     k = ideal.names.index("rotor.Ia")

@@ -220,7 +220,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_identify(args: argparse.Namespace) -> int:
-    from trimule_mj.experiments.identify import identify, write_identification
+    from trimule_mj.experiments.identify import identify
+    from trimule_mj.experiments.identify_outputs import write_identification
     from trimule_mj.outputs import staged_output
 
     with staged_output(Path(args.out), "identify") as tmp:
