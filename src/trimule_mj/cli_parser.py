@@ -70,13 +70,10 @@ def _torques_arguments(p: argparse.ArgumentParser) -> None:
         "whose shortest block would hold fewer than two steps)",
     )
     _plant_argument(p)
-    p.add_argument(
-        "--drive",
-        type=drive_argument,
-        default=None,
-        metavar="NAME|FILE.toml",
-        help="the drives: ideal (default) or servo or a drive file; a servo drive's motors "
-        "add their friction at the path's rates to the plant's torque",
+    _drive_argument(
+        p,
+        "the drives: ideal (default) or servo or a drive file; a servo drive's motors add "
+        "their friction at the path's rates to the plant's torque",
     )
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
     p.add_argument(
@@ -155,6 +152,14 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     )
     _identify_arguments(p)
     return parser
+
+
+def _drive_argument(p: argparse.ArgumentParser, help: str) -> None:
+    """--drive, the drives between the law and the plant (``trimule run``, ``torques`` and
+    ``identify``; each says what its drive does there in ``help``)."""
+    p.add_argument(
+        "--drive", default=None, type=drive_argument, metavar="ideal|servo|FILE.toml", help=help
+    )
 
 
 def _plant_argument(p: argparse.ArgumentParser) -> None:
@@ -256,12 +261,9 @@ def _run_arguments(p: argparse.ArgumentParser, law_help: bool) -> None:
         "(a settled start; default 0: from rest, as the paper's figures)",
     )
     _plant_argument(p)
-    p.add_argument(
-        "--drive",
-        default=None,
-        type=drive_argument,
-        metavar="ideal|servo|FILE.toml",
-        help="the drives: ideal (rigid, exact, no delay; default), servo (drives/servo.toml: "
+    _drive_argument(
+        p,
+        "the drives: ideal (rigid, exact, no delay; default), servo (drives/servo.toml: "
         "screw compliance, friction, current loop, one tick of delay, encoder counts) or "
         "a drive file",
     )
@@ -295,13 +297,7 @@ def _bench_arguments(p: argparse.ArgumentParser) -> None:
 
 def _identify_arguments(p: argparse.ArgumentParser) -> None:
     """``trimule identify``'s arguments."""
-    p.add_argument(
-        "--drive",
-        default=None,
-        type=drive_argument,
-        metavar="ideal|servo|FILE.toml",
-        help="the drives the excitation runs on: ideal (default), servo or a drive file",
-    )
+    _drive_argument(p, "the drives the excitation runs on: ideal (default), servo or a drive file")
     _plant_argument(p)
     p.add_argument("--seed", type=int_at_least(0), default=0, help="seed of every random draw")
     p.add_argument(
