@@ -202,21 +202,7 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         from trimule_mj.plant.robot import load_robot
         from trimule_mj.sim.api import law_spec
 
-        if residual_to is not None and residual_to not in LAWS:
-            raise InputError(f"residual_to = {residual_to!r}: expected one of {list(LAWS)}")
-        if render_mode not in (None, "rgb_array"):
-            raise InputError(f"render_mode = {render_mode!r}: expected None or 'rgb_array'")
-        if reward is not None and not callable(reward):
-            raise InputError(f"reward = {reward!r}: expected a function (obs, action) -> float")
-        whole = isinstance(ticks_per_step, int | np.integer) and not isinstance(
-            ticks_per_step, bool
-        )
-        if not (whole and ticks_per_step >= 1):
-            raise InputError(
-                f"ticks_per_step = {ticks_per_step!r}: expected a whole number of control "
-                "ticks >= 1"
-            )
-        self.ticks_per_step = int(ticks_per_step)
+        self.ticks_per_step = _checked_arguments(residual_to, render_mode, reward, ticks_per_step)
         self.robot = load_robot()
         self.trajectory: Reference
         if isinstance(path, Trajectory | ProgramTrajectory | ExcitationTrajectory):
@@ -236,16 +222,7 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             )
         self.model_terms = model_terms
         self.n_obs = N_OBS if model_terms else N_PLAIN
-        from trimule_mj.plant.drive import torque_limits
-
-        # The drives' limit: a servo drive's screw motors' peak, the ideal drive's own.
-        limit = float(torque_limits(self.run_spec.drive, self.robot.params)[0])
-        if action_limit is not None:
-            if not (isinstance(action_limit, int | float) and 0 < action_limit <= limit):
-                raise InputError(
-                    f"action_limit = {action_limit!r}: expected a torque in (0, {limit}] N m"
-                )
-            limit = float(action_limit)
+        limit = _action_limit(self.run_spec.drive, self.robot.params, action_limit)
         self.action_space = gym.spaces.Box(-limit, limit, shape=(3,), dtype=np.float64)
         self.observation_space = gym.spaces.Box(
             -np.inf, np.inf, shape=(self.n_obs,), dtype=np.float64
@@ -423,3 +400,44 @@ class TrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             self._renderer.close()
             self._renderer = None
         super().close()
+
+
+def _checked_arguments(
+    residual_to: str | None, render_mode: str | None, reward: Any, ticks_per_step: Any
+) -> int:
+    """The environment's arguments that need nothing built to check; returns
+    ``ticks_per_step`` as an int.
+
+    Raises:
+        InputError: an unknown ``residual_to`` law or render mode, a reward that is not a
+            function, or ``ticks_per_step`` not a whole number >= 1.
+    """
+    if residual_to is not None and residual_to not in LAWS:
+        raise InputError(f"residual_to = {residual_to!r}: expected one of {list(LAWS)}")
+    if render_mode not in (None, "rgb_array"):
+        raise InputError(f"render_mode = {render_mode!r}: expected None or 'rgb_array'")
+    if reward is not None and not callable(reward):
+        raise InputError(f"reward = {reward!r}: expected a function (obs, action) -> float")
+    whole = isinstance(ticks_per_step, int | np.integer) and not isinstance(ticks_per_step, bool)
+    if not (whole and ticks_per_step >= 1):
+        raise InputError(
+            f"ticks_per_step = {ticks_per_step!r}: expected a whole number of control ticks >= 1"
+        )
+    return int(ticks_per_step)
+
+
+def _action_limit(drive: Any, params: Any, action_limit: float | None) -> float:
+    """The action's bound (N m): the drives' limit (a servo drive's screw motors' peak, the
+    ideal drive's own), or ``action_limit`` within it.
+
+    Raises:
+        InputError: ``action_limit`` not a torque in (0, the drives' limit].
+    """
+    from trimule_mj.plant.drive import torque_limits
+
+    limit = float(torque_limits(drive, params)[0])
+    if action_limit is None:
+        return limit
+    if not (isinstance(action_limit, int | float) and 0 < action_limit <= limit):
+        raise InputError(f"action_limit = {action_limit!r}: expected a torque in (0, {limit}] N m")
+    return float(action_limit)
