@@ -25,7 +25,7 @@ def _reference_data(periods: int, dt: float) -> tuple[np.ndarray, ...]:
     ref = idm.excitation(periods)
     t = np.arange(0.0, ref.duration, dt)
     theta, rate, accel = ref.sample(t)
-    Yb = idm.identification_base().base_regressor(regressor(theta, rate, accel))
+    Yb = idm.identification_base().base_regressor(regressor(theta, rate, accel, wrist_motion=True))
     return Yb, rate
 
 
@@ -57,9 +57,9 @@ def test_the_processing_alone_meets_the_goal() -> None:
     theta, rate, accel = ref.sample(t)
     base = idm.identification_base()
     truth = _truth()
-    tau = base.base_regressor(regressor(theta, rate, accel)) @ truth
+    tau = base.base_regressor(regressor(theta, rate, accel, wrist_motion=True)) @ truth
     s = idm.process(t, theta, tau, dataclasses.replace(idm.PROCESSING, align_half_tick=False))
-    Yb = base.base_regressor(regressor(s.theta, s.theta_dot, s.theta_ddot))
+    Yb = base.base_regressor(regressor(s.theta, s.theta_dot, s.theta_ddot, wrist_motion=True))
     est = idm.weighted_least_squares(Yb, s.tau, s.keep)
     nonzero = np.abs(truth) > idm.ZERO_TRUTH * np.max(np.abs(truth))
     error = np.abs(est.beta[nonzero] / truth[nonzero] - 1.0)
@@ -93,8 +93,9 @@ def test_the_processing_keeps_a_slow_signal_and_drops_the_edges() -> None:
     theta[:, :3] = np.sin(w * t)[:, None] * np.array([1.0, 0.5, 0.25])
     tau = np.sin(w * t)[:, None] * np.ones(3)  # odd about both ends, as the padding
     s = idm.process(t, theta, tau, idm.Processing(align_half_tick=False))
-    kept_t = t[int(round(idm.EDGE_S / 1e-3)) :: idm.DECIMATION][: len(s.theta)]
-    assert len(s.theta) == len(range(50, len(t) - 50, idm.DECIMATION))
+    edge = int(round(idm.EDGE_S / 1e-3))
+    kept_t = t[edge :: idm.DECIMATION][: len(s.theta)]
+    assert len(s.theta) == len(range(edge, len(t) - edge, idm.DECIMATION))
     np.testing.assert_allclose(s.theta_dot[:, 0], w * np.cos(w * kept_t), atol=1e-4 * w)
     np.testing.assert_allclose(s.theta_ddot[:, 0], -(w**2) * np.sin(w * kept_t), atol=1e-3 * w**2)
     np.testing.assert_allclose(s.tau[:, 0], np.sin(w * kept_t), atol=1e-6)
@@ -116,11 +117,11 @@ def ideal() -> idm.Identification:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="the closed loop's torques differ from the model by 0.10-0.29 % of the peak "
-    "torque: the plant's moving wrist loads the screws with terms the model (assumption 4) "
-    "lacks (trimule torques --path excitation, 'full' against 'locked_wrist'), and a "
-    "remainder not yet traced (docs/identification.md); times the regressor's condition "
-    "number (about 2200) the rigid-body estimates miss by 2.9 % to 1.5e5 %",
+    reason="the bundled plant's 62.5 us semi-implicit Euler step realises the rigid-body "
+    "dynamics to about 1e-5 of the peak torque (test_the_closed_loops_residual_is_the_plants_"
+    "step); times the regressor's condition number (about 2600) rod.M, rod.XX and a_axis.XX "
+    "miss by 1.7-2.4 %, and osc.ZZ, passive.ZZ, whose torque is at that level, by 43-800 % "
+    "(docs/identification.md)",
 )
 def test_ideal_drive_closed_loop_within_a_tenth_of_a_percent(ideal: idm.Identification) -> None:
     r = ideal
@@ -128,6 +129,33 @@ def test_ideal_drive_closed_loop_within_a_tenth_of_a_percent(ideal: idm.Identifi
     assert np.max(np.abs(r.relative_error[rigid])) < 1e-3, dict(
         zip(r.names, r.relative_error, strict=True)
     )
+
+
+def _closed_loop_residual(timestep: float) -> np.ndarray:
+    """Rms torque residual (N m) per motor of one excitation period in closed loop (PID,
+    dis0) on the ideal plant at ``timestep``, against the true base parameters."""
+    from trimule_mj.control import bundled_gains
+    from trimule_mj.parameters import TRIMULE
+    from trimule_mj.plant.robot import Robot, plant_model
+    from trimule_mj.sim.closed_loop import RunSpec, run_closed_loop
+
+    ref = idm.excitation(1)
+    robot = Robot(plant_model(TRIMULE, "nominal", timestep=timestep), TRIMULE)
+    spec = RunSpec("pid", "dis0", 0, duration=ref.duration, gains=bundled_gains("pid", "ideal"))
+    traces = run_closed_loop(robot, ref, spec, progress=False).traces
+    s = idm.process(traces["t"], traces["theta"], traces["tau"])
+    base = idm.identification_base()
+    Yb = base.base_regressor(regressor(s.theta, s.theta_dot, s.theta_ddot, wrist_motion=True))
+    return np.sqrt(np.mean((s.tau - Yb @ _truth()) ** 2, axis=0))
+
+
+def test_the_closed_loops_residual_is_the_plants_step() -> None:
+    """What is left between the commanded torques and the true parameters' is the plant's
+    integration: it halves with the step (semi-implicit Euler is first order), so it is not
+    the model, the wrist or the processing, which would not move."""
+    coarse = _closed_loop_residual(6.25e-5)
+    fine = _closed_loop_residual(3.125e-5)
+    assert np.all(np.abs(coarse / fine / 2.0 - 1.0) < 0.15), coarse / fine
 
 
 def test_identify_writes_the_parameters_and_the_report(

@@ -164,6 +164,10 @@ def test_docs_state_the_base_parameters_found() -> None:
         assert block.group(1).splitlines() == rg.nominal_base(variant).combinations(4), variant
         rank = re.search(rf"{variant} variant: rank (\d+)", text)
         assert rank and int(rank.group(1)) == rg.nominal_base(variant).rank
+    block = re.search(r"<!-- base wrist motion -->\n```text\n(.*?)```", text, re.S)
+    wrist = rg.nominal_base("exact", wrist_motion=True)
+    assert block and block.group(1).splitlines() == wrist.combinations(4)
+    assert f"its rank is {wrist.rank}" in " ".join(text.split())
 
 
 def test_a_first_moment_without_a_mass_is_refused() -> None:

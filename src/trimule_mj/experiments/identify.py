@@ -23,7 +23,8 @@ simulated plant as a lab does it on the machine:
    motor, the rows where the filtered rate is below :data:`MIN_RATE_FRACTION` of the motor's
    speed limit, where the Coulomb column sign(theta_dot) is not known.
 3. **Weighted least squares** (:func:`weighted_least_squares`). The base regressor Y_b (the
-   exact variant's base columns, :func:`~trimule_mj.model.regressor.nominal_base`) stacked
+   exact variant's with the wrist's own motion, :data:`WRIST_MOTION`, and its base columns,
+   :func:`~trimule_mj.model.regressor.nominal_base`) stacked
    over the kept rows. An ordinary least-squares pass gives each motor's residual standard
    deviation sigma_i (sigma_i^2 = ||r_i||^2 / (n_i - b n_i / n), n_i its rows, n all rows,
    b the base parameters); its rows are then divided by sigma_i and solved again. The
@@ -67,6 +68,12 @@ from trimule_mj.parameters import RATE_LIMITS, TRIMULE, TriMuleParameters
 VARIANT = "exact"
 """The regressor variant identified: the plant is rigid-body dynamics, the exact variant."""
 
+WRIST_MOTION = True
+"""The regressor holds what the wrist's own motion loads the screws with
+(:mod:`trimule_mj.model.wrist_motion`): the excitation turns the wrist by 48 and 24 deg, and
+without these columns that load (0.10-0.29 % of the peak torque on the ideal drive's closed
+loop) is a systematic error the weakly excited parameters absorb many times over."""
+
 CUTOFF_HZ = 30.0
 """The Butterworth low-pass cut-off (Hz): 30 times the excitation's top harmonic (1 Hz) and
 below the decimated Nyquist frequency (50 Hz). On the excitation's own exact states sampled
@@ -86,8 +93,12 @@ this many periods of the cut-off (0.33 s at 30 Hz), so that the filter's start-u
 has died out before the data begin (the excitation rests at both ends: the reflection of a
 pose at rest is the same pose)."""
 
-EDGE_S = 0.05
-"""Seconds dropped at each end of the run (filter and difference end effects)."""
+EDGE_S = 0.2
+"""Seconds dropped at each end of the run (filter and difference end effects). The odd
+reflection that pads the filter keeps the angle and its rate continuous at the ends but flips
+the acceleration's sign, a step the filter rings on for some ten periods of its cut-off; on
+the ideal drive's closed loop 0.05 s left 4.2e-4 N m rms of torque residual on motor 1,
+0.2 s 3.5e-5 N m, 0.5 s the same (docs/identification.md)."""
 
 MIN_RATE_FRACTION = 0.02
 """A motor's rows with |filtered rate| below this fraction of its speed limit are dropped
@@ -263,8 +274,9 @@ def weighted_least_squares(Yb: np.ndarray, tau: np.ndarray, keep: np.ndarray) ->
 
 @functools.lru_cache(maxsize=2)
 def identification_base(variant: str = VARIANT) -> BaseParameters:
-    """The base parameters identified (docs/identification.md's, from 400 seeded states)."""
-    return nominal_base(variant)
+    """The base parameters identified: those of the regressor with the wrist's motion
+    (:data:`WRIST_MOTION`; docs/identification.md's, from 400 seeded states)."""
+    return nominal_base(variant, wrist_motion=WRIST_MOTION)
 
 
 def true_base_parameters(
@@ -346,7 +358,9 @@ def estimate_base(
     samples: Samples, base: BaseParameters, params: TriMuleParameters = TRIMULE
 ) -> Estimate:
     """The weighted least-squares estimate of ``base``'s parameters from processed samples."""
-    Y = regressor(samples.theta, samples.theta_dot, samples.theta_ddot, VARIANT, params)
+    Y = regressor(
+        samples.theta, samples.theta_dot, samples.theta_ddot, VARIANT, params, WRIST_MOTION
+    )
     return weighted_least_squares(base.base_regressor(Y), samples.tau, samples.keep)
 
 

@@ -260,27 +260,34 @@ def regressor(
     theta_ddot: npt.ArrayLike,
     variant: str = "exact",
     params: TriMuleParameters = TRIMULE,
+    wrist_motion: bool = False,
 ) -> np.ndarray:
     """Y at joint states: the screw motors' torques per unit standard parameter.
 
     Args:
         theta, theta_dot, theta_ddot: (5,) or (N, 5) joint positions (rad), rates (rad/s) and
             accelerations (rad/s^2) in :data:`~trimule_mj.names.JOINT_NAMES` order; the wrist's
-            angles place its bodies, its rates do not enter (assumption 4).
+            angles place its bodies; its rates enter only with ``wrist_motion``.
         variant: "exact" or "paper" (:mod:`trimule_mj.model.dynamics`).
         params: the robot's geometry (its inertial values do not enter Y).
+        wrist_motion: add what the wrist's own motion loads the screws with
+            (:mod:`trimule_mj.model.wrist_motion`; the exact variant only): Y pi is then the
+            plant's rigid-body torque, not eq. (40)'s.
 
     Returns:
         (3, N_PARAMETERS) or (N, 3, N_PARAMETERS): Y, column j in N m per PARAMETER_UNITS[j].
 
     Raises:
         ConvergenceError: the forward kinematics of a sample did not converge.
+        ValueError: ``wrist_motion`` with the paper variant.
     """
     from trimule_mj.model.compiled.dynamics import torques_batch
     from trimule_mj.model.compiled.fast_model import forward_kinematics
     from trimule_mj.model.compiled.layout import pack_parameters
 
     check_variant(variant)
+    if wrist_motion and variant != "exact":
+        raise ValueError(f"wrist_motion needs the exact variant, got {variant!r}")
     single = np.ndim(theta) == 1
     th, th_d, th_dd = _joint_arrays(theta, theta_dot, theta_ddot)
     s = params.screw_ratio
@@ -298,6 +305,11 @@ def regressor(
     for j in range(N_RIGID):
         for weight, p in column_recipe(j, variant, params):
             Y[:, :, j] += weight * torque(p)
+    if wrist_motion:
+        from trimule_mj.model.wrist_motion import WRIST_COLUMNS, wrist_motion_columns
+
+        columns = [_index(name) for name in WRIST_COLUMNS]
+        Y[:, :, columns] += wrist_motion_columns(r_A, th, th_d, th_dd, params)
     for i in range(N_MOTORS):
         k = N_RIGID + 3 * i
         Y[:, i, k] = np.sign(rates[:, i])
@@ -441,7 +453,10 @@ def nominal_base(
     params: TriMuleParameters = TRIMULE,
     n_states: int = 400,
     seed: int = 0,
+    wrist_motion: bool = False,
 ) -> BaseParameters:
-    """The base parameters found from ``n_states`` :func:`random_states` (seeded)."""
+    """The base parameters found from ``n_states`` :func:`random_states` (seeded), of the
+    regressor with or without the wrist's motion (:func:`regressor`)."""
     theta, theta_dot, theta_ddot = random_states(n_states, seed, params)
-    return base_parameters(regressor(theta, theta_dot, theta_ddot, variant, params))
+    Y = regressor(theta, theta_dot, theta_ddot, variant, params, wrist_motion)
+    return base_parameters(Y)
