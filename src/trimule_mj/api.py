@@ -7,6 +7,7 @@ law, the closed loop (:mod:`trimule_mj.sim`) and, when asked, the run's Rerun re
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 import tempfile
@@ -40,6 +41,8 @@ def simulate(
     progress: bool | None = None,
     settle: float = 0.0,
     drive: str | os.PathLike[str] | None = None,
+    model: str | os.PathLike[str] | Any = None,
+    friction_ff: bool = False,
 ) -> RunResult:
     """Run ``law`` on the simulated TriMule along ``path``; metrics and traces as a CLI run's.
 
@@ -72,6 +75,14 @@ def simulate(
             section 4.7), a drive file's path, or a :class:`~trimule_mj.plant.drive.ServoDrive`.
             The traces' ``theta`` and ``theta_dot`` are then what the law saw; the plant's
             own rotor and load angles are ``theta_rotor`` and ``theta_load``.
+        model: the law's analytic model: None, the nominal one; an identified model
+            (``trimule identify``'s ``identified.toml``, its folder, or
+            :class:`~trimule_mj.model.identified.IdentifiedModel`): MSMC, CTC, the
+            cascade's model feedforward and a user law with ``uses_model`` take their
+            M_J, C_J, G_J from it.
+        friction_ff: add the identified model's friction as feedforward to the law's torque,
+            FC sign(theta_r_dot) + FV theta_r_dot from the reference rate (N m; needs
+            ``model``).
 
     Returns:
         The run: ``result.metrics`` (as metrics.json, e.g. ``"rmse_rad_all"`` in rad) and
@@ -93,7 +104,10 @@ def simulate(
     params = plant if isinstance(plant, TriMuleParameters) else None
     if plant is not None and not isinstance(plant, str | TriMuleParameters):
         raise InputError(f"plant must be a plant name, TriMuleParameters or None, got {plant!r}")
+    from trimule_mj.model.identified import model_fields
+
     spec = law_spec(law, disturbance, seed, duration, variant, kind, settle, drive)
+    spec = dataclasses.replace(spec, **model_fields(model, friction_ff))  # type: ignore[arg-type]
     result = run_closed_loop(robot, trajectory, spec, plant_params=params, progress=progress)
     if record is not False:
         from trimule_mj.record import write_run_recording

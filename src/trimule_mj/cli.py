@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -47,6 +48,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     from trimule_mj import load_robot
     from trimule_mj.experiments.figures import torque_figure
     from trimule_mj.experiments.torque_bounds import default_torque_dt, torque_step_bounds
+    from trimule_mj.model.identified import load_identified
     from trimule_mj.outputs import save_npz, staged_output, write_json
     from trimule_mj.sim.torque_check import torque_check
 
@@ -55,11 +57,18 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     if args.dt is None:  # every segment (block) sampled at its start, middle and end
         args.dt = default_torque_dt(trajectory)
     torque_step_bounds(args.dt, trajectory, variants)
+    model = None if args.model is None else load_identified(args.model)
     with staged_output(Path(args.out), "torques") as tmp:
         robot = load_robot(plant=args.plant)  # the analytic side keeps the nominal model
         progress = False if args.no_progress else None
         check = torque_check(
-            robot, trajectory, variants, dt=args.dt, progress=progress, drive=args.drive
+            robot,
+            trajectory,
+            variants,
+            dt=args.dt,
+            progress=progress,
+            drive=args.drive,
+            model=model,
         )
         which = "" if args.plant == "nominal" else f"{args.plant} plant, "  # before the wrist
         if args.drive is not None:
@@ -144,6 +153,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
             settle=args.settle,
             drive=load_drive(args.drive),
         )
+    from trimule_mj.model.identified import model_fields
+
+    spec = dataclasses.replace(spec, **model_fields(args.model, args.friction_ff))  # type: ignore[arg-type]
     trajectory = _reference(args)  # a bad file: exit 2 naming it, nothing run
     robot = load_robot()
     # Validates the spec before any work.

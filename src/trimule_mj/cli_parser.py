@@ -75,6 +75,7 @@ def _torques_arguments(p: argparse.ArgumentParser) -> None:
         "the drives: ideal (default) or servo or a drive file; a servo drive's motors add "
         "their friction at the path's rates to the plant's torque",
     )
+    _model_arguments(p, friction_ff=False)
     p.add_argument("--no-rrd", action="store_true", help="do not write the Rerun recording")
     p.add_argument(
         "--no-progress",
@@ -160,6 +161,24 @@ def _drive_argument(p: argparse.ArgumentParser, help: str) -> None:
     p.add_argument(
         "--drive", default=None, type=drive_argument, metavar="ideal|servo|FILE.toml", help=help
     )
+
+
+def _model_arguments(p: argparse.ArgumentParser, friction_ff: bool = True) -> None:
+    """--model FILE (an identified model for the laws) and --friction-ff (``trimule run``)."""
+    p.add_argument(
+        "--model",
+        default=None,
+        metavar="FILE",
+        help="the laws' analytic model: trimule identify's identified.toml (or its folder); "
+        "default: the nominal model",
+    )
+    if friction_ff:
+        p.add_argument(
+            "--friction-ff",
+            action="store_true",
+            help="add the identified friction as feedforward, FC sign(w_r) + FV w_r from the "
+            "reference rate (needs --model)",
+        )
 
 
 def _plant_argument(p: argparse.ArgumentParser) -> None:
@@ -267,6 +286,7 @@ def _run_arguments(p: argparse.ArgumentParser, law_help: bool) -> None:
         "screw compliance, friction, current loop, one tick of delay, encoder counts) or "
         "a drive file",
     )
+    _model_arguments(p)
     p.add_argument(
         "--out", default="out/run", type=out_dir("run"), help="output directory (default out/run)"
     )

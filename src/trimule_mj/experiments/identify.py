@@ -46,7 +46,6 @@ parameter's unit (:data:`~trimule_mj.model.regressor.PARAMETER_UNITS`).
 from __future__ import annotations
 
 import dataclasses
-import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,25 +53,17 @@ import numpy as np
 import numpy.typing as npt
 
 from trimule_mj.errors import InputError
+from trimule_mj.model.identified import IDENTIFIED_VARIANT as VARIANT
+from trimule_mj.model.identified import WRIST_MOTION as WRIST_MOTION
 from trimule_mj.model.regressor import (
     N_MOTORS,
     N_RIGID,
     PARAMETER_UNITS,
     BaseParameters,
-    nominal_base,
     regressor,
     standard_parameters,
 )
 from trimule_mj.parameters import RATE_LIMITS, TRIMULE, TriMuleParameters
-
-VARIANT = "exact"
-"""The regressor variant identified: the plant is rigid-body dynamics, the exact variant."""
-
-WRIST_MOTION = True
-"""The regressor holds what the wrist's own motion loads the screws with
-(:mod:`trimule_mj.model.wrist_motion`): the excitation turns the wrist by 48 and 24 deg, and
-without these columns that load (0.10-0.29 % of the peak torque on the ideal drive's closed
-loop) is a systematic error the weakly excited parameters absorb many times over."""
 
 CUTOFF_HZ = 30.0
 """The Butterworth low-pass cut-off (Hz): 30 times the excitation's top harmonic (1 Hz) and
@@ -272,11 +263,12 @@ def weighted_least_squares(Yb: np.ndarray, tau: np.ndarray, keep: np.ndarray) ->
     return Estimate(beta, std, sigma, sigma2, rows, cond)
 
 
-@functools.lru_cache(maxsize=2)
-def identification_base(variant: str = VARIANT) -> BaseParameters:
+def identification_base() -> BaseParameters:
     """The base parameters identified: those of the regressor with the wrist's motion
-    (:data:`WRIST_MOTION`; docs/identification.md's, from 400 seeded states)."""
-    return nominal_base(variant, wrist_motion=WRIST_MOTION)
+    (:data:`WRIST_MOTION`; :func:`~trimule_mj.model.identified.identified_base`)."""
+    from trimule_mj.model.identified import identified_base
+
+    return identified_base()
 
 
 def true_base_parameters(

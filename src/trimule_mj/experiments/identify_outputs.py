@@ -15,22 +15,11 @@ from trimule_mj.experiments.identify import (
     VARIANT,
     Identification,
 )
-from trimule_mj.parameters import TRIMULE, TriMuleParameters
-
-IDENTIFIED_FILE = "identified.toml"
-"""The identified parameters' file in ``--out``."""
+from trimule_mj.model.identified import IDENTIFIED_FILE as IDENTIFIED_FILE
+from trimule_mj.model.identified import parameters_digest as parameters_digest
 
 REPORT_FILE = "report.md"
 """The identification's report in ``--out``."""
-
-
-def parameters_digest(params: TriMuleParameters = TRIMULE) -> str:
-    """A digest (SHA-256, hex) of the robot's parameters: which robot an identified file
-    belongs to (its geometry, inertia and drives, as :mod:`trimule_mj.parameters` states
-    them)."""
-    import hashlib
-
-    return hashlib.sha256(repr(params).encode()).hexdigest()
 
 
 def _toml_value(x: float) -> str:

@@ -136,6 +136,7 @@ SCHEDULE = Layout(
         slot("ref_ddot", 5, "rad/s^2", "theta_r_ddot"),
         slot("dist", 3, "N m", "disturbance torque on the motors"),
         slot("tool_force", 3, "N", "force on the tool tip (B4-xyz)"),
+        slot("ff", 3, "N m", "friction feedforward added to the law's screw torques"),
     ],
 )
 """One row of the reference schedule per tick."""
@@ -294,7 +295,7 @@ def actuate(k: int, arrays: Arrays) -> int:
             return BAD_TORQUE
     tau = work[K.tau : K.tau + 5]
     for j in range(3):
-        tau[j] = out[OUT.tau + j]
+        tau[j] = out[OUT.tau + j] + schedule[k, S.ff + j]
     e = work[K.wrist_e : K.wrist_e + 2]
     e_dot = work[K.wrist_e_dot : K.wrist_e_dot + 2]
     for j in range(2):
@@ -322,10 +323,10 @@ def actuate(k: int, arrays: Arrays) -> int:
                 work[K.omega_cmd + j] = work[K.omega_pending + j]
                 work[K.tau_ff + j] = work[K.ff_pending + j]
                 work[K.omega_pending + j] = out[OUT.omega_cmd + j]
-                work[K.ff_pending + j] = out[OUT.tau_ff + j]
+                work[K.ff_pending + j] = out[OUT.tau_ff + j] + schedule[k, S.ff + j]
             else:
                 work[K.omega_cmd + j] = out[OUT.omega_cmd + j]
-                work[K.tau_ff + j] = out[OUT.tau_ff + j]
+                work[K.tau_ff + j] = out[OUT.tau_ff + j] + schedule[k, S.ff + j]
     for j in range(5):
         limit = consts[F.limits + j]
         tau[j] = min(max(tau[j], -limit), limit)
@@ -474,9 +475,11 @@ def pack_schedule(
     ref_ddot: np.ndarray,
     disturbance: np.ndarray,
     tool_force: np.ndarray,
+    friction_ff: np.ndarray | None = None,
 ) -> np.ndarray:
     """``schedule``: per tick theta_r, its rates (n, 5 each), the motors' disturbance torque
-    (n, 3; N m) and the tool-tip force (n, 3; N)."""
+    (n, 3; N m), the tool-tip force (n, 3; N) and the friction feedforward added to the law's
+    screw torques (n, 3; N m; None: zero)."""
     schedule = SCHEDULE.new(rows=len(ref))
     for name, x in (
         ("ref", ref),
@@ -484,6 +487,7 @@ def pack_schedule(
         ("ref_ddot", ref_ddot),
         ("dist", disturbance),
         ("tool_force", tool_force),
+        ("ff", np.zeros((len(ref), 3)) if friction_ff is None else friction_ff),
     ):
         schedule[:, SCHEDULE.span(name)] = x
     return schedule

@@ -19,6 +19,7 @@ from trimule_mj.plant.disturbance import check_disturbance
 from trimule_mj.sim.metrics import CONTROL_DT
 
 if TYPE_CHECKING:
+    from trimule_mj.parameters import TriMuleParameters
     from trimule_mj.plant.drive import ServoDrive
 
 WRIST_GAINS_OF = "msmc"
@@ -52,6 +53,12 @@ class RunSpec:
             screws, exact encoders, no delay), or a servo drive
             (:class:`~trimule_mj.plant.drive.ServoDrive`, read by
             :func:`~trimule_mj.plant.drive.load_drive`).
+        model: the parameters of the law's analytic model (M_J, C_J, G_J, the held start's
+            G_J); None: the robot's own (nominal). An identified model's
+            (:func:`~trimule_mj.model.identified.load_identified`).
+        friction_ff: per screw motor (FC N m, FV N m s/rad): friction feedforward
+            FC sign(theta_r_dot) + FV theta_r_dot from the reference rate, added to the law's
+            torque at every tick; None: none.
     """
 
     controller: str = "msmc"
@@ -65,15 +72,20 @@ class RunSpec:
     plant: str = "nominal"
     settle: float = 0.0
     drive: ServoDrive | None = None
+    model: TriMuleParameters | None = None
+    friction_ff: tuple[tuple[float, float], ...] | None = None
 
     def label(self) -> str:
-        """The run's name, or controller-disturbance[-plant][-drive][-settled]-seed."""
+        """The run's name, or
+        controller-disturbance[-plant][-drive][-settled][-identified][-ff]-seed."""
         if self.name:
             return self.name
         parts = [self.controller, self.disturbance]
         parts += [self.plant] if self.plant != "nominal" else []
         parts += [self.drive.name] if self.drive is not None else []
         parts += [f"settle{self.settle:g}s"] if self.settle else []
+        parts += ["identified"] if self.model is not None else []
+        parts += ["ff"] if self.friction_ff is not None else []
         return "-".join(parts) + f"-seed{self.seed}"
 
 

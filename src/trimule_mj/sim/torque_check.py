@@ -150,6 +150,7 @@ def torque_check(
     plant: str | None = None,
     progress: bool | None = False,
     drive: Any = None,
+    model: Any = None,
 ) -> TorqueCheck:
     """Run the Fig. 6 comparison for both wrist modes and the given model variants.
 
@@ -166,6 +167,9 @@ def torque_check(
             the commanded path a servo drive's screws carry the same forces (the rotors'
             inertia is the ideal drive's armature, the stretch is quasi-static), so its motors
             add only their friction: :func:`friction_torques` at the path's motor rates.
+        model: an identified model (:class:`~trimule_mj.model.identified.IdentifiedModel`),
+            compared too as the "identified" variant: the exact model with its parameters
+            plus its friction, FC sign(theta_dot) + FV theta_dot + OFF per screw motor.
 
     Raises:
         InputError: an unknown plant or variant.
@@ -204,4 +208,18 @@ def torque_check(
                 plants[mode] = plants[mode] + friction_torques(drive, th_d)
             for variant in variants:
                 analytic[(mode, variant)] = analytic_torques(robot, th, th_d, th_dd, variant)
+            if model is not None:
+                analytic[(mode, "identified")] = identified_torques(model, th, th_d, th_dd)
     return TorqueCheck(t, plants, analytic)
+
+
+def identified_torques(
+    model: Any, theta: np.ndarray, theta_dot: np.ndarray, theta_ddot: np.ndarray
+) -> np.ndarray:
+    """(N, 3) motor torques (N m) of an identified model at joint samples (N, 5): the exact
+    variant with its parameters (the laws' model) plus its friction
+    FC sign(theta_dot) + FV theta_dot + OFF."""
+    f = np.asarray(model.friction, dtype=float)
+    rate = np.asarray(theta_dot, dtype=float)[:, :3]
+    rigid = parameter_torques(model.params, theta, theta_dot, theta_ddot, "exact")
+    return rigid + f[:, 0] * np.sign(rate) + f[:, 1] * rate + f[:, 2]
