@@ -131,6 +131,54 @@ def test_ideal_drive_closed_loop_within_a_tenth_of_a_percent(ideal: idm.Identifi
     )
 
 
+@pytest.fixture(scope="module")
+def servo() -> idm.Identification:
+    """One identification on the nominal plant, servo drive, seed 0, with its S-path
+    validation."""
+    return idm.identify(drive="servo")
+
+
+def test_servo_drive_every_well_determined_parameter_within_five_percent(
+    servo: idm.Identification,
+) -> None:
+    """The issue's servo goal: every base parameter whose relative standard deviation is
+    under 5 % lies within 5 % of the truth (the friction's truth the LuGre fit)."""
+    sure = servo.relative_std < 5.0
+    assert {"passive.M", "rotor.Ia", "FC1", "FV3"} <= set(np.array(servo.names)[sure])
+    err = np.abs(servo.relative_error[sure])
+    assert np.all(err < 0.05), dict(zip(np.array(servo.names)[sure], err, strict=True))
+
+
+def test_servo_friction_within_ten_percent_of_the_lugre_steady_states_fit(
+    servo: idm.Identification,
+) -> None:
+    """Coulomb and viscous friction against FC sign(w) + FV w fitted to the LuGre steady state
+    over the rates kept; the fit's FC lies above the Coulomb coefficient (the Stribeck rise)
+    and within the static one."""
+    fit, f = servo.friction_fit, servo.screw_friction
+    assert fit is not None and f is not None
+    for i in range(3):
+        fc, fv = (servo.beta[servo.names.index(f"{c}{i + 1}")] for c in ("FC", "FV"))
+        assert abs(fc / fit[i, 0] - 1.0) < 0.1 and abs(fv / fit[i, 1] - 1.0) < 0.1
+        assert f.coulomb <= fit[i, 0] <= f.static
+
+
+def test_the_s_path_validation_holds_the_identified_model_to_two_percent(
+    servo: idm.Identification, tmp_path: Path
+) -> None:
+    """On the S path, which identification never saw, the identified model explains the
+    commanded torques of the moving rows to 2 % of the peak, the nominal model without
+    friction only to 6-12 %; report.md says so and friction.png is drawn."""
+    v = servo.validation
+    assert v is not None
+    assert np.all(v.identified_moving < 0.02) and np.all(v.nominal_moving > 0.05)
+    assert np.all(v.identified < v.nominal)
+    outputs.write_identification(servo, tmp_path)
+    report = (tmp_path / outputs.REPORT_FILE).read_text()
+    assert "## Validation on the S path" in report and "## Friction" in report
+    assert (tmp_path / outputs.FRICTION_FIGURE).stat().st_size > 0
+
+
 def _closed_loop_residual(timestep: float) -> np.ndarray:
     """Rms torque residual (N m) per motor of one excitation period in closed loop (PID,
     dis0) on the ideal plant at ``timestep``, against the true base parameters."""
@@ -180,7 +228,8 @@ def test_identify_writes_the_parameters_and_the_report(
     np.testing.assert_array_equal([p["std"] for p in doc["parameter"]], ideal.std)
     assert [p["unit"] for p in doc["parameter"]] == list(ideal.units)
     report = (out / outputs.REPORT_FILE).read_text()
-    rows = [line for line in report.splitlines() if line.startswith("| ") and "---" not in line]
+    table = report.split("\n## ")[0]  # the parameters' table, before the sections
+    rows = [line for line in table.splitlines() if line.startswith("| ") and "---" not in line]
     assert len(rows) == len(ideal.names) + 1  # the header
     k = ideal.names.index("rotor.Ia")
     assert f"{100 * ideal.relative_error[k]:+.4g} %" in rows[k + 1]

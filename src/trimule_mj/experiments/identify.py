@@ -275,14 +275,97 @@ def true_base_parameters(
     base: BaseParameters,
     params: TriMuleParameters = TRIMULE,
     drive: Any = None,
+    friction_fit: np.ndarray | None = None,
 ) -> np.ndarray:
     """The plant's base parameters (b,): its standard parameters through beta = pi_b + K pi_d,
-    with the drive's screw friction (module docstring, step 4)."""
+    with the drive's screw friction (module docstring, step 4): ``friction_fit`` (3, 2), the
+    Coulomb and viscous coefficients of :func:`lugre_fit` if given, else the drive's LuGre
+    Coulomb and viscous coefficients."""
     friction = np.zeros((N_MOTORS, 3))
-    if drive is not None:
+    if friction_fit is not None:
+        friction[:, :2] = friction_fit
+    elif drive is not None:
         friction[:, 0] = drive.screw_friction.coulomb
         friction[:, 1] = drive.screw_friction.viscous
     return base.beta(standard_parameters(params, friction))
+
+
+def lugre_fit(drive: Any, samples: Samples) -> np.ndarray | None:
+    """(3, 2) per screw motor the Coulomb FC (N m) and viscous FV (N m s/rad) coefficients
+    that fit the drive's LuGre steady friction g(w) sign(w) + viscous w best in least squares
+    over the rates the identification kept (the excitation's, above the slow rows' cut), the
+    friction the model's FC sign(w) + FV w can be; None without friction. The Stribeck rise
+    g(w) - coulomb lifts the fit's FC above the LuGre Coulomb coefficient, by how much the
+    excitation's rates dwell near the Stribeck rate."""
+    if drive is None or not drive.friction:
+        return None
+    out = np.zeros((N_MOTORS, 2))
+    for i in range(N_MOTORS):
+        w = samples.theta_dot[samples.keep[:, i], i]
+        steady = -np.asarray(drive.screw_friction.steady(w), dtype=float)
+        A = np.column_stack([np.sign(w), w])
+        out[i] = np.linalg.lstsq(A, steady, rcond=None)[0]
+    return out
+
+
+@dataclass(frozen=True)
+class Validation:
+    """The identified model against the plant along the S path, which identification never
+    saw: a closed-loop run like the excitation's (PID, the same plant, drive, seed and
+    disturbance), processed the same way, every row kept.
+
+    Attributes:
+        identified: (3,) rms of (commanded - Y_b beta_identified) over each motor's peak
+            commanded torque, every row.
+        nominal: (3,) the same for the nominal model without friction (beta of the
+            axisymmetric model's parameters): the uncommissioned machine's.
+        identified_moving, nominal_moving: (3,) the same over the rows where the motor
+            turns faster than the identification's slow-row cut (where sign(rate) is known;
+            near rest the LuGre bristles' pre-sliding is not the model's FC sign(rate)).
+        duration: the run's length (s).
+    """
+
+    identified: np.ndarray
+    nominal: np.ndarray
+    identified_moving: np.ndarray
+    nominal_moving: np.ndarray
+    duration: float
+
+
+def validate(
+    beta: np.ndarray,
+    base: BaseParameters,
+    plant: str,
+    drive: Any,
+    seed: int,
+    disturbance: str,
+    processing: Processing = PROCESSING,
+) -> Validation:
+    """The S-path validation of identified base parameters ``beta`` (:class:`Validation`)."""
+    from trimule_mj.api import simulate
+
+    traces = simulate("pid", drive=drive, plant=plant, seed=seed, disturbance=disturbance).traces
+    samples = process(traces["t"], traces["theta"], traces["tau"], processing)
+    Yb = base.base_regressor(
+        regressor(
+            samples.theta, samples.theta_dot, samples.theta_ddot, VARIANT, TRIMULE, WRIST_MOTION
+        )
+    )
+    peak = np.max(np.abs(samples.tau), axis=0)
+
+    def rel(b: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        r2 = (samples.tau - Yb @ b) ** 2
+        return np.array([np.sqrt(np.mean(r2[rows[:, i], i])) for i in range(N_MOTORS)]) / peak
+
+    nominal = true_base_parameters(base, TRIMULE)
+    every = np.ones_like(samples.keep)
+    return Validation(
+        rel(beta, every),
+        rel(nominal, every),
+        rel(beta, samples.keep),
+        rel(nominal, samples.keep),
+        float(traces["t"][-1] - traces["t"][0]),
+    )
 
 
 @dataclass(frozen=True)
@@ -304,6 +387,12 @@ class Identification:
         duration: the excitation's run time (s).
         processing: how the data were processed.
         peak_torque: (3,) each motor's peak |commanded torque| in the run (N m).
+        friction_fit: (3, 2) the LuGre steady state's fit (:func:`lugre_fit`), the truth of
+            FC and FV; None without friction.
+        screw_friction: the drive's LuGre screw friction
+            (:class:`~trimule_mj.plant.drive.Friction`); None without friction.
+        rates: (3, 2) per motor the smallest and largest |rate| kept (rad/s).
+        validation: the S path's check (:func:`validate`), or None.
     """
 
     names: tuple[str, ...]
@@ -319,6 +408,10 @@ class Identification:
     duration: float
     processing: Processing
     peak_torque: np.ndarray
+    friction_fit: np.ndarray | None = None
+    screw_friction: Any = None
+    rates: np.ndarray | None = None
+    validation: Validation | None = None
 
     @property
     def beta(self) -> np.ndarray:
@@ -378,6 +471,7 @@ def identify(
     disturbance: str = "dis0",
     periods: int | None = None,
     processing: Processing = PROCESSING,
+    validation: bool = True,
 ) -> Identification:
     """Identify the plant's base parameters and friction from a closed-loop excitation run.
 
@@ -389,6 +483,7 @@ def identify(
         disturbance: the run's disturbance ("dis0": none).
         periods: excitation periods to run (None: the bundled file's two).
         processing: the offline processing (module docstring).
+        validation: also check the result along the S path (:func:`validate`).
 
     Raises:
         InputError: a bad argument (nothing has run), a rank-deficient regressor.
@@ -408,12 +503,23 @@ def identify(
     samples = process(traces["t"], traces["theta"], traces["tau"], processing)
     base = identification_base()
     est = estimate_base(samples, base)
+    fit = lugre_fit(servo, samples)
+    friction = servo is not None and servo.friction
+    rates = np.array(
+        [
+            [
+                np.min(np.abs(samples.theta_dot[samples.keep[:, i], i])),
+                np.max(np.abs(samples.theta_dot[samples.keep[:, i], i])),
+            ]
+            for i in range(N_MOTORS)
+        ]
+    )
     return Identification(
         names=base.names,
         units=tuple(PARAMETER_UNITS[i] for i in base.base),
         combinations=tuple(base.combinations(digits=4)),
         estimate=est,
-        truth=true_base_parameters(base, TRIMULE, servo),
+        truth=true_base_parameters(base, TRIMULE, servo, fit),
         truth_exact=plant == "nominal",
         plant=plant,
         drive="ideal" if servo is None else servo.name,
@@ -422,6 +528,14 @@ def identify(
         duration=float(reference.duration),
         processing=processing,
         peak_torque=np.max(np.abs(traces["tau"][:, :N_MOTORS]), axis=0),
+        friction_fit=fit,
+        screw_friction=servo.screw_friction if servo is not None and friction else None,
+        rates=rates,
+        validation=(
+            validate(est.beta, base, plant, servo, seed, disturbance, processing)
+            if validation
+            else None
+        ),
     )
 
 

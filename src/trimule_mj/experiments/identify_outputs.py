@@ -21,6 +21,9 @@ from trimule_mj.model.identified import parameters_digest as parameters_digest
 REPORT_FILE = "report.md"
 """The identification's report in ``--out``."""
 
+FRICTION_FIGURE = "friction.png"
+"""The identified friction against the drive's LuGre steady state, in ``--out``."""
+
 
 def _toml_value(x: float) -> str:
     if np.isnan(x):
@@ -110,13 +113,106 @@ def report_markdown(r: Identification) -> str:
             f"| {name} | {r.units[k]} | {r.truth[k]:.6g} | {r.beta[k]:.6g} | "
             f"{r.std[k]:.3g} | {err} | {r.relative_std[k]:.3g} % |"
         )
+    lines += friction_lines(r) + validation_lines(r)
     lines += ["", "The base parameters as combinations of the standard ones:", "", "```text"]
     lines += list(r.combinations)
     lines += ["```", ""]
     return "\n".join(lines)
 
 
+def friction_lines(r: Identification) -> list[str]:
+    """The report's friction table: per screw motor the drive's LuGre coefficients, their
+    steady state's fit over the rates kept, the identified value and its error against the
+    fit; empty without friction."""
+    if r.friction_fit is None or r.screw_friction is None or r.rates is None:
+        return []
+    lines = [
+        "",
+        "## Friction",
+        "",
+        "The drive's friction is LuGre; its steady state g(w) sign(w) + viscous w, g(w) = "
+        "coulomb + (static - coulomb) exp(-(w / stribeck)^2), fitted by FC sign(w) + FV w "
+        "in least squares over the rates the identification kept, is the truth the identified "
+        f"FC and FV are held to (figure: `{FRICTION_FIGURE}`).",
+        "",
+        "| motor | rates kept (rad/s) | coefficient | LuGre | fit of its steady state | "
+        "identified | error against the fit |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    lugre = (r.screw_friction.coulomb, r.screw_friction.viscous)
+    for i in range(3):
+        lo, hi = r.rates[i]
+        for j, (coef, unit) in enumerate((("FC", "N m"), ("FV", "N m s/rad"))):
+            k = r.names.index(f"{coef}{i + 1}")
+            fit = r.friction_fit[i, j]
+            lines.append(
+                f"| {i + 1} | {lo:.3g} to {hi:.4g} | {coef} ({unit}) | {lugre[j]:.6g} | "
+                f"{fit:.6g} | {r.beta[k]:.6g} | {100 * (r.beta[k] - fit) / abs(fit):+.3g} % |"
+            )
+    return lines
+
+
+def validation_lines(r: Identification) -> list[str]:
+    """The report's S-path validation: the identified model against the commanded torques of
+    a closed-loop S-path run, beside the nominal model's; empty without one."""
+    v = r.validation
+    if v is None:
+        return []
+
+    def cells(x: Any) -> str:
+        return ", ".join(f"{float(a):.3g}" for a in x)
+
+    return [
+        "",
+        "## Validation on the S path",
+        "",
+        f"The S path ({v.duration:g} s), which identification never saw, in closed loop like "
+        "the excitation (PID, the same plant, drive, seed and disturbance), processed the same "
+        "way: rms of the commanded torque minus the model's prediction over each motor's peak "
+        "commanded torque. Every row; and the rows where the motor turns faster than the "
+        "slow-row cut (near rest the drive's pre-sliding friction is not FC sign(rate)).",
+        "",
+        "| model | every row | moving rows |",
+        "|---|---|---|",
+        f"| identified | {cells(v.identified)} | {cells(v.identified_moving)} |",
+        f"| nominal, no friction | {cells(v.nominal)} | {cells(v.nominal_moving)} |",
+    ]
+
+
+def friction_figure(r: Identification, path: Any) -> None:
+    """Per screw motor the identified friction FC sign(w) + FV w against the LuGre steady
+    state and its fit, over the rates kept (N m against rad/s)."""
+    from trimule_mj.plotting import legend_below, new_figure, save_figure
+
+    assert r.friction_fit is not None and r.screw_friction is not None and r.rates is not None
+    fig = new_figure((10.0, 3.6))
+    axes = fig.subplots(1, 3, sharey=True)
+    handles: list[Any] = []
+    for i, ax in enumerate(axes):
+        hi = float(r.rates[i, 1])
+        w = np.linspace(-hi, hi, 801)
+        fc, fv = (r.beta[r.names.index(f"{c}{i + 1}")] for c in ("FC", "FV"))
+        steady = -np.asarray(r.screw_friction.steady(w), dtype=float)
+        fit = r.friction_fit[i, 0] * np.sign(w) + r.friction_fit[i, 1] * w
+        handles = [
+            ax.plot(w, steady, color="0.3", lw=2.5, label="LuGre steady state")[0],
+            ax.plot(w, fit, "--", color="tab:blue", label="its fit, FC sign(w) + FV w")[0],
+            ax.plot(w, fc * np.sign(w) + fv * w, ":", color="tab:red", lw=2, label="identified")[0],
+        ]
+        lo = float(r.rates[i, 0])
+        ax.axvspan(-lo, lo, color="0.9", zorder=0)
+        ax.set_title(f"motor {i + 1}")
+        ax.set_xlabel("rate (rad/s)")
+    axes[0].set_ylabel("friction torque (N m)")
+    legend_below(fig, handles, [h.get_label() for h in handles])
+    fig.suptitle(f"Screw friction, {r.plant} plant, {r.drive} drive (grey: rows not kept)")
+    save_figure(fig, path)
+
+
 def write_identification(r: Identification, folder: Any) -> None:
-    """Write ``identified.toml`` and ``report.md`` into ``folder`` (a Path)."""
+    """Write ``identified.toml``, ``report.md`` and, with friction, ``friction.png`` into
+    ``folder`` (a Path)."""
     (folder / IDENTIFIED_FILE).write_text(identified_toml(r))
     (folder / REPORT_FILE).write_text(report_markdown(r))
+    if r.friction_fit is not None:
+        friction_figure(r, folder / FRICTION_FIGURE)
