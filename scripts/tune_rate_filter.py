@@ -60,7 +60,7 @@ def _run(job: tuple[float, float, str, float, float | None]) -> dict[str, Any] |
         "pid",
         case,
         TUNING_SEED,
-        duration=HORIZON_S,
+        duration=horizon,
         gains=tune_switching.pid_gains(w, scale),
         drive=drive,
     )

@@ -805,6 +805,41 @@ def test_a_study_runs_on_a_drive_file(tmp_path: Path) -> None:
     assert "drive" not in st.load_study(write_spec(tmp_path, BASE, "b.toml")).canonical()
 
 
+def test_a_study_runs_on_an_identified_model_with_friction_feedforward(tmp_path: Path) -> None:
+    """``model`` and ``friction_ff`` reach every point's run: the row is the run
+    tm.simulate makes with them; they change the study's hash; a bad file is named."""
+    import numpy as np
+
+    import trimule_mj as tm
+    from trimule_mj.experiments import identify as idm
+    from trimule_mj.experiments.identify_outputs import write_identification
+
+    folder = tmp_path / "identified"
+    folder.mkdir()
+    write_identification(idm.identify(drive="servo", validation=False), folder)
+    text = BASE.replace('controllers = ["pid", "msmc"]', 'controllers = ["msmc"]')
+    text = text.replace("duration_s = 0.3", "duration_s = 0.2")
+    text += 'drive = "servo"\nmodel = "identified/identified.toml"\nfriction_ff = true\n'
+    spec = st.load_study(write_spec(tmp_path, text))
+    assert spec.model == str((folder / "identified.toml").resolve()) and spec.friction_ff
+    (point,) = st.expand_points(spec)
+    row = st.run_point(point)
+    direct = tm.simulate(
+        "msmc", duration=0.2, drive="servo", model=folder, friction_ff=True, progress=False
+    )
+    plain = tm.simulate("msmc", duration=0.2, drive="servo", progress=False)
+    assert row["status"] == "ok" and row["rmse_rad_all"] == direct.metrics["rmse_rad_all"]
+    assert not np.isclose(row["rmse_rad_all"], plain.metrics["rmse_rad_all"])
+    plain_spec = text.split("model =")[0]
+    assert st.load_study(write_spec(tmp_path, plain_spec, "b.toml")).hash() != spec.hash()
+    bad = text.replace("identified/identified.toml", "nosuch.toml")
+    with pytest.raises(InputError, match="model.*nosuch.toml.*not found"):
+        st.load_study(write_spec(tmp_path, bad, "c.toml"))
+    lone = text.split("model =")[0] + "friction_ff = true\n"
+    with pytest.raises(InputError, match="friction_ff"):
+        st.load_study(write_spec(tmp_path, lone, "d.toml"))
+
+
 @pytest.mark.parametrize(
     ("value", "fragment"),
     [('"stepper"', "expected one of ['ideal', 'servo']"), ('"none.toml"', "drive file not found")],

@@ -43,6 +43,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="worker processes of the local cluster (default: one per CPU)",
     )
+    parser.add_argument(
+        "--model",
+        default=None,
+        metavar="FILE",
+        help="the laws' analytic model: trimule identify's identified.toml (in place of the "
+        "spec's model; default: the spec's, or the nominal model)",
+    )
+    parser.add_argument(
+        "--friction-ff",
+        action="store_true",
+        help="add the identified friction as feedforward from the reference rate (needs a model)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -59,6 +71,8 @@ def main_study(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             workers=args.workers,
             progress=not getattr(args, "no_progress", False),
+            model=getattr(args, "model", None),
+            friction_ff=getattr(args, "friction_ff", False),
         )
     except InputError as exc:
         print(f"trimule study: error: {exc}", file=sys.stderr)

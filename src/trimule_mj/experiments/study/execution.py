@@ -161,6 +161,8 @@ def run_point(point: Mapping[str, Any]) -> dict[str, Any]:
                 gains = process_gains(point["controller"], point_gain_set(point))
                 gains = gains.with_active(**point["gains"]) if point["gains"] else gains
             law = _user_law(point["law"]) if "law" in point else None
+            from trimule_mj.model.identified import model_fields
+
             spec = RunSpec(
                 point["controller"],
                 point["disturbance"],
@@ -173,6 +175,7 @@ def run_point(point: Mapping[str, Any]) -> dict[str, Any]:
                 plant=point.get("plant", "nominal"),
                 settle=float(point.get("settle_s", 0.0)),
                 drive=load_drive(point.get("drive", "ideal")),
+                **model_fields(point.get("model"), bool(point.get("friction_ff", False))),  # type: ignore[arg-type]
             )
             if "motor_damping" in point["uncertainty"]:
                 robot = damped_robot(robot, float(point["uncertainty"]["motor_damping"]))
@@ -264,12 +267,34 @@ def _store(out: Path, point: Mapping[str, Any], row: Mapping[str, Any]) -> None:
     )
 
 
+def with_model(
+    spec: StudySpec, model: str | os.PathLike[str] | None, friction_ff: bool
+) -> StudySpec:
+    """``spec`` with its laws on an identified model (``trimule study --model FILE
+    [--friction-ff]``); the file is checked now.
+
+    Raises:
+        InputError: a bad model file, or feedforward without a model.
+    """
+    from dataclasses import replace
+
+    from trimule_mj.model.identified import load_identified
+
+    path = spec.model if model is None else str(Path(model).resolve())
+    if not path:
+        raise InputError("--friction-ff needs an identified model (--model FILE)")
+    load_identified(path)
+    return replace(spec, model=path, friction_ff=friction_ff or spec.friction_ff)
+
+
 def execute_study(
     spec_path: str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
     scheduler: str | None = None,
     workers: int | None = None,
     progress: bool = True,
+    model: str | os.PathLike[str] | None = None,
+    friction_ff: bool = False,
 ) -> StudyOutcome:
     """Run the points of a study not yet finished in ``out_dir``, then assemble its outputs.
 
@@ -279,6 +304,9 @@ def execute_study(
         scheduler: address of a running Dask scheduler; None runs local worker processes.
         workers: local worker processes (default: one per CPU).
         progress: show a tqdm bar (done, failed) on stderr.
+        model, friction_ff: an identified model file for the laws and its friction
+            feedforward, in place of the spec's ``model`` and ``friction_ff`` (None: the
+            spec's); the study is then another study (its hash).
 
     Raises:
         InputError: a bad spec or option, a user law that cannot be loaded
@@ -286,6 +314,8 @@ def execute_study(
         TriMuleError: the cluster could not be started or reached.
     """
     spec = load_study(spec_path)
+    if model is not None or friction_ff:
+        spec = with_model(spec, model, friction_ff)
     if workers is not None and (not is_int(workers) or workers <= 0):
         raise InputError(f"workers = {workers!r}: must be a positive integer")
     if workers is not None and scheduler:

@@ -73,6 +73,10 @@ def expand_points(spec: StudySpec) -> list[dict[str, Any]]:
                 point["settle_s"] = spec.settle_s
             if drive != "ideal":
                 point["drive"] = drive
+            if spec.model:
+                point["model"] = spec.model
+            if spec.friction_ff:
+                point["friction_ff"] = True
             if spec.gain_set != "drive":
                 point["gain_set"] = spec.gain_set
             point["id"] = point_id(point)

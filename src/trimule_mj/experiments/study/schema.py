@@ -142,6 +142,18 @@ STUDY = {
         default="drive",
         choices=("drive", "ideal", "servo"),
     ),
+    "model": Key(
+        "any",
+        "the laws' analytic model: an identified model, trimule identify's identified.toml "
+        "(relative to the spec; default: the nominal model)",
+        default="",
+    ),
+    "friction_ff": Key(
+        "any",
+        "add the identified model's friction as feedforward from the reference rate "
+        "(true/false; needs model)",
+        default=False,
+    ),
     "settle_s": Key(
         "number",
         "a settled start: the path's first pose held this long before the motion (default 0)",

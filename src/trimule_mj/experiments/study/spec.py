@@ -74,6 +74,8 @@ class StudySpec:
     settle_s: float = 0.0
     drives: tuple[str, ...] = ("ideal",)
     gain_set: str = "drive"
+    model: str = ""
+    friction_ff: bool = False
 
     @property
     def drive(self) -> str:
@@ -111,6 +113,8 @@ class StudySpec:
                 else ({"drive": list(self.drives)} if len(self.drives) > 1 else {})
             ),
             **({"gain_set": self.gain_set} if self.gain_set != "drive" else {}),
+            **({"model": self.model} if self.model else {}),
+            **({"friction_ff": True} if self.friction_ff else {}),
         }
 
     def hash(self) -> str:
@@ -172,6 +176,7 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
             "(the damping is added to the ideal drive's slides)",
         )
     gains = parse_gains(r, doc["gains"], controllers)
+    model, friction_ff = parse_model(r, doc["model"], doc["friction_ff"], source)
     spec = StudySpec(
         doc["name"],
         controllers,
@@ -191,9 +196,32 @@ def parse_study(data: Mapping[str, Any], source: str = "<study>") -> StudySpec:
         settle,
         drives,
         doc["gain_set"],
+        model,
+        friction_ff,
     )
     _check_size(spec)
     return spec
+
+
+def parse_model(r: TomlReader, value: Any, friction_ff: Any, source: str) -> tuple[str, bool]:
+    """``model`` (an identified model file, relative to the spec, checked now and kept as its
+    absolute path; "": the nominal model) and ``friction_ff`` (a bool that needs a model)."""
+    from trimule_mj.model.identified import load_identified
+
+    if not isinstance(friction_ff, bool):
+        raise r.fail("friction_ff", friction_ff, "expected true or false")
+    if not isinstance(value, str):
+        raise r.fail("model", value, "expected an identified model file, identified.toml")
+    if not value:
+        if friction_ff:
+            raise r.fail("friction_ff", friction_ff, "expected false without a model")
+        return "", False
+    path = Path(value) if Path(value).is_absolute() else Path(source).parent / value
+    try:
+        load_identified(path)
+    except InputError as exc:
+        raise r.fail("model", value, f"the model file is refused: {exc}") from None
+    return str(path.resolve()), friction_ff
 
 
 def _refuse_paper_names(r: TomlReader, named: Any) -> None:
