@@ -202,3 +202,29 @@ def test_the_bundled_servo_gains_meet_the_limits_under_dis0(law: str) -> None:
     spec = RunSpec(law, "dis0", 0, duration=1.0, drive=load_drive("servo"))
     m = run_closed_loop(tm.load_robot(), tm.s_path(), spec).metrics
     assert m["accepted"], m["acceptance_failures"]
+
+
+RATE_FILTER_LOG = ROOT / "docs" / "tuning_rate_filter.txt"
+"""The whole output of the last rate filter search (scripts/tune_rate_filter.py, docs/tuning.md
+section 7)."""
+
+
+def test_the_servo_drives_rate_filter_and_bandwidth_are_the_searched_ones() -> None:
+    """The bundled servo drive's rate filter cut-off and the servo gain set's bandwidth are
+    what the rate filter search at the bundled step chose, over the whole path."""
+    import re
+
+    from trimule_mj.control.design import SERVO_BANDWIDTH
+    from trimule_mj.plant.drive import load_drive
+
+    text = RATE_FILTER_LOG.read_text()
+    chosen = re.search(
+        r"^chosen: velocity_filter_hz = ([\d.]+) Hz, bandwidth ([\d.]+) rad/s .*the whole path",
+        text,
+        re.MULTILINE,
+    )
+    assert chosen, "the log holds a whole-path search's choice"
+    drive = load_drive("servo")
+    assert float(chosen[1]) == drive.velocity_filter_hz
+    assert float(chosen[2]) == SERVO_BANDWIDTH
+    assert drive.physics_dt == 6.25e-5  # searched at the bundled step
