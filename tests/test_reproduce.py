@@ -25,6 +25,7 @@ from trimule_mj.experiments.case_study import (
     QUICK_SERVO_SEEDS,
     REPORT_DRIVES,
     RUNS,
+    commissioned_label,
     program_run_name,
     report_cases,
     run_name,
@@ -39,12 +40,12 @@ from trimule_mj.sim.torque_check import PLANTS as WRIST_MODES
 
 REPO = Path(__file__).resolve().parents[1]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-CASES = report_cases(PLANTS, REPORT_DRIVES)
+LABELS = (*REPORT_DRIVES, commissioned_label(REPORT_DRIVES[1]))
+"""The report's drives: the ideal, the servo and the servo commissioned."""
+CASES = report_cases(PLANTS, LABELS)
 PAPER_NAMES = [k.run(c, d) for k in CASES for c, d in RUNS]
 RUN_NAMES = list(
-    dict.fromkeys(
-        PAPER_NAMES + [run_name(c, d, drive=v) for v in REPORT_DRIVES for c, d in EXTENDED_RUNS]
-    )
+    dict.fromkeys(PAPER_NAMES + [run_name(c, d, drive=v) for v in LABELS for c, d in EXTENDED_RUNS])
 )
 FIGURES = [f"fig6_torque_{p}_{v}.png" for p in WRIST_MODES for v in ("exact", "paper")] + [
     "fig7_disturbance.png",
@@ -87,7 +88,9 @@ def test_quick_reproduce_writes_every_output(quick_report: Path) -> None:
         assert data[:8] == PNG_SIGNATURE and len(data) > 10_000, name
     summary = json.loads((out / "summary.json").read_text())
     # A recording for each run the figures draw (the paper's cases from rest), none for the rest.
-    assert summary["recordings"] == [k.run(c, d) for k in CASES if not k.settled for c, d in RUNS]
+    assert summary["recordings"] == [
+        k.run(c, d) for k in CASES if not k.settled and k.drive in REPORT_DRIVES for c, d in RUNS
+    ]  # the commissioned runs leave no recording
     for name in RUN_NAMES:
         run = out / "runs" / name
         assert (run / "traces.npz").stat().st_size > 0
@@ -197,13 +200,15 @@ def test_the_drive_ablation_runs_inside_the_main_job(quick_report: Path) -> None
     assert study["folder"] is None and study["duration_s"] == ablation_duration(True)
     table = study["table"]
     assert list(table["laws"]) == list(spec.controllers)
-    assert sorted(table["drives"]) == sorted(drive_label(d) for d in spec.drives)
+    # Every drive of the study, and the servo drive commissioned (the identified model).
+    commissioned = commissioned_label("servo")
+    assert sorted(table["drives"]) == sorted([*(drive_label(d) for d in spec.drives), commissioned])
     for law, cells in table["laws"].items():
         assert all(c["seeds"] == 1 and c["failed"] == 0 for c in cells.values()), law
     # The ablation's runs are not the report's runs, and they write no run folder.
     assert not any(n.startswith("ablation-") for n in summary["runs"])
     assert not any(p.name.startswith("ablation-") for p in (quick_report / "runs").iterdir())
-    assert summary["floor"]["sections"]["drive ablation"]["jobs"] == len(spec.drives) * len(
+    assert summary["floor"]["sections"]["drive ablation"]["jobs"] == (len(spec.drives) + 1) * len(
         spec.controllers
     )
     report = (quick_report / "report.md").read_text()

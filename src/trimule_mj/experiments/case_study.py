@@ -159,6 +159,22 @@ def report_cases(
     return cases + [Case("nominal", False, d) for d in drives if d != "ideal"]
 
 
+COMMISSIONED = "commissioned"
+"""The suffix of a commissioned drive's label: ``servo-commissioned`` is the servo drive with
+the laws on the model identified on it and its friction fed forward (docs/identification.md,
+"The identified model in use")."""
+
+
+def commissioned_label(drive: str) -> str:
+    """The label of ``drive`` (a :func:`~trimule_mj.plant.drive.drive_label`) commissioned."""
+    return f"{drive}-{COMMISSIONED}"
+
+
+def is_commissioned(label: str) -> bool:
+    """Whether a drive label names a commissioned drive."""
+    return label.endswith(f"-{COMMISSIONED}")
+
+
 def torque_job(plant: str) -> str:
     """The name of a plant's torque-check job: ``torque-check``, ``torque-check-cad``."""
     return TORQUE_JOB + ("" if plant == "nominal" else f"-{plant}")

@@ -33,6 +33,7 @@ from trimule_mj.experiments.case_study import (
     STARTS,
     VARIANT,
     ablation_duration,
+    commissioned_label,
     program_run_name,
     run_name,
     torque_job,
@@ -58,6 +59,10 @@ class Job:
         drive: "ideal", a bundled drive's name (:data:`trimule_mj.plant.drive.DRIVES`) or a
             drive file's path; run names carry :func:`drive_label` of it.
         program: a bundled part program's name (``paths/``) the run follows; "": the S path.
+        model: an identified model file the law's analytic model comes from ("": nominal).
+        friction_ff: feed its friction forward (:class:`~trimule_mj.sim.spec.RunSpec`).
+        label: how names and tables call the drive ("": :func:`drive_label` of ``drive``;
+            a commissioned drive's :func:`commissioned_label`).
     """
 
     name: str
@@ -72,6 +77,14 @@ class Job:
     settle: float = 0.0
     drive: str = "ideal"
     program: str = ""
+    model: str = ""
+    friction_ff: bool = False
+    label: str = ""
+
+    @property
+    def drive_name(self) -> str:
+        """The drive as names and tables call it (``label``, else its :func:`drive_label`)."""
+        return self.label or drive_label(self.drive)
 
 
 @dataclass
@@ -112,6 +125,7 @@ def job_list(
     seeds: int,
     servo_seeds: int = 0,
     drives: Sequence[str] = REPORT_DRIVES,
+    model: str = "",
 ) -> list[Job]:
     """The case study's jobs: the torque checks of both plants, the seed-0 runs (the paper's
     cases on both plants from rest and settled, then the extended table, from rest; then the
@@ -120,25 +134,32 @@ def job_list(
     both workers run, 2026-12-18.)
 
     ``gain_paths``: {gain set: {law: gain file}} (:func:`~trimule_mj.control.gains.gain_set_of`
-    picks each drive's set); ``servo_seeds``: seeds of each noisy paper case on a servo drive.
+    picks each drive's set); ``servo_seeds``: seeds of each noisy paper case on a servo drive;
+    ``model``: an identified model file: every servo drive's cases (and its ablation rows) run
+    once more commissioned, the laws on that model with its friction fed forward
+    (:func:`~trimule_mj.experiments.case_study.commissioned_label`).
     """
     from trimule_mj.control.gains import gain_set_of
 
     duration = QUICK_DURATION if quick else None
     dt = QUICK_TORQUE_DT if quick else TORQUE_DT
     jobs = [Job(torque_job(p), "torques", torque_dt=dt, plant=p) for p in PLANTS]
-    cases = [(c, d, p, s, "ideal") for p in PLANTS for s in STARTS for c, d in RUNS]
-    cases += [(c, d, "nominal", False, "ideal") for c, d in EXTENDED_RUNS if (c, d) not in RUNS]
-    for drive in (d for d in drives if d != "ideal"):
-        cases += [(c, d, "nominal", False, drive) for c, d in RUNS]
-        cases += [(c, d, "nominal", False, drive) for c, d in EXTENDED_RUNS if (c, d) not in RUNS]
+    cases = [(c, d, p, s, "ideal", "") for p in PLANTS for s in STARTS for c, d in RUNS]
+    cases += [(c, d, "nominal", False, "ideal", "") for c, d in EXTENDED_RUNS if (c, d) not in RUNS]
+    servos = [d for d in drives if d != "ideal"]
+    for drive, m in [(d, "") for d in servos] + [(d, model) for d in servos if model]:
+        cases += [(c, d, "nominal", False, drive, m) for c, d in RUNS]
+        cases += [
+            (c, d, "nominal", False, drive, m) for c, d in EXTENDED_RUNS if (c, d) not in RUNS
+        ]
     later: list[Job] = []
-    for controller, disturbance, plant, settled, drive in cases:
+    for controller, disturbance, plant, settled, drive, m in cases:
         n = (seeds if drive == "ideal" else servo_seeds) if (controller, disturbance) in RUNS else 1
         paths = gain_paths[gain_set_of(drive)]
+        label = commissioned_label(drive_label(drive)) if m else drive_label(drive)
         for seed in case_seeds(disturbance, n):
             job = Job(
-                run_name(controller, disturbance, plant, settled, drive_label(drive)),
+                run_name(controller, disturbance, plant, settled, label),
                 "run",
                 controller,
                 disturbance,
@@ -148,6 +169,9 @@ def job_list(
                 plant=plant,
                 settle=SETTLE_S if settled else 0.0,
                 drive=drive,
+                model=m,
+                friction_ff=bool(m),
+                label=label if m else "",
             )
             (jobs if seed == SEED else later).append(job)
     jobs += [
@@ -165,7 +189,7 @@ def job_list(
         for law in PROGRAM_LAWS
     ]
     if len(drives) > 1:
-        jobs += ablation_jobs(gain_paths, quick)
+        jobs += ablation_jobs(gain_paths, quick, model)
     return jobs + later
 
 
@@ -173,19 +197,24 @@ ABLATION_PREFIX = "ablation"
 """The drive ablation's run names: ``ablation-<law>-<drive label>``."""
 
 
-def ablation_jobs(gain_paths: Mapping[str, Mapping[str, Path]], quick: bool) -> list[Job]:
+def ablation_jobs(
+    gain_paths: Mapping[str, Mapping[str, Path]], quick: bool, model: str = ""
+) -> list[Job]:
     """The drive ablation in the main job: every law and drive of the bundled ``drives`` study
     (``studies/drives.toml``) under its disturbance, seed 0, over the first
     :data:`~trimule_mj.experiments.case_study.ABLATION_DURATION` s of the S path, each law
-    with the servo gain set on every drive (so that the rows differ by the drive alone)."""
+    with the servo gain set on every drive (so that the rows differ by the drive alone); with
+    an identified ``model``, one more row: the servo drive commissioned."""
     from trimule_mj.experiments.study.spec import load_study
 
     study = load_study("drives")
     duration = ablation_duration(quick)
     paths = gain_paths[study.gain_set]
+    rows = [(drive, "") for drive in study.drives]
+    rows += [("servo", model)] if model else []
     return [
         Job(
-            f"{ABLATION_PREFIX}-{law}-{drive_label(drive)}",
+            f"{ABLATION_PREFIX}-{law}-{label}",
             "ablation",
             law,
             disturbance,
@@ -193,8 +222,12 @@ def ablation_jobs(gain_paths: Mapping[str, Mapping[str, Path]], quick: bool) -> 
             duration,
             str(paths[law]),
             drive=drive,
+            model=m,
+            friction_ff=bool(m),
+            label=label if m else "",
         )
-        for drive in study.drives
+        for drive, m in rows
+        for label in [commissioned_label(drive_label(drive)) if m else drive_label(drive)]
         for law in study.controllers
         for disturbance in study.disturbances
     ]
@@ -211,7 +244,7 @@ def ablation_rows(
     return [
         {
             "controller": job.controller,
-            "drive": job.drive,
+            "drive": job.label or job.drive,
             "status": "ok",
             **flatten_metrics(outcomes[(job.name, job.seed)].metrics),
         }
@@ -242,6 +275,7 @@ def run_job(job: Job) -> JobOutcome:
         return JobOutcome(
             job.name, job.seed, time.perf_counter() - wall0, time.process_time() - cpu0, check=check
         )
+    from trimule_mj.model.identified import model_fields
     from trimule_mj.plant.drive import load_drive
 
     gains = load_gains(job.gains_path, job.controller)
@@ -256,6 +290,7 @@ def run_job(job: Job) -> JobOutcome:
         plant=job.plant,
         settle=job.settle,
         drive=load_drive(job.drive),
+        **model_fields(job.model or None, job.friction_ff),  # type: ignore[arg-type]
     )
     with RUN_LOCK:
         result = run_closed_loop(robot, trajectory, spec, progress=False)
@@ -271,11 +306,12 @@ def run_job(job: Job) -> JobOutcome:
 def records(job: Job) -> bool:
     """Whether a job's seed-0 run leaves a recording (run.rrd): the paper's cases
     (:data:`RUNS`) from rest on each plant and drive, the runs Figs. 8 and 9 draw and the
-    report names. The settled starts, the extended table and the program runs leave their
-    metrics.json and traces.npz alone (docs/design.md, Outputs)."""
+    report names. The settled starts, the extended table, the commissioned runs and the program
+    runs leave their metrics.json and traces.npz alone (docs/design.md, Outputs)."""
     return (
         job.kind == "run"
         and not job.program
+        and not job.model
         and job.settle == 0.0
         and (job.controller, job.disturbance) in RUNS
     )

@@ -57,6 +57,8 @@ from trimule_mj.experiments.case_study import (
     SETTLE_S,
     VARIANT,
     ablation_duration,
+    commissioned_label,
+    is_commissioned,
     report_cases,
     run_name,
     torque_job,
@@ -73,6 +75,8 @@ from trimule_mj.names import PLANTS
 from trimule_mj.plant.drive import drive_source_argument
 
 DEFAULT_OUT = "out/reproduce"
+IDENTIFIED_DIR = "identified"
+"""Where the main job writes the identification it commissions the servo drive with."""
 QUICK_OUT = "out/reproduce-quick"
 # ----------------------------------------------------------------------------- outputs
 
@@ -88,6 +92,7 @@ def reproduce(
     drive: str = "servo",
     servo_seeds: int | None = None,
     drive_study: str | os.PathLike[str] | None = DRIVE_STUDY_DIR,
+    model: str | os.PathLike[str] | None = None,
 ) -> dict[str, Any]:
     """Run the case study and write its report into ``out_dir`` (all or nothing).
 
@@ -110,6 +115,9 @@ def reproduce(
             QUICK_SERVO_SEEDS in quick mode).
         drive_study: folder of a finished ``trimule study drives`` (the ablation), read if it
             holds a table; None: none.
+        model: the identified model the servo drive is commissioned with (an
+            ``identified.toml``); None: identified on that drive first, seed 0
+            (``out_dir/identified``). The servo cases then run once more commissioned.
 
     Returns:
         The contents of summary.json.
@@ -119,14 +127,37 @@ def reproduce(
         SimulationError: a run failed or diverged (named); nothing is written and an earlier
             report in ``out_dir`` is left untouched.
     """
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    plan = plan_reproduction(out_dir, quick, jobs, gains_dir, seeds, drive, servo_seeds, model)
+    try:
+        return _reproduce(plan, scheduler, damping_study, drive_study, out_dir, wall0, cpu0)
+    finally:
+        if plan.identified is not None:
+            import shutil
+
+            shutil.rmtree(plan.identified, ignore_errors=True)
+
+
+def _reproduce(
+    plan: Plan,
+    scheduler: str | None,
+    damping_study: str | os.PathLike[str] | None,
+    drive_study: str | os.PathLike[str] | None,
+    out_dir: str | os.PathLike[str],
+    wall0: float,
+    cpu0: float,
+) -> dict[str, Any]:
+    """:func:`reproduce` once its plan is made (and its identification, if any, is done)."""
     from trimule_mj.experiments.job_floor import job_floor
     from trimule_mj.outputs import staged_output
 
-    wall0, cpu0 = time.perf_counter(), time.process_time()
-    plan = plan_reproduction(out_dir, quick, jobs, gains_dir, seeds, drive, servo_seeds)
     damping_rows = None if damping_study is None else read_damping_study(damping_study)
     drive_rows = None if drive_study is None else read_drive_study(drive_study)
     with staged_output(plan.out, "reproduce") as tmp:
+        if plan.identified is not None:
+            import shutil
+
+            shutil.copytree(plan.identified, tmp / IDENTIFIED_DIR)
         workers = min(plan.workers, len(plan.jobs))
         outcomes = run_jobs(plan.jobs, workers, tmp / "runs", scheduler)
         floor = job_floor(plan.jobs, outcomes, workers)
@@ -256,6 +287,19 @@ def _summary(
         "drive_files": {}
         if servo is None
         else {drive_label(plan.drives[1]): relative_to(servo.source, plan.out)},
+        "commissioned": {
+            commissioned_label(label): {
+                "drive": label,
+                "model": (
+                    f"{IDENTIFIED_DIR}/identified.toml"
+                    if plan.identified is not None
+                    else relative_to(plan.model, plan.out)
+                ),
+                "identified_here": plan.identified is not None,
+            }
+            for label in plan.labels[1:]
+            if plan.model and not is_commissioned(label)
+        },
         "servo_steps_per_tick": 1 if servo is None else servo.steps_per_tick,
         "servo_held_start": servo is not None and servo.held_start,
         "horizon_s": QUICK_DURATION if plan.quick else None,
@@ -379,6 +423,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="folder of a finished `trimule study drives`, read for the drive ablation if "
         f"present (default {DRIVE_STUDY_DIR})",
     )
+    parser.add_argument(
+        "--model",
+        default=None,
+        metavar="FILE",
+        help="the identified model the servo drive is commissioned with (trimule identify's "
+        "identified.toml); default: identified on that drive first, into OUT/identified",
+    )
     # Testing only: a directory whose <law>.toml override the bundled gain files.
     parser.add_argument("--gains-dir", default=None, help=argparse.SUPPRESS)
 
@@ -398,6 +449,7 @@ def main_reproduce(args: argparse.Namespace) -> int:
             args.drive,
             args.servo_seeds,
             args.drive_study,
+            args.model,
         )
     except InputError as exc:
         print(f"trimule reproduce: error: {exc}", file=sys.stderr)

@@ -16,6 +16,7 @@ from trimule_mj.experiments.case_study import (
     SEEDS,
     SERVO_SEEDS,
     VARIANT,
+    commissioned_label,
 )
 from trimule_mj.experiments.jobs import Job, drive_label, job_list
 from trimule_mj.names import LAWS
@@ -100,11 +101,15 @@ class Plan:
     gain_paths: dict[str, dict[str, Path]]
     jobs: list[Job]
     gains: dict[str, dict[str, GainSet]]
+    model: str = ""
+    identified: Path | None = None
 
     @property
     def labels(self) -> list[str]:
-        """The drives as the report and the run names name them (:func:`drive_label`)."""
-        return [drive_label(d) for d in self.drives]
+        """The drives as the report and the run names name them (:func:`drive_label`), the
+        commissioned servo drive last (:func:`commissioned_label`) when there is a model."""
+        labels = [drive_label(d) for d in self.drives]
+        return labels + [commissioned_label(x) for x in labels[1:] if self.model]
 
 
 def plan_reproduction(
@@ -115,9 +120,14 @@ def plan_reproduction(
     seeds: int | None,
     drive: str,
     servo_seeds: int | None,
+    model: str | os.PathLike[str] | None = None,
 ) -> Plan:
     """Check the output folder, counts, drive and gain files and every run's spec
-    (:func:`reproduce`'s arguments); raises InputError before any work is done."""
+    (:func:`reproduce`'s arguments); raises InputError before any work is done.
+
+    With a servo drive the servo cases run once more commissioned: on ``model`` (an
+    identified model file, checked here), or, if None, on what :func:`commission`
+    identifies on that drive now (its folder is ``Plan.identified``)."""
     from trimule_mj.outputs import check_out_dir
     from trimule_mj.plant.drive import load_drive
 
@@ -133,7 +143,45 @@ def plan_reproduction(
         raise InputError(f"--servo-seeds must be at least 1, got {n_servo}")
     servo = load_drive(drive)  # a bad drive file stops here, before any run
     drives = ("ideal",) if servo is None else ("ideal", drive)
+    if model is not None and servo is None:
+        raise InputError("--model commissions the servo drive; with --drive ideal there is none")
     gain_paths = {name: gain_files(gains_dir, name) for name in ("ideal", "servo")}
-    job_defs = job_list(gain_paths, quick, n_seeds, n_servo, drives)
+    identified = None
+    if model is not None:
+        from trimule_mj.model.identified import load_identified
+
+        model_file = load_identified(model).source
+    elif servo is not None:
+        identified = commission(servo)
+        model_file = str(identified / "identified.toml")
+    else:
+        model_file = ""
+    job_defs = job_list(gain_paths, quick, n_seeds, n_servo, drives, model_file)
     gains = validate_inputs(gain_paths, job_defs)
-    return Plan(out, quick, workers, n_seeds, n_servo, servo, drives, gain_paths, job_defs, gains)
+    return Plan(
+        out,
+        quick,
+        workers,
+        n_seeds,
+        n_servo,
+        servo,
+        drives,
+        gain_paths,
+        job_defs,
+        gains,
+        model_file,
+        identified,
+    )
+
+
+def commission(servo: ServoDrive) -> Path:
+    """Identify the nominal plant on ``servo`` (``trimule identify``'s run, seed 0) into a new
+    temporary folder: identified.toml, report.md and friction.png (the caller removes it)."""
+    import tempfile
+
+    from trimule_mj.experiments.identify import identify
+    from trimule_mj.experiments.identify_outputs import write_identification
+
+    folder = Path(tempfile.mkdtemp(prefix="trimule-commission-"))
+    write_identification(identify(drive=servo), folder)
+    return folder

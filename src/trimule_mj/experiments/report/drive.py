@@ -12,6 +12,7 @@ from trimule_mj.experiments.case_study import (
     PAPER_MSMC_RMSE_RAD,
     PAPER_SMC_RMSE_RAD,
     Case,
+    is_commissioned,
     run_name,
 )
 from trimule_mj.experiments.report.claims import claim_verdicts
@@ -59,7 +60,7 @@ def drive_section(summary: Mapping[str, Any]) -> list[str]:
     """The servo drive beside the ideal one: every law under every disturbance on both, the
     claims whose verdict the drive changes, how far it moves the numbers toward the paper's,
     and the ablation of a finished drives study. Empty without a second drive."""
-    drives = list(summary.get("drives", ["ideal"]))[1:]
+    drives = [d for d in list(summary.get("drives", ["ideal"]))[1:] if not is_commissioned(d)]
     if not drives:
         return []
     runs = summary["runs"]
@@ -108,7 +109,113 @@ def drive_section(summary: Mapping[str, Any]) -> list[str]:
         L += [" ".join(drive_differences(summary, drive)), ""]
         L += [f"### How the {drive} drive moves our numbers against the paper's", ""]
         L += [toward(summary, (Case(), "ideal"), (Case(drive=drive), drive)), ""]
-    return L + ablation_section(summary)
+    return L + commissioned_section(summary) + ablation_section(summary)
+
+
+COMMISSIONED_COLUMNS = ("rmse_rad_all", "max_abs_err_rad", "tip_rmse_um", "torque_rms_ratio")
+"""The commissioned table's metrics: each law under each disturbance on the servo drive as it
+is and commissioned (seed 0); its last column is the commissioned run's verdict."""
+
+
+def commissioned_section(summary: Mapping[str, Any]) -> list[str]:
+    """The servo drive commissioned beside the uncommissioned one: every law under every
+    disturbance, the claims whose verdict commissioning changes, how it moves the numbers
+    against the paper's, and what friction still costs after it. Empty without one."""
+    L: list[str] = []
+    for label, c in summary.get("commissioned", {}).items():
+        drive, runs = c["drive"], summary["runs"]
+        L += [
+            "",
+            f"## The {drive} drive commissioned beside the uncommissioned one",
+            "",
+            f"A lab that puts the laws on a real axis commissions it first. Here the {drive} "
+            f"drive's machine was identified from its own closed-loop excitation run "
+            f"(`{c['model']}`"
+            + (", with its report.md and friction.png beside it" if c["identified_here"] else "")
+            + "; docs/identification.md): commanded torques and encoder angles only, IDIM-LS "
+            "processing, weighted least squares. Commissioned, every model-using law (MSMC, "
+            "CTC, the cascade's model feedforward) takes its M_J, C_J, G_J from the identified "
+            "model, and every law gets the identified Coulomb and viscous friction as "
+            "feedforward from the reference rate, as CNC drives compute it from the commanded "
+            "velocity. The gains are the servo set's, unchanged. Seed 0, nominal plant, from "
+            f"rest; each cell is {drive} / {label}; the last column is the commissioned run's "
+            "verdict against the acceptance limits.",
+            "",
+            "| law | disturbance | "
+            + " | ".join(heading(k) for k in COMMISSIONED_COLUMNS)
+            + f" | accepted ({label}) |",
+            "|" + "---|" * (3 + len(COMMISSIONED_COLUMNS)),
+        ]
+        for law in LAWS:
+            for d in DISTURBANCES:
+                a = scalar_metrics(runs[run_name(law, d, drive=drive)])
+                b = scalar_metrics(runs[run_name(law, d, drive=label)])
+                cells = [
+                    f"{number(a.get(k), 3)} / {number(b.get(k), 3)}" for k in COMMISSIONED_COLUMNS
+                ]
+                cells.append(verdict_cell(runs[run_name(law, d, drive=label)]))
+                L.append(f"| {law} | {d} | " + " | ".join(cells) + " |")
+        L += ["", msmc_against_pid(runs, label)]
+        L += ["", f"### Where commissioning changes the verdicts on the {drive} drive", ""]
+        L += [" ".join(verdict_changes(summary, Case(drive=drive), Case(drive=label))), ""]
+        L += ["### How commissioning moves our numbers against the paper's", ""]
+        L += [toward(summary, (Case(drive=drive), drive), (Case(drive=label), label)), ""]
+        L += friction_after_commissioning(summary, drive, label)
+    return L
+
+
+def verdict_changes(summary: Mapping[str, Any], before: Case, after: Case) -> list[str]:
+    """In words: the paper's claims whose verdict differs between two cases, and every
+    ordering that ``after`` reverses."""
+    out = [
+        f"'{claim}' {holds_word(v[before.key][0])} on the {before.drive} drive "
+        f"({v[before.key][1]}) and {holds_word(v[after.key][0])} on the {after.drive} drive "
+        f"({v[after.key][1]})."
+        for claim, v in claim_verdicts(summary)
+        if v[before.key][0] != v[after.key][0]
+    ]
+    out = out or [
+        f"No claim's verdict changes between the {before.drive} and the {after.drive} drive."
+    ]
+    return out + reversals(summary, after)
+
+
+def friction_after_commissioning(summary: Mapping[str, Any], drive: str, label: str) -> list[str]:
+    """The ablation's question after commissioning: per law the RMSE on the drive, on it
+    commissioned and on it without friction (the ablation's rows, seed 0), and the share of
+    friction's cost that commissioning leaves, (commissioned - no friction) / (drive - no
+    friction)."""
+    study = summary.get("drive_study")
+    table = None if study is None else study["table"]
+    free = f"{drive}-no-friction"
+    if table is None or label not in table["drives"] or free not in table["drives"]:
+        return [
+            "### What friction still costs after commissioning",
+            "",
+            f"The ablation read here has no {label} row (a finished drives study replaces the "
+            "job's own ablation; run without --drive-study for it).",
+            "",
+        ]
+    assert study is not None
+    span = (
+        "the whole path" if study["duration_s"] is None else f"the first {study['duration_s']:g} s"
+    )
+    L = [
+        "### What friction still costs after commissioning",
+        "",
+        f"The ablation's rows ({span} of the S path, dis1, seed 0, the servo gains): each "
+        f"law's RMSE on the {drive} drive, commissioned, and without friction; the share of "
+        "friction's cost commissioning leaves is (commissioned - without friction) / "
+        f"({drive} - without friction): 0 would be all of it removed, 1 none.",
+        "",
+        f"| law | {drive} (rad) | {label} (rad) | {free} (rad) | friction's cost left |",
+        "|---|---|---|---|---|",
+    ]
+    for law, cells in table["laws"].items():
+        x, y, z = (cells[d]["rmse_rad_all"] for d in (drive, label, free))
+        left = "-" if not (x and y and z) or x == z else f"{(y - z) / (x - z):.2f}"
+        L.append(f"| {law} | {number(x)} | {number(y)} | {number(z)} | {left} |")
+    return L + [""]
 
 
 def drive_differences(summary: Mapping[str, Any], drive: str) -> list[str]:
