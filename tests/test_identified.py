@@ -155,3 +155,36 @@ def test_trimule_torques_compares_the_cad_plants_identified_model(
         exact = np.array(summary[mode]["exact"]["rel_rms"])
         ident = np.array(summary[mode]["identified"]["rel_rms"])
         assert np.all(ident <= 0.5 * exact), (mode, ident, exact)
+
+
+@pytest.fixture(scope="module")
+def servo_model(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The nominal plant identified on the servo drive (seed 0), its folder."""
+    folder = tmp_path_factory.mktemp("servo-identified")
+    write_identification(idm.identify(drive="servo", validation=False), folder)
+    return folder
+
+
+def test_the_servo_drives_torque_check_with_the_identified_model_is_within_two_percent(
+    servo_model: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Along the S path the identified model with its friction explains the servo drive's
+    torques to 2 % of the peak on every motor (the nominal model without friction: 6-12 %)."""
+    out = tmp_path / "torques"
+    argv = ["torques", "--drive", "servo", "--model", str(servo_model), "--out", str(out)]
+    assert main([*argv, "--no-rrd", "--variant", "exact"]) == 0
+    summary = json.loads((out / "torques.json").read_text())
+    for mode in ("locked_wrist", "full"):
+        assert np.all(np.array(summary[mode]["identified"]["rel_rms"]) <= 0.02), mode
+        assert np.all(np.array(summary[mode]["exact"]["rel_rms"]) > 0.05), mode
+
+
+def test_commissioned_msmc_halves_its_servo_error(servo_model: Path) -> None:
+    """MSMC on the servo drive under dis1 (seed 0, the whole S path): on the identified model
+    with its friction fed forward, its RMSE is at most half the uncommissioned one's."""
+    before = tm.simulate("msmc", drive="servo", seed=0, progress=False)
+    after = tm.simulate(
+        "msmc", drive="servo", seed=0, model=servo_model, friction_ff=True, progress=False
+    )
+    ratio = after.metrics["rmse_rad_all"] / before.metrics["rmse_rad_all"]
+    assert ratio <= 0.5, ratio

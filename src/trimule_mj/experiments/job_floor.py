@@ -32,7 +32,7 @@ def section_of(job: Job) -> str:
     if job.program:
         return f"part program ({job.drive} drive)"
     start = ", settled" if job.settle else ""
-    return f"S path, {job.drive} drive, {job.plant} plant{start}"
+    return f"S path, {job.drive_name} drive, {job.plant} plant{start}"
 
 
 def _ticks(job: Job, outcome: JobOutcome) -> int:

@@ -56,6 +56,28 @@ def verdict_cell(m: Mapping[str, Any]) -> str:
     return "no: " + ", ".join(METRIC[k].heading for k in broken)
 
 
+def side_by_side(
+    runs: Mapping[str, Any], first: str, second: str, columns: Sequence[str]
+) -> list[str]:
+    """The table of every law under every disturbance on two drives (seed 0, nominal plant,
+    from rest): each cell ``first / second`` of a metric of ``columns``, the last column the
+    second drive's run's verdict against the acceptance limits."""
+    L = [
+        "| law | disturbance | "
+        + " | ".join(heading(k) for k in columns)
+        + f" | accepted ({second}) |",
+        "|" + "---|" * (3 + len(columns)),
+    ]
+    for law in LAWS:
+        for d in DISTURBANCES:
+            a = scalar_metrics(runs[run_name(law, d, drive=first)])
+            b = scalar_metrics(runs[run_name(law, d, drive=second)])
+            cells = [f"{number(a.get(k), 3)} / {number(b.get(k), 3)}" for k in columns]
+            cells.append(verdict_cell(runs[run_name(law, d, drive=second)]))
+            L.append(f"| {law} | {d} | " + " | ".join(cells) + " |")
+    return L
+
+
 def drive_section(summary: Mapping[str, Any]) -> list[str]:
     """The servo drive beside the ideal one: every law under every disturbance on both, the
     claims whose verdict the drive changes, how far it moves the numbers toward the paper's,
@@ -92,18 +114,8 @@ def drive_section(summary: Mapping[str, Any]) -> list[str]:
             "limits': under dis0 no self-excited vibration and torque within rating, under the "
             "other cases torque within rating).",
             "",
-            "| law | disturbance | "
-            + " | ".join(heading(k) for k in DRIVE_COLUMNS)
-            + f" | accepted ({drive}) |",
-            "|" + "---|" * (3 + len(DRIVE_COLUMNS)),
         ]
-        for c in LAWS:
-            for d in DISTURBANCES:
-                a = scalar_metrics(runs[run_name(c, d)])
-                b = scalar_metrics(runs[run_name(c, d, drive=drive)])
-                cells = [f"{number(a.get(k), 3)} / {number(b.get(k), 3)}" for k in DRIVE_COLUMNS]
-                cells.append(verdict_cell(runs[run_name(c, d, drive=drive)]))
-                L.append(f"| {c} | {d} | " + " | ".join(cells) + " |")
+        L += side_by_side(runs, "ideal", drive, DRIVE_COLUMNS)
         L += ["", msmc_against_pid(runs, drive)]
         L += ["", f"### Where the ideal and the {drive} drive disagree", ""]
         L += [" ".join(drive_differences(summary, drive)), ""]
@@ -141,20 +153,8 @@ def commissioned_section(summary: Mapping[str, Any]) -> list[str]:
             f"rest; each cell is {drive} / {label}; the last column is the commissioned run's "
             "verdict against the acceptance limits.",
             "",
-            "| law | disturbance | "
-            + " | ".join(heading(k) for k in COMMISSIONED_COLUMNS)
-            + f" | accepted ({label}) |",
-            "|" + "---|" * (3 + len(COMMISSIONED_COLUMNS)),
         ]
-        for law in LAWS:
-            for d in DISTURBANCES:
-                a = scalar_metrics(runs[run_name(law, d, drive=drive)])
-                b = scalar_metrics(runs[run_name(law, d, drive=label)])
-                cells = [
-                    f"{number(a.get(k), 3)} / {number(b.get(k), 3)}" for k in COMMISSIONED_COLUMNS
-                ]
-                cells.append(verdict_cell(runs[run_name(law, d, drive=label)]))
-                L.append(f"| {law} | {d} | " + " | ".join(cells) + " |")
+        L += side_by_side(runs, drive, label, COMMISSIONED_COLUMNS)
         L += ["", msmc_against_pid(runs, label)]
         L += ["", f"### Where commissioning changes the verdicts on the {drive} drive", ""]
         L += [" ".join(verdict_changes(summary, Case(drive=drive), Case(drive=label))), ""]
@@ -222,16 +222,8 @@ def drive_differences(summary: Mapping[str, Any], drive: str) -> list[str]:
     """In words: the paper's claims whose verdict on the nominal plant from rest differs
     between the ideal drive and ``drive``, and every ordering of :data:`ORDERINGS` that
     ``drive`` reverses (its seed means the other way round from the paper's), with where the
-    paper says it."""
-    ideal, servo = Case().key, Case(drive=drive).key
-    out = [
-        f"'{claim}' {holds_word(v[ideal][0])} on the ideal drive ({v[ideal][1]}) and "
-        f"{holds_word(v[servo][0])} on the {drive} drive ({v[servo][1]})."
-        for claim, v in claim_verdicts(summary)
-        if v[ideal][0] != v[servo][0]
-    ]
-    out = out or [f"No claim's verdict changes between the ideal and the {drive} drive."]
-    return out + reversals(summary, Case(drive=drive))
+    paper says it (:func:`verdict_changes`)."""
+    return verdict_changes(summary, Case(), Case(drive=drive))
 
 
 def reversals(summary: Mapping[str, Any], case: Case) -> list[str]:
