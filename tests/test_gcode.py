@@ -381,14 +381,19 @@ BAD = [
     ("N10 G41 G1 X1 F100", r"^p\.nc:1 \(N10\): G41: unsupported code \(cutter radius"),
     ("G64\nG1 X1 F100", r"^p\.nc:1: G64: unsupported code \(path blending"),
     ("G93 G1 X1 F100", r"^p\.nc:1: G93: unsupported code \(inverse-time feed"),
-    ("G1 X1 F100\nN20 M6", r"^p\.nc:2 \(N20\): M6: unsupported code \(tool change"),
-    ("T1", r"^p\.nc:1: T1: unsupported word \(tool selection\)"),
-    ("G4 P2", r"^p\.nc:1: G4: unsupported code \(dwell\)"),
+    ("G1 X1 F100\nN20 M6", r"^p\.nc:2 \(N20\): M6: tool change with no tool selected; expected"),
+    ("T7", r"^p\.nc:1: T7: tool 7 is not in the tool table .*tools\.toml \(tools 1, 2, 3\)"),
+    ("G43 Z1", r"^p\.nc:1: G43: tool length offset without H; expected H and a tool number"),
+    ("G43 H9", r"^p\.nc:1: H9: tool 9 is not in the tool table"),
+    ("H1", r"^p\.nc:1: H1: tool length offset number with no code that takes it; expected G43"),
+    ("O1001 G0 X1", r"^p\.nc:1: G0: after a program number on its line; an O word stands alone"),
+    ("F100\nG2 X2 I1 P0", r"^p\.nc:2: P0: arc turns must be a whole number >= 1"),
+    ("G80\nX1", r"^p\.nc:2: X1: axis word with no motion code active"),
+    ("G4 P2", r"^p\.nc:1: G4: unsupported code \(dwell"),
     ("G55 G1 X1 F100", r"^p\.nc:1: G55: unsupported code \(another work offset"),
-    ("G90.1", r"^p\.nc:1: G90\.1: unsupported code \(absolute arc centres"),
     ("G0 G1 X1 F100", r"^p\.nc:1: G1: a second motion code on this line \(after G0\)"),
     ("G20 G21", r"^p\.nc:1: G21: a second units code on this line \(after G20\)"),
-    ("M3 M5", r"^p\.nc:1: M5: a second M code on this line \(after M3\)"),
+    ("M3 M5", r"^p\.nc:1: M5: a second spindle code on this line \(after M3\)"),
     ("G1 X1 X2 F100", r"^p\.nc:1: X2: X twice on this line \(first X1\)"),
     (
         "G17 G2 X10 Y0 I5 K2 F100",
@@ -418,7 +423,10 @@ BAD = [
     ("F100\nG2 X0 Y0 R5", r"^p\.nc:2: R5: an R-format arc cannot be a full circle"),
     ("F100\nG2 X1 Y0 R0", r"^p\.nc:2: R0: arc radius must not be 0"),
     ("F100\nG2 X0 Y0 I0 J0", r"^p\.nc:2: I0: arc radius 0 mm is too small"),
-    ("F100\nG2 Z1 I5", r"^p\.nc:2: G2: arc without an end point in the XY plane; expected X or Y"),
+    (
+        "F100\nG2 Z1 R5",
+        r"^p\.nc:2: G2: an R-format arc without an end point in the XY plane; expected X or Y",
+    ),
     ("N50 G1 X1", r"^p\.nc:1 \(N50\): G1: feed move before any F word"),
     ("G0 X1\nX2 Y1\nG1 X3", r"^p\.nc:3: G1: feed move before any F word"),
     ("G1 X1 F0", r"^p\.nc:1: F0: feed rate must be > 0"),
@@ -459,18 +467,33 @@ SPEC = Path(__file__).resolve().parents[1] / "docs" / "specification.md"
 
 
 def test_the_lists_and_the_start_state_come_from_the_declaration() -> None:
-    assert gcode.G_CODES == tuple("G0 G1 G2 G3 G17 G18 G19 G20 G21 G54 G90 G91 G94".split())
-    assert gcode.M_CODES == ("M3", "M5", "M30")
-    assert gcode.MOTION_CODES == ("G0", "G1", "G2", "G3")
+    g_codes = (
+        "G0 G1 G2 G3 G17 G18 G19 G20 G21 G28 G30 G40 G43 G49 G54 G61 G61.1 G80 G90 G90.1 G91 "
+        "G91.1 G94"
+    )
+    m_codes = "M0 M1 M2 M3 M4 M5 M6 M7 M8 M9 M30"
+    assert gcode.G_CODES == tuple(g_codes.split())
+    assert gcode.M_CODES == tuple(m_codes.split())
+    assert gcode.MOTION_CODES == ("G0", "G1", "G2", "G3", "G80")
     assert gcode.PLANES == ("G17", "G18", "G19")
     assert gcode.EXPECTED == (
-        "expected one of G0 G1 G2 G3 G17 G18 G19 G20 G21 G54 G90 G91 G94 M3 M5 M30 "
-        "N F S X Y Z A C I J K R"
+        f"expected one of {g_codes} {m_codes} N O F S T H P X Y Z A C I J K R"
     )
-    # docs/specification.md 7.4: "The modal state starts as G17 G21 G90 G94 G54"
-    assert sorted(SUBSET.defaults.values()) == ["G17", "G21", "G54", "G90", "G94"]
+    # docs/specification.md 7.4: "The modal state starts as G17 G21 G40 G49 G54 G61 G90 G91.1
+    # G94"
+    assert sorted(SUBSET.defaults.values()) == [
+        "G17",
+        "G21",
+        "G40",
+        "G49",
+        "G54",
+        "G61",
+        "G90",
+        "G91.1",
+        "G94",
+    ]
     assert SUBSET.letter_codes("I") == ("G2", "G3")
-    assert SUBSET.letter_codes("X") == ("G0", "G1", "G2", "G3")
+    assert SUBSET.letter_codes("X") == ("G0", "G1", "G2", "G3", "G28", "G30")
     assert SUBSET.letter_codes("F") == ()
     assert not set(gcode.G_CODES + gcode.M_CODES) & set(REFUSED_CODES)
     assert not set(WORDS) & set(REFUSED_LETTERS)
@@ -516,36 +539,36 @@ def test_the_modal_motion_code_decides_which_letters_a_line_takes() -> None:
 
 
 def _with_dwell() -> Subset:
-    """The subset and a throwaway G4 that alone takes P: one declaration and one word."""
-    dwell = Code("G4", "non-modal", "dwell for P seconds", takes=("P",))
+    """The subset and a throwaway G4 that alone takes Q: one declaration and one word."""
+    dwell = Code("G4", "non-modal", "dwell for Q seconds", takes=("Q",))
     return Subset(
         codes=(*CODES, dwell),
-        words={**WORDS, "P": "dwell time"},
+        words={**WORDS, "Q": "dwell time"},
         refused_codes={k: v for k, v in REFUSED_CODES.items() if k != "G4"},
-        refused_letters={k: v for k, v in REFUSED_LETTERS.items() if k != "P"},
+        refused_letters={k: v for k, v in REFUSED_LETTERS.items() if k != "Q"},
     )
 
 
 def test_a_letter_one_code_takes_is_refused_on_a_line_without_that_code() -> None:
     subset = _with_dwell()
-    p = parse_program("F100\nG1 X1\nN30 G4 P2\nG1 X2", "p.nc", subset)
+    p = parse_program("F100\nG1 X1\nN30 G4 Q2\nG1 X2", "p.nc", subset)
     assert [(b.line, b.code, dict(b.words)) for b in p.blocks] == [
         (2, "G1", {"X": "1"}),
         (4, "G1", {"X": "2"}),
     ]
     refusals = {
-        "F100\nN30 G1 X1 P2": "p.nc:2 (N30): P2: dwell time in a G1 block; expected G4 on "
+        "F100\nN30 G1 X1 Q2": "p.nc:2 (N30): Q2: dwell time in a G1 block; expected G4 on "
         "this line",
-        # G4 is not modal: its P does not carry to the next line
-        "F100\nG1 X1\nG4 P1\nX2 P2": "p.nc:4: P2: dwell time in a G1 block; expected G4 on "
+        # G4 is not modal: its Q does not carry to the next line
+        "F100\nG1 X1\nG4 Q1\nX2 Q2": "p.nc:4: Q2: dwell time in a G1 block; expected G4 on "
         "this line",
-        "P2": "p.nc:1: P2: dwell time with no code that takes it; expected G4 on this line",
+        "Q2": "p.nc:1: Q2: dwell time with no code that takes it; expected G4 on this line",
     }
     for text, message in refusals.items():
         with pytest.raises(InputError) as raised:
             parse_program(text, "p.nc", subset)
         assert str(raised.value) == message, text
-    with pytest.raises(InputError, match=r"^p\.nc:2: G4: unsupported code \(dwell\)"):
+    with pytest.raises(InputError, match=r"^p\.nc:2: G4: unsupported code \(dwell"):
         _parse("F100\nG4 P2")  # the bundled subset still refuses it
 
 
@@ -555,10 +578,10 @@ def test_a_subset_declared_twice_or_against_its_refusals_is_refused() -> None:
         Subset((*CODES, g1), WORDS, REFUSED_CODES, REFUSED_LETTERS)
     with pytest.raises(ValueError, match="G4 declared and refused"):
         Subset((*CODES, Code("G4", "non-modal", "dwell")), WORDS, REFUSED_CODES, REFUSED_LETTERS)
-    with pytest.raises(ValueError, match="G4 takes P, which is not a declared word"):
-        Subset((*CODES, Code("G4", "x", "dwell", takes=("P",))), WORDS, {}, REFUSED_LETTERS)
-    with pytest.raises(ValueError, match="P declared and refused"):
-        Subset(CODES, {**WORDS, "P": "dwell time"}, REFUSED_CODES, REFUSED_LETTERS)
+    with pytest.raises(ValueError, match="G4 takes Q, which is not a declared word"):
+        Subset((*CODES, Code("G4", "x", "dwell", takes=("Q",))), WORDS, {}, REFUSED_LETTERS)
+    with pytest.raises(ValueError, match="Q declared and refused"):
+        Subset(CODES, {**WORDS, "Q": "dwell time"}, REFUSED_CODES, REFUSED_LETTERS)
     with pytest.raises(ValueError, match="two defaults in plane"):
         Subset((*CODES, Code("G99", "plane", "x", default=True)), WORDS, {}, {})
 

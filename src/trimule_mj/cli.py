@@ -205,7 +205,12 @@ def _reference(args: argparse.Namespace) -> Reference:
     """The reference ``--path`` names (the S path by default), placed by --work-offset/-tilt."""
     from trimule_mj.path.programs import load_reference
 
-    return load_reference(args.path, work_origin=args.work_offset, work_tilt=args.work_tilt)
+    return load_reference(
+        args.path,
+        work_origin=args.work_offset,
+        work_tilt=args.work_tilt,
+        tools=getattr(args, "tools", None),
+    )
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:

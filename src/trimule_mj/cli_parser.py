@@ -47,6 +47,13 @@ def _path_arguments(p: argparse.ArgumentParser, flag: str = "--path") -> None:
         help="a program's work plane tilt about x, degrees (default: the S path's gamma, "
         "-9.18; the work XY plane is then the S path's plane, Z against the tool)",
     )
+    p.add_argument(
+        "--tools",
+        default=None,
+        metavar="FILE.toml",
+        help="a program's tool table, what T, M6 and G43 H read (default: the bundled "
+        "trimule_mj/path/data/tools.toml; docs/specification.md 7.4)",
+    )
 
 
 def _torques_arguments(p: argparse.ArgumentParser) -> None:

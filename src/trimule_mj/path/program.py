@@ -202,6 +202,14 @@ class ProgramTrajectory:
         p, p1, p2 = block.evaluate(sigma)
         ac, rate = block.angles(sigma)
         t, t1, t2 = head_axis(ac, rate)
+        if block.tool_offset or block.tool_offset_start:  # G43 H: that tool's tip is programmed
+            off, off_rate = block.offset(sigma)
+            off_ = off[:, None]
+            p, p1, p2 = (
+                p - off_ * t,
+                p1 - off_rate * t - off_ * t1,
+                p2 - 2.0 * off_rate * t1 - off_ * t2,
+            )
         sd_, sdd_ = sd[:, None], sdd[:, None]
         R = self.rotation
         return (

@@ -29,6 +29,7 @@ def load_program(
     *,
     work: WorkOffset | None = None,
     limits: RateLimits = RATE_LIMITS,
+    tools: str | os.PathLike[str] | None = None,
 ) -> ProgramTrajectory:
     """A G-code program file as a closed-loop reference (exit-2 errors name file and line).
 
@@ -51,7 +52,10 @@ def load_program(
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise InputError(f"{file}: not valid UTF-8 text at byte {exc.start}") from None
-    program = parse_program(text, str(file))
+    from trimule_mj.path.gcode.tools import load_tools
+
+    table = load_tools(tools)  # a bad tool table: exit 2 before the program is read
+    program = parse_program(text, str(file), tools=table)
     try:
         return ProgramTrajectory(program, params, work, limits, name=path.stem)
     except SimulationError as exc:
@@ -64,13 +68,15 @@ def load_reference(
     *,
     work_origin: tuple[float, float, float] | None = None,
     work_tilt: float | None = None,
+    tools: str | os.PathLike[str] | None = None,
 ) -> Reference:
     """What ``--path FILE`` names: None the paper's S path, ``excitation`` the bundled
     excitation (:mod:`trimule_mj.path.excitation`), a ``.toml`` path file
     (:func:`~trimule_mj.path.files.load_path`) or excitation file (it has
     ``base_frequency_hz``), or a G-code program (:data:`PROGRAM_SUFFIXES`,
     :func:`load_program`), its work frame moved to ``work_origin`` (B4-xyz, m) and tilted by
-    ``work_tilt`` (rad) where given (defaults: :func:`default_work_offset`).
+    ``work_tilt`` (rad) where given (defaults: :func:`default_work_offset`), its T and G43 H
+    read from the tool table ``tools`` (None: the bundled one).
 
     Raises:
         InputError: an unknown suffix, a work offset for something that is not a program, or
@@ -95,7 +101,12 @@ def load_reference(
             base.origin if work_origin is None else work_origin,
             base.tilt if work_tilt is None else work_tilt,
         )
-        return load_program(file, params, work=work)
+        return load_program(file, params, work=work, tools=tools)
+    if tools is not None:
+        raise InputError(
+            f"--tools is a G-code program's tool table ({', '.join(PROGRAM_SUFFIXES)}), not "
+            f"for {'the S path' if file is None else file}"
+        )
     if moved:
         raise InputError(
             "--work-offset and --work-tilt place a G-code program "

@@ -37,9 +37,12 @@ def arc_centre(
     end: np.ndarray,
     plane: Code,
     units: Units,
+    absolute: bool = False,
 ) -> tuple[np.ndarray, float]:
     """The in-plane centre (2,) (m) and radius (m) of the arc ``code`` ("G2", "G3", written
-    as ``named``) from pose ``start`` to ``end`` (5,) in ``plane``, from its words ``given``.
+    as ``named``) from pose ``start`` to ``end`` (5,) in ``plane``, from its words ``given``;
+    ``absolute``: I J K are the centre itself (G90.1), else offsets from the start (G91.1).
+    Without an in-plane end point an arc by offsets is a full circle (its end is its start).
 
     Raises:
         InputError: an offset out of the plane, R with offsets, neither, no in-plane end
@@ -50,7 +53,7 @@ def arc_centre(
     s, e = in_plane(start, plane.name), in_plane(end, plane.name)
     assert plane.plane is not None
     if r_word is None:
-        return _offset_centre(line, offsets, s, e, plane.plane, units)
+        return _offset_centre(line, offsets, s, e, plane.plane, units, absolute)
     return _radius_centre(line, code, r_word, s, e, plane.plane, units)
 
 
@@ -78,24 +81,36 @@ def _arc_words(
         raise line.error(
             named, f"arc with neither offsets nor a radius; expected {offset_names} or R"
         )
-    if not any(letter in given for letter in p.end_letters):
+    if r_word is not None and not any(letter in given for letter in p.end_letters):
         raise line.error(
             named,
-            f"arc without an end point in the {p.name} plane; expected "
-            f"{' or '.join(p.end_letters)} (write the start's coordinates for a full circle)",
+            f"an R-format arc without an end point in the {p.name} plane; expected "
+            f"{' or '.join(p.end_letters)} (a full circle is written with {offset_names})",
         )
     return offsets, r_word
 
 
 def _offset_centre(
-    line: Line, offsets: list[Word], s: np.ndarray, e: np.ndarray, plane: Plane, units: Units
+    line: Line,
+    offsets: list[Word],
+    s: np.ndarray,
+    e: np.ndarray,
+    plane: Plane,
+    units: Units,
+    absolute: bool = False,
 ) -> tuple[np.ndarray, float]:
-    """The centre start + (I J K in the plane), moved onto the chord's bisector."""
+    """The centre start + (I J K in the plane) (or I J K itself, ``absolute``; an offset left
+    out is the start's coordinate then), moved onto the chord's bisector."""
     ofs = np.zeros(3)
+    given = set()
     for w in offsets:
         ofs["IJK".index(w.letter)] = units.to_m(w.value)
+        given.add("IJK".index(w.letter))
     i1, i2, _ = plane.axes
-    c = s + np.array([ofs[i1], ofs[i2]])
+    if absolute:
+        c = np.array([ofs[i] if i in given else s[k] for k, i in enumerate((i1, i2))])
+    else:
+        c = s + np.array([ofs[i1], ofs[i2]])
     r1 = float(np.hypot(*(s - c)))
     r2 = float(np.hypot(*(e - c)))
     first = offsets[0]

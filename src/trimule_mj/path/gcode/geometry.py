@@ -68,6 +68,12 @@ class Block:
         sweep: signed angle about ``normal`` (rad): G3 > 0, G2 < 0, a full circle +-2 pi; 0 for
             lines.
         rise: helical travel along ``normal`` (m), 0 for planar arcs and lines.
+        tool_offset: the length offset (m) of the tool whose tip the block programs (G43 H;
+            0 under G49): the robot places the model's tip this far back along the tool axis
+            (:mod:`~trimule_mj.path.gcode.tools`).
+        tool_offset_start: the offset in effect at the block's start: a block that changes the
+            offset takes it up linearly along sigma (as a controller applies a new tool length
+            offset over the next move), so the placed path stays continuous.
     """
 
     line: int
@@ -86,6 +92,14 @@ class Block:
     radius: float
     sweep: float
     rise: float
+    tool_offset: float = 0.0
+    tool_offset_start: float = 0.0
+
+    def offset(self, sigma: npt.ArrayLike) -> tuple[np.ndarray, float]:
+        """The tool length offset (N,) (m) at ``sigma`` (N,) and its derivative d/dsigma."""
+        s = _sigma(sigma, self.length)
+        rate = (self.tool_offset - self.tool_offset_start) / self.length
+        return self.tool_offset_start + rate * s, rate
 
     def _frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         """The plane's basis e1, e2, normal (3,) each, and the start's angle about the centre."""
@@ -280,10 +294,12 @@ def arc_shape(
     end: np.ndarray,
     c: np.ndarray,
     radius: float,
+    turns: int = 1,
 ) -> ArcShape:
     """The arc (helix along the normal) from pose ``start`` to ``end`` (5,) about the in-plane
     centre ``c`` (2,): it turns the short or long way as G2 (clockwise about the normal) or G3
-    says, by 2 pi when the end is the start, and rises by the normal's coordinate change.
+    says, by 2 pi when the end is the start, plus ``turns - 1`` full turns (the P word), and
+    rises by the normal's coordinate change.
 
     .. math:: L = \\sqrt{(R\\,\\text{sweep})^2 + \\text{rise}^2}
     """
@@ -297,6 +313,7 @@ def arc_shape(
         sweep = (a1 - a0) % (2.0 * math.pi) if counter_clockwise else (a0 - a1) % (2.0 * math.pi)
         if sweep == 0.0:
             sweep = 2.0 * math.pi
+    sweep += 2.0 * math.pi * (turns - 1)
     if not counter_clockwise:
         sweep = -sweep
     rise = float(end[i3] - start[i3])

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 
@@ -19,22 +20,25 @@ from trimule_mj.path.gcode.arcs import arc_centre
 from trimule_mj.path.gcode.codes import AXES, SUBSET, Subset
 from trimule_mj.path.gcode.geometry import MIN_MOVE, ArcShape, Block, arc_shape, frozen
 from trimule_mj.path.gcode.lexer import Line, Word, lines
+from trimule_mj.path.gcode.tools import ToolTable, load_tools
 from trimule_mj.path.gcode.units import Units
 from trimule_mj.path.gcode.words import Codes, check_letters, read_words
 
 
 @dataclass(frozen=True)
 class Event:
-    """An M code that does not move: spindle on (M3), spindle off (M5), program end (M30).
+    """An M code that does not move: a pause (M0, M1), the spindle (M3, M4, M5), a tool change
+    (M6), the coolant (M7, M8, M9), the program's end (M2, M30).
 
     Attributes:
         line: 1-based line number.
         n: N number on that line, or None.
-        code: "M3", "M5" or "M30".
-        value: spindle speed (rev/min) for M3: the S word on its line, else the last S before
-            it, else None; None for M5 and M30.
+        code: the M code ("M3", ...).
+        value: spindle speed (rev/min) for M3 and M4: the S word on its line, else the last S
+            before it, else None; the tool number for M6; None for the others.
         block_index: index in :attr:`Program.blocks` of the first motion block after the event
-            (``len(blocks)`` if none). M3 and M5 act before the motion on their line, M30 after.
+            (``len(blocks)`` if none). The spindle, coolant and tool change act before the
+            motion on their line; the pauses and the program's end after it.
     """
 
     line: int
@@ -64,13 +68,19 @@ class Program:
     notes: tuple[str, ...]
 
 
-def parse_program(text: str, source: str = "<program>", subset: Subset = SUBSET) -> Program:
+def parse_program(
+    text: str,
+    source: str = "<program>",
+    subset: Subset = SUBSET,
+    tools: ToolTable | None = None,
+) -> Program:
     """The program in ``text``: its motion blocks, events and start pose (work frame, SI).
 
     Args:
         text: the program's text.
         source: the file name, for messages.
         subset: the codes and words accepted (the subset of docs/specification.md 7.4).
+        tools: the tool table T, M6 and G43 H read (None: the bundled one).
 
     Raises:
         InputError: a lexical error (with its column), an unsupported word or code, a word
@@ -79,7 +89,7 @@ def parse_program(text: str, source: str = "<program>", subset: Subset = SUBSET)
             after M30, or a program with no motion block; the message names the file, the
             line, the N number and the word as written.
     """
-    state = Interpreter(source, subset)
+    state = Interpreter(source, subset, load_tools() if tools is None else tools)
     for line in lines(text, source):
         state.line(line)
     if not state.blocks:
@@ -104,9 +114,14 @@ class Interpreter:
         subset: the codes and words accepted; the modal state starts at its defaults.
     """
 
-    def __init__(self, source: str, subset: Subset = SUBSET) -> None:
+    def __init__(
+        self, source: str, subset: Subset = SUBSET, tools: ToolTable | None = None
+    ) -> None:
         self.source = source
         self.subset = subset
+        self.tools = load_tools() if tools is None else tools
+        self.tool_selected: int | None = None
+        self.tool_offset = 0.0
         self.modal: dict[str, str] = dict(subset.defaults)
         self.units = Units(inch=self.modal.get("units") == "G20")
         self.feed_tip: float | None = None
@@ -142,21 +157,50 @@ class Interpreter:
                 f"after M30 (program end, line {self.ended}); expected only comments or %",
             )
         codes, given = read_words(line, self.subset)
-        m_code = self._set_modes(line, codes, given)
-        if check_letters(line, self.subset, codes, given, self.motion):
+        if "O" in given:
+            self._program_number(line, codes, given)
+            return
+        stops = self._set_modes(line, codes, given)
+        home = codes.get("non-modal")
+        if home is not None and home[0] in ("G28", "G30"):  # their axis words, not the motion's
+            check_letters(line, self.subset, codes, given, None)
+            self.home(line, home[0], home[1], given)
+        elif check_letters(line, self.subset, codes, given, self.motion):
             assert self.motion is not None
             self.move(line, self.motion, codes["motion"][1] if "motion" in codes else None, given)
-        if m_code == "M30":
-            self.events.append(Event(line.number, line.n, "M30", None, len(self.blocks)))
-            self.ended = line.number
+        for code in stops:
+            self.events.append(Event(line.number, line.n, code, None, len(self.blocks)))
+            if code in ("M2", "M30"):
+                self.ended = line.number
 
-    def _set_modes(self, line: Line, codes: Codes, given: dict[str, Word]) -> str | None:
-        """Apply the line's modal codes, then F and S (F in the units this line selects), and
-        record M3 and M5, which act before the line's motion; the line's M code."""
+    def _program_number(self, line: Line, codes: Codes, given: dict[str, Word]) -> None:
+        """An O word: the program's number, alone on its line (noted)."""
+        o = given["O"]
+        others = [w for w in line.words if w.letter not in ("O", "N")]
+        if others:
+            raise line.error(
+                others[0],
+                "after a program number on its line; an O word stands alone (O-word "
+                "subroutines and loops are not supported)",
+            )
+        if not float(o.value).is_integer() or o.value < 0:
+            raise line.error(o, "expected a whole program number >= 0")
+        self.notes.append(f"line {line.number}{self._n(line)}: program number {o.text}")
+
+    def _set_modes(self, line: Line, codes: Codes, given: dict[str, Word]) -> list[str]:
+        """Apply the line's modal codes, then F, S and T (F in the units this line selects),
+        the tool length offset (G43 H, G49), and record the spindle, coolant and tool-change
+        events, which act before the line's motion; the line's pause and end codes, which act
+        after it."""
         for group, (name, _) in codes.items():
-            if group != "M":
+            if name.startswith("M") or group == "non-modal":
+                continue
+            if name == "G80":  # no motion mode until the next motion code
+                self.modal.pop("motion", None)
+            else:
                 self.modal[group] = name
         self.units = Units(inch=self.modal.get("units") == "G20")
+        self._tools(line, codes, given)
         if "F" in given:
             f = given["F"]
             if not f.value > 0.0:
@@ -168,11 +212,62 @@ class Interpreter:
             if s.value < 0.0:
                 raise line.error(s, "spindle speed must be >= 0")
             self.spindle = s.value
-        m_code = codes["M"][0] if "M" in codes else None
-        if m_code in ("M3", "M5"):
-            value = self.spindle if m_code == "M3" else None
-            self.events.append(Event(line.number, line.n, m_code, value, len(self.blocks)))
-        return m_code
+        for group in ("spindle", "coolant", "tool change"):
+            if group in codes:
+                code = codes[group][0]
+                value = (
+                    self.spindle
+                    if code in ("M3", "M4")
+                    else float(self.tool_selected)
+                    if code == "M6" and self.tool_selected is not None
+                    else None
+                )
+                if code == "M6" and value is None:
+                    raise line.error(
+                        codes[group][1], "tool change with no tool selected; expected a T word"
+                    )
+                self.events.append(Event(line.number, line.n, code, value, len(self.blocks)))
+        return [codes["stop"][0]] if "stop" in codes else []
+
+    def _tools(self, line: Line, codes: Codes, given: dict[str, Word]) -> None:
+        """T (a tool of the table), G43 H (its length offset; H a tool of the table), G49."""
+        if "T" in given:
+            self.tool_selected = self._tool(line, given["T"]).number
+        if "tool length" in codes:
+            name, word = codes["tool length"]
+            if name == "G49":
+                self.tool_offset = 0.0
+            elif "H" not in given:
+                raise line.error(word, "tool length offset without H; expected H and a tool number")
+            else:
+                self.tool_offset = self._tool(line, given["H"]).length_offset
+
+    def _tool(self, line: Line, word: Word) -> Any:
+        """The table's tool ``word`` names (T or H)."""
+        number = word.value
+        if not float(number).is_integer() or int(number) not in self.tools.tools:
+            raise line.error(
+                word,
+                f"tool {word.number} is not in the tool table {self.tools.source} "
+                f"(tools {self.tools.numbers()})",
+            )
+        return self.tools.tools[int(number)]
+
+    def home(self, line: Line, code: str, code_word: Word, given: dict[str, Word]) -> None:
+        """G28, G30: a rapid to the point the line's axis words give (G90 or G91 as in effect;
+        none: no intermediate point), then a rapid to the home position in those axes (all
+        five without axis words): the program's start pose (docs/specification.md 7.4)."""
+        if self.pos is None:
+            raise line.error(code_word, "return to home before any position is known")
+        via = {k: v for k, v in given.items() if k in AXES}
+        if via:
+            self.move(line, "G0", code_word, via)
+        assert self.pos is not None
+        home = self.pos.copy()
+        for k, letter in enumerate(AXES):
+            if letter in via or not via:
+                home[k] = self.start[k]
+        self._move_to(line, "G0", code_word, via, self.pos, home)
 
     def move(self, line: Line, code: str, code_word: Word | None, given: dict[str, Word]) -> None:
         """The block ``code`` to the line's end point: the initial positioning (noted), a line,
@@ -187,6 +282,19 @@ class Interpreter:
                 end[k] = base[k] + value if self.incremental else value
         if not np.all(np.isfinite(end)):
             raise line.error(next(iter(given.values())), "position out of range")
+        self._move_to(line, code, code_word, given, base, end, first)
+
+    def _move_to(
+        self,
+        line: Line,
+        code: str,
+        code_word: Word | None,
+        given: dict[str, Word],
+        base: np.ndarray,
+        end: np.ndarray,
+        first: bool = False,
+    ) -> None:
+        """The block ``code`` from ``base`` to ``end`` (5,), or the initial positioning."""
         words_text = " ".join(w.text for w in line.words if w.letter != "N")
         if (
             first
@@ -209,10 +317,16 @@ class Interpreter:
             )
         block: Block | None
         if code in ("G2", "G3"):
-            c, radius = arc_centre(
-                line, code, named, given, base, end, self.subset.by_name[self.plane], self.units
-            )
-            shape = arc_shape(self.plane, code == "G3", base, end, c, radius)
+            absolute = self.modal.get("arc distance") == "G90.1"
+            plane = self.subset.by_name[self.plane]
+            c, radius = arc_centre(line, code, named, given, base, end, plane, self.units, absolute)
+            turns = 1
+            if "P" in given:
+                p = given["P"]
+                if not (float(p.value).is_integer() and p.value >= 1):
+                    raise line.error(p, "arc turns must be a whole number >= 1")
+                turns = int(p.value)
+            shape = arc_shape(self.plane, code == "G3", base, end, c, radius, turns)
             block = self._block(line, code, given, base, end, "tip", shape.length, shape)
         else:
             block = self.straight(line, code, given, base, end)
@@ -262,6 +376,8 @@ class Interpreter:
             radius=0.0 if arc is None else float(arc.radius),
             sweep=0.0 if arc is None else float(arc.sweep),
             rise=0.0 if arc is None else float(arc.rise),
+            tool_offset=self.tool_offset,
+            tool_offset_start=self.blocks[-1].tool_offset if self.blocks else self.tool_offset,
         )
 
     def straight(

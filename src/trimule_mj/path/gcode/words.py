@@ -79,9 +79,12 @@ def _misplaced(subset: Subset, letter: str, takers: tuple[str, ...], motion: str
     """Why ``letter`` is refused where none of ``takers`` is active."""
     noun = subset.words[letter]
     expected = either(takers)
-    modal = all(subset.by_name[t].group == "motion" for t in takers)
-    if motion is None and modal:
-        return f"{noun} with no motion code active; expected {expected} on or before this line"
+    moving = tuple(t for t in takers if subset.by_name[t].group == "motion")
+    modal = len(moving) == len(takers)
+    if motion is None and moving:
+        return (
+            f"{noun} with no motion code active; expected {either(moving)} on or before this line"
+        )
     if motion is None:
         return f"{noun} with no code that takes it; expected {expected} on this line"
     return f"{noun} in a {motion} block; expected {expected}" + ("" if modal else " on this line")

@@ -1,0 +1,149 @@
+"""Part programs as CAM posts write them (issue 37's words): the program number and %
+delimiters, the safety line, tools and their length offsets, home returns, full circles by
+offsets alone, arc turns, and the events they list."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import trimule_mj as tm
+from trimule_mj.cli import main
+from trimule_mj.errors import InputError
+from trimule_mj.path.gcode import parse_program
+from trimule_mj.path.gcode.tools import load_tools
+from trimule_mj.path.work import head_axis
+
+CAM = """%
+O1001 (FACE AND CONTOUR, A FANUC-STYLE POST)
+(T1 D=10. CR=0. - ZMIN=-1. - FLAT END MILL)
+N10 G90 G94 G17 G40 G49 G80
+N15 G21
+N20 T1 M6
+N25 S8000 M3
+N30 M8
+N35 G54
+N40 G0 X0. Y0. Z15.
+N45 G43 Z15. H1
+N50 G1 Z-1. F300.
+N55 X20.
+N60 G3 X20. Y0. I-10. J0.
+N65 G1 Y10.
+N70 G0 Z5.
+N75 M9
+N80 M5
+N85 G28 G91 Z0.
+N90 G90
+N95 M30
+%
+"""
+
+
+def test_a_cam_style_program_with_its_header_plans_and_runs(tmp_path: Path) -> None:
+    """The header a common post writes is refused nowhere: it plans, runs, and lists its
+    events with their times (the tool change with its tool, the coolant, the spindle)."""
+    program = tmp_path / "cam.nc"
+    program.write_text(CAM)
+    traj = tm.load_program(program)
+    codes = [(e.code, e.value) for e in traj.events]
+    assert codes == [
+        ("M6", 1.0),
+        ("M3", 8000.0),
+        ("M8", None),
+        ("M9", None),
+        ("M5", None),
+        ("M30", None),
+    ]
+    assert any("program number O1001" in n for n in traj.program.notes)
+    # G28 G91 Z0: through the current point back to the start's height (Z15), X Y kept.
+    last = traj.blocks[-1]
+    assert last.code == "G0" and last.line == 19 and np.allclose(last.end[:3], [0.02, 0.01, 0.015])
+    result = tm.simulate("msmc", path=traj, disturbance="dis0", progress=False)
+    assert len(result.metrics["blocks"]) == len(traj.blocks)  # every block run and measured
+    assert all(row["ticks"] > 0 for row in result.metrics["blocks"])
+    out = tmp_path / "plan"
+    assert main(["path", "--file", str(program), "--out", str(out)]) == 0
+
+
+def test_an_offset_only_full_circle_is_the_circle_written_with_its_end_point() -> None:
+    with_end = parse_program("G0 X10 Y0 Z0\nF600\nG2 X10 Y0 I-10 J0\n", "a.nc")
+    offsets = parse_program("G0 X10 Y0 Z0\nF600\nG2 I-10 J0\n", "b.nc")
+    a, b = with_end.blocks[0], offsets.blocks[0]
+    assert (a.sweep, a.radius, a.length) == (b.sweep, b.radius, b.length)
+    np.testing.assert_array_equal(a.center, b.center)
+    np.testing.assert_array_equal(a.end, b.end)
+
+
+def test_arc_turns_and_absolute_centres() -> None:
+    """P2 adds one full turn; G90.1 reads I J as the centre itself."""
+    one = parse_program("G0 X10 Y0 Z0\nF600\nG3 X0 Y10 I-10 J0\n", "p.nc").blocks[0]
+    two = parse_program("G0 X10 Y0 Z0\nF600\nG3 X0 Y10 I-10 J0 P2\n", "p.nc").blocks[0]
+    assert two.sweep == pytest.approx(one.sweep + 2.0 * np.pi)
+    absolute = parse_program("G0 X10 Y0 Z0\nF600\nG90.1 G3 X0 Y10 I0 J0\n", "p.nc").blocks[0]
+    np.testing.assert_allclose(absolute.center, one.center, atol=1e-15)
+
+
+def test_a_tool_length_offset_moves_the_modelled_tip_back_along_the_tool_axis(
+    tmp_path: Path,
+) -> None:
+    """Under G43 H2 (a tool 50 mm longer than the modelled one) the programmed point is tool
+    2's tip: the robot's modelled tip sits 50 mm back along the tool axis; G49 returns it."""
+    program = tmp_path / "tlo.nc"
+    program.write_text("G0 X0 Y0 Z15\nF600\nG1 X5\nT2 M6\nG43 H2 G1 X10 A10\nG49 G1 X15 A0\nM30\n")
+    traj = tm.load_program(program)
+    offset = load_tools().tools[2].length_offset
+    assert offset == pytest.approx(0.05)
+    offsets = [(b.tool_offset_start, b.tool_offset) for b in traj.blocks]
+    assert offsets == [(0.0, 0.0), (0.0, offset), (offset, 0.0)]  # taken up over the move
+    # Along the G43 block the placed tip is the programmed point minus the offset reached
+    # so far along the tool axis, and the placed path is continuous at both of its ends.
+    b = traj.blocks[1]
+    t = np.linspace(traj.key_times[1], traj.key_times[2], 7)[:-1]
+    sigma = traj.plan.evaluate(t)[1]
+    programmed = traj.work.to_base(b.evaluate(sigma)[0])
+    axis = head_axis(*b.angles(sigma))[0] @ traj.rotation.T
+    reached = offset * sigma / b.length
+    np.testing.assert_allclose(traj.tool_tip(t), programmed - reached[:, None] * axis, atol=1e-12)
+    ends = traj.tool_tip(np.array([traj.key_times[2] - 1e-9, traj.key_times[2]]))
+    np.testing.assert_allclose(ends[0], ends[1], atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("G0 X0 Y0 Z15\nG43 Z10 H7\n", "H7: tool 7 is not in the tool table"),
+        ("G0 X0 Y0 Z15\nT9\n", "T9: tool 9 is not in the tool table"),
+        ("G0 X0 Y0 Z15\nG41 G1 X1 F100\n", "G41: unsupported code (cutter radius compensation"),
+        ("O1001 G0 X1\n", "an O word stands alone"),
+        ("G0 X0 Y0 Z15\nF100\nG2 Z1 R5\n", "an R-format arc without an end point"),
+    ],
+)
+def test_misused_cam_words_are_exit_2_naming_file_line_and_word(
+    text: str, needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    program = tmp_path / "bad.nc"
+    program.write_text(text)
+    with pytest.raises(InputError, match=needle.replace("(", r"\(")):
+        tm.load_program(program)
+    out = tmp_path / "plan"
+    assert main(["path", "--file", str(program), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(program) in err[0] and needle in err[0]
+    assert not out.exists()
+
+
+def test_a_tool_table_from_a_file_and_its_bad_entries(tmp_path: Path) -> None:
+    table = tmp_path / "tools.toml"
+    table.write_text('[[tool]]\nnumber = 5\nname = "probe"\nlength_offset_mm = 12.5\n')
+    assert load_tools(table).tools[5].length_offset == pytest.approx(0.0125)
+    program = tmp_path / "p.nc"
+    program.write_text("G0 X0 Y0 Z15\nF600\nT5 M6\nG43 H5 G1 X5\nM30\n")
+    assert tm.load_program(program, tools=table).blocks[0].tool_offset == pytest.approx(0.0125)
+    with pytest.raises(InputError, match="T1: tool 1 is not in the tool table .*tools 5"):
+        program.write_text("G0 X0 Y0 Z15\nT1 M6\n")
+        tm.load_program(program, tools=table)
+    table.write_text("[[tool]]\nnumber = 0\nlength_offset_mm = 1\n")
+    with pytest.raises(InputError, match="number = 0; expected a whole number >= 1"):
+        load_tools(table)
