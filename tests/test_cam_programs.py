@@ -147,3 +147,73 @@ def test_a_tool_table_from_a_file_and_its_bad_entries(tmp_path: Path) -> None:
     table.write_text("[[tool]]\nnumber = 0\nlength_offset_mm = 1\n")
     with pytest.raises(InputError, match="number = 0; expected a whole number >= 1"):
         load_tools(table)
+
+
+DRILL = """%
+O2001 (BOLT CIRCLE, PECKED, DWELLED AND CHIP-BROKEN)
+G90 G94 G17 G40 G49 G80 G21
+T3 M6
+S3000 M3
+G0 X0 Y0 Z15
+G43 Z15 H3
+G98 G83 X20 Y0 Z-8 R2 Q3 F200
+X0 Y20
+G99 G82 X-20 Y0 Z-4 R2 P0.3
+G73 X0 Y-20 Z-6 R2 Q2.5
+G80
+G0 Z15
+M5
+M30
+%
+"""
+
+
+def test_drilling_cycles_reach_every_hole_depth_in_the_planned_path(tmp_path: Path) -> None:
+    """G83, G82 and G73 (G98 and G99) with tool 3's length offset: at the end of every feed
+    block that ends a hole, the planned programmed point (tool 3's tip, tip_path.csv's) is at
+    the hole's X Y and depth within 1 um; G83 comes back out to R between its pecks, G73 does
+    not; G82 holds its 0.3 s at the bottom; G99 leaves the tool at R, G98 at the start level."""
+    program = tmp_path / "drill.nc"
+    program.write_text(DRILL)
+    traj = tm.load_program(program)
+    holes = {8: (20, 0, -8), 9: (0, 20, -8), 10: (-20, 0, -4), 11: (0, -20, -6)}
+    for line, (x, y, z) in holes.items():
+        feeds = [i for i, b in enumerate(traj.blocks) if b.line == line and b.code == "G1"]
+        last = feeds[-1]
+        point, _, lines = traj.programmed_path(np.array([traj.key_times[last + 1] - 1e-12]))
+        assert lines[0] == line
+        np.testing.assert_allclose(1e3 * point[0], (x, y, z), atol=1e-3)
+        assert all(traj.blocks[i].end[2] > z * 1e-3 for i in feeds[:-1])  # the pecks above it
+    g83 = [b.end[2] for b in traj.blocks if b.line == 8 and b.code == "G0"]
+    assert g83.count(0.002) == 4  # down to R, and back out to R after each of 3 pecks
+    g73 = [b.end[2] for b in traj.blocks if b.line == 11 and b.code == "G0"]
+    assert g73.count(0.002) == 2  # over to the hole at R (G99 left it there), the final retract
+    (dwell,) = [b for b in traj.blocks if b.kind == "dwell"]
+    assert dwell.line == 10 and dwell.length == 0.3
+    t = np.array([traj.key_times[traj.blocks.index(dwell)] + 0.1])
+    assert traj.speed(t)[0] == 0.0
+    ends = {b.line: b.end[2] for b in traj.blocks}
+    assert ends[9] == pytest.approx(0.015) and ends[10] == pytest.approx(0.002)  # G98, G99
+    out = tmp_path / "plan"
+    assert main(["path", "--file", str(program), "--out", str(out)]) == 0
+    rows = (out / "tip_path.csv").read_text().splitlines()
+    assert rows[0] == "t_s,x_mm,y_mm,z_mm,axis_x,axis_y,axis_z,line"
+    depths = [float(r.split(",")[3]) for r in rows[1:]]
+    assert min(depths) == pytest.approx(-8.0, abs=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("G0 X0 Y0 Z15\nF100\nG83 X1 Y1 Z-5 R2\n", "G83 without Q"),
+        ("G0 X0 Y0 Z15\nF100\nG81 X1 Y1 R2\n", "G81 without Z"),
+        ("G0 X0 Y0 Z15\nF100\nG81 X1 Y1 Z5 R2\n", "Z below R expected"),
+        ("G0 X0 Y0 Z15\nF100\nG91 G81 X1 Y1 Z-5 R2\n", "canned cycles are read in G90 only"),
+        ("G0 X0 Y0 Z15\nF100\nG1 X1 Q2\n", "Q2: peck depth in a G1 block"),
+        ("G0 X0 Y0 Z15\nG4\n", "dwell without P"),
+        ("G0 X0 Y0 Z15\nF100\nG1 X1 P2\n", "P2: dwell time or arc turns in a G1 block"),
+    ],
+)
+def test_misused_cycle_and_dwell_words_are_refused(text: str, needle: str) -> None:
+    with pytest.raises(InputError, match=needle):
+        parse_program(text, "p.nc")

@@ -377,7 +377,7 @@ def test_first_block_without_positioning_starts_at_zero() -> None:
 # T12 (parse level): refusals name the line, the word and its value
 
 BAD = [
-    ("G1 X1 F100\nQ3", r"^p\.nc:2: Q3: unsupported word \(parameter word\); expected one of G0 G1"),
+    ("G1 X1 F100\nL3", r"^p\.nc:2: L3: unsupported word \(parameter word\); expected one of G0 G1"),
     ("N10 G41 G1 X1 F100", r"^p\.nc:1 \(N10\): G41: unsupported code \(cutter radius"),
     ("G64\nG1 X1 F100", r"^p\.nc:1: G64: unsupported code \(path blending"),
     ("G93 G1 X1 F100", r"^p\.nc:1: G93: unsupported code \(inverse-time feed"),
@@ -389,7 +389,7 @@ BAD = [
     ("O1001 G0 X1", r"^p\.nc:1: G0: after a program number on its line; an O word stands alone"),
     ("F100\nG2 X2 I1 P0", r"^p\.nc:2: P0: arc turns must be a whole number >= 1"),
     ("G80\nX1", r"^p\.nc:2: X1: axis word with no motion code active"),
-    ("G4 P2", r"^p\.nc:1: G4: unsupported code \(dwell"),
+    ("G0 X0 Y0 Z0\nG4 P-1", r"^p\.nc:2: P-1: dwell time must be >= 0 s"),
     ("G55 G1 X1 F100", r"^p\.nc:1: G55: unsupported code \(another work offset"),
     ("G0 G1 X1 F100", r"^p\.nc:1: G1: a second motion code on this line \(after G0\)"),
     ("G20 G21", r"^p\.nc:1: G21: a second units code on this line \(after G20\)"),
@@ -468,19 +468,19 @@ SPEC = Path(__file__).resolve().parents[1] / "docs" / "specification.md"
 
 def test_the_lists_and_the_start_state_come_from_the_declaration() -> None:
     g_codes = (
-        "G0 G1 G2 G3 G17 G18 G19 G20 G21 G28 G30 G40 G43 G49 G54 G61 G61.1 G80 G90 G90.1 G91 "
-        "G91.1 G94"
+        "G0 G1 G2 G3 G4 G17 G18 G19 G20 G21 G28 G30 G40 G43 G49 G54 G61 G61.1 G73 G80 G81 G82 "
+        "G83 G90 G90.1 G91 G91.1 G94 G98 G99"
     )
     m_codes = "M0 M1 M2 M3 M4 M5 M6 M7 M8 M9 M30"
     assert gcode.G_CODES == tuple(g_codes.split())
     assert gcode.M_CODES == tuple(m_codes.split())
-    assert gcode.MOTION_CODES == ("G0", "G1", "G2", "G3", "G80")
+    assert gcode.MOTION_CODES == ("G0", "G1", "G2", "G3", "G73", "G80", "G81", "G82", "G83")
     assert gcode.PLANES == ("G17", "G18", "G19")
     assert gcode.EXPECTED == (
-        f"expected one of {g_codes} {m_codes} N O F S T H P X Y Z A C I J K R"
+        f"expected one of {g_codes} {m_codes} N O F S T H P Q X Y Z A C I J K R"
     )
     # docs/specification.md 7.4: "The modal state starts as G17 G21 G40 G49 G54 G61 G90 G91.1
-    # G94"
+    # G94 G98"
     assert sorted(SUBSET.defaults.values()) == [
         "G17",
         "G21",
@@ -491,6 +491,7 @@ def test_the_lists_and_the_start_state_come_from_the_declaration() -> None:
         "G90",
         "G91.1",
         "G94",
+        "G98",
     ]
     assert SUBSET.letter_codes("I") == ("G2", "G3")
     assert SUBSET.letter_codes("X") == ("G0", "G1", "G2", "G3", "G28", "G30")
@@ -516,8 +517,14 @@ def test_an_arc_word_on_a_line_block_is_refused_naming_line_and_word(
 ) -> None:
     with pytest.raises(InputError) as raised:
         _parse(f"F100\nN40 {code} X1 {letter}2.5")
-    assert str(raised.value) == (
-        f"p.nc:2 (N40): {letter}2.5: arc word in a {code} block; expected G2 or G3"
+    what, takers = (
+        ("arc radius or retract level", "G2, G3, G73, G81, G82 or G83")
+        if letter == "R"
+        else ("arc word", "G2 or G3")
+    )
+    assert (
+        str(raised.value)
+        == f"p.nc:2 (N40): {letter}2.5: {what} in a {code} block; expected {takers}"
     )
 
 
@@ -527,7 +534,9 @@ def test_the_modal_motion_code_decides_which_letters_a_line_takes() -> None:
     assert [b.code for b in p.blocks] == ["G2", "G2"]
     assert p.blocks[1].words == {"X": "0", "Y": "0", "I": "-5", "J": "0"}
     with pytest.raises(
-        InputError, match=r"^p\.nc:4: R3: arc word in a G1 block; expected G2 or G3$"
+        InputError,
+        match=r"^p\.nc:4: R3: arc radius or retract level in a G1 block; expected G2, G3, G73, "
+        r"G81, G82 or G83$",
     ):
         _parse(arc + "G1 X0\nX1 R3")
     with pytest.raises(
@@ -539,49 +548,49 @@ def test_the_modal_motion_code_decides_which_letters_a_line_takes() -> None:
 
 
 def _with_dwell() -> Subset:
-    """The subset and a throwaway G4 that alone takes Q: one declaration and one word."""
-    dwell = Code("G4", "non-modal", "dwell for Q seconds", takes=("Q",))
+    """The subset and a throwaway G5 that alone takes L: one declaration and one word."""
+    spline = Code("G5", "non-modal", "a spline of L segments", takes=("L",))
     return Subset(
-        codes=(*CODES, dwell),
-        words={**WORDS, "Q": "dwell time"},
-        refused_codes={k: v for k, v in REFUSED_CODES.items() if k != "G4"},
-        refused_letters={k: v for k, v in REFUSED_LETTERS.items() if k != "Q"},
+        codes=(*CODES, spline),
+        words={**WORDS, "L": "segment count"},
+        refused_codes={k: v for k, v in REFUSED_CODES.items() if k != "G5"},
+        refused_letters={k: v for k, v in REFUSED_LETTERS.items() if k != "L"},
     )
 
 
 def test_a_letter_one_code_takes_is_refused_on_a_line_without_that_code() -> None:
     subset = _with_dwell()
-    p = parse_program("F100\nG1 X1\nN30 G4 Q2\nG1 X2", "p.nc", subset)
+    p = parse_program("F100\nG1 X1\nN30 G5 L2\nG1 X2", "p.nc", subset)
     assert [(b.line, b.code, dict(b.words)) for b in p.blocks] == [
         (2, "G1", {"X": "1"}),
         (4, "G1", {"X": "2"}),
     ]
     refusals = {
-        "F100\nN30 G1 X1 Q2": "p.nc:2 (N30): Q2: dwell time in a G1 block; expected G4 on "
+        "F100\nN30 G1 X1 L2": "p.nc:2 (N30): L2: segment count in a G1 block; expected G5 on "
         "this line",
-        # G4 is not modal: its Q does not carry to the next line
-        "F100\nG1 X1\nG4 Q1\nX2 Q2": "p.nc:4: Q2: dwell time in a G1 block; expected G4 on "
+        # G5 is not modal: its L does not carry to the next line
+        "F100\nG1 X1\nG5 L1\nX2 L2": "p.nc:4: L2: segment count in a G1 block; expected G5 on "
         "this line",
-        "Q2": "p.nc:1: Q2: dwell time with no code that takes it; expected G4 on this line",
+        "L2": "p.nc:1: L2: segment count with no code that takes it; expected G5 on this line",
     }
     for text, message in refusals.items():
         with pytest.raises(InputError) as raised:
             parse_program(text, "p.nc", subset)
         assert str(raised.value) == message, text
-    with pytest.raises(InputError, match=r"^p\.nc:2: G4: unsupported code \(dwell"):
-        _parse("F100\nG4 P2")  # the bundled subset still refuses it
+    with pytest.raises(InputError, match=r"^p\.nc:2: G5: unsupported code \(spline"):
+        _parse("F100\nG5 L2")  # the bundled subset still refuses it
 
 
 def test_a_subset_declared_twice_or_against_its_refusals_is_refused() -> None:
     g1 = CODES[1]
     with pytest.raises(ValueError, match="G1 declared twice"):
         Subset((*CODES, g1), WORDS, REFUSED_CODES, REFUSED_LETTERS)
-    with pytest.raises(ValueError, match="G4 declared and refused"):
-        Subset((*CODES, Code("G4", "non-modal", "dwell")), WORDS, REFUSED_CODES, REFUSED_LETTERS)
-    with pytest.raises(ValueError, match="G4 takes Q, which is not a declared word"):
-        Subset((*CODES, Code("G4", "x", "dwell", takes=("Q",))), WORDS, {}, REFUSED_LETTERS)
-    with pytest.raises(ValueError, match="Q declared and refused"):
-        Subset(CODES, {**WORDS, "Q": "dwell time"}, REFUSED_CODES, REFUSED_LETTERS)
+    with pytest.raises(ValueError, match="G5 declared and refused"):
+        Subset((*CODES, Code("G5", "non-modal", "spline")), WORDS, REFUSED_CODES, REFUSED_LETTERS)
+    with pytest.raises(ValueError, match="G5 takes L, which is not a declared word"):
+        Subset((*CODES, Code("G5", "x", "spline", takes=("L",))), WORDS, {}, REFUSED_LETTERS)
+    with pytest.raises(ValueError, match="L declared and refused"):
+        Subset(CODES, {**WORDS, "L": "segment count"}, REFUSED_CODES, REFUSED_LETTERS)
     with pytest.raises(ValueError, match="two defaults in plane"):
         Subset((*CODES, Code("G99", "plane", "x", default=True)), WORDS, {}, {})
 

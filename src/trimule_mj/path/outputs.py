@@ -65,6 +65,33 @@ def sample_times(traj: Reference, dt: float) -> np.ndarray:
     return t
 
 
+TIP_PATH_CSV = "tip_path.csv"
+"""A program's planned tool-tip path at every sample, in the work frame (``trimule path``)."""
+
+TIP_PATH_HEADER = ("t_s", "x_mm", "y_mm", "z_mm", "axis_x", "axis_y", "axis_z", "line")
+"""tip_path.csv's columns: time (s); the programmed point, the tip of the tool in effect, in
+the work frame (mm); the tool axis there (unit, work frame, from the holder to the tip); the
+line of the block the sample is in."""
+
+
+def write_tip_path_csv(traj: ProgramTrajectory, t: np.ndarray, path: Path) -> None:
+    """``tip_path.csv``: the program's planned tool-tip path at times ``t`` (s), so that anyone
+    can check a program against its geometry (:data:`TIP_PATH_HEADER`)."""
+    point, axis, lines = traj.programmed_path(t)
+    with open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(TIP_PATH_HEADER)
+        for k in range(len(t)):
+            writer.writerow(
+                [
+                    repr(float(t[k])),
+                    *(repr(float(v)) for v in 1e3 * point[k]),
+                    *(repr(float(v)) for v in axis[k]),
+                    int(lines[k]),
+                ]
+            )
+
+
 def write_path_outputs(
     traj: Reference, out_dir: str | os.PathLike[str], dt: float = 0.001
 ) -> dict[str, Any]:
@@ -96,7 +123,7 @@ def write_path_outputs(
     out = Path(out_dir)
     program = isinstance(traj, ProgramTrajectory)
     plots = (PROGRAM_PLOT, *PLOT_NAMES[1:]) if program else PLOT_NAMES
-    names = (CSV_NAME, *plots, *((BLOCKS_CSV,) if program else ()))
+    names = (CSV_NAME, *plots, *((BLOCKS_CSV, TIP_PATH_CSV) if program else ()))
     with staged_output(out) as tmp:
         table = np.column_stack([t, tip, traj.tool_axes(t), theta, theta_dot, theta_ddot])
         with open(tmp / CSV_NAME, "w", newline="") as fh:
@@ -106,6 +133,7 @@ def write_path_outputs(
         if isinstance(traj, ProgramTrajectory):
             program_figure(traj, tmp / PROGRAM_PLOT)
             write_blocks_csv(traj, tmp / BLOCKS_CSV)
+            write_tip_path_csv(traj, t, tmp / TIP_PATH_CSV)
         elif isinstance(traj, Trajectory):
             _plot_path(traj, tmp / PLOT_NAMES[0])
         else:

@@ -274,6 +274,15 @@ def _profile(
     )
 
 
+def _hold(duration: float) -> tuple[np.ndarray, ...]:
+    """A dwell's "profile": sigma (its time, s) at sigma_dot 1 for ``duration`` s, in the
+    fourth of the seven phases (the pose does not move: its geometric derivatives are 0)."""
+    t = np.zeros(7)
+    t[3] = duration
+    pos = np.array([0.0, 0.0, 0.0, 0.0, duration, duration, duration, duration])
+    return t, np.zeros(7), np.zeros(8), np.ones(8), pos
+
+
 def plan_feed(
     samples: Sequence[BlockSamples],
     feeds: Sequence[float],
@@ -286,7 +295,9 @@ def plan_feed(
     Args:
         samples: each block's sampled theta', theta'' (:class:`BlockSamples`).
         feeds: each block's programmed rate (sigma units per s; G0: the rapid speed).
-        kinds: each block's kind ("tip" or "rotary"); a change of kind is an exact stop.
+        kinds: each block's kind ("tip", "rotary" or "dwell"); a change of kind is an exact
+            stop. A dwell (G4) holds its pose for its length in seconds: its sigma is time,
+            run at sigma_dot 1 between exact stops.
         limits: joint limits (V, A, J), each (5,) (rad/s, rad/s^2, rad/s^3).
         step_time: the acceleration-step time of a curvature break (s).
 
@@ -295,11 +306,18 @@ def plan_feed(
     """
     V, A, J = limits
     n = len(samples)
-    caps = tuple(block_cap(s, f, V, A, J) for s, f in zip(samples, feeds, strict=True))
+    dwell = [k == "dwell" for k in kinds]
+    caps = tuple(
+        BlockCap(1.0, math.inf, math.inf, "dwell") if d else block_cap(s, f, V, A, J)
+        for s, f, d in zip(samples, feeds, dwell, strict=True)
+    )
     lengths = np.array([float(s.sigma[-1]) for s in samples])
     w = np.zeros(n + 1)
     why = ["start"] + [""] * (n - 1) + ["end"]
     for i in range(1, n):
+        if dwell[i] or dwell[i - 1]:
+            w[i], why[i] = 0.0, "dwell"
+            continue
         if kinds[i] != kinds[i - 1]:
             w[i], why[i] = 0.0, "tangent break"
             continue
@@ -307,14 +325,21 @@ def plan_feed(
         blocks = min(caps[i - 1].speed, caps[i].speed)
         w[i], why[i] = (cap, what) if cap < blocks else (blocks, "block cap")
     for b in range(n - 1, -1, -1):  # backward: every block can slow to the next junction
+        if dwell[b]:
+            continue
         u = reach(w[b + 1], w[b], lengths[b], caps[b].acceleration, caps[b].jerk)
         if u < w[b]:
             w[b], why[b] = u, "look-ahead"
     for b in range(n):  # forward: every block can reach its end junction's speed
+        if dwell[b]:
+            continue
         u = reach(w[b], w[b + 1], lengths[b], caps[b].acceleration, caps[b].jerk)
         if u < w[b + 1]:
             w[b + 1], why[b + 1] = u, "look-ahead"
-    arrays = [_profile(w[b], w[b + 1], lengths[b], caps[b]) for b in range(n)]
+    arrays = [
+        _hold(lengths[b]) if dwell[b] else _profile(w[b], w[b + 1], lengths[b], caps[b])
+        for b in range(n)
+    ]
     phase_times = np.array([a[0] for a in arrays])
     starts = np.concatenate([[0.0], np.cumsum(phase_times.sum(axis=1))])
     return FeedPlan(

@@ -261,6 +261,22 @@ class ProgramTrajectory:
         """Reference tool tip (N, 3) in B4-xyz (m)."""
         return self._states(t)[0]
 
+    def programmed_path(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """At times ``t`` (N,) (s), in the work frame: the programmed point (N, 3) (m), the tip
+        of the tool in effect (the model's tip plus its length offset along the tool axis), the
+        tool axis (N, 3) and each sample's block's line (N,)."""
+        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        b, sigma, _, _ = self.plan.evaluate(tt)
+        state = self._states(tt)
+        axis_w = state[3] @ self.rotation
+        first = np.array([blk.tool_offset_start for blk in self.blocks])
+        last = np.array([blk.tool_offset for blk in self.blocks])
+        length = np.array([blk.length for blk in self.blocks])
+        offset = first[b] + (last[b] - first[b]) * np.clip(sigma / length[b], 0.0, 1.0)
+        point = self.work.to_work(state[0]) + offset[:, None] * axis_w
+        lines = np.array([self.blocks[k].line for k in b])
+        return point, axis_w, lines
+
     def tool_axes(self, t: npt.ArrayLike) -> np.ndarray:
         """Reference tool axis (N, 3), unit, in B4-xyz."""
         return self._states(t)[3]
@@ -320,16 +336,29 @@ class ProgramTrajectory:
         rows: list[dict[str, Any]] = []
         plan = self.plan
         for i, (block, cap) in enumerate(zip(self.blocks, plan.caps, strict=True)):
-            unit = 6e4 if block.kind == "tip" else math.degrees(60.0)
+            unit = (
+                6e4 if block.kind == "tip" else 1.0 if block.kind == "dwell" else math.degrees(60.0)
+            )
             rows.append(
                 {
                     "line": block.line,
                     "n": block.n,
                     "code": block.code,
                     "kind": block.kind,
-                    "length": block.length * (1e3 if block.kind == "tip" else math.degrees(1)),
+                    "length": block.length
+                    * (
+                        1e3
+                        if block.kind == "tip"
+                        else 1.0
+                        if block.kind == "dwell"
+                        else math.degrees(1)
+                    ),
                     "feed_per_min": self._rate(block) * unit,
-                    "unit": "mm/min" if block.kind == "tip" else "deg/min",
+                    "unit": "mm/min"
+                    if block.kind == "tip"
+                    else "s/s (dwell)"
+                    if block.kind == "dwell"
+                    else "deg/min",
                     "cap_per_min": cap.speed * unit,
                     "peak_per_min": float(np.max(plan.vel[i])) * unit,
                     "limited_by": cap.limited_by,

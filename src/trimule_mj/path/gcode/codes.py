@@ -72,6 +72,7 @@ CODES = (
     Code("G1", "motion", "straight feed move to the end point", AXES),
     Code("G2", "motion", "clockwise arc (or helix) to the end point", (*AXES, *ARC_WORDS, "P")),
     Code("G3", "motion", "counter-clockwise arc (or helix)", (*AXES, *ARC_WORDS, "P")),
+    Code("G4", "non-modal", "dwell: hold the pose P seconds", ("P",)),
     Code("G17", "plane", "arcs in the XY plane", default=True, plane=Plane("XY", (0, 1, 2))),
     Code("G18", "plane", "arcs in the ZX plane", plane=Plane("ZX", (2, 0, 1))),
     Code("G19", "plane", "arcs in the YZ plane", plane=Plane("YZ", (1, 2, 0))),
@@ -85,12 +86,25 @@ CODES = (
     Code("G54", "work offset", "the work frame (the only work offset)", default=True),
     Code("G61", "path control", "exact stop at every corner", default=True),
     Code("G61.1", "path control", "exact path: exact stop at every corner"),
+    Code(
+        "G73", "motion", "drilling cycle with chip-breaking pecks of Q", ("X", "Y", "Z", "R", "Q")
+    ),
     Code("G80", "motion", "canned cycle off; no motion mode until the next motion code"),
+    Code("G81", "motion", "drilling cycle: feed to Z, rapid out", ("X", "Y", "Z", "R")),
+    Code("G82", "motion", "drilling cycle with a dwell of P at Z", ("X", "Y", "Z", "R", "P")),
+    Code(
+        "G83",
+        "motion",
+        "peck drilling cycle: pecks of Q, out to R between",
+        ("X", "Y", "Z", "R", "Q"),
+    ),
     Code("G90", "distance", "absolute end points", default=True),
     Code("G90.1", "arc distance", "absolute arc centres I J K"),
     Code("G91", "distance", "end points relative to the block's start"),
     Code("G91.1", "arc distance", "arc centres I J K relative to the arc start", default=True),
     Code("G94", "feed mode", "F is a rate per minute", default=True),
+    Code("G98", "return mode", "a canned cycle returns to the level it started at", default=True),
+    Code("G99", "return mode", "a canned cycle returns to its R level"),
     Code("M0", "stop", "program pause (the simulation does not wait)"),
     Code("M1", "stop", "optional pause (the simulation does not wait)"),
     Code("M2", "stop", "program end"),
@@ -113,9 +127,11 @@ WORDS: Mapping[str, str] = MappingProxyType(
         "S": "spindle speed",
         "T": "tool number",
         "H": "tool length offset number",
-        "P": "arc turns",
+        "P": "dwell time or arc turns",
+        "Q": "peck depth",
         **{letter: "axis word" for letter in AXES},
-        **{letter: "arc word" for letter in ARC_WORDS},
+        **{letter: "arc word" for letter in ARC_WORDS if letter != "R"},
+        "R": "arc radius or retract level",
     }
 )
 """Every supported word letter (besides G and M) and what it is, in the order messages list
@@ -123,7 +139,6 @@ them."""
 
 REFUSED_CODES: Mapping[str, str] = MappingProxyType(
     {
-        "G4": "dwell (a hold in the feed plan is not built yet)",
         "G5": "spline",
         "G10": "setting offsets and tables",
         "G33": "spindle-synchronised motion",
@@ -135,7 +150,7 @@ REFUSED_CODES: Mapping[str, str] = MappingProxyType(
         "G53": "machine coordinates",
         **{f"G{n}": "another work offset (G54 is the only one)" for n in range(55, 60)},
         "G64": "path blending (the planner stops exactly at corners)",
-        **{f"G{n}": "canned cycle" for n in range(81, 90)},
+        **{f"G{n}": "canned cycle (G81, G82, G83 and G73 are supported)" for n in range(84, 90)},
         "G92": "coordinate system offset",
         "G93": "inverse-time feed (F is a rate per minute, G94)",
         "G95": "feed per revolution (F is a rate per minute, G94)",
@@ -145,7 +160,6 @@ REFUSED_CODES: Mapping[str, str] = MappingProxyType(
 
 REFUSED_LETTERS: Mapping[str, str] = MappingProxyType(
     {
-        "Q": "parameter word",
         "L": "parameter word",
         "D": "cutter compensation number",
         "B": "axis not on this machine",

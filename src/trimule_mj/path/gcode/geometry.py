@@ -58,7 +58,7 @@ class Block:
         start: X Y Z (m), A C (rad) at the block start (5,).
         end: the same at the block end (5,).
         plane: "G17", "G18" or "G19", the plane active at the block.
-        kind: "tip" or "rotary".
+        kind: "tip", "rotary", or "dwell" (G4: the pose held; sigma is time, s).
         length: the range of sigma (m or rad), > 0.
         feed: programmed rate along sigma (m/s, or rad/s for a rotary block); inf for G0.
         center: arc centre (3,) (m) after projection onto the chord's bisector, at the start's
@@ -127,7 +127,7 @@ class Block:
                 (\\cos\\phi\\, e_1 + \\sin\\phi\\, e_2).
         """
         s = _sigma(sigma, self.length)
-        if self.kind == "rotary":
+        if self.kind in ("rotary", "dwell"):
             p = np.broadcast_to(self.start[:3], (s.size, 3)).copy()
             return p, np.zeros_like(p), np.zeros_like(p)
         if self.center is None:
@@ -167,7 +167,7 @@ class Block:
         """
         x = np.asarray(points, dtype=float).reshape(-1, 3)
         a = self.start[:3]
-        if self.kind == "rotary":
+        if self.kind in ("rotary", "dwell"):
             return np.linalg.norm(x - a, axis=1)
         if self.center is None:
             d = (self.end[:3] - a) / self.length
