@@ -494,7 +494,18 @@ def test_the_lists_and_the_start_state_come_from_the_declaration() -> None:
         "G98",
     ]
     assert SUBSET.letter_codes("I") == ("G2", "G3")
-    assert SUBSET.letter_codes("X") == ("G0", "G1", "G2", "G3", "G28", "G30")
+    assert SUBSET.letter_codes("X") == (
+        "G0",
+        "G1",
+        "G2",
+        "G3",
+        "G28",
+        "G30",
+        "G73",
+        "G81",
+        "G82",
+        "G83",
+    )
     assert SUBSET.letter_codes("F") == ()
     assert not set(gcode.G_CODES + gcode.M_CODES) & set(REFUSED_CODES)
     assert not set(WORDS) & set(REFUSED_LETTERS)
