@@ -217,3 +217,27 @@ def test_drilling_cycles_reach_every_hole_depth_in_the_planned_path(tmp_path: Pa
 def test_misused_cycle_and_dwell_words_are_refused(text: str, needle: str) -> None:
     with pytest.raises(InputError, match=needle):
         parse_program(text, "p.nc")
+
+
+@pytest.mark.parametrize(
+    ("text", "accepted"),
+    [
+        # A 5 mm arc: up to T = 0.0283 mm, not beyond (0.1 % of 5 mm is below T).
+        ("G2 X10 Y0 I5.014 J0", True),  # radii 5.014 / 4.986: 0.028 mm
+        ("G2 X10 Y0 I5.0145 J0", False),  # 0.029 mm
+        # A 100 mm arc: beyond T while within 0.1 % of the radius, up to 100 T.
+        ("G2 X200 Y0 I100.045 J0", True),  # radii 100.045 / 99.955: 0.09 mm, 0.09 %
+        ("G2 X200 Y0 I100.055 J0", False),  # 0.11 mm, 0.11 %
+        # A 5 m arc: 0.1 % would allow 5 mm, 100 T stops it at 2.83 mm.
+        ("G2 X10000 Y0 I5001.41 J0", True),  # 2.82 mm
+        ("G2 X10000 Y0 I5001.42 J0", False),  # 2.84 mm
+    ],
+)
+def test_arc_radius_mismatch_is_judged_by_the_rs274ngc_rule(text: str, accepted: bool) -> None:
+    program = f"G0 X0 Y0 Z0\nF600\n{text}\n"
+    if accepted:
+        (block,) = parse_program(program, "p.nc").blocks
+        assert block.end[0] == pytest.approx(float(text.split()[1][1:]) * 1e-3)
+    else:
+        with pytest.raises(InputError, match="RS274/NGC accepts up to 0.0282843 mm"):
+            parse_program(program, "p.nc")

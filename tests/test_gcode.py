@@ -262,7 +262,7 @@ ARCS = [
     ("F100\nG19 G2 Y0 Z10 J0 K5 X3", (0, 0, 5), -math.pi, 5, 3, (1, 0, 0)),
     ("F100\nG2 X0 Y0 I5 J0 Z-2", (5, 0, 0), -2 * math.pi, 5, -2, (0, 0, 1)),
     ("F100\nG3 X0 Y0 I0 J-4", (0, -4, 0), 2 * math.pi, 4, 0, (0, 0, 1)),
-    ("F100\nG2 X10 Y0 I5.02 J0", (5, 0, 0), -math.pi, 5, 0, (0, 0, 1)),  # projected
+    ("F100\nG2 X10 Y0 I5.01 J0", (5, 0, 0), -math.pi, 5, 0, (0, 0, 1)),  # projected
 ]
 
 
@@ -408,7 +408,8 @@ BAD = [
     (
         "F100\nN200 G2 X10 Y0 I5.06 J0",
         r"^p\.nc:2 \(N200\): I5\.06: radius to end 4\.94 mm differs from radius to start "
-        r"5\.06 mm by 0\.12 mm \(> 0\.05 mm\)$",
+        r"5\.06 mm by 0\.12 mm \(RS274/NGC accepts up to 0\.0282843 mm, or up to 100 times that "
+        r"within 0\.1 % of the radius\)$",
     ),
     (
         "G20 F10\nG2 X1 Y0 I0.55 J0",

@@ -20,7 +20,8 @@ any, and the word as written::
 
     part.nc:12 (N120): Q3: unsupported word; expected one of G0 G1 ... I J K R
     part.nc:20 (N200): I5.06: radius to end 4.94 mm differs from radius to start 5.06 mm by
-        0.12 mm (> 0.05 mm)
+        0.12 mm (RS274/NGC accepts up to 0.0282843 mm, or up to 100 times that within 0.1 %
+        of the radius)
     part.nc:3: column 9: "X1..2": not a number
 
 The modules: :mod:`~.codes` (the declaration), :mod:`~.lexer` (lines into words),

@@ -21,8 +21,27 @@ from trimule_mj.path.gcode.lexer import Line, Word
 from trimule_mj.path.gcode.units import Units
 
 RADIUS_TOL = 5e-5
-"""Largest difference between an arc's radius to its start and to its end (IJK format), and
-largest shortfall of an R-format radius against half the chord (m): 0.05 mm."""
+"""Largest shortfall of an R-format radius against half the chord (m): 0.05 mm."""
+
+CENTRE_RADIUS_TOL_MM = 2.0 * 0.01 * math.sqrt(2.0) * 1e-3
+"""RS274/NGC's tolerance T on an arc by offsets whose radius to the end differs from its
+radius to the start (m, in G21): 2 x 0.01 x sqrt(2) mm, LinuxCNC's default
+CENTER_ARC_RADIUS_TOLERANCE_MM. The difference is accepted up to T, or up to 100 T while it is
+at most :data:`SPIRAL_RELATIVE_TOL` of the larger radius (its ``arc_data_ijk``)."""
+
+CENTRE_RADIUS_TOL_INCH = 2.0 * 0.001 * math.sqrt(2.0) * 0.0254
+"""The same in G20 (m): 2 x 0.001 x sqrt(2) in, CENTER_ARC_RADIUS_TOLERANCE_INCH."""
+
+SPIRAL_RELATIVE_TOL = 0.001
+"""The relative share of that rule: 0.1 % of the larger radius (SPIRAL_RELATIVE_TOLERANCE)."""
+
+
+def radius_mismatch_accepted(r1: float, r2: float, inch: bool = False) -> bool:
+    """Whether radii ``r1`` to the start and ``r2`` to the end (m) of an arc by offsets are one
+    arc by RS274/NGC's rule (:data:`CENTRE_RADIUS_TOL_MM`)."""
+    tol = CENTRE_RADIUS_TOL_INCH if inch else CENTRE_RADIUS_TOL_MM
+    err = abs(r1 - r2)
+    return err <= tol or (err <= 100.0 * tol and err <= SPIRAL_RELATIVE_TOL * max(r1, r2))
 
 MIN_RADIUS = 1e-9
 """Smallest arc radius accepted (m)."""
@@ -46,7 +65,7 @@ def arc_centre(
 
     Raises:
         InputError: an offset out of the plane, R with offsets, neither, no in-plane end
-            point, radii that differ by more than :data:`RADIUS_TOL`, an R too short for the
+            point, radii that differ by more than :func:`radius_mismatch_accepted` accepts, an R too short for the
             chord or of zero, an R-format full circle, a radius below :data:`MIN_RADIUS`.
     """
     offsets, r_word = _arc_words(line, named, given, plane)
@@ -114,11 +133,14 @@ def _offset_centre(
     r1 = float(np.hypot(*(s - c)))
     r2 = float(np.hypot(*(e - c)))
     first = offsets[0]
-    if abs(r1 - r2) > RADIUS_TOL:
+    if not radius_mismatch_accepted(r1, r2, units.inch):
+        tol = CENTRE_RADIUS_TOL_INCH if units.inch else CENTRE_RADIUS_TOL_MM
         raise line.error(
             first,
             f"radius to end {units.length_text(r2)} differs from radius to start "
-            f"{units.length_text(r1)} by {units.length_text(abs(r1 - r2))} (> 0.05 mm)",
+            f"{units.length_text(r1)} by {units.length_text(abs(r1 - r2))} (RS274/NGC accepts "
+            f"up to {units.length_text(tol)}, or up to 100 times that within 0.1 % of the "
+            "radius)",
         )
     c = onto_bisector(s, e, c)
     radius = float(np.hypot(*(s - c)))
