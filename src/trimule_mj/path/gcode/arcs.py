@@ -64,9 +64,10 @@ def arc_centre(
     Without an in-plane end point an arc by offsets is a full circle (its end is its start).
 
     Raises:
-        InputError: an offset out of the plane, R with offsets, neither, no in-plane end
-            point, radii that differ by more than :func:`radius_mismatch_accepted` accepts, an R too short for the
-            chord or of zero, an R-format full circle, a radius below :data:`MIN_RADIUS`.
+        InputError: an offset out of the plane, R with offsets, neither, an R-format arc
+            without an in-plane end point, radii that differ by more than
+            :func:`radius_mismatch_accepted` accepts, an R too short for the chord or of zero,
+            an R-format full circle, a radius below :data:`MIN_RADIUS`.
     """
     offsets, r_word = _arc_words(line, named, given, plane)
     s, e = in_plane(start, plane.name), in_plane(end, plane.name)
