@@ -211,7 +211,10 @@ def test_drilling_cycles_reach_every_hole_depth_in_the_planned_path(tmp_path: Pa
         ("G0 X0 Y0 Z15\nF100\nG91 G81 X1 Y1 Z-5 R2\n", "canned cycles are read in G90 only"),
         ("G0 X0 Y0 Z15\nF100\nG1 X1 Q2\n", "Q2: peck depth in a G1 block"),
         ("G0 X0 Y0 Z15\nG4\n", "dwell without P"),
-        ("G0 X0 Y0 Z15\nF100\nG1 X1 P2\n", "P2: dwell time or arc turns in a G1 block"),
+        (
+            "G0 X0 Y0 Z15\nF100\nG1 X1 P2\n",
+            "P2: dwell time, arc turns or blending tolerance in a G1 block",
+        ),
     ],
 )
 def test_misused_cycle_and_dwell_words_are_refused(text: str, needle: str) -> None:
@@ -241,3 +244,62 @@ def test_arc_radius_mismatch_is_judged_by_the_rs274ngc_rule(text: str, accepted:
     else:
         with pytest.raises(InputError, match="RS274/NGC accepts up to 0.0282843 mm"):
             parse_program(program, "p.nc")
+
+
+def _polygon(tmp_path: Path, name: str, mode: str, sides: int = 360, r: float = 20.0) -> Path:
+    import math
+
+    angles = [2.0 * math.pi * k / sides for k in range(1, sides + 1)]
+    steps = [f"G1 X{r * math.cos(a):.6f} Y{r * math.sin(a):.6f}" for a in angles]
+    text = ["G21 G90 G17 G94", f"G0 X{r} Y0 Z0", "F1200", *([mode] if mode else []), *steps, "M30"]
+    path = tmp_path / f"{name}.nc"
+    path.write_text("\n".join(text) + "\n")
+    return path
+
+
+def test_a_360_gon_under_g64_runs_as_fast_as_its_circle_within_the_tolerance(
+    tmp_path: Path,
+) -> None:
+    """A CAM finishing pass of short segments: the 360-gon of radius 20 mm at F1200 under
+    G64 P0.005 takes at most 1.3 times the one-G3 circle's time (every vertex an exact stop
+    takes four times it), its planned path never more than 5 um from the polygon, every joint
+    within its speed, acceleration and jerk limits at every 1 kHz tick."""
+    blended = tm.load_program(_polygon(tmp_path, "g64", "G64 P0.005"))
+    exact = tm.load_program(_polygon(tmp_path, "g61", ""))
+    circle_file = tmp_path / "g3.nc"
+    circle_file.write_text("G21 G90 G17 G94\nG0 X20 Y0 Z0\nF1200\nG3 X20 Y0 I-20 J0\nM30\n")
+    circle = tm.load_program(circle_file)
+    assert blended.duration <= 1.3 * circle.duration
+    assert exact.duration > 3.0 * circle.duration
+    assert blended.planned_deviation() <= 5e-6
+    assert exact.planned_deviation() < 1e-15  # round-off: the planned path is the polygon
+    t = np.arange(0.0, blended.duration, 1e-3)
+    theta, rate, accel = blended.sample(t)
+    V, A, J = tm.RATE_LIMITS.joint_vectors()
+    assert np.all(np.abs(rate) <= V * (1 + 1e-9)) and np.all(np.abs(accel) <= A * (1 + 1e-9))
+    jerk = np.diff(accel, axis=0) / 1e-3  # a tick's mean jerk is at most its peak
+    assert np.all(np.abs(jerk) <= J * (1 + 1e-6))
+
+
+def test_g64_rounds_a_square_corner_by_at_most_p_and_g61_keeps_it_sharp(tmp_path: Path) -> None:
+    """A 90 deg corner under G64 P0.1 (mm): the planned path passes the corner 0.1 mm inside
+    it, tangent in and out, within 0.1 mm of the programmed path everywhere, and the run's contour error is measured against the sharp corner
+    as programmed, not the rounded one."""
+    program = tmp_path / "corner.nc"
+    # A move's corner at its end is blended by the mode the move was read in (as a
+    # controller issues each move with its termination): G61 on the Y20 move keeps the next
+    # corner sharp.
+    program.write_text("G0 X0 Y0 Z0\nF600\nG64 P0.1\nG1 X20\nG61 Y20\nX0\nY0\nM30\n")
+    traj = tm.load_program(program)
+    codes = [(b.code, b.center is not None) for b in traj.blocks]
+    assert codes == [("G1", False), ("G1", True), ("G1", False), ("G1", False), ("G1", False)]
+    arc = traj.blocks[1]
+    corner = np.array([0.02, 0.0])
+    mid = arc.evaluate(np.array([arc.length / 2]))[0][0][:2]
+    assert np.linalg.norm(mid - corner) == pytest.approx(1e-4, rel=1e-9)
+    # Its distance from the programmed path (the two lines) is less: 0.0707 mm at the middle.
+    assert 0.5e-4 < traj.planned_deviation() <= 1e-4
+    assert len(traj.program.programmed) == 4  # contour errors against these
+    rows = traj.block_rows()
+    assert rows[1]["w_in_per_min"] > 0.0 and rows[2]["w_in_per_min"] > 0.0  # no stop
+    assert rows[3]["w_in_per_min"] == 0.0  # G61 again: the next corner is an exact stop

@@ -379,7 +379,7 @@ def test_first_block_without_positioning_starts_at_zero() -> None:
 BAD = [
     ("G1 X1 F100\nL3", r"^p\.nc:2: L3: unsupported word \(parameter word\); expected one of G0 G1"),
     ("N10 G41 G1 X1 F100", r"^p\.nc:1 \(N10\): G41: unsupported code \(cutter radius"),
-    ("G64\nG1 X1 F100", r"^p\.nc:1: G64: unsupported code \(path blending"),
+    ("G64 P-1\nG1 X1 F100", r"^p\.nc:1: P-1: blending tolerance must be > 0"),
     ("G93 G1 X1 F100", r"^p\.nc:1: G93: unsupported code \(inverse-time feed"),
     ("G1 X1 F100\nN20 M6", r"^p\.nc:2 \(N20\): M6: tool change with no tool selected; expected"),
     ("T7", r"^p\.nc:1: T7: tool 7 is not in the tool table .*tools\.toml \(tools 1, 2, 3\)"),
@@ -469,8 +469,8 @@ SPEC = Path(__file__).resolve().parents[1] / "docs" / "specification.md"
 
 def test_the_lists_and_the_start_state_come_from_the_declaration() -> None:
     g_codes = (
-        "G0 G1 G2 G3 G4 G17 G18 G19 G20 G21 G28 G30 G40 G43 G49 G54 G61 G61.1 G73 G80 G81 G82 "
-        "G83 G90 G90.1 G91 G91.1 G94 G98 G99"
+        "G0 G1 G2 G3 G4 G17 G18 G19 G20 G21 G28 G30 G40 G43 G49 G54 G61 G61.1 G64 G73 G80 G81 "
+        "G82 G83 G90 G90.1 G91 G91.1 G94 G98 G99"
     )
     m_codes = "M0 M1 M2 M3 M4 M5 M6 M7 M8 M9 M30"
     assert gcode.G_CODES == tuple(g_codes.split())

@@ -266,15 +266,10 @@ class ProgramTrajectory:
         of the tool in effect (the model's tip plus its length offset along the tool axis), the
         tool axis (N, 3) and each sample's block's line (N,)."""
         tt = np.atleast_1d(np.asarray(t, dtype=float))
-        b, sigma, _, _ = self.plan.evaluate(tt)
         state = self._states(tt)
         axis_w = state[3] @ self.rotation
-        first = np.array([blk.tool_offset_start for blk in self.blocks])
-        last = np.array([blk.tool_offset for blk in self.blocks])
-        length = np.array([blk.length for blk in self.blocks])
-        offset = first[b] + (last[b] - first[b]) * np.clip(sigma / length[b], 0.0, 1.0)
-        point = self.work.to_work(state[0]) + offset[:, None] * axis_w
-        lines = np.array([self.blocks[k].line for k in b])
+        point = self.work.to_work(state[0]) + self.tool_offsets(tt)[:, None] * axis_w
+        lines = np.array([self.blocks[k].line for k in self.block_index(tt)])
         return point, axis_w, lines
 
     def tool_axes(self, t: npt.ArrayLike) -> np.ndarray:
@@ -303,12 +298,30 @@ class ProgramTrajectory:
 
     def contour_distance(self, points: npt.ArrayLike) -> np.ndarray:
         """Distance (N,) (m) from B4-xyz points to the programmed tip path: the least exact
-        distance to any block (:meth:`~trimule_mj.path.gcode.Block.distance`)."""
-        work = np.atleast_2d(self.work.to_work(points))
+        distance to any block as programmed, before G64's blending
+        (:meth:`~trimule_mj.path.gcode.Block.distance`; ``program.programmed``)."""
+        return self._work_distance(np.atleast_2d(self.work.to_work(points)))
+
+    def _work_distance(self, work: np.ndarray) -> np.ndarray:
         best = np.full(len(work), np.inf)
-        for block in self.blocks:
+        for block in self.program.programmed:
             best = np.minimum(best, block.distance(work))
         return best
+
+    def tool_offsets(self, t: npt.ArrayLike) -> np.ndarray:
+        """(N,) the tool length offset (m) in effect at times ``t`` (s) (G43 H; 0 under G49):
+        a run's cutting point is its modelled tip plus this along its tool axis."""
+        b, sigma, _, _ = self.plan.evaluate(t)
+        first = np.array([blk.tool_offset_start for blk in self.blocks])
+        last = np.array([blk.tool_offset for blk in self.blocks])
+        length = np.array([blk.length for blk in self.blocks])
+        return first[b] + (last[b] - first[b]) * np.clip(sigma / length[b], 0.0, 1.0)
+
+    def planned_deviation(self, dt: float = TICK) -> float:
+        """The planned path's largest distance (m) from the programmed one, sampled every
+        ``dt`` s: what G64's blending takes (0 under G61; the tracking error comes on top)."""
+        t = np.arange(0.0, self.duration + dt / 2, dt)
+        return float(np.max(self._work_distance(self.programmed_path(t)[0]), initial=0.0))
 
     def joint_limit_margins(self, n_samples: int = 1601) -> np.ndarray:
         """Smallest joint-limit margin per joint (5,) (rad) over ``n_samples`` uniform times."""

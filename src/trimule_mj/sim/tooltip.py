@@ -58,8 +58,9 @@ def tool_tip_errors(
     tip_r: np.ndarray | None,
 ) -> dict[str, np.ndarray]:
     """The per-tick tool-tip errors of a run: ``position`` (distance to the reference tip at
-    the same instant, m), ``contour`` (distance to the reference curve, m) and ``tilt`` (angle
-    of the plant's axis from the reference axis, rad), each (n,).
+    the same instant, m), ``contour`` (distance of the cutting point, the tip of the tool in
+    effect, to the programmed curve, m) and ``tilt`` (angle of the plant's axis from the
+    reference axis, rad), each (n,).
 
     Args:
         tip: (n, 3) plant tool tip (m). axis: (n, 3) plant tool axis. t: (n,) tick times (s).
@@ -67,9 +68,11 @@ def tool_tip_errors(
         tip_r: ``trajectory.tool_tip(t)`` if already sampled (n, 3) (m), else None.
     """
     tip_r = trajectory.tool_tip(t) if tip_r is None else tip_r
+    offsets = getattr(trajectory, "tool_offsets", None)  # G43 H: the cutting point's offset
+    cutting = tip if offsets is None else tip + offsets(t)[:, None] * axis
     return {
         "position": np.linalg.norm(tip - tip_r, axis=1),
-        "contour": trajectory.contour_distance(tip),
+        "contour": trajectory.contour_distance(cutting),
         "tilt": axis_angle(axis, trajectory.tool_axes(t)),
     }
 

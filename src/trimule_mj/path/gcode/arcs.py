@@ -43,6 +43,7 @@ def radius_mismatch_accepted(r1: float, r2: float, inch: bool = False) -> bool:
     err = abs(r1 - r2)
     return err <= tol or (err <= 100.0 * tol and err <= SPIRAL_RELATIVE_TOL * max(r1, r2))
 
+
 MIN_RADIUS = 1e-9
 """Smallest arc radius accepted (m)."""
 

@@ -86,6 +86,7 @@ CODES = (
     Code("G54", "work offset", "the work frame (the only work offset)", default=True),
     Code("G61", "path control", "exact stop at every corner", default=True),
     Code("G61.1", "path control", "exact path: exact stop at every corner"),
+    Code("G64", "path control", "blend corners within P (default 0.01 mm)", ("P",)),
     Code(
         "G73", "motion", "drilling cycle with chip-breaking pecks of Q", ("X", "Y", "Z", "R", "Q")
     ),
@@ -127,7 +128,7 @@ WORDS: Mapping[str, str] = MappingProxyType(
         "S": "spindle speed",
         "T": "tool number",
         "H": "tool length offset number",
-        "P": "dwell time or arc turns",
+        "P": "dwell time, arc turns or blending tolerance",
         "Q": "peck depth",
         **{letter: "axis word" for letter in AXES},
         **{letter: "arc word" for letter in ARC_WORDS if letter != "R"},
@@ -149,7 +150,6 @@ REFUSED_CODES: Mapping[str, str] = MappingProxyType(
         "CAM posts write it with G40",
         "G53": "machine coordinates",
         **{f"G{n}": "another work offset (G54 is the only one)" for n in range(55, 60)},
-        "G64": "path blending (the planner stops exactly at corners)",
         **{f"G{n}": "canned cycle (G81, G82, G83 and G73 are supported)" for n in range(84, 90)},
         "G92": "coordinate system offset",
         "G93": "inverse-time feed (F is a rate per minute, G94)",

@@ -74,6 +74,8 @@ class Block:
         tool_offset_start: the offset in effect at the block's start: a block that changes the
             offset takes it up linearly along sigma (as a controller applies a new tool length
             offset over the next move), so the placed path stays continuous.
+        blend_tolerance: G64's tolerance (m) at the block's end corner (0: G61, an exact stop;
+            :mod:`~trimule_mj.path.gcode.blending`).
     """
 
     line: int
@@ -94,6 +96,7 @@ class Block:
     rise: float
     tool_offset: float = 0.0
     tool_offset_start: float = 0.0
+    blend_tolerance: float = 0.0
 
     def offset(self, sigma: npt.ArrayLike) -> tuple[np.ndarray, float]:
         """The tool length offset (N,) (m) at ``sigma`` (N,) and its derivative d/dsigma."""

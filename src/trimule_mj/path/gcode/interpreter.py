@@ -8,6 +8,7 @@ Which codes exist, their groups and the letters each takes come from a
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -17,6 +18,7 @@ import numpy as np
 
 from trimule_mj.errors import InputError
 from trimule_mj.path.gcode.arcs import arc_centre
+from trimule_mj.path.gcode.blending import DEFAULT_TOLERANCE, blend_corners
 from trimule_mj.path.gcode.codes import AXES, SUBSET, Subset
 from trimule_mj.path.gcode.geometry import MIN_MOVE, ArcShape, Block, arc_shape, frozen
 from trimule_mj.path.gcode.lexer import Line, Word, lines
@@ -61,7 +63,11 @@ class Program:
 
     Attributes:
         source: the file name, for messages.
-        blocks: the motion blocks in order (a block that moves nothing is dropped and noted).
+        blocks: the motion blocks in order (a block that moves nothing is dropped and noted),
+            the corners under G64 rounded (:func:`~trimule_mj.path.gcode.blending.blend_corners`):
+            the path the planner times.
+        programmed: the same before blending: the path as programmed, which contour errors
+            are measured against.
         events: the M3, M5 and M30 events in order.
         start: the start pose X Y Z (m) A C (rad) (5,): the end of a first motion block that is
             a G0 with X, Y and Z in G90 (that move is not a block), else all zero.
@@ -70,6 +76,7 @@ class Program:
 
     source: str
     blocks: tuple[Block, ...]
+    programmed: tuple[Block, ...]
     events: tuple[Event, ...]
     start: np.ndarray
     notes: tuple[str, ...]
@@ -104,10 +111,14 @@ def parse_program(
             f"{source}: no motion block to run; expected a G0, G1, G2 or G3 move"
             + (" after the initial positioning" if state.notes else "")
         )
+    blocks, first = blend_corners(state.blocks)
     return Program(
         source=source,
-        blocks=tuple(state.blocks),
-        events=tuple(state.events),
+        blocks=blocks,
+        programmed=tuple(state.blocks),
+        events=tuple(
+            dataclasses.replace(e, block_index=first[e.block_index]) for e in state.events
+        ),
         start=frozen(state.start),
         notes=tuple(state.notes),
     )
@@ -130,6 +141,7 @@ class Interpreter:
         self.tool_selected: int | None = None
         self.tool_offset = 0.0
         self.cycle: dict[str, float] = {}
+        self.blend = 0.0
         self.modal: dict[str, str] = dict(subset.defaults)
         self.units = Units(inch=self.modal.get("units") == "G20")
         self.feed_tip: float | None = None
@@ -212,6 +224,14 @@ class Interpreter:
                 self.modal[group] = name
         self.units = Units(inch=self.modal.get("units") == "G20")
         self._tools(line, codes, given)
+        if "path control" in codes:
+            name, word = codes["path control"]
+            self.blend = 0.0
+            if name == "G64":
+                p = given.get("P")
+                if p is not None and not (math.isfinite(p.value) and p.value > 0.0):
+                    raise line.error(p, "blending tolerance must be > 0")
+                self.blend = DEFAULT_TOLERANCE if p is None else self.units.to_m(p.value)
         if "F" in given:
             f = given["F"]
             if not f.value > 0.0:
@@ -478,6 +498,7 @@ class Interpreter:
             rise=0.0 if arc is None else float(arc.rise),
             tool_offset=self.tool_offset,
             tool_offset_start=self.blocks[-1].tool_offset if self.blocks else self.tool_offset,
+            blend_tolerance=self.blend,
         )
 
     def straight(

@@ -1,0 +1,141 @@
+"""Corner blending within a tolerance (G64 P): a corner between two straight feed moves is
+rounded by the arc tangent to both that leaves the corner by at most P.
+
+At a corner of turning angle phi (the angle between the two moves' directions u1, u2) the
+arc of radius r tangent to both lines touches them d = r tan(phi / 2) before and after the
+corner and passes the corner at r (1 / cos(phi / 2) - 1). With that distance at P,
+
+.. math:: r = \\frac{P}{1/\\cos(\\phi/2) - 1}, \\qquad d = r \\tan(\\phi / 2),
+
+and d is capped at half of each move (a move may be rounded at both ends), r then following
+from d. So the planned path leaves the programmed one by at most P, at the corner only, and is
+tangent-continuous there: the planner runs through it at the speed the arc's curvature allows
+instead of stopping (:mod:`~trimule_mj.path.planner`). A 360-gon of 0.35 mm sides becomes the
+circle it approximates, its moves consumed whole by the arcs.
+
+A corner is blended when the move before it is under G64 (its tolerance, P or
+:data:`DEFAULT_TOLERANCE`), both moves are straight feed moves (G1) of the tool tip in the same
+tool length offset, the head holds still over both (A and C constant and equal), and the
+corner's plane is one of the three principal planes (its normal along X, Y or Z: the arcs are
+G17, G18 or G19 arcs). Every other corner stays an exact stop, as under G61. Units: m, rad.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from trimule_mj.path.gcode.geometry import MIN_MOVE, Block, frozen
+
+DEFAULT_TOLERANCE = 1e-5
+"""G64 without P: the corners' tolerance (m), 0.01 mm (RS274/NGC's own G64 without P keeps
+the best speed whatever the deviation; this planner keeps a stated bound)."""
+
+PLANE_OF_NORMAL = {0: "G19", 1: "G18", 2: "G17"}
+"""The arc plane whose normal is axis k."""
+
+PARALLEL_TOL = 1e-9
+"""A corner's normal is along an axis when its other components are below this (unit)."""
+
+
+def _corner(a: Block, b: Block) -> tuple[np.ndarray, np.ndarray, float, int] | None:
+    """(u1, u2, phi, normal axis) of the corner between ``a`` and ``b``, or None if it is not
+    blended (module docstring)."""
+    if a.blend_tolerance <= 0.0 or a.kind != "tip" or b.kind != "tip":
+        return None
+    if a.center is not None or b.center is not None or a.code != "G1" or b.code != "G1":
+        return None
+    if a.tool_offset != b.tool_offset or a.tool_offset_start != a.tool_offset:
+        return None
+    if not (np.array_equal(a.start[3:], a.end[3:]) and np.array_equal(b.start[3:], b.end[3:])):
+        return None
+    if not np.array_equal(a.end[3:], b.start[3:]):
+        return None
+    u1 = (a.end[:3] - a.start[:3]) / a.length
+    u2 = (b.end[:3] - b.start[:3]) / b.length
+    n = np.cross(u1, u2)
+    sin = float(np.linalg.norm(n))
+    phi = math.atan2(sin, float(u1 @ u2))
+    if sin < PARALLEL_TOL or phi > math.pi - 1e-6:
+        return None  # collinear (nothing to blend) or a reversal (no tangent arc)
+    n = n / sin
+    axis = int(np.argmax(np.abs(n)))
+    if np.any(np.abs(np.delete(n, axis)) > PARALLEL_TOL):
+        return None
+    return u1, u2, phi, axis
+
+
+def blend_corners(blocks: Sequence[Block]) -> tuple[tuple[Block, ...], list[int]]:
+    """The blocks with every blended corner rounded (module docstring); the others as given.
+    A move the arcs consume whole is dropped; every arc keeps its move's line and words.
+
+    Returns:
+        (the blocks, where each given block starts among them): index k of the second list is
+        the new index of block k's first piece (or of what follows it, if it was consumed), and
+        its last entry is the new count.
+    """
+    pieces: list[list[float | np.ndarray]] = []  # per block: [start, end] of its tip
+    for b in blocks:
+        pieces.append([b.start.copy(), b.end.copy()])
+    arcs: dict[int, Block] = {}
+    for i in range(len(blocks) - 1):
+        a, b = blocks[i], blocks[i + 1]
+        found = _corner(a, b)
+        if found is None:
+            continue
+        u1, u2, phi, axis = found
+        half = math.tan(phi / 2.0)
+        r = a.blend_tolerance / (1.0 / math.cos(phi / 2.0) - 1.0)
+        d = min(r * half, a.length / 2.0, b.length / 2.0)
+        r = d / half
+        corner = a.end[:3]
+        p1, p2 = corner - d * u1, corner + d * u2
+        inward = (u2 - u1) / float(np.linalg.norm(u2 - u1))
+        centre = corner + inward * (r / math.cos(phi / 2.0))
+        start, end = a.end.copy(), b.start.copy()
+        start[:3], end[:3] = p1, p2
+        pieces[i][1] = start
+        pieces[i + 1][0] = end
+        n = np.zeros(3)
+        n[axis] = 1.0
+        sign = 1.0 if float(np.cross(u1, u2)[axis]) > 0.0 else -1.0
+        arcs[i] = dataclasses.replace(
+            a,
+            text=f"{a.text} (G64 blend)",
+            words=a.words,
+            start=frozen(start),
+            end=frozen(end),
+            plane=PLANE_OF_NORMAL[axis],
+            length=float(r * phi),
+            center=frozen(_in_plane_centre(centre, start, n)),
+            normal=frozen(n),
+            radius=float(r),
+            sweep=float(sign * phi),
+            rise=0.0,
+        )
+    out: list[Block] = []
+    first: list[int] = []
+    for i, b in enumerate(blocks):
+        first.append(len(out))
+        s, e = pieces[i]
+        assert isinstance(s, np.ndarray) and isinstance(e, np.ndarray)
+        if b.center is None and b.kind == "tip" and (i in arcs or (i > 0 and i - 1 in arcs)):
+            length = float(np.linalg.norm(e[:3] - s[:3]))
+            if length > MIN_MOVE:
+                out.append(dataclasses.replace(b, start=frozen(s), end=frozen(e), length=length))
+        else:
+            out.append(b)
+        if i in arcs:
+            out.append(arcs[i])
+    return tuple(out), [*first, len(out)]
+
+
+def _in_plane_centre(centre: np.ndarray, start: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """The arc centre at the start's height along the normal (as :class:`Block` keeps it)."""
+    c = centre.copy()
+    k = int(np.argmax(normal))
+    c[k] = start[k]
+    return c
