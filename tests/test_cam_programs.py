@@ -283,8 +283,8 @@ def test_a_360_gon_under_g64_runs_as_fast_as_its_circle_within_the_tolerance(
 
 def test_g64_rounds_a_square_corner_by_at_most_p_and_g61_keeps_it_sharp(tmp_path: Path) -> None:
     """A 90 deg corner under G64 P0.1 (mm): the planned path passes the corner 0.1 mm inside
-    it, tangent in and out, within 0.1 mm of the programmed path everywhere, and the run's contour error is measured against the sharp corner
-    as programmed, not the rounded one."""
+    it, tangent in and out, within 0.1 mm of the programmed path everywhere, and the run's
+    contour error is measured against the sharp corner as programmed, not the rounded one."""
     program = tmp_path / "corner.nc"
     # A move's corner at its end is blended by the mode the move was read in (as a
     # controller issues each move with its termination): G61 on the Y20 move keeps the next
