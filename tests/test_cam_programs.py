@@ -303,3 +303,41 @@ def test_g64_rounds_a_square_corner_by_at_most_p_and_g61_keeps_it_sharp(tmp_path
     rows = traj.block_rows()
     assert rows[1]["w_in_per_min"] > 0.0 and rows[2]["w_in_per_min"] > 0.0  # no stop
     assert rows[3]["w_in_per_min"] == 0.0  # G61 again: the next corner is an exact stop
+
+
+def test_a_program_out_of_the_workspace_is_named_with_its_heading_and_fit_places_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A rectangle programmed 200-260 mm out along X: refused naming the block, where it
+    leaves, heading which way, how much of the block is left, the limit, and what to do;
+    with --fit (its bounding box centred on the work zero) it plans."""
+    program = tmp_path / "far.nc"
+    program.write_text("G0 X200 Y0 Z0\nF600\nG1 X260\nY20\nX200\nY0\nM30\n")
+    out = tmp_path / "plan"
+    assert main(["path", "--file", str(program), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and not out.exists()
+    assert f"{program}:4: Y20: leaves the workspace" in err[0]
+    assert "heading +Y" in err[0] and "mm before the block's end" in err[0]
+    assert "--fit centres the program on the work zero" in err[0]
+    assert main(["path", "--file", str(program), "--fit", "--out", str(out)]) == 0
+    fitted = tm.load_program(program, fit=True)
+    from trimule_mj.path.work import default_work_offset
+
+    start = default_work_offset().to_work(fitted.tool_tip(np.array([0.0])))[0]
+    np.testing.assert_allclose(1e3 * start, (-30.0, -10.0, 0.0), atol=1e-6)  # box centred
+
+
+def test_the_bundled_drilling_and_finishing_programs(tmp_path: Path) -> None:
+    """paths/drill.nc (a bolt-hole circle, pecked, tool 3's offset) reaches its six hole
+    depths; paths/finish.nc (720 short moves under G64 P0.005) stays within 5 um of its
+    polygon and runs near its feed: no vertex stops it."""
+    from trimule_mj.path.programs import bundled_program_path
+
+    drill = tm.load_program(bundled_program_path("drill.nc"))
+    bottoms = [b for b in drill.blocks if b.code == "G1" and b.end[2] == pytest.approx(-0.01)]
+    assert len(bottoms) == 6
+    finish = tm.load_program(bundled_program_path("finish.nc"))
+    assert finish.planned_deviation() <= 5e-6
+    cutting = [r for r in finish.block_rows() if r["code"] == "G1" and r["line"] > 10]
+    assert sum(r["w_in_per_min"] == 0.0 for r in cutting) <= 2  # the plunge and its corner

@@ -210,6 +210,7 @@ def _reference(args: argparse.Namespace) -> Reference:
         work_origin=args.work_offset,
         work_tilt=args.work_tilt,
         tools=getattr(args, "tools", None),
+        fit=getattr(args, "fit", False),
     )
 
 

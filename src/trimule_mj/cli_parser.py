@@ -54,6 +54,12 @@ def _path_arguments(p: argparse.ArgumentParser, flag: str = "--path") -> None:
         help="a program's tool table, what T, M6 and G43 H read (default: the bundled "
         "trimule_mj/path/data/tools.toml; docs/specification.md 7.4)",
     )
+    p.add_argument(
+        "--fit",
+        action="store_true",
+        help="place a program so that its bounding box's centre is at the work zero (the "
+        "default P3, or --work-offset)",
+    )
 
 
 def _torques_arguments(p: argparse.ArgumentParser) -> None:

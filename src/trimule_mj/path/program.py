@@ -65,6 +65,20 @@ def _where(source: str, block: Block) -> str:
     return f"{source}:{block.line}{n}"
 
 
+def _heading(direction: np.ndarray) -> str:
+    """The work axes a direction mostly runs along ("+X", "-Y+Z"): each above a third of its
+    largest component; "" for no motion."""
+    d = np.asarray(direction, dtype=float)
+    big = float(np.max(np.abs(d)))
+    if big == 0.0:
+        return ""
+    return "".join(
+        f"{'+' if v > 0 else '-'}{axis}"
+        for axis, v in zip("XYZ", d, strict=True)
+        if abs(v) > big / 3.0
+    )
+
+
 def _named_word(block: Block) -> str:
     """The block's end-point word that moved its axis furthest, as written ("X300")."""
     move = np.abs(block.end - block.start)
@@ -159,11 +173,20 @@ class ProgramTrajectory:
             tip_w = self.work.to_work(tips[k][None])[0]
             ac = np.degrees(block.angles(sigma[k : k + 1])[0][0])
             frac = 100.0 * sigma[k] / block.length
+            beyond = 1e3 * (block.length - sigma[k]) if block.kind == "tip" else 0.0
+            heading = _heading(block.evaluate(sigma[k : k + 1])[1][0])
             raise InputError(
                 f"{_where(self.program.source, block)}: {_named_word(block)}: leaves the "
                 f"workspace {frac:.0f} % along the block at tool tip "
                 f"({', '.join(f'{1e3 * v:.6g}' for v in tip_w)}) mm (work), "
-                f"A {ac[0]:.6g} C {ac[1]:.6g} deg: {exc}"
+                f"A {ac[0]:.6g} C {ac[1]:.6g} deg"
+                + (
+                    f", heading {heading}, {beyond:.3g} mm before the block's end"
+                    if heading
+                    else ""
+                )
+                + f": {exc}; --fit centres the program on the work zero, --work-offset X,Y,Z "
+                "moves it"
             ) from None
         raise InputError(  # the batch refused a pose no single check refuses
             f"{_where(self.program.source, block)}: {_named_word(block)}: the block's poses "

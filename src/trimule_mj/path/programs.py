@@ -15,7 +15,7 @@ from trimule_mj.parameters import (
     RateLimits,
     TriMuleParameters,
 )
-from trimule_mj.path.gcode import parse_program
+from trimule_mj.path.gcode import Program, parse_program
 from trimule_mj.path.program import ProgramTrajectory, Reference
 from trimule_mj.path.work import WorkOffset, default_work_offset
 
@@ -30,6 +30,7 @@ def load_program(
     work: WorkOffset | None = None,
     limits: RateLimits = RATE_LIMITS,
     tools: str | os.PathLike[str] | None = None,
+    fit: bool = False,
 ) -> ProgramTrajectory:
     """A G-code program file as a closed-loop reference (exit-2 errors name file and line).
 
@@ -56,10 +57,24 @@ def load_program(
 
     table = load_tools(tools)  # a bad tool table: exit 2 before the program is read
     program = parse_program(text, str(file), tools=table)
+    if fit:
+        work = fitted_work_offset(program, default_work_offset(params) if work is None else work)
     try:
         return ProgramTrajectory(program, params, work, limits, name=path.stem)
     except SimulationError as exc:
         raise SimulationError(f"{file}: planning the feed failed: {exc}") from None
+
+
+def fitted_work_offset(program: Program, work: WorkOffset) -> WorkOffset:
+    """``work`` moved so that the centre of the program's bounding box (its blocks' tip path,
+    sampled, work frame) sits at ``work``'s zero: ``--fit``."""
+    points = [program.start[None, :3]]
+    for block in program.blocks:
+        points.append(block.evaluate(np.linspace(0.0, block.length, 33))[0])
+    cloud = np.concatenate(points)
+    centre = 0.5 * (cloud.min(axis=0) + cloud.max(axis=0))
+    origin = np.asarray(work.origin) - work.rotation @ centre
+    return WorkOffset(tuple(float(v) for v in origin), work.tilt)  # type: ignore[arg-type]
 
 
 def load_reference(
@@ -69,6 +84,7 @@ def load_reference(
     work_origin: tuple[float, float, float] | None = None,
     work_tilt: float | None = None,
     tools: str | os.PathLike[str] | None = None,
+    fit: bool = False,
 ) -> Reference:
     """What ``--path FILE`` names: None the paper's S path, ``excitation`` the bundled
     excitation (:mod:`trimule_mj.path.excitation`), a ``.toml`` path file
@@ -76,7 +92,8 @@ def load_reference(
     ``base_frequency_hz``), or a G-code program (:data:`PROGRAM_SUFFIXES`,
     :func:`load_program`), its work frame moved to ``work_origin`` (B4-xyz, m) and tilted by
     ``work_tilt`` (rad) where given (defaults: :func:`default_work_offset`), its T and G43 H
-    read from the tool table ``tools`` (None: the bundled one).
+    read from the tool table ``tools`` (None: the bundled one); ``fit``: its bounding box's
+    centre moved onto that work zero (:func:`fitted_work_offset`).
 
     Raises:
         InputError: an unknown suffix, a work offset for something that is not a program, or
@@ -101,10 +118,10 @@ def load_reference(
             base.origin if work_origin is None else work_origin,
             base.tilt if work_tilt is None else work_tilt,
         )
-        return load_program(file, params, work=work, tools=tools)
-    if tools is not None:
+        return load_program(file, params, work=work, tools=tools, fit=fit)
+    if tools is not None or fit:
         raise InputError(
-            f"--tools is a G-code program's tool table ({', '.join(PROGRAM_SUFFIXES)}), not "
+            f"--tools and --fit are for a G-code program ({', '.join(PROGRAM_SUFFIXES)}), not "
             f"for {'the S path' if file is None else file}"
         )
     if moved:
@@ -126,7 +143,7 @@ def load_reference(
     return load_path(file, params)
 
 
-BUNDLED_PROGRAMS = ("s_path.nc", "pocket.nc", "five_axis.nc")
+BUNDLED_PROGRAMS = ("s_path.nc", "pocket.nc", "five_axis.nc", "drill.nc", "finish.nc")
 """The part programs in ``paths/`` (docs/specification.md section 7.4)."""
 
 
