@@ -341,3 +341,28 @@ def test_the_bundled_drilling_and_finishing_programs(tmp_path: Path) -> None:
     assert finish.planned_deviation() <= 5e-6
     cutting = [r for r in finish.block_rows() if r["code"] == "G1" and r["line"] > 10]
     assert sum(r["w_in_per_min"] == 0.0 for r in cutting) <= 2  # the plunge and its corner
+
+
+def test_work_offsets_g10_g54_to_g59_and_g53() -> None:
+    """G10 L2 P2 puts G55's zero at X10 Y5 Z0 of machine coordinates (the placed work frame,
+    where every offset starts at zero); G10 L20 P3 makes the current position read X0 Y0 in
+    G56; G53 moves in machine coordinates for its block only."""
+    text = (
+        "G0 X0 Y0 Z0\nF600\nG10 L2 P2 X10 Y5\nG55 G1 X0 Y0\nX2\nG10 L20 P3 X0 Y0\n"
+        "G56 G1 X1\nG53 G1 X0 Y0\nG1 X3\nG54 G1 X0\nM30\n"
+    )
+    ends = [tuple(np.round(1e3 * b.end[:2], 9)) for b in parse_program(text, "p.nc").blocks]
+    assert ends == [(10.0, 5.0), (12.0, 5.0), (13.0, 5.0), (0.0, 0.0), (15.0, 0.0), (0.0, 0.0)]
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("G0 X0 Y0 Z0\nG10 P2 X1\n", "expected L2 or L20"),
+        ("G0 X0 Y0 Z0\nG10 L2 P7 X1\n", "P7: expected P1 to P6"),
+        ("G0 X0 Y0 Z0\nG10 L2 P2 A1\n", "A1: axis word with no motion code active"),
+    ],
+)
+def test_misused_work_offset_words_are_refused(text: str, needle: str) -> None:
+    with pytest.raises(InputError, match=needle):
+        parse_program(text, "p.nc")

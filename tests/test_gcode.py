@@ -377,7 +377,10 @@ def test_first_block_without_positioning_starts_at_zero() -> None:
 # T12 (parse level): refusals name the line, the word and its value
 
 BAD = [
-    ("G1 X1 F100\nL3", r"^p\.nc:2: L3: unsupported word \(parameter word\); expected one of G0 G1"),
+    (
+        "G1 X1 F100\nB3",
+        r"^p\.nc:2: B3: unsupported word \(axis not on this machine\); expected one",
+    ),
     ("N10 G41 G1 X1 F100", r"^p\.nc:1 \(N10\): G41: unsupported code \(cutter radius"),
     ("G64 P-1\nG1 X1 F100", r"^p\.nc:1: P-1: blending tolerance must be > 0"),
     ("G93 G1 X1 F100", r"^p\.nc:1: G93: unsupported code \(inverse-time feed"),
@@ -390,7 +393,7 @@ BAD = [
     ("F100\nG2 X2 I1 P0", r"^p\.nc:2: P0: arc turns must be a whole number >= 1"),
     ("G80\nX1", r"^p\.nc:2: X1: axis word with no motion code active"),
     ("G0 X0 Y0 Z0\nG4 P-1", r"^p\.nc:2: P-1: dwell time must be >= 0 s"),
-    ("G55 G1 X1 F100", r"^p\.nc:1: G55: unsupported code \(another work offset"),
+    ("G10 L2 P0 X1", r"^p\.nc:1: P0: expected P1 to P6 \(G54 to G59\) with G10"),
     ("G0 G1 X1 F100", r"^p\.nc:1: G1: a second motion code on this line \(after G0\)"),
     ("G20 G21", r"^p\.nc:1: G21: a second units code on this line \(after G20\)"),
     ("M3 M5", r"^p\.nc:1: M5: a second spindle code on this line \(after M3\)"),
@@ -469,8 +472,8 @@ SPEC = Path(__file__).resolve().parents[1] / "docs" / "specification.md"
 
 def test_the_lists_and_the_start_state_come_from_the_declaration() -> None:
     g_codes = (
-        "G0 G1 G2 G3 G4 G17 G18 G19 G20 G21 G28 G30 G40 G43 G49 G54 G61 G61.1 G64 G73 G80 G81 "
-        "G82 G83 G90 G90.1 G91 G91.1 G94 G98 G99"
+        "G0 G1 G2 G3 G4 G10 G17 G18 G19 G20 G21 G28 G30 G40 G43 G49 G53 G54 G55 G56 G57 G58 "
+        "G59 G61 G61.1 G64 G73 G80 G81 G82 G83 G90 G90.1 G91 G91.1 G94 G98 G99"
     )
     m_codes = "M0 M1 M2 M3 M4 M5 M6 M7 M8 M9 M30"
     assert gcode.G_CODES == tuple(g_codes.split())
@@ -478,7 +481,7 @@ def test_the_lists_and_the_start_state_come_from_the_declaration() -> None:
     assert gcode.MOTION_CODES == ("G0", "G1", "G2", "G3", "G73", "G80", "G81", "G82", "G83")
     assert gcode.PLANES == ("G17", "G18", "G19")
     assert gcode.EXPECTED == (
-        f"expected one of {g_codes} {m_codes} N O F S T H P Q X Y Z A C I J K R"
+        f"expected one of {g_codes} {m_codes} N O F S T H P Q L X Y Z A C I J K R"
     )
     # docs/specification.md 7.4: "The modal state starts as G17 G21 G40 G49 G54 G61 G90 G91.1
     # G94 G98"
@@ -502,6 +505,7 @@ def test_the_lists_and_the_start_state_come_from_the_declaration() -> None:
         "G3",
         "G28",
         "G30",
+        "G10",
         "G73",
         "G81",
         "G82",
@@ -561,36 +565,36 @@ def test_the_modal_motion_code_decides_which_letters_a_line_takes() -> None:
 
 def _with_dwell() -> Subset:
     """The subset and a throwaway G5 that alone takes L: one declaration and one word."""
-    spline = Code("G5", "non-modal", "a spline of L segments", takes=("L",))
+    spline = Code("G5", "non-modal", "a spline of L segments", takes=("E",))
     return Subset(
         codes=(*CODES, spline),
-        words={**WORDS, "L": "segment count"},
+        words={**WORDS, "E": "segment count"},
         refused_codes={k: v for k, v in REFUSED_CODES.items() if k != "G5"},
-        refused_letters={k: v for k, v in REFUSED_LETTERS.items() if k != "L"},
+        refused_letters={k: v for k, v in REFUSED_LETTERS.items() if k != "E"},
     )
 
 
 def test_a_letter_one_code_takes_is_refused_on_a_line_without_that_code() -> None:
     subset = _with_dwell()
-    p = parse_program("F100\nG1 X1\nN30 G5 L2\nG1 X2", "p.nc", subset)
+    p = parse_program("F100\nG1 X1\nN30 G5 E2\nG1 X2", "p.nc", subset)
     assert [(b.line, b.code, dict(b.words)) for b in p.blocks] == [
         (2, "G1", {"X": "1"}),
         (4, "G1", {"X": "2"}),
     ]
     refusals = {
-        "F100\nN30 G1 X1 L2": "p.nc:2 (N30): L2: segment count in a G1 block; expected G5 on "
+        "F100\nN30 G1 X1 E2": "p.nc:2 (N30): E2: segment count in a G1 block; expected G5 on "
         "this line",
-        # G5 is not modal: its L does not carry to the next line
-        "F100\nG1 X1\nG5 L1\nX2 L2": "p.nc:4: L2: segment count in a G1 block; expected G5 on "
+        # G5 is not modal: its E does not carry to the next line
+        "F100\nG1 X1\nG5 E1\nX2 E2": "p.nc:4: E2: segment count in a G1 block; expected G5 on "
         "this line",
-        "L2": "p.nc:1: L2: segment count with no code that takes it; expected G5 on this line",
+        "E2": "p.nc:1: E2: segment count with no code that takes it; expected G5 on this line",
     }
     for text, message in refusals.items():
         with pytest.raises(InputError) as raised:
             parse_program(text, "p.nc", subset)
         assert str(raised.value) == message, text
     with pytest.raises(InputError, match=r"^p\.nc:2: G5: unsupported code \(spline"):
-        _parse("F100\nG5 L2")  # the bundled subset still refuses it
+        _parse("F100\nG5 E2")  # the bundled subset still refuses it
 
 
 def test_a_subset_declared_twice_or_against_its_refusals_is_refused() -> None:
@@ -599,10 +603,10 @@ def test_a_subset_declared_twice_or_against_its_refusals_is_refused() -> None:
         Subset((*CODES, g1), WORDS, REFUSED_CODES, REFUSED_LETTERS)
     with pytest.raises(ValueError, match="G5 declared and refused"):
         Subset((*CODES, Code("G5", "non-modal", "spline")), WORDS, REFUSED_CODES, REFUSED_LETTERS)
-    with pytest.raises(ValueError, match="G5 takes L, which is not a declared word"):
-        Subset((*CODES, Code("G5", "x", "spline", takes=("L",))), WORDS, {}, REFUSED_LETTERS)
-    with pytest.raises(ValueError, match="L declared and refused"):
-        Subset(CODES, {**WORDS, "L": "segment count"}, REFUSED_CODES, REFUSED_LETTERS)
+    with pytest.raises(ValueError, match="G5 takes E, which is not a declared word"):
+        Subset((*CODES, Code("G5", "x", "spline", takes=("E",))), WORDS, {}, REFUSED_LETTERS)
+    with pytest.raises(ValueError, match="E declared and refused"):
+        Subset(CODES, {**WORDS, "E": "segment count"}, REFUSED_CODES, REFUSED_LETTERS)
     with pytest.raises(ValueError, match="two defaults in plane"):
         Subset((*CODES, Code("G99", "plane", "x", default=True)), WORDS, {}, {})
 

@@ -8,9 +8,9 @@ frame on the robot), in SI units: X Y Z in m, A C in rad, feeds in m/s (a block 
 turns the head: rad/s). Programs are written in mm (G21, the default) or inches (G20); A and C
 are always degrees and F is per minute (deg/min for a block that only turns the head).
 
-Accepted words: G0 G1 G2 G3 G4 G17 G18 G19 G20 G21 G28 G30 G40 G43 G49 G54 G61 G61.1 G64 G73
-G80 G81 G82 G83 G90 G90.1 G91 G91.1 G94 G98 G99 M0 M1 M2 M3 M4 M5 M6 M7 M8 M9 M30 N O F S T H P Q X
-Y Z A C I J K R, each code
+Accepted words: G0 G1 G2 G3 G4 G10 G17 G18 G19 G20 G21 G28 G30 G40 G43 G49 G53 G54 G55 G56 G57
+G58 G59 G61 G61.1 G64 G73 G80 G81 G82 G83 G90 G90.1 G91 G91.1 G94 G98 G99 M0 M1 M2 M3 M4 M5 M6 M7
+M8 M9 M30 N O F S T H P Q L X Y Z A C I J K R, each code
 declared once in :mod:`~trimule_mj.path.gcode.codes` with its modal group and the letters it
 takes: X Y Z A C need a motion code in effect (or G28, G30 on their line), I J K R P a G2 or G3,
 H a G43. I J K are relative to the arc start unless G90.1. T and H name tools of the tool table

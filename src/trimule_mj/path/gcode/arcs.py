@@ -58,10 +58,12 @@ def arc_centre(
     plane: Code,
     units: Units,
     absolute: bool = False,
+    shift: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
     """The in-plane centre (2,) (m) and radius (m) of the arc ``code`` ("G2", "G3", written
     as ``named``) from pose ``start`` to ``end`` (5,) in ``plane``, from its words ``given``;
-    ``absolute``: I J K are the centre itself (G90.1), else offsets from the start (G91.1).
+    ``absolute``: I J K are the centre itself (G90.1, in the work offset ``shift`` (3,) (m)),
+    else offsets from the start (G91.1).
     Without an in-plane end point an arc by offsets is a full circle (its end is its start).
 
     Raises:
@@ -74,7 +76,7 @@ def arc_centre(
     s, e = in_plane(start, plane.name), in_plane(end, plane.name)
     assert plane.plane is not None
     if r_word is None:
-        return _offset_centre(line, offsets, s, e, plane.plane, units, absolute)
+        return _offset_centre(line, offsets, s, e, plane.plane, units, absolute, shift)
     return _radius_centre(line, code, r_word, s, e, plane.plane, units)
 
 
@@ -119,9 +121,11 @@ def _offset_centre(
     plane: Plane,
     units: Units,
     absolute: bool = False,
+    shift: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
-    """The centre start + (I J K in the plane) (or I J K itself, ``absolute``; an offset left
-    out is the start's coordinate then), moved onto the chord's bisector."""
+    """The centre start + (I J K in the plane) (or I J K itself plus the work offset
+    ``shift``, ``absolute``; an offset left out is the start's coordinate then), moved onto
+    the chord's bisector."""
     ofs = np.zeros(3)
     given = set()
     for w in offsets:
@@ -129,7 +133,8 @@ def _offset_centre(
         given.add("IJK".index(w.letter))
     i1, i2, _ = plane.axes
     if absolute:
-        c = np.array([ofs[i] if i in given else s[k] for k, i in enumerate((i1, i2))])
+        moved = np.zeros(3) if shift is None else shift
+        c = np.array([ofs[i] + moved[i] if i in given else s[k] for k, i in enumerate((i1, i2))])
     else:
         c = s + np.array([ofs[i1], ofs[i2]])
     r1 = float(np.hypot(*(s - c)))

@@ -83,7 +83,18 @@ CODES = (
     Code("G40", "cutter compensation", "cutter radius compensation off", default=True),
     Code("G43", "tool length", "tool length offset of tool H: the tip of tool H", ("H",)),
     Code("G49", "tool length", "tool length offset off", default=True),
-    Code("G54", "work offset", "the work frame (the only work offset)", default=True),
+    Code(
+        "G10",
+        "non-modal",
+        "set work offset P (L2: to X Y Z; L20: so that here is X Y Z)",
+        ("L", "P", "X", "Y", "Z"),
+    ),
+    Code("G53", "non-modal", "this move in machine coordinates (the placed work frame)"),
+    Code("G54", "work offset", "work offset 1 (zero unless G10 L2 P1 sets it)", default=True),
+    *(
+        Code(f"G{n}", "work offset", f"work offset {n - 53} (zero unless G10 sets it)")
+        for n in range(55, 60)
+    ),
     Code("G61", "path control", "exact stop at every corner", default=True),
     Code("G61.1", "path control", "exact path: exact stop at every corner"),
     Code("G64", "path control", "blend corners within P (default 0.01 mm)", ("P",)),
@@ -130,6 +141,7 @@ WORDS: Mapping[str, str] = MappingProxyType(
         "H": "tool length offset number",
         "P": "dwell time, arc turns or blending tolerance",
         "Q": "peck depth",
+        "L": "G10's kind (L2, L20)",
         **{letter: "axis word" for letter in AXES},
         **{letter: "arc word" for letter in ARC_WORDS if letter != "R"},
         "R": "arc radius or retract level",
@@ -141,15 +153,12 @@ them."""
 REFUSED_CODES: Mapping[str, str] = MappingProxyType(
     {
         "G5": "spline",
-        "G10": "setting offsets and tables",
         "G33": "spindle-synchronised motion",
         "G38.2": "probing",
         "G41": "cutter radius compensation: the program must give the tool tip's path, as "
         "CAM posts write it with G40",
         "G42": "cutter radius compensation: the program must give the tool tip's path, as "
         "CAM posts write it with G40",
-        "G53": "machine coordinates",
-        **{f"G{n}": "another work offset (G54 is the only one)" for n in range(55, 60)},
         **{f"G{n}": "canned cycle (G81, G82, G83 and G73 are supported)" for n in range(84, 90)},
         "G92": "coordinate system offset",
         "G93": "inverse-time feed (F is a rate per minute, G94)",
@@ -160,7 +169,6 @@ REFUSED_CODES: Mapping[str, str] = MappingProxyType(
 
 REFUSED_LETTERS: Mapping[str, str] = MappingProxyType(
     {
-        "L": "parameter word",
         "D": "cutter compensation number",
         "B": "axis not on this machine",
         "U": "axis not on this machine",

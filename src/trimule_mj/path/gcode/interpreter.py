@@ -142,6 +142,10 @@ class Interpreter:
         self.tool_offset = 0.0
         self.cycle: dict[str, float] = {}
         self.blend = 0.0
+        self.offsets = {k: np.zeros(3) for k in range(1, 7)}
+        """Work offsets 1-6 (G54-G59): translations (m) from machine coordinates, the placed
+        work frame, which G10 L2/L20 set."""
+        self.machine = False
         self.modal: dict[str, str] = dict(subset.defaults)
         self.units = Units(inch=self.modal.get("units") == "G20")
         self.feed_tip: float | None = None
@@ -182,7 +186,11 @@ class Interpreter:
             return
         stops = self._set_modes(line, codes, given)
         home = codes.get("non-modal")
-        if home is not None and home[0] == "G4":
+        self.machine = home is not None and home[0] == "G53"
+        if home is not None and home[0] == "G10":
+            check_letters(line, self.subset, codes, given, None)
+            self.set_offset(line, home[1], given)
+        elif home is not None and home[0] == "G4":
             check_letters(line, self.subset, codes, given, None)
             self.dwell(line, home[1], given)
         elif home is not None and home[0] in ("G28", "G30"):  # their axis words, the motion's not
@@ -309,6 +317,8 @@ class Interpreter:
             if letter in given:
                 w = given[letter]
                 self.cycle[letter] = self.units.to_m(w.value) if letter in "ZRQ" else w.value
+                if letter in "ZR":
+                    self.cycle[letter] += float(self.offset[2])
         for letter, needed in (("Z", True), ("R", True), ("Q", code in ("G83", "G73"))):
             if needed and letter not in self.cycle:
                 raise line.error(named, f"{code} without {letter}; expected an {letter} word")
@@ -326,7 +336,7 @@ class Interpreter:
         hole = self.pos.copy()
         for k, letter in enumerate("XY"):
             if letter in given:
-                hole[k] = self.units.to_m(given[letter].value)
+                hole[k] = self.units.to_m(given[letter].value) + float(self.offset[k])
 
         def to(z: float, xy: np.ndarray | None = None, feed: bool = False) -> None:
             assert self.pos is not None
@@ -352,6 +362,39 @@ class Interpreter:
             assert self.pos is not None
             self.blocks.append(self._block(line, "G4", given, self.pos, self.pos, "dwell", dwell))
         to(level if self.modal.get("return mode") == "G99" else clear)
+
+    @property
+    def offset(self) -> np.ndarray:
+        """The active work offset (m): G54-G59's, none for a G53 move."""
+        if self.machine:
+            return np.zeros(3)
+        return self.offsets[int(self.modal["work offset"][1:]) - 53]
+
+    def set_offset(self, line: Line, code_word: Word, given: dict[str, Word]) -> None:
+        """G10 L2 P n X Y Z: work offset n (1-6: G54-G59) at X Y Z of machine coordinates;
+        G10 L20 P n X Y Z: work offset n such that the current position reads X Y Z in it.
+        Axes not given keep their value."""
+        lw, pw = given.get("L"), given.get("P")
+        if lw is None or lw.value not in (2.0, 20.0):
+            raise line.error(lw or code_word, "expected L2 or L20 (setting a work offset) with G10")
+        if pw is None or not (float(pw.value).is_integer() and 1 <= pw.value <= 6):
+            raise line.error(pw or code_word, "expected P1 to P6 (G54 to G59) with G10")
+        target = self.offsets[int(pw.value)].copy()
+        for k, letter in enumerate("XYZ"):
+            if letter in given:
+                value = self.units.to_m(given[letter].value)
+                if lw.value == 2.0:
+                    target[k] = value
+                else:
+                    if self.pos is None:
+                        raise line.error(code_word, "G10 L20 before any position is known")
+                    target[k] = float(self.pos[k]) - value
+        self.offsets[int(pw.value)] = target
+        self.notes.append(
+            f"line {line.number}{self._n(line)}: work offset {int(pw.value)} "
+            f"(G{int(pw.value) + 53}) at "
+            f"({', '.join(f'{1e3 * v:.6g}' for v in target)}) mm of machine coordinates"
+        )
 
     def dwell(self, line: Line, code_word: Word, given: dict[str, Word]) -> None:
         """G4 P: the pose held P seconds, a block of kind "dwell" (P 0: nothing, noted)."""
@@ -397,7 +440,10 @@ class Interpreter:
             if letter in given:
                 value = given[letter].value
                 value = self.units.to_m(value) if k < 3 else math.radians(value)
-                end[k] = base[k] + value if self.incremental else value
+                if self.incremental and not self.machine:
+                    end[k] = base[k] + value
+                else:
+                    end[k] = value + (self.offset[k] if k < 3 else 0.0)
         if not np.all(np.isfinite(end)):
             raise line.error(next(iter(given.values())), "position out of range")
         self._move_to(line, code, code_word, given, base, end, first)
@@ -437,7 +483,9 @@ class Interpreter:
         if code in ("G2", "G3"):
             absolute = self.modal.get("arc distance") == "G90.1"
             plane = self.subset.by_name[self.plane]
-            c, radius = arc_centre(line, code, named, given, base, end, plane, self.units, absolute)
+            c, radius = arc_centre(
+                line, code, named, given, base, end, plane, self.units, absolute, self.offset
+            )
             turns = 1
             if "P" in given:
                 p = given["P"]
