@@ -113,8 +113,8 @@ def test_a_tool_length_offset_moves_the_modelled_tip_back_along_the_tool_axis(
 @pytest.mark.parametrize(
     ("text", "needle"),
     [
-        ("G0 X0 Y0 Z15\nG43 Z10 H7\n", "H7: tool 7 is not in the tool table"),
-        ("G0 X0 Y0 Z15\nT9\n", "T9: tool 9 is not in the tool table"),
+        ("G0 X0 Y0 Z15\nG43 Z10 H77\n", "H77: tool 77 is not in the tool table"),
+        ("G0 X0 Y0 Z15\nT30\n", "T30: tool 30 is not in the tool table"),
         ("G0 X0 Y0 Z15\nG41 G1 X1 F100\n", "G41: unsupported code (cutter radius compensation"),
         ("O1001 G0 X1\n", "an O word stands alone"),
         ("G0 X0 Y0 Z15\nF100\nG2 Z1 R5\n", "an R-format arc without an end point"),

@@ -385,9 +385,9 @@ BAD = [
     ("G64 P-1\nG1 X1 F100", r"^p\.nc:1: P-1: blending tolerance must be > 0"),
     ("G93 G1 X1 F100", r"^p\.nc:1: G93: unsupported code \(inverse-time feed"),
     ("G1 X1 F100\nN20 M6", r"^p\.nc:2 \(N20\): M6: tool change with no tool selected; expected"),
-    ("T7", r"^p\.nc:1: T7: tool 7 is not in the tool table .*tools\.toml \(tools 1, 2, 3\)"),
+    ("T25", r"^p\.nc:1: T25: tool 25 is not in the tool table .*tools\.toml \(tools 1, 2, 3,"),
     ("G43 Z1", r"^p\.nc:1: G43: tool length offset without H; expected H and a tool number"),
-    ("G43 H9", r"^p\.nc:1: H9: tool 9 is not in the tool table"),
+    ("G43 H99", r"^p\.nc:1: H99: tool 99 is not in the tool table"),
     ("H1", r"^p\.nc:1: H1: tool length offset number with no code that takes it; expected G43"),
     ("O1001 G0 X1", r"^p\.nc:1: G0: after a program number on its line; an O word stands alone"),
     ("F100\nG2 X2 I1 P0", r"^p\.nc:2: P0: arc turns must be a whole number >= 1"),
@@ -478,7 +478,7 @@ def test_the_lists_and_the_start_state_come_from_the_declaration() -> None:
     m_codes = "M0 M1 M2 M3 M4 M5 M6 M7 M8 M9 M30"
     assert gcode.G_CODES == tuple(g_codes.split())
     assert gcode.M_CODES == tuple(m_codes.split())
-    assert gcode.MOTION_CODES == ("G0", "G1", "G2", "G3", "G73", "G80", "G81", "G82", "G83")
+    assert gcode.MOTION_CODES == ("G0", "G1", "G2", "G3", "G73", "G81", "G82", "G83")
     assert gcode.PLANES == ("G17", "G18", "G19")
     assert gcode.EXPECTED == (
         f"expected one of {g_codes} {m_codes} N O F S T H P Q L X Y Z A C I J K R"

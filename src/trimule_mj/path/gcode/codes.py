@@ -101,7 +101,11 @@ CODES = (
     Code(
         "G73", "motion", "drilling cycle with chip-breaking pecks of Q", ("X", "Y", "Z", "R", "Q")
     ),
-    Code("G80", "motion", "canned cycle off; no motion mode until the next motion code"),
+    Code(
+        "G80",
+        "cycle cancel",
+        "canned cycle off: no motion mode unless the line gives one (G0 G80 is G0)",
+    ),
     Code("G81", "motion", "drilling cycle: feed to Z, rapid out", ("X", "Y", "Z", "R")),
     Code("G82", "motion", "drilling cycle with a dwell of P at Z", ("X", "Y", "Z", "R", "P")),
     Code(

@@ -226,8 +226,9 @@ class Interpreter:
         for group, (name, _) in codes.items():
             if name.startswith("M") or group == "non-modal":
                 continue
-            if name == "G80":  # no motion mode until the next motion code
-                self.modal.pop("motion", None)
+            if name == "G80":  # no motion mode until the next motion code (or the line's)
+                if "motion" not in codes:
+                    self.modal.pop("motion", None)
             else:
                 self.modal[group] = name
         self.units = Units(inch=self.modal.get("units") == "G20")
