@@ -366,3 +366,30 @@ def test_work_offsets_g10_g54_to_g59_and_g53() -> None:
 def test_misused_work_offset_words_are_refused(text: str, needle: str) -> None:
     with pytest.raises(InputError, match=needle):
         parse_program(text, "p.nc")
+
+
+def test_the_reports_hole_errors_are_measured_at_each_bottom() -> None:
+    """drilling_summary on traces whose tip follows the reference but 5 um high along the work
+    Z: every reached hole shows 5 um, all of it depth (+: short), none of it position; a run
+    that stops early leaves the later holes unreached."""
+    from trimule_mj.experiments.report.program import drilling_summary, hole_bottoms
+    from trimule_mj.path.programs import bundled_program_path
+
+    traj = tm.load_program(bundled_program_path("drill.nc"))
+    t = np.arange(0.0, traj.duration, 1e-3)
+    tip_r = traj.tool_tip(t)
+    high = tip_r + 5e-6 * traj.work.rotation[:, 2]
+    holes = hole_bottoms(traj)
+    assert len(holes) == 6 and all(abs(p[2] + 0.01) < 1e-12 for _, _, p in holes)
+    half = t < holes[3][1] - 0.1
+    summary = drilling_summary(
+        {
+            "high": {"t": t, "tip": high, "tip_r": tip_r},
+            "early": {"t": t[half], "tip": high[half], "tip_r": tip_r[half]},
+        },
+        traj,
+    )
+    for row in summary["laws"]["high"]:
+        assert row["error_um"] == pytest.approx(5.0, abs=1e-6)
+        assert row["depth_um"] == pytest.approx(5.0, abs=1e-6) and row["position_um"] < 1e-6
+    assert [r is None for r in summary["laws"]["early"]] == [False] * 3 + [True] * 3

@@ -61,9 +61,15 @@ def __getattr__(name: str) -> tuple[str, ...]:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def program_run_name(controller: str) -> str:
-    """A program run's name: ``msmc-dis1-five_axis``."""
-    return f"{controller}-{PROGRAM_DISTURBANCE}-{PROGRAM.removesuffix('.nc')}"
+def program_run_name(controller: str, program: str = PROGRAM) -> str:
+    """A program run's name: ``msmc-dis1-five_axis``, ``msmc-dis1-drill``."""
+    return f"{controller}-{PROGRAM_DISTURBANCE}-{program.removesuffix('.nc')}"
+
+
+DRILL_PROGRAM = "drill.nc"
+"""The bundled drilling program the report runs the laws on (``paths/``): a bolt-hole circle
+of six holes pecked with G83 by tool 3 (a length offset of -20 mm), under the program runs'
+disturbance, seed 0, nominal plant, ideal drive, settled start."""
 
 
 SETTLE_S = 0.5

@@ -30,7 +30,7 @@ def section_of(job: Job) -> str:
     if job.kind == "ablation":
         return "drive ablation"
     if job.program:
-        return f"part program ({job.drive} drive)"
+        return f"part program {job.program} ({job.drive} drive)"
     start = ", settled" if job.settle else ""
     return f"S path, {job.drive_name} drive, {job.plant} plant{start}"
 

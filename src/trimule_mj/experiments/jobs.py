@@ -20,6 +20,7 @@ import numpy as np
 from trimule_mj.control import load_gains
 from trimule_mj.errors import SimulationError, TriMuleError
 from trimule_mj.experiments.case_study import (
+    DRILL_PROGRAM,
     EXTENDED_RUNS,
     PROGRAM,
     PROGRAM_DISTURBANCE,
@@ -176,7 +177,7 @@ def job_list(
             (jobs if seed == SEED else later).append(job)
     jobs += [
         Job(
-            program_run_name(law),
+            program_run_name(law, program),
             "run",
             law,
             PROGRAM_DISTURBANCE,
@@ -184,8 +185,9 @@ def job_list(
             duration,
             str(gain_paths["ideal"][law]),
             settle=SETTLE_S,
-            program=PROGRAM,
+            program=program,
         )
+        for program in (PROGRAM, DRILL_PROGRAM)
         for law in PROGRAM_LAWS
     ]
     if len(drives) > 1:

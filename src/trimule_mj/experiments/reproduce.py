@@ -40,6 +40,7 @@ from trimule_mj.argtypes import int_at_least, out_dir
 from trimule_mj.errors import InputError, TriMuleError
 from trimule_mj.experiments.ablation import DRIVE_STUDY_DIR, read_drive_study
 from trimule_mj.experiments.case_study import (
+    DRILL_PROGRAM,
     PAPER_MSMC_MAX_ABS_ERR_RAD,
     PAPER_MSMC_RMSE_RAD,
     PAPER_SMC_RMSE_RAD,
@@ -207,6 +208,7 @@ class Collected:
     readings: dict[str, tuple[list[str], dict[str, Any]]]
     checks: dict[str, Any]
     program: dict[str, Any]
+    drilling: dict[str, Any]
     dis1_identical: bool
     figures: dict[str, str]
     captions: dict[str, str]
@@ -221,7 +223,7 @@ def _collect(
 ) -> Collected:
     """The seed-0 metrics, every seed's, their statistics, tests and readings, the torque
     checks, the program's entry and the figures (drawn into ``tmp/figures``)."""
-    from trimule_mj.experiments.report.program import program_summary
+    from trimule_mj.experiments.report.program import drilling_summary, program_summary
     from trimule_mj.experiments.runner import process_program, process_s_path
 
     run_jobs_ = [j for j in plan.jobs if j.kind == "run" and not j.program]
@@ -251,8 +253,20 @@ def _collect(
         },
         checks=checks,
         program=program_summary(
-            {j.controller: outcomes[(j.name, j.seed)].metrics for j in plan.jobs if j.program},
+            {
+                j.controller: outcomes[(j.name, j.seed)].metrics
+                for j in plan.jobs
+                if j.program == PROGRAM
+            },
             process_program(PROGRAM),
+        ),
+        drilling=drilling_summary(
+            {
+                j.controller: outcomes[(j.name, j.seed)].traces
+                for j in plan.jobs
+                if j.program == DRILL_PROGRAM
+            },
+            process_program(DRILL_PROGRAM),
         ),
         dis1_identical=all(np.array_equal(dis1[0], d) for d in dis1[1:]),
         figures=write_figures(checks, traces, runs, statistics, tangents, tmp / "figures", damping),
@@ -309,6 +323,7 @@ def _summary(
         "settle_s": SETTLE_S,
         "tangent_times_s": found.tangent_times,
         "program": found.program,
+        "drilling": found.drilling,
         "runs": found.runs,
         "recordings": [j.name for j in plan.jobs if records(j) and j.seed == SEED],
         "seed_metrics": found.seed_metrics,

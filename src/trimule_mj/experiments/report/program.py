@@ -1,13 +1,17 @@
-"""The report's part-program section: the laws on the bundled five-axis program, with the
-blocks each cuts worst (summary.json's ``program``; docs/specification.md 7.4)."""
+"""The report's part-program sections: the laws on the bundled five-axis program, with the
+blocks each cuts worst (summary.json's ``program``), and on the drilling program, with their
+error at every hole's bottom (``drilling``; docs/specification.md 7.4)."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from trimule_mj.experiments.case_study import (
     BASELINES,
+    DRILL_PROGRAM,
     PROGRAM,
     PROGRAM_DISTURBANCE,
     SETTLE_S,
@@ -58,6 +62,95 @@ def program_summary(runs: Mapping[str, Mapping[str, Any]], trajectory: Any) -> d
         if baselines
         else None,
     }
+
+
+def hole_bottoms(trajectory: Any) -> list[tuple[int, float, np.ndarray]]:
+    """Each drilled hole of a program: (its cycle line, the time (s) the reference reaches its
+    bottom, the programmed bottom (3,) (m, work frame)): per line of feed blocks, the deepest
+    one's end."""
+    holes: dict[int, int] = {}
+    for i, b in enumerate(trajectory.blocks):
+        if b.code == "G1" and b.kind == "tip":
+            k = holes.get(b.line)
+            if k is None or b.end[2] < trajectory.blocks[k].end[2]:
+                holes[b.line] = i
+    out = []
+    for line, i in holes.items():
+        t = float(trajectory.key_times[i + 1])
+        point = trajectory.programmed_path(np.array([t - 1e-9]))[0][0]
+        out.append((line, t, point))
+    return out
+
+
+def drilling_summary(traces: Mapping[str, Mapping[str, Any]], trajectory: Any) -> dict[str, Any]:
+    """summary.json's ``drilling``: per law, per hole, the cutting point's error (um) at the
+    tick the reference reaches the hole's bottom: its distance from the programmed bottom,
+    its horizontal part (the hole's position) and its depth part (the actual point's height
+    above the bottom, + short). None for a hole the run did not reach."""
+    holes = hole_bottoms(trajectory)
+    laws: dict[str, Any] = {}
+    for law, tr in traces.items():
+        t = np.asarray(tr["t"])
+        rows: list[dict[str, float] | None] = []
+        for _, when, _ in holes:
+            k = int(np.searchsorted(t, when - 5e-4))
+            if k >= len(t):
+                rows.append(None)
+                continue
+            d = np.asarray(tr["tip"][k]) - np.asarray(tr["tip_r"][k])
+            d_w = trajectory.work.rotation.T @ d
+            rows.append(
+                {
+                    "error_um": float(1e6 * np.linalg.norm(d_w)),
+                    "position_um": float(1e6 * np.hypot(d_w[0], d_w[1])),
+                    "depth_um": float(1e6 * d_w[2]),
+                }
+            )
+        laws[law] = rows
+    return {
+        "file": f"paths/{DRILL_PROGRAM}",
+        "holes": [
+            {"line": line, "t_s": when, "bottom_mm": [1e3 * v for v in p]}
+            for line, when, p in holes
+        ],
+        "cycle_time_s": trajectory.duration,
+        "laws": laws,
+    }
+
+
+def drilling_section(summary: Mapping[str, Any]) -> list[str]:
+    """The report's table of the drilling program: each law's error at each hole's bottom."""
+    drill = summary.get("drilling")
+    if not drill or not drill["laws"]:
+        return []
+    holes = drill["holes"]
+    L = [
+        f"## A drilling program ({drill['file']})",
+        "",
+        f"The laws on the bundled bolt-hole circle {drill['file']} ({len(holes)} holes pecked "
+        "with G83 by tool 3, whose tip is 20 mm short of the modelled tool's, G43 H3; "
+        f"{drill['cycle_time_s']:.1f} s), nominal plant, ideal drive, "
+        f"{PROGRAM_DISTURBANCE}, seed 0, settled start. Each cell is the cutting point's "
+        "distance (µm) from the programmed hole bottom at the tick the reference reaches it "
+        "(its horizontal part, the hole's position, and its height above the bottom in "
+        "brackets: + short of the depth); '-' a hole the run did not reach.",
+        "",
+        "| law | "
+        + " | ".join(f"hole {k + 1} (line {h['line']})" for k, h in enumerate(holes))
+        + " | largest |",
+        "|---" * (len(holes) + 2) + "|",
+    ]
+    for law, rows in drill["laws"].items():
+        cells = [
+            "-"
+            if r is None
+            else f"{r['error_um']:.3g} ({r['position_um']:.2g} / {r['depth_um']:+.2g})"
+            for r in rows
+        ]
+        reached = [r["error_um"] for r in rows if r is not None]
+        largest = f"{max(reached):.3g}" if reached else "-"
+        L.append(f"| {law} | " + " | ".join(cells) + f" | {largest} |")
+    return L + [""]
 
 
 def _value(x: Any) -> str:
@@ -124,5 +217,5 @@ def program_section(summary: Mapping[str, Any]) -> list[str]:
 
 
 def section(report: ReportInputs) -> list[str]:
-    """The laws on the bundled five-axis program."""
-    return program_section(report.summary)
+    """The laws on the bundled five-axis program and on the drilling program."""
+    return program_section(report.summary) + drilling_section(report.summary)
