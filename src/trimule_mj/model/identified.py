@@ -22,7 +22,6 @@ from __future__ import annotations
 import functools
 import math
 import os
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +30,7 @@ import numpy as np
 from trimule_mj.errors import InputError
 from trimule_mj.model.regressor import BaseParameters, nominal_base
 from trimule_mj.parameters import RATE_LIMITS, TRIMULE, TriMuleParameters
+from trimule_mj.tomlfile import read_toml
 
 IDENTIFIED_FILE = "identified.toml"
 """The identified parameters' file ``trimule identify`` writes in ``--out``."""
@@ -113,12 +113,7 @@ def load_identified(path: str | os.PathLike[str]) -> IdentifiedModel:
     if file.is_dir():
         file = file / IDENTIFIED_FILE
     where = f"model file {str(file)!r}"
-    try:
-        data = tomllib.loads(file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{where}: not found") from None
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise InputError(f"{where}: not a readable TOML file ({exc})") from None
+    data = read_toml(file, "model file")
     digest = parameters_digest()
     if data.get("robot") != "TriMule" or data.get("parameters_sha256") != digest:
         raise InputError(

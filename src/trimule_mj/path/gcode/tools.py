@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
@@ -19,6 +18,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from trimule_mj.errors import InputError
+from trimule_mj.tomlfile import read_toml
 
 
 @dataclass(frozen=True)
@@ -58,12 +58,7 @@ def load_tools(path: str | os.PathLike[str] | None = None) -> ToolTable:
     """
     file = bundled_tools_path() if path is None else Path(path)
     where = f"tool table {str(file)!r}"
-    try:
-        data = tomllib.loads(file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{where}: not found") from None
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise InputError(f"{where}: not a readable TOML file ({exc})") from None
+    data = read_toml(file, "tool table")
     entries = data.get("tool")
     if not isinstance(entries, list) or not entries:
         raise InputError(f"{where}: expected [[tool]] entries")
