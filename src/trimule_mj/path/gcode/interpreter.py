@@ -20,18 +20,12 @@ from trimule_mj.errors import InputError
 from trimule_mj.path.gcode.arcs import arc_centre
 from trimule_mj.path.gcode.blending import DEFAULT_TOLERANCE, blend_corners
 from trimule_mj.path.gcode.codes import AXES, SUBSET, Subset
+from trimule_mj.path.gcode.cycles import CYCLES, drill
 from trimule_mj.path.gcode.geometry import MIN_MOVE, ArcShape, Block, arc_shape, frozen
 from trimule_mj.path.gcode.lexer import Line, Word, lines
 from trimule_mj.path.gcode.tools import ToolTable, load_tools
 from trimule_mj.path.gcode.units import Units
 from trimule_mj.path.gcode.words import Codes, check_letters, read_words
-
-CYCLES = ("G73", "G81", "G82", "G83")
-"""The canned drilling cycles (motion codes)."""
-
-PECK_CLEARANCE = 2.54e-4
-"""How far above the last peck's depth G83 comes back down to and G73 retracts to (m):
-0.254 mm (0.010 in), as RS274/NGC interpreters do."""
 
 
 @dataclass(frozen=True)
@@ -293,77 +287,6 @@ class Interpreter:
             )
         return self.tools.tools[int(number)]
 
-    def drill(self, line: Line, code: str, code_word: Word | None, given: dict[str, Word]) -> None:
-        """A canned drilling cycle at the line's X Y (RS274/NGC, XY plane, G90): Z the hole's
-        bottom, R the retract level, Q the peck (G83, G73), P the dwell (G82), each kept for
-        the cycle's next holes. From the clear level (the higher of the current Z and R) a
-        rapid to the hole, a rapid down to R, the feed to Z (in pecks of Q: G83 back out to R
-        between pecks and a rapid down to :data:`PECK_CLEARANCE` above the last depth, G73 a
-        :data:`PECK_CLEARANCE` retract), the dwell, then a rapid out to R (G99) or to the level
-        the cycle started at (G98)."""
-        named = code_word if code_word is not None else code
-        if self.pos is None:
-            raise line.error(named, "canned cycle before any position is known")
-        if self.incremental:
-            raise line.error(named, "canned cycles are read in G90 only; expected G90")
-        if self.plane != "G17":
-            raise line.error(
-                named, f"canned cycles drill along Z in G17; {self.plane} is in effect"
-            )
-        if self.feed_tip is None:
-            raise line.error(named, "canned cycle before any F word; expected an F word")
-        if code_word is not None:  # a new cycle line: its words start over
-            self.cycle = {}
-        for letter in "ZRQP":
-            if letter in given:
-                w = given[letter]
-                self.cycle[letter] = self.units.to_m(w.value) if letter in "ZRQ" else w.value
-                if letter in "ZR":
-                    self.cycle[letter] += float(self.offset[2])
-        for letter, needed in (("Z", True), ("R", True), ("Q", code in ("G83", "G73"))):
-            if needed and letter not in self.cycle:
-                raise line.error(named, f"{code} without {letter}; expected an {letter} word")
-        bottom, level = self.cycle["Z"], self.cycle["R"]
-        if not bottom < level:
-            raise line.error(named, f"{code}: Z below R expected (Z is the hole's bottom)")
-        q = self.cycle.get("Q", 0.0)
-        if code in ("G83", "G73") and not q > 0.0:
-            raise line.error(given.get("Q", named), "peck depth Q must be > 0")
-        dwell = self.cycle.get("P", 0.0) if code == "G82" else 0.0
-        if dwell < 0.0:
-            raise line.error(given["P"], "dwell time must be >= 0 s")
-        start_z = float(self.pos[2])
-        clear = max(start_z, level)
-        hole = self.pos.copy()
-        for k, letter in enumerate("XY"):
-            if letter in given:
-                hole[k] = self.units.to_m(given[letter].value) + float(self.offset[k])
-
-        def to(z: float, xy: np.ndarray | None = None, feed: bool = False) -> None:
-            assert self.pos is not None
-            end = self.pos.copy()
-            if xy is not None:
-                end[:2] = xy[:2]
-            end[2] = z
-            self._move_to(line, "G1" if feed else "G0", code_word, given, self.pos, end)
-
-        to(clear)
-        to(clear, hole)
-        to(level)
-        depth = level
-        while depth > bottom:
-            depth = max(bottom, depth - q) if q > 0.0 else bottom
-            to(depth, feed=True)
-            if depth > bottom and code == "G83":
-                to(level)
-                to(depth + PECK_CLEARANCE)
-            elif depth > bottom and code == "G73":
-                to(depth + PECK_CLEARANCE)
-        if dwell > 0.0:
-            assert self.pos is not None
-            self.blocks.append(self._block(line, "G4", given, self.pos, self.pos, "dwell", dwell))
-        to(level if self.modal.get("return mode") == "G99" else clear)
-
     @property
     def offset(self) -> np.ndarray:
         """The active work offset (m): G54-G59's, none for a G53 move."""
@@ -432,7 +355,7 @@ class Interpreter:
         """The block ``code`` to the line's end point: the initial positioning (noted), a line,
         an arc, a canned cycle's moves, or nothing (noted)."""
         if code in CYCLES:
-            self.drill(line, code, code_word, given)
+            drill(self, line, code, code_word, given)
             return
         first = self.pos is None
         base = np.zeros(5) if self.pos is None else self.pos
