@@ -23,12 +23,12 @@ def drill(
 ) -> None:
     """A canned drilling cycle at the line's X Y (RS274/NGC, XY plane, G90), its blocks
     appended to ``state``, the :class:`~trimule_mj.path.gcode.interpreter.Interpreter`
-    reading the line: Z the hole's bottom, R the retract level, Q the peck (G83, G73), P the dwell (G82), each kept for
-    the cycle's next holes. From the clear level (the higher of the current Z and R) a
-    rapid to the hole, a rapid down to R, the feed to Z (in pecks of Q: G83 back out to R
-    between pecks and a rapid down to :data:`PECK_CLEARANCE` above the last depth, G73 a
-    :data:`PECK_CLEARANCE` retract), the dwell, then a rapid out to R (G99) or to the level
-    the cycle started at (G98)."""
+    reading the line. Z is the hole's bottom, R the retract level, Q the peck (G83, G73) and
+    P the dwell (G82), each kept for the cycle's next holes. From the clear level (the higher
+    of the current Z and R): a rapid to the hole, a rapid down to R, the feed to Z (in pecks
+    of Q: G83 back out to R between pecks and a rapid down to :data:`PECK_CLEARANCE` above
+    the last depth, G73 a :data:`PECK_CLEARANCE` retract), the dwell, then a rapid out to R
+    (G99) or to the level the cycle started at (G98)."""
     named = code_word if code_word is not None else code
     if state.pos is None:
         raise line.error(named, "canned cycle before any position is known")
