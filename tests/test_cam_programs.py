@@ -393,3 +393,17 @@ def test_the_reports_hole_errors_are_measured_at_each_bottom() -> None:
         assert row["error_um"] == pytest.approx(5.0, abs=1e-6)
         assert row["depth_um"] == pytest.approx(5.0, abs=1e-6) and row["position_um"] < 1e-6
     assert [r is None for r in summary["laws"]["early"]] == [False] * 3 + [True] * 3
+
+
+def test_a_runs_metrics_keep_the_blends_deviation_apart_from_the_tracking(tmp_path: Path) -> None:
+    """On a G64 P0.1 square the run's planned_deviation_um is the blend's (the planned path
+    from the programmed one, ~70 um), its contour error holds that plus the tracking, and its
+    tip error (against the planned path) does not."""
+    program = tmp_path / "square.nc"
+    program.write_text("G0 X0 Y0 Z0\nF600\nG64 P0.1\nG1 X20\nY20\nX0\nY0\nM30\n")
+    traj = tm.load_program(program)
+    m = tm.simulate("msmc", path=traj, disturbance="dis0", progress=False).metrics
+    assert m["planned_deviation_um"] == pytest.approx(1e6 * traj.planned_deviation())
+    assert 50.0 < m["planned_deviation_um"] <= 100.0
+    assert m["contour_max_um"] >= 0.9 * m["planned_deviation_um"]
+    assert m["tip_max_um"] < m["planned_deviation_um"]

@@ -391,6 +391,16 @@ METRICS: tuple[Metric, ...] = (
         kind="table",
     ),
     Metric(
+        "planned_deviation_um",
+        "planned deviation",
+        "µm",
+        "the planned path's largest distance from the programmed one, what G64's blending "
+        "takes (the contour error holds it and the tracking on top; the tip error is against "
+        "the planned path alone)",
+        reduce="value",
+        when="a part program's run",
+    ),
+    Metric(
         "blocks",
         "blocks",
         "",

@@ -217,6 +217,10 @@ def _tool_tip_entries(
         out.update({f"{key}_steady": value for key, value in steady_metrics.items()})
     blocks = block_metrics(trajectory, t, errors)
     if blocks is not None:
+        from trimule_mj.path.program import ProgramTrajectory
+
+        assert isinstance(trajectory, ProgramTrajectory)
+        out["planned_deviation_um"] = 1e6 * trajectory.planned_deviation()
         out["blocks"] = blocks
     traces["tip"], traces["tip_r"] = tip, tip_r
     traces["contour"] = errors["contour"]
