@@ -132,7 +132,7 @@ def prepare_run(
         ref_ddot,
         disturbance.motor_torque,
         disturbance.tool_force,
-        friction_feedforward(spec.friction_ff, ref_dot),
+        spec.friction_feedforward(ref_dot),
     )
     rows = io.TRACE.new(model.nq, rows=n_ticks)
     n_steps = n_ticks * steps_per_tick
@@ -246,20 +246,6 @@ def _packed(
     pending = np.zeros(5) if holding is None else holding
     work = io.pack_work(fast.r_A, wrist.integral, law_state, theta0, pending)
     return run, icfg, consts, work
-
-
-def friction_feedforward(
-    friction: tuple[tuple[float, float], ...] | None, ref_dot: np.ndarray
-) -> np.ndarray | None:
-    """The screw motors' friction feedforward per tick (n, 3; N m): FC_i sign(theta_r_dot_i)
-    + FV_i theta_r_dot_i from the reference rates ``ref_dot`` (n, 5; rad/s), as a CNC drive
-    computes it from the commanded velocity (encoder noise cannot chatter its sign);
-    ``friction`` per motor (FC N m, FV N m s/rad); None: no feedforward."""
-    if friction is None:
-        return None
-    f = np.asarray(friction, dtype=float)
-    rate = ref_dot[:, :3]
-    return f[:, 0] * np.sign(rate) + f[:, 1] * rate
 
 
 def _apply_holding(model: mujoco.MjModel, data: mujoco.MjData, torque: np.ndarray) -> None:

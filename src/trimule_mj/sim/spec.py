@@ -75,6 +75,17 @@ class RunSpec:
     model: TriMuleParameters | None = None
     friction_ff: tuple[tuple[float, float], ...] | None = None
 
+    def friction_feedforward(self, ref_dot: np.ndarray) -> np.ndarray | None:
+        """The screw motors' friction feedforward per tick (n, 3; N m): FC_i
+        sign(theta_r_dot_i) + FV_i theta_r_dot_i from the reference rates ``ref_dot`` (n, 5;
+        rad/s), as a CNC drive computes it from the commanded velocity (encoder noise cannot
+        chatter its sign); None without ``friction_ff``."""
+        if self.friction_ff is None:
+            return None
+        f = np.asarray(self.friction_ff, dtype=float)
+        rate = ref_dot[:, :3]
+        return f[:, 0] * np.sign(rate) + f[:, 1] * rate
+
     def label(self) -> str:
         """The run's name, or
         controller-disturbance[-plant][-drive][-settled][-identified][-ff]-seed."""
