@@ -23,9 +23,7 @@ from trimule_mj.control.base import CompiledLaw
 from trimule_mj.control.gains import GainSet
 from trimule_mj.control.pid import WristPID
 from trimule_mj.errors import InputError, SimulationError
-from trimule_mj.model import kinematics as kin
 from trimule_mj.model.compiled import FastModel
-from trimule_mj.model.wrist import wrist_holding_torque
 from trimule_mj.parameters import TriMuleParameters
 from trimule_mj.path.program import Reference
 from trimule_mj.path.programs import rapid_ticks
@@ -34,6 +32,7 @@ from trimule_mj.plant.drive import check_command, plant_side_values, torque_limi
 from trimule_mj.plant.probe import CONNECT_SITES, held_state
 from trimule_mj.plant.robot import Robot, plant_model
 from trimule_mj.sim import plant_side as io
+from trimule_mj.sim.held_start import apply_holding, hold_law
 from trimule_mj.sim.metrics import CHATTER_SKIP, CONTROL_DT, check_declared
 from trimule_mj.sim.run_metrics import chattering_index, compute_metrics
 from trimule_mj.sim.spec import PreparedRun, RunResult, RunSpec, resolve_gains, validate_spec
@@ -74,6 +73,29 @@ def _law_and_wrist(spec: RunSpec, gains: GainSet) -> tuple[Any, WristPID]:
     return (built if spec.law is None else spec.law), wrist
 
 
+def _plant_of(
+    robot: Robot, spec: RunSpec, plant_params: TriMuleParameters | None
+) -> tuple[Robot, mujoco.MjModel, int]:
+    """The run's plant (its own model, a copy of the robot's or one built for the spec's
+    plant, parameters and drive) and its physics steps per control tick.
+
+    Raises:
+        InputError: the model's timestep does not divide the control period.
+    """
+    params = robot.params if plant_params is None else plant_params
+    if spec.plant == "nominal" and params == robot.params and spec.drive is None:
+        plant, model = robot, copy.copy(robot.model)
+    else:
+        model = plant_model(params, spec.plant, drive=spec.drive)
+        plant = Robot(model, params)
+    steps_per_tick = max(1, round(CONTROL_DT / model.opt.timestep))
+    if abs(steps_per_tick * model.opt.timestep - CONTROL_DT) > 1e-12:
+        raise InputError(
+            f"control period {CONTROL_DT} s is not a multiple of timestep {model.opt.timestep}"
+        )
+    return plant, model, steps_per_tick
+
+
 def prepare_run(
     robot: Robot,
     trajectory: Reference,
@@ -84,20 +106,9 @@ def prepare_run(
     """Everything of :func:`run_closed_loop` before the first physics step (same arguments;
     ``validated`` is what :func:`validate_spec` returned for ``spec``, if it ran already)."""
     gains, duration = validate_spec(spec, trajectory) if validated is None else validated
-    params = robot.params if plant_params is None else plant_params
     drive = spec.drive
-    if spec.plant == "nominal" and params == robot.params and drive is None:
-        plant = robot
-        model = copy.copy(robot.model)
-    else:
-        model = plant_model(params, spec.plant, drive=drive)
-        plant = Robot(model, params)
+    plant, model, steps_per_tick = _plant_of(robot, spec, plant_params)
     dt = CONTROL_DT
-    steps_per_tick = max(1, round(dt / model.opt.timestep))
-    if abs(steps_per_tick * model.opt.timestep - dt) > 1e-12:
-        raise InputError(
-            f"control period {dt} s is not a multiple of timestep {model.opt.timestep}"
-        )
     n_motion = int(round(duration / dt))
     hold = int(round(spec.settle / dt))
     n_ticks = hold + n_motion
@@ -121,7 +132,7 @@ def prepare_run(
     holding = None
     if drive is not None and drive.held_start:  # servo-on: held in static equilibrium
         qpos0, holding = held_state(plant, drive, qpos0[plant.encoder_qpos])
-        _apply_holding(model, data, holding)
+        apply_holding(model, data, holding)
     data.qpos[:] = qpos0
     data.qvel[:] = qvel0
 
@@ -200,7 +211,7 @@ def _packed(
 
     ``holding`` (N m, 5): a held start's drive torques (:func:`held_state`), the delayed
     command's start; the law and the wrist PID then start holding what the analytic model
-    says holds the encoders' start angles (:func:`_hold_law`)."""
+    says holds the encoders' start angles (:func:`~trimule_mj.sim.held_start.hold_law`)."""
     dt = CONTROL_DT
     drive = spec.drive
     p = robot.params if spec.model is None else spec.model  # the law's analytic model
@@ -224,7 +235,7 @@ def _packed(
     c = np.asarray(plant_side_values(drive, "consts")["counts"], dtype=float)  # 0: exact
     theta0 = np.where(c > 0, np.floor(theta0 * c) / np.where(c > 0, c, 1.0), theta0)
     if holding is not None:
-        _hold_law(fast, law, wrist, theta0, p)
+        hold_law(fast, law, wrist, theta0, p)
     if isinstance(law, CompiledLaw):
         run: Any = compiled_tick(law.kernel)
         law_gains, law_state = law.gain_vector(), law.state
@@ -246,28 +257,6 @@ def _packed(
     pending = np.zeros(5) if holding is None else holding
     work = io.pack_work(fast.r_A, wrist.integral, law_state, theta0, pending)
     return run, icfg, consts, work
-
-
-def _apply_holding(model: mujoco.MjModel, data: mujoco.MjData, torque: np.ndarray) -> None:
-    """A held start's drives (``torque``, N m, the five drive actuators in order): the command
-    and the current loop's filter state at the holding torque."""
-    for k in range(5):
-        data.ctrl[k] = torque[k]
-        if model.actuator_actadr[k] >= 0:  # the current loop's lag (filterexact)
-            data.act[model.actuator_actadr[k]] = torque[k]
-
-
-def _hold_law(fast: FastModel, law: Any, wrist: WristPID, theta0: np.ndarray, p: Any) -> None:
-    """A held start's law side, from what the controller can know: the analytic model at the
-    encoders' start angles ``theta0`` (rad). The law holds G_J (:meth:`Law.hold`; a law without
-    ``hold`` starts as it is), the wrist PID the model's wrist gravity term
-    (:func:`~trimule_mj.model.wrist.wrist_holding_torque`)."""
-    G_J = fast.terms(theta0, np.zeros(5))[2].copy()
-    hold = getattr(law, "hold", None)
-    if callable(hold):
-        hold(G_J)
-    pose = kin.platform_pose(fast.r_A)
-    wrist.hold(wrist_holding_torque(pose, float(theta0[3]), float(theta0[4]), p))
 
 
 def run_closed_loop(
