@@ -140,6 +140,12 @@ class ProgramTrajectory:
         """(B + 1,) each block's start time and the program's end (s)."""
         self.key_point_names = ("start", *(block_label(b) for b in self.blocks))
         """A label for the start and each block's end."""
+        self._offsets = (
+            np.array([b.tool_offset_start for b in self.blocks]),
+            np.array([b.tool_offset for b in self.blocks]),
+        )
+        """Each block's tool length offset at its start and its end (m)."""
+        self._deviation: dict[float, float] = {}
         self._check_ticks()
 
     # -- set-up ------------------------------------------------------------------------------
@@ -335,16 +341,19 @@ class ProgramTrajectory:
         """(N,) the tool length offset (m) in effect at times ``t`` (s) (G43 H; 0 under G49):
         a run's cutting point is its modelled tip plus this along its tool axis."""
         b, sigma, _, _ = self.plan.evaluate(t)
-        first = np.array([blk.tool_offset_start for blk in self.blocks])
-        last = np.array([blk.tool_offset for blk in self.blocks])
-        length = np.array([blk.length for blk in self.blocks])
+        first, last = self._offsets
+        length = self.plan.lengths
         return first[b] + (last[b] - first[b]) * np.clip(sigma / length[b], 0.0, 1.0)
 
     def planned_deviation(self, dt: float = TICK) -> float:
         """The planned path's largest distance (m) from the programmed one, sampled every
-        ``dt`` s: what G64's blending takes (0 under G61; the tracking error comes on top)."""
-        t = np.arange(0.0, self.duration + dt / 2, dt)
-        return float(np.max(self._work_distance(self.programmed_path(t)[0]), initial=0.0))
+        ``dt`` s: what G64's blending takes (0 under G61; the tracking error comes on top).
+        Computed once per ``dt`` (every run of the program reports it)."""
+        if dt not in self._deviation:
+            t = np.arange(0.0, self.duration + dt / 2, dt)
+            points = self.programmed_path(t)[0]
+            self._deviation[dt] = float(np.max(self._work_distance(points), initial=0.0))
+        return self._deviation[dt]
 
     def joint_limit_margins(self, n_samples: int = 1601) -> np.ndarray:
         """Smallest joint-limit margin per joint (5,) (rad) over ``n_samples`` uniform times."""
