@@ -77,9 +77,7 @@ def blend_corners(blocks: Sequence[Block]) -> tuple[tuple[Block, ...], list[int]
         the new index of block k's first piece (or of what follows it, if it was consumed), and
         its last entry is the new count.
     """
-    pieces: list[list[float | np.ndarray]] = []  # per block: [start, end] of its tip
-    for b in blocks:
-        pieces.append([b.start.copy(), b.end.copy()])
+    pieces = [[b.start.copy(), b.end.copy()] for b in blocks]  # per block: its pose ends
     arcs: dict[int, Block] = {}
     for i in range(len(blocks) - 1):
         a, b = blocks[i], blocks[i + 1]
@@ -121,7 +119,6 @@ def blend_corners(blocks: Sequence[Block]) -> tuple[tuple[Block, ...], list[int]
     for i, b in enumerate(blocks):
         first.append(len(out))
         s, e = pieces[i]
-        assert isinstance(s, np.ndarray) and isinstance(e, np.ndarray)
         if b.center is None and b.kind == "tip" and (i in arcs or (i > 0 and i - 1 in arcs)):
             length = float(np.linalg.norm(e[:3] - s[:3]))
             if length > MIN_MOVE:
