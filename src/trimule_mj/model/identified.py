@@ -24,13 +24,16 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from trimule_mj.errors import InputError
-from trimule_mj.model.regressor import BaseParameters, nominal_base
 from trimule_mj.parameters import RATE_LIMITS, TRIMULE, TriMuleParameters
 from trimule_mj.tomlfile import read_toml
+
+if TYPE_CHECKING:
+    from trimule_mj.model.regressor import BaseParameters
 
 IDENTIFIED_FILE = "identified.toml"
 """The identified parameters' file ``trimule identify`` writes in ``--out``."""
@@ -75,6 +78,8 @@ def identified_base() -> BaseParameters:
     """The base parameters identification estimates and an identified file holds: the exact
     variant's regressor with the wrist's own motion (:mod:`trimule_mj.model.wrist_motion`),
     from 400 seeded states (docs/identification.md)."""
+    from trimule_mj.model.regressor import nominal_base  # the regressor only when identifying
+
     return nominal_base(IDENTIFIED_VARIANT, wrist_motion=WRIST_MOTION)
 
 
